@@ -1,0 +1,125 @@
+"""Small helpers shared by every block.
+
+One place each: the fractional power ``sig``, the angle wrap, and the
+parameter checks and merges the block factories use.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+__all__ = [
+    "sig",
+    "wrap_angle",
+    "merge_params",
+    "check_positive",
+    "check_finite",
+    "check_in_interval",
+]
+
+
+def sig(x, a):
+    """Fractional power ``sig^a(x) = |x|^a sign(x)``.
+
+    Safe at 0 for any ``a > 0`` (returns 0, never NaN) and vectorised.
+    Scalars in, Python floats out, so block update functions stay cheap.
+
+    Parameters
+    ----------
+    x : float or array_like
+        Argument.
+    a : float
+        Exponent, ``a > 0``.
+
+    Returns
+    -------
+    float or ndarray
+        ``|x|^a sign(x)``.
+    """
+    if np.ndim(x) == 0:
+        xf = float(x)
+        if xf == 0.0:
+            return 0.0
+        return math.copysign(abs(xf) ** a, xf)
+    x = np.asarray(x, dtype=float)
+    return np.sign(x) * np.abs(x) ** a
+
+
+def wrap_angle(angle):
+    """Wrap an angle (or an angle difference) to ``(-pi, pi]``.
+
+    Parameters
+    ----------
+    angle : float or array_like
+        Angle in radians.
+
+    Returns
+    -------
+    float or ndarray
+        The equivalent angle in ``(-pi, pi]``.
+    """
+    if np.ndim(angle) == 0:
+        w = math.remainder(float(angle), 2.0 * math.pi)
+        return math.pi if w == -math.pi else w
+    a = np.asarray(angle, dtype=float)
+    w = np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+    return np.where(w == -np.pi, np.pi, w)
+
+
+def merge_params(defaults: Mapping, overrides: Mapping | None, block: str) -> dict:
+    """Merge user overrides into a block's defaults, rejecting unknown keys.
+
+    Parameters
+    ----------
+    defaults : Mapping
+        The block's ``DEFAULT_PARAMS``.
+    overrides : Mapping or None
+        User values; every key must exist in ``defaults``.
+    block : str
+        Block name, used in the error message.
+
+    Returns
+    -------
+    dict
+        A new dictionary (the defaults are never mutated).
+    """
+    merged = dict(defaults)
+    if overrides:
+        unknown = sorted(set(overrides) - set(defaults))
+        if unknown:
+            raise ValueError(
+                f"{block}: unknown parameter(s) {unknown}; known: {sorted(defaults)}"
+            )
+        merged.update(overrides)
+    return merged
+
+
+def check_finite(name: str, value) -> float:
+    """Return ``value`` as float, or raise ``ValueError`` naming it if not finite."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"parameter {name!r} must be a real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"parameter {name!r} must be finite, got {value!r}")
+    return v
+
+
+def check_positive(name: str, value, allow_zero: bool = False) -> float:
+    """Return ``value`` as float, or raise ``ValueError`` naming it if not positive."""
+    v = check_finite(name, value)
+    if v < 0 or (v == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"parameter {name!r} must be {bound}, got {value!r}")
+    return v
+
+
+def check_in_interval(name: str, value, low: float, high: float) -> float:
+    """Return ``value`` as float, or raise ``ValueError`` unless ``low < value < high``."""
+    v = check_finite(name, value)
+    if not (low < v < high):
+        raise ValueError(f"parameter {name!r} must lie in ({low}, {high}), got {value!r}")
+    return v
