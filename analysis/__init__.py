@@ -1,0 +1,1 @@
+"""Studies of amsv-blocks: the paper's tables and figures, step checks."""
