@@ -18,6 +18,7 @@ __all__ = [
     "check_positive",
     "check_finite",
     "check_in_interval",
+    "check_limit",
 ]
 
 
@@ -122,4 +123,19 @@ def check_in_interval(name: str, value, low: float, high: float) -> float:
     v = check_finite(name, value)
     if not (low < v < high):
         raise ValueError(f"parameter {name!r} must lie in ({low}, {high}), got {value!r}")
+    return v
+
+
+def check_limit(name: str, value) -> float:
+    """Return a positive bound as float; ``inf`` is allowed and means "no limit".
+
+    Raises ``ValueError`` naming the parameter for NaN, zero, negative or
+    non-numeric values.
+    """
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"parameter {name!r} must be a real number, got {value!r}") from None
+    if math.isnan(v) or v <= 0:
+        raise ValueError(f"parameter {name!r} must be > 0 (inf = no limit), got {value!r}")
     return v
