@@ -1,0 +1,115 @@
+"""Adaptive line-of-sight (ALOS) guidance, the first baseline.
+
+Fossen, Pettersen & Galeazzi (2015), "Line-of-sight path following for
+Dubins paths with adaptive sideslip compensation of drift forces", IEEE
+Trans. Control Systems Technology 23(2), 820-827::
+
+    psi_los   = gamma_p - beta_hat - atan(y_e / Delta)
+    beta_hat' = gamma U Delta y_e / sqrt(Delta^2 + y_e^2)
+
+``beta_hat`` estimates the (slowly varying) crab angle from the cross-track
+error alone; the update law is the one that cancels the cross term of
+``V = y_e^2 / 2 + (beta - beta_hat)^2 / (2 gamma)`` along
+``y_e' = U sin(psi - gamma_p + beta)`` (the factor
+``Delta / sqrt(Delta^2 + y_e^2)`` is ``cos(atan(y_e / Delta))``). MSS's
+``ALOSpsi.m`` implements the later form of Fossen (2023) in discrete time,
+in which the speed is absorbed in the gain (``gamma_h = gamma U``,
+"typically 0.001", for look-ahead distances of 5-20 m of small craft); the
+2015 form with ``U`` is used here because its damping does not depend on the
+speed (below).
+
+Sign conventions are those of (34): ``y_e > 0`` to the left of the path,
+``psi_los = gamma_p - atan(...) - beta_hat``.
+
+Defaults (not in the paper, which gives no ALOS gains):
+
+* ``Delta_alos = 381 m``: the FT-LOS look-ahead (5 L), so that the
+  comparison changes only the guidance law.
+* ``gamma_alos = 3.5e-6 rad/m^2``: linearising about ``y_e = 0`` with a
+  constant crab angle gives ``y_e'' + (U / Delta) y_e' + gamma U^2 y_e = 0``,
+  damping ``zeta = 1 / (2 Delta sqrt(gamma))`` independent of ``U``;
+  ``gamma = 1 / (2 Delta^2)`` gives ``zeta = 0.70`` (natural frequency
+  ``U / (Delta sqrt(2))``, 5.6e-3 rad/s at 3 m/s). MSS's 0.001 at 3 m/s
+  (``gamma = 3.3e-4``) would give ``zeta = 0.07`` with this look-ahead.
+"""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+
+from .utils import check_positive, merge_params, wrap_angle
+
+__all__ = ["DEFAULT_PARAMS", "alos_block", "alos_rhs", "validate_params"]
+
+DEFAULT_PARAMS = {
+    "Delta_alos": 381.0,  # ALOS look-ahead distance (m)
+    "gamma_alos": 3.5e-6,  # ALOS adaptation gain (rad/m^2)
+}
+
+_STATES = ["beta_hat_alos"]
+_INPUTS = ["y_e", "gamma_p", "U"]
+_OUTPUTS = ["psi_los", "beta_hat"]
+
+
+def validate_params(p: dict) -> dict:
+    """Check the ALOS gains in place; raise ``ValueError`` naming a bad one."""
+    p["Delta_alos"] = check_positive("Delta_alos", p["Delta_alos"])
+    p["gamma_alos"] = check_positive("gamma_alos", p["gamma_alos"])
+    return p
+
+
+def alos_rhs(t, x, u, params):
+    """Right-hand side ``[beta_hat']`` of the ALOS update law."""
+    y_e = u[0]
+    delta = params["Delta_alos"]
+    return [params["gamma_alos"] * u[2] * delta * y_e / math.hypot(delta, y_e)]
+
+
+def _alos_output(t, x, u, params):
+    beta_hat = x[0]
+    psi_los = wrap_angle(u[1] - beta_hat - math.atan(u[0] / params["Delta_alos"]))
+    return [psi_los, beta_hat]
+
+
+def alos_block(params: dict | None = None, name: str = "alos") -> ct.NonlinearIOSystem:
+    """ALOS guidance as a ``control.NonlinearIOSystem``.
+
+    States
+    ------
+    beta_hat_alos : crab-angle estimate (rad)
+
+    Inputs
+    ------
+    y_e : cross-track error (m)
+    gamma_p : path tangent angle (rad)
+    U : speed over ground (m/s)
+
+    Outputs
+    -------
+    psi_los : heading command (rad), wrapped to ``(-pi, pi]``
+    beta_hat : crab-angle estimate (rad)
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides of ``DEFAULT_PARAMS`` (``Delta_alos``, ``gamma_alos``).
+    name : str
+        System name.
+
+    Raises
+    ------
+    ValueError
+        A non-positive look-ahead or gain, or an unknown key.
+    """
+    p = validate_params(merge_params(DEFAULT_PARAMS, params, "alos"))
+    return ct.nlsys(
+        alos_rhs,
+        _alos_output,
+        inputs=list(_INPUTS),
+        outputs=list(_OUTPUTS),
+        states=list(_STATES),
+        name=name,
+        params=p,
+    )

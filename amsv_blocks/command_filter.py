@@ -1,0 +1,115 @@
+"""Second-order command filter for the heading command: ``psi_d, psi_d', psi_d''``.
+
+The TSM heading controller (50) needs ``psi_d'`` and ``psi_d''``. The
+analytic derivative of the LOS law (34) grows like ``|y_e|^(rho2 - 1)``
+near the path (unbounded at ``y_e = 0``), and differentiating the noisy
+``beta_hat`` term twice would amplify the wave-frequency content, so the
+LOS command ``psi_los`` is passed through a critically damped second-order
+filter whose states are the smoothed command and its rate::
+
+    psi_d'     = psi_d_dot
+    psi_d_dot' = omega_f^2 wrap(psi_los - psi_d) - 2 zeta_f omega_f psi_d_dot
+    psi_d''    = psi_d_dot'
+
+so ``psi_d``, ``psi_d'`` and ``psi_d''`` are consistent (exact derivatives
+of one another) and bounded for a bounded input. The difference
+``psi_los - psi_d`` is wrapped with ``wrap_angle``, so a command crossing
+``+-pi`` is followed the short way round; the state ``psi_d`` is
+integrated unwrapped and the output ``psi_d`` is wrapped.
+
+Bandwidth (not in the paper): ``omega_f = 0.5 rad/s``, ``zeta_f = 1``.
+
+* Fast against the guidance: the LOS command changes on the time scale
+  ``Delta / U ~ 130 s`` (381 m at 3 m/s) and along the curves of the path;
+  the filter lag is ``2 zeta_f / omega_f = 4 s``, i.e. a heading lag of
+  ``4 s * r`` on a turn (0.6 deg at a 150 m turning radius at 3 m/s).
+* Slower than the TSM heading loop it feeds (``a = 5 1/s`` on the sliding
+  surface), so the controller tracks ``psi_d`` closely, and it attenuates
+  the wave band (Pierson-Moskowitz peak ~0.64 rad/s for H1/3 = 3.8 m;
+  gain 1/(1 + (w/omega_f)^2), -10 dB at 1 rad/s, -23 dB at 2 rad/s)
+  that the fast ESO passes into ``beta_hat``.
+* Critically damped: the smoothed heading command never overshoots a
+  step of ``psi_los`` (the paper stresses overshoot-free following).
+"""
+
+from __future__ import annotations
+
+import control as ct
+
+from .utils import check_positive, merge_params, wrap_angle
+
+__all__ = ["DEFAULT_PARAMS", "command_filter_block", "command_filter_rhs", "validate_params"]
+
+DEFAULT_PARAMS = {
+    "omega_f": 0.5,  # command filter natural frequency (rad/s)
+    "zeta_f": 1.0,  # command filter damping ratio (-)
+}
+
+_STATES = ["psi_d", "psi_d_dot"]
+_INPUTS = ["psi_los"]
+_OUTPUTS = ["psi_d", "psi_d_dot", "psi_d_ddot"]
+
+
+def validate_params(p: dict) -> dict:
+    """Check the filter parameters in place; raise ``ValueError`` naming a bad one."""
+    p["omega_f"] = check_positive("omega_f", p["omega_f"])
+    p["zeta_f"] = check_positive("zeta_f", p["zeta_f"])
+    return p
+
+
+def _accel(x, u, params):
+    w = params["omega_f"]
+    return w * w * wrap_angle(u[0] - x[0]) - 2.0 * params["zeta_f"] * w * x[1]
+
+
+def command_filter_rhs(t, x, u, params):
+    """Right-hand side ``[psi_d', psi_d_dot']`` of the filter."""
+    return [x[1], _accel(x, u, params)]
+
+
+def _filter_output(t, x, u, params):
+    return [wrap_angle(x[0]), x[1], _accel(x, u, params)]
+
+
+def command_filter_block(
+    params: dict | None = None, name: str = "psi_filter"
+) -> ct.NonlinearIOSystem:
+    """Heading command filter as a ``control.NonlinearIOSystem``.
+
+    States
+    ------
+    psi_d : filtered heading command, integrated unwrapped (rad)
+    psi_d_dot : its rate (rad/s)
+
+    Inputs
+    ------
+    psi_los : raw heading command of the guidance law (rad)
+
+    Outputs
+    -------
+    psi_d : filtered heading command, wrapped to ``(-pi, pi]`` (rad)
+    psi_d_dot : ``psi_d'`` (rad/s)
+    psi_d_ddot : ``psi_d''`` (rad/s^2)
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides of ``DEFAULT_PARAMS`` (``omega_f``, ``zeta_f``).
+    name : str
+        System name.
+
+    Raises
+    ------
+    ValueError
+        ``omega_f`` or ``zeta_f`` not positive, or an unknown key.
+    """
+    p = validate_params(merge_params(DEFAULT_PARAMS, params, "command_filter"))
+    return ct.nlsys(
+        command_filter_rhs,
+        _filter_output,
+        inputs=list(_INPUTS),
+        outputs=list(_OUTPUTS),
+        states=list(_STATES),
+        name=name,
+        params=p,
+    )

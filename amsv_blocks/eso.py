@@ -1,0 +1,140 @@
+"""Finite-time extended state observer (ESO) for the sideslip angle, (14).
+
+The cross-track kinematics (4), with the small-sideslip form (12),
+
+    y_e' = U sin(N) + U cos(N) beta - gamma_p' x_e,     N = psi - gamma_p,
+
+are observed with ``x1 = y_e`` and the extended state ``x2 = beta``
+(``h(t) = beta'`` unknown). Every *known* term, including the curvature
+coupling ``-gamma_p' x_e`` of (4), is put into ``z1'``; only ``beta`` is
+extended, which keeps the extended state small and the observer bandwidth
+free for it (the paper's point against [11])::
+
+    z1' = U sin(N) + U cos(N) z2 - gamma_p' x_e + lambda1 sig^rho1(y_e - z1)
+    z2' =                                         lambda2 sig^rho1(y_e - z1)
+    beta_hat = z2,  ye_hat = z1
+
+Error dynamics (15), ``e1 = y_e - z1``, ``e2 = beta - z2`` (exact when the
+plant obeys the small-sideslip model)::
+
+    e1' = U cos(N) e2 - lambda1 sig^rho1(e1)
+    e2' = -lambda2 sig^rho1(e1) + beta'
+
+Both correction terms use the exponent ``rho1`` as the paper writes (14)
+(EQUATIONS.md). With ``rho1 -> 1`` and ``U cos(N) = U`` the linearised error
+polynomial is ``s^2 + lambda1 s + U lambda2``.
+
+Defaults are the paper's Section 6: ``lambda1 = 20``, ``lambda2 = 400``,
+``rho1 = 0.9`` (``0.5 < rho1 < 1`` required by Theorem 1).
+"""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+
+from .utils import check_in_interval, check_positive, merge_params, sig, wrap_angle
+
+__all__ = ["DEFAULT_PARAMS", "eso_block", "eso_rhs", "validate_params"]
+
+DEFAULT_PARAMS = {
+    "lambda1": 20.0,  # ESO gain on sig^rho1(y_e - z1) in z1' (1/s * m^(1-rho1))
+    "lambda2": 400.0,  # ESO gain on sig^rho1(y_e - z1) in z2' (rad/s per m^rho1)
+    "rho1": 0.9,  # ESO exponent, 0.5 < rho1 < 1 (-)
+}
+
+_STATES = ["z1", "z2"]
+_INPUTS = ["y_e", "x_e", "U", "psi", "gamma_p", "gamma_p_dot"]
+_OUTPUTS = ["beta_hat", "ye_hat"]
+
+
+def validate_params(p: dict) -> dict:
+    """Check the ESO gains in place; raise ``ValueError`` naming a bad one."""
+    p["lambda1"] = check_positive("lambda1", p["lambda1"])
+    p["lambda2"] = check_positive("lambda2", p["lambda2"])
+    p["rho1"] = check_in_interval("rho1", p["rho1"], 0.5, 1.0)
+    return p
+
+
+def eso_rhs(t, x, u, params):
+    """Right-hand side of (14).
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[z1, z2]`` (m, rad).
+    u : array_like
+        ``[y_e, x_e, U, psi, gamma_p, gamma_p_dot]``.
+    params : dict
+        ``lambda1, lambda2, rho1``.
+
+    Returns
+    -------
+    list of float
+        ``[z1', z2']``.
+    """
+    z1, z2 = x[0], x[1]
+    y_e, x_e, speed = u[0], u[1], u[2]
+    n_ang = wrap_angle(u[3] - u[4])
+    corr = sig(y_e - z1, params["rho1"])
+    dz1 = (
+        speed * math.sin(n_ang)
+        + speed * math.cos(n_ang) * z2
+        - u[5] * x_e
+        + params["lambda1"] * corr
+    )
+    dz2 = params["lambda2"] * corr
+    return [dz1, dz2]
+
+
+def _eso_output(t, x, u, params):
+    return [x[1], x[0]]
+
+
+def eso_block(params: dict | None = None, name: str = "eso") -> ct.NonlinearIOSystem:
+    """Finite-time sideslip ESO (14) as a ``control.NonlinearIOSystem``.
+
+    States
+    ------
+    z1 : estimate of the cross-track error (m)
+    z2 : estimate of the sideslip angle ``beta`` (rad)
+
+    Inputs
+    ------
+    y_e, x_e : cross- and along-track errors (m)
+    U : speed over ground (m/s)
+    psi : heading (rad)
+    gamma_p : path tangent angle (rad)
+    gamma_p_dot : path tangent rate ``kappa_p s'`` (rad/s)
+
+    Outputs
+    -------
+    beta_hat : sideslip estimate ``z2`` (rad)
+    ye_hat : cross-track estimate ``z1`` (m)
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides of ``DEFAULT_PARAMS`` (``lambda1``, ``lambda2``, ``rho1``).
+    name : str
+        System name.
+
+    Raises
+    ------
+    ValueError
+        ``lambda1`` or ``lambda2`` not positive, ``rho1`` outside (0.5, 1),
+        or an unknown key; the message names the parameter.
+    """
+    p = validate_params(merge_params(DEFAULT_PARAMS, params, "eso"))
+    return ct.nlsys(
+        eso_rhs,
+        _eso_output,
+        inputs=list(_INPUTS),
+        outputs=list(_OUTPUTS),
+        states=list(_STATES),
+        name=name,
+        params=p,
+    )

@@ -1,0 +1,144 @@
+"""Finite-time surge controller, (48).
+
+    tau_u = -m22 v r + d11 u + m11 u_ref' - m11 k2 sig^rho5(u_tilde)
+            - k3 sgn(u_tilde) - tau1_hat                                (48)
+
+with ``u_tilde = u - u_ref``, ``u = U cos(beta_hat)``, ``v = U sin(beta_hat)``
+(the sway velocity is not measured) and the nominal model (``m11_nom``,
+``m22_nom``, ``d11_nom``). Substituted into the surge dynamics (5) it leaves
+``u_tilde' = -k2 sig^rho5(u_tilde) - (k3 sgn(u_tilde) - (tau_1 - tau1_hat)) / m11``:
+finite-time convergence once ``k3`` exceeds the FGO's residual error.
+
+``u_ref`` is a cruise-speed reference (EQUATIONS.md, note on (35)): the
+paper's ``u_d`` of (35) drives the path point, not the ship.
+
+Gains and units follow EQUATIONS.md: ``k2`` multiplies ``m11`` (per unit
+inertia, 1/s); ``k3`` is a force (N). Defaults:
+
+* ``k2 = 20``, ``k3 = 0.2``: the paper's Section 6. ``k3 = 0.2 N`` is
+  negligible for a 6000-tonne ship; read per unit inertia (0.2 m/s^2 times
+  ``m11``) it would switch 1.35 MN at every sign change of ``u_tilde``,
+  beyond the thrusters (below). The literal reading is kept.
+* ``rho5 = 0.9`` (not in the paper; ``0 < rho5 < 1``): the same exponent as
+  the paper's FGO (``rho3 = rho4 = 0.9``). Close to 1 keeps the local gain
+  ``k2 |u_tilde|^(rho5 - 1)`` moderate (4x ``k2`` at 1e-6 m/s), so the
+  loop stays well-conditioned for fixed-step integration, while the
+  convergence is still finite-time.
+* ``tau_u_max = inf`` (off, as in the paper). Thruster limit of the
+  supply vessel, when wanted: the Python Vehicle Simulator's ``supply.py``
+  (Fossen 2021, Ch. 11.2) has two main propellers with thrust coefficient
+  17.6 N/rpm^2 and a 160 rpm limit, ``2 * 17.6 * 160^2 = 9.0e5 N`` of
+  forward thrust; ``tau_u_max = 9.0e5`` is that value (the steady drag at
+  3 m/s is ``d11 * 3 = 2.3e5 N``). The limit is a symmetric clip of the
+  commanded force.
+"""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+
+from .utils import check_in_interval, check_limit, check_positive, merge_params, sig
+from .vessel import nominal_params
+
+__all__ = [
+    "DEFAULT_PARAMS",
+    "SUPPLY_TAU_U_MAX",
+    "surge_block",
+    "surge_force",
+    "validate_params",
+]
+
+#: Forward thrust of the supply vessel's two main propellers at 160 rpm (N).
+SUPPLY_TAU_U_MAX = 2 * 17.6 * 160.0**2
+
+_NOMINAL = nominal_params()
+
+DEFAULT_PARAMS = {
+    "k2": 20.0,  # surge fractional-power gain, per unit inertia (1/s * (m/s)^(1-rho5))
+    "k3": 0.2,  # surge switching gain (N)
+    "rho5": 0.9,  # surge exponent, 0 < rho5 < 1 (-)
+    "tau_u_max": math.inf,  # surge force limit, inf = off (N)
+    "m11_nom": _NOMINAL["m11_nom"],  # nominal surge inertia (kg)
+    "m22_nom": _NOMINAL["m22_nom"],  # nominal sway inertia (kg)
+    "d11_nom": _NOMINAL["d11_nom"],  # nominal surge damping (kg/s)
+}
+
+_INPUTS = ["U", "beta_hat", "r", "u_ref", "u_ref_dot", "tau1_hat"]
+_OUTPUTS = ["tau_u"]
+
+
+def validate_params(p: dict) -> dict:
+    """Check the surge gains in place; raise ``ValueError`` naming a bad one."""
+    p["k2"] = check_positive("k2", p["k2"])
+    p["k3"] = check_positive("k3", p["k3"])
+    p["rho5"] = check_in_interval("rho5", p["rho5"], 0.0, 1.0)
+    p["tau_u_max"] = check_limit("tau_u_max", p["tau_u_max"])
+    p["m11_nom"] = check_positive("m11_nom", p["m11_nom"])
+    p["m22_nom"] = check_positive("m22_nom", p["m22_nom"])
+    p["d11_nom"] = check_positive("d11_nom", p["d11_nom"], allow_zero=True)
+    return p
+
+
+def surge_force(speed, beta_hat, r, u_ref, u_ref_dot, tau1_hat, params):
+    """The surge force (48), clipped to ``+-tau_u_max`` (N)."""
+    su = speed * math.cos(beta_hat)
+    sv = speed * math.sin(beta_hat)
+    u_tilde = su - u_ref
+    m11 = params["m11_nom"]
+    tau = (
+        -params["m22_nom"] * sv * r
+        + params["d11_nom"] * su
+        + m11 * u_ref_dot
+        - m11 * params["k2"] * sig(u_tilde, params["rho5"])
+        - params["k3"] * (0.0 if u_tilde == 0.0 else math.copysign(1.0, u_tilde))
+        - tau1_hat
+    )
+    lim = params["tau_u_max"]
+    return min(max(tau, -lim), lim)
+
+
+def _surge_output(t, x, u, params):
+    return [surge_force(u[0], u[1], u[2], u[3], u[4], u[5], params)]
+
+
+def surge_block(params: dict | None = None, name: str = "surge") -> ct.NonlinearIOSystem:
+    """Finite-time surge controller (48) as a static ``control.NonlinearIOSystem``.
+
+    Inputs
+    ------
+    U : speed over ground (m/s)
+    beta_hat : sideslip estimate (rad)
+    r : yaw rate (rad/s)
+    u_ref : surge speed reference (m/s)
+    u_ref_dot : its time derivative (m/s^2)
+    tau1_hat : surge disturbance estimate of the FGO (N)
+
+    Outputs
+    -------
+    tau_u : surge force command (N)
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides of ``DEFAULT_PARAMS``: ``k2``, ``k3``, ``rho5``,
+        ``tau_u_max`` (``inf`` = no limit) and the nominal model.
+    name : str
+        System name.
+
+    Raises
+    ------
+    ValueError
+        A non-positive gain, ``rho5`` outside (0, 1), a non-positive limit,
+        or an unknown key; the message names the parameter.
+    """
+    p = validate_params(merge_params(DEFAULT_PARAMS, params, "surge"))
+    return ct.nlsys(
+        None,
+        _surge_output,
+        inputs=list(_INPUTS),
+        outputs=list(_OUTPUTS),
+        name=name,
+        params=p,
+    )
