@@ -1,0 +1,131 @@
+"""Reproduce the paper in one command: figures, tables, avoidance, analysis.
+
+``python -m analysis.reproduce [--out DIR] [--quick]`` runs every stage
+below in order, shows a progress bar, and writes into ``DIR`` (default
+``results/``):
+
+* each stage's figures and data files;
+* ``report.md``: every section, the figures, the tables beside the paper's
+  numbers, and the wall time of each stage;
+* ``report.json``: every number the report shows, with the keys ``tables``,
+  ``analysis``, ``avoidance``, ``timings`` (wall seconds and real-time factor
+  per stage) and one key per other stage.
+
+``--quick`` runs shortened versions of the long stages (the CI check).
+
+A stage is a function ``make_<stage>(out_dir, quick) -> dict`` returning
+``files`` (paths written), ``data`` (JSON-ready numbers) and ``markdown``
+(its section of the report); ``timings`` (per-run wall time and real-time
+factor) is optional.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+__all__ = ["STAGES", "reproduce", "main"]
+
+#: (report key, title, module, function) in the order they run.
+STAGES = [
+    ("open_loop", "Open-loop vessel in waves", "analysis.open_loop", "make_open_loop"),
+]
+
+
+def _jsonable(obj):
+    """Plain JSON types from numpy scalars/arrays (NaN stays a float)."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, pathlib.Path):
+        return str(obj)
+    return obj
+
+
+def reproduce(out_dir="results", quick=False, stages=None, progress=True):
+    """Run the stages and write ``report.md`` and ``report.json``.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder, created if missing.
+    quick : bool
+        Shortened runs (for CI).
+    stages : list of str, optional
+        Report keys of the stages to run (default: all of ``STAGES``).
+    progress : bool
+        Show a progress bar on standard error.
+
+    Returns
+    -------
+    dict
+        The content of ``report.json``; its ``files`` lists every file written.
+    """
+    from tqdm import tqdm
+
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    chosen = [s for s in STAGES if stages is None or s[0] in stages]
+    if stages is not None:
+        unknown = sorted(set(stages) - {s[0] for s in STAGES})
+        if unknown:
+            raise ValueError(f"unknown stage(s) {unknown}; stages are {[s[0] for s in STAGES]}")
+    report = {"quick": bool(quick), "timings": {}, "files": []}
+    sections = []
+    bar = tqdm(chosen, desc="reproduce", unit="stage", disable=not progress, file=sys.stderr)
+    t_all = time.perf_counter()
+    for key, title, module, func in bar:
+        bar.set_postfix_str(key)
+        fn = getattr(importlib.import_module(module), func)
+        t0 = time.perf_counter()
+        res = fn(out, quick=quick)
+        wall = time.perf_counter() - t0
+        report[key] = _jsonable(res.get("data", {}))
+        timing = {"wall_s": wall}
+        timing.update(_jsonable(res.get("timings", {})))
+        report["timings"][key] = timing
+        report["files"].extend(str(pathlib.Path(f)) for f in res.get("files", []))
+        sections.append(f"## {title}\n\n{res.get('markdown', '').strip()}\n\n*Stage wall time: {wall:.1f} s.*\n")
+    report["timings"]["total_wall_s"] = time.perf_counter() - t_all
+
+    lines = [
+        "# amsv-blocks: reproduction of Han & Sun, Electronics 2025, 14(5), 896",
+        "",
+        f"Mode: {'quick (shortened runs)' if quick else 'full'}. "
+        f"Total wall time: {report['timings']['total_wall_s']:.1f} s.",
+        "",
+        "| stage | wall time (s) |",
+        "|---|---|",
+    ]
+    lines += [f"| {k} | {v['wall_s']:.1f} |" for k, v in report["timings"].items() if isinstance(v, dict)]
+    lines.append("")
+    md_path, js_path = out / "report.md", out / "report.json"
+    report["files"] += [str(md_path), str(js_path)]
+    md_path.write_text("\n".join(lines) + "\n" + "\n".join(sections))
+    js_path.write_text(json.dumps(_jsonable(report), indent=2, allow_nan=True))
+    return report
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m analysis.reproduce", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results", help="output folder (default: results/)")
+    ap.add_argument("--quick", action="store_true", help="shortened runs, as in CI")
+    ap.add_argument("--stage", action="append", dest="stages", help="run only this stage (repeatable)")
+    args = ap.parse_args(argv)
+    rep = reproduce(args.out, quick=args.quick, stages=args.stages)
+    print(f"wrote {len(rep['files'])} files to {args.out}/ in {rep['timings']['total_wall_s']:.1f} s; see report.md")
+
+
+if __name__ == "__main__":
+    main()
