@@ -1,0 +1,128 @@
+"""Improved A* on the path-sampled lattice (Algorithm 2, steps 4-13).
+
+Search state: a vertex ``(i, j)`` (station, offset) of a
+:class:`~amsv_blocks.avoidance.lattice.Lattice`. From ``(i, j)`` the
+neighbours (GetNeighborVertexs) are the usable vertices ``(i + 1, k)`` with
+``|k - j| <= max_step`` whose edge keeps ``D_safe``. Costs::
+
+    g(v)  = sum of edge lengths from the start vertex           (m)
+    o(v)  = sum of the obstacle costs of the vertices entered     (m)
+    h(v)  = |p_v - p_E|  (straight-line distance to the end vertex E)
+    f(v)  = g(v) + h(v) + o(v)
+
+``h`` is admissible (never above the true remaining cost) because every
+edge costs at least its straight-line length and obstacle costs are >= 0, so
+the first time E is taken off the open list its path is optimal on the
+lattice. No grid map is built: the lattice has ``n_stations x n_offsets``
+vertices laid along the path, and A* typically expands a fraction of them.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from amsv_blocks.avoidance.lattice import Lattice
+from amsv_blocks.avoidance.obstacles import AvoidanceError
+
+__all__ = ["AStarResult", "lattice_astar"]
+
+
+@dataclass
+class AStarResult:
+    """The rough path and search statistics.
+
+    Attributes
+    ----------
+    x, y : ndarray
+        Rough path vertices ``r_0 .. r_N`` (m), one per station.
+    offsets : ndarray
+        Lateral offset of each vertex (m).
+    cost : float
+        ``g + o`` of the end vertex (m).
+    expanded : int
+        Vertices taken off the open list.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    offsets: np.ndarray
+    cost: float
+    expanded: int
+
+
+def lattice_astar(lat: Lattice) -> AStarResult:
+    """Search the lattice from ``(0, j0)`` to the end vertex ``(n_st - 1, j0)``.
+
+    Raises
+    ------
+    AvoidanceError
+        ``channel_blocked`` when no obstacle-free path exists inside the lattice.
+    """
+    n_st, n_off = lat.x.shape
+    m_max = lat.max_step
+    n_m = 2 * m_max + 1
+    # plain Python lists: element access in the loop is much cheaper than numpy's
+    X = lat.x.tolist()
+    Y = lat.y.tolist()
+    cost = lat.cost.tolist()
+    ok = lat.edge_ok.tolist()
+    ell = lat.edge_len.tolist()
+    j0 = lat.j0
+    xe, ye = X[-1][j0], Y[-1][j0]
+    h = np.hypot(lat.x - xe, lat.y - ye).tolist()
+    inf = math.inf
+    g = [[inf] * n_off for _ in range(n_st)]
+    parent = [[-1] * n_off for _ in range(n_st)]
+    closed = [[False] * n_off for _ in range(n_st)]
+    g[0][j0] = 0.0
+    open_heap = [(h[0][j0], 0.0, 0, j0)]
+    expanded = 0
+    last = n_st - 1
+    push, pop = heapq.heappush, heapq.heappop
+    found = False
+    while open_heap:
+        f, gc, i, j = pop(open_heap)
+        if closed[i][j] or gc > g[i][j]:
+            continue
+        closed[i][j] = True
+        expanded += 1
+        if i == last:
+            if j == j0:
+                found = True
+                break
+            continue
+        i1 = i + 1
+        ok_ij = ok[i][j]
+        ell_ij = ell[i][j]
+        g_next = g[i1]
+        cost_next = cost[i1]
+        h_next = h[i1]
+        for m in range(n_m):
+            if not ok_ij[m]:
+                continue
+            k = j + m - m_max
+            if closed[i1][k]:
+                continue
+            ng = gc + ell_ij[m] + cost_next[k]
+            if ng < g_next[k]:
+                g_next[k] = ng
+                parent[i1][k] = j
+                push(open_heap, (ng + h_next[k], ng, i1, k))
+    if not found:
+        raise AvoidanceError(
+            "channel_blocked",
+            f"no obstacle-free path inside the lattice between s = {lat.s[0]:.1f} m and s = {lat.s[-1]:.1f} m "
+            f"(offsets up to +-{lat.offsets[-1]:.0f} m, D_safe = {lat.d_safe} m); {expanded} vertices expanded",
+        )
+    js = [j0]
+    for i in range(last, 0, -1):
+        js.append(parent[i][js[-1]])
+    js.reverse()
+    js = np.array(js, dtype=int)
+    rows = np.arange(n_st)
+    return AStarResult(x=lat.x[rows, js], y=lat.y[rows, js], offsets=lat.offsets[js],
+                       cost=float(g[last][j0]), expanded=expanded)
