@@ -360,3 +360,19 @@ def test_wave_elevation_variance():
     z = waves.wave_elevation(t, 3.8, n_components=400, seed=2)
     # The harmonics over (0.5, 3) omega0 carry all but ~0.4 % of m0.
     assert np.var(z) == pytest.approx(3.8**2 / 16.0, rel=0.05)
+
+
+def test_documented_motion_numbers_agree_with_frequency_domain():
+    # analysis.wave_figure's RMS motion (Lyapunov equation) against the
+    # integral of the motion spectrum g^2 |H|^2 / |m j omega + d|^2 (sway
+    # velocity), /omega^2 more for the displacement; var = (1/pi) int_0^inf.
+    from analysis.wave_figure import decoupled_motion_rms
+
+    omega0, lam, K_w, _ = fit_wave_filter(DEFAULT_PARAMS["hs"])
+    m, d, g = 1.13412e7, 2.5455e5, DEFAULT_PARAMS["wave_gain_sway"]
+    w = np.linspace(1e-6, 40.0, 2_000_001)
+    Pv = g**2 * wave_filter_response(w, omega0, lam, K_w) / (m**2 * w**2 + d**2)
+    rms = decoupled_motion_rms()["sway"]
+    assert rms["velocity_rms"] == pytest.approx(math.sqrt(np.trapezoid(Pv, w) / np.pi), rel=1e-3)
+    assert rms["displacement_rms"] == pytest.approx(math.sqrt(np.trapezoid(Pv / w**2, w) / np.pi), rel=1e-3)
+    assert rms["load_rms"] == pytest.approx(g * math.sqrt(K_w**2 / (4 * lam * omega0)), rel=1e-9)
