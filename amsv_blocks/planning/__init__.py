@@ -1,0 +1,32 @@
+"""Path planning: polynomial-curvature spirals and Algorithm 1 (Section 3.1).
+
+Public API
+----------
+plan_path(poses, K=DEFAULT_K, **options) -> ReferencePath
+    Algorithm 1: a G2 spiral-straight-spiral path through every pose.
+ReferencePath, concatenate(paths)
+    The path: ``evaluate``, ``dkappa``, ``project``, ``truncated``, ...
+solve_spiral(start, end, order=3, ...) -> Segment
+    One spiral boundary-value problem (9).
+replan_from_pose(pose, targets, **options), needs_replan(...)
+    Replanning from the vessel's pose (Section 3.2).
+"""
+
+from amsv_blocks.planning.path import Joint, Leg, ReferencePath, concatenate
+from amsv_blocks.planning.planner import DEFAULT_K, assign_headings, plan_path, validate_poses
+from amsv_blocks.planning.spiral import Segment, SpiralError, solve_spiral, straight_segment
+
+__all__ = [
+    "plan_path",
+    "assign_headings",
+    "validate_poses",
+    "DEFAULT_K",
+    "ReferencePath",
+    "Joint",
+    "Leg",
+    "concatenate",
+    "Segment",
+    "SpiralError",
+    "solve_spiral",
+    "straight_segment",
+]

@@ -1,0 +1,522 @@
+"""The reference path: a G2 chain of spirals and straight lines.
+
+``ReferencePath`` is immutable. Everything the closed loop asks of it on
+every right-hand-side call (``evaluate`` at one ``s``) is precomputed:
+
+* heading and curvature of each segment are closed-form polynomials;
+* positions come from a table of knots spaced at most ``h_max`` (10 m) and
+  ``dtheta_max / |kappa|`` apart, built once with an accurate composite
+  Gauss-Legendre rule, plus a three-node Gauss-Legendre correction from the
+  knot below ``s`` (error below 1e-9 m; see ``tests/test_reference_path.py``).
+
+Arc lengths outside ``[0, length]`` are clamped to the nearest end.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from amsv_blocks.planning.spiral import Segment, _gauss01
+
+__all__ = ["ReferencePath", "Joint", "Leg", "concatenate"]
+
+# Three-node Gauss-Legendre rule on [0, 1] (exact to degree 5).
+_T0 = 0.5 - 0.5 * math.sqrt(0.6)
+_T1 = 0.5
+_T2 = 0.5 + 0.5 * math.sqrt(0.6)
+_W0 = 5.0 / 18.0
+_W1 = 8.0 / 18.0
+_W2 = 5.0 / 18.0
+
+TOL_POS = 1e-6  # m, junction position tolerance
+TOL_THETA = 1e-8  # rad, junction heading tolerance
+TOL_KAPPA = 1e-8  # 1/m, junction curvature tolerance
+
+
+class Joint(NamedTuple):
+    """A junction of two segments, or a target pose (``kind="target"``)."""
+
+    s: float
+    x: float
+    y: float
+    theta: float
+    kappa: float
+    kind: str
+
+
+class Leg(NamedTuple):
+    """The part of the path between two consecutive target poses."""
+
+    index: int
+    s_start: float
+    s_end: float
+
+
+def _poly(coeffs, u):
+    acc = 0.0
+    for c in reversed(coeffs):
+        acc = acc * u + c
+    return acc
+
+
+class ReferencePath:
+    """A path parameterised by arc length ``s`` in ``[0, length]``.
+
+    Build one with :func:`amsv_blocks.planning.plan_path`,
+    :meth:`from_segments` or :func:`concatenate`.
+
+    Parameters
+    ----------
+    segments : sequence of Segment
+        Consecutive segments; zero-length ones are dropped. Junctions must
+        be G2 within ``TOL_POS``, ``TOL_THETA``, ``TOL_KAPPA``; headings
+        differing by whole turns are unwrapped.
+    joints : sequence of Joint, optional
+        Junctions and target poses (default: every junction, ends as targets).
+    legs : sequence of Leg, optional
+        Legs between targets (default: one leg).
+    h_max : float
+        Largest knot spacing of the position table (m).
+    dtheta_max : float
+        Largest heading change between knots (rad).
+
+    Attributes
+    ----------
+    length : float
+        Total arc length (m).
+    segments : tuple of Segment
+    joints : tuple of Joint
+    legs : tuple of Leg
+    """
+
+    def __init__(
+        self,
+        segments: Sequence[Segment],
+        joints: Sequence[Joint] | None = None,
+        legs: Sequence[Leg] | None = None,
+        *,
+        h_max: float = 10.0,
+        dtheta_max: float = 0.1,
+    ):
+        segs = [sg for sg in segments if sg.length > 0.0]
+        if not segs:
+            raise ValueError("segments: a path needs at least one segment of positive length")
+        for k, sg in enumerate(segs):
+            vals = [sg.x0, sg.y0, sg.theta0, sg.length, *sg.a]
+            if not all(math.isfinite(v) for v in vals):
+                raise ValueError(f"segments[{k}] has non-finite values: {sg!r}")
+        segs = _unwrap_and_check(segs, "segment")
+        self.segments = tuple(segs)
+        s0 = [0.0]
+        for sg in segs:
+            s0.append(s0[-1] + sg.length)
+        self.length = float(s0[-1])
+        self._s0 = s0[:-1]
+        self._nseg = len(segs)
+        self._build_tables(h_max, dtheta_max)
+        if joints is None:
+            joints = [self._joint(0.0, "target")]
+            joints += [self._joint(s, "joint") for s in self._s0[1:]]
+            joints.append(self._joint(self.length, "target"))
+        if legs is None:
+            legs = [Leg(0, 0.0, self.length)]
+        self.joints = tuple(joints)
+        self.legs = tuple(legs)
+
+    # ------------------------------------------------------------------
+    # construction helpers
+    # ------------------------------------------------------------------
+    @classmethod
+    def from_segments(cls, segments: Sequence[Segment]) -> "ReferencePath":
+        """A path from consecutive segments (checked for G2 continuity)."""
+        return cls(list(segments))
+
+    def _joint(self, s, kind):
+        x, y, th, ka = self.evaluate(s)
+        return Joint(float(s), x, y, th, ka, kind)
+
+    def _build_tables(self, h_max, dtheta_max):
+        tq, wq = _gauss01(8)
+        data = []
+        ks, kx, ky, koff, hs, nints = [], [], [], [], [], []
+        thcoef = []
+        kcoef = []
+        order = max(len(sg.a) for sg in self.segments)
+        off = 0
+        for i, sg in enumerate(self.segments):
+            kmax = sg.max_abs_kappa()
+            nint = max(1, math.ceil(sg.length / h_max), math.ceil(sg.length * kmax / dtheta_max))
+            h = sg.length / nint
+            edges = np.arange(nint + 1) * h
+            # Positions at the knots: 8-node rule per interval, accumulated.
+            u = edges[:-1, None] + h * tq[None, :]
+            th = sg.theta(u)
+            dx = h * (np.cos(th) @ wq)
+            dy = h * (np.sin(th) @ wq)
+            X = sg.x0 + np.concatenate([[0.0], np.cumsum(dx)])
+            Y = sg.y0 + np.concatenate([[0.0], np.cumsum(dy)])
+            thc = tuple(sg.theta_coeffs[1:])  # theta - theta0 = u * poly(thc, u)
+            dk = tuple(j * aj for j, aj in enumerate(sg.a))[1:] or (0.0,)
+            data.append(
+                (sg.kind == "straight", sg.x0, sg.y0, sg.theta0, math.cos(sg.theta0),
+                 math.sin(sg.theta0), thc, tuple(sg.a), dk, h, 1.0 / h, nint,
+                 X.tolist(), Y.tolist())
+            )
+            ks.append(self._s0[i] + edges)
+            kx.append(X)
+            ky.append(Y)
+            koff.append(off)
+            off += nint + 1
+            hs.append(h)
+            nints.append(nint)
+            thcoef.append(np.pad(np.array(sg.theta_coeffs), (0, order + 1 - len(sg.theta_coeffs))))
+            kcoef.append(np.pad(np.array(sg.a, dtype=float), (0, order - len(sg.a))))
+        self._data = data
+        self._knot_s = np.concatenate(ks)
+        self._knot_x = np.concatenate(kx)
+        self._knot_y = np.concatenate(ky)
+        self._koff = np.array(koff)
+        self._h = np.array(hs)
+        self._nint = np.array(nints)
+        self._s0_arr = np.array(self._s0)
+        self._th0_arr = np.array([sg.theta0 for sg in self.segments])
+        self._thcoef = np.array(thcoef)  # (nseg, order + 1): theta - theta0
+        self._kcoef = np.array(kcoef)  # (nseg, order)
+        self._dkcoef = self._kcoef[:, 1:] * np.arange(1, order)[None, :] if order > 1 else np.zeros((self._nseg, 1))
+        tgl, wgl = _gauss01(3)
+        self._tgl, self._wgl = tgl, wgl
+
+    # ------------------------------------------------------------------
+    # evaluation
+    # ------------------------------------------------------------------
+    def evaluate(self, s):
+        """Pose and curvature at arc length ``s`` (scalar or array).
+
+        Returns
+        -------
+        x, y : float or ndarray
+            Position (m).
+        theta : float or ndarray
+            Tangent angle ``gamma_p`` (rad, unwrapped along the path).
+        kappa : float or ndarray
+            Curvature ``kappa_p`` (1/m).
+        """
+        if isinstance(s, float | int):
+            return self._evaluate_scalar(float(s))
+        if np.ndim(s) == 0:
+            return self._evaluate_scalar(float(s))
+        return self._evaluate_array(np.asarray(s, dtype=float))
+
+    def _evaluate_scalar(self, s):
+        L = self.length
+        if s <= 0.0:
+            s = 0.0
+        elif s >= L:
+            s = L
+        i = bisect_right(self._s0, s) - 1
+        (straight, x0, y0, th0, c0, s0_, thc, a, _dk, h, inv_h, nint, X, Y) = self._data[i]
+        u = s - self._s0[i]
+        if straight:
+            return x0 + u * c0, y0 + u * s0_, th0, a[0]
+        j = int(u * inv_h)
+        if j >= nint:
+            j = nint - 1
+        uj = j * h
+        d = u - uj
+        ua = uj + _T0 * d
+        ub = uj + _T1 * d
+        uc = uj + _T2 * d
+        ta = th0 + ua * _poly(thc, ua)
+        tb = th0 + ub * _poly(thc, ub)
+        tc = th0 + uc * _poly(thc, uc)
+        x = X[j] + d * (_W0 * math.cos(ta) + _W1 * math.cos(tb) + _W2 * math.cos(tc))
+        y = Y[j] + d * (_W0 * math.sin(ta) + _W1 * math.sin(tb) + _W2 * math.sin(tc))
+        return x, y, th0 + u * _poly(thc, u), _poly(a, u)
+
+    def _locate(self, s):
+        s = np.clip(s, 0.0, self.length)
+        i = np.clip(np.searchsorted(self._s0_arr, s, side="right") - 1, 0, self._nseg - 1)
+        return s, i, s - self._s0_arr[i]
+
+    def _evaluate_array(self, s):
+        shape = s.shape
+        s, i, u = self._locate(s.ravel())
+        h = self._h[i]
+        j = np.minimum(np.floor(u / h).astype(int), self._nint[i] - 1)
+        uj = j * h
+        d = u - uj
+        k = self._koff[i] + j
+        coef = self._thcoef[i]  # (N, order+1)
+        nodes = uj[:, None] + d[:, None] * self._tgl[None, :]
+        thn = self._th0_arr[i][:, None] + _horner_rows(coef, nodes)
+        x = self._knot_x[k] + d * (np.cos(thn) @ self._wgl)
+        y = self._knot_y[k] + d * (np.sin(thn) @ self._wgl)
+        theta = self._th0_arr[i] + _horner_rows(coef, u[:, None])[:, 0]
+        kappa = _horner_rows(self._kcoef[i], u[:, None])[:, 0]
+        return x.reshape(shape), y.reshape(shape), theta.reshape(shape), kappa.reshape(shape)
+
+    def dkappa(self, s):
+        """Derivative of curvature ``d kappa / ds`` (1/m^2) at ``s``."""
+        if np.ndim(s) == 0:
+            s = min(max(float(s), 0.0), self.length)
+            i = bisect_right(self._s0, s) - 1
+            return _poly(self._data[i][8], s - self._s0[i])
+        s_arr = np.asarray(s, dtype=float)
+        _, i, u = self._locate(s_arr.ravel())
+        return _horner_rows(self._dkcoef[i], u[:, None])[:, 0].reshape(s_arr.shape)
+
+    def sample(self, ds: float = 1.0):
+        """``s`` on a grid of spacing at most ``ds`` (with both ends) and ``evaluate(s)``."""
+        n = max(2, math.ceil(self.length / ds) + 1)
+        s = np.linspace(0.0, self.length, n)
+        return (s, *self.evaluate(s))
+
+    def max_abs_kappa(self) -> float:
+        """Largest ``|kappa|`` along the path (1/m)."""
+        return max(sg.max_abs_kappa() for sg in self.segments)
+
+    def cost(self) -> float:
+        """``J = 1/2 int kappa^2 ds`` over the whole path (1/m)."""
+        return float(sum(sg.cost() for sg in self.segments))
+
+    @property
+    def targets_s(self) -> tuple:
+        """Arc lengths of the target poses."""
+        return tuple(j.s for j in self.joints if j.kind == "target")
+
+    # ------------------------------------------------------------------
+    # projection
+    # ------------------------------------------------------------------
+    def project(self, x: float, y: float, s_guess: float | None = None, window: float = 50.0) -> float:
+        """Arc length of the path point nearest to ``(x, y)``.
+
+        Without ``s_guess``: the nearest knots of the position table (spacing
+        <= 10 m) pick candidates, each refined by Newton on
+        ``d/ds |P(s) - q|^2 / 2 = 0``. With ``s_guess``: a local Newton /
+        golden-section search in ``[s_guess - window, s_guess + window]``,
+        cheap enough for every time step.
+        """
+        x = float(x)
+        y = float(y)
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError(f"project: point must be finite, got ({x!r}, {y!r})")
+        if s_guess is not None:
+            s_guess = min(max(float(s_guess), 0.0), self.length)
+            lo = max(0.0, s_guess - window)
+            hi = min(self.length, s_guess + window)
+            return self._refine(x, y, s_guess, lo, hi)
+        d2 = (self._knot_x - x) ** 2 + (self._knot_y - y) ** 2
+        n = d2.size
+        left = np.concatenate([[np.inf], d2[:-1]])
+        right = np.concatenate([d2[1:], [np.inf]])
+        cand = np.flatnonzero((d2 <= left) & (d2 <= right))
+        cand = cand[np.argsort(d2[cand])][:4]
+        best_s, best_d = 0.0, math.inf
+        for c in cand:
+            lo = self._knot_s[max(c - 2, 0)]
+            hi = self._knot_s[min(c + 2, n - 1)]
+            s = self._refine(x, y, float(self._knot_s[c]), float(lo), float(hi))
+            px, py, _, _ = self._evaluate_scalar(s)
+            dd = (px - x) ** 2 + (py - y) ** 2
+            if dd < best_d:
+                best_s, best_d = s, dd
+        return best_s
+
+    def _refine(self, x, y, s, lo, hi):
+        for _ in range(30):
+            px, py, th, ka = self._evaluate_scalar(s)
+            c, sn = math.cos(th), math.sin(th)
+            ex, ey = px - x, py - y
+            f = ex * c + ey * sn
+            fp = 1.0 + ka * (ey * c - ex * sn)
+            if fp < 0.2:
+                return self._golden(x, y, lo, hi)
+            s_new = min(max(s - f / fp, lo), hi)
+            if abs(s_new - s) < 1e-10:
+                return s_new
+            s = s_new
+        return self._golden(x, y, lo, hi)
+
+    def _golden(self, x, y, lo, hi):
+        g = 0.5 * (math.sqrt(5.0) - 1.0)
+
+        def dist2(s):
+            px, py, _, _ = self._evaluate_scalar(s)
+            return (px - x) ** 2 + (py - y) ** 2
+
+        a, b = lo, hi
+        c, d = b - g * (b - a), a + g * (b - a)
+        fc, fd = dist2(c), dist2(d)
+        while b - a > 1e-9 * max(1.0, self.length):
+            if fc < fd:
+                b, d, fd = d, c, fc
+                c = b - g * (b - a)
+                fc = dist2(c)
+            else:
+                a, c, fc = c, d, fd
+                d = a + g * (b - a)
+                fd = dist2(d)
+        cands = [(dist2(lo), lo), (dist2(hi), hi), (dist2(0.5 * (a + b)), 0.5 * (a + b))]
+        return min(cands)[1]
+
+    # ------------------------------------------------------------------
+    # editing
+    # ------------------------------------------------------------------
+    def truncated(self, s0: float, s1: float) -> "ReferencePath":
+        """The sub-path from ``s0`` to ``s1``, re-origined so it starts at ``s = 0``."""
+        s0 = float(s0)
+        s1 = float(s1)
+        if not (math.isfinite(s0) and math.isfinite(s1)):
+            raise ValueError(f"truncated: s0, s1 must be finite, got {s0!r}, {s1!r}")
+        if not (0.0 <= s0 < s1 <= self.length):
+            raise ValueError(
+                f"truncated: need 0 <= s0 < s1 <= length={self.length:.6g}, got s0={s0!r}, s1={s1!r}"
+            )
+        segs = []
+        for i, sg in enumerate(self.segments):
+            a_ = self._s0[i]
+            b_ = a_ + sg.length
+            lo, hi = max(s0, a_), min(s1, b_)
+            if hi - lo <= 0.0:
+                continue
+            px, py, _, _ = self._evaluate_scalar(lo) if lo > a_ else (sg.x0, sg.y0, 0, 0)
+            segs.append(sg.shifted(lo - a_, hi - a_, px, py) if (lo > a_ or hi < b_) else sg)
+        joints = [self._joint_at(s0, "target")]
+        joints += [j._replace(s=j.s - s0) for j in self.joints if s0 < j.s < s1]
+        joints.append(self._joint_at(s1, "target")._replace(s=s1 - s0))
+        legs = []
+        for lg in self.legs:
+            lo, hi = max(s0, lg.s_start), min(s1, lg.s_end)
+            if hi > lo:
+                legs.append(Leg(len(legs), lo - s0, hi - s0))
+        return ReferencePath(segs, joints, legs)
+
+    def _joint_at(self, s, kind):
+        x, y, th, ka = self._evaluate_scalar(s)
+        return Joint(float(s), x, y, th, ka, kind)
+
+    # ------------------------------------------------------------------
+    # drawing
+    # ------------------------------------------------------------------
+    def plot(self, ax=None, ds: float = 2.0, show_joints: bool = True, **kwargs):
+        """Draw the path (x east, y north) on ``ax`` (a new axes if None).
+
+        Targets are drawn as circles with heading arrows, segment junctions
+        as small dots. Returns the axes.
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        _, x, y, _, _ = self.sample(ds)
+        kwargs.setdefault("color", "tab:green")
+        kwargs.setdefault("label", "planned path")
+        ax.plot(x, y, **kwargs)
+        if show_joints:
+            tj = [j for j in self.joints if j.kind == "target"]
+            jj = [j for j in self.joints if j.kind != "target"]
+            if jj:
+                ax.plot([j.x for j in jj], [j.y for j in jj], ".", color="0.4", ms=4, label="joints")
+            arrow = 0.04 * max(np.ptp(x), np.ptp(y), 1.0)
+            ax.plot([j.x for j in tj], [j.y for j in tj], "o", mfc="none", mec="tab:red", ms=9, label="targets")
+            ax.quiver(
+                [j.x for j in tj], [j.y for j in tj],
+                [arrow * math.cos(j.theta) for j in tj], [arrow * math.sin(j.theta) for j in tj],
+                angles="xy", scale_units="xy", scale=1.0, color="tab:blue", width=0.004,
+            )
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        return ax
+
+    def __repr__(self):
+        kinds = ",".join(sg.kind[0] for sg in self.segments)
+        return f"ReferencePath(length={self.length:.6g} m, segments={len(self.segments)} [{kinds}], legs={len(self.legs)})"
+
+
+def _horner_rows(coef, u):
+    """Row-wise polynomials: ``sum_p coef[r, p] u[r, :]^p``."""
+    acc = np.zeros_like(u)
+    for p in range(coef.shape[1] - 1, -1, -1):
+        acc = acc * u + coef[:, p : p + 1]
+    return acc
+
+
+def _junction_error(end, start, tol_pos, tol_theta, tol_kappa):
+    """Return ``(message, turns)``; message is None when the junction is G2."""
+    gap = math.hypot(end[0] - start[0], end[1] - start[1])
+    dth = start[2] - end[2]
+    turns = round(dth / (2.0 * math.pi))
+    dth_res = dth - 2.0 * math.pi * turns
+    dk = start[3] - end[3]
+    problems = []
+    if not gap <= tol_pos:
+        problems.append(f"position gap {gap:.3g} m > {tol_pos:g}")
+    if not abs(dth_res) <= tol_theta:
+        problems.append(f"heading jump {dth_res:.3g} rad > {tol_theta:g}")
+    if not abs(dk) <= tol_kappa:
+        problems.append(f"curvature jump {dk:.3g} 1/m > {tol_kappa:g}")
+    return ("; ".join(problems) or None), turns
+
+
+def _unwrap_and_check(segs, what, tol_pos=TOL_POS, tol_theta=TOL_THETA, tol_kappa=TOL_KAPPA):
+    out = [segs[0]]
+    for k in range(1, len(segs)):
+        prev = out[-1]
+        end = prev.end_state()
+        sg = segs[k]
+        msg, turns = _junction_error(end, sg.start_state(), tol_pos, tol_theta, tol_kappa)
+        if msg:
+            raise ValueError(f"{what} junction {k - 1} -> {k} at ({end[0]:.6g}, {end[1]:.6g}) is not G2: {msg}")
+        if turns:
+            sg = Segment(sg.x0, sg.y0, sg.theta0 - 2.0 * math.pi * turns, sg.a, sg.length, sg.kind)
+        out.append(sg)
+    return out
+
+
+def concatenate(
+    paths: Sequence[ReferencePath],
+    tol_pos: float = TOL_POS,
+    tol_theta: float = TOL_THETA,
+    tol_kappa: float = TOL_KAPPA,
+) -> ReferencePath:
+    """Join paths end to start into one ``ReferencePath``.
+
+    Each junction must be G2 within the tolerances (headings may differ by
+    whole turns: later paths are unwrapped onto the first). Otherwise a
+    ``ValueError`` names the junction and what jumps there.
+    """
+    paths = list(paths)
+    if not paths:
+        raise ValueError("concatenate: need at least one path")
+    for k, p in enumerate(paths):
+        if not isinstance(p, ReferencePath):
+            raise ValueError(f"concatenate: paths[{k}] is not a ReferencePath: {type(p).__name__}")
+    segs = list(paths[0].segments)
+    joints = list(paths[0].joints)
+    legs = list(paths[0].legs)
+    offset = paths[0].length
+    for k in range(1, len(paths)):
+        prev_end = segs[-1].end_state()
+        nxt = paths[k]
+        msg, turns = _junction_error(prev_end, nxt.segments[0].start_state(), tol_pos, tol_theta, tol_kappa)
+        if msg:
+            raise ValueError(
+                f"concatenate: junction {k - 1} (end of path {k - 1} -> start of path {k}) "
+                f"at ({prev_end[0]:.6g}, {prev_end[1]:.6g}) is not G2: {msg}"
+            )
+        shift = -2.0 * math.pi * turns
+        for sg in nxt.segments:
+            segs.append(Segment(sg.x0, sg.y0, sg.theta0 + shift, sg.a, sg.length, sg.kind))
+        for j in nxt.joints:
+            if j.s == 0.0 and joints and abs(joints[-1].s - offset) < 1e-9:
+                continue  # the shared junction pose is already there
+            joints.append(j._replace(s=j.s + offset, theta=j.theta + shift))
+        for lg in nxt.legs:
+            legs.append(Leg(len(legs), lg.s_start + offset, lg.s_end + offset))
+        offset += nxt.length
+    return ReferencePath(segs, joints, legs)

@@ -1,0 +1,497 @@
+"""Polynomial-curvature spirals and their boundary-value problem (Section 3.1).
+
+A spiral of order ``n`` starting at ``(x0, y0, theta0)`` is (8)::
+
+    kappa(s) = sum_i a_i s^i
+    theta(s) = theta0 + sum_i a_i s^(i+1) / (i+1)
+    x(s) = x0 + int_0^s cos(theta),   y(s) = y0 + int_0^s sin(theta)
+
+and the planner asks for the one that joins a start state
+``p_start = [x, y, theta, kappa]`` to an end state ``p_end`` while minimising
+``J = 1/2 int_0^sf kappa^2 ds`` (9).
+
+Solution method
+---------------
+Write the arc length as ``s = sf t`` with ``t`` in ``[0, 1]`` and use the
+scaled coefficients ``c_i = a_i sf^(i+1)`` (radians). Then
+``theta(t) = theta0 + sum_i c_i t^(i+1)/(i+1)`` and
+
+* ``c_0 = kappa_start sf`` (start curvature),
+* ``sum_i c_i / (i+1) = dtheta`` (end heading),
+* ``sum_i c_i = kappa_end sf`` (end curvature),
+
+are *linear* in ``c`` for a given ``sf``: their general solution is
+``c = g + sf h + Z p`` with ``Z`` an orthonormal basis of the null space
+(``n - 2`` free parameters ``p``). Only the two position conditions
+
+    F(p, sf) = sf [int_0^1 cos theta dt, int_0^1 sin theta dt] - [dx, dy] = 0
+
+remain nonlinear. For ``n = 3`` there is one ``p``: ``(p, sf)`` solve the
+square system ``F = 0`` by damped Newton with the analytic Jacobian and
+Gauss-Legendre quadrature (this is the 4x4 system ``a1, a2, a3, sf`` with
+its linear rows eliminated exactly). For ``n > 3`` the remaining freedom
+minimises ``J(p, sf) = c^T H c / (2 sf)`` (``H_ij = 1/(i+j+1)``) subject to
+``F = 0`` with SLSQP, started from the cubic solution and polished by
+minimum-norm Newton steps on ``F``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from amsv_blocks.utils import wrap_angle
+
+__all__ = ["Segment", "SpiralError", "solve_spiral", "straight_segment", "spiral_cost"]
+
+# Gauss-Legendre rules on [0, 1].
+_GL_CACHE: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _gauss01(n: int) -> tuple[np.ndarray, np.ndarray]:
+    rule = _GL_CACHE.get(n)
+    if rule is None:
+        t, w = np.polynomial.legendre.leggauss(n)
+        rule = (0.5 * (t + 1.0), 0.5 * w)
+        _GL_CACHE[n] = rule
+    return rule
+
+
+class SpiralError(ValueError):
+    """A spiral boundary-value problem that has no (acceptable) solution.
+
+    Subclass of ``ValueError`` so callers can treat it as bad input.
+    """
+
+
+def _horner(coeffs, s):
+    """``sum_i coeffs[i] s^i`` for a scalar or an array ``s``."""
+    acc = 0.0 * s
+    for c in reversed(coeffs):
+        acc = acc * s + c
+    return acc
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of a path: a polynomial-curvature spiral or a straight line.
+
+    Attributes
+    ----------
+    x0, y0 : float
+        Start position (m).
+    theta0 : float
+        Start heading (rad, unwrapped along the path it belongs to).
+    a : tuple of float
+        Curvature coefficients, ``kappa(s) = sum_i a[i] s^i`` (``a[i]`` in
+        ``1/m^(i+1)``), ``s`` the arc length from the segment start.
+    length : float
+        Arc length ``sf`` (m), ``>= 0``.
+    kind : str
+        ``"spiral"`` or ``"straight"``.
+    """
+
+    x0: float
+    y0: float
+    theta0: float
+    a: tuple
+    length: float
+    kind: str = "spiral"
+
+    @property
+    def order(self) -> int:
+        """Degree of the curvature polynomial."""
+        return len(self.a) - 1
+
+    @property
+    def theta_coeffs(self) -> tuple:
+        """Coefficients of ``theta(s) - theta0`` (index = power of ``s``)."""
+        return (0.0,) + tuple(ai / (i + 1) for i, ai in enumerate(self.a))
+
+    def kappa(self, s):
+        """Curvature (1/m) at arc length ``s`` from the segment start."""
+        return _horner(self.a, s)
+
+    def dkappa(self, s):
+        """Derivative ``d kappa / ds`` (1/m^2)."""
+        return _horner(tuple(i * ai for i, ai in enumerate(self.a))[1:] or (0.0,), s)
+
+    def theta(self, s):
+        """Heading (rad, unwrapped) at arc length ``s``."""
+        return self.theta0 + _horner(self.theta_coeffs, s)
+
+    def xy(self, s, panels: int | None = None):
+        """Position at arc length(s) ``s`` by composite Gauss-Legendre quadrature.
+
+        Accurate (about 1e-12 relative) for every ``s`` in ``[0, length]``;
+        used to build tables and to check end states, not in hot loops.
+        """
+        s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+        tq, wq = _gauss01(12)
+        if panels is None:
+            kmax = self.max_abs_kappa()
+            panels = max(1, int(math.ceil(max(self.length / 50.0, self.length * kmax / 0.5))))
+        # Integrate each s over [0, s] with ``panels`` equal panels.
+        edges = np.linspace(0.0, 1.0, panels + 1)
+        u = (edges[:-1, None] + np.diff(edges)[:, None] * tq[None, :]).ravel()  # in [0, 1]
+        w = (np.diff(edges)[:, None] * wq[None, :]).ravel()
+        pts = s_arr[:, None] * u[None, :]
+        th = self.theta(pts)
+        x = self.x0 + s_arr * (np.cos(th) @ w)
+        y = self.y0 + s_arr * (np.sin(th) @ w)
+        if np.ndim(s) == 0:
+            return float(x[0]), float(y[0])
+        return x, y
+
+    def max_abs_kappa(self) -> float:
+        """Largest ``|kappa|`` on the segment (sampled densely)."""
+        if len(self.a) == 1 or self.length == 0.0:
+            return abs(self.a[0])
+        s = np.linspace(0.0, self.length, 65)
+        return float(np.max(np.abs(self.kappa(s))))
+
+    def start_state(self) -> np.ndarray:
+        """``[x, y, theta, kappa]`` at ``s = 0``."""
+        return np.array([self.x0, self.y0, self.theta0, self.a[0]], dtype=float)
+
+    def end_state(self) -> np.ndarray:
+        """``[x, y, theta, kappa]`` at ``s = length``."""
+        x, y = self.xy(self.length)
+        return np.array([x, y, self.theta(self.length), self.kappa(self.length)], dtype=float)
+
+    def cost(self) -> float:
+        """``J = 1/2 int_0^sf kappa^2 ds`` (1/m), in closed form."""
+        return spiral_cost(self.a, self.length)
+
+    def shifted(self, u0: float, u1: float, x0: float, y0: float) -> "Segment":
+        """The part ``[u0, u1]`` of this segment as a new segment.
+
+        ``x0, y0`` is the position at ``u0`` (computed by the caller, who
+        usually has it more cheaply and consistently from its own table).
+        """
+        n = len(self.a)
+        # Re-expand kappa(u0 + v) in powers of v (binomial theorem).
+        b = [0.0] * n
+        for i, ai in enumerate(self.a):
+            for j in range(i + 1):
+                b[j] += ai * math.comb(i, j) * u0 ** (i - j)
+        return Segment(float(x0), float(y0), float(self.theta(u0)), tuple(b), float(u1 - u0), self.kind)
+
+
+def spiral_cost(a, length: float) -> float:
+    """``1/2 int_0^length (sum_i a_i s^i)^2 ds`` in closed form."""
+    n = len(a)
+    total = 0.0
+    for i in range(n):
+        for j in range(n):
+            total += a[i] * a[j] * length ** (i + j + 1) / (i + j + 1)
+    return 0.5 * total
+
+
+def straight_segment(x0: float, y0: float, theta0: float, length: float) -> Segment:
+    """A straight line of ``length`` metres from ``(x0, y0)`` along ``theta0``."""
+    return Segment(float(x0), float(y0), float(theta0), (0.0,), float(length), "straight")
+
+
+# ---------------------------------------------------------------------------
+# The boundary-value problem
+# ---------------------------------------------------------------------------
+
+_BASIS_CACHE: dict[int, tuple] = {}
+
+
+def _basis(n: int):
+    """Matrices of the linear end conditions for order ``n``.
+
+    Returns ``(Apinv, Z, H, m)``: pseudo-inverse of the 2 x n matrix of the
+    heading/curvature rows acting on ``c_1..c_n``, an orthonormal null-space
+    basis ``Z`` (n x (n-2)), the cost Gram matrix ``H`` ((n+1) x (n+1)) and
+    the row ``m_i = 1/((i+1)(i+2))`` of the linearised lateral condition.
+    """
+    cached = _BASIS_CACHE.get(n)
+    if cached is not None:
+        return cached
+    idx = np.arange(1, n + 1)
+    A = np.vstack([1.0 / (idx + 1.0), np.ones(n)])
+    Apinv = np.linalg.pinv(A)
+    _, _, vt = np.linalg.svd(A)
+    Z = vt[2:].T
+    i = np.arange(n + 1)
+    H = 1.0 / (i[:, None] + i[None, :] + 1.0)
+    m = 1.0 / ((i + 1.0) * (i + 2.0))
+    cached = (Apinv, Z, H, m)
+    _BASIS_CACHE[n] = cached
+    return cached
+
+
+class _Problem:
+    """The scaled BVP for one start/end pair (see the module docstring)."""
+
+    def __init__(self, start, end, dtheta, n, nquad):
+        self.n = n
+        self.x0, self.y0, self.th0, self.k0 = (float(v) for v in start)
+        self.k1 = float(end[3])
+        self.dx = float(end[0]) - self.x0
+        self.dy = float(end[1]) - self.y0
+        self.dtheta = float(dtheta)
+        self.chord = math.hypot(self.dx, self.dy)
+        Apinv, Z, H, m = _basis(n)
+        self.H = H
+        self.m = m
+        # c = g + sf h + Zf p  (length n+1, c_0 first)
+        self.g = np.concatenate([[0.0], Apinv @ np.array([self.dtheta, 0.0])])
+        self.h = np.concatenate([[self.k0], Apinv @ np.array([-self.k0, self.k1 - self.k0])])
+        self.Zf = np.vstack([np.zeros((1, n - 2)), Z])
+        self.set_quadrature(nquad)
+
+    def set_quadrature(self, nquad):
+        t, w = _gauss01(nquad)
+        self.w = w
+        powers = np.arange(1, self.n + 2)
+        self.Phi = t[:, None] ** powers[None, :] / powers[None, :]  # phi_i(t) = t^(i+1)/(i+1)
+        self.PhiZ = self.Phi @ self.Zf
+        self.Phih = self.Phi @ self.h
+
+    def coeffs(self, p, sf):
+        return self.g + sf * self.h + self.Zf @ p
+
+    def residual(self, p, sf, jac=False):
+        c = self.coeffs(p, sf)
+        th = self.th0 + self.Phi @ c
+        cs, sn = np.cos(th), np.sin(th)
+        C, S = self.w @ cs, self.w @ sn
+        F = np.array([sf * C - self.dx, sf * S - self.dy])
+        if not jac:
+            return F
+        wsn, wcs = self.w * sn, self.w * cs
+        J = np.empty((2, p.size + 1))
+        J[0, :-1] = -sf * (wsn @ self.PhiZ)
+        J[1, :-1] = sf * (wcs @ self.PhiZ)
+        J[0, -1] = C - sf * (wsn @ self.Phih)
+        J[1, -1] = S + sf * (wcs @ self.Phih)
+        return F, J
+
+    def cost(self, p, sf):
+        c = self.coeffs(p, sf)
+        return 0.5 * float(c @ self.H @ c) / sf
+
+    def cost_grad(self, p, sf):
+        c = self.coeffs(p, sf)
+        Hc = self.H @ c
+        J = 0.5 * float(c @ Hc) / sf
+        gp = (self.Zf.T @ Hc) / sf
+        gs = -J / sf + float(self.h @ Hc) / sf
+        return J, np.concatenate([gp, [gs]])
+
+    def initial_guess(self):
+        """Small-angle estimate: zero mean lateral heading, then the length."""
+        phi = math.atan2(self.dy, self.dx)
+        rel0 = wrap_angle(self.th0 - phi)
+        mZ = self.m @ self.Zf
+        sf = self.chord
+        p = np.zeros(self.n - 2)
+        for _ in range(2):
+            # Minimum-norm p that makes int_0^1 (theta - phi) dt = 0.
+            resid = rel0 + self.m @ (self.g + sf * self.h)
+            p = -mZ * resid / float(mZ @ mZ)
+            c = self.coeffs(p, sf)
+            mean_cos = float(self.w @ np.cos(rel0 + self.Phi @ c))
+            sf = self.chord / mean_cos if mean_cos > 0.2 else 2.0 * self.chord
+        return p, sf
+
+    def newton(self, p, sf, tol, max_iter=60):
+        """Damped Newton (minimum-norm step when under-determined)."""
+        F, J = self.residual(p, sf, jac=True)
+        nF = float(np.hypot(F[0], F[1]))
+        for _ in range(max_iter):
+            if nF <= tol:
+                return p, sf, nF, True
+            if J.shape[1] == 2:
+                try:
+                    step = np.linalg.solve(J, -F)
+                except np.linalg.LinAlgError:
+                    return p, sf, nF, False
+            else:
+                step = np.linalg.lstsq(J, -F, rcond=None)[0]
+            alpha = 1.0
+            # Keep sf positive: never shrink it by more than 80 % in one step.
+            if sf + step[-1] < 0.2 * sf:
+                alpha = 0.8 * sf / -step[-1]
+            while alpha > 1e-6:
+                p_new = p + alpha * step[:-1]
+                sf_new = sf + alpha * step[-1]
+                F_new = self.residual(p_new, sf_new)
+                n_new = float(np.hypot(F_new[0], F_new[1]))
+                if n_new < (1.0 - 1e-4 * alpha) * nF:
+                    break
+                alpha *= 0.5
+            else:
+                return p, sf, nF, False
+            p, sf = p_new, sf_new
+            F, J = self.residual(p, sf, jac=True)
+            nF = float(np.hypot(F[0], F[1]))
+        return p, sf, nF, nF <= tol
+
+
+def _fmt_state(s) -> str:
+    return "[" + ", ".join(f"{float(v):.6g}" for v in s) + "]"
+
+
+def _as_state(name, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float).ravel()
+    if arr.size == 3:
+        arr = np.append(arr, 0.0)
+    if arr.size != 4:
+        raise ValueError(f"{name} must be [x, y, theta, kappa] (or [x, y, theta]), got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return arr
+
+
+def solve_spiral(
+    start,
+    end,
+    order: int = 3,
+    *,
+    wrap: bool = True,
+    tol: float = 1e-10,
+    nquad: int = 32,
+    max_turn: float | None = None,
+    label: str = "",
+) -> Segment:
+    """Polynomial-curvature spiral from ``start`` to ``end`` (9).
+
+    Parameters
+    ----------
+    start, end : array_like
+        States ``[x, y, theta, kappa]`` (m, m, rad, 1/m); ``kappa`` may be
+        omitted (taken as 0).
+    order : int
+        Degree ``n >= 3`` of the curvature polynomial. ``n = 3`` is the square
+        system (Newton); ``n > 3`` minimises ``J`` under the end conditions.
+    wrap : bool
+        If true the heading change is ``wrap(theta_end - theta_start)``
+        (shortest turn); if false ``theta_end - theta_start`` exactly.
+    tol : float
+        Relative end-position tolerance (times ``max(chord, 1 m)``); the
+        default gives about 1e-7 m at 1 km. Heading and curvature conditions
+        hold to rounding by construction.
+    nquad : int
+        Gauss-Legendre nodes of the solver's quadrature on ``[0, 1]``. The
+        result is re-checked with a rule twice as fine.
+    max_turn : float, optional
+        Reject solutions whose total turning ``int |kappa| ds`` exceeds this
+        (rad); default ``|dtheta| + pi``, which excludes loops.
+    label : str
+        Prefix for error messages (the planner names the leg here).
+
+    Returns
+    -------
+    Segment
+        ``kind="spiral"``, ``theta0`` = the start heading as given.
+
+    Raises
+    ------
+    SpiralError
+        If Newton / the optimiser does not converge, or the solution loops.
+        The message names the start and end states.
+    """
+    start = _as_state("start", start)
+    end = _as_state("end", end)
+    if int(order) != order or order < 3:
+        raise ValueError(f"order must be an integer >= 3, got {order!r}")
+    order = int(order)
+    dtheta = wrap_angle(end[2] - start[2]) if wrap else float(end[2] - start[2])
+    where = f"{label}: " if label else ""
+    desc = f"spiral from {_fmt_state(start)} to {_fmt_state(end)}"
+    chord = math.hypot(end[0] - start[0], end[1] - start[1])
+    if chord < 1e-9:
+        raise SpiralError(f"{where}{desc}: start and end positions coincide")
+    abs_tol = tol * max(chord, 1.0)
+
+    prob = _Problem(start, end, dtheta, 3, nquad)
+    p0, sf0 = prob.initial_guess()
+    guesses = [(p0, sf0)] + [(np.zeros(1), f * chord) for f in (1.05, 1.3, 1.8, 2.6)]
+    sol = None
+    for p, sf in guesses:
+        p, sf, nF, ok = prob.newton(p, sf, abs_tol)
+        if ok and sf > 0:
+            # Re-check with a finer rule; refine there if the coarse one was not enough.
+            prob.set_quadrature(2 * nquad)
+            if float(np.hypot(*prob.residual(p, sf))) > abs_tol:
+                p, sf, nF, ok = prob.newton(p, sf, abs_tol)
+            prob.set_quadrature(nquad)
+            if ok and _turning(prob.coeffs(p, sf)) <= (abs(dtheta) + math.pi if max_turn is None else max_turn):
+                sol = (p, sf)
+                break
+    if sol is None:
+        raise SpiralError(f"{where}{desc}: Newton did not converge to a loop-free cubic spiral")
+    p, sf = sol
+    c = prob.coeffs(p, sf)
+
+    if order > 3:
+        c, sf = _minimise_cost(start, end, dtheta, order, c, sf, abs_tol, nquad, where, desc)
+
+    sf = float(sf)
+    a = tuple(float(ci) / sf ** (i + 1) for i, ci in enumerate(c))
+    # theta0 as given; the end heading is start + dtheta (unwrapped).
+    return Segment(float(start[0]), float(start[1]), float(start[2]), a, float(sf), "spiral")
+
+
+def _turning(c) -> float:
+    """``int |kappa| ds`` of the scaled coefficients ``c`` (sampled)."""
+    t = np.linspace(0.0, 1.0, 129)
+    k = _horner(tuple(c), t)
+    return float(np.trapezoid(np.abs(k), t))
+
+
+def _minimise_cost(start, end, dtheta, order, c3, sf3, abs_tol, nquad, where, desc):
+    """Order > 3: minimise J subject to the end position, from the cubic."""
+    prob = _Problem(start, end, dtheta, order, nquad)
+    _, Z, _, _ = _basis(order)
+    c_init = np.zeros(order + 1)
+    c_init[:4] = c3
+    p_init = Z.T @ (c_init[1:] - (prob.g + sf3 * prob.h)[1:])
+    J3 = prob.cost(p_init, sf3)
+    L = prob.chord
+    # Scaled variables z = [p, sf / L]; objective J * L (dimensionless).
+
+    def fun(z):
+        J, g = prob.cost_grad(z[:-1], z[-1] * L)
+        g = g.copy()
+        g[-1] *= L
+        return J * L, g * L
+
+    def cons(z):
+        return prob.residual(z[:-1], z[-1] * L) / L
+
+    def cons_jac(z):
+        _, J = prob.residual(z[:-1], z[-1] * L, jac=True)
+        J = J.copy()
+        J[:, -1] *= L
+        return J / L
+
+    z0 = np.concatenate([p_init, [sf3 / L]])
+    res = minimize(
+        fun,
+        z0,
+        jac=True,
+        method="SLSQP",
+        constraints=[{"type": "eq", "fun": cons, "jac": cons_jac}],
+        bounds=[(None, None)] * (order - 2) + [(0.3 * sf3 / L, 5.0 * sf3 / L)],
+        options={"ftol": 1e-14, "maxiter": 200},
+    )
+    p, sf = res.x[:-1], res.x[-1] * L
+    p, sf, nF, ok = prob.newton(p, sf, abs_tol)
+    if ok:
+        prob.set_quadrature(2 * nquad)
+        ok = float(np.hypot(*prob.residual(p, sf))) <= abs_tol
+        prob.set_quadrature(nquad)
+    c = prob.coeffs(p, sf)
+    if not ok or prob.cost(p, sf) > J3 or _turning(c) > abs(dtheta) + math.pi:
+        # The cubic is feasible for every order: never return anything worse.
+        return c_init, sf3
+    return c, sf
