@@ -1,0 +1,346 @@
+"""Closed path-following loops: FT-ESO-LOS (the paper's), ALOS and ILOS.
+
+Each builder composes the same plant and controllers with
+``control.interconnect``, with every connection spelled out and
+``check_unused`` on:
+
+* ``reference``  -- the planned path and the path-point law (35), outputs
+  ``x_e, y_e, gamma_p, gamma_p_dot, ...``;
+* guidance       -- the only part that differs between the loops, always
+  giving ``psi_los`` and ``beta_hat``:
+
+  - ``ft-eso-los``: finite-time ESO (14) (``beta_hat``) + finite-time LOS (34);
+  - ``alos``: adaptive LOS (Fossen, Pettersen & Galeazzi 2015), its
+    adaptive crab-angle estimate is the ``beta_hat``;
+  - ``ilos``: integral LOS (Borhaug, Pavlov & Pettersen 2008), its integral
+    action's equivalent crab angle is the ``beta_hat``;
+
+* ``psi_filter`` -- second-order command filter giving ``psi_d`` and its two
+  derivatives for (50);
+* ``fgo``        -- finite-time disturbance observer (45)-(46);
+* ``surge``, ``heading`` -- finite-time surge control (48) and the terminal
+  sliding-mode heading control (49)-(50);
+* ``vessel``     -- the 3-DOF supply vessel (2), (5);
+* ``waves``      -- Pierson-Moskowitz wave forces plus drift loads.
+
+The external inputs are the surge-speed reference ``u_ref``, ``u_ref_dot`` and
+the unit white noise ``w[0..5]`` of the wave block. The outputs are the
+signals of :data:`COMMON_OUTPUTS` (plus ``ye_hat`` in the FT loop), read by
+name from a simulation result.
+
+Parameters are dispatched by key: every key of ``params`` goes to each block
+whose module's ``DEFAULT_PARAMS`` has it (so ``rho2`` reaches both the
+reference block (35) and the LOS law (34), and the nominal model
+``m11_nom``... reaches FGO, surge and heading), and the block factories
+validate them. A key that no block of the loop knows is a ``ValueError``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import warnings
+
+import control as ct
+
+__all__ = [
+    "GUIDANCE_LAWS",
+    "EXTERNAL_INPUTS",
+    "COMMON_OUTPUTS",
+    "COMMON_BLOCKS",
+    "GUIDANCE_BLOCKS",
+    "build_loop",
+    "build_ft_eso_los_loop",
+    "build_alos_loop",
+    "build_ilos_loop",
+    "loop_param_keys",
+]
+
+GUIDANCE_LAWS = ("ft-eso-los", "alos", "ilos")
+
+#: Block name -> (module, factory) for the blocks every loop shares.
+COMMON_BLOCKS = {
+    "reference": ("amsv_blocks.reference", "reference_block"),
+    "psi_filter": ("amsv_blocks.command_filter", "command_filter_block"),
+    "fgo": ("amsv_blocks.fgo", "fgo_block"),
+    "surge": ("amsv_blocks.surge", "surge_block"),
+    "heading": ("amsv_blocks.heading", "heading_block"),
+    "vessel": ("amsv_blocks.vessel", "vessel_block"),
+    "waves": ("amsv_blocks.waves", "wave_block"),
+}
+
+#: Guidance law -> its blocks, in the same (module, factory) form.
+GUIDANCE_BLOCKS = {
+    "ft-eso-los": {
+        "eso": ("amsv_blocks.eso", "eso_block"),
+        "los": ("amsv_blocks.los", "los_block"),
+    },
+    "alos": {"alos": ("amsv_blocks.alos", "alos_block")},
+    "ilos": {"ilos": ("amsv_blocks.ilos", "ilos_block")},
+}
+
+#: Where each guidance law's ``psi_los`` and ``beta_hat`` come from.
+_GUIDANCE_SOURCES = {
+    "ft-eso-los": {"psi_los": "los.psi_los", "beta_hat": "eso.beta_hat"},
+    "alos": {"psi_los": "alos.psi_los", "beta_hat": "alos.beta_hat"},
+    "ilos": {"psi_los": "ilos.psi_los", "beta_hat": "ilos.beta_hat"},
+}
+
+#: The guidance blocks' own inputs (destination, source).
+_GUIDANCE_CONNECTIONS = {
+    "ft-eso-los": [
+        ("eso.y_e", "reference.y_e"),
+        ("eso.x_e", "reference.x_e"),
+        ("eso.U", "vessel.U"),
+        ("eso.psi", "vessel.psi"),
+        ("eso.gamma_p", "reference.gamma_p"),
+        ("eso.gamma_p_dot", "reference.gamma_p_dot"),
+        ("los.y_e", "reference.y_e"),
+        ("los.gamma_p", "reference.gamma_p"),
+        ("los.beta_hat", "eso.beta_hat"),
+    ],
+    "alos": [
+        ("alos.y_e", "reference.y_e"),
+        ("alos.gamma_p", "reference.gamma_p"),
+        ("alos.U", "vessel.U"),
+    ],
+    "ilos": [
+        ("ilos.y_e", "reference.y_e"),
+        ("ilos.gamma_p", "reference.gamma_p"),
+        ("ilos.U", "vessel.U"),
+    ],
+}
+
+_N_NOISE = 6
+
+#: External inputs of every loop: (name, destination). ``inplist`` and the
+#: input names are both built from this one list.
+EXTERNAL_INPUTS = [
+    ("u_ref", "surge.u_ref"),
+    ("u_ref_dot", "surge.u_ref_dot"),
+] + [(f"w[{i}]", f"waves.w[{i}]") for i in range(_N_NOISE)]
+
+#: Outputs of every loop: (name, source). ``outlist`` and the output names
+#: are both built from this one list (``beta_hat``/``psi_los`` added per law).
+COMMON_OUTPUTS = [
+    ("x", "vessel.x"),
+    ("y", "vessel.y"),
+    ("psi", "vessel.psi"),
+    ("u", "vessel.u"),
+    ("v", "vessel.v"),
+    ("r", "vessel.r"),
+    ("U", "vessel.U"),
+    ("beta", "vessel.beta"),
+    ("s", "reference.s"),
+    ("x_p", "reference.x_p"),
+    ("y_p", "reference.y_p"),
+    ("gamma_p", "reference.gamma_p"),
+    ("kappa_p", "reference.kappa_p"),
+    ("gamma_p_dot", "reference.gamma_p_dot"),
+    ("s_dot", "reference.s_dot"),
+    ("x_e", "reference.x_e"),
+    ("y_e", "reference.y_e"),
+    ("psi_d", "psi_filter.psi_d"),
+    ("psi_d_dot", "psi_filter.psi_d_dot"),
+    ("psi_d_ddot", "psi_filter.psi_d_ddot"),
+    ("tau_u", "surge.tau_u"),
+    ("tau_r", "heading.tau_r"),
+    ("s_psi", "heading.s_psi"),
+    ("tau1_hat", "fgo.tau1_hat"),
+    ("tau3_hat", "fgo.tau3_hat"),
+    ("tau_w[0]", "waves.tau_w[0]"),
+    ("tau_w[1]", "waves.tau_w[1]"),
+    ("tau_w[2]", "waves.tau_w[2]"),
+]
+
+#: Extra outputs of a guidance law beyond ``psi_los`` / ``beta_hat``.
+_GUIDANCE_OUTPUTS = {
+    "ft-eso-los": [("ye_hat", "eso.ye_hat")],
+    "alos": [],
+    "ilos": [],
+}
+
+
+def _common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, str]]:
+    """(destination, source) pairs of the blocks every loop shares."""
+    return [
+        # reference: vessel pose and speed, the sideslip estimate for (35)
+        ("reference.x", "vessel.x"),
+        ("reference.y", "vessel.y"),
+        ("reference.psi", "vessel.psi"),
+        ("reference.U", "vessel.U"),
+        ("reference.beta_hat", beta_hat_src),
+        # heading command filter
+        ("psi_filter.psi_los", psi_los_src),
+        # FGO (45)-(46): u = U cos(beta_hat), v = U sin(beta_hat) inside
+        ("fgo.U", "vessel.U"),
+        ("fgo.beta_hat", beta_hat_src),
+        ("fgo.r", "vessel.r"),
+        ("fgo.tau_u", "surge.tau_u"),
+        ("fgo.tau_r", "heading.tau_r"),
+        # surge control (48)
+        ("surge.U", "vessel.U"),
+        ("surge.beta_hat", beta_hat_src),
+        ("surge.r", "vessel.r"),
+        ("surge.tau1_hat", "fgo.tau1_hat"),
+        # heading control (49)-(50)
+        ("heading.psi", "vessel.psi"),
+        ("heading.r", "vessel.r"),
+        ("heading.U", "vessel.U"),
+        ("heading.beta_hat", beta_hat_src),
+        ("heading.psi_d", "psi_filter.psi_d"),
+        ("heading.psi_d_dot", "psi_filter.psi_d_dot"),
+        ("heading.psi_d_ddot", "psi_filter.psi_d_ddot"),
+        ("heading.tau3_hat", "fgo.tau3_hat"),
+        # plant: control forces and the sea
+        ("vessel.tau_u", "surge.tau_u"),
+        ("vessel.tau_r", "heading.tau_r"),
+        ("vessel.tau_d[0]", "waves.tau_w[0]"),
+        ("vessel.tau_d[1]", "waves.tau_w[1]"),
+        ("vessel.tau_d[2]", "waves.tau_w[2]"),
+    ]
+
+
+def _check_guidance(guidance: str) -> str:
+    if guidance not in GUIDANCE_LAWS:
+        raise ValueError(f"guidance must be one of {GUIDANCE_LAWS}, got {guidance!r}")
+    return guidance
+
+
+def _loop_blocks(guidance: str) -> dict:
+    """Block name -> (module, factory) of one loop, guidance blocks first."""
+    return {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS}
+
+
+def loop_param_keys(guidance: str) -> dict[str, set]:
+    """Block name -> the parameter keys its module's ``DEFAULT_PARAMS`` has."""
+    keys = {}
+    for name, (module, _factory) in _loop_blocks(_check_guidance(guidance)).items():
+        keys[name] = set(importlib.import_module(module).DEFAULT_PARAMS)
+    return keys
+
+
+def _dispatch(guidance: str, params: dict | None) -> dict[str, dict]:
+    """Split ``params`` into per-block overrides by the blocks' known keys."""
+    params = dict(params or {})
+    keys = loop_param_keys(guidance)
+    per_block = {name: {k: v for k, v in params.items() if k in known} for name, known in keys.items()}
+    unknown = sorted(set(params) - set().union(*keys.values()))
+    if unknown:
+        raise ValueError(f"{guidance} loop: unknown parameter(s) {unknown}; no block of the loop has them")
+    return per_block
+
+
+def build_loop(guidance: str, path, params: dict | None = None, name: str | None = None):
+    """Build one closed path-following loop.
+
+    Parameters
+    ----------
+    guidance : {"ft-eso-los", "alos", "ilos"}
+        The guidance law; everything else (ship, sea, path, controllers) is
+        the same in the three loops.
+    path : ReferencePath
+        The planned path (``amsv_blocks.planning.plan_path``).
+    params : dict, optional
+        Parameter overrides, dispatched by key to the blocks that have them.
+    name : str, optional
+        System name (default ``"loop_<guidance>"``).
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        Inputs ``u_ref, u_ref_dot, w[0..5]``; outputs :data:`COMMON_OUTPUTS`
+        plus ``psi_los``, ``beta_hat`` (and ``ye_hat`` for the FT loop).
+        State names are ``<block>_<state>``, e.g. ``vessel_x``, ``eso_z2``.
+
+    Raises
+    ------
+    ValueError
+        Unknown guidance law or parameter key, or a bad gain (from the block
+        factory, naming it).
+    """
+    _check_guidance(guidance)
+    per_block = _dispatch(guidance, params)
+    syslist = []
+    for block, (module, factory) in _loop_blocks(guidance).items():
+        make = getattr(importlib.import_module(module), factory)
+        if block == "reference":
+            syslist.append(make(path, params=per_block[block] or None, name=block))
+        else:
+            syslist.append(make(params=per_block[block] or None, name=block))
+
+    src = _GUIDANCE_SOURCES[guidance]
+    pairs = _GUIDANCE_CONNECTIONS[guidance] + _common_connections(src["beta_hat"], src["psi_los"])
+    connections = [[dest, source] for dest, source in pairs]
+    outputs = COMMON_OUTPUTS + [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"])]
+    outputs = outputs + _GUIDANCE_OUTPUTS[guidance]
+
+    with warnings.catch_warnings():
+        # An unused signal is a wiring mistake here, not a warning to skim past.
+        warnings.simplefilter("error", UserWarning)
+        return ct.interconnect(
+            syslist,
+            connections=connections,
+            inplist=[dest for _name, dest in EXTERNAL_INPUTS],
+            inputs=[name_ for name_, _dest in EXTERNAL_INPUTS],
+            outlist=[source for _name, source in outputs],
+            outputs=[name_ for name_, _source in outputs],
+            check_unused=True,
+            name=name or f"loop_{guidance}",
+        )
+
+
+def build_ft_eso_los_loop(path, params: dict | None = None, name: str = "loop_ft-eso-los"):
+    """The paper's loop: finite-time ESO + finite-time LOS guidance.
+
+    ::
+
+        w[0..5] -> waves --tau_w--> +--------+
+                                    | vessel |--x,y,psi,U,r--+----------------+
+        u_ref --> surge --tau_u---> |        |               |                |
+                   ^     heading -> +--------+               v                |
+                   |   tau_r ^  ^                      reference (35)         |
+                  fgo <------+  | psi_d, psi_d', psi_d''   | y_e,x_e,gamma_p |
+                   ^            psi_filter <-- los (34) <--+                  |
+                   |                            ^ beta_hat |                  |
+                   +------ beta_hat ----------- eso (14) <-+------ U, psi ----+
+
+    ``beta_hat`` (from the ESO) also feeds the reference block (35), the FGO,
+    surge and heading controllers. See :func:`build_loop`.
+    """
+    return build_loop("ft-eso-los", path, params, name)
+
+
+def build_alos_loop(path, params: dict | None = None, name: str = "loop_alos"):
+    """Baseline: adaptive LOS (Fossen, Pettersen & Galeazzi 2015).
+
+    ::
+
+        w -> waves -> vessel --x,y,psi,U,r--> reference (35) --y_e,gamma_p--+
+                      ^    ^                     ^ beta_hat                  |
+               tau_u  |    | tau_r               |                           v
+        u_ref -> surge    heading <- psi_filter <- psi_los -- alos (beta_hat adaptive)
+                  ^  fgo  ^                                    |
+                  +--+----+------------- beta_hat -------------+
+
+    Same ship, sea, path, controllers and filter as the FT loop; the ALOS
+    block replaces ESO + LOS. See :func:`build_loop`.
+    """
+    return build_loop("alos", path, params, name)
+
+
+def build_ilos_loop(path, params: dict | None = None, name: str = "loop_ilos"):
+    """Baseline: integral LOS (Borhaug, Pavlov & Pettersen 2008).
+
+    ::
+
+        w -> waves -> vessel --x,y,psi,U,r--> reference (35) --y_e,gamma_p--+
+                      ^    ^                     ^ beta_hat                  |
+               tau_u  |    | tau_r               |                           v
+        u_ref -> surge    heading <- psi_filter <- psi_los -- ilos (integral y_int)
+                  ^  fgo  ^                                    |
+                  +--+----+---- beta_hat (equivalent crab) ----+
+
+    Same ship, sea, path, controllers and filter as the FT loop; the ILOS
+    block replaces ESO + LOS. See :func:`build_loop`.
+    """
+    return build_loop("ilos", path, params, name)

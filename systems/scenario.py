@@ -1,0 +1,231 @@
+"""The paper's path-following scenario (Section 6), documented in one place.
+
+:class:`Scenario` is a frozen dataclass: every number of the test case is a
+field with its unit, its source (the paper, EQUATIONS.md) or the reason it
+was chosen where the paper is silent. Change a value with
+``dataclasses.replace(PAPER_SCENARIO, Delta=20.0)``.
+
+What the paper fixes
+--------------------
+* the five poses of 6.1, planned with Algorithm 1 (``plan_path``); the
+  third pose's heading is -90 deg (the extracted text lost the minus sign);
+* a ~30 m initial cross-track error;
+* Pierson-Moskowitz waves with H_1/3 = 3.8 m;
+* the gains of Section 6 (lambda1 = 20, lambda2 = 400, rho1 = 0.9,
+  rho2 = 0.45, k1 = 0.5, lambda3 = lambda5 = 10, lambda4 = lambda6 = 25,
+  rho3 = rho4 = 0.9, a = 5, b = 0.5, p1 = 7, q1 = 9, k2 = 20, k3 = 0.2,
+  k4 = 2.5) and the look-ahead "5 L" = 381 m.
+
+What it leaves out, and the choices made here
+---------------------------------------------
+cruise speed ``u_cruise = 3.0 m/s``
+    The supply-vessel model is a low-speed one, stated valid to about
+    3 m/s; 3 m/s is its upper end and runs the ~7.5 km path in ~2500 s.
+    It also reproduces the paper's ALOS settling time: with a linear LOS of
+    look-ahead 381 m the small-angle cross-track dynamics are
+    ``y_e' = -U y_e / Delta`` (time constant 127 s), which enter the 5 %
+    band after ``ln(20) Delta / U = 380 s`` (paper: 381 s).
+FT-LOS look-ahead ``Delta = 15`` (unit m^rho2, the law uses ``sig^rho2(y_e)``)
+    (34) with the paper's 381 m cannot give its 45 s settling time: for small
+    angles it gives ``y_e' = -U sig^rho2(y_e) / Delta``, which from 30 m needs
+    ``(30^0.55 - 1.5^0.55) Delta / (0.55 U) = 3.17 Delta`` s to reach the 5 %
+    band (1200 s for 381). ``sig^rho2`` compresses 30 m to 4.6 m^0.45, so a
+    look-ahead of 381 asks for an approach angle of 0.7 deg. 15 is the round
+    value near the 14 that the same estimate gives for the paper's 45 s; the
+    tables' script shows the sensitivity to it (``analysis.tables``).
+ALOS / ILOS look-ahead 381 m (``Delta_alos``, ``Delta_ilos``)
+    The paper's "5 L", for the two linear laws, where it gives their
+    reported few-hundred-second settling times.
+ALOS / ILOS gains ``gamma_alos``, ``sigma_ilos``
+    The blocks' documented defaults (MSS ``ALOSpsi.m`` / ``ILOSpsi.m``
+    ranges), unless overridden here (``None`` = block default).
+``k5``, ``rho5``, ``rho6``, command filter ``omega_f``, ``zeta_f``
+    ``None`` = the blocks' documented defaults (heading, surge, filter).
+initial state
+    The ship starts at the path point ``s0_m`` (the first pose: the start of
+    the first leg), offset ``y_e0_m = +30 m`` along the path normal (to the
+    left, ``y_e > 0``), heading along the path tangent, surging at the cruise
+    speed with no sway or yaw rate. Observers start from the measured values
+    (ESO ``z1 = y_e``, FGO ``uh = u``, ``rh = r``), with zero sideslip
+    estimate and zero disturbance integrals: the true sideslip (~2.5 deg
+    from the drift load) is then the initial estimate error.
+sea
+    The wave block's defaults (H_1/3 from here), one noise seed for the
+    three loops; the unit white noise is drawn on its own grid
+    ``noise_dt_s = 0.1 s`` and held, so that changing the integration step
+    does not change the sea (``analysis.step_check``).
+time step ``dt_s = 0.05 s``
+    RK4 over the whole loop state (``amsv_blocks.simulate``); the ESO pole
+    pair (lambda1 = 20, U lambda2 = 1200 1/s^2) is the fastest dynamics.
+metrics windows
+    Settling band 5 % of the initial error (1.5 m), evaluated over the
+    transient window ``[0, steady_start_s]``; steady-state max/RMS over
+    ``[steady_start_s, t_final]``, ``steady_start_s = 600 s`` (after the
+    slowest baseline has settled). The same windows for all loops.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+__all__ = ["PAPER_POSES", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
+
+#: The five poses of Section 6.1: ``(x m, y m, heading rad, curvature 1/m)``.
+PAPER_POSES = (
+    (0.0, 0.0, 0.0, 0.0),
+    (1000.0, 1500.0, math.pi / 2, 0.0),
+    (2500.0, 2500.0, 0.0, 0.0),
+    (4000.0, 1500.0, -math.pi / 2, 0.0),
+    (5000.0, 0.0, 0.0, 0.0),
+)
+
+
+#: Block parameters that belong to one guidance law only.
+_GUIDANCE_KEYS = {
+    "ft-eso-los": ("lambda1", "lambda2", "rho1", "Delta"),
+    "alos": ("Delta_alos", "gamma_alos"),
+    "ilos": ("Delta_ilos", "sigma_ilos"),
+}
+#: Block parameters every loop uses (reference, filter, FGO, surge, heading, vessel).
+_COMMON_KEYS = (
+    "rho2", "k1", "omega_f", "zeta_f",
+    "lambda3", "lambda4", "lambda5", "lambda6", "rho3", "rho4",
+    "k2", "k3", "rho5", "a_tsm", "b_tsm", "p1", "q1", "k4", "k5", "rho6",
+    "current_speed", "current_dir",
+)  # fmt: skip
+
+
+@functools.lru_cache(maxsize=8)
+def plan_scenario_path(poses: tuple):
+    """The planned path through ``poses`` (cached: planning is deterministic)."""
+    from amsv_blocks.planning import plan_path
+
+    return plan_path(np.asarray(poses, dtype=float))
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """The path-following test case; see the module docstring for each choice.
+
+    ``None`` for a gain means "the block's documented default".
+    """
+
+    # --- path (6.1) ---------------------------------------------------------
+    poses: tuple = PAPER_POSES  # (x m, y m, heading rad, curvature 1/m) per target
+    # --- initial state --------------------------------------------------------
+    s0_m: float = 0.0  # path parameter of the start point (m)
+    y_e0_m: float = 30.0  # initial cross-track offset, left positive (m)
+    u_cruise: float = 3.0  # cruise (surge) speed reference and initial surge speed (m/s)
+    # --- sea ------------------------------------------------------------------
+    hs_m: float = 3.8  # significant wave height H_1/3 (m), paper Section 6
+    seed: int = 1  # white-noise seed (same sea for every loop)
+    noise_dt_s: float = 0.1  # sample time of the white-noise inputs (s)
+    current_speed: float = 0.0  # constant current (m/s); the paper's drift comes from waves
+    current_dir: float = 0.0  # direction the current flows towards (rad)
+    # --- simulation -----------------------------------------------------------
+    dt_s: float = 0.05  # RK4 step (s)
+    t_final_s: float | None = None  # None: until end_margin_m before the path end at u_cruise
+    end_margin_m: float = 100.0  # stop this far before the path end (m)
+    ye_guard_m: float = 300.0  # |y_e| beyond this stops the run as diverged (m)
+    # --- FT-ESO (14), paper Section 6 --------------------------------------------
+    lambda1: float = 20.0
+    lambda2: float = 400.0
+    rho1: float = 0.9
+    # --- FT-LOS (34) and path law (35) ------------------------------------------
+    Delta: float = 15.0  # FT-LOS look-ahead (m^rho2), chosen (see module docstring)
+    rho2: float = 0.45
+    k1: float = 0.5
+    # --- baselines ---------------------------------------------------------------
+    Delta_alos: float = 381.0  # ALOS look-ahead, the paper's 5 L (m)
+    gamma_alos: float | None = None  # ALOS adaptation gain (block default)
+    Delta_ilos: float = 381.0  # ILOS look-ahead, the paper's 5 L (m)
+    sigma_ilos: float | None = None  # ILOS integral gain (block default)
+    # --- heading command filter (chosen: block defaults) ----------------------------
+    omega_f: float | None = None
+    zeta_f: float | None = None
+    # --- FGO (45)-(46), paper Section 6 -------------------------------------------
+    lambda3: float = 10.0
+    lambda4: float = 25.0
+    lambda5: float = 10.0
+    lambda6: float = 25.0
+    rho3: float = 0.9
+    rho4: float = 0.9
+    # --- surge (48) and heading (49)-(50), paper Section 6 --------------------------
+    k2: float = 20.0
+    k3: float = 0.2
+    rho5: float | None = None  # not in the paper (block default)
+    a_tsm: float = 5.0  # the paper's beta1
+    b_tsm: float = 0.5  # the paper's beta2
+    p1: int = 7
+    q1: int = 9
+    k4: float = 2.5
+    k5: float | None = None  # not in the paper (block default)
+    rho6: float | None = None  # not in the paper (block default)
+    # --- metrics ------------------------------------------------------------------
+    settle_fraction: float = 0.05  # settling band, fraction of |y_e(0)| (-)
+    steady_start_s: float = 600.0  # start of the steady-state window (s)
+
+    def __post_init__(self):
+        for name in ("u_cruise", "dt_s", "noise_dt_s", "hs_m", "end_margin_m", "ye_guard_m",
+                     "settle_fraction", "steady_start_s"):  # fmt: skip
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"Scenario.{name} must be a positive number, got {value!r}")
+        ratio = self.noise_dt_s / self.dt_s
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"Scenario.noise_dt_s ({self.noise_dt_s}) must be a whole multiple of dt_s ({self.dt_s})"
+            )
+        if self.t_final_s is not None and not (math.isfinite(self.t_final_s) and self.t_final_s > 0):
+            raise ValueError(f"Scenario.t_final_s must be positive, got {self.t_final_s!r}")
+        if not math.isfinite(self.y_e0_m) or self.y_e0_m == 0.0:
+            raise ValueError(f"Scenario.y_e0_m must be a finite non-zero offset, got {self.y_e0_m!r}")
+
+    # -- derived quantities ---------------------------------------------------------
+    def path(self):
+        """The planned :class:`ReferencePath` through :attr:`poses`."""
+        return plan_scenario_path(tuple(tuple(float(v) for v in p) for p in self.poses))
+
+    def initial_pose(self):
+        """``(x0, y0, psi0)``: ``y_e0_m`` to the left of the path point ``s0_m``."""
+        path = self.path()
+        if not 0.0 <= self.s0_m < path.length:
+            raise ValueError(f"Scenario.s0_m ({self.s0_m}) must lie in [0, path length {path.length:.1f})")
+        xp, yp, theta, _kappa = (float(np.asarray(a).ravel()[0]) for a in path.evaluate(np.array([self.s0_m])))
+        # y_e = -(x - x_p) sin(theta) + (y - y_p) cos(theta): the left normal.
+        return xp - self.y_e0_m * math.sin(theta), yp + self.y_e0_m * math.cos(theta), theta
+
+    def t_final(self) -> float:
+        """Simulated time: given, or the time to run to ``end_margin_m`` before the end."""
+        if self.t_final_s is not None:
+            return float(self.t_final_s)
+        run = self.path().length - self.s0_m - self.end_margin_m
+        if run <= 0:
+            raise ValueError("Scenario: the path is shorter than s0_m + end_margin_m")
+        return math.floor(run / self.u_cruise)
+
+    def block_params(self, guidance: str) -> dict:
+        """Block parameter overrides of one loop (``None`` fields left out)."""
+        if guidance not in _GUIDANCE_KEYS:
+            raise ValueError(f"guidance must be one of {tuple(_GUIDANCE_KEYS)}, got {guidance!r}")
+        keys = _COMMON_KEYS + _GUIDANCE_KEYS[guidance]
+        params = {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
+        params["hs"] = self.hs_m
+        return params
+
+
+#: The paper's scenario with this project's documented choices.
+PAPER_SCENARIO = Scenario()
+
+
+def quick_scenario(t_final_s: float = 300.0, **changes) -> Scenario:
+    """A shortened scenario (the first ``t_final_s`` seconds) for CI and tests.
+
+    The steady-state window starts at half the run so every metric exists.
+    """
+    changes.setdefault("steady_start_s", 0.5 * t_final_s)
+    return dataclasses.replace(PAPER_SCENARIO, t_final_s=t_final_s, **changes)
