@@ -82,8 +82,8 @@ DEFAULT_PARAMS = {
     "drift_sigma_yaw": 1.9e3,  # N m / sqrt(s): stationary std 1.9e4 N m (15 % of the mean)
 }
 
-#: Fit band of ``lam`` in multiples of ``omega0`` (the PM spectrum holds
-#: < 0.1 % of its peak value below 0.5 omega0 and 0.3 % of m0 above 3 omega0).
+#: Fit band of ``lam`` in multiples of ``omega0`` (the PM spectrum is below
+#: 1e-6 of its peak under 0.5 omega0, and holds 1.5 % of m0 above 3 omega0).
 FIT_BAND = (0.0, 3.0)
 
 

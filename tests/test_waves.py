@@ -358,7 +358,7 @@ def test_block_rejects_hs_changed_after_build():
 def test_wave_elevation_variance():
     t = np.arange(0.0, 20_000.0, 0.5)
     z = waves.wave_elevation(t, 3.8, n_components=400, seed=2)
-    # The harmonics over (0.5, 3) omega0 carry all but ~0.4 % of m0.
+    # The harmonics over (0.5, 3) omega0 carry 98.5 % of A / (4B), 98.7 % of Hs^2/16.
     assert np.var(z) == pytest.approx(3.8**2 / 16.0, rel=0.05)
 
 
