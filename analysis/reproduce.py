@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import json
 import pathlib
 import sys
@@ -34,6 +35,7 @@ __all__ = ["STAGES", "reproduce", "main"]
 
 #: (report key, title, module, function) in the order they run.
 STAGES = [
+    ("waves", "Pierson-Moskowitz waves (Figure 3)", "analysis.wave_figure", "make_wave_figure"),
     ("open_loop", "Open-loop vessel in waves", "analysis.open_loop", "make_open_loop"),
 ]
 
@@ -51,6 +53,34 @@ def _jsonable(obj):
     if isinstance(obj, pathlib.Path):
         return str(obj)
     return obj
+
+
+def _flatten(data, prefix=""):
+    """``(key.path, value)`` pairs of the scalar numbers in a nested dict."""
+    for k, v in data.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            yield from _flatten(v, key + ".")
+        elif isinstance(v, (int, float, np.generic)) and not isinstance(v, bool):
+            yield key, v
+
+
+def _normalise(res):
+    """A stage's result as ``files, data, markdown, timings``.
+
+    Stages may return the full form, or their numbers with a ``files`` key:
+    then the section lists the numbers and shows the figures.
+    """
+    res = dict(res)
+    files = [str(f) for f in res.pop("files", [])]
+    timings = res.pop("timings", {})
+    markdown = res.pop("markdown", None)
+    data = res.pop("data", res)
+    if markdown is None:
+        rows = [f"| {k} | {v:.6g} |" for k, v in _flatten(_jsonable(data))]
+        figs = [f"![{pathlib.Path(f).stem}]({pathlib.Path(f).name})" for f in files if f.endswith(".png")]
+        markdown = "\n".join((["| quantity | value |", "|---|---|"] + rows if rows else []) + [""] + figs)
+    return files, data, markdown, timings
 
 
 def reproduce(out_dir="results", quick=False, stages=None, progress=True):
@@ -89,14 +119,13 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
         bar.set_postfix_str(key)
         fn = getattr(importlib.import_module(module), func)
         t0 = time.perf_counter()
-        res = fn(out, quick=quick)
+        kwargs = {"quick": quick} if "quick" in inspect.signature(fn).parameters else {}
+        files, data, markdown, timings = _normalise(fn(out, **kwargs))
         wall = time.perf_counter() - t0
-        report[key] = _jsonable(res.get("data", {}))
-        timing = {"wall_s": wall}
-        timing.update(_jsonable(res.get("timings", {})))
-        report["timings"][key] = timing
-        report["files"].extend(str(pathlib.Path(f)) for f in res.get("files", []))
-        sections.append(f"## {title}\n\n{res.get('markdown', '').strip()}\n\n*Stage wall time: {wall:.1f} s.*\n")
+        report[key] = _jsonable(data)
+        report["timings"][key] = {"wall_s": wall, **_jsonable(timings)}
+        report["files"].extend(files)
+        sections.append(f"## {title}\n\n{markdown.strip()}\n\n*Stage wall time: {wall:.1f} s.*\n")
     report["timings"]["total_wall_s"] = time.perf_counter() - t_all
 
     lines = [
