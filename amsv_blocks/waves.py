@@ -121,9 +121,9 @@ def pierson_moskowitz_spectrum(omega, hs):
     w = np.asarray(omega, dtype=float)
     bad = ~np.isfinite(w) | (w < 0)
     if np.any(bad):
-        first = w.flat[int(np.flatnonzero(bad.ravel())[0])]
-        where = "" if w.ndim == 0 else f" (first at flat index {int(np.flatnonzero(bad.ravel())[0])})"
-        raise ValueError(f"omega must be finite and >= 0, got {first!r}{where}")
+        k = int(np.flatnonzero(bad.ravel())[0])
+        where = "" if w.ndim == 0 else f" (first at flat index {k})"
+        raise ValueError(f"omega must be finite and >= 0, got {float(w.flat[k])!r}{where}")
     A = PM_A_COEFF * G**2
     B = PM_B_COEFF / hs**2
     pos = w > 0
@@ -167,7 +167,8 @@ def wave_filter_response(omega, omega0, lam, K_w):
     omega : array_like
         Frequency (rad/s).
     omega0, lam, K_w : float
-        Filter parameters (rad/s, -, m s^-1/2 ... see :func:`fit_wave_filter`).
+        Peak frequency (rad/s), relative damping (-), gain (m s^-1/2);
+        see :func:`fit_wave_filter`.
 
     Returns
     -------
@@ -345,7 +346,10 @@ def wave_block(params=None, name="waves"):
                 f"{name}: parameter 'hs' = {params['hs']!r} differs from the value "
                 f"{hs_built!r} the filter was fitted for; rebuild wave_block(params={{'hs': ...}})"
             )
-        inv_T = 1.0 / params["drift_T"]
+        T_d = params["drift_T"]
+        if not T_d > 0.0:  # validated at build; guards an override at simulation time
+            raise ValueError(f"{name}: parameter 'drift_T' must be > 0, got {T_d!r}")
+        inv_T = 1.0 / T_d
         return [
             x[3],
             x[4],

@@ -350,6 +350,8 @@ def test_block_rejects_hs_changed_after_build():
     sys = wave_block()
     with pytest.raises(ValueError, match="hs"):
         sys.dynamics(0.0, np.zeros(9), np.zeros(6), params={"hs": 5.0})
+    with pytest.raises(ValueError, match="drift_T"):
+        sys.dynamics(0.0, np.zeros(9), np.zeros(6), params={"drift_T": 0.0})
     # other parameters may change at simulation time
     y = sys.output(0.0, np.zeros(9), np.zeros(6), params={"drift_mean_sway": 1.0})
     assert y[1] == 1.0
