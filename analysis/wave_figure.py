@@ -124,7 +124,7 @@ def vessel_at_rest_rms(t_final=2400.0, dt=0.1, seed=0):
     }
 
 
-def make_wave_figure(out_dir, t_final=1200.0, seed=0):
+def make_wave_figure(out_dir, t_final=1200.0, seed=0, quick=False):
     """Write ``wave_figure.png`` and ``wave_figure.json`` into ``out_dir``.
 
     Parameters
@@ -135,14 +135,18 @@ def make_wave_figure(out_dir, t_final=1200.0, seed=0):
         Duration of the simulated load record (s).
     seed : int
         Noise seed.
+    quick : bool
+        Shorter vessel run (1200 s instead of 2400 s) for CI.
 
     Returns
     -------
     dict
-        ``files`` (paths written) and the numbers: ``spectrum`` (m0 and peak
-        checks), ``filter`` (omega0, lambda, K_w, sigma), ``loads`` (RMS of
-        the wave part, analytic and simulated, and the mean drift per axis),
-        ``motion`` (RMS motion at rest, analytic and simulated), ``sideslip``.
+        ``files`` (paths written), ``markdown`` (a report section) and the
+        numbers: ``spectrum`` (m0 and peak checks), ``filter`` (omega0,
+        lambda, K_w, sigma), ``loads`` (RMS of the wave part, analytic and
+        simulated, and the drift per axis), ``motion_at_rest_analytic`` and
+        ``motion_at_rest_simulated`` (RMS motion of the vessel at rest),
+        ``sideslip_deg``.
     """
     import matplotlib
 
@@ -175,7 +179,7 @@ def make_wave_figure(out_dir, t_final=1200.0, seed=0):
         f"u_{u}": math.degrees(math.atan(p["drift_mean_sway"] / VESSEL["d22"] / u)) for u in (2.0, 2.5, 3.0)
     }
     motion_analytic = decoupled_motion_rms()
-    motion_sim = vessel_at_rest_rms(seed=seed)
+    motion_sim = vessel_at_rest_rms(t_final=1200.0 if quick else 2400.0, seed=seed)
     beta["wave_sideslip_rms_deg_at_2.5"] = math.degrees(motion_analytic["sway"]["velocity_rms"] / 2.5)
 
     fig, axs = plt.subplots(2, 2, figsize=(11, 7.5))
@@ -233,8 +237,36 @@ def make_wave_figure(out_dir, t_final=1200.0, seed=0):
     }
     js = out / "wave_figure.json"
     js.write_text(json.dumps(data, indent=2))
+    data["markdown"] = _markdown(data)
     data["files"] = [str(png), str(js)]
     return data
+
+
+def _markdown(d):
+    """The report section: the checks, the fit and the RMS numbers."""
+    sp, fl, la, ma, ms = d["spectrum"], d["filter"], d["loads"], d["motion_at_rest_analytic"], d["motion_at_rest_simulated"]
+    units = {"surge": ("N", "m/s", "m"), "sway": ("N", "m/s", "m"), "yaw": ("N m", "rad/s", "rad")}
+    lines = [
+        f"H1/3 = {d['hs_m']} m, seed {d['seed']}.",
+        "",
+        "| quantity | value |",
+        "|---|---|",
+        f"| m0 by quadrature / Hs^2/16 (m^2) | {sp['m0_quadrature_m2']:.5f} / {sp['m0_hs2_over_16_m2']:.5f} ({100 * sp['m0_rel_error']:+.2f} %) |",
+        f"| peak numeric / 0.4 sqrt(g/Hs) (rad/s) | {sp['peak_numeric_rad_s']:.5f} / {sp['peak_fossen_rad_s']:.5f} ({100 * sp['peak_rel_error']:+.2f} %) |",
+        f"| filter omega0 (rad/s), lambda, K_w, sigma | {fl['omega0_rad_s']:.5f}, {fl['lambda']:.4f}, {fl['K_w']:.5f}, {fl['sigma']:.5f} |",
+        f"| steady sideslip from the mean sway drift at 2.0 / 2.5 / 3.0 m/s (deg) | "
+        f"{d['sideslip_deg']['u_2.0']:.2f} / {d['sideslip_deg']['u_2.5']:.2f} / {d['sideslip_deg']['u_3.0']:.2f} |",
+        "",
+        "| axis | wave load RMS analytic / simulated | drift mean | vessel at rest: velocity RMS analytic / simulated | displacement RMS analytic / simulated |",
+        "|---|---|---|---|---|",
+    ]
+    for ax, (uf, uv, ux) in units.items():
+        lines.append(
+            f"| {ax} | {la[ax]['wave_rms_analytic']:.4g} / {la[ax]['wave_rms_simulated']:.4g} {uf} | {la[ax]['drift_mean']:.4g} {uf} | "
+            f"{ma[ax]['velocity_rms']:.4g} / {ms[ax]['velocity_rms']:.4g} {uv} | {ma[ax]['displacement_rms']:.4g} / {ms[ax]['displacement_rms']:.4g} {ux} |"
+        )
+    lines += ["", "![wave figure](wave_figure.png)"]
+    return "\n".join(lines)
 
 
 def main(argv=None):
@@ -242,7 +274,9 @@ def main(argv=None):
     ap.add_argument("--out", default="results", help="output folder (default results/)")
     ap.add_argument("--seed", type=int, default=0, help="noise seed")
     args = ap.parse_args(argv)
-    print(json.dumps(make_wave_figure(args.out, seed=args.seed), indent=2))
+    res = make_wave_figure(args.out, seed=args.seed)
+    res.pop("markdown")
+    print(json.dumps(res, indent=2))
 
 
 if __name__ == "__main__":
