@@ -25,7 +25,7 @@ substitute ``phi(x) = l1 x + l2 x |x|`` with
 which matches ``sig^alpha`` in value and slope at ``|x| = eps``. Then
 
 * (49) and (50) are exactly the paper's outside the band;
-* ``phi'`` is bounded by ``l1`` (5.7 for ``eps = 1e-3``), so ``tau_r`` is
+* ``phi'`` is bounded by ``l1`` (5.67 for ``eps = 1e-3``), so ``tau_r`` is
   finite at ``psi_tilde = 0``;
 * the law always uses the derivative of the surface it actually defines,
   so ``s_psi' = -k4 sig^rho6(s_psi) + ...`` holds everywhere (no neglected
