@@ -14,7 +14,10 @@ gets an obstacle cost from its clearance ``c`` against ``D_safe``::
                   = w_obs L max(0, 1 - (c - D_safe) / D_buffer)^2  otherwise
 
 (zero once the vertex is ``D_buffer`` beyond the safe distance, so free water
-does not bend the path). Moves go from station ``i`` to ``i + 1`` only, with
+does not bend the path), plus ``w_lat L |d_j| / lateral_max`` so that the
+path leaves the reference as late and rejoins it as early as the turning
+limit allows (the paper's "return to the initial planned path immediately
+after avoiding obstacles"). Moves go from station ``i`` to ``i + 1`` only, with
 the lateral change limited by the turning ability: the edge may not make
 more than ``delta_max`` with the path, ``|d_k - d_j| <= L tan(delta_max)``
 (the constraint (10) of the paper, ``|psi - gamma_p| <= delta < pi/2``).
@@ -49,7 +52,8 @@ DEFAULT_PARAMS = {
     "delta_max": math.radians(40.0),  # rad, largest angle of a lattice edge to the path
     "w_obs": 2.0,  # -, obstacle cost weight (per metre of station spacing)
     "D_buffer": 40.0,  # m, clearance beyond D_safe over which the obstacle cost fades to 0
-    "rejoin_length": 150.0,  # m, end vertex distance past the last conflict (at least)
+    "w_lat": 0.5,  # -, cost of lateral offset: w_lat L |d| / lateral_max per vertex (leave the path late)
+    "rejoin_length": 250.0,  # m, end vertex distance past the last conflict (at least)
     "t_rejoin": 40.0,  # s, ... or U t_rejoin if longer
     "edge_samples": 4,  # -, samples per edge for the clearance check
 }
@@ -68,6 +72,7 @@ def _params(params):
     check_in_interval("delta_max", p["delta_max"], 0.0, math.pi / 2)
     check_positive("w_obs", p["w_obs"], allow_zero=True)
     check_positive("D_buffer", p["D_buffer"])
+    check_positive("w_lat", p["w_lat"], allow_zero=True)
     check_positive("rejoin_length", p["rejoin_length"])
     check_positive("t_rejoin", p["t_rejoin"], allow_zero=True)
     if int(p["edge_samples"]) < 2:
@@ -229,15 +234,17 @@ def build_lattice(path, field, s_start: float, s_end: float, speed: float, param
         ob = _describe(field, X[-1, j0], Y[-1, j0])
         raise AvoidanceError("target_blocked", f"the end of the window (s = {s_end:.1f} m) on the reference path is {clear[-1, j0]:.1f} m from {ob}, less than D_safe = {d_safe} m")
     fade = np.clip(1.0 - (clear - d_safe) / p["D_buffer"], 0.0, 1.0)
-    cost = p["w_obs"] * spacing * fade**2
+    cost = p["w_obs"] * spacing * fade**2 + p["w_lat"] * spacing * np.abs(offsets)[None, :] / p["lateral_max"]
     # vertices beyond the centre of curvature fold over: unusable
     folded = offsets[None, :] * kap[:, None] >= 0.9
     cost = np.where((clear < d_safe) | folded, np.inf, cost)
-    # the start and end stations keep the ship on the reference path
-    cost[0, :] = np.inf
-    cost[-1, :] = np.inf
-    cost[0, j0] = 0.0
-    cost[-1, j0] = 0.0
+    # the first and last edges run along the reference path, so the detour
+    # leaves and rejoins it tangentially
+    ends = [0, 1, n_st - 2, n_st - 1] if n_st >= 5 else [0, n_st - 1]
+    for i in ends:
+        keep = cost[i, j0]
+        cost[i, :] = np.inf
+        cost[i, j0] = keep if i not in (0, n_st - 1) else 0.0
     max_step = max(1, int(math.floor(spacing * math.tan(p["delta_max"]) / p["lateral_step"] + 1e-9)))
     edge_ok, edge_len = _edges(X, Y, clear, cost, max_step, d_safe, field, int(p["edge_samples"]))
     return Lattice(s=s, offsets=offsets, x=X, y=Y, clearance=clear, cost=cost, max_step=max_step,

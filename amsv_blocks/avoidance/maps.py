@@ -228,13 +228,13 @@ BUILTIN_MAPS = {
         "resolution": 10.0,
         "origin": (0.0, 0.0),
         "poses": [_pose(300, 1300, 0), _pose(1800, 600, 0), _pose(3300, 1500, 30), _pose(4700, 1500, 0)],
-        "description": "two islands in open water, the route cutting the shore of both",
+        "description": "islands in open water, the direct route cutting the shore of the second",
     },
     "reef": {
         "size_px": (500, 300),
         "resolution": 10.0,
         "origin": (0.0, 0.0),
-        "poses": [_pose(300, 1500, 0), _pose(2500, 1650, 0), _pose(4700, 1400, 0)],
+        "poses": [_pose(300, 1500, 0), _pose(2300, 1950, 10), _pose(4700, 1400, 0)],
         "description": "a field of small reefs scattered along the route",
     },
 }

@@ -242,7 +242,7 @@ class PathSmoother:
         q = np.c_[qx, qy].reshape(-1)
         prob.solver.update(q=q, Ax=prob._a_values(nrm), l=lo, u=up)
         t0 = time.perf_counter()
-        res = prob.solver.solve()
+        res = prob.solver.solve(raise_error=False)
         solve_ms = (time.perf_counter() - t0) * 1e3
         if res.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
             raise AvoidanceError("smoother_failed", f"OSQP returned {res.info.status!r} after {res.info.iter} iterations "
