@@ -1,0 +1,88 @@
+"""Stability checks of the ESO (Theorem 1) and the convergence-time formulas."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import solve_continuous_lyapunov
+
+from analysis import stability as st
+from amsv_blocks.utils import sig
+
+PAPER = dict(lambda1=20.0, lambda2=400.0, rho1=0.9)
+
+
+def test_a0_hurwitz_matches_characteristic_polynomial():
+    # s^2 + rho1 mu1 lambda1 s + rho1 mu1 mu2 lambda2: Hurwitz iff both coefficients > 0.
+    for mu1, mu2 in [(0.7, 3.0), (4.0, 2.2), (1.0, 0.01)]:
+        A0 = st.eso_A0(20.0, 400.0, 0.9, mu1, mu2)
+        ev = np.sort_complex(np.linalg.eigvals(A0))
+        ref = np.sort_complex(np.roots([1.0, 0.9 * mu1 * 20.0, 0.9 * mu1 * mu2 * 400.0]))
+        np.testing.assert_allclose(ev, ref, rtol=1e-12)
+    ok = st.a0_hurwitz_check(20.0, 400.0, 0.9, (0.7, 4.0), (2.0, 3.1), n=9)
+    assert ok["hurwitz"] and ok["max_real_eig"] < 0
+    # Ship heading backwards along the path (mu2 < 0): no longer Hurwitz.
+    assert not st.a0_hurwitz_check(20.0, 400.0, 0.9, (0.7, 4.0), (-0.5, 3.1), n=9)["hurwitz"]
+    # Negative lambda1: trace > 0.
+    assert not st.a0_hurwitz_check(-1.0, 400.0, 0.9, (0.7, 4.0), (2.0, 3.1), n=5)["hurwitz"]
+
+
+def test_lyap_18_residual_and_independent_solver():
+    A0 = st.eso_A0(20.0, 400.0, 0.9, 1 / 0.9, 3.0)
+    Pd = np.diag([1.0, 2.0])
+    res = st.solve_lyapunov_18(A0, Pd)
+    assert res["residual"] < 1e-12 and res["positive_definite"]
+    # scipy solves A X + X A^H = Q: (18) is A = A0^T, Q = -Pd.
+    np.testing.assert_allclose(res["E0"], solve_continuous_lyapunov(A0.T, -Pd), rtol=1e-10)
+
+
+def test_cqlf_test_agrees_with_numerical_search():
+    l1, l2, r = PAPER.values()
+    ratio = st.max_mu1_ratio(l1, l2, r, 3.0)
+    assert 2.0 < ratio < 20.0
+    inside = [st.eso_A0(l1, l2, r, m, 3.0) for m in (1.0, 0.8 * ratio)]
+    outside = [st.eso_A0(l1, l2, r, m, 3.0) for m in (1.0, 1.5 * ratio)]
+    assert st.cqlf_exists(*inside) and not st.cqlf_exists(*outside)
+    E, worst = st.find_common_lyapunov(inside, n_starts=6)
+    assert worst < 0 and np.all(np.linalg.eigvalsh(E) > 0)
+    _E, worst_out = st.find_common_lyapunov(outside, n_starts=6)
+    assert worst_out > 0
+
+
+def test_bound_27_is_an_upper_bound_of_the_simulated_error():
+    b = st.finite_time_bound_27(20.0, 400.0, 0.9, 2.5, 0.0, 5.0, math.radians(2.0))
+    assert b["lyap_residual"] < 1e-12
+    assert b["e1_star"] == pytest.approx(0.9**10)
+    t, e1, e2 = st.simulate_eso_error(20.0, 400.0, 0.9, 2.5, 5.0, math.radians(2.0), t_final=1.0, dt=2e-4)
+    th = np.hypot(sig(e1, 0.9), e2)
+    t1_meas = t[np.argmax(th < b["theta_star"])]
+    assert 0 < t1_meas <= b["t1_bound"]
+
+
+def test_convergence_time_formulas_against_integration():
+    # TSM reaching time on s_psi = 0: psi' = -a psi - b psi^(7/9).
+    a, b = 5.0, 0.5
+    psi, t, dt = math.radians(10.0), 0.0, 1e-5
+    while psi > 0.0 and t < 10.0:  # finite time: it crosses 0
+        psi -= dt * (a * psi + b * sig(psi, 7 / 9))
+        t += dt
+    assert t == pytest.approx(st.tsm_reaching_time(math.radians(10.0), a, b, 7, 9), rel=2e-3)
+    # Surge: u' = -k2 sig^rho5(u).
+    u, t = 0.5, 0.0
+    while u > 0.0 and t < 10.0:
+        u -= dt * 20.0 * sig(u, 0.9)
+        t += dt
+    assert t == pytest.approx(st.surge_convergence_time(0.5, 20.0, 0.9), rel=2e-3)
+
+
+def test_error_dynamics_eigenvalues_stable_and_eso_matches_a0():
+    eig = st.error_dynamics_eigenvalues(speed=3.0)
+    for name, ev in eig.items():
+        assert all(z.real < 0 for z in ev), name
+    ref = np.linalg.eigvals(st.eso_A0(20.0, 400.0, 0.9, 1.0, 3.0))
+    np.testing.assert_allclose(np.sort_complex(eig["eso"]), np.sort_complex(ref))
+
+
+def test_mu_range_rejects_all_zero_errors():
+    with pytest.raises(ValueError, match="e1_abs"):
+        st.mu_range(0.9, [0.0, 0.0], [3.0], [0.0])
