@@ -37,6 +37,7 @@ from amsv_blocks.utils import check_finite, check_positive, merge_params
 
 __all__ = [
     "G",
+    "AXES",
     "PM_A_COEFF",
     "PM_B_COEFF",
     "DEFAULT_PARAMS",
@@ -60,6 +61,7 @@ PM_B_COEFF = 3.11
 """``B = 3.11 / H_1/3^2`` (m^2 / s^4 per m^2 of Hs; Fossen 2011, eq. 8.50)."""
 
 AXES = ("surge", "sway", "yaw")
+"""Order of the three load channels (body axes)."""
 
 DEFAULT_PARAMS = {
     # Sea state (paper, Section 6).
