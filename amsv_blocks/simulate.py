@@ -145,80 +145,104 @@ class LoopEvaluator:
             B = np.eye(uo, self.ninputs)
             self._out_map = np.eye(self.noutputs, yo + uo)
         self._C, self._B = C, B
-        self._gathers = [self._make_gather(C[sl], B[sl]) for sl in self._usl]
+        # Signal vector S = [all block outputs, external inputs]; each block
+        # input is one entry of S (unit gain) or a linear combination.
+        self._feeds = [self._make_feed(np.hstack((C[sl], B[sl]))) for sl in self._usl]
+        self._aslist = [self._accepts_lists(k) for k in range(nsub)]
         self._schedule = self._make_schedule(nsub)
+        self._with_states = [k for k, s in enumerate(self.subs) if s.nstates]
 
     # -- building -------------------------------------------------------
     @staticmethod
-    def _make_gather(Crows, Brows):
-        """Cheapest way to form one block's input vector from (Y, u_ext)."""
-        ok_c = np.all(np.isin(Crows, (0.0, 1.0))) and np.all(Crows.sum(axis=1) <= 1)
-        if ok_c and not Brows.any():
-            idx = np.array([int(np.argmax(r)) if r.any() else -1 for r in Crows], dtype=int)
-            if np.all(idx >= 0):
-                return ("index", idx)
-        return ("matmul", Crows, Brows)
+    def _make_feed(rows):
+        """Index list (unit-gain single sources) or ``(index, gain)`` lists."""
+        single = [np.flatnonzero(r) for r in rows]
+        if all(len(nz) == 1 and r[nz[0]] == 1.0 for nz, r in zip(single, rows)):
+            return ("index", [int(nz[0]) for nz in single])
+        return ("combo", [[(int(j), float(r[j])) for j in nz] for nz, r in zip(single, rows)])
+
+    def _accepts_lists(self, k):
+        """Whether block k gives the same numbers for list and array arguments.
+
+        Lists are cheaper to build and index than arrays; a block doing
+        array arithmetic on its arguments is given arrays instead.
+        """
+        s, (upd, out), p = self.subs[k], self._fns[k], self._params[k]
+        rng = np.random.default_rng(7)
+        x, u = 0.3 + rng.random(s.nstates), 0.3 + rng.random(s.ninputs)
+        try:
+            pairs = [(out(0.0, x, u, p), out(0.0, x, list(u), p))]
+            if s.nstates:
+                pairs.append((upd(0.0, x, u, p), upd(0.0, x, list(u), p)))
+            return all(np.array_equal(np.asarray(a, float).ravel(), np.asarray(b, float).ravel()) for a, b in pairs)
+        except Exception:  # noqa: BLE001 - arrays are always safe
+            return False
 
     def _make_schedule(self, nsub):
+        """Order of output-function calls: whole blocks first, partial calls only when stuck."""
         deps = []
         for k, s in enumerate(self.subs):
             deps.append(_probe_dependence(self._fns[k][1], s.nstates, s.ninputs, s.noutputs, self._params[k]))
-        C = self._C
-        # Which block outputs feed input i of the stacked input vector.
-        feeders = [np.nonzero(C[i])[0] for i in range(self._ntot_in)]
-        known_out = np.zeros(self._ntot_out, dtype=bool)
+        nout = self._ntot_out
+        known = np.zeros(nout + self.ninputs, dtype=bool)
+        known[nout:] = True  # external inputs
+
+        def computable(k):
+            kind, feed = self._feeds[k]
+            srcs = [[i] for i in feed] if kind == "index" else [[j for j, _ in f] for f in feed]
+            in_known = np.array([known[idx].all() for idx in srcs], dtype=bool)
+            return np.array([in_known[deps[k][j]].all() for j in range(self.subs[k].noutputs)], dtype=bool)
+
         schedule = []
-        # A block whose outputs need none of its inputs is evaluated first.
-        for _ in range(2 * nsub + 2):
-            progress = False
-            for k in range(nsub):
-                ysl, usl = self._ysl[k], self._usl[k]
-                if known_out[ysl].all():
-                    continue
-                in_known = np.array([known_out[feeders[i]].all() for i in range(usl.start, usl.stop)], dtype=bool)
-                can = np.array([in_known[deps[k][j]].all() for j in range(ysl.stop - ysl.start)], dtype=bool)
-                newly = can & ~known_out[ysl]
-                if newly.any():
+        while not known[:nout].all():
+            todo = [k for k in range(nsub) if not known[self._ysl[k]].all()]
+            full = [k for k in todo if computable(k).all()]
+            if full:
+                for k in full:
                     schedule.append(k)
-                    known_out[ysl] |= can
-                    progress = True
-            if known_out.all():
-                break
-            if not progress:
-                stuck = [self.subs[k].name for k in range(nsub) if not known_out[self._ysl[k]].all()]
+                    known[self._ysl[k]] = True
+                continue
+            partial = [(int((computable(k) & ~known[self._ysl[k]]).sum()), k) for k in todo]
+            gain, k = max(partial)
+            if gain == 0:
+                stuck = [self.subs[k].name for k in todo]
                 raise ValueError(f"algebraic loop through block(s) {stuck}: no evaluation order exists")
-        # Each block's last scheduled call has all of its inputs known.
+            schedule.append(k)
+            known[self._ysl[k]] |= computable(k)
         return schedule
 
     # -- evaluation -----------------------------------------------------
-    def _inputs_of(self, k, Y, u):
-        g = self._gathers[k]
-        if g[0] == "index":
-            return Y[g[1]]
-        return g[1] @ Y + g[2] @ u
+    def _gather(self, k, S):
+        kind, feed = self._feeds[k]
+        if kind == "index":
+            uk = [S[i] for i in feed]
+        else:
+            uk = [sum(g * S[j] for j, g in f) for f in feed]
+        return uk if self._aslist[k] else np.array(uk, dtype=float)
 
     def _signals(self, t, x, u):
-        """All block outputs ``Y`` and stacked block inputs ``Uin``."""
-        Y = np.zeros(self._ntot_out)
+        """Signal list ``S``: every block output, then the external inputs."""
+        S = [0.0] * self._ntot_out + [float(v) for v in u]
         for k in self._schedule:
-            upd, out = self._fns[k]
-            uk = self._inputs_of(k, Y, u)
-            Y[self._ysl[k]] = out(t, x[self._xsl[k]], uk, self._params[k])
-        Uin = self._C @ Y + self._B @ u
-        return Y, Uin
+            ysl = self._ysl[k]
+            S[ysl] = self._fns[k][1](t, x[self._xsl[k]], self._gather(k, S), self._params[k])
+        return S
 
     def rhs(self, t, x, u):
         """State derivative of the whole system at ``(t, x, u)``."""
-        Y, Uin = self._signals(t, x, u)
-        dx = np.empty(self.nstates)
-        for k, s in enumerate(self.subs):
-            if s.nstates:
-                dx[self._xsl[k]] = self._fns[k][0](t, x[self._xsl[k]], Uin[self._usl[k]], self._params[k])
-        return dx
+        S = self._signals(t, x, u)
+        parts = []
+        for k in self._with_states:
+            xsl = self._xsl[k]
+            d = self._fns[k][0](t, x[xsl], self._gather(k, S), self._params[k])
+            parts.extend(d)
+        return np.array(parts, dtype=float)
 
     def output(self, t, x, u):
         """System outputs at ``(t, x, u)`` (the ``outlist`` of ``interconnect``)."""
-        Y, Uin = self._signals(t, x, u)
+        S = np.array(self._signals(t, x, u), dtype=float)
+        Y = S[: self._ntot_out]
+        Uin = self._C @ Y + self._B @ np.asarray(u, dtype=float)
         return self._out_map @ np.concatenate((Y, Uin))
 
 

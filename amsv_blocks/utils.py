@@ -40,7 +40,7 @@ def sig(x, a):
     float or ndarray
         ``|x|^a sign(x)``.
     """
-    if np.ndim(x) == 0:
+    if isinstance(x, (float, int)) or np.ndim(x) == 0:  # scalar fast path first
         xf = float(x)
         if xf == 0.0:
             return 0.0
@@ -62,7 +62,7 @@ def wrap_angle(angle):
     float or ndarray
         The equivalent angle in ``(-pi, pi]``.
     """
-    if np.ndim(angle) == 0:
+    if isinstance(angle, (float, int)) or np.ndim(angle) == 0:
         w = math.remainder(float(angle), 2.0 * math.pi)
         return math.pi if w == -math.pi else w
     a = np.asarray(angle, dtype=float)

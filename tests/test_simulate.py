@@ -121,3 +121,33 @@ def test_bad_grid():
         simulate(sys, [0, 1, 3], 0.0, 0.0)
     with pytest.raises(ValueError, match="non-finite"):
         simulate(sys, [0, 1, 2], {"tau_u": [0, np.nan, 0]}, 0.0)
+
+
+def test_blocks_doing_array_arithmetic_get_arrays():
+    # u * 2.0 on a list would repeat it; the evaluator must detect that and pass arrays.
+    gain = ct.nlsys(None, lambda t, x, u, p: np.asarray(u) * 0 + u * 2.0 if isinstance(u, np.ndarray) else u * 2,
+                    inputs=["a", "b"], outputs=["ya", "yb"], name="gain")
+    src = ct.nlsys(lambda t, x, u, p: [-x[0], -2 * x[1]], None, inputs=0, states=["s0", "s1"], outputs=["o0", "o1"], name="src")
+    cl = ct.interconnect([src, gain], connections=[["gain.a", "src.o0"], ["gain.b", "src.o1"]], inplist=[], outlist=["gain.ya", "gain.yb"])
+    ev = LoopEvaluator(cl)
+    assert ev._aslist == [True, False]
+    np.testing.assert_allclose(ev.output(0.0, np.array([1.0, 3.0]), np.zeros(0)), [2.0, 6.0])
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize("guidance", ["ft-eso-los", "alos", "ilos"])
+def test_one_pass_equals_interconnect_on_the_paper_loops(guidance):
+    from systems.loops import build_loop
+    from systems.scenario import PAPER_SCENARIO as sc
+
+    loop = build_loop(guidance, sc.path(), sc.block_params(guidance))
+    ev = LoopEvaluator(loop)
+    assert len(ev._schedule) <= len(loop.syslist) + 1  # one call per block, at most one partial
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        x = rng.normal(size=loop.nstates) * 0.1
+        x[loop.state_labels.index("reference_s")] = 500.0
+        x[loop.state_labels.index("vessel_u")] = 3.0
+        u = rng.normal(size=loop.ninputs)
+        np.testing.assert_allclose(ev.rhs(0.0, x, u), loop._rhs(0.0, x, u), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ev.output(0.0, x, u), loop._out(0.0, x, u), rtol=1e-12, atol=1e-12)
