@@ -39,8 +39,17 @@ ALOS / ILOS look-ahead 381 m (``Delta_alos``, ``Delta_ilos``)
 ALOS / ILOS gains ``gamma_alos``, ``sigma_ilos``
     The blocks' documented defaults (MSS ``ALOSpsi.m`` / ``ILOSpsi.m``
     ranges), unless overridden here (``None`` = block default).
-``k5``, ``rho5``, ``rho6``, command filter ``omega_f``, ``zeta_f``
-    ``None`` = the blocks' documented defaults (heading, surge, filter).
+heading command filter ``omega_f = 1.0 rad/s``, ``zeta_f`` (block default, 1)
+    The paper differentiates ``psi_d`` analytically and has no filter; here a
+    second-order filter gives the bounded ``psi_d'``, ``psi_d''`` (50) needs.
+    Its bandwidth is the main knob on Table 2: along the whole path the FT
+    loop's steady ``y_e`` max / RMS were 2.14 / 0.46 m at 0.5 rad/s (the
+    block default), 0.54 / 0.11 m at 1 rad/s and 0.18 / 0.05 m at 2 rad/s,
+    with a peak yaw moment of 0.5, 1.1 and 3.0 x 10^8 N m (no actuator
+    limits, as in the paper). 1 rad/s is the compromise: five times slower
+    than the TSM surface (a = 5 1/s), twice the default's bandwidth.
+``k5``, ``rho5``, ``rho6``
+    ``None`` = the blocks' documented defaults (heading, surge).
 initial state
     The ship starts at the path point ``s0_m`` (the first pose: the start of
     the first leg), offset ``y_e0_m = +30 m`` along the path normal (to the
@@ -129,7 +138,7 @@ class Scenario:
     # --- simulation -----------------------------------------------------------
     dt_s: float = 0.05  # RK4 step (s)
     t_final_s: float | None = None  # None: until end_margin_m before the path end at u_cruise
-    end_margin_m: float = 100.0  # stop this far before the path end (m)
+    end_margin_m: float = 250.0  # stop this far before the path end at u_cruise (m)
     ye_guard_m: float = 300.0  # |y_e| beyond this stops the run as diverged (m)
     # --- FT-ESO (14), paper Section 6 --------------------------------------------
     lambda1: float = 20.0
@@ -145,8 +154,8 @@ class Scenario:
     Delta_ilos: float = 381.0  # ILOS look-ahead, the paper's 5 L (m)
     sigma_ilos: float | None = None  # ILOS integral gain (block default)
     # --- heading command filter (chosen: block defaults) ----------------------------
-    omega_f: float | None = None
-    zeta_f: float | None = None
+    omega_f: float | None = 1.0  # filter natural frequency (rad/s), chosen (see above)
+    zeta_f: float | None = None  # filter damping (block default)
     # --- FGO (45)-(46), paper Section 6 -------------------------------------------
     lambda3: float = 10.0
     lambda4: float = 25.0

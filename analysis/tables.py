@@ -1,0 +1,463 @@
+"""The paper's Tables 1-3 and Figures 5-9 from five closed-loop runs.
+
+``python -m analysis.tables --out results/ [--quick] [--sensitivity]``
+
+Runs (each over the whole planned path of :data:`systems.scenario.PAPER_SCENARIO`,
+the same sea for all):
+
+1. FT-ESO-LOS, plant mass m (shared by Tables 1-2 and Table 3);
+2. ALOS, mass m;
+3. ILOS, mass m;
+4. FT-ESO-LOS, plant mass 5/6 m (controllers nominal);
+5. FT-ESO-LOS, plant mass 7/6 m (controllers nominal).
+
+Two runs at a time in separate processes; each prints its wall time and
+real-time factor. Writes ``tables.md`` (our values beside the paper's),
+``tables.json`` (keys ``guidance -> {settling_time_s, overshoot_pct,
+ye_max_m, ye_rms_m, xe_max_m, xe_rms_m}`` for ``"ft-eso-los", "alos",
+"ilos"`` and ``mass -> {"5/6", "1", "7/6"} -> {cte_max_m, cte_rms_m}``; a
+settling time that does not exist inside the transient window is ``null``)
+and the figures ``fig5_disturbance.png`` ... ``fig9_mass.png``.
+
+``--quick`` runs the first 150 s only (CI); ``--sensitivity`` adds the FT-LOS
+look-ahead study (:func:`lookahead_sensitivity`) on a straight path.
+
+The metrics are those of :mod:`amsv_blocks.metrics` with the scenario's
+windows: settling band ``settle_fraction * |y_e(0)|`` over the transient
+window ``[0, steady_start_s]``; overshoot over the same window; max / RMS
+over the steady-state window ``[steady_start_s, t_end]``, where ``t_end`` is
+the end of the run or the moment the path point reaches ``end_margin_m / 2``
+before the path's end, whichever is first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import time
+
+import numpy as np
+
+from amsv_blocks import metrics
+from systems.run import RunResult, run_scenario
+from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
+
+__all__ = [
+    "PAPER_TABLES",
+    "RUNS",
+    "MASS_CASES",
+    "run_all",
+    "loop_metrics",
+    "tables_from_runs",
+    "tables_markdown",
+    "make_figures",
+    "lookahead_sensitivity",
+    "make_tables",
+    "main",
+]
+
+#: The paper's Tables 1-3 (Han & Sun 2025), in the keys of ``tables.json``.
+PAPER_TABLES = {
+    "guidance": {
+        "alos": {"settling_time_s": 381.0, "overshoot_pct": 15.8, "ye_max_m": 4.7684, "ye_rms_m": 0.6520,
+                 "xe_max_m": 0.2587, "xe_rms_m": 0.0266},
+        "ilos": {"settling_time_s": 304.0, "overshoot_pct": 29.2, "ye_max_m": 8.7522, "ye_rms_m": 1.2627,
+                 "xe_max_m": 0.4267, "xe_rms_m": 0.0440},
+        "ft-eso-los": {"settling_time_s": 45.17, "overshoot_pct": 1.12, "ye_max_m": 0.3391, "ye_rms_m": 0.0151,
+                       "xe_max_m": 0.1176, "xe_rms_m": 0.0047},
+    },
+    "mass": {
+        "5/6": {"cte_max_m": 0.4326, "cte_rms_m": 0.0876},
+        "1": {"cte_max_m": 0.3391, "cte_rms_m": 0.0151},
+        "7/6": {"cte_max_m": 0.6912, "cte_rms_m": 0.0978},
+    },
+}  # fmt: skip
+
+#: Table 3's plant mass factors (controllers keep the nominal model).
+MASS_CASES = {"5/6": 5.0 / 6.0, "1": 1.0, "7/6": 7.0 / 6.0}
+
+#: The five runs: (guidance, mass key). The FT run at m serves Tables 1-3.
+RUNS = [("ft-eso-los", "1"), ("alos", "1"), ("ilos", "1"), ("ft-eso-los", "5/6"), ("ft-eso-los", "7/6")]
+
+_GUIDANCE_LABEL = {"ft-eso-los": "FT-ESO-LOS (proposed)", "alos": "ALOS", "ilos": "ILOS"}
+_TABLE12_KEYS = [
+    ("settling_time_s", "settling time (s)"),
+    ("overshoot_pct", "overshoot (%)"),
+    ("ye_max_m", "y_e max (m)"),
+    ("ye_rms_m", "y_e RMS (m)"),
+    ("xe_max_m", "x_e max (m)"),
+    ("xe_rms_m", "x_e RMS (m)"),
+]
+
+
+def _run_one(job):
+    guidance, mass_key, scenario, dt = job
+    res = run_scenario(guidance, scenario, mass_scale=MASS_CASES[mass_key], dt=dt)
+    return guidance, mass_key, res
+
+
+def run_all(scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs=None, verbose=True):
+    """Run ``jobs`` (default :data:`RUNS`) in parallel; ``{(guidance, mass_key): RunResult}``.
+
+    Prints each run's wall time and real-time factor as it finishes.
+    """
+    jobs = list(RUNS if jobs is None else jobs)
+    workers = workers or min(2, os.cpu_count() or 1, len(jobs))
+    todo = [(g, m, scenario, dt) for g, m in jobs]
+    out = {}
+    if workers <= 1:
+        done = map(_run_one, todo)
+    else:
+        pool = cf.ProcessPoolExecutor(max_workers=workers)
+        futures = [pool.submit(_run_one, j) for j in todo]
+        done = (f.result() for f in cf.as_completed(futures))
+    try:
+        for guidance, mass_key, res in done:
+            out[(guidance, mass_key)] = res
+            if verbose:
+                sim = res.t[-1] - res.t[0]
+                print(
+                    f"  {guidance:>10s}  mass {mass_key:>3s} m: {sim:7.0f} s simulated in "
+                    f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)",
+                    flush=True,
+                )
+    finally:
+        if workers > 1:
+            pool.shutdown()
+    return {job: out[job] for job in jobs}
+
+
+def _t_end(res: RunResult) -> float:
+    """End of the evaluation: the run's end, or when the path point nears the path's end."""
+    sc = res.scenario
+    near_end = np.nonzero(res["s"] >= sc.path().length - 0.5 * sc.end_margin_m)[0]
+    return float(res.t[near_end[0]]) if near_end.size else float(res.t[-1])
+
+
+def loop_metrics(res: RunResult) -> dict:
+    """Table 1-2 metrics of one run (plus the sideslip-estimate convergence time).
+
+    ``settling_time_s`` is ``None`` when ``y_e`` is still outside the band at
+    the end of the transient window.
+    """
+    sc = res.scenario
+    t, ye, xe = res.t, res["y_e"], res["x_e"]
+    t_end = _t_end(res)
+    t_ss = min(sc.steady_start_s, t_end)
+    band = metrics.settling_band(ye[0], sc.settle_fraction)
+    ts = metrics.settling_time(t, ye, band, t_end=t_ss)
+    ye_max, ye_rms = metrics.window_max_rms(t, ye, t_ss, t_end)
+    xe_max, xe_rms = metrics.window_max_rms(t, xe, t_ss, t_end)
+    return {
+        "settling_time_s": None if math.isnan(ts) else ts,
+        "overshoot_pct": metrics.overshoot_pct(t, ye, t_end=t_ss),
+        "ye_max_m": ye_max,
+        "ye_rms_m": ye_rms,
+        "xe_max_m": xe_max,
+        "xe_rms_m": xe_rms,
+        "beta_within_0p1deg_s": _nan_to_none(metrics.sideslip_convergence_time(t, res["beta_hat"], res["beta"])),
+        "settling_band_m": band,
+        "steady_window_s": [t_ss, t_end],
+    }
+
+
+def _nan_to_none(v):
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
+
+
+def tables_from_runs(runs: dict) -> dict:
+    """``{"guidance": ..., "mass": ...}`` (the ``tables.json`` content) from the runs."""
+    guidance, extra = {}, {}
+    for g in ("ft-eso-los", "alos", "ilos"):
+        m = loop_metrics(runs[(g, "1")])
+        guidance[g] = {k: m[k] for k, _ in _TABLE12_KEYS}
+        extra[g] = {k: m[k] for k in ("beta_within_0p1deg_s", "settling_band_m", "steady_window_s")}
+    mass = {}
+    for key in MASS_CASES:
+        m = loop_metrics(runs[("ft-eso-los", key)])
+        mass[key] = {"cte_max_m": m["ye_max_m"], "cte_rms_m": m["ye_rms_m"]}
+    return {"guidance": guidance, "mass": mass, "details": extra}
+
+
+def _fmt(v, digits=4):
+    if v is None:
+        return "not settled"
+    if isinstance(v, float) and math.isnan(v):
+        return "n/a"
+    return f"{v:.{digits}g}"
+
+
+def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = None) -> str:
+    """Tables 1-3 as Markdown, ours beside the paper's."""
+    sc = scenario
+    win = tables["details"]["ft-eso-los"]["steady_window_s"]
+    lines = [
+        f"Scenario: cruise {sc.u_cruise} m/s, initial y_e = {sc.y_e0_m} m, H1/3 = {sc.hs_m} m, seed {sc.seed}, "
+        f"dt = {sc.dt_s} s; FT-LOS Delta = {sc.Delta}, ALOS/ILOS Delta = {sc.Delta_alos} / {sc.Delta_ilos} m.",
+        f"Settling band {100 * sc.settle_fraction:.0f} % of |y_e(0)| inside [0, {win[0]:.0f}] s; "
+        f"steady-state window [{win[0]:.0f}, {win[1]:.0f}] s.",
+        "",
+        "**Table 1** (transient) and **Table 2** (steady state): ours / paper",
+        "",
+        "| quantity | " + " | ".join(f"{_GUIDANCE_LABEL[g]} ours | paper" for g in ("alos", "ilos", "ft-eso-los")) + " |",
+        "|---|" + "---|---|" * 3,
+    ]
+    for key, label in _TABLE12_KEYS:
+        cells = []
+        for g in ("alos", "ilos", "ft-eso-los"):
+            cells += [_fmt(tables["guidance"][g][key]), _fmt(PAPER_TABLES["guidance"][g][key])]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Time for beta_hat to come within 0.1 deg of the true sideslip: "
+        + ", ".join(f"{_GUIDANCE_LABEL[g]} {_fmt(tables['details'][g]['beta_within_0p1deg_s'])} s"
+                    for g in ("ft-eso-los", "alos", "ilos"))
+        + " (paper, FT-ESO: 0.2 s).",
+        "",
+        "**Table 3** (FT-ESO-LOS, plant mass changed, controllers nominal): cross-track error",
+        "",
+        "| plant mass | max ours (m) | max paper (m) | RMS ours (m) | RMS paper (m) |",
+        "|---|---|---|---|---|",
+    ]  # fmt: skip
+    for key in MASS_CASES:
+        o, p = tables["mass"][key], PAPER_TABLES["mass"][key]
+        label = "m" if key == "1" else f"{key} m"
+        lines.append(f"| {label} | {_fmt(o['cte_max_m'])} | {_fmt(p['cte_max_m'])} | "
+                     f"{_fmt(o['cte_rms_m'])} | {_fmt(p['cte_rms_m'])} |")  # fmt: skip
+    if timings:
+        lines += ["", "| run | simulated (s) | wall (s) | real-time factor |", "|---|---|---|---|"]
+        for name, tm in timings.items():
+            if isinstance(tm, dict) and "rtf" in tm:
+                lines.append(f"| {name} | {tm['sim_s']:.0f} | {tm['wall_s']:.1f} | {tm['rtf']:.0f}x |")
+    return "\n".join(lines) + "\n"
+
+
+def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
+    """Figures like the paper's 5-9; returns the files written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir = pathlib.Path(out_dir)
+    files = []
+    ft = runs[("ft-eso-los", "1")]
+    t = ft.t
+
+    def save(fig, name):
+        path = out_dir / name
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(str(path))
+
+    # Figure 5: disturbance and its FGO estimate.
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for ax, (true, est, unit, label) in zip(
+        axes, [("tau_w[0]", "tau1_hat", "kN", "surge"), ("tau_w[2]", "tau3_hat", "kN m", "yaw")]
+    ):
+        ax.plot(t, ft[true] / 1e3, lw=0.6, label=f"d ({label}, waves + drift)")
+        ax.plot(t, ft[est] / 1e3, lw=0.6, label="d_hat (FGO)")
+        ax.plot(t, (ft[true] - ft[est]) / 1e3, lw=0.6, label="d_tilde")
+        ax.set_ylabel(unit)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("t (s)")
+    axes[0].set_title("Figure 5: external disturbance and its estimate (FT-ESO-LOS, mass m)")
+    save(fig, "fig5_disturbance.png")
+
+    # Figure 6: sideslip estimate (whole run and the first 5 s) and surge speed.
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8))
+    axes[0].plot(t, np.degrees(ft["beta"]), lw=0.7, label="beta (true)")
+    axes[0].plot(t, np.degrees(ft["beta_hat"]), lw=0.7, label="beta_hat (ESO)")
+    axes[0].set_ylabel("deg")
+    axes[0].legend(fontsize=8)
+    first = t <= min(5.0, t[-1])
+    axes[1].plot(t[first], np.degrees(ft["beta"][first]), label="beta")
+    axes[1].plot(t[first], np.degrees(ft["beta_hat"][first]), label="beta_hat")
+    axes[1].set_ylabel("deg (first 5 s)")
+    axes[1].legend(fontsize=8)
+    axes[2].plot(t, ft["u"], lw=0.7, label="u")
+    axes[2].plot(t, ft["U"] * np.cos(ft["beta_hat"]), lw=0.7, label="U cos(beta_hat)")
+    axes[2].set_ylabel("m/s")
+    axes[2].set_xlabel("t (s)")
+    axes[2].legend(fontsize=8)
+    axes[0].set_title("Figure 6: sideslip estimate and surge speed")
+    save(fig, "fig6_sideslip.png")
+
+    # Figure 7: the three tracks on the planned path.
+    path = ft.scenario.path()
+    s = np.linspace(0.0, path.length, 3000)
+    px, py, _, _ = path.evaluate(s)
+    fig, ax = plt.subplots(figsize=(9, 6))
+    ax.plot(px, py, "k", lw=1.5, label="planned path")
+    for g, style in (("ft-eso-los", "-"), ("alos", "--"), ("ilos", ":")):
+        r = runs[(g, "1")]
+        ax.plot(r["x"], r["y"], style, lw=1.0, label=_GUIDANCE_LABEL[g])
+    for x, y, *_ in ft.scenario.poses:
+        ax.plot(x, y, "o", mfc="none", color="r")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    ax.legend(fontsize=8)
+    ax.set_title("Figure 7: path following with the three guidance laws")
+    save(fig, "fig7_tracks.png")
+
+    # Figure 8: x_e and y_e.
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for g in ("alos", "ilos", "ft-eso-los"):
+        r = runs[(g, "1")]
+        axes[0].plot(r.t, r["x_e"], lw=0.7, label=_GUIDANCE_LABEL[g])
+        axes[1].plot(r.t, r["y_e"], lw=0.7, label=_GUIDANCE_LABEL[g])
+    axes[0].set_ylabel("x_e (m)")
+    axes[1].set_ylabel("y_e (m)")
+    axes[1].set_xlabel("t (s)")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("Figure 8: along-track and cross-track errors")
+    save(fig, "fig8_errors.png")
+
+    # Figure 9: mass variation.
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for key in MASS_CASES:
+        r = runs[("ft-eso-los", key)]
+        ax.plot(r.t, r["y_e"], lw=0.7, label=f"plant mass {'m' if key == '1' else key + ' m'}")
+    ax.set_ylabel("y_e (m)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylim(-3, 3)
+    ax.legend(fontsize=8)
+    ax.set_title("Figure 9: FT-ESO-LOS with plant mass variation (controllers nominal; y_e clipped to +-3 m)")
+    save(fig, "fig9_mass.png")
+    return files
+
+
+#: Look-ahead values of the sensitivity study (m^rho2 for the FT law).
+SENSITIVITY_DELTAS = (5.0, 10.0, 15.0, 30.0, 60.0, 120.0, 381.0)
+
+
+def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_SCENARIO, workers=None):
+    """Settling time and overshoot of the FT loop against its look-ahead ``Delta``.
+
+    On a straight 9 km path (same ship, sea, speed and initial offset), so
+    that only the guidance law shapes the transient. Each run lasts long
+    enough to settle: five times the small-angle estimate
+    ``(|y0|^(1-rho2) - band^(1-rho2)) Delta / ((1 - rho2) U)``, at least 300 s.
+
+    Returns
+    -------
+    list of dict
+        Per ``Delta``: ``Delta``, ``estimate_s``, ``settling_time_s``,
+        ``overshoot_pct``, ``ye_rms_m`` (over the last third of the run).
+    """
+    base = dataclasses.replace(
+        scenario, poses=((0.0, 0.0, 0.0, 0.0), (9000.0, 0.0, 0.0, 0.0)), s0_m=0.0, end_margin_m=100.0
+    )
+    a = 1.0 - base.rho2
+    band = metrics.settling_band(base.y_e0_m, base.settle_fraction)
+    jobs = []
+    for d in deltas:
+        est = (abs(base.y_e0_m) ** a - band**a) * d / (a * base.u_cruise)
+        t_final = float(max(300, 10 * math.ceil(5 * est / 10)))
+        jobs.append((d, est, dataclasses.replace(base, Delta=float(d), t_final_s=t_final, steady_start_s=t_final)))
+    workers = workers or min(2, os.cpu_count() or 1)
+    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+        results = list(pool.map(_run_one, [("ft-eso-los", "1", sc, None) for _d, _e, sc in jobs]))
+    rows = []
+    for (d, est, sc), (_g, _m, res) in zip(jobs, results):
+        t, ye = res.t, res["y_e"]
+        ts = metrics.settling_time(t, ye, band)
+        rows.append({
+            "Delta": d,
+            "estimate_s": est,
+            "settling_time_s": None if math.isnan(ts) else ts,
+            "overshoot_pct": metrics.overshoot_pct(t, ye),
+            "ye_rms_m": metrics.window_max_rms(t, ye, 2.0 * t[-1] / 3.0)[1],
+            "wall_s": res.wall_s,
+        })  # fmt: skip
+        print(f"  Delta = {d:6.1f}: settling {_fmt(rows[-1]['settling_time_s'])} s "
+              f"(estimate {est:.0f} s), overshoot {rows[-1]['overshoot_pct']:.2f} %, "
+              f"wall {res.wall_s:.1f} s", flush=True)  # fmt: skip
+    return rows
+
+
+def _sensitivity_markdown(rows) -> str:
+    lines = [
+        "**FT-LOS look-ahead sensitivity** (straight path, 30 m initial offset, same ship and sea):",
+        "",
+        "| Delta | small-angle estimate (s) | settling time (s) | overshoot (%) | y_e RMS, last third (m) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['Delta']:g} | {r['estimate_s']:.0f} | {_fmt(r['settling_time_s'])} | "
+                     f"{r['overshoot_pct']:.2f} | {r['ye_rms_m']:.3f} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivity: bool = False,
+                workers: int | None = None) -> dict:  # fmt: skip
+    """Run the five loops, write ``tables.md``, ``tables.json`` and Figures 5-9.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    quick : bool
+        The first 150 s only (CI): the same code path, shortened.
+    dt : float, optional
+        RK4 step (default the scenario's).
+    sensitivity : bool
+        Also run :func:`lookahead_sensitivity`.
+    workers : int, optional
+        Parallel processes (default 2).
+
+    Returns
+    -------
+    dict
+        ``files``, ``data`` (the ``tables.json`` content), ``markdown`` and
+        ``timings`` (per run: ``sim_s``, ``wall_s``, ``rtf``), the form
+        ``analysis.reproduce`` expects.
+    """
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    scenario = quick_scenario(150.0) if quick else PAPER_SCENARIO
+    t0 = time.perf_counter()
+    print(f"Tables 1-3: five runs{' (quick)' if quick else ''}", flush=True)
+    runs = run_all(scenario, dt=dt, workers=workers)
+    wall_total = time.perf_counter() - t0
+    tables = tables_from_runs(runs)
+    timings = {
+        f"{g} mass {m}": {"sim_s": float(r.t[-1]), "wall_s": r.wall_s, "rtf": r.rtf} for (g, m), r in runs.items()
+    }
+    timings["five_runs_wall_s"] = wall_total
+    print(f"  five runs: {wall_total:.1f} s wall", flush=True)
+    md = tables_markdown(tables, scenario, timings)
+    data = {"guidance": tables["guidance"], "mass": tables["mass"], "details": tables["details"]}
+    if sensitivity:
+        rows = lookahead_sensitivity(scenario=scenario)
+        md += "\n" + _sensitivity_markdown(rows)
+        data["lookahead_sensitivity"] = rows
+    files = make_figures(runs, out)
+    json_path, md_path = out / "tables.json", out / "tables.md"
+    json_path.write_text(json.dumps(data, indent=2))
+    md_path.write_text("# Tables 1-3\n\n" + md + "\n" + "\n".join(f"![{pathlib.Path(f).stem}]({pathlib.Path(f).name})" for f in files) + "\n")
+    files = [str(md_path), str(json_path)] + files
+    return {"files": files, "data": data, "markdown": md, "timings": timings}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m analysis.tables", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results", help="output folder (default: results/)")
+    ap.add_argument("--quick", action="store_true", help="the first 150 s only (CI)")
+    ap.add_argument("--dt", type=float, default=None, help="RK4 step (s), default the scenario's")
+    ap.add_argument("--sensitivity", action="store_true", help="add the FT-LOS look-ahead study")
+    args = ap.parse_args(argv)
+    res = make_tables(args.out, quick=args.quick, dt=args.dt, sensitivity=args.sensitivity)
+    print(res["markdown"])
+    print(f"wrote {len(res['files'])} files to {args.out}/")
+
+
+if __name__ == "__main__":
+    main()

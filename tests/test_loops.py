@@ -1,0 +1,148 @@
+"""Closed loops: wiring, what the three loops share, short runs, determinism."""
+
+import dataclasses
+import math
+
+import control as ct
+import numpy as np
+import pytest
+
+from amsv_blocks.simulate import SimulationDiverged, simulate
+from systems.loops import COMMON_BLOCKS, EXTERNAL_INPUTS, GUIDANCE_BLOCKS, GUIDANCE_LAWS, build_loop
+from systems.run import initial_state, input_signals, run_scenario
+from systems.scenario import PAPER_SCENARIO
+
+STRAIGHT = ((0.0, 0.0, 0.0, 0.0), (3000.0, 0.0, 0.0, 0.0))
+# Spiral (peak curvature 4.9e-3 1/m) - straight - spiral, 3.1 km.
+CURVED = ((0.0, 0.0, 0.0, 0.0), (3000.0, 800.0, math.radians(30.0), 0.0))
+# Baselines with a shorter look-ahead so that a 400 s run shows convergence;
+# gamma = 1 / (2 Delta^2) keeps the ALOS damping of the block's default.
+SHORT_BASELINES = dict(Delta_alos=150.0, gamma_alos=1.0 / (2 * 150.0**2), Delta_ilos=150.0)
+
+
+def _scenario(poses, t_final, **kw):
+    return dataclasses.replace(PAPER_SCENARIO, poses=poses, t_final_s=t_final, steady_start_s=t_final / 2, **kw)
+
+
+def _connections(loop):
+    """Set of ``(dest_block.input, src_block.output)`` read from the connect map."""
+    ins, outs = [], []
+    for sub in loop.syslist:
+        ins += [f"{sub.name}.{lab}" for lab in sub.input_labels]
+        outs += [f"{sub.name}.{lab}" for lab in sub.output_labels]
+    C = np.asarray(loop.connect_map)
+    return {(ins[i], outs[j]) for i, j in zip(*np.nonzero(C))}
+
+
+def _rename_guidance(pairs, guidance):
+    names = set(GUIDANCE_BLOCKS[guidance])
+    def ren(sig):
+        block, lab = sig.split(".", 1)
+        return f"GUIDANCE.{lab}" if block in names else sig
+    return {(ren(a), ren(b)) for a, b in pairs}
+
+
+@pytest.fixture(scope="module")
+def loops():
+    path = PAPER_SCENARIO.path()
+    return {g: build_loop(g, path, PAPER_SCENARIO.block_params(g)) for g in GUIDANCE_LAWS}
+
+
+@pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
+def test_interface_and_blocks(loops, guidance):
+    loop = loops[guidance]
+    assert list(loop.input_labels) == [name for name, _ in EXTERNAL_INPUTS]
+    for name in ("x", "y", "psi", "y_e", "x_e", "beta", "beta_hat", "psi_los", "psi_d", "tau_u", "tau_r",
+                 "tau1_hat", "tau3_hat", "tau_w[0]", "tau_w[2]"):  # fmt: skip
+        assert name in loop.output_labels, name
+    assert {s.name for s in loop.syslist} == set(COMMON_BLOCKS) | set(GUIDANCE_BLOCKS[guidance])
+    # Every block input is driven by exactly one signal (nothing left open).
+    n_external = np.asarray(loop.input_map).sum(axis=1)
+    n_internal = np.asarray(loop.connect_map).sum(axis=1)
+    assert np.all(n_external + n_internal == 1)
+
+
+def test_alos_and_ilos_share_everything_but_guidance(loops):
+    a, i, f = loops["alos"], loops["ilos"], loops["ft-eso-los"]
+    common = set(COMMON_BLOCKS)
+    for other in (i, f):
+        subs_a = {s.name: s for s in a.syslist}
+        subs_o = {s.name: s for s in other.syslist}
+        for name in common:
+            sa, so = subs_a[name], subs_o[name]
+            assert type(sa) is type(so)
+            assert sa.params == so.params, name
+            assert list(sa.state_labels) == list(so.state_labels), name
+            assert list(sa.input_labels) == list(so.input_labels), name
+    # ALOS and ILOS: the same wiring once the guidance block is renamed.
+    assert _rename_guidance(_connections(a), "alos") == _rename_guidance(_connections(i), "ilos")
+    # Same initial state outside the guidance block, same sea.
+    x_a, x_i = initial_state(a, "alos", PAPER_SCENARIO), initial_state(i, "ilos", PAPER_SCENARIO)
+    assert x_a == x_i
+    T = np.arange(0, 20.0, 0.05)
+    u1, u2 = input_signals(PAPER_SCENARIO, T, 3), input_signals(PAPER_SCENARIO, T, 3)
+    assert all(np.array_equal(u1[k], u2[k]) for k in u1)
+
+
+def test_unknown_parameter_and_law_rejected():
+    path = PAPER_SCENARIO.path()
+    with pytest.raises(ValueError, match="Delta_alos"):
+        build_loop("ilos", path, {"Delta_alos": 100.0})
+    with pytest.raises(ValueError, match="guidance"):
+        build_loop("pid", path)
+    with pytest.raises(ValueError, match="rho1"):
+        build_loop("ft-eso-los", path, {"rho1": 1.5})
+
+
+@pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
+@pytest.mark.parametrize("poses", [STRAIGHT, CURVED], ids=["straight", "curved"])
+def test_short_run_bounded_and_converges(guidance, poses):
+    sc = _scenario(poses, 400.0, **SHORT_BASELINES)
+    res = run_scenario(guidance, sc)
+    ye = res["y_e"]
+    assert np.all(np.isfinite(ye))
+    assert np.max(np.abs(ye)) <= 1.1 * abs(sc.y_e0_m)  # bounded by the initial offset
+    tail = res.t >= 320.0
+    limit = 1.0 if guidance == "ft-eso-los" else 3.0
+    assert np.max(np.abs(ye[tail])) < limit  # converged to the path (waves keep it moving)
+    assert np.max(np.abs(res["x_e"][tail])) < limit
+    # The speed loop holds the cruise speed.
+    assert np.max(np.abs(res["u"][tail] - sc.u_cruise)) < 0.1
+
+
+def test_same_seed_same_result_other_seed_differs():
+    sc = _scenario(CURVED, 20.0)
+    r1, r2 = run_scenario("ft-eso-los", sc), run_scenario("ft-eso-los", sc)
+    for name in r1.signals:
+        assert np.array_equal(r1[name], r2[name]), name
+    r3 = run_scenario("ft-eso-los", sc, seed=sc.seed + 1)
+    assert not np.array_equal(r1["tau_w[1]"], r3["tau_w[1]"])
+
+
+def test_divergence_names_time_and_signal():
+    sc = dataclasses.replace(_scenario(STRAIGHT, 10.0), ye_guard_m=20.0)
+    with pytest.raises(SimulationDiverged, match="y_e") as info:
+        run_scenario("alos", sc)
+    assert info.value.time == 0.0 and info.value.signal == "y_e"
+    assert any("alos" in note for note in getattr(info.value, "__notes__", []))
+
+
+def test_simulate_agrees_with_input_output_response_on_the_loop():
+    # A calm sea (noise zero) so both integrators see the same smooth inputs;
+    # the first 4 s of the FT loop, reference solution by RK45 at tight tolerance.
+    sc = _scenario(CURVED, 4.0)
+    loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"))
+    T = np.arange(0.0, 4.0 + 1e-9, 0.01)
+    U = {name: np.zeros_like(T) for name, _ in EXTERNAL_INPUTS}
+    U["u_ref"] = np.full_like(T, sc.u_cruise)
+    X0 = initial_state(loop, "ft-eso-los", sc)
+    ours = simulate(loop, T, U=U, X0=X0)
+    x0 = np.zeros(loop.nstates)
+    for k, v in X0.items():
+        x0[list(loop.state_labels).index(k.replace(".", "_"))] = v
+    Uarr = np.vstack([U[name] for name, _ in EXTERNAL_INPUTS])
+    ref = ct.input_output_response(loop, T, Uarr, x0, solve_ivp_method="RK45",
+                                   solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-9})  # fmt: skip
+    for name, tol in (("y_e", 1e-6), ("psi", 1e-7), ("beta_hat", 1e-5), ("u", 2e-6)):
+        err = np.max(np.abs(ours.outputs[name] - ref.outputs[name]))
+        assert err < tol, (name, err)

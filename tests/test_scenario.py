@@ -1,0 +1,111 @@
+"""The paper's scenario: poses, initial state, gains and parameter plumbing."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from amsv_blocks.reference import reference_signals
+from systems.loops import GUIDANCE_LAWS, loop_param_keys
+from systems.scenario import PAPER_POSES, PAPER_SCENARIO, Scenario, quick_scenario
+
+
+def test_paper_poses_of_section_6_1():
+    # EQUATIONS.md: the third target heads -90 deg (the extracted text lost the sign).
+    expected = [(0, 0, 0), (1000, 1500, 90), (2500, 2500, 0), (4000, 1500, -90), (5000, 0, 0)]
+    got = [(x, y, round(math.degrees(h))) for x, y, h, _k in PAPER_POSES]
+    assert got == expected
+
+
+def test_path_passes_through_every_pose():
+    path = PAPER_SCENARIO.path()
+    s_targets = np.asarray(path.targets_s)
+    x, y, theta, _kappa = path.evaluate(s_targets)
+    for k, (px, py, ph, _) in enumerate(PAPER_POSES):
+        assert math.hypot(x[k] - px, y[k] - py) < 1e-6
+        assert abs(math.remainder(theta[k] - ph, 2 * math.pi)) < 1e-8
+
+
+def test_paper_gains_of_section_6():
+    sc = PAPER_SCENARIO
+    paper = dict(lambda1=20, lambda2=400, rho1=0.9, rho2=0.45, k1=0.5, lambda3=10, lambda5=10,
+                 lambda4=25, lambda6=25, rho3=0.9, rho4=0.9, a_tsm=5, b_tsm=0.5, p1=7, q1=9,
+                 k2=20, k3=0.2, k4=2.5, hs_m=3.8)  # fmt: skip
+    for key, value in paper.items():
+        assert getattr(sc, key) == value, key
+    # The baselines keep the paper's 5 L look-ahead.
+    assert sc.Delta_alos == sc.Delta_ilos == pytest.approx(5 * 76.2)
+
+
+def test_initial_state_is_30_m_left_of_the_path_on_its_heading():
+    sc = PAPER_SCENARIO
+    x0, y0, psi0 = sc.initial_pose()
+    path = sc.path()
+    # Independent: the reference block's error formula (3) at s0.
+    _s, _xp, _yp, gp, _kp, _gpd, _sd, x_e, y_e = reference_signals(path, sc.s0_m, x0, y0, psi0, 3.0, 0.0, 0.5, 0.45)
+    assert y_e == pytest.approx(30.0, abs=1e-9)
+    assert x_e == pytest.approx(0.0, abs=1e-9)
+    assert psi0 == pytest.approx(gp)
+    assert sc.u_cruise <= 3.0  # the supply-vessel model's validity
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(s0=st.floats(0.0, 7000.0), offset=st.floats(-50.0, 50.0).filter(lambda v: abs(v) > 1e-3))
+def test_initial_pose_offset_along_the_normal_anywhere(s0, offset):
+    sc = dataclasses.replace(PAPER_SCENARIO, s0_m=s0, y_e0_m=offset)
+    x0, y0, psi0 = sc.initial_pose()
+    out = reference_signals(sc.path(), s0, x0, y0, psi0, 3.0, 0.0, 0.5, 0.45)
+    assert out[8] == pytest.approx(offset, abs=1e-7)
+    assert out[7] == pytest.approx(0.0, abs=1e-7)
+
+
+def test_run_time_covers_the_path_at_cruise_speed():
+    sc = PAPER_SCENARIO
+    length = sc.path().length
+    assert 7000 < length < 8000
+    t = sc.t_final()
+    assert sc.s0_m + t * sc.u_cruise <= length - sc.end_margin_m
+    assert sc.s0_m + (t + 1) * sc.u_cruise > length - sc.end_margin_m
+    assert sc.steady_start_s < t
+    assert quick_scenario(120.0).t_final() == 120.0
+
+
+@pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
+def test_block_params_are_known_to_the_loop(guidance):
+    params = PAPER_SCENARIO.block_params(guidance)
+    known = set().union(*loop_param_keys(guidance).values())
+    assert set(params) <= known
+    assert params["hs"] == 3.8
+
+
+def test_alos_and_ilos_params_differ_only_in_guidance_keys():
+    a = PAPER_SCENARIO.block_params("alos")
+    i = PAPER_SCENARIO.block_params("ilos")
+    common = set(a) & set(i)
+    assert {k: a[k] for k in common} == {k: i[k] for k in common}
+    assert set(a) ^ set(i) <= {"Delta_alos", "gamma_alos", "Delta_ilos", "sigma_ilos"}
+
+
+@pytest.mark.parametrize(
+    "changes, field",
+    [
+        (dict(u_cruise=-1.0), "u_cruise"),
+        (dict(dt_s=0.03), "noise_dt_s"),
+        (dict(y_e0_m=0.0), "y_e0_m"),
+        (dict(hs_m=float("nan")), "hs_m"),
+        (dict(t_final_s=-5.0), "t_final_s"),
+    ],
+)
+def test_bad_scenario_values_raise_naming_the_field(changes, field):
+    with pytest.raises(ValueError, match=field):
+        Scenario(**changes)
+
+
+def test_start_outside_the_path_raises():
+    with pytest.raises(ValueError, match="s0_m"):
+        dataclasses.replace(PAPER_SCENARIO, s0_m=1e5).initial_pose()
+    with pytest.raises(ValueError, match="guidance"):
+        PAPER_SCENARIO.block_params("pid")
