@@ -170,3 +170,27 @@ def test_bad_gains_raise(key, value):
 def test_unknown_key_raises():
     with pytest.raises(ValueError, match="lambda9"):
         eso_block({"lambda9": 1.0})
+
+
+def test_fixed_step_agrees_with_input_output_response():
+    """The same loop through control.input_output_response (adaptive RK45, tight tolerance)."""
+    T = np.arange(0.0, 1.0, 1e-3)
+    loop = _loop(False)
+    u = np.array([3.0, 0.1, 0.0, math.radians(2.0), 0.0, 0.01, 5.0])[:, None] * np.ones((1, T.size))
+    ref = ct.input_output_response(
+        loop, T, u, [30.0, 30.0, 0.0], solve_ivp_method="RK45",
+        solve_ivp_kwargs={"max_step": 2e-3, "rtol": 1e-8, "atol": 1e-10},
+    )
+    r = simulate(loop, T, U=u, X0=[30.0, 30.0, 0.0])
+    assert np.max(np.abs(ref.outputs["beta_hat"] - r.outputs["beta_hat"])) < 1e-5
+    assert np.max(np.abs(ref.outputs["y_e"] - r.outputs["y_e"])) < 1e-9
+
+
+@settings(max_examples=50, deadline=None, derandomize=True)
+@given(rho1=st.floats(-5.0, 5.0, allow_nan=False))
+def test_rho1_interval(rho1):
+    if 0.5 < rho1 < 1.0:
+        assert eso_block({"rho1": rho1}).params["rho1"] == rho1
+    else:
+        with pytest.raises(ValueError, match="rho1"):
+            eso_block({"rho1": rho1})

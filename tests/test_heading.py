@@ -156,6 +156,24 @@ def test_step_finite_time_reaching_and_sliding():
     assert e.max() <= step * (1 + 1e-9)  # no overshoot
 
 
+def test_fixed_step_agrees_with_input_output_response():
+    """A heading step with a yaw disturbance through control.input_output_response."""
+    T = np.arange(0.0, 3.0, 0.01)
+    loop = _loop()
+    U = _inputs(psi_d=math.radians(10.0), psi_d_dot=0.0, psi_d_ddot=0.0, **{"tau_d[2]": 1.0e7})
+    u = np.array([U[k] for k in loop.input_labels], dtype=float)[:, None] * np.ones((1, T.size))
+    x0 = np.zeros(loop.nstates)
+    for key, value in X0.items():
+        x0[loop.state_labels.index(key)] = value
+    ref = ct.input_output_response(
+        loop, T, u, x0, solve_ivp_method="RK45",
+        solve_ivp_kwargs={"max_step": 0.01, "rtol": 1e-8, "atol": 1e-10},
+    )
+    r = simulate(loop, T, U=U, X0=X0)
+    assert np.max(np.abs(ref.outputs["psi"] - r.outputs["psi"])) < 1e-6
+    assert np.max(np.abs(ref.outputs["s_psi"] - r.outputs["s_psi"])) < 1e-5
+
+
 def test_ramp_with_disturbance():
     """Heading ramp 1 deg/s under a constant plus sinusoidal yaw moment."""
     c = math.radians(1.0)
@@ -207,3 +225,14 @@ def test_limited_moment_is_respected():
 def test_bad_gains_raise(params, name):
     with pytest.raises(ValueError, match=name):
         heading_block(params)
+
+
+@settings(max_examples=50, deadline=None, derandomize=True)
+@given(p1=st.integers(-3, 25), q1=st.integers(-3, 25))
+def test_p1_q1_odd_and_ordered(p1, q1):
+    ok = p1 > 0 and q1 > 0 and p1 % 2 == 1 and q1 % 2 == 1 and p1 < q1
+    if ok:
+        assert heading_block({"p1": p1, "q1": q1}).params["p1"] == p1
+    else:
+        with pytest.raises(ValueError, match="p1|q1"):
+            heading_block({"p1": p1, "q1": q1})

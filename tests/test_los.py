@@ -91,3 +91,13 @@ def test_finite_time_convergence_against_analytic():
 def test_bad_gains_raise(key, value):
     with pytest.raises(ValueError, match=key):
         los_block({key: value})
+
+
+@settings(max_examples=50, deadline=None, derandomize=True)
+@given(rho2=st.floats(-2.0, 2.0, allow_nan=False))
+def test_rho2_interval(rho2):
+    if 0.0 < rho2 < 0.5:
+        assert los_block({"rho2": rho2}).params["rho2"] == rho2
+    else:
+        with pytest.raises(ValueError, match="rho2"):
+            los_block({"rho2": rho2})
