@@ -8,12 +8,13 @@ ReferencePath, concatenate(paths)
     The path: ``evaluate``, ``dkappa``, ``project``, ``truncated``, ...
 solve_spiral(start, end, order=3, ...) -> Segment
     One spiral boundary-value problem (9).
-replan_from_pose(pose, targets, **options), needs_replan(...)
+replan_from_pose(pose, targets, **options), rejoin_path(...), needs_replan(...)
     Replanning from the vessel's pose (Section 3.2).
 """
 
 from amsv_blocks.planning.path import Joint, Leg, ReferencePath, concatenate
-from amsv_blocks.planning.planner import DEFAULT_K, assign_headings, plan_path, validate_poses
+from amsv_blocks.planning.planner import DEFAULT_K, PAPER_POSES, assign_headings, plan_path, validate_poses
+from amsv_blocks.planning.replan import needs_replan, rejoin_path, replan_from_pose
 from amsv_blocks.planning.spiral import Segment, SpiralError, solve_spiral, straight_segment
 
 __all__ = [
@@ -21,6 +22,7 @@ __all__ = [
     "assign_headings",
     "validate_poses",
     "DEFAULT_K",
+    "PAPER_POSES",
     "ReferencePath",
     "Joint",
     "Leg",
@@ -29,4 +31,7 @@ __all__ = [
     "SpiralError",
     "solve_spiral",
     "straight_segment",
+    "replan_from_pose",
+    "rejoin_path",
+    "needs_replan",
 ]

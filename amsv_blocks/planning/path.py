@@ -7,7 +7,9 @@ every right-hand-side call (``evaluate`` at one ``s``) is precomputed:
 * positions come from a table of knots spaced at most ``h_max`` (10 m) and
   ``dtheta_max / |kappa|`` apart, built once with an accurate composite
   Gauss-Legendre rule, plus a three-node Gauss-Legendre correction from the
-  knot below ``s`` (error below 1e-9 m; see ``tests/test_reference_path.py``).
+  knot below ``s``; knots are added until that correction agrees with the
+  table to 1e-10 m over every whole interval (see
+  ``tests/test_reference_path.py``).
 
 Arc lengths outside ``[0, length]`` are clamped to the nearest end.
 """
@@ -38,7 +40,13 @@ TOL_KAPPA = 1e-8  # 1/m, junction curvature tolerance
 
 
 class Joint(NamedTuple):
-    """A junction of two segments, or a target pose (``kind="target"``)."""
+    """A point of interest on the path.
+
+    ``kind`` is ``"target"`` (a pose given to the planner, or an end of a
+    path built from bare segments), ``"joint"`` (a junction of two segments)
+    or ``"end"`` (an end made by :meth:`ReferencePath.truncated` that is not a
+    target).
+    """
 
     s: float
     x: float
@@ -83,6 +91,10 @@ class ReferencePath:
         Largest knot spacing of the position table (m).
     dtheta_max : float
         Largest heading change between knots (rad).
+    tol_table : float
+        Knots are added until the three-node correction of ``evaluate``
+        agrees with the accurate table over every whole knot interval to
+        this (m).
 
     Attributes
     ----------
@@ -101,6 +113,7 @@ class ReferencePath:
         *,
         h_max: float = 10.0,
         dtheta_max: float = 0.1,
+        tol_table: float = 1e-10,
     ):
         segs = [sg for sg in segments if sg.length > 0.0]
         if not segs:
@@ -117,7 +130,7 @@ class ReferencePath:
         self.length = float(s0[-1])
         self._s0 = s0[:-1]
         self._nseg = len(segs)
-        self._build_tables(h_max, dtheta_max)
+        self._build_tables(h_max, dtheta_max, tol_table)
         if joints is None:
             joints = [self._joint(0.0, "target")]
             joints += [self._joint(s, "joint") for s in self._s0[1:]]
@@ -139,7 +152,7 @@ class ReferencePath:
         x, y, th, ka = self.evaluate(s)
         return Joint(float(s), x, y, th, ka, kind)
 
-    def _build_tables(self, h_max, dtheta_max):
+    def _build_tables(self, h_max, dtheta_max, tol_table):
         tq, wq = _gauss01(8)
         data = []
         ks, kx, ky, koff, hs, nints = [], [], [], [], [], []
@@ -150,15 +163,18 @@ class ReferencePath:
         for i, sg in enumerate(self.segments):
             kmax = sg.max_abs_kappa()
             nint = max(1, math.ceil(sg.length / h_max), math.ceil(sg.length * kmax / dtheta_max))
-            h = sg.length / nint
+            if sg.kind != "straight":
+                nint = max(nint, 4)
+            # Positions at the knots (8-node rule per interval, accumulated);
+            # refine until the 3-node correction of evaluate() agrees with
+            # them to 1e-10 m over every whole interval.
+            for _ in range(12):
+                h, X, Y, err = _knot_table(sg, nint, tq, wq)
+                if err <= tol_table:
+                    break
+                nint *= 2
+            nint = len(X) - 1
             edges = np.arange(nint + 1) * h
-            # Positions at the knots: 8-node rule per interval, accumulated.
-            u = edges[:-1, None] + h * tq[None, :]
-            th = sg.theta(u)
-            dx = h * (np.cos(th) @ wq)
-            dy = h * (np.sin(th) @ wq)
-            X = sg.x0 + np.concatenate([[0.0], np.cumsum(dx)])
-            Y = sg.y0 + np.concatenate([[0.0], np.cumsum(dy)])
             thc = tuple(sg.theta_coeffs[1:])  # theta - theta0 = u * poly(thc, u)
             dk = tuple(j * aj for j, aj in enumerate(sg.a))[1:] or (0.0,)
             data.append(
@@ -367,7 +383,11 @@ class ReferencePath:
     # editing
     # ------------------------------------------------------------------
     def truncated(self, s0: float, s1: float) -> "ReferencePath":
-        """The sub-path from ``s0`` to ``s1``, re-origined so it starts at ``s = 0``."""
+        """The sub-path from ``s0`` to ``s1``, re-origined so it starts at ``s = 0``.
+
+        Joints inside are kept; a cut that is not at an existing joint becomes
+        a joint of kind ``"end"``. Legs are clipped to the range.
+        """
         s0 = float(s0)
         s1 = float(s1)
         if not (math.isfinite(s0) and math.isfinite(s1)):
@@ -385,9 +405,11 @@ class ReferencePath:
                 continue
             px, py, _, _ = self._evaluate_scalar(lo) if lo > a_ else (sg.x0, sg.y0, 0, 0)
             segs.append(sg.shifted(lo - a_, hi - a_, px, py) if (lo > a_ or hi < b_) else sg)
-        joints = [self._joint_at(s0, "target")]
+        first = [j for j in self.joints if j.s == s0]
+        last = [j for j in self.joints if j.s == s1]
+        joints = [(first[0] if first else self._joint_at(s0, "end"))._replace(s=0.0)]
         joints += [j._replace(s=j.s - s0) for j in self.joints if s0 < j.s < s1]
-        joints.append(self._joint_at(s1, "target")._replace(s=s1 - s0))
+        joints.append((last[0] if last else self._joint_at(s1, "end"))._replace(s=s1 - s0))
         legs = []
         for lg in self.legs:
             lo, hi = max(s0, lg.s_start), min(s1, lg.s_end)
@@ -436,6 +458,22 @@ class ReferencePath:
     def __repr__(self):
         kinds = ",".join(sg.kind[0] for sg in self.segments)
         return f"ReferencePath(length={self.length:.6g} m, segments={len(self.segments)} [{kinds}], legs={len(self.legs)})"
+
+
+def _knot_table(sg, nint, tq, wq):
+    """Knot spacing, knot positions and the worst 3-node-rule error on one interval."""
+    h = sg.length / nint
+    edges = np.arange(nint + 1) * h
+    u = edges[:-1, None] + h * tq[None, :]
+    th = sg.theta(u)
+    dx = h * (np.cos(th) @ wq)
+    dy = h * (np.sin(th) @ wq)
+    t3, w3 = _gauss01(3)
+    th3 = sg.theta(edges[:-1, None] + h * t3[None, :])
+    err = max(np.max(np.abs(h * (np.cos(th3) @ w3) - dx)), np.max(np.abs(h * (np.sin(th3) @ w3) - dy)))
+    X = sg.x0 + np.concatenate([[0.0], np.cumsum(dx)])
+    Y = sg.y0 + np.concatenate([[0.0], np.cumsum(dy)])
+    return h, X, Y, float(err)
 
 
 def _horner_rows(coef, u):
@@ -514,7 +552,10 @@ def concatenate(
             segs.append(Segment(sg.x0, sg.y0, sg.theta0 + shift, sg.a, sg.length, sg.kind))
         for j in nxt.joints:
             if j.s == 0.0 and joints and abs(joints[-1].s - offset) < 1e-9:
-                continue  # the shared junction pose is already there
+                # One joint for the shared junction: a target if either side says so.
+                kinds = {joints[-1].kind, j.kind}
+                joints[-1] = joints[-1]._replace(kind="target" if "target" in kinds else "joint")
+                continue
             joints.append(j._replace(s=j.s + offset, theta=j.theta + shift))
         for lg in nxt.legs:
             legs.append(Leg(len(legs), lg.s_start + offset, lg.s_end + offset))

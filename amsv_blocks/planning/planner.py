@@ -41,10 +41,23 @@ from amsv_blocks.planning.path import Joint, Leg, ReferencePath
 from amsv_blocks.planning.spiral import SpiralError, solve_spiral, straight_segment
 from amsv_blocks.utils import check_finite, check_positive, wrap_angle
 
-__all__ = ["plan_path", "assign_headings", "validate_poses", "DEFAULT_K"]
+__all__ = ["plan_path", "assign_headings", "validate_poses", "DEFAULT_K", "PAPER_POSES"]
 
 DEFAULT_K = 800.0  # m/rad, joint distance per radian of heading change
 MIN_LEG = 1e-6  # m, consecutive poses closer than this are "identical"
+
+#: The paper's five target poses (Section 6.1) as [x (m), y (m), heading (rad), curvature (1/m)].
+#: The extracted text prints "90" for point 3; EQUATIONS.md restores the sign: -90 deg.
+PAPER_POSES = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0],
+        [1000.0, 1500.0, math.radians(90.0), 0.0],
+        [2500.0, 2500.0, 0.0, 0.0],
+        [4000.0, 1500.0, math.radians(-90.0), 0.0],
+        [5000.0, 0.0, 0.0, 0.0],
+    ]
+)
+PAPER_POSES.flags.writeable = False
 
 
 def validate_poses(poses, name: str = "poses") -> np.ndarray:

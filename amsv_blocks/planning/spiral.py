@@ -340,7 +340,8 @@ def _fmt_state(s) -> str:
     return "[" + ", ".join(f"{float(v):.6g}" for v in s) + "]"
 
 
-def _as_state(name, value) -> np.ndarray:
+def as_state(name, value) -> np.ndarray:
+    """``[x, y, theta, kappa]`` as 4 floats (kappa defaults to 0); ``ValueError`` naming ``name`` otherwise."""
     arr = np.asarray(value, dtype=float).ravel()
     if arr.size == 3:
         arr = np.append(arr, 0.0)
@@ -383,8 +384,8 @@ def solve_spiral(
         Gauss-Legendre nodes of the solver's quadrature on ``[0, 1]``. The
         result is re-checked with a rule twice as fine.
     max_turn : float, optional
-        Reject solutions whose total turning ``int |kappa| ds`` exceeds this
-        (rad); default ``|dtheta| + pi``, which excludes loops.
+        Reject solutions whose heading range ``max theta - min theta`` exceeds
+        this (rad); default ``|dtheta| + pi``, which excludes loops.
     label : str
         Prefix for error messages (the planner names the leg here).
 
@@ -399,8 +400,8 @@ def solve_spiral(
         If Newton / the optimiser does not converge, or the solution loops.
         The message names the start and end states.
     """
-    start = _as_state("start", start)
-    end = _as_state("end", end)
+    start = as_state("start", start)
+    end = as_state("end", end)
     if int(order) != order or order < 3:
         raise ValueError(f"order must be an integer >= 3, got {order!r}")
     order = int(order)
@@ -424,7 +425,7 @@ def solve_spiral(
             if float(np.hypot(*prob.residual(p, sf))) > abs_tol:
                 p, sf, nF, ok = prob.newton(p, sf, abs_tol)
             prob.set_quadrature(nquad)
-            if ok and _turning(prob.coeffs(p, sf)) <= (abs(dtheta) + math.pi if max_turn is None else max_turn):
+            if ok and _heading_range(prob.coeffs(p, sf)) <= (abs(dtheta) + math.pi if max_turn is None else max_turn):
                 sol = (p, sf)
                 break
     if sol is None:
@@ -441,11 +442,15 @@ def solve_spiral(
     return Segment(float(start[0]), float(start[1]), float(start[2]), a, float(sf), "spiral")
 
 
-def _turning(c) -> float:
-    """``int |kappa| ds`` of the scaled coefficients ``c`` (sampled)."""
+def _heading_range(c) -> float:
+    """``max theta - min theta`` over the spiral of scaled coefficients ``c`` (sampled).
+
+    A loop needs a heading range of about ``2 pi``; an S-bend or a turn of
+    ``dtheta`` needs less than ``|dtheta| + pi``.
+    """
     t = np.linspace(0.0, 1.0, 129)
-    k = _horner(tuple(c), t)
-    return float(np.trapezoid(np.abs(k), t))
+    th = t * _horner(tuple(ci / (i + 1) for i, ci in enumerate(c)), t)
+    return float(np.max(th) - np.min(th))
 
 
 def _minimise_cost(start, end, dtheta, order, c3, sf3, abs_tol, nquad, where, desc):
@@ -491,7 +496,7 @@ def _minimise_cost(start, end, dtheta, order, c3, sf3, abs_tol, nquad, where, de
         ok = float(np.hypot(*prob.residual(p, sf))) <= abs_tol
         prob.set_quadrature(nquad)
     c = prob.coeffs(p, sf)
-    if not ok or prob.cost(p, sf) > J3 or _turning(c) > abs(dtheta) + math.pi:
+    if not ok or prob.cost(p, sf) > J3 or _heading_range(c) > abs(dtheta) + math.pi:
         # The cubic is feasible for every order: never return anything worse.
         return c_init, sf3
     return c, sf
