@@ -123,3 +123,66 @@ def test_builtin_maps_plan_start_to_goal_without_touching_land(name):
         x, y, th, _ = path.evaluate(s)
         assert math.hypot(x - pose[0], y - pose[1]) < 1e-3
         assert abs(math.remainder(th - pose[2], 2 * math.pi)) < 1e-6
+
+
+def test_heading_spline_refit_agrees_with_the_spiral_chain(straight):
+    from amsv_blocks.avoidance.replan import refit_direct, refit_g2
+
+    obs = ObstacleSet.circles([(1000.0, 10.0, 60.0)])
+    res = LocalReplanner().replan(straight, obs, 400.0, 3.0)
+    sm = res.smooth
+    a = straight.evaluate(res.s_start)
+    b = straight.evaluate(res.s_end_old)
+    k_a = int(np.argmin(np.hypot(sm.x - a[0], sm.y - a[1])))
+    k_b = int(np.argmin(np.hypot(sm.x - b[0], sm.y - b[1])))
+    px, py = sm.x[k_a:k_b + 1], sm.y[k_a:k_b + 1]
+    d1 = refit_direct(px, py, a, b, 80.0)
+    d2 = refit_g2(px, py, a, b, 8)
+    for d in (d1, d2):
+        np.testing.assert_allclose(d.evaluate(0.0), a, atol=1e-7)
+        np.testing.assert_allclose(d.evaluate(d.length), b, atol=1e-6)
+    # both stay close to the smoothed points, hence to each other
+    for d in (d1, d2):
+        dist = [math.hypot(*(np.array(d.evaluate(d.project(x, y))[:2]) - (x, y))) for x, y in zip(px, py)]
+        assert max(dist) < 3.0
+
+
+def test_online_replanning_in_the_closed_loop():
+    """Obstacle revealed mid-run: one replan, no jump in s or gamma_p, segmented run = one run before it."""
+    import dataclasses
+
+    from amsv_blocks.avoidance.replan import run_online
+    from amsv_blocks.simulate import simulate
+    from systems.loops import build_loop
+    from systems.run import _time_grid, initial_state, input_signals
+    from systems.scenario import PAPER_SCENARIO
+
+    sc = dataclasses.replace(PAPER_SCENARIO, poses=((0, 0, 0, 0), (2000, 0, 0, 0)), y_e0_m=2.0, t_final_s=150.0,
+                             steady_start_s=75.0)
+    ref = sc.path()
+    params = sc.block_params("ft-eso-los")
+
+    def build(p):
+        return build_loop("ft-eso-los", p, params)
+
+    T = _time_grid(sc.t_final(), sc.dt_s)
+    U = input_signals(sc, T, sc.seed)
+    X0 = initial_state(build(ref), "ft-eso-los", sc)
+    obs = ObstacleSet.circles([(450.0, 10.0, 40.0)])
+    run = run_online(build, ref, obs, T, U, X0, speed=sc.u_cruise, sensor_range=300.0, check_every_s=5.0)
+    events = [e for e in run.events if e["result"] is not None]
+    assert len(events) == 1
+    ev = events[0]
+    assert 20.0 <= ev["t"] <= 60.0 and ev["result"].s_start > ev["s_ship"]
+    assert ev["gamma_p_jump"] < 1e-9
+    # s and gamma_p continuous across the switch (steps no bigger than elsewhere)
+    k = int(np.searchsorted(run.t, ev["t"]))
+    ds = np.diff(run["s"])
+    assert abs(ds[k - 1] - ds[k - 2]) < 1e-3 and abs(ds[k] - ds[k - 1]) < 1e-3
+    assert abs(run["gamma_p"][k + 1] - run["gamma_p"][k - 1]) < 1e-4
+    # before the switch the segmented run is the one-piece run
+    one = simulate(build(ref), T[: k + 1], U={n: (v[: k + 1] if np.ndim(v) else v) for n, v in U.items()}, X0=X0)
+    np.testing.assert_allclose(run["y_e"][: k + 1], np.asarray(one.outputs["y_e"]), atol=1e-9)
+    # the ship follows the detour around the obstacle
+    assert run.path.length > ref.length
+    assert obs.clearance(run["x"], run["y"]).min() > 40.0

@@ -9,12 +9,15 @@ of the current reference path:
    (:func:`~amsv_blocks.avoidance.lattice.build_lattice`);
 3. A* (:func:`~amsv_blocks.avoidance.astar.lattice_astar`): the rough path;
 4. the QP smoother (:class:`~amsv_blocks.avoidance.smoother.PathSmoother`);
-5. the refit: knots every ``refit_spacing`` metres of the smoothed points,
-   each with a position, a heading (central differences) and a curvature
-   (heading rate over arc length); consecutive knots are joined by cubic
-   spirals (:func:`~amsv_blocks.planning.solve_spiral`: exact end positions,
-   headings and curvatures), so the detour is G2. Its first and last knots
-   are the reference path's own states at ``s_start`` and ``s_end``, so
+5. the refit (:func:`refit_direct`): a heading spline ``theta(sigma)``
+   fitted to the smoothed points with the start and end states as exact
+   constraints, cut into polynomial-curvature segments, so the detour is
+   G2 by construction; if that fit fails, :func:`refit_g2` joins knots
+   every ``refit_spacing`` metres (position, heading and curvature estimated
+   from the smoothed points) by cubic spirals
+   (:func:`~amsv_blocks.planning.solve_spiral`). Either way the first and
+   last states are the reference path's own states where the detour
+   leaves and rejoins it, so
 6. the splice ``path[0, s_start] + detour + path[s_end, L]`` is G2 at both
    junctions (checked by :func:`~amsv_blocks.planning.concatenate`) and is
    *identical* to the old path up to ``s_start``: a ship at ``s < s_start``
@@ -46,19 +49,22 @@ __all__ = [
     "DEFAULT_PARAMS",
     "ReplanResult",
     "LocalReplanner",
+    "refit_direct",
     "refit_g2",
     "splice",
     "path_clearance",
     "check_targets",
     "plan_around",
     "plan_on_map",
+    "OnlineResult",
+    "run_online",
 ]
 
 #: Replanner parameters: the lattice's, the smoother's and the refit's.
 DEFAULT_PARAMS = {
     **_lattice.DEFAULT_PARAMS,
     **_smoother.DEFAULT_PARAMS,
-    "refit_spacing": 60.0,  # m, knot spacing of the spiral refit
+    "refit_spacing": 80.0,  # m, knot spacing of the heading-spline refit (halved while the check fails)
     "refit_check_step": 2.0,  # m, sampling step of the final clearance check
     "refit_margin_stations": 3,  # -, stations kept in the refit before / after the offsets leave 0
     "approach_length": 250.0,  # m, a window starts this far before the first conflict (at least)
@@ -167,6 +173,110 @@ def refit_g2(x, y, start_state, end_state, knot_every: int):
             segs.append(solve_spiral(a, b, wrap=False, label=f"refit knot {k}"))
         except SpiralError as exc:
             raise AvoidanceError("refit_failed", str(exc)) from exc
+    return ReferencePath.from_segments(segs)
+
+
+def refit_direct(x, y, start_state, end_state, knot_spacing: float, tol: float = 1e-9, max_iter: int = 10):
+    """G2 refit without a boundary-value solve per piece: a constrained heading spline.
+
+    The heading along the smoothed points is fitted by a cubic B-spline
+    ``theta(sigma)`` (knots every ``knot_spacing`` metres of arc length) in
+    least squares, subject to ``theta`` and ``theta' = kappa`` equal to the
+    start and end states (linear constraints) and to the end position
+    ``int_0^L [cos theta, sin theta] dsigma = p_end - p_start`` (two
+    nonlinear constraints, enforced by Gauss-Newton on their linearisation
+    with Gauss-Legendre quadrature, to ``tol`` metres). Between knots the
+    curvature ``theta'`` is a quadratic polynomial: each knot interval is one
+    :class:`~amsv_blocks.planning.Segment` (``kappa(s) = a0 + a1 s + a2 s^2``)
+    chained from the previous segment's end, so positions, headings and
+    curvatures are continuous by construction, and the chain ends at the
+    end state.
+
+    Returns
+    -------
+    ReferencePath
+
+    Raises
+    ------
+    AvoidanceError
+        ``refit_failed`` if the constraints cannot be met to tolerance.
+    """
+    from scipy.interpolate import BSpline, PPoly
+
+    from amsv_blocks.planning import ReferencePath, Segment
+
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    xa, ya, tha, ka = (float(v) for v in start_state)
+    xb, yb, thb, kb = (float(v) for v in end_state)
+    sig = np.r_[0.0, np.cumsum(np.hypot(np.diff(x), np.diff(y)))]
+    L = float(sig[-1])
+    th = np.unwrap(np.arctan2(np.gradient(y, sig), np.gradient(x, sig)))
+    th += 2.0 * math.pi * round((tha - th[0]) / (2.0 * math.pi))
+    thb = th[-1] + math.remainder(thb - th[-1], 2.0 * math.pi)
+    n_int = max(4, int(math.ceil(L / knot_spacing)))
+    kn = np.linspace(0.0, L, n_int + 1)
+    t = np.r_[[0.0] * 3, kn, [L] * 3]
+    n = t.size - 4
+    basis = BSpline(t, np.eye(n), 3)
+    dbasis = basis.derivative()
+    M = basis(sig)
+    C_lin = np.vstack([basis(np.array([0.0, L])), dbasis(np.array([0.0, L]))])
+    d_lin = np.array([tha, thb, ka, kb])
+    gq, gw = np.polynomial.legendre.leggauss(8)
+    a_, b_ = kn[:-1, None], kn[1:, None]
+    q = (0.5 * (a_ + b_) + 0.5 * (b_ - a_) * gq[None, :]).ravel()
+    w = (0.5 * (b_ - a_) * gw[None, :]).ravel()
+    Nq = basis(q)
+    H = M.T @ M
+    rhs = M.T @ th
+    m_lin = C_lin.shape[0]
+
+    def kkt(C, d):
+        m = C.shape[0]
+        K = np.zeros((n + m, n + m))
+        K[:n, :n] = 2.0 * H
+        K[:n, n:] = C.T
+        K[n:, :n] = C
+        sol = np.linalg.solve(K, np.r_[2.0 * rhs, d])
+        return sol[:n]
+
+    c = kkt(C_lin, d_lin)
+    gap = math.inf
+    for _ in range(max_iter):
+        thq = Nq @ c
+        gx = float(w @ np.cos(thq)) - (xb - xa)
+        gy = float(w @ np.sin(thq)) - (yb - ya)
+        gap = math.hypot(gx, gy)
+        if gap < tol:
+            break
+        Jx = -(w * np.sin(thq)) @ Nq
+        Jy = (w * np.cos(thq)) @ Nq
+        C = np.vstack([C_lin, Jx, Jy])
+        d = np.r_[d_lin, Jx @ c - gx, Jy @ c - gy]
+        try:
+            c = kkt(C, d)
+        except np.linalg.LinAlgError as exc:
+            raise AvoidanceError("refit_failed", f"heading-spline refit is singular: {exc}") from exc
+    if not gap < tol:
+        raise AvoidanceError("refit_failed", f"heading-spline refit misses the rejoin point by {gap:.3g} m")
+    spline = BSpline(t, c, 3)
+    pp = PPoly.from_spline(spline.derivative())
+    segs = []
+    px, py = xa, ya
+    for k in range(pp.x.size - 1):
+        lo, hi = float(pp.x[k]), float(pp.x[k + 1])
+        if hi - lo <= 0.0:
+            continue
+        c2, c1, c0 = (float(v) for v in pp.c[:, k])
+        theta0 = tha if not segs else float(spline(lo))
+        seg = Segment(px, py, theta0, (c0, c1, c2), hi - lo, "spiral")
+        segs.append(seg)
+        px, py = seg.xy(hi - lo)
+    # the first segment starts exactly at the start state (curvature by the constraint, to rounding)
+    end_gap = math.hypot(px - xb, py - yb)
+    if end_gap > 1e-7:
+        raise AvoidanceError("refit_failed", f"heading-spline chain ends {end_gap:.3g} m from the rejoin point")
     return ReferencePath.from_segments(segs)
 
 
@@ -290,14 +400,19 @@ class LocalReplanner:
         px, py = sm.x[k_a:k_b + 1], sm.y[k_a:k_b + 1]
         a_state = tuple(float(v) for v in path.evaluate(s_a))
         b_state = tuple(float(v) for v in path.evaluate(s_b))
-        every = max(2, int(round(self.params["refit_spacing"] / self.params["qp_spacing"])))
+        spacing = float(self.params["refit_spacing"])
         while True:
-            detour = refit_g2(px, py, a_state, b_state, every)
+            try:
+                detour = refit_direct(px, py, a_state, b_state, spacing)
+            except AvoidanceError:
+                # the spiral chain: one boundary-value problem per knot interval (slower, robust)
+                every = max(2, int(round(spacing / self.params["qp_spacing"])))
+                detour = refit_g2(px, py, a_state, b_state, every)
             _, c = path_clearance(detour, field, step=self.params["refit_check_step"])
             c_min = float(c.min())
-            if c_min >= self.d_safe or every <= 2:
+            if c_min >= self.d_safe or spacing <= 2.0 * self.params["qp_spacing"]:
                 break
-            every = max(2, every // 2)
+            spacing = max(2.0 * self.params["qp_spacing"], 0.5 * spacing)
         if c_min < self.d_safe:
             raise AvoidanceError("refit_failed", f"the G2 refit of the detour comes {c_min:.2f} m from an obstacle, "
                                  f"less than D_safe = {self.d_safe} m")
@@ -387,3 +502,128 @@ def plan_on_map(scenario, speed: float = 3.0, params=None, K: float | None = Non
                                      f"is enclosed: pose {k} cannot be reached with clearance D_safe = {rp.d_safe} m")
     global_path = plan_path(np.array(scenario.poses)) if K is None else plan_path(np.array(scenario.poses), K=K)
     return plan_around(global_path, occ, speed, replanner=rp)
+
+
+@dataclass
+class OnlineResult:
+    """A segmented closed-loop run with online replanning.
+
+    Attributes
+    ----------
+    t : ndarray
+        Time grid (s).
+    signals : dict
+        Output name -> array over ``t``, segments joined.
+    path : ReferencePath
+        The reference at the end of the run (every splice applied).
+    events : list of dict
+        One per replan: ``t`` (s), ``s_ship`` (m), ``revealed`` (obstacle
+        names), ``result`` (:class:`ReplanResult`), ``gamma_p_jump`` (rad,
+        the change of ``gamma_p`` at the ship's ``s`` across the switch).
+    known : ObstacleSet
+        Obstacles revealed by the end.
+    """
+
+    t: np.ndarray
+    signals: dict
+    path: object
+    events: list
+    known: object
+
+    def __getitem__(self, name):
+        return self.signals[name]
+
+
+def run_online(build, path, obstacles, T, U, X0, *, speed: float, sensor_range: float = 500.0,
+               check_every_s: float = 5.0, lead_length: float = 60.0, t_lead: float = 20.0,
+               replanner: LocalReplanner | None = None, divergence=None) -> OnlineResult:
+    """Simulate a closed loop in segments, revealing obstacles and replanning on the way.
+
+    The run is cut every ``check_every_s`` seconds (on the grid ``T``). At
+    each cut the obstacles whose nearest point is within ``sensor_range`` of
+    the ship are revealed; when that adds one, the path is replanned around
+    every known obstacle from the splice point ``s_ship + max(lead_length,
+    U t_lead)`` ahead of the ship, the loop is rebuilt with the spliced path
+    and the simulation continues from the final state. The spliced path is
+    identical to the old one up to the splice point, so the reference
+    state ``s`` carries over and ``gamma_p`` does not jump. A fixed-step
+    RK4 run cut into segments on the same grid is the same run.
+
+    Parameters
+    ----------
+    build : callable
+        ``build(path) -> control.InterconnectedSystem``, a closed loop with
+        outputs ``x``, ``y``, ``s``, ``gamma_p`` (e.g. ``lambda p:
+        systems.loops.build_loop("ft-eso-los", p, params)``).
+    path : ReferencePath
+        The global reference at the start.
+    obstacles : ObstacleSet
+        All obstacles (the sensor reveals them).
+    T : array_like
+        Uniform time grid (s).
+    U : dict
+        Inputs by name, each a scalar or an array over ``T``.
+    X0 : dict or array_like
+        Initial state.
+    speed : float
+        Ship speed used by the replanner (m/s).
+    divergence : dict, optional
+        Passed to :func:`amsv_blocks.simulate.simulate`.
+
+    Raises
+    ------
+    AvoidanceError
+        A replan found no safe path (the run stops there).
+    """
+    from amsv_blocks.avoidance.obstacles import ObstacleSet
+    from amsv_blocks.simulate import simulate
+
+    check_positive("sensor_range", sensor_range)
+    check_positive("check_every_s", check_every_s)
+    T = np.asarray(T, dtype=float)
+    if T.ndim != 1 or T.size < 2:
+        raise ValueError("T must be a 1-D time grid with at least two points")
+    dt = float(T[1] - T[0])
+    every = max(1, int(round(check_every_s / dt)))
+    rp = replanner or LocalReplanner()
+    lead = max(lead_length, speed * t_lead)
+    known = ObstacleSet()
+    loop = build(path)
+    x0 = X0
+    chunks: dict[str, list] = {}
+    events = []
+    k0 = 0
+    n = T.size
+    while k0 < n - 1:
+        k1 = min(k0 + every, n - 1)
+        Uk = {key: (val[k0:k1 + 1] if np.ndim(val) else val) for key, val in U.items()}
+        resp = simulate(loop, T[k0:k1 + 1], U=Uk, X0=x0, divergence=divergence)
+        first = 0 if k0 == 0 else 1  # the boundary sample belongs to the previous segment
+        for name in loop.output_labels:
+            chunks.setdefault(name, []).append(np.asarray(resp.outputs[name], dtype=float)[first:])
+        x0 = np.asarray(resp.states, dtype=float).reshape(loop.nstates, -1)[:, -1]
+        k0 = k1
+        if k0 >= n - 1:
+            break
+        xs = float(chunks["x"][-1][-1])
+        ys = float(chunks["y"][-1][-1])
+        s_ship = float(chunks["s"][-1][-1])
+        seen = obstacles.within(xs, ys, sensor_range)
+        new = [ob for ob in seen if all(ob is not o for o in known)]
+        if not new:
+            continue
+        known = known.union(ObstacleSet(new))
+        s_splice = s_ship + lead
+        if s_splice >= path.length - 1.0:
+            continue
+        res = rp.replan(path, known, s_splice, speed)
+        event = {"t": float(T[k0]), "s_ship": s_ship, "revealed": [ob.name for ob in new], "result": res}
+        if res is not None:
+            g_old = float(path.evaluate(s_ship)[2])
+            path = res.path
+            event["gamma_p_jump"] = abs(float(path.evaluate(s_ship)[2]) - g_old)
+            loop = build(path)
+        events.append(event)
+    signals = {name: np.concatenate(parts) for name, parts in chunks.items()}
+    return OnlineResult(t=T[: next(iter(signals.values())).size], signals=signals, path=path, events=events,
+                        known=known)
