@@ -102,21 +102,24 @@ def initial_state(loop, guidance: str, scenario: Scenario) -> dict:
     """Initial state of a loop by state name (the rest zero).
 
     The ship: ``y_e0_m`` off the path point ``s0_m``, on the path heading,
-    surging at the cruise speed. Observers start from the measurements
-    (ESO ``z1 = y_e``; FGO ``uh = u``, ``rh = r = 0``); the sideslip
+    surging at the cruise speed with the scenario's initial sway. Observers
+    start from the measurements (ESO ``z1 = y_e``; FGO ``uh = U cos(0)``,
+    ``rh = r = 0``); the sideslip
     estimate, the disturbance integrals and the ALOS/ILOS states start at 0;
     the heading command filter starts at the ship's heading, at rest.
     """
     x0, y0, psi0 = scenario.initial_pose()
-    u0 = scenario.u_cruise
+    u0, v0 = scenario.u_cruise, scenario.initial_sway()
     X0 = {
         "vessel.x": x0,
         "vessel.y": y0,
         "vessel.psi": psi0,
         "vessel.u": u0,
+        "vessel.v": v0,
         "reference.s": scenario.s0_m,
         "psi_filter.psi_d": psi0,
-        "fgo.uh": u0,
+        # The FGO sees u = U cos(beta_hat) with beta_hat(0) = 0.
+        "fgo.uh": math.hypot(u0, v0),
     }
     if guidance == "ft-eso-los":
         X0["eso.z1"] = scenario.y_e0_m

@@ -54,10 +54,13 @@ initial state
     The ship starts at the path point ``s0_m`` (the first pose: the start of
     the first leg), offset ``y_e0_m = +30 m`` along the path normal (to the
     left, ``y_e > 0``), heading along the path tangent, surging at the cruise
-    speed with no sway or yaw rate. Observers start from the measured values
-    (ESO ``z1 = y_e``, FGO ``uh = u``, ``rh = r``), with zero sideslip
-    estimate and zero disturbance integrals: the true sideslip (~2.5 deg
-    from the drift load) is then the initial estimate error.
+    speed with no yaw rate and the steady sway of the mean drift load
+    (``v0 = drift_mean_sway / d22 = 0.13 m/s``, a 2.5 deg sideslip at
+    3 m/s: a ship that has been sailing in this sea). Observers start from
+    the measured values (ESO ``z1 = y_e``, FGO ``uh = U cos(0) = u``,
+    ``rh = r``), with zero sideslip estimate and zero disturbance integrals:
+    the true sideslip is then the initial estimate error (the paper's
+    Figure 6 starts "almost 2 deg" off).
 sea
     The wave block's defaults (H_1/3 from here), one noise seed for the
     three loops; the unit white noise is drawn on its own grid
@@ -129,6 +132,7 @@ class Scenario:
     s0_m: float = 0.0  # path parameter of the start point (m)
     y_e0_m: float = 30.0  # initial cross-track offset, left positive (m)
     u_cruise: float = 3.0  # cruise (surge) speed reference and initial surge speed (m/s)
+    v0_mps: float | None = None  # initial sway (m/s); None: drift_mean_sway / d22
     # --- sea ------------------------------------------------------------------
     hs_m: float = 3.8  # significant wave height H_1/3 (m), paper Section 6
     seed: int = 1  # white-noise seed (same sea for every loop)
@@ -207,6 +211,14 @@ class Scenario:
         xp, yp, theta, _kappa = (float(np.asarray(a).ravel()[0]) for a in path.evaluate(np.array([self.s0_m])))
         # y_e = -(x - x_p) sin(theta) + (y - y_p) cos(theta): the left normal.
         return xp - self.y_e0_m * math.sin(theta), yp + self.y_e0_m * math.cos(theta), theta
+
+    def initial_sway(self) -> float:
+        """Initial sway ``v0``: given, or the steady sway of the mean sway drift load."""
+        if self.v0_mps is not None:
+            return float(self.v0_mps)
+        from amsv_blocks import vessel, waves
+
+        return waves.DEFAULT_PARAMS["drift_mean_sway"] / vessel.DEFAULT_PARAMS["d22"]
 
     def t_final(self) -> float:
         """Simulated time: given, or the time to run to ``end_margin_m`` before the end."""

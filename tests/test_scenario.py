@@ -109,3 +109,17 @@ def test_start_outside_the_path_raises():
         dataclasses.replace(PAPER_SCENARIO, s0_m=1e5).initial_pose()
     with pytest.raises(ValueError, match="guidance"):
         PAPER_SCENARIO.block_params("pid")
+
+
+def test_initial_sway_balances_the_mean_drift_load():
+    # Independent check through the vessel's own equations (5): at v0 with
+    # r = 0 the mean sway drift load and the sway damping cancel (v' = 0).
+    from amsv_blocks import vessel, waves
+
+    v0 = PAPER_SCENARIO.initial_sway()
+    x = [0.0, 0.0, 0.0, PAPER_SCENARIO.u_cruise, v0, 0.0]
+    u = [0.0, 0.0, 0.0, waves.DEFAULT_PARAMS["drift_mean_sway"], 0.0]
+    assert vessel.vessel_rhs(0.0, x, u, vessel.DEFAULT_PARAMS)[4] == pytest.approx(0.0, abs=1e-12)
+    beta0 = math.degrees(math.atan2(v0, PAPER_SCENARIO.u_cruise))
+    assert 1.0 < beta0 < 5.0  # "a few degrees", the paper's < 5 deg
+    assert dataclasses.replace(PAPER_SCENARIO, v0_mps=0.0).initial_sway() == 0.0
