@@ -78,7 +78,9 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
     -------
     dict
         Per case (``"one"``, ``"five"``): ``replan_ms_median``,
-        ``replan_ms_worst`` (lattice + A* + QP + refit), ``cold_ms`` (first
+        ``replan_ms_worst`` (lattice + A* + QP + refit, wall clock),
+        ``replan_cpu_ms_median`` (the whole replan incl. splice, process CPU
+        time: less sensitive to a shared machine), ``cold_ms`` (first
         run, OSQP set up), ``splice_ms_median``, ``stage_ms_median`` (per
         stage), ``lattice_vertices``, ``lattice_expanded``,
         ``grid_cells``, ``grid_expanded``, ``lattice_search_ms``,
@@ -93,7 +95,11 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
         t0 = time.perf_counter()
         cold = rp.replan(path, obs, WINDOW[0], speed, s_end=WINDOW[1])
         cold_ms = (time.perf_counter() - t0) * 1e3
-        runs = [rp.replan(path, obs, WINDOW[0], speed, s_end=WINDOW[1]) for _ in range(n_runs)]
+        runs, cpu = [], []
+        for _ in range(n_runs):
+            c0 = time.process_time()
+            runs.append(rp.replan(path, obs, WINDOW[0], speed, s_end=WINDOW[1]))
+            cpu.append((time.process_time() - c0) * 1e3)
         rep = np.array([r.timings_ms["replan"] for r in runs])
         stages = {k: float(np.median([r.timings_ms[k] for r in runs])) for k in ("lattice", "astar", "qp", "refit")}
         lat_p = rp._lat_p
@@ -114,6 +120,7 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
             "n_runs": n_runs,
             "replan_ms_median": float(np.median(rep)),
             "replan_ms_worst": float(rep.max()),
+            "replan_cpu_ms_median": float(np.median(cpu)),
             "cold_ms": float(cold_ms),
             "splice_ms_median": float(np.median([r.timings_ms["splice"] for r in runs])),
             "stage_ms_median": stages,

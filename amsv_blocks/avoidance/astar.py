@@ -65,14 +65,14 @@ def lattice_astar(lat: Lattice) -> AStarResult:
     n_st, n_off = lat.x.shape
     m_max = lat.max_step
     n_m = 2 * m_max + 1
-    # plain Python lists: element access in the loop is much cheaper than numpy's
-    X = lat.x.tolist()
-    Y = lat.y.tolist()
-    cost = lat.cost.tolist()
-    ok = lat.edge_ok.tolist()
-    ell = lat.edge_len.tolist()
     j0 = lat.j0
-    xe, ye = X[-1][j0], Y[-1][j0]
+    xe, ye = float(lat.x[-1, j0]), float(lat.y[-1, j0])
+    # step cost of every move: edge length + obstacle cost of the vertex entered (inf = no move);
+    # plain Python lists, because element access in the loop is much cheaper than numpy's
+    k_of = np.arange(n_off)[:, None] + np.arange(n_m)[None, :] - m_max
+    k_cl = np.clip(k_of, 0, n_off - 1)
+    entered = lat.cost[1:][:, k_cl]  # (n_st - 1, n_off, n_m)
+    step = np.where(lat.edge_ok, lat.edge_len + entered, np.inf).tolist()
     h = np.hypot(lat.x - xe, lat.y - ye).tolist()
     inf = math.inf
     g = [[inf] * n_off for _ in range(n_st)]
@@ -84,6 +84,7 @@ def lattice_astar(lat: Lattice) -> AStarResult:
     last = n_st - 1
     push, pop = heapq.heappush, heapq.heappop
     found = False
+    moves = range(n_m)
     while open_heap:
         f, gc, i, j = pop(open_heap)
         if closed[i][j] or gc > g[i][j]:
@@ -96,18 +97,18 @@ def lattice_astar(lat: Lattice) -> AStarResult:
                 break
             continue
         i1 = i + 1
-        ok_ij = ok[i][j]
-        ell_ij = ell[i][j]
+        step_ij = step[i][j]
         g_next = g[i1]
-        cost_next = cost[i1]
         h_next = h[i1]
-        for m in range(n_m):
-            if not ok_ij[m]:
+        closed_next = closed[i1]
+        for m in moves:
+            w = step_ij[m]
+            if w == inf:
                 continue
             k = j + m - m_max
-            if closed[i1][k]:
+            if closed_next[k]:
                 continue
-            ng = gc + ell_ij[m] + cost_next[k]
+            ng = gc + w
             if ng < g_next[k]:
                 g_next[k] = ng
                 parent[i1][k] = j

@@ -64,7 +64,7 @@ __all__ = [
 DEFAULT_PARAMS = {
     **_lattice.DEFAULT_PARAMS,
     **_smoother.DEFAULT_PARAMS,
-    "refit_spacing": 80.0,  # m, knot spacing of the heading-spline refit (halved while the check fails)
+    "refit_spacing": 120.0,  # m, knot spacing of the heading-spline refit (halved while the check fails)
     "refit_check_step": 2.0,  # m, sampling step of the final clearance check
     "refit_margin_stations": 3,  # -, stations kept in the refit before / after the offsets leave 0
     "approach_length": 250.0,  # m, a window starts this far before the first conflict (at least)
