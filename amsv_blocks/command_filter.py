@@ -20,16 +20,24 @@ integrated unwrapped and the output ``psi_d`` is wrapped.
 Bandwidth (not in the paper): ``omega_f = 0.5 rad/s``, ``zeta_f = 1``.
 
 * Fast against the guidance: the LOS command changes on the time scale
-  ``Delta / U ~ 130 s`` (381 m at 3 m/s) and along the curves of the path;
-  the filter lag is ``2 zeta_f / omega_f = 4 s``, i.e. a heading lag of
-  ``4 s * r`` on a turn (0.6 deg at a 150 m turning radius at 3 m/s).
+  ``Delta / U ~ 130 s`` (381 m at 3 m/s); the filter lag is
+  ``2 zeta_f / omega_f = 4 s``.
 * Slower than the TSM heading loop it feeds (``a = 5 1/s`` on the sliding
   surface), so the controller tracks ``psi_d`` closely, and it attenuates
-  the wave band (Pierson-Moskowitz peak ~0.64 rad/s for H1/3 = 3.8 m;
-  gain 1/(1 + (w/omega_f)^2), -10 dB at 1 rad/s, -23 dB at 2 rad/s)
-  that the fast ESO passes into ``beta_hat``.
+  the wave band (Pierson-Moskowitz peak ~0.64 rad/s for H1/3 = 3.8 m) that
+  the fast ESO passes into ``beta_hat``: for ``zeta_f = 1`` the gain is
+  ``1 / (1 + (w / omega_f)^2)``, -8 dB at the peak, -14 dB at 1 rad/s,
+  -25 dB at 2 rad/s.
 * Critically damped: the smoothed heading command never overshoots a
   step of ``psi_los`` (the paper stresses overshoot-free following).
+
+The price is the lag on turns: a ramp of ``psi_los`` at rate ``r`` is
+followed ``(2 zeta_f / omega_f) r`` behind, 3.2 deg at the paper path's
+sharpest turn (curvature 0.0047 1/m at 3 m/s, ``r = 0.014 rad/s``), which
+the guidance law then corrects as cross-track error. A closed loop that
+needs tighter following raises ``omega_f`` (the lag halves per doubling)
+at the cost of passing more wave-band content into ``psi_d''`` and the
+yaw moment; ``systems/scenario.py`` documents the value it uses.
 """
 
 from __future__ import annotations
