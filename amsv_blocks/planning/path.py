@@ -122,7 +122,7 @@ class ReferencePath:
             vals = [sg.x0, sg.y0, sg.theta0, sg.length, *sg.a]
             if not all(math.isfinite(v) for v in vals):
                 raise ValueError(f"segments[{k}] has non-finite values: {sg!r}")
-        segs = _unwrap_and_check(segs, "segment")
+        segs = _unwrap_headings(segs)
         self.segments = tuple(segs)
         s0 = [0.0]
         for sg in segs:
@@ -131,6 +131,7 @@ class ReferencePath:
         self._s0 = s0[:-1]
         self._nseg = len(segs)
         self._build_tables(h_max, dtheta_max, tol_table)
+        self._check_junctions()
         if joints is None:
             joints = [self._joint(0.0, "target")]
             joints += [self._joint(s, "joint") for s in self._s0[1:]]
@@ -151,6 +152,16 @@ class ReferencePath:
     def _joint(self, s, kind):
         x, y, th, ka = self.evaluate(s)
         return Joint(float(s), x, y, th, ka, kind)
+
+    def _check_junctions(self):
+        """G2 at every junction; end positions from the accurate knot table."""
+        for k in range(1, self._nseg):
+            prev, sg = self.segments[k - 1], self.segments[k]
+            X, Y = self._data[k - 1][12], self._data[k - 1][13]
+            end = (X[-1], Y[-1], prev.theta(prev.length), prev.kappa(prev.length))
+            msg, _ = _junction_error(end, sg.start_state(), TOL_POS, TOL_THETA, TOL_KAPPA)
+            if msg:
+                raise ValueError(f"segment junction {k - 1} -> {k} at ({end[0]:.6g}, {end[1]:.6g}) is not G2: {msg}")
 
     def _build_tables(self, h_max, dtheta_max, tol_table):
         tq, wq = _gauss01(8)
@@ -189,8 +200,8 @@ class ReferencePath:
             off += nint + 1
             hs.append(h)
             nints.append(nint)
-            thcoef.append(np.pad(np.array(sg.theta_coeffs), (0, order + 1 - len(sg.theta_coeffs))))
-            kcoef.append(np.pad(np.array(sg.a, dtype=float), (0, order - len(sg.a))))
+            thcoef.append(list(sg.theta_coeffs) + [0.0] * (order + 1 - len(sg.theta_coeffs)))
+            kcoef.append(list(sg.a) + [0.0] * (order - len(sg.a)))
         self._data = data
         self._knot_s = np.concatenate(ks)
         self._knot_x = np.concatenate(kx)
@@ -501,15 +512,12 @@ def _junction_error(end, start, tol_pos, tol_theta, tol_kappa):
     return ("; ".join(problems) or None), turns
 
 
-def _unwrap_and_check(segs, what, tol_pos=TOL_POS, tol_theta=TOL_THETA, tol_kappa=TOL_KAPPA):
+def _unwrap_headings(segs):
+    """Shift each segment's heading by whole turns onto its predecessor's end heading."""
     out = [segs[0]]
-    for k in range(1, len(segs)):
+    for sg in segs[1:]:
         prev = out[-1]
-        end = prev.end_state()
-        sg = segs[k]
-        msg, turns = _junction_error(end, sg.start_state(), tol_pos, tol_theta, tol_kappa)
-        if msg:
-            raise ValueError(f"{what} junction {k - 1} -> {k} at ({end[0]:.6g}, {end[1]:.6g}) is not G2: {msg}")
+        turns = round((sg.theta0 - prev.theta(prev.length)) / (2.0 * math.pi))
         if turns:
             sg = Segment(sg.x0, sg.y0, sg.theta0 - 2.0 * math.pi * turns, sg.a, sg.length, sg.kind)
         out.append(sg)

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.optimize import minimize
@@ -106,7 +107,7 @@ class Segment:
         """Degree of the curvature polynomial."""
         return len(self.a) - 1
 
-    @property
+    @cached_property
     def theta_coeffs(self) -> tuple:
         """Coefficients of ``theta(s) - theta0`` (index = power of ``s``)."""
         return (0.0,) + tuple(ai / (i + 1) for i, ai in enumerate(self.a))
@@ -147,7 +148,11 @@ class Segment:
         return x, y
 
     def max_abs_kappa(self) -> float:
-        """Largest ``|kappa|`` on the segment (sampled densely)."""
+        """Largest ``|kappa|`` on the segment (sampled densely, computed once)."""
+        return self._kmax
+
+    @cached_property
+    def _kmax(self) -> float:
         if len(self.a) == 1 or self.length == 0.0:
             return abs(self.a[0])
         s = np.linspace(0.0, self.length, 65)
@@ -227,6 +232,24 @@ def _basis(n: int):
     return cached
 
 
+_QUAD_CACHE: dict[tuple[int, int], tuple] = {}
+
+
+def _quadrature_matrices(n: int, nquad: int):
+    """Weights, ``Phi[q, i] = t_q^(i+1)/(i+1)`` and ``Phi Zf`` for order ``n``."""
+    key = (n, nquad)
+    cached = _QUAD_CACHE.get(key)
+    if cached is None:
+        t, w = _gauss01(nquad)
+        powers = np.arange(1, n + 2)
+        Phi = t[:, None] ** powers[None, :] / powers[None, :]
+        Z = _basis(n)[1]
+        Zf = np.vstack([np.zeros((1, n - 2)), Z])
+        cached = (w, Phi, Phi @ Zf)
+        _QUAD_CACHE[key] = cached
+    return cached
+
+
 class _Problem:
     """The scaled BVP for one start/end pair (see the module docstring)."""
 
@@ -248,11 +271,7 @@ class _Problem:
         self.set_quadrature(nquad)
 
     def set_quadrature(self, nquad):
-        t, w = _gauss01(nquad)
-        self.w = w
-        powers = np.arange(1, self.n + 2)
-        self.Phi = t[:, None] ** powers[None, :] / powers[None, :]  # phi_i(t) = t^(i+1)/(i+1)
-        self.PhiZ = self.Phi @ self.Zf
+        self.w, self.Phi, self.PhiZ = _quadrature_matrices(self.n, nquad)
         self.Phih = self.Phi @ self.h
 
     def coeffs(self, p, sf):
