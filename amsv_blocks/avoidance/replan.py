@@ -179,15 +179,16 @@ def refit_g2(x, y, start_state, end_state, knot_every: int):
 def refit_direct(x, y, start_state, end_state, knot_spacing: float, tol: float = 1e-9, max_iter: int = 10):
     """G2 refit without a boundary-value solve per piece: a constrained heading spline.
 
-    The heading along the smoothed points is fitted by a cubic B-spline
+    The heading along the smoothed points is fitted by a quartic B-spline
     ``theta(sigma)`` (knots every ``knot_spacing`` metres of arc length) in
     least squares, subject to ``theta`` and ``theta' = kappa`` equal to the
     start and end states (linear constraints) and to the end position
     ``int_0^L [cos theta, sin theta] dsigma = p_end - p_start`` (two
     nonlinear constraints, enforced by Gauss-Newton on their linearisation
     with Gauss-Legendre quadrature, to ``tol`` metres). Between knots the
-    curvature ``theta'`` is a quadratic polynomial: each knot interval is one
-    :class:`~amsv_blocks.planning.Segment` (``kappa(s) = a0 + a1 s + a2 s^2``)
+    curvature ``theta'`` is a cubic polynomial: each knot interval is one
+    cubic spiral :class:`~amsv_blocks.planning.Segment` (``kappa(s) = a0 +
+    a1 s + a2 s^2 + a3 s^3``, the form (8) of the planner)
     chained from the previous segment's end, so positions, headings and
     curvatures are continuous by construction, and the chain ends at the
     end state.
@@ -216,9 +217,12 @@ def refit_direct(x, y, start_state, end_state, knot_spacing: float, tol: float =
     thb = th[-1] + math.remainder(thb - th[-1], 2.0 * math.pi)
     n_int = max(4, int(math.ceil(L / knot_spacing)))
     kn = np.linspace(0.0, L, n_int + 1)
-    t = np.r_[[0.0] * 3, kn, [L] * 3]
-    n = t.size - 4
-    basis = BSpline(t, np.eye(n), 3)
+    # quartic heading spline: the curvature is a cubic polynomial on each
+    # knot interval, i.e. every piece is a cubic spiral as in (8)
+    deg = 4
+    t = np.r_[[0.0] * deg, kn, [L] * deg]
+    n = t.size - deg - 1
+    basis = BSpline(t, np.eye(n), deg)
     dbasis = basis.derivative()
     M = basis(sig)
     C_lin = np.vstack([basis(np.array([0.0, L])), dbasis(np.array([0.0, L]))])
@@ -260,21 +264,24 @@ def refit_direct(x, y, start_state, end_state, knot_spacing: float, tol: float =
             raise AvoidanceError("refit_failed", f"heading-spline refit is singular: {exc}") from exc
     if not gap < tol:
         raise AvoidanceError("refit_failed", f"heading-spline refit misses the rejoin point by {gap:.3g} m")
-    spline = BSpline(t, c, 3)
+    spline = BSpline(t, c, deg)
     pp = PPoly.from_spline(spline.derivative())
+    # knot positions by the same Gauss-Legendre rule (exact to ~1e-12 m on these smooth pieces)
+    thq = (Nq @ c).reshape(n_int, -1)
+    wq = w.reshape(n_int, -1)
+    kx = xa + np.r_[0.0, np.cumsum((wq * np.cos(thq)).sum(axis=1))]
+    ky = ya + np.r_[0.0, np.cumsum((wq * np.sin(thq)).sum(axis=1))]
+    kth = spline(kn)
+    kth[0] = tha
     segs = []
-    px, py = xa, ya
     for k in range(pp.x.size - 1):
         lo, hi = float(pp.x[k]), float(pp.x[k + 1])
         if hi - lo <= 0.0:
             continue
-        c2, c1, c0 = (float(v) for v in pp.c[:, k])
-        theta0 = tha if not segs else float(spline(lo))
-        seg = Segment(px, py, theta0, (c0, c1, c2), hi - lo, "spiral")
-        segs.append(seg)
-        px, py = seg.xy(hi - lo)
-    # the first segment starts exactly at the start state (curvature by the constraint, to rounding)
-    end_gap = math.hypot(px - xb, py - yb)
+        i = len(segs)
+        a = tuple(float(v) for v in pp.c[::-1, k])  # kappa = a0 + a1 u + a2 u^2 + a3 u^3
+        segs.append(Segment(float(kx[i]), float(ky[i]), float(kth[i]), a, hi - lo, "spiral"))
+    end_gap = math.hypot(kx[-1] - xb, ky[-1] - yb)
     if end_gap > 1e-7:
         raise AvoidanceError("refit_failed", f"heading-spline chain ends {end_gap:.3g} m from the rejoin point")
     return ReferencePath.from_segments(segs)
