@@ -19,23 +19,13 @@ the baseline, it asserts nothing about time.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
+import os
 
 import numpy as np
 
 from amsv_blocks.planning import DEFAULT_K, PAPER_POSES, assign_headings, plan_path, solve_spiral
 from amsv_blocks.reference import reference_block
-
-
-def _median_time(fn, repeat, number=1):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return statistics.median(times)
+from benchmarks.bench_simulate import _median_time  # (fn, repeat, number) -> median seconds per call
 
 
 def survey_poses(lines: int = 10, length: float = 2500.0, spacing: float = 1000.0) -> np.ndarray:
@@ -64,9 +54,9 @@ def main(argv=None):
     rows.append(("cubic spiral solve (baseline)", t_base))
     rows.append(("quartic spiral solve (min J)", _median_time(lambda: solve_spiral(start, end, order=4, wrap=False), r, 3)))
     rows.append(("plan_path, paper's 5 poses", _median_time(lambda: plan_path(PAPER_POSES), r, 3)))
-    rows.append(("plan_path, paper's 5 poses, order 4", _median_time(lambda: plan_path(PAPER_POSES, order=4), r)))
-    rows.append(("plan_path, 20-pose survey", _median_time(lambda: plan_path(survey), r)))
-    rows.append(("plan_path, 20-pose survey, order 4", _median_time(lambda: plan_path(survey, order=4), max(3, r // 3))))
+    rows.append(("plan_path, paper's 5 poses, order 4", _median_time(lambda: plan_path(PAPER_POSES, order=4), r, 1)))
+    rows.append(("plan_path, 20-pose survey", _median_time(lambda: plan_path(survey), r, 1)))
+    rows.append(("plan_path, 20-pose survey, order 4", _median_time(lambda: plan_path(survey, order=4), max(3, r // 3), 1)))
 
     rng = np.random.default_rng(0)
     s_pts = rng.uniform(0.0, paper.length, 10_000)
@@ -86,7 +76,9 @@ def main(argv=None):
     u = np.array([x + 20.0, y - 15.0, 0.5, 3.0, 0.01])
     rows.append(("reference block update (35)", _median_time(lambda: blk.updfcn(0.0, xs, u, blk.params), r, 2000)))
 
-    print(f"spiral planner benchmark (median of {r} repeats; K = {DEFAULT_K:g} m/rad)")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"spiral planner benchmark (median of {r} repeats; K = {DEFAULT_K:g} m/rad; "
+          f"1-min load average {load:.2f} on {os.cpu_count()} cores)")
     print(f"paper path: {paper.length:.1f} m, {len(paper.segments)} segments; "
           f"survey path: {survey_path.length:.1f} m, {len(survey_path.segments)} segments")
     print(f"{'measurement':42s} {'median':>12s} {'x cubic solve':>14s}")

@@ -234,6 +234,24 @@ def test_replan_from_pose_starts_at_the_vessel(paper_path):
     assert_g2(path, ds=0.5)
 
 
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(u=st.floats(0.02, 0.9), offset=st.floats(-120.0, 120.0), dpsi=st.floats(-1.5, 1.5))
+def test_replan_from_random_poses_near_the_path(paper_path, u, offset, dpsi):
+    """A vessel off the path (the Section 3.2 situation): a G2 path from its pose, or a clear error."""
+    s = u * paper_path.length
+    x, y, th, _ = paper_path.evaluate(s)
+    pose = [x - offset * math.sin(th), y + offset * math.cos(th), th + dpsi]
+    remaining = PAPER_POSES[[k for k, st_ in enumerate(paper_path.targets_s) if st_ > s]]
+    try:
+        path = replan_from_pose(pose, remaining, skip_infeasible=True)
+    except ValueError as exc:
+        assert "leg 0" in str(exc), str(exc)
+        return
+    assert path.evaluate(0.0)[:3] == pytest.approx(tuple(pose), abs=1e-12)
+    np.testing.assert_allclose(path.evaluate(path.length)[:2], PAPER_POSES[-1, :2], atol=1e-6)
+    assert_g2(path, ds=0.5)
+
+
 def test_replan_skips_an_unreachable_first_target():
     targets = [[10.0, 0.0, math.pi], [2000.0, 0.0, 0.0], [4000.0, 500.0, 0.0]]
     with pytest.raises(ValueError, match="leg 0"):
