@@ -73,6 +73,34 @@ def reference_signals(path: ReferencePath, s, x, y, psi, U, beta_hat, k1, rho2):
     return sc, xp, yp, gp, kp, kp * s_dot, s_dot, x_e, y_e
 
 
+class _ReferenceFunctions:
+    """Update and output functions bound to one path.
+
+    A small class rather than closures so the block pickles (process pools,
+    Dask workers).
+    """
+
+    __slots__ = ("path",)
+
+    def __init__(self, path):
+        self.path = path
+
+    def updfcn(self, t, xs, u, params):
+        """``[s']`` of (35)."""
+        out = reference_signals(self.path, xs[0], u[0], u[1], u[2], u[3], u[4], params["k1"], params["rho2"])
+        return [out[6]]
+
+    def outfcn(self, t, xs, u, params):
+        """The outputs, in the order of ``OUTPUTS``."""
+        return list(reference_signals(self.path, xs[0], u[0], u[1], u[2], u[3], u[4], params["k1"], params["rho2"]))
+
+    def __getstate__(self):
+        return self.path
+
+    def __setstate__(self, state):
+        self.path = state
+
+
 def reference_block(path: ReferencePath, params: dict | None = None, name: str = "reference") -> ct.NonlinearIOSystem:
     """The planned path as a ``control.NonlinearIOSystem`` (update law (35)).
 
@@ -121,16 +149,10 @@ def reference_block(path: ReferencePath, params: dict | None = None, name: str =
         raise ValueError(f"path must be a ReferencePath, got {type(path).__name__}")
     p = _validate(merge_params(DEFAULT_PARAMS, params, "reference"))
 
-    def updfcn(t, xs, u, params):
-        out = reference_signals(path, xs[0], u[0], u[1], u[2], u[3], u[4], params["k1"], params["rho2"])
-        return [out[6]]
-
-    def outfcn(t, xs, u, params):
-        return list(reference_signals(path, xs[0], u[0], u[1], u[2], u[3], u[4], params["k1"], params["rho2"]))
-
+    fns = _ReferenceFunctions(path)
     return ct.nlsys(
-        updfcn,
-        outfcn,
+        fns.updfcn,
+        fns.outfcn,
         inputs=list(INPUTS),
         outputs=list(OUTPUTS),
         states=list(STATES),

@@ -170,3 +170,12 @@ def test_bad_params(path, params, match):
 def test_needs_a_reference_path():
     with pytest.raises(ValueError, match="ReferencePath"):
         reference_block(np.zeros((3, 4)))
+
+
+def test_block_pickles(path, block):
+    """Process pools and Dask workers need to ship the block."""
+    import pickle
+
+    clone = pickle.loads(pickle.dumps(block))
+    u = np.array([700.0, 1000.0, 0.9, 3.0, 0.02])
+    np.testing.assert_array_equal(clone.output(0.0, np.array([1000.0]), u), block.output(0.0, np.array([1000.0]), u))

@@ -9,7 +9,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from amsv_blocks.planning import PAPER_POSES, ReferencePath, Segment, concatenate, plan_path, solve_spiral, straight_segment
+from amsv_blocks.planning import (
+    PAPER_POSES,
+    ReferencePath,
+    Segment,
+    concatenate,
+    evaluate_flat,
+    plan_path,
+    solve_spiral,
+    straight_segment,
+)
 
 matplotlib.use("Agg")
 
@@ -172,3 +181,12 @@ def test_plot_draws_path_and_targets(path):
     assert len(ax.lines) >= 2
     plt.close(ax.figure)
     assert "ReferencePath" in repr(path)
+
+
+def test_flat_evaluator_matches(path):
+    """The object-free evaluator (for compiled loops) equals evaluate()."""
+    arrs = path.as_arrays()
+    rng = np.random.default_rng(1)
+    s_all = np.concatenate([rng.uniform(-5, path.length + 5, 300), [j.s for j in path.joints]])
+    for s in s_all:
+        assert evaluate_flat(float(s), *arrs) == pytest.approx(path.evaluate(float(s)), abs=1e-11)

@@ -12,7 +12,7 @@ replan_from_pose(pose, targets, **options), rejoin_path(...), needs_replan(...)
     Replanning from the vessel's pose (Section 3.2).
 """
 
-from amsv_blocks.planning.path import Joint, Leg, ReferencePath, concatenate
+from amsv_blocks.planning.path import Joint, Leg, ReferencePath, concatenate, evaluate_flat
 from amsv_blocks.planning.planner import DEFAULT_K, PAPER_POSES, assign_headings, plan_path, validate_poses
 from amsv_blocks.planning.replan import needs_replan, rejoin_path, replan_from_pose
 from amsv_blocks.planning.spiral import Segment, SpiralError, solve_spiral, straight_segment
@@ -27,6 +27,7 @@ __all__ = [
     "Joint",
     "Leg",
     "concatenate",
+    "evaluate_flat",
     "Segment",
     "SpiralError",
     "solve_spiral",

@@ -24,7 +24,7 @@ import numpy as np
 
 from amsv_blocks.planning.spiral import Segment, _gauss01
 
-__all__ = ["ReferencePath", "Joint", "Leg", "concatenate"]
+__all__ = ["ReferencePath", "Joint", "Leg", "concatenate", "evaluate_flat"]
 
 # Three-node Gauss-Legendre rule on [0, 1] (exact to degree 5).
 _T0 = 0.5 - 0.5 * math.sqrt(0.6)
@@ -433,6 +433,34 @@ class ReferencePath:
         return Joint(float(s), x, y, th, ka, kind)
 
     # ------------------------------------------------------------------
+    # flat form (for compiled or fused right-hand sides)
+    # ------------------------------------------------------------------
+    def as_arrays(self) -> tuple:
+        """The path as plain arrays, the arguments of :func:`evaluate_flat` after ``s``.
+
+        Returns
+        -------
+        tuple
+            ``(length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_coef,
+            knot_x, knot_y)``: floats, 1-D float/int arrays and two 2-D
+            coefficient arrays (row = segment, column = power of the local
+            arc length). Nothing but numbers, so a compiler (e.g. numba) can
+            take :func:`evaluate_flat` as it is.
+        """
+        return (
+            self.length,
+            self._s0_arr.copy(),
+            self._th0_arr.copy(),
+            self._h.copy(),
+            self._nint.astype(np.int64),
+            self._koff.astype(np.int64),
+            self._thcoef.copy(),
+            self._kcoef.copy(),
+            self._knot_x.copy(),
+            self._knot_y.copy(),
+        )
+
+    # ------------------------------------------------------------------
     # drawing
     # ------------------------------------------------------------------
     def plot(self, ax=None, ds: float = 2.0, show_joints: bool = True, **kwargs):
@@ -485,6 +513,60 @@ def _knot_table(sg, nint, tq, wq):
     X = sg.x0 + np.concatenate([[0.0], np.cumsum(dx)])
     Y = sg.y0 + np.concatenate([[0.0], np.cumsum(dy)])
     return h, X, Y, float(err)
+
+
+def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_coef, knot_x, knot_y):
+    """``ReferencePath.evaluate`` at one ``s`` from the arrays of ``as_arrays()``.
+
+    Plain loops, indexing and ``math`` only (no Python objects), the same
+    scheme as the scalar fast path: bisection for the segment, the knot
+    below ``s``, a three-node Gauss-Legendre correction. Returns
+    ``(x, y, theta, kappa)``.
+    """
+    if s <= 0.0:
+        s = 0.0
+    elif s >= length:
+        s = length
+    lo, hi = 0, seg_s0.shape[0] - 1
+    while lo < hi:  # last segment with seg_s0 <= s
+        mid = (lo + hi + 1) // 2
+        if seg_s0[mid] <= s:
+            lo = mid
+        else:
+            hi = mid - 1
+    i = lo
+    u = s - seg_s0[i]
+    hi_ = h[i]
+    j = int(u / hi_)
+    if j >= nint[i]:
+        j = nint[i] - 1
+    uj = j * hi_
+    d = u - uj
+    m = theta_coef.shape[1]
+    cx = 0.0
+    cy = 0.0
+    for q in range(3):
+        if q == 0:
+            tq, wq = _T0, _W0
+        elif q == 1:
+            tq, wq = _T1, _W1
+        else:
+            tq, wq = _T2, _W2
+        v = uj + tq * d
+        acc = 0.0
+        for p in range(m - 1, -1, -1):
+            acc = acc * v + theta_coef[i, p]
+        th = theta0[i] + acc
+        cx += wq * math.cos(th)
+        cy += wq * math.sin(th)
+    k = koff[i] + j
+    acc = 0.0
+    for p in range(m - 1, -1, -1):
+        acc = acc * u + theta_coef[i, p]
+    ka = 0.0
+    for p in range(kappa_coef.shape[1] - 1, -1, -1):
+        ka = ka * u + kappa_coef[i, p]
+    return knot_x[k] + d * cx, knot_y[k] + d * cy, theta0[i] + acc, ka
 
 
 def _horner_rows(coef, u):
