@@ -140,7 +140,7 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
 def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
     """Loop builder, time grid, inputs and initial state for ``path`` (starting at ``poses[0]``)."""
     from systems.loops import build_loop
-    from systems.run import _time_grid, initial_state, input_signals
+    from systems.run import initial_state, input_signals
     from systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=tuple(tuple(float(v) for v in p) for p in poses),
@@ -151,7 +151,7 @@ def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
     def build(p):
         return build_loop(guidance, p, params)
 
-    T = _time_grid(sc.t_final(), sc.dt_s)
+    T = np.arange(int(round(sc.t_final() / sc.dt_s)) + 1) * sc.dt_s
     U = input_signals(sc, T, sc.seed)
     X0 = initial_state(build(path), guidance, sc)
     return build, T, U, X0, sc
@@ -260,7 +260,8 @@ def _plot_fig10(fig10, path_png):
         r = d["run"]
         ax.plot(r["x"], r["y"], color=COLOURS[g], lw=1.0, label=f"{g} track")
     ax.set_xlim(0, 1500)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_ylim(-250, 250)
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.legend(fontsize=7, ncol=3, loc="lower left")
@@ -308,7 +309,19 @@ def _plot_fig11(maps, path_png):
 
 
 def make_avoidance(out_dir, quick: bool = False) -> dict:
-    """Run the study, write the figures and ``avoidance.json``; return the report's ``avoidance`` entry."""
+    """Run the study, write the figures and ``avoidance.json``; return the report's ``avoidance`` entry.
+
+    Keys: ``d_safe_m``, ``replan_ms_median``, ``replan_ms_worst`` (five
+    obstacles; ``..._one_obstacle`` for one), ``grid_astar_ratio`` (time,
+    grid / lattice) and ``grid_astar_expanded_ratio``; one dict per guidance
+    law (``"ft-eso-los"``, ``"alos"``, ``"ilos"``: ``min_clearance_m``,
+    ``resettle_time_s``, ``ye_after_switch_max_m``, ``t_switch_s``,
+    ``gamma_p_jump_rad``, ``replan_ms``) and per map (``"coast"``,
+    ``"island"``, ``"reef"``: ``min_clearance_m``, ``path_length_m``,
+    ``track_min_clearance_m``, ``plan_ms``, ``n_windows``); ``benchmark``
+    (everything :func:`measure_replanning` measured); and, for the reproduce
+    stage, ``files``, ``markdown``, ``timings``.
+    """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -331,9 +344,10 @@ def make_avoidance(out_dir, quick: bool = False) -> dict:
         "grid_astar_ratio": bench["five"]["grid_time_ratio"],
         "grid_astar_expanded_ratio": bench["five"]["grid_expanded_ratio"],
         "benchmark": bench,
-        "guidance": {g: {k: v for k, v in d.items() if k != "run"} for g, d in fig10["laws"].items()},
-        "maps": {n: {k: d[k] for k in ("min_clearance_m", "track_min_clearance_m", "path_length_m", "plan_ms",
-                                        "n_windows")} for n, d in maps.items()},
+        # one entry per guidance law and per map, by name
+        **{g: {k: v for k, v in d.items() if k != "run"} for g, d in fig10["laws"].items()},
+        **{n: {k: d[k] for k in ("min_clearance_m", "track_min_clearance_m", "path_length_m", "plan_ms",
+                                 "n_windows")} for n, d in maps.items()},
     }
     json_path = out / "avoidance.json"
     json_path.write_text(json.dumps(entry, indent=2, default=float))
@@ -349,12 +363,14 @@ def make_avoidance(out_dir, quick: bool = False) -> dict:
         "| guidance | switch (s) | min clearance (m) | max abs y_e after switch (m) | resettle (s) |",
         "|---|---|---|---|---|",
     ]
-    for g, d in entry["guidance"].items():
+    for g in GUIDANCE_LAWS:
+        d = entry[g]
         md.append(f"| {g} | {d['t_switch_s']:.0f} | {d['min_clearance_m']:.1f} | {d['ye_after_switch_max_m']:.2f} | "
                   f"{d['resettle_time_s']:.0f} |")
     md += ["", "| map | path length (m) | min clearance, path (m) | min clearance, track (m) | windows |",
            "|---|---|---|---|---|"]
-    for n, d in entry["maps"].items():
+    for n in maps:
+        d = entry[n]
         md.append(f"| {n} | {d['path_length_m']:.0f} | {d['min_clearance_m']:.1f} | "
                   f"{d['track_min_clearance_m']:.1f} | {d['n_windows']} |")
     md += ["", f"![avoidance]({f10.name})", "", f"![maps]({f11.name})"]

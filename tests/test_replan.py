@@ -154,7 +154,7 @@ def test_online_replanning_in_the_closed_loop():
     from amsv_blocks.avoidance.replan import run_online
     from amsv_blocks.simulate import simulate
     from systems.loops import build_loop
-    from systems.run import _time_grid, initial_state, input_signals
+    from systems.run import initial_state, input_signals
     from systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=((0, 0, 0, 0), (2000, 0, 0, 0)), y_e0_m=2.0, t_final_s=150.0,
@@ -165,7 +165,7 @@ def test_online_replanning_in_the_closed_loop():
     def build(p):
         return build_loop("ft-eso-los", p, params)
 
-    T = _time_grid(sc.t_final(), sc.dt_s)
+    T = np.arange(int(round(sc.t_final() / sc.dt_s)) + 1) * sc.dt_s
     U = input_signals(sc, T, sc.seed)
     X0 = initial_state(build(ref), "ft-eso-los", sc)
     obs = ObstacleSet.circles([(450.0, 10.0, 40.0)])
