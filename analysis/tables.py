@@ -20,7 +20,9 @@ settling time that does not exist inside the transient window is ``null``)
 and the figures ``fig5_disturbance.png`` ... ``fig9_mass.png``.
 
 ``--quick`` runs the first 150 s only (CI); ``--sensitivity`` adds the FT-LOS
-look-ahead study (:func:`lookahead_sensitivity`) on a straight path.
+look-ahead study on a straight path (:func:`lookahead_sensitivity`) and the
+whole-path runs with other baseline look-aheads and heading-filter
+bandwidths (:func:`path_sensitivity`).
 
 The metrics are those of :mod:`amsv_blocks.metrics` with the scenario's
 windows: settling band ``settle_fraction * |y_e(0)|`` over the transient
@@ -57,6 +59,7 @@ __all__ = [
     "tables_markdown",
     "make_figures",
     "lookahead_sensitivity",
+    "path_sensitivity",
     "make_tables",
     "main",
 ]
@@ -334,17 +337,29 @@ def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
     return files
 
 
-#: Look-ahead values of the sensitivity study (m^rho2 for the FT law).
+#: Look-ahead values of the FT-LOS sensitivity study (m^rho2).
 SENSITIVITY_DELTAS = (5.0, 10.0, 15.0, 30.0, 60.0, 120.0, 381.0)
+#: Look-ahead values of the ALOS / ILOS study on the whole path (m).
+BASELINE_DELTAS = (60.0, 150.0, 381.0)
+#: Heading command filter bandwidths of the FT study on the whole path (rad/s).
+FILTER_OMEGAS = (0.5, 1.0, 2.0)
+
+
+def _run_jobs(jobs, workers=None):
+    """Run ``(guidance, mass_key, scenario, dt)`` jobs, two at a time; results in order."""
+    workers = workers or min(2, os.cpu_count() or 1)
+    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+        return [res for _g, _m, res in pool.map(_run_one, jobs)]
 
 
 def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_SCENARIO, workers=None):
     """Settling time and overshoot of the FT loop against its look-ahead ``Delta``.
 
-    On a straight 9 km path (same ship, sea, speed and initial offset), so
-    that only the guidance law shapes the transient. Each run lasts long
-    enough to settle: five times the small-angle estimate
-    ``(|y0|^(1-rho2) - band^(1-rho2)) Delta / ((1 - rho2) U)``, at least 300 s.
+    On a straight 10 km path (same ship, sea, speed and initial offset), so
+    that only the guidance law shapes the transient. Each run lasts 2.5 times
+    the small-angle estimate ``(|y0|^(1-rho2) - band^(1-rho2)) Delta /
+    ((1 - rho2) U)`` of the time to reach the band, at least 300 s and at
+    most 3000 s.
 
     Returns
     -------
@@ -353,20 +368,18 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
         ``overshoot_pct``, ``ye_rms_m`` (over the last third of the run).
     """
     base = dataclasses.replace(
-        scenario, poses=((0.0, 0.0, 0.0, 0.0), (9000.0, 0.0, 0.0, 0.0)), s0_m=0.0, end_margin_m=100.0
+        scenario, poses=((0.0, 0.0, 0.0, 0.0), (10000.0, 0.0, 0.0, 0.0)), s0_m=0.0, end_margin_m=100.0
     )
     a = 1.0 - base.rho2
     band = metrics.settling_band(base.y_e0_m, base.settle_fraction)
-    jobs = []
+    cases = []
     for d in deltas:
         est = (abs(base.y_e0_m) ** a - band**a) * d / (a * base.u_cruise)
-        t_final = float(max(300, 10 * math.ceil(5 * est / 10)))
-        jobs.append((d, est, dataclasses.replace(base, Delta=float(d), t_final_s=t_final, steady_start_s=t_final)))
-    workers = workers or min(2, os.cpu_count() or 1)
-    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        results = list(pool.map(_run_one, [("ft-eso-los", "1", sc, None) for _d, _e, sc in jobs]))
+        t_final = float(min(3000, max(300, 10 * math.ceil(2.5 * est / 10))))
+        cases.append((d, est, dataclasses.replace(base, Delta=float(d), t_final_s=t_final, steady_start_s=t_final)))
+    results = _run_jobs([("ft-eso-los", "1", sc, None) for _d, _e, sc in cases], workers)
     rows = []
-    for (d, est, sc), (_g, _m, res) in zip(jobs, results):
+    for (d, est, _sc), res in zip(cases, results):
         t, ye = res.t, res["y_e"]
         ts = metrics.settling_time(t, ye, band)
         rows.append({
@@ -375,15 +388,44 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
             "settling_time_s": None if math.isnan(ts) else ts,
             "overshoot_pct": metrics.overshoot_pct(t, ye),
             "ye_rms_m": metrics.window_max_rms(t, ye, 2.0 * t[-1] / 3.0)[1],
-            "wall_s": res.wall_s,
+            "t_final_s": float(t[-1]),
         })  # fmt: skip
-        print(f"  Delta = {d:6.1f}: settling {_fmt(rows[-1]['settling_time_s'])} s "
+        print(f"  FT Delta = {d:6.1f}: settling {_fmt(rows[-1]['settling_time_s'])} s "
               f"(estimate {est:.0f} s), overshoot {rows[-1]['overshoot_pct']:.2f} %, "
               f"wall {res.wall_s:.1f} s", flush=True)  # fmt: skip
     return rows
 
 
-def _sensitivity_markdown(rows) -> str:
+def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
+    """Whole-path Table 1-2 metrics for other baseline look-aheads and filter bandwidths.
+
+    ALOS and ILOS with ``Delta`` in :data:`BASELINE_DELTAS` (ALOS gain scaled
+    as ``1 / (2 Delta^2)``, the block default's damping rule), and the FT loop
+    with ``omega_f`` in :data:`FILTER_OMEGAS`; the scenario's own values are
+    the Table 1-2 runs and are not repeated here.
+    """
+    cases = []
+    for d in BASELINE_DELTAS:
+        if d != scenario.Delta_alos:
+            cases.append((f"alos Delta={d:g}", "alos",
+                          dataclasses.replace(scenario, Delta_alos=d, gamma_alos=1.0 / (2.0 * d * d))))
+        if d != scenario.Delta_ilos:
+            cases.append((f"ilos Delta={d:g}", "ilos", dataclasses.replace(scenario, Delta_ilos=d)))
+    for w in FILTER_OMEGAS:
+        if w != scenario.omega_f:
+            cases.append((f"ft-eso-los omega_f={w:g}", "ft-eso-los", dataclasses.replace(scenario, omega_f=w)))
+    results = _run_jobs([(g, "1", sc, None) for _l, g, sc in cases], workers)
+    rows = []
+    for (label, _g, _sc), res in zip(cases, results):
+        m = loop_metrics(res)
+        row = {"case": label, **{k: m[k] for k, _ in _TABLE12_KEYS}, "tau_r_peak_Nm": float(np.max(np.abs(res["tau_r"])))}
+        rows.append(row)
+        print(f"  {label}: y_e max {row['ye_max_m']:.3f} m, RMS {row['ye_rms_m']:.3f} m, "
+              f"wall {res.wall_s:.1f} s", flush=True)  # fmt: skip
+    return rows
+
+
+def _sensitivity_markdown(rows, path_rows) -> str:
     lines = [
         "**FT-LOS look-ahead sensitivity** (straight path, 30 m initial offset, same ship and sea):",
         "",
@@ -393,6 +435,16 @@ def _sensitivity_markdown(rows) -> str:
     for r in rows:
         lines.append(f"| {r['Delta']:g} | {r['estimate_s']:.0f} | {_fmt(r['settling_time_s'])} | "
                      f"{r['overshoot_pct']:.2f} | {r['ye_rms_m']:.3f} |")  # fmt: skip
+    lines += [
+        "",
+        "**Whole-path sensitivity** (other baseline look-aheads, other heading-filter bandwidths):",
+        "",
+        "| case | " + " | ".join(label for _k, label in _TABLE12_KEYS) + " | peak tau_r (N m) |",
+        "|---|" + "---|" * (len(_TABLE12_KEYS) + 1),
+    ]
+    for r in path_rows:
+        lines.append(f"| {r['case']} | " + " | ".join(_fmt(r[k]) for k, _ in _TABLE12_KEYS)
+                     + f" | {r['tau_r_peak_Nm']:.3g} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -409,7 +461,7 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
     dt : float, optional
         RK4 step (default the scenario's).
     sensitivity : bool
-        Also run :func:`lookahead_sensitivity`.
+        Also run :func:`lookahead_sensitivity` and :func:`path_sensitivity`.
     workers : int, optional
         Parallel processes (default 2).
 
@@ -436,9 +488,11 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
     md = tables_markdown(tables, scenario, timings)
     data = {"guidance": tables["guidance"], "mass": tables["mass"], "details": tables["details"]}
     if sensitivity:
-        rows = lookahead_sensitivity(scenario=scenario)
-        md += "\n" + _sensitivity_markdown(rows)
+        rows = lookahead_sensitivity(scenario=scenario, workers=workers)
+        path_rows = path_sensitivity(scenario=scenario, workers=workers)
+        md += "\n" + _sensitivity_markdown(rows, path_rows)
         data["lookahead_sensitivity"] = rows
+        data["path_sensitivity"] = path_rows
     files = make_figures(runs, out)
     json_path, md_path = out / "tables.json", out / "tables.md"
     json_path.write_text(json.dumps(data, indent=2))
@@ -452,7 +506,7 @@ def main(argv=None):
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 150 s only (CI)")
     ap.add_argument("--dt", type=float, default=None, help="RK4 step (s), default the scenario's")
-    ap.add_argument("--sensitivity", action="store_true", help="add the FT-LOS look-ahead study")
+    ap.add_argument("--sensitivity", action="store_true", help="add the look-ahead and filter studies")
     args = ap.parse_args(argv)
     res = make_tables(args.out, quick=args.quick, dt=args.dt, sensitivity=args.sensitivity)
     print(res["markdown"])

@@ -146,3 +146,41 @@ def test_simulate_agrees_with_input_output_response_on_the_loop():
     for name, tol in (("y_e", 1e-6), ("psi", 1e-7), ("beta_hat", 1e-5), ("u", 2e-6)):
         err = np.max(np.abs(ours.outputs[name] - ref.outputs[name]))
         assert err < tol, (name, err)
+
+
+def test_make_tables_quick_writes_the_contracted_json(tmp_path):
+    import json
+
+    from analysis.tables import make_tables
+
+    res = make_tables(tmp_path, quick=True)
+    data = json.loads((tmp_path / "tables.json").read_text())
+    assert set(data["guidance"]) == {"ft-eso-los", "alos", "ilos"}
+    for row in data["guidance"].values():
+        assert set(row) == {"settling_time_s", "overshoot_pct", "ye_max_m", "ye_rms_m", "xe_max_m", "xe_rms_m"}
+    assert set(data["mass"]) == {"5/6", "1", "7/6"}
+    for row in data["mass"].values():
+        assert set(row) == {"cte_max_m", "cte_rms_m"}
+    # Table 3's m row is the same run as Table 2's FT row.
+    assert data["mass"]["1"]["cte_max_m"] == data["guidance"]["ft-eso-los"]["ye_max_m"]
+    for f in res["files"]:
+        assert (tmp_path / f.split("/")[-1]).stat().st_size > 0
+    assert "| settling time (s) |" in res["markdown"]
+    assert all(tm["rtf"] > 0 for k, tm in res["timings"].items() if isinstance(tm, dict))
+
+
+def test_step_check_comparison_rules():
+    from analysis.step_check import compare_tables
+
+    coarse = {"guidance": {"g": {"settling_time_s": None, "ye_max_m": 0.50, "xe_max_m": 1.7e-4, "overshoot_pct": 2.0}},
+              "mass": {"1": {"cte_rms_m": 0.2}}}  # fmt: skip
+    fine = {"guidance": {"g": {"settling_time_s": None, "ye_max_m": 0.51, "xe_max_m": 0.7e-4, "overshoot_pct": 2.2}},
+            "mass": {"1": {"cte_rms_m": 0.2}}}  # fmt: skip
+    rows = {r["label"]: r for r in compare_tables(coarse, fine)}
+    assert rows["g.settling_time_s"]["ok"] and rows["g.settling_time_s"]["rel_change"] == 0.0
+    assert rows["g.ye_max_m"]["rel_change"] == pytest.approx(0.01 / 0.51)
+    assert rows["g.xe_max_m"]["below_floor"] and rows["g.xe_max_m"]["ok"]  # sub-millimetre
+    assert not rows["g.overshoot_pct"]["ok"]  # 9 % change, not a length
+    assert rows["mass 1.cte_rms_m"]["ok"]
+    fine["guidance"]["g"]["settling_time_s"] = 40.0
+    assert not {r["label"]: r for r in compare_tables(coarse, fine)}["g.settling_time_s"]["ok"]
