@@ -140,7 +140,8 @@ def make_planning_figures(out_dir, K: float = DEFAULT_K, repeats: int = 7) -> di
 def main(argv=None):
     ap = argparse.ArgumentParser(description="The paper's planned path (Figure 1a) and heading/curvature (Figure 4).")
     ap.add_argument("--out", default="results", help="output folder (default: results)")
-    ap.add_argument("--K", type=float, default=DEFAULT_K, help=f"joint distance per radian, m/rad (default {DEFAULT_K:g})")
+    ap.add_argument("--K", type=float, default=DEFAULT_K,
+                    help=f"joint distance per radian, m/rad (default {DEFAULT_K:g})")
     args = ap.parse_args(argv)
     res = make_planning_figures(args.out, K=args.K)
     print(f"path length {res['length_m']:.1f} m ({res['straight_length_m']:.1f} m straight), "

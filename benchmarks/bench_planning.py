@@ -52,11 +52,14 @@ def main(argv=None):
     rows = []
     t_base = _median_time(lambda: solve_spiral(start, end, wrap=False), r, 20)
     rows.append(("cubic spiral solve (baseline)", t_base))
-    rows.append(("quartic spiral solve (min J)", _median_time(lambda: solve_spiral(start, end, order=4, wrap=False), r, 3)))
-    rows.append(("plan_path, paper's 5 poses", _median_time(lambda: plan_path(PAPER_POSES), r, 3)))
-    rows.append(("plan_path, paper's 5 poses, order 4", _median_time(lambda: plan_path(PAPER_POSES, order=4), r, 1)))
-    rows.append(("plan_path, 20-pose survey", _median_time(lambda: plan_path(survey), r, 1)))
-    rows.append(("plan_path, 20-pose survey, order 4", _median_time(lambda: plan_path(survey, order=4), max(3, r // 3), 1)))
+    cases = [
+        ("quartic spiral solve (min J)", lambda: solve_spiral(start, end, order=4, wrap=False), r, 3),
+        ("plan_path, paper's 5 poses", lambda: plan_path(PAPER_POSES), r, 3),
+        ("plan_path, paper's 5 poses, order 4", lambda: plan_path(PAPER_POSES, order=4), r, 1),
+        ("plan_path, 20-pose survey", lambda: plan_path(survey), r, 1),
+        ("plan_path, 20-pose survey, order 4", lambda: plan_path(survey, order=4), max(3, r // 3), 1),
+    ]
+    rows += [(name, _median_time(fn, rep, num)) for name, fn, rep, num in cases]
 
     rng = np.random.default_rng(0)
     s_pts = rng.uniform(0.0, paper.length, 10_000)
@@ -69,8 +72,9 @@ def main(argv=None):
     rows.append(("evaluate(s), one scalar", _median_time(one_eval, r, 2000)))
     rows.append(("evaluate(s), 10,000 points", _median_time(lambda: paper.evaluate(s_pts), r, 3)))
     x, y, _, _ = paper.evaluate(2300.0)
-    rows.append(("project(x, y), global", _median_time(lambda: paper.project(x + 20.0, y - 15.0), r, 20)))
-    rows.append(("project(x, y, s_guess)", _median_time(lambda: paper.project(x + 20.0, y - 15.0, s_guess=2290.0), r, 200)))
+    qx, qy = x + 20.0, y - 15.0
+    rows.append(("project(x, y), global", _median_time(lambda: paper.project(qx, qy), r, 20)))
+    rows.append(("project(x, y, s_guess)", _median_time(lambda: paper.project(qx, qy, s_guess=2290.0), r, 200)))
     blk = reference_block(paper)
     xs = np.array([2300.0])
     u = np.array([x + 20.0, y - 15.0, 0.5, 3.0, 0.01])

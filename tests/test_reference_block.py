@@ -102,7 +102,8 @@ def test_tracks_a_vessel_moving_on_the_path(path, block):
     """Inputs from a point moving along the path at U: s follows U t, errors stay ~0.
 
     Started 20 m behind, the k1 sig^rho2(x_e) term of (35) closes the gap
-    in finite time, ``t = 20^(1 - rho2) / ((1 - rho2) k1)`` = 19 s. Fixed-step RK4 on the update function (the fractional
+    in finite time, ``t = 20^(1 - rho2) / ((1 - rho2) k1)`` = 19 s. Fixed-step
+    RK4 on the update function (the fractional
     power makes adaptive solvers crawl near x_e = 0).
     """
     U, dt = 4.0, 0.5

@@ -31,7 +31,7 @@ def path():
 
 def test_evaluate_matches_independent_integration(path):
     """Positions from the table + correction vs an ODE integration of kappa(s) per segment."""
-    s_eval_all, worst = [], 0.0
+    worst = 0.0
     s0 = 0.0
     for sg in path.segments:
         s_local = np.linspace(0.0, sg.length, 23)
@@ -41,7 +41,6 @@ def test_evaluate_matches_independent_integration(path):
         worst = max(worst, np.max(np.hypot(x - sol.y[0], y - sol.y[1])))
         np.testing.assert_allclose(th, sol.y[2], atol=1e-9)
         np.testing.assert_allclose(ka, sg.kappa(s_local), atol=1e-14)
-        s_eval_all.append(s0 + s_local)
         s0 += sg.length
     assert worst < 1e-7
 

@@ -496,7 +496,8 @@ class ReferencePath:
 
     def __repr__(self):
         kinds = ",".join(sg.kind[0] for sg in self.segments)
-        return f"ReferencePath(length={self.length:.6g} m, segments={len(self.segments)} [{kinds}], legs={len(self.legs)})"
+        return (f"ReferencePath(length={self.length:.6g} m, segments={len(self.segments)} [{kinds}], "
+                f"legs={len(self.legs)})")
 
 
 def _knot_table(sg, nint, tq, wq):

@@ -107,7 +107,9 @@ def replan_from_pose(
             leg0 = str(exc).startswith("leg 0") or "poses 0 and 1" in str(exc)
             if not (skip_infeasible and leg0 and T.shape[0] > 1):
                 if first_error is not None:
-                    raise ValueError(f"replan_from_pose: no feasible plan ({exc}); first failure: {first_error}") from exc
+                    raise ValueError(
+                        f"replan_from_pose: no feasible plan ({exc}); first failure: {first_error}"
+                    ) from exc
                 raise
             first_error = first_error or str(exc)
             T = T[1:]
