@@ -125,6 +125,7 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
             "splice_ms_median": float(np.median([r.timings_ms["splice"] for r in runs])),
             "stage_ms_median": stages,
             "min_clearance_m": float(cold.min_clearance),
+            "max_kappa_per_m": float(cold.max_kappa),
             "lattice_vertices": int(lat.n_vertices),
             "lattice_expanded": int(ra.expanded),
             "grid_cells": int(g.n_cells),

@@ -48,6 +48,8 @@ def main(argv=None):
               f"{r['grid_cells']:10d} {r['grid_expanded']:8d} {r['grid_search_ms']:4.1f} | "
               f"{r['grid_expanded_ratio']:14.1f} {r['grid_time_ratio']:5.1f}")
     print()
+    print("detour: " + ", ".join(f"{c} min clearance {r['min_clearance_m']:.1f} m, max |kappa| "
+                                 f"{r['max_kappa_per_m']:.4f} 1/m" for c, r in res.items()))
     print("CPU time per replan (splice included), median: "
           + ", ".join(f"{c} {r['replan_cpu_ms_median']:.1f} ms" for c, r in res.items()))
     print(f"paper: avoidance path in < 100 ms; target: median < 10 ms "

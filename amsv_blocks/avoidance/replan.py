@@ -107,6 +107,8 @@ class ReplanResult:
         Lattice vertices.
     min_clearance : float
         Smallest clearance of the detour (m), sampled every ``refit_check_step``.
+    max_kappa : float
+        Largest ``|kappa|`` of the detour (1/m): the turn the ship must make.
     timings_ms : dict
         ``lattice``, ``astar``, ``qp``, ``refit``; ``replan`` (their sum),
         ``splice`` (building the spliced ReferencePath) and ``total`` (ms).
@@ -121,6 +123,7 @@ class ReplanResult:
     smooth: object
     n_vertices: int
     min_clearance: float
+    max_kappa: float
     timings_ms: dict = field(default_factory=dict)
 
 
@@ -430,6 +433,7 @@ class LocalReplanner:
         return ReplanResult(
             path=new_path, s_start=s_a, s_end_old=s_b, s_end_new=float(s_a + detour.length),
             detour=detour, rough=rough, smooth=sm, n_vertices=lat.n_vertices, min_clearance=c_min,
+            max_kappa=float(detour.max_abs_kappa()),
             timings_ms={"lattice": ms(t0, t1), "astar": ms(t1, t2), "qp": ms(t2, t3), "refit": ms(t3, t4),
                         "replan": ms(t0, t4), "splice": ms(t4, t5), "total": ms(t0, t5)},
         )
