@@ -157,8 +157,8 @@ def test_online_replanning_in_the_closed_loop():
     from systems.run import initial_state, input_signals
     from systems.scenario import PAPER_SCENARIO
 
-    sc = dataclasses.replace(PAPER_SCENARIO, poses=((0, 0, 0, 0), (2000, 0, 0, 0)), y_e0_m=2.0, t_final_s=150.0,
-                             steady_start_s=75.0)
+    sc = dataclasses.replace(PAPER_SCENARIO, poses=((0, 0, 0, 0), (2000, 0, 0, 0)), y_e0_m=2.0, t_final_s=230.0,
+                             steady_start_s=100.0)
     ref = sc.path()
     params = sc.block_params("ft-eso-los")
 
@@ -168,13 +168,16 @@ def test_online_replanning_in_the_closed_loop():
     T = np.arange(int(round(sc.t_final() / sc.dt_s)) + 1) * sc.dt_s
     U = input_signals(sc, T, sc.seed)
     X0 = initial_state(build(ref), "ft-eso-los", sc)
-    obs = ObstacleSet.circles([(450.0, 10.0, 40.0)])
+    # the second obstacle is revealed later, while the ship is on (or past) the first detour
+    obs = ObstacleSet.circles([(450.0, 10.0, 40.0), (950.0, -20.0, 40.0)])
     run = run_online(build, ref, obs, T, U, X0, speed=sc.u_cruise, sensor_range=300.0, check_every_s=5.0)
     events = [e for e in run.events if e["result"] is not None]
-    assert len(events) == 1
+    assert len(events) == 2
+    assert [e["revealed"] for e in events] == [[obs.obstacles[0].name], [obs.obstacles[1].name]]
+    for e in events:
+        assert e["result"].s_start > e["s_ship"] and e["gamma_p_jump"] < 1e-9
     ev = events[0]
-    assert 20.0 <= ev["t"] <= 60.0 and ev["result"].s_start > ev["s_ship"]
-    assert ev["gamma_p_jump"] < 1e-9
+    assert 20.0 <= ev["t"] <= 60.0
     # s and gamma_p continuous across the switch (steps no bigger than elsewhere)
     k = int(np.searchsorted(run.t, ev["t"]))
     ds = np.diff(run["s"])
