@@ -7,9 +7,11 @@ blue heading arrows; the joint points of steps 7 and 9 as grey dots. The
 second figure shows the heading (deg) and the curvature (1/m) along the arc
 length with the targets marked: both are continuous (G2).
 
-Writes ``planning_fig1a.png``, ``planning_fig4.png`` and
-``planning_figures.json`` (path length, peak curvature, the worst target
-miss, planning time, the same for spiral orders 4 and 5).
+Writes ``planning_fig1a.png``, ``planning_fig4.png``,
+``planning_methods.png`` (Algorithm 1 against one spiral per leg,
+``method="direct"``: path and curvature) and ``planning_figures.json`` (path
+length, peak curvature, the worst target miss, planning time; the same for
+spiral orders 4 and 5 and for the direct method).
 
 Run ``python -m analysis.planning_figures --out results/``.
 """
@@ -78,9 +80,12 @@ def make_planning_figures(out_dir, K: float = DEFAULT_K, repeats: int = 7) -> di
     Returns
     -------
     dict
-        ``figure_1a``, ``figure_4``, ``json`` (file paths) and the numbers:
-        ``length_m``, ``max_abs_kappa_per_m``, ``min_turn_radius_m``,
-        ``max_target_miss_m``, ``plan_time_ms``, ``K_m_per_rad``, ``orders``.
+        ``figure_1a``, ``figure_4``, ``figure_methods``, ``json`` (file
+        paths) and the numbers: ``length_m``, ``straight_length_m``,
+        ``max_abs_kappa_per_m``, ``min_turn_radius_m``, ``cost_J_per_m``,
+        ``max_target_miss_m``, ``plan_time_ms``, ``K_m_per_rad``, and the same
+        per spiral order (``orders["4"]``, ``orders["5"]``) and for
+        ``direct``.
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -94,6 +99,9 @@ def make_planning_figures(out_dir, K: float = DEFAULT_K, repeats: int = 7) -> di
         nums = path_numbers(p_n, poses)
         nums["plan_time_ms"] = 1e3 * _median_time(lambda: plan_path(poses, K, order=order), max(1, repeats // 3))
         result["orders"][str(order)] = nums
+    direct = plan_path(poses, method="direct")
+    result["direct"] = path_numbers(direct, poses)
+    result["direct"]["plan_time_ms"] = 1e3 * _median_time(lambda: plan_path(poses, method="direct"), repeats)
 
     # Figure 1a: the path through the targets.
     fig, ax = plt.subplots(figsize=(8, 5.5))
@@ -131,8 +139,28 @@ def make_planning_figures(out_dir, K: float = DEFAULT_K, repeats: int = 7) -> di
     fig.savefig(f4, dpi=150)
     plt.close(fig)
 
+    # Algorithm 1 against one spiral per leg.
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [1.3, 1]})
+    path.plot(ax=a1, ds=2.0, label="Algorithm 1")
+    direct.plot(ax=a1, ds=2.0, show_joints=False, color="tab:orange", ls="--", label='one spiral per leg ("direct")')
+    a1.legend(loc="lower center", fontsize=8)
+    a1.grid(True, alpha=0.3)
+    for p_, lab, col in ((path, "Algorithm 1", "tab:green"), (direct, "direct", "tab:orange")):
+        s_, _, _, _, k_ = p_.sample(2.0)
+        a2.plot(s_ / p_.length, k_, color=col,
+                label=f"{lab}: min radius {1 / p_.max_abs_kappa():.0f} m, J = {p_.cost():.4f} 1/m")
+    a2.set_xlabel("s / length")
+    a2.set_ylabel("curvature (1/m)")
+    a2.grid(True, alpha=0.3)
+    a2.legend(fontsize=8)
+    fig.suptitle("Chord joints (Algorithm 1) make S-bends; one spiral per leg turns less")
+    fm = out / "planning_methods.png"
+    fig.tight_layout()
+    fig.savefig(fm, dpi=130)
+    plt.close(fig)
+
     fj = out / "planning_figures.json"
-    result.update({"figure_1a": str(f1), "figure_4": str(f4), "json": str(fj)})
+    result.update({"figure_1a": str(f1), "figure_4": str(f4), "figure_methods": str(fm), "json": str(fj)})
     fj.write_text(json.dumps(result, indent=2))
     return result
 
@@ -151,7 +179,10 @@ def main(argv=None):
         print(f"  order {order}: length {nums['length_m']:.1f} m, J {nums['cost_J_per_m']:.5f} 1/m "
               f"(cubic {res['cost_J_per_m']:.5f}), radius {nums['min_turn_radius_m']:.0f} m, "
               f"{nums['plan_time_ms']:.1f} ms")
-    print(f"wrote {res['figure_1a']}, {res['figure_4']}, {res['json']}")
+    d = res["direct"]
+    print(f"  one spiral per leg: length {d['length_m']:.1f} m, J {d['cost_J_per_m']:.5f} 1/m, "
+          f"radius {d['min_turn_radius_m']:.0f} m, {d['plan_time_ms']:.2f} ms")
+    print(f"wrote {res['figure_1a']}, {res['figure_4']}, {res['figure_methods']}, {res['json']}")
 
 
 if __name__ == "__main__":

@@ -138,6 +138,18 @@ def test_higher_order_path_cost_not_above_cubic(paper_path):
     assert_hits_targets(path4, PAPER_POSES)
 
 
+def test_direct_method_one_spiral_per_leg(paper_path):
+    direct = plan_path(PAPER_POSES, method="direct")
+    assert [sg.kind for sg in direct.segments] == ["spiral"] * 4
+    assert_hits_targets(direct, PAPER_POSES)
+    assert_g2(direct)
+    # No S-bends at chord joints: much less curvature than Algorithm 1.
+    assert direct.cost() < 0.5 * paper_path.cost()
+    assert direct.max_abs_kappa() < paper_path.max_abs_kappa()
+    with pytest.raises(ValueError, match="method"):
+        plan_path(PAPER_POSES, method="shortest")
+
+
 def test_short_leg_shrinks_then_fails_naming_the_leg():
     # Leg 1 needs 2 * K * pi/2 ~ 2500 m of joints but is 1000 m long: shrink factor 0.4 is allowed.
     poses = [[0, 0, 0], [2000, 0, 0], [2000, 1000, 0], [4000, 1000, 0]]
@@ -196,10 +208,10 @@ def pose_sets(draw):
 
 
 @settings(max_examples=40, deadline=None, derandomize=True)
-@given(poses=pose_sets(), K=st.sampled_from([100.0, 400.0, DEFAULT_K]))
-def test_random_pose_sets_g2_or_clear_error(poses, K):
+@given(poses=pose_sets(), K=st.sampled_from([100.0, 400.0, DEFAULT_K]), method=st.sampled_from(["algorithm1", "direct"]))
+def test_random_pose_sets_g2_or_clear_error(poses, K, method):
     try:
-        path = plan_path(poses, K)
+        path = plan_path(poses, K, method=method)
     except ValueError as exc:
         assert str(exc).startswith("leg "), str(exc)
         return
