@@ -584,8 +584,8 @@ def open_at(sys, dest, scale=1.0, cut=True, name=None):
     if len(srcs) != 1:
         raise ValueError(f"open_at: {dest!r} is not fed by exactly one connection (found {srcs})")
     src = srcs[0]
-    brk = ct.ss([], [], [], [[1.0, float(scale)], [1.0, 0.0]] if not cut else [[1.0, float(scale)]],
-                inputs=["hold", "d"], outputs=["out"] if cut else ["out", "copy"], name="brk")  # fmt: skip
+    D = np.array([[1.0, float(scale)]])
+    brk = ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), D, inputs=["hold", "d"], outputs=["out"], name="brk")
     if cut:
         conns = [c for c in conns if c[0] != dest] + [[dest, "brk.out"]]
         extra_in = [["brk.hold"], ["brk.d"]]
