@@ -38,6 +38,18 @@ the guidance law then corrects as cross-track error. A closed loop that
 needs tighter following raises ``omega_f`` (the lag halves per doubling)
 at the cost of passing more wave-band content into ``psi_d''`` and the
 yaw moment; ``systems/scenario.py`` documents the value it uses.
+
+Rate feed-forward (optional, ``rate_feedforward=True``): most of the
+command's rate on a curve is known, the path tangent rate
+``gamma_p' = kappa_p s'``. With it as the input ``psi_rate_ff`` the filter is
+
+    psi_d_dot' = omega_f^2 wrap(psi_los - psi_d) + 2 zeta_f omega_f (psi_rate_ff - psi_d_dot)
+
+so the error ``e = psi_los - psi_d`` obeys
+``e'' + 2 zeta_f omega_f e' + omega_f^2 e = psi_los'' + 2 zeta_f omega_f (psi_los' - psi_rate_ff)``:
+a command turning at the fed-forward rate is followed with no steady lag,
+and only the unknown part of the rate (the guidance correction) is
+filtered. ``psi_d''`` stays the state derivative, bounded and consistent.
 """
 
 from __future__ import annotations
@@ -55,6 +67,7 @@ DEFAULT_PARAMS = {
 
 _STATES = ["psi_d", "psi_d_dot"]
 _INPUTS = ["psi_los"]
+_INPUTS_FF = ["psi_los", "psi_rate_ff"]
 _OUTPUTS = ["psi_d", "psi_d_dot", "psi_d_ddot"]
 
 
@@ -67,7 +80,9 @@ def validate_params(p: dict) -> dict:
 
 def _accel(x, u, params):
     w = params["omega_f"]
-    return w * w * wrap_angle(u[0] - x[0]) - 2.0 * params["zeta_f"] * w * x[1]
+    # with the rate feed-forward input, the damping acts on the rate error
+    rate_ff = u[1] if len(u) > 1 else 0.0
+    return w * w * wrap_angle(u[0] - x[0]) + 2.0 * params["zeta_f"] * w * (rate_ff - x[1])
 
 
 def command_filter_rhs(t, x, u, params):
@@ -80,7 +95,7 @@ def _filter_output(t, x, u, params):
 
 
 def command_filter_block(
-    params: dict | None = None, name: str = "psi_filter"
+    params: dict | None = None, name: str = "psi_filter", rate_feedforward: bool = False
 ) -> ct.NonlinearIOSystem:
     """Heading command filter as a ``control.NonlinearIOSystem``.
 
@@ -92,6 +107,11 @@ def command_filter_block(
     Inputs
     ------
     psi_los : raw heading command of the guidance law (rad)
+    psi_rate_ff : only with ``rate_feedforward=True``: a known part of the
+        command's rate (rad/s), typically the path tangent rate
+        ``gamma_p_dot``; the filter's damping then acts on
+        ``psi_rate_ff - psi_d_dot``, so a command turning at that rate is
+        followed without lag (see the module docstring)
 
     Outputs
     -------
@@ -105,6 +125,9 @@ def command_filter_block(
         Overrides of ``DEFAULT_PARAMS`` (``omega_f``, ``zeta_f``).
     name : str
         System name.
+    rate_feedforward : bool
+        Add the ``psi_rate_ff`` input (default off: the contract's single
+        input ``psi_los``).
 
     Raises
     ------
@@ -115,7 +138,7 @@ def command_filter_block(
     return ct.nlsys(
         command_filter_rhs,
         _filter_output,
-        inputs=list(_INPUTS),
+        inputs=list(_INPUTS_FF if rate_feedforward else _INPUTS),
         outputs=list(_OUTPUTS),
         states=list(_STATES),
         name=name,

@@ -82,6 +82,27 @@ def test_step_no_overshoot_and_analytic():
     assert r.outputs["psi_d"].max() <= A
 
 
+def test_rate_feedforward_removes_the_ramp_lag():
+    """With the path rate fed forward, a turning command is followed without lag; with a
+    partial feed-forward the lag is (2 zeta / omega) (c - ff)."""
+    sys_ff = command_filter_block(rate_feedforward=True)
+    assert sys_ff.input_labels == ["psi_los", "psi_rate_ff"]
+    assert command_filter_block().input_labels == ["psi_los"]
+    # hand value: 0.25 * 0.2 + 2 * 0.5 * (0.03 - 0.02) = 0.06
+    assert sys_ff.output(0, [0.1, 0.02], [0.3, 0.03])[2] == pytest.approx(0.06)
+    c, dt = 0.05, 0.01
+    T = np.arange(0.0, 80.0, dt)
+    cmd = wrap_angle(2.5 + c * T)  # crosses pi at t = 12.8 s
+    for ff in (c, 0.6 * c):
+        r = simulate(sys_ff, T, U={"psi_los": cmd, "psi_rate_ff": ff}, X0=[2.5, ff])
+        lag = wrap_angle(cmd - r.outputs["psi_d"])
+        ss = T >= 40.0
+        expected = (2 * Z / W) * (c - ff) + c * dt / 2  # + the half step of the input hold
+        assert np.max(np.abs(lag[ss] - expected)) < 1e-6
+        assert np.max(np.abs(r.outputs["psi_d_dot"][ss] - c)) < 1e-6
+        assert np.all(np.abs(r.outputs["psi_d"]) <= math.pi)
+
+
 @pytest.mark.parametrize("key, value", [("omega_f", 0.0), ("omega_f", -1.0), ("zeta_f", 0.0), ("zeta_f", math.inf)])
 def test_bad_params_raise(key, value):
     with pytest.raises(ValueError, match=key):
