@@ -58,15 +58,17 @@ def reference_signals(path: ReferencePath, s, x, y, psi, U, beta_hat, k1, rho2):
         with ``s`` clamped to ``[0, path.length]``.
     """
     L = path.length
-    sc = 0.0 if s <= 0.0 else (L if s >= L else float(s))
+    s = float(s)  # plain floats: numpy scalars make every operation below slower
+    sc = 0.0 if s <= 0.0 else (L if s >= L else s)
     xp, yp, gp, kp = path.evaluate(sc)
-    dx = x - xp
-    dy = y - yp
+    dx = float(x) - xp
+    dy = float(y) - yp
+    U = float(U)
     c = math.cos(gp)
     sn = math.sin(gp)
     x_e = dx * c + dy * sn  # (3)
     y_e = -dx * sn + dy * c  # (3)
-    s_dot = U * math.cos(psi - gp + beta_hat) + k1 * sig(x_e, rho2)  # (35)
+    s_dot = U * math.cos(float(psi) - gp + float(beta_hat)) + k1 * sig(x_e, rho2)  # (35)
     # Never past the ends (see the module docstring).
     if (sc <= 0.0 and s_dot < 0.0) or (sc >= L and s_dot > 0.0):
         s_dot = 0.0
