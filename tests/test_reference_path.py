@@ -104,6 +104,17 @@ def test_project_random_points_near_the_path(path, u, offset):
     assert math.hypot(px - qx, py - qy) <= abs(offset) + 1e-6
 
 
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(qx=st.floats(-600.0, 5600.0), qy=st.floats(-600.0, 3100.0))
+def test_project_is_global_for_any_point(path, qx, qy):
+    """No point of a 0.5 m grid along the path is nearer than the projection."""
+    s_grid = np.arange(0.0, path.length, 0.5)
+    gx, gy, _, _ = path.evaluate(s_grid)
+    d_grid = float(np.min(np.hypot(gx - qx, gy - qy)))
+    px, py, _, _ = path.evaluate(path.project(qx, qy))
+    assert math.hypot(px - qx, py - qy) <= d_grid + 1e-9
+
+
 def test_project_rejects_nan(path):
     with pytest.raises(ValueError, match="finite"):
         path.project(math.nan, 0.0)
@@ -119,6 +130,21 @@ def test_truncated_is_the_same_curve(path):
     for bad in ((-1.0, 10.0), (10.0, 10.0), (0.0, path.length + 1.0), (math.nan, 1.0)):
         with pytest.raises(ValueError, match="truncated"):
             path.truncated(*bad)
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(cuts=st.lists(st.floats(0.01, 0.99), min_size=1, max_size=4, unique=True))
+def test_truncate_and_concatenate_restore_the_path(path, cuts):
+    """Cutting the path anywhere and joining the pieces gives the same curve."""
+    s_cut = [0.0] + sorted(c * path.length for c in cuts) + [path.length]
+    if min(np.diff(s_cut)) < 1e-3:
+        return
+    pieces = [path.truncated(a, b) for a, b in zip(s_cut[:-1], s_cut[1:])]
+    whole = concatenate(pieces)
+    assert whole.length == pytest.approx(path.length, abs=1e-9)
+    s = np.linspace(0.0, path.length, 501)
+    np.testing.assert_allclose(np.array(whole.evaluate(s)), np.array(path.evaluate(s)), atol=1e-7)
+    assert whole.targets_s == pytest.approx(path.targets_s, abs=1e-9)
 
 
 def test_concatenate_round_trip_and_unwrap(path):
