@@ -102,7 +102,7 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
             cpu.append((time.process_time() - c0) * 1e3)
         rep = np.array([r.timings_ms["replan"] for r in runs])
         stages = {k: float(np.median([r.timings_ms[k] for r in runs])) for k in ("lattice", "astar", "qp", "refit")}
-        lat_p = rp._lat_p
+        lat_p = rp.lattice_params
         lat_t, grid_t = [], []
         for _ in range(n_grid_runs):
             t0 = time.perf_counter()

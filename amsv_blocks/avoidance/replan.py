@@ -337,6 +337,11 @@ class LocalReplanner:
         self.smoother = _smoother.PathSmoother(self._smo_p)
 
     @property
+    def lattice_params(self) -> dict:
+        """The lattice / A* part of the parameters (a copy)."""
+        return dict(self._lat_p)
+
+    @property
     def d_safe(self) -> float:
         """Safe distance (m)."""
         return float(self.params["D_safe"])
