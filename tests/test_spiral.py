@@ -115,6 +115,29 @@ def test_quartic_strictly_better_and_optimal():
     assert seg4.cost() <= j_generic * (1 + 1e-5)
 
 
+def test_second_derivatives_match_finite_differences():
+    """The exact gradients and Hessians behind the KKT Newton of order > 3."""
+    from amsv_blocks.planning.spiral import _Problem
+
+    prob = _Problem([0, 0, 1.0, 0.002], [500, 30, -0.5, -0.001], -1.5, 5, 32)
+    z = np.array([0.3, -0.2, 0.1, 550.0])
+    J, gJ, HJ, F, A, Hx, Hy = prob.second_order(z)
+    eps = np.array([1e-6, 1e-6, 1e-6, 1e-4])
+    for a in range(4):
+        e = np.zeros(4)
+        e[a] = eps[a]
+        Jp, gp, _, Fp, Ap, _, _ = prob.second_order(z + e)
+        Jm, gm, _, Fm, Am, _, _ = prob.second_order(z - e)
+        assert (Jp - Jm) / (2 * eps[a]) == pytest.approx(gJ[a], rel=1e-6, abs=1e-12)
+        np.testing.assert_allclose((gp - gm) / (2 * eps[a]), HJ[:, a], rtol=1e-5, atol=1e-9 * np.abs(HJ).max())
+        np.testing.assert_allclose((Fp - Fm) / (2 * eps[a]), A[:, a], rtol=1e-6, atol=1e-8 * np.abs(A).max())
+        np.testing.assert_allclose((Ap[0] - Am[0]) / (2 * eps[a]), Hx[:, a], rtol=1e-5, atol=1e-7 * np.abs(Hx).max())
+        np.testing.assert_allclose((Ap[1] - Am[1]) / (2 * eps[a]), Hy[:, a], rtol=1e-5, atol=1e-7 * np.abs(Hy).max())
+    # The first-order parts equal the Newton solver's own.
+    _, A_newton = prob.residual(z[:-1], z[-1], jac=True)
+    np.testing.assert_allclose(A, A_newton, rtol=1e-14, atol=1e-12)
+
+
 def test_straight_case_is_exact():
     seg = solve_spiral([0, 0, 0.3, 0], [100 * math.cos(0.3), 100 * math.sin(0.3), 0.3, 0])
     assert seg.length == pytest.approx(100.0, abs=1e-9)

@@ -31,8 +31,10 @@ square system ``F = 0`` by damped Newton with the analytic Jacobian and
 Gauss-Legendre quadrature (this is the 4x4 system ``a1, a2, a3, sf`` with
 its linear rows eliminated exactly). For ``n > 3`` the remaining freedom
 minimises ``J(p, sf) = c^T H c / (2 sf)`` (``H_ij = 1/(i+j+1)``) subject to
-``F = 0`` with SLSQP, started from the cubic solution and polished by
-minimum-norm Newton steps on ``F``.
+``F = 0``: Newton on the KKT system with exact Hessians (``theta`` is linear
+in ``(p, sf)``, so they are cheap) and an l1 merit function, started from
+the cubic solution; SLSQP is the fallback; minimum-norm Newton steps on
+``F`` polish the result.
 """
 
 from __future__ import annotations
@@ -305,6 +307,43 @@ class _Problem:
         gs = -J / sf + float(self.h @ Hc) / sf
         return J, np.concatenate([gp, [gs]])
 
+    def second_order(self, z):
+        """``J, grad J, hess J, F, dF/dz, d2F_x/dz2, d2F_y/dz2`` at ``z = [p, sf]``.
+
+        ``theta`` is linear in ``z`` (``dtheta/dz_a = Psi_a(t)``), so the
+        second derivatives of ``F`` need no second derivatives of ``theta``.
+        """
+        p, sf = z[:-1], float(z[-1])
+        c = self.coeffs(p, sf)
+        C = np.column_stack([self.Zf, self.h])  # dc/dz
+        Hc = self.H @ c
+        q = 0.5 * float(c @ Hc)
+        qz = C.T @ Hc
+        qzz = C.T @ self.H @ C
+        J = q / sf
+        gJ = qz / sf
+        gJ[-1] -= q / sf**2
+        HJ = qzz / sf
+        HJ[-1, :] -= qz / sf**2
+        HJ[:, -1] -= qz / sf**2
+        HJ[-1, -1] += 2.0 * q / sf**3
+        th = self.th0 + self.Phi @ c
+        wc, ws = self.w * np.cos(th), self.w * np.sin(th)
+        Psi = np.column_stack([self.PhiZ, self.Phih])
+        C0, S0 = float(wc.sum()), float(ws.sum())
+        gs, gc = Psi.T @ ws, Psi.T @ wc
+        F = np.array([sf * C0 - self.dx, sf * S0 - self.dy])
+        A = np.vstack([-sf * gs, sf * gc])
+        A[0, -1] += C0
+        A[1, -1] += S0
+        Hx = -sf * (Psi.T * wc) @ Psi
+        Hy = -sf * (Psi.T * ws) @ Psi
+        Hx[-1, :] -= gs
+        Hx[:, -1] -= gs
+        Hy[-1, :] += gc
+        Hy[:, -1] += gc
+        return J, gJ, HJ, F, A, Hx, Hy
+
     def initial_guess(self):
         """Small-angle estimate: zero mean lateral heading, then the length."""
         phi = math.atan2(self.dy, self.dx)
@@ -481,7 +520,85 @@ def _minimise_cost(start, end, dtheta, order, c3, sf3, abs_tol, nquad, where, de
     p_init = Z.T @ (c_init[1:] - (prob.g + sf3 * prob.h)[1:])
     J3 = prob.cost(p_init, sf3)
     L = prob.chord
-    # Scaled variables z = [p, sf / L]; objective J * L (dimensionless).
+    z_kkt = _kkt_newton(prob, np.concatenate([p_init, [sf3]]))
+    if z_kkt is not None:
+        p, sf = z_kkt[:-1], float(z_kkt[-1])
+    else:
+        p, sf = _slsqp(prob, p_init, sf3, L)
+    p, sf, nF, ok = prob.newton(p, sf, abs_tol)
+    if ok:
+        prob.set_quadrature(2 * nquad)
+        ok = float(np.hypot(*prob.residual(p, sf))) <= abs_tol
+        prob.set_quadrature(nquad)
+    c = prob.coeffs(p, sf)
+    if not ok or prob.cost(p, sf) > J3 or _heading_range(c) > abs(dtheta) + math.pi:
+        # The cubic is feasible for every order: never return anything worse.
+        return c_init, sf3
+    return c, sf
+
+
+def _kkt_newton(prob, z0, max_iter: int = 40, tol_kkt: float = 1e-10):
+    """Newton on the KKT system of ``min J s.t. F = 0`` (an SQP with exact Hessians).
+
+    Variables scaled to ``zeta = [p, sf / chord]``, objective ``J chord``
+    and constraints ``F / chord`` (all O(1)); an l1 merit function with
+    backtracking globalises the step. Returns ``z = [p, sf]`` at a point
+    with a positive definite reduced Hessian (a local minimum), or None
+    (the caller then falls back to SLSQP).
+    """
+    L = prob.chord
+    D = np.ones(z0.size)
+    D[-1] = L
+    DD = D[:, None] * D[None, :]
+
+    def derivs(zeta):
+        J, gJ, HJ, F, A, Hx, Hy = prob.second_order(zeta * D)
+        return J * L, L * D * gJ, L * HJ * DD, F / L, A * D[None, :] / L, Hx * DD / L, Hy * DD / L
+
+    m = z0.size
+    zeta = z0 / D
+    f, g, H, c, A, Hx, Hy = derivs(zeta)
+    lam = -np.linalg.lstsq(A.T, g, rcond=None)[0]
+    K = np.zeros((m + 2, m + 2))
+    for _ in range(max_iter):
+        W = H + lam[0] * Hx + lam[1] * Hy
+        K[:m, :m] = W
+        K[:m, m:] = A.T
+        K[m:, :m] = A
+        try:
+            sol = np.linalg.solve(K, -np.concatenate([g + A.T @ lam, c]))
+        except np.linalg.LinAlgError:
+            return None
+        dz, dlam = sol[:m], sol[m:]
+        lam_new = lam + dlam
+        mu = 2.0 * max(float(np.max(np.abs(lam_new))), 1e-3)
+        phi0 = f + mu * float(np.abs(c).sum())
+        slope = float(g @ dz) - mu * float(np.abs(c).sum())
+        alpha = 1.0
+        while True:
+            zn = zeta + alpha * dz
+            if zn[-1] > 0.0:
+                fn, gn, Hn, cn, An, Hxn, Hyn = derivs(zn)
+                if fn + mu * float(np.abs(cn).sum()) <= phi0 + 1e-4 * alpha * min(slope, 0.0) + 1e-15:
+                    break
+            alpha *= 0.5
+            if alpha < 1e-6:
+                return None
+        zeta, lam = zn, lam + alpha * dlam
+        f, g, H, c, A, Hx, Hy = fn, gn, Hn, cn, An, Hxn, Hyn
+        if float(np.max(np.abs(g + A.T @ lam))) < tol_kkt and float(np.max(np.abs(c))) < tol_kkt:
+            # A minimum, not a saddle: the Hessian of the Lagrangian is
+            # positive definite on the tangent space of the constraints.
+            W = H + lam[0] * Hx + lam[1] * Hy
+            N = np.linalg.svd(A)[2][2:].T
+            if N.shape[1] and np.min(np.linalg.eigvalsh(N.T @ W @ N)) <= 0.0:
+                return None
+            return zeta * D
+    return None
+
+
+def _slsqp(prob, p_init, sf_init, L):
+    """SLSQP on ``z = [p, sf / L]`` with objective ``J L``: the fallback of :func:`_kkt_newton`."""
 
     def fun(z):
         J, g = prob.cost_grad(z[:-1], z[-1] * L)
@@ -498,24 +615,14 @@ def _minimise_cost(start, end, dtheta, order, c3, sf3, abs_tol, nquad, where, de
         J[:, -1] *= L
         return J / L
 
-    z0 = np.concatenate([p_init, [sf3 / L]])
+    n_p = p_init.size
     res = minimize(
         fun,
-        z0,
+        np.concatenate([p_init, [sf_init / L]]),
         jac=True,
         method="SLSQP",
         constraints=[{"type": "eq", "fun": cons, "jac": cons_jac}],
-        bounds=[(None, None)] * (order - 2) + [(0.3 * sf3 / L, 5.0 * sf3 / L)],
+        bounds=[(None, None)] * n_p + [(0.3 * sf_init / L, 5.0 * sf_init / L)],
         options={"ftol": 1e-14, "maxiter": 200},
     )
-    p, sf = res.x[:-1], res.x[-1] * L
-    p, sf, nF, ok = prob.newton(p, sf, abs_tol)
-    if ok:
-        prob.set_quadrature(2 * nquad)
-        ok = float(np.hypot(*prob.residual(p, sf))) <= abs_tol
-        prob.set_quadrature(nquad)
-    c = prob.coeffs(p, sf)
-    if not ok or prob.cost(p, sf) > J3 or _heading_range(c) > abs(dtheta) + math.pi:
-        # The cubic is feasible for every order: never return anything worse.
-        return c_init, sf3
-    return c, sf
+    return res.x[:-1], res.x[-1] * L
