@@ -198,16 +198,19 @@ def test_bad_input(kwargs, match):
     rel1=st.floats(-1.2, 1.2),
     k0=st.floats(-1.0, 1.0),
     k1=st.floats(-1.0, 1.0),
+    order=st.sampled_from([3, 3, 4, 5]),
 )
-def test_random_problems_converge_or_raise(chord, phi, rel0, rel1, k0, k1):
+def test_random_problems_converge_or_raise(chord, phi, rel0, rel1, k0, k1, order):
     """Headings within ~70 deg of the chord, end curvatures up to 1/chord."""
     start = [0.0, 0.0, phi + rel0, k0 / chord]
     end = [chord * math.cos(phi), chord * math.sin(phi), phi + rel1, k1 / chord]
     try:
-        seg = solve_spiral(start, end)
+        seg = solve_spiral(start, end, order=order)
     except SpiralError as exc:
         assert "spiral from" in str(exc)
         return
+    if order > 3:
+        assert seg.cost() <= solve_spiral(start, end).cost() * (1 + 1e-12)
     state = seg.end_state()
     assert np.all(np.isfinite(state))
     assert math.hypot(state[0] - end[0], state[1] - end[1]) < 1e-6
