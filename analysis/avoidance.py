@@ -63,6 +63,8 @@ FIG10_SENSOR_RANGE_M = 500.0
 FIG10_YE0_M = 2.0
 RESETTLE_BAND_M = 2.0
 COLOURS = {"ft-eso-los": "tab:red", "alos": "saddlebrown", "ilos": "gold"}
+#: line styles: the two baselines often run almost the same course, so ILOS is dashed over ALOS
+STYLES = {"ft-eso-los": {"lw": 1.2}, "alos": {"lw": 2.2}, "ilos": {"lw": 1.2, "ls": "--"}}
 
 
 def _straight(length=3000.0):
@@ -256,10 +258,10 @@ def _plot_fig10(fig10, path_png):
                             label="D_safe"))
     first = fig10["laws"]["ft-eso-los"]["run"]
     xp, yp, _, _ = first.path.evaluate(np.linspace(0, 1800, 1800))
-    ax.plot(xp, yp, color="tab:green", lw=2.5, alpha=0.6, label="avoidance path")
+    ax.plot(xp, yp, color="limegreen", lw=4.0, alpha=0.5, label="avoidance path")
     for g, d in fig10["laws"].items():
         r = d["run"]
-        ax.plot(r["x"], r["y"], color=COLOURS[g], lw=1.0, label=f"{g} track")
+        ax.plot(r["x"], r["y"], color=COLOURS[g], label=f"{g} track", **STYLES[g])
     ax.set_xlim(0, 1500)
     ax.set_ylim(-250, 250)
     ax.set_aspect("equal", adjustable="box")
@@ -270,7 +272,7 @@ def _plot_fig10(fig10, path_png):
     for k, sig in enumerate(("y_e", "x_e")):
         a = fig.add_subplot(2, 2, 3 + k)
         for g, d in fig10["laws"].items():
-            a.plot(d["run"].t, d["run"][sig], color=COLOURS[g], lw=1.0, label=g)
+            a.plot(d["run"].t, d["run"][sig], color=COLOURS[g], label=g, **STYLES[g])
             a.axvline(d["t_switch_s"], color=COLOURS[g], ls=":", lw=0.8)
         a.set_xlabel("t (s)")
         a.set_ylabel(f"{sig} (m)")
@@ -293,7 +295,7 @@ def _plot_fig11(maps, path_png):
         ax.imshow(occ.image(), cmap="gray", extent=occ.extent, origin="upper", vmin=0, vmax=1)
         s = np.linspace(0, d["path"].length, 3000)
         x, y, _, _ = d["path"].evaluate(s)
-        ax.plot(x, y, color="tab:green", lw=2.0, label="planned path")
+        ax.plot(x, y, color="limegreen", lw=4.0, alpha=0.5, label="planned path")
         ax.plot(d["x"], d["y"], color="tab:red", lw=1.0, label="track (FT-ESO-LOS)")
         k = np.linspace(0, d["x"].size - 1, 25).astype(int)
         ax.quiver(d["x"][k], d["y"][k], np.cos(d["psi"][k]), np.sin(d["psi"][k]), color="tab:blue",
