@@ -189,3 +189,16 @@ def test_online_replanning_in_the_closed_loop():
     # the ship follows the detour around the obstacle
     assert run.path.length > ref.length
     assert obs.clearance(run["x"], run["y"]).min() > 40.0
+
+
+def test_polygons_convex_and_not(straight):
+    from amsv_blocks.avoidance.obstacles import CircleObstacle, PolygonObstacle
+
+    tri = PolygonObstacle([(900, -60), (1050, -40), (980, 70)])
+    ell = PolygonObstacle([(1200, -80), (1300, -80), (1300, 40), (1260, 40), (1260, -40), (1200, -40)])
+    obs = ObstacleSet([tri, ell, CircleObstacle(1450, 30, 30)])
+    assert tri.convex and not ell.convex
+    rp = LocalReplanner()
+    res = rp.replan(straight, obs, 500.0, 3.0)
+    assert res.smooth.max_violation < 1e-6
+    _check_splice(straight, res, obs, rp.d_safe)
