@@ -187,7 +187,8 @@ def test_bad_poses(poses, match):
 @pytest.mark.parametrize(
     "kwargs,match",
     [({"K": 0.0}, "'K'"), ({"K": math.nan}, "'K'"), ({"min_shrink": 0.0}, "min_shrink"),
-     ({"straight_margin": 1.0}, "straight_margin"), ({"order": 2}, "order")],
+     ({"straight_margin": 1.0}, "straight_margin"), ({"order": 2}, "order"),
+     ({"order": 2, "method": "direct"}, "order")],
 )
 def test_bad_options(kwargs, match):
     with pytest.raises(ValueError, match=match):

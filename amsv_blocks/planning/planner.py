@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from amsv_blocks.planning.path import Joint, Leg, ReferencePath
-from amsv_blocks.planning.spiral import SpiralError, solve_spiral, straight_segment
+from amsv_blocks.planning.spiral import SpiralError, check_order, solve_spiral, straight_segment
 from amsv_blocks.utils import check_finite, check_positive, wrap_angle
 
 __all__ = ["plan_path", "assign_headings", "validate_poses", "DEFAULT_K", "PAPER_POSES"]
@@ -157,6 +157,7 @@ def plan_path(
     """
     P = validate_poses(poses).tolist()
     K = check_positive("K", K)
+    order = check_order(order)
     min_shrink = check_finite("min_shrink", min_shrink)
     if not 0.0 < min_shrink <= 1.0:
         raise ValueError(f"parameter 'min_shrink' must lie in (0, 1], got {min_shrink!r}")

@@ -398,6 +398,17 @@ def _fmt_state(s) -> str:
     return "[" + ", ".join(f"{float(v):.6g}" for v in s) + "]"
 
 
+def check_order(order) -> int:
+    """``order`` as an int, or ``ValueError`` unless it is an integer >= 3."""
+    try:
+        ok = int(order) == order and order >= 3 and not isinstance(order, bool)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"order must be an integer >= 3, got {order!r}")
+    return int(order)
+
+
 def as_state(name, value) -> np.ndarray:
     """``[x, y, theta, kappa]`` as 4 floats (kappa defaults to 0); ``ValueError`` naming ``name`` otherwise."""
     arr = np.asarray(value, dtype=float).ravel()
@@ -460,9 +471,7 @@ def solve_spiral(
     """
     start = as_state("start", start)
     end = as_state("end", end)
-    if int(order) != order or order < 3:
-        raise ValueError(f"order must be an integer >= 3, got {order!r}")
-    order = int(order)
+    order = check_order(order)
     dtheta = wrap_angle(end[2] - start[2]) if wrap else float(end[2] - start[2])
     where = f"{label}: " if label else ""
     desc = f"spiral from {_fmt_state(start)} to {_fmt_state(end)}"
@@ -470,6 +479,7 @@ def solve_spiral(
     if chord < 1e-9:
         raise SpiralError(f"{where}{desc}: start and end positions coincide")
     abs_tol = tol * max(chord, 1.0)
+    max_range = abs(dtheta) + math.pi if max_turn is None else float(max_turn)
 
     prob = _Problem(start, end, dtheta, 3, nquad)
     p0, sf0 = prob.initial_guess()
@@ -483,7 +493,7 @@ def solve_spiral(
             if float(np.hypot(*prob.residual(p, sf))) > abs_tol:
                 p, sf, nF, ok = prob.newton(p, sf, abs_tol)
             prob.set_quadrature(nquad)
-            if ok and _heading_range(prob.coeffs(p, sf)) <= (abs(dtheta) + math.pi if max_turn is None else max_turn):
+            if ok and _heading_range(prob.coeffs(p, sf)) <= max_range:
                 sol = (p, sf)
                 break
     if sol is None:
@@ -492,7 +502,7 @@ def solve_spiral(
     c = prob.coeffs(p, sf)
 
     if order > 3:
-        c, sf = _minimise_cost(start, end, dtheta, order, c, sf, abs_tol, nquad, where, desc)
+        c, sf = _minimise_cost(start, end, dtheta, order, c, sf, abs_tol, nquad, max_range)
 
     sf = float(sf)
     a = tuple(float(ci) / sf ** (i + 1) for i, ci in enumerate(c))
@@ -511,7 +521,7 @@ def _heading_range(c) -> float:
     return float(np.max(th) - np.min(th))
 
 
-def _minimise_cost(start, end, dtheta, order, c3, sf3, abs_tol, nquad, where, desc):
+def _minimise_cost(start, end, dtheta, order, c3, sf3, abs_tol, nquad, max_range):
     """Order > 3: minimise J subject to the end position, from the cubic."""
     prob = _Problem(start, end, dtheta, order, nquad)
     _, Z, _, _ = _basis(order)
@@ -531,7 +541,7 @@ def _minimise_cost(start, end, dtheta, order, c3, sf3, abs_tol, nquad, where, de
         ok = float(np.hypot(*prob.residual(p, sf))) <= abs_tol
         prob.set_quadrature(nquad)
     c = prob.coeffs(p, sf)
-    if not ok or prob.cost(p, sf) > J3 or _heading_range(c) > abs(dtheta) + math.pi:
+    if not ok or prob.cost(p, sf) > J3 or _heading_range(c) > max_range:
         # The cubic is feasible for every order: never return anything worse.
         return c_init, sf3
     return c, sf
