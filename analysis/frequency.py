@@ -52,6 +52,7 @@ __all__ = [
     "predicted_ye_rms",
     "eso_bandwidth",
     "critical_width",
+    "limit_cycle",
     "run_frequency",
 ]
 
@@ -68,13 +69,17 @@ def margins(L, omega=OMEGA):
     Returns
     -------
     dict
-        ``gm_db`` (``inf`` without a phase crossover), ``pm_deg``, ``wg``
-        (phase-crossover), ``wc`` (gain-crossover), in rad/s.
+        ``gm_db`` (``inf`` without a phase crossover; negative when the
+        loop is conditionally stable and the margin is a gain *reduction*),
+        ``pm_deg``, ``wg`` (phase-crossover), ``wc`` (gain-crossover), in
+        rad/s, and ``delay_margin_s = PM / wc``, the pure delay the loop
+        tolerates at the actuator.
     """
     frd = ct.frd(L, omega)
     gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(frd)
     gm_db = 20.0 * math.log10(gm) if np.isfinite(gm) and gm > 0 else math.inf
-    return {"gm_db": float(gm_db), "pm_deg": float(pm), "wg": float(wpc), "wc": float(wgc)}
+    dm = math.radians(pm) / wgc if np.isfinite(pm) and wgc > 0 else math.inf
+    return {"gm_db": float(gm_db), "pm_deg": float(pm), "wg": float(wpc), "wc": float(wgc), "delay_margin_s": float(dm)}
 
 
 def _slope(width, a):
@@ -244,6 +249,29 @@ def critical_width(guidance="ft-eso-los", lo=1e-3, hi=1.0, iters=12):
     return math.sqrt(x0 * x1), a, b
 
 
+def limit_cycle(guidance="ft-eso-los", t_final=600.0, dt=0.05):
+    """The exact loop (no surrogate) without waves, from its trim point: the oscillation it settles into.
+
+    Returns the ``y_e`` and heading half-amplitudes over the second half
+    of the run and the period (mean spacing of upward zero crossings).
+    """
+    from amsv_blocks.simulate import simulate
+
+    sys = lz.build_analysis_loop(guidance, lz.straight_path())
+    op = lz.trim_loop(sys, guidance, "straight")
+    T = np.arange(0.0, t_final + 0.5 * dt, dt)
+    U = np.repeat(op["u"][:, None], T.size, axis=1)
+    resp = simulate(sys, T, U, op["x"])
+    late = T > 0.5 * t_final
+    ye = np.asarray(resp.outputs["y_e"])[late]
+    psi = np.asarray(resp.outputs["psi"])[late]
+    y = ye - ye.mean()
+    up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
+    period = float(np.diff(T[late][up]).mean()) if up.size > 2 else math.inf
+    return {"lc_ye_amplitude_m": float(0.5 * np.ptp(ye)), "lc_psi_amplitude_deg": float(np.degrees(0.5 * np.ptp(psi))),
+            "lc_period_s": period, "lc_trim_residual": op["residual"]}  # fmt: skip
+
+
 def _simulated_ye_std(sys, op, t_final, seed=3, dt=0.05):
     """Std of ``y_e`` over the second half of a run from the trim point in waves."""
     from amsv_blocks.simulate import simulate
@@ -310,7 +338,8 @@ def run_frequency(out_dir, loops, quick=False):
             sens[g] = ws
             data[g] = {
                 "heading_gm_db": m["heading"]["gm_db"], "heading_pm_deg": m["heading"]["pm_deg"],
-                "heading_wc": m["heading"]["wc"], "surge_gm_db": m["surge"]["gm_db"],
+                "heading_wc": m["heading"]["wc"], "heading_delay_margin_s": m["heading"]["delay_margin_s"],
+                "surge_delay_margin_s": m["surge"]["delay_margin_s"], "surge_gm_db": m["surge"]["gm_db"],
                 "surge_pm_deg": m["surge"]["pm_deg"], "surge_wc": m["surge"]["wc"],
                 "ye_per_sway_force_at_peak": at(ws["sway"], wp), "ye_per_yaw_moment_at_peak": at(ws["yaw"], wp),
                 "ye_per_sway_force_max_in_band": float(np.max(ws["sway"][(OMEGA >= w_lo) & (OMEGA <= w_hi)])),
@@ -335,7 +364,8 @@ def run_frequency(out_dir, loops, quick=False):
         amp = np.logspace(-6, 1, 400)
         dfg = np.real(ct.describing_function(lambda x: sig(x, 0.45), amp))
         a_star = float(np.interp(-target, -dfg, amp))
-        data["ft_critical"] = {"width_factor": fac, "los_width_m": w_los, "df_amplitude_m": a_star}
+        data["ft_critical"] = {"width_factor": fac, "los_width_m": w_los, "df_amplitude_m": a_star,
+                               **limit_cycle("ft-eso-los", t_final=600.0)}  # fmt: skip
 
     # --- figures ------------------------------------------------------------
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, constrained_layout=True)
@@ -403,6 +433,10 @@ def run_frequency(out_dir, loops, quick=False):
         d = data[g]
         md.append(f"| {g} | {d['heading_gm_db']:.3g} | {d['heading_pm_deg']:.4g} | {d['heading_wc']:.3g} | "
                   f"{d['surge_gm_db']:.3g} | {d['surge_pm_deg']:.4g} | {d['surge_wc']:.3g} |")  # fmt: skip
+    md += ["", "Delay margins PM / wc (s): " + ", ".join(
+        f"{g} heading {data[g]['heading_delay_margin_s']:.3g}, surge {data[g]['surge_delay_margin_s']:.3g}" for g in loops)
+        + ": the controllers cancel the hull's inertia and close the loops at tens of rad/s, so a few tens of "
+        "milliseconds of actuator lag use up the phase margin."]  # fmt: skip
     md += [
         "",
         f"Wave band: Pierson-Moskowitz peak {wp:.3f} rad/s, 5 % band [{w_lo:.2f}, {w_hi:.2f}] rad/s.",
@@ -426,7 +460,10 @@ def run_frequency(out_dir, loops, quick=False):
         md += ["", f"FT-ESO-LOS straight line: the linearisation loses stability below a surrogate-width factor of "
                f"{c['width_factor']:.3g} (LOS width {c['los_width_m']:.2g} m); the describing function of sig^0.45 has "
                f"that gain at a y_e amplitude of {c['df_amplitude_m']:.2g} m: the predicted size of the limit cycle "
-               "the exact loop settles into without waves."]  # fmt: skip
+               "the exact loop settles into without waves. Simulated (exact loop, no waves, from the trim point): "
+               f"y_e oscillates with a half-amplitude of {c['lc_ye_amplitude_m']:.2g} m and a period of "
+               f"{c['lc_period_s']:.3g} s ({2 * math.pi / c['lc_period_s']:.2f} rad/s, inside the wave band), "
+               f"heading +-{c['lc_psi_amplitude_deg']:.2f} deg."]  # fmt: skip
     md += ["", f"![Bode]({p1.name})", "", f"![wave sensitivity and ESO band]({p2.name})"]
     return {"files": files, "data": data, "markdown": "\n".join(md)}
 

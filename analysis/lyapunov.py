@@ -37,7 +37,7 @@ from amsv_blocks.utils import sig
 from . import linearise as lz
 from . import stability as st
 
-__all__ = ["lyapunov_signals", "decrease_profile", "step_convergence", "run_lyapunov"]
+__all__ = ["lyapunov_signals", "decrease_profile", "step_convergence", "eso_transient", "run_lyapunov"]
 
 
 def lyapunov_signals(res, E0=None, lambda1=20.0, lambda2=400.0, rho1=0.9):
@@ -154,20 +154,68 @@ def step_convergence(kind, size, t_final=20.0, dt=1e-3):
         idx = np.nonzero(np.abs(x) < tol)[0]
         return float(T[idx[0]]) if idx.size else math.inf
 
+    def share_dec(L, t_end):
+        sel = (T > 0.0) & (T <= t_end)
+        return float((np.gradient(L, T)[sel] < 0).mean()) if sel.sum() > 2 else math.nan
+
     if kind == "surge":
         e = np.asarray(resp.outputs["u"]) - (3.0 + size)
         p = sg.DEFAULT_PARAMS
         bound = st.surge_convergence_time(e[0], p["k2"], p["rho5"])
-        return {"e0": float(e[0]), "t_1pct": first_below(e, 0.01 * abs(e[0])),
-                "t_0.1pct": first_below(e, 1e-3 * abs(e[0])), "bound": bound}  # fmt: skip
+        t3 = first_below(e, 1e-3 * abs(e[0]))
+        return {"e0": float(e[0]), "t_1pct": first_below(e, 0.01 * abs(e[0])), "t_0.1pct": t3, "bound": bound,
+                "L_share_decreasing": share_dec(0.5 * e**2, t3)}  # fmt: skip
     e = np.asarray(resp.outputs["psi"]) - size
     s = np.asarray(resp.outputs["s_psi"])
     p = hd.DEFAULT_PARAMS
     t_reach_bound = abs(s[0]) ** (1.0 - p["rho6"]) / (p["k4"] * (1.0 - p["rho6"]))
     t_slide = st.tsm_reaching_time(e[0], p["a_tsm"], p["b_tsm"], p["p1"], p["q1"])
-    return {"e0": float(e[0]), "s0": float(s[0]), "t_reach_s": first_below(s, 1e-3 * abs(s[0])),
+    t_reach = first_below(s, 1e-3 * abs(s[0]))
+    return {"e0": float(e[0]), "s0": float(s[0]), "t_reach_s": t_reach,
             "t_1pct": first_below(e, 0.01 * abs(e[0])), "t_0.1pct": first_below(e, 1e-3 * abs(e[0])),
-            "bound_reach": t_reach_bound, "bound_slide": t_slide, "bound": t_reach_bound + t_slide}  # fmt: skip
+            "bound_reach": t_reach_bound, "bound_slide": t_slide, "bound": t_reach_bound + t_slide,
+            "L_share_decreasing": share_dec(0.5 * s**2, t_reach)}  # fmt: skip
+
+
+def eso_transient(error_deg=2.0, t_final=5.0, dt=0.01, lambda1=20.0, lambda2=400.0, rho1=0.9):
+    """The FT loop of the scenario (waves on) with the sideslip estimate started ``error_deg`` below the true one.
+
+    The paper's text: the estimate is within 0.2 s of the true sideslip
+    after an initial 2 deg error. Returns the times at which ``|e2|``
+    falls below 10 % and 1 % of the initial error, ``L1`` along the
+    transient (its share of decreasing samples until the 1 % time), and the
+    bound (27) from the same start with the run's ``mu2`` and ``|beta'|``.
+    """
+    from amsv_blocks.simulate import simulate
+    from systems.loops import build_loop
+    from systems.run import initial_state, input_signals
+    from systems.scenario import PAPER_SCENARIO as sc
+
+    loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"))
+    T = np.arange(0.0, t_final + 0.5 * dt, dt)
+    X0 = initial_state(loop, "ft-eso-los", sc)
+    beta0 = math.atan2(X0.get("vessel.v", 0.0), X0["vessel.u"])
+    X0["eso.z2"] = beta0 - math.radians(error_deg)
+    resp = simulate(loop, T, U=input_signals(sc, T, sc.seed), X0=X0)
+    e1 = np.asarray(resp.outputs["y_e"]) - np.asarray(resp.outputs["ye_hat"])
+    e2 = np.asarray(resp.outputs["beta"]) - np.asarray(resp.outputs["beta_hat"])
+    mu2 = float(np.min(np.asarray(resp.outputs["U"]) * np.cos(np.asarray(resp.outputs["psi"]) - np.asarray(resp.outputs["gamma_p"]))))
+    E0 = st.solve_lyapunov_18(st.eso_A0(lambda1, lambda2, rho1, 1.0 / rho1, mu2))["E0"]
+    th1 = sig(e1, rho1)
+    L1 = E0[0, 0] * th1**2 + 2.0 * E0[0, 1] * th1 * e2 + E0[1, 1] * e2**2
+
+    def first_below(frac):
+        idx = np.nonzero(np.abs(e2) < frac * abs(e2[0]))[0]
+        return float(T[idx[0]]) if idx.size else math.inf
+
+    t1pct = first_below(0.01)
+    sel = T <= t1pct
+    beta2 = float(np.max(np.abs(np.gradient(np.asarray(resp.outputs["beta"]), T))))
+    b = st.finite_time_bound_27(lambda1, lambda2, rho1, mu2, beta2, e1[0], e2[0])
+    return {"e2_0_deg": float(np.degrees(e2[0])), "t_10pct": first_below(0.1), "t_1pct": t1pct,
+            "L1_share_decreasing": float((np.gradient(L1, T)[sel] < 0).mean()) if sel.sum() > 2 else math.nan,
+            "e1_max": float(np.max(np.abs(e1))), "case1_entered": bool(np.max(np.abs(e1)) >= b["e1_star"]),
+            "bound_t1": b["t1_bound"], "ball_v2": b["v2"], "beta2": beta2, "mu2": mu2}  # fmt: skip
 
 
 def run_lyapunov(out_dir, quick=False, runs=None):
@@ -205,12 +253,24 @@ def run_lyapunov(out_dir, quick=False, runs=None):
             d["mu"] = st.mu_range(0.9, np.abs(ls["e1"]), res["U"], np.asarray(res["psi"]) - np.asarray(res["gamma_p"]))
             d["beta2"] = float(np.max(np.abs(np.gradient(res["beta"], res.t))))
             d["theta_max_late"] = float(np.max(np.hypot(sig(ls["e1"], 0.9), ls["e2"])[res.t > 0.5 * res.t[-1]]))
+        ye = np.asarray(res["y_e"])
+        ye0 = float(ye[0])
+        band = np.nonzero(np.abs(ye) < res.scenario.settle_fraction * abs(ye0))[0]
+        cross = np.nonzero(np.sign(ye) != np.sign(ye0))[0]
+        d["ye_first_in_band_s"] = float(res.t[band[0]]) if band.size else math.inf
+        d["ye_first_zero_s"] = float(res.t[cross[0]]) if cross.size else math.inf
+        if g == "ft-eso-los":
+            # Small-angle finite time of (34): y_e' = -U sig^rho2(y_e) / Delta.
+            r2, dl, u = res.scenario.rho2, res.scenario.Delta, res.scenario.u_cruise
+            d["ye_finite_time_estimate_s"] = abs(ye0) ** (1 - r2) * dl / ((1 - r2) * u)
+            d["ye_band_time_estimate_s"] = (abs(ye0) ** (1 - r2) - (res.scenario.settle_fraction * abs(ye0)) ** (1 - r2)) * dl / ((1 - r2) * u)
         data[g] = d
     steps = {
         "surge_step_0p5": step_convergence("surge", 0.5, t_final=10.0 if quick else 20.0),
         "heading_step_10deg": step_convergence("heading", math.radians(10.0), t_final=10.0 if quick else 20.0),
     }
     data["steps"] = steps
+    data["eso_transient"] = eso_transient(t_final=3.0 if quick else 5.0)
 
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True, constrained_layout=True)
     for g, ls in sigs.items():
@@ -230,27 +290,43 @@ def run_lyapunov(out_dir, quick=False, runs=None):
           "dL/dt < 0, and the level above which L decreases in >= 90 % of the samples of every decade:", "",
           "| loop | function | share decreasing | decreases above | max over the second half |", "|---|---|---|---|---|"]  # fmt: skip
     for g, d in data.items():
-        if g == "steps":
+        if g not in runs:
             continue
         for name in ("L1", "L_su", "L_s_psi"):
             if name in d:
                 x = d[name]
                 md.append(f"| {g} | {name} | {x['share_decreasing']:.2f} | {x['level']:.2g} | {x['final_max']:.2g} |")
+    md += ["", "Cross-track convergence from the initial offset: "
+           + "; ".join(f"{g}: 5 % band after {d['ye_first_in_band_s']:.4g} s, first zero crossing {d['ye_first_zero_s']:.4g} s"
+                       for g, d in data.items() if g in runs)]  # fmt: skip
+    if "ft-eso-los" in data and "ye_finite_time_estimate_s" in data["ft-eso-los"]:
+        d = data["ft-eso-los"]
+        md[-1] += (f". FT-LOS small-angle estimate of (34) (Delta = {sc.Delta:g}): 5 % band after "
+                   f"{d['ye_band_time_estimate_s']:.3g} s, y_e = 0 after {d['ye_finite_time_estimate_s']:.3g} s.")
     if "ft-eso-los" in data and "mu" in data["ft-eso-los"]:
         d = data["ft-eso-los"]
         md += ["", f"FT-ESO-LOS run: mu1 in [{d['mu']['mu1_min']:.3g}, {d['mu']['mu1_max']:.3g}], "
                f"mu2 in [{d['mu']['mu2_min']:.3g}, {d['mu']['mu2_max']:.3g}] m/s, max |beta'| = {d['beta2']:.3g} rad/s, "
                f"|theta| over the second half <= {d['theta_max_late']:.3g}."]  # fmt: skip
     s, h = steps["surge_step_0p5"], steps["heading_step_10deg"]
+    et = data["eso_transient"]
+    md += ["", f"ESO in the loop (waves on), sideslip estimate started {et['e2_0_deg']:.2f} deg off: |beta - beta_hat| "
+           f"below 10 % after {et['t_10pct']:.3g} s, below 1 % after {et['t_1pct']:.3g} s (paper: within 0.2 s); "
+           f"L1 decreases in {100 * et['L1_share_decreasing']:.0f} % of the samples until then; |e1| stays below "
+           f"{et['e1_max']:.2g} m, so Case 1 of the proof (|e1| >= 0.349 m) is "
+           f"{'entered' if et['case1_entered'] else 'never entered'} and (27) bounds nothing here "
+           f"(t1 = 0); the ultimate ball (32) with the run's |beta'| <= {et['beta2']:.3g} rad/s is "
+           f"|theta| <= {et['ball_v2']:.3g}."]  # fmt: skip
     md += [
         "",
         "Step experiments on the inner loop (no waves) against the theorems' finite-time bounds:",
         "",
         f"* surge step 0.5 m/s: |u_tilde| < 1 % after {s['t_1pct']:.3g} s, < 0.1 % after {s['t_0.1pct']:.3g} s; "
-        f"bound from (51): {s['bound']:.3g} s.",
+        f"bound from (51): {s['bound']:.3g} s; L_su decreases in {100 * s['L_share_decreasing']:.0f} % of the samples until then.",
         f"* heading step 10 deg: s_psi(0) = {h['s0']:.3g} rad/s reaches 0.1 % after {h['t_reach_s']:.3g} s "
         f"(bound from (52): {h['bound_reach']:.3g} s); psi_tilde < 1 % after {h['t_1pct']:.3g} s, < 0.1 % after "
-        f"{h['t_0.1pct']:.3g} s; bound reach + slide (after (49)): {h['bound']:.3g} s.",
+        f"{h['t_0.1pct']:.3g} s; bound reach + slide (after (49)): {h['bound']:.3g} s; L_s_psi decreases in "
+        f"{100 * h['L_share_decreasing']:.0f} % of the samples of the reaching phase.",
         "",
         f"![Lyapunov functions]({fpath.name})",
     ]

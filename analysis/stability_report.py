@@ -15,7 +15,8 @@ and returns ``{"files", "data", "markdown"}``. ``data`` holds, per loop
 (``"ft-eso-los"``, ``"alos"``, ``"ilos"``): ``max_real_eig`` (straight-line
 operating point, symmetry mode and the exogenous wave modes excluded),
 ``max_real_eig_turn``, ``heading_gm_db``, ``heading_pm_deg``,
-``surge_gm_db``, ``surge_pm_deg`` and ``a0_hurwitz`` (``None`` for the
+``surge_gm_db``, ``surge_pm_deg``, the delay margins
+``heading_delay_margin_s``, ``surge_delay_margin_s``, and ``a0_hurwitz`` (``None`` for the
 loops without the ESO), plus the sections ``linearise``, ``stability``,
 ``lyapunov``, ``frequency`` with everything else shown.
 
@@ -89,6 +90,8 @@ def make_analysis(out_dir, quick=False):
             "heading_pm_deg": fd["heading_pm_deg"],
             "surge_gm_db": fd["surge_gm_db"],
             "surge_pm_deg": fd["surge_pm_deg"],
+            "heading_delay_margin_s": fd["heading_delay_margin_s"],
+            "surge_delay_margin_s": fd["surge_delay_margin_s"],
             "a0_hurwitz": stab["data"]["a0"]["hurwitz"] if g == "ft-eso-los" else None,
         }
     data["linearise"] = _strip(lin["data"])

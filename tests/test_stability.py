@@ -86,3 +86,15 @@ def test_error_dynamics_eigenvalues_stable_and_eso_matches_a0():
 def test_mu_range_rejects_all_zero_errors():
     with pytest.raises(ValueError, match="e1_abs"):
         st.mu_range(0.9, [0.0, 0.0], [3.0], [0.0])
+
+
+def test_decrease_profile_of_a_decaying_and_a_noisy_function():
+    from analysis.lyapunov import decrease_profile
+
+    t = np.linspace(0.0, 10.0, 2001)
+    rng = np.random.default_rng(0)
+    L = np.exp(-t) + 1e-4 * (1.0 + rng.random(t.size))  # decays onto a noise floor near 1e-4
+    prof = decrease_profile(t, L)
+    assert prof["bins"]["1e-1"]["share"] == 1.0
+    assert prof["level"] <= 1e-2  # decreases reliably above the floor
+    assert prof["bins"]["1e-4"]["share"] < 0.9  # not inside it
