@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 import json
 import math
 import pathlib
@@ -82,7 +83,9 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
         Per case (``"one"``, ``"five"``): ``replan_ms_median``,
         ``replan_ms_worst`` (lattice + A* + QP + refit, wall clock),
         ``replan_cpu_ms_median`` (the whole replan incl. splice, process CPU
-        time: less sensitive to a shared machine), ``cold_ms`` (first
+        time: less sensitive to a shared machine),
+        ``replan_ms_median_gc_frozen``, ``replan_ms_worst_gc_frozen`` (the
+        same after ``gc.freeze()``), ``cold_ms`` (first
         run, OSQP set up), ``splice_ms_median``, ``stage_ms_median`` (per
         stage), ``lattice_vertices``, ``lattice_expanded``,
         ``grid_cells``, ``grid_expanded``, ``lattice_search_ms``,
@@ -103,6 +106,15 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
             runs.append(rp.replan(path, obs, WINDOW[0], speed, s_end=WINDOW[1]))
             cpu.append((time.process_time() - c0) * 1e3)
         rep = np.array([r.timings_ms["replan"] for r in runs])
+        # the worst cases above are garbage-collector pauses over every object of the
+        # process; gc.freeze() (what a real-time loop would call after setup) removes them
+        gc.collect()
+        gc.freeze()
+        try:
+            frozen = np.array([rp.replan(path, obs, WINDOW[0], speed, s_end=WINDOW[1]).timings_ms["replan"]
+                               for _ in range(n_runs)])
+        finally:
+            gc.unfreeze()
         stages = {k: float(np.median([r.timings_ms[k] for r in runs])) for k in ("lattice", "astar", "qp", "refit")}
         lat_p = rp.lattice_params
         lat_t, grid_t = [], []
@@ -123,6 +135,8 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
             "replan_ms_median": float(np.median(rep)),
             "replan_ms_worst": float(rep.max()),
             "replan_cpu_ms_median": float(np.median(cpu)),
+            "replan_ms_median_gc_frozen": float(np.median(frozen)),
+            "replan_ms_worst_gc_frozen": float(frozen.max()),
             "cold_ms": float(cold_ms),
             "splice_ms_median": float(np.median([r.timings_ms["splice"] for r in runs])),
             "stage_ms_median": stages,

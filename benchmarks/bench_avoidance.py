@@ -50,6 +50,8 @@ def main(argv=None):
     print()
     print("detour: " + ", ".join(f"{c} min clearance {r['min_clearance_m']:.1f} m, max |kappa| "
                                  f"{r['max_kappa_per_m']:.4f} 1/m" for c, r in res.items()))
+    print("after gc.freeze(): " + ", ".join(f"{c} median {r['replan_ms_median_gc_frozen']:.2f} ms, worst "
+                                           f"{r['replan_ms_worst_gc_frozen']:.2f} ms" for c, r in res.items()))
     print("CPU time per replan (splice included), median: "
           + ", ".join(f"{c} {r['replan_cpu_ms_median']:.1f} ms" for c, r in res.items()))
     print(f"paper: avoidance path in < 100 ms; target: median < 10 ms "
