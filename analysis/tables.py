@@ -46,7 +46,7 @@ import time
 import numpy as np
 
 from amsv_blocks import metrics
-from systems.run import RunResult, run_scenario
+from systems.run import RunResult, SimulationDiverged, run_scenario
 from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
@@ -98,10 +98,25 @@ _TABLE12_KEYS = [
 ]
 
 
+class RunDiverged(RuntimeError):
+    """A table run diverged (the worker's ``SimulationDiverged``, as text)."""
+
+
 def _run_one(job):
+    """Worker: one run; a divergence comes back as its message (picklable)."""
     guidance, mass_key, scenario, dt = job
-    res = run_scenario(guidance, scenario, mass_scale=MASS_CASES[mass_key], dt=dt)
+    try:
+        res = run_scenario(guidance, scenario, mass_scale=MASS_CASES[mass_key], dt=dt)
+    except SimulationDiverged as exc:
+        notes = "; ".join(getattr(exc, "__notes__", []))
+        return guidance, mass_key, f"{exc} [{notes}]"
     return guidance, mass_key, res
+
+
+def _checked(guidance, mass_key, res):
+    if isinstance(res, str):
+        raise RunDiverged(f"{guidance} (mass {mass_key}): {res}")
+    return res
 
 
 def run_all(scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs=None, verbose=True):
@@ -121,6 +136,7 @@ def run_all(scenario: Scenario, dt: float | None = None, workers: int | None = N
         done = (f.result() for f in cf.as_completed(futures))
     try:
         for guidance, mass_key, res in done:
+            res = _checked(guidance, mass_key, res)
             out[(guidance, mass_key)] = res
             if verbose:
                 sim = res.t[-1] - res.t[0]
@@ -349,7 +365,7 @@ def _run_jobs(jobs, workers=None):
     """Run ``(guidance, mass_key, scenario, dt)`` jobs, two at a time; results in order."""
     workers = workers or min(2, os.cpu_count() or 1)
     with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        return [res for _g, _m, res in pool.map(_run_one, jobs)]
+        return [res for _g, _m, res in pool.map(_run_one, jobs)]  # str = diverged
 
 
 def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_SCENARIO, workers=None):
@@ -380,6 +396,11 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
     results = _run_jobs([("ft-eso-los", "1", sc, None) for _d, _e, sc in cases], workers)
     rows = []
     for (d, est, _sc), res in zip(cases, results):
+        if isinstance(res, str):
+            rows.append({"Delta": d, "estimate_s": est, "settling_time_s": None, "overshoot_pct": None,
+                         "ye_rms_m": None, "diverged": res})  # fmt: skip
+            print(f"  FT Delta = {d:6.1f}: diverged: {res}", flush=True)
+            continue
         t, ye = res.t, res["y_e"]
         ts = metrics.settling_time(t, ye, band)
         rows.append({
@@ -417,6 +438,10 @@ def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
     results = _run_jobs([(g, "1", sc, None) for _l, g, sc in cases], workers)
     rows = []
     for (label, _g, _sc), res in zip(cases, results):
+        if isinstance(res, str):
+            rows.append({"case": label, **{k: None for k, _ in _TABLE12_KEYS}, "tau_r_peak_Nm": None, "diverged": res})
+            print(f"  {label}: diverged: {res}", flush=True)
+            continue
         m = loop_metrics(res)
         row = {"case": label, **{k: m[k] for k, _ in _TABLE12_KEYS}, "tau_r_peak_Nm": float(np.max(np.abs(res["tau_r"])))}
         rows.append(row)
@@ -433,6 +458,9 @@ def _sensitivity_markdown(rows, path_rows) -> str:
         "|---|---|---|---|---|",
     ]
     for r in rows:
+        if "diverged" in r:
+            lines.append(f"| {r['Delta']:g} | {r['estimate_s']:.0f} | diverged: {r['diverged']} | | |")
+            continue
         lines.append(f"| {r['Delta']:g} | {r['estimate_s']:.0f} | {_fmt(r['settling_time_s'])} | "
                      f"{r['overshoot_pct']:.2f} | {r['ye_rms_m']:.3f} |")  # fmt: skip
     lines += [
@@ -443,6 +471,9 @@ def _sensitivity_markdown(rows, path_rows) -> str:
         "|---|" + "---|" * (len(_TABLE12_KEYS) + 1),
     ]
     for r in path_rows:
+        if "diverged" in r:
+            lines.append(f"| {r['case']} | diverged: {r['diverged']} |" + " |" * len(_TABLE12_KEYS))
+            continue
         lines.append(f"| {r['case']} | " + " | ".join(_fmt(r[k]) for k, _ in _TABLE12_KEYS)
                      + f" | {r['tau_r_peak_Nm']:.3g} |")  # fmt: skip
     return "\n".join(lines) + "\n"

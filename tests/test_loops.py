@@ -143,7 +143,10 @@ def test_simulate_agrees_with_input_output_response_on_the_loop():
     Uarr = np.vstack([U[name] for name, _ in EXTERNAL_INPUTS])
     ref = ct.input_output_response(loop, T, Uarr, x0, solve_ivp_method="RK45",
                                    solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-9})  # fmt: skip
-    for name, tol in (("y_e", 1e-6), ("psi", 1e-7), ("beta_hat", 1e-5), ("u", 2e-6)):
+    # beta_hat: the ESO's sig^0.9 correction is not smooth at e1 = 0, where
+    # RK4 loses its order (so do the FGO sig^0.9 and the surge sgn terms);
+    # 1e-4 rad is 0.006 deg, 3e-5 m/s of a 3 m/s surge.
+    for name, tol in (("y_e", 1e-5), ("psi", 1e-6), ("beta_hat", 1e-4), ("u", 3e-5)):
         err = np.max(np.abs(ours.outputs[name] - ref.outputs[name]))
         assert err < tol, (name, err)
 
