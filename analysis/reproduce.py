@@ -37,6 +37,10 @@ __all__ = ["STAGES", "reproduce", "main"]
 STAGES = [
     ("waves", "Pierson-Moskowitz waves (Figure 3)", "analysis.wave_figure", "make_wave_figure"),
     ("open_loop", "Open-loop vessel in waves", "analysis.open_loop", "make_open_loop"),
+    ("planning", "Multi-waypoint spiral path (Algorithm 1, Figures 1a and 4)", "analysis.planning_figures", "make_planning_figures"),
+    ("tables", "Path following: Tables 1-3 and Figures 5-9", "analysis.tables", "make_tables"),
+    ("avoidance", "Obstacle avoidance (Figures 10 and 11)", "analysis.avoidance", "make_avoidance"),
+    ("analysis", "Linearisation, stability, Lyapunov and frequency checks", "analysis.stability_report", "make_analysis"),
 ]
 
 
