@@ -188,10 +188,14 @@ class ReferencePath:
             edges = np.arange(nint + 1) * h
             thc = tuple(sg.theta_coeffs[1:])  # theta - theta0 = u * poly(thc, u)
             dk = tuple(j * aj for j, aj in enumerate(sg.a))[1:] or (0.0,)
+            # Up to cubic curvature the scalar path uses unrolled Horner on
+            # exactly four coefficients (zero-padded); higher orders loop.
+            short = len(sg.a) <= 4
             data.append(
                 (sg.kind == "straight", sg.x0, sg.y0, sg.theta0, math.cos(sg.theta0),
-                 math.sin(sg.theta0), thc, tuple(sg.a), dk, h, 1.0 / h, nint,
-                 X.tolist(), Y.tolist())
+                 math.sin(sg.theta0), thc + (0.0,) * (4 - len(thc)) if short else thc,
+                 tuple(sg.a) + (0.0,) * (4 - len(sg.a)) if short else tuple(sg.a), dk, h, 1.0 / h, nint,
+                 X.tolist(), Y.tolist(), short)
             )
             ks.append(self._s0[i] + edges)
             kx.append(X)
@@ -245,7 +249,7 @@ class ReferencePath:
         elif s >= L:
             s = L
         i = bisect_right(self._s0, s) - 1
-        (straight, x0, y0, th0, c0, s0_, thc, a, _dk, h, inv_h, nint, X, Y) = self._data[i]
+        (straight, x0, y0, th0, c0, s0_, thc, a, _dk, h, inv_h, nint, X, Y, short) = self._data[i]
         u = s - self._s0[i]
         if straight:
             return x0 + u * c0, y0 + u * s0_, th0, a[0]
@@ -257,6 +261,17 @@ class ReferencePath:
         ua = uj + _T0 * d
         ub = uj + _T1 * d
         uc = uj + _T2 * d
+        if short:
+            # theta - theta0 = u (c0 + u (c1 + u (c2 + u c3))), kappa likewise.
+            q0, q1, q2, q3 = thc
+            ta = th0 + ua * (q0 + ua * (q1 + ua * (q2 + ua * q3)))
+            tb = th0 + ub * (q0 + ub * (q1 + ub * (q2 + ub * q3)))
+            tc = th0 + uc * (q0 + uc * (q1 + uc * (q2 + uc * q3)))
+            x = X[j] + d * (_W0 * math.cos(ta) + _W1 * math.cos(tb) + _W2 * math.cos(tc))
+            y = Y[j] + d * (_W0 * math.sin(ta) + _W1 * math.sin(tb) + _W2 * math.sin(tc))
+            k0, k1, k2, k3 = a
+            return (x, y, th0 + u * (q0 + u * (q1 + u * (q2 + u * q3))),
+                    k0 + u * (k1 + u * (k2 + u * k3)))
         ta = th0 + ua * _poly(thc, ua)
         tb = th0 + ub * _poly(thc, ub)
         tc = th0 + uc * _poly(thc, uc)
