@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
 
 from amsv_blocks.los import DEFAULT_PARAMS, los_block, los_heading
 from amsv_blocks.simulate import simulate
@@ -83,6 +84,59 @@ def test_finite_time_convergence_against_analytic():
     assert np.all(np.abs(y[T >= tf + 20.0]) < 0.01)
     assert y.min() > -0.01
     assert y[T <= 0.9 * tf].min() > 0.1
+
+
+def test_with_the_eso_and_a_varying_sideslip():
+    """Guidance subsystem (14) + (34) on a kinematic ship whose heading follows psi_los:
+    with the ESO's estimate the cross-track error follows the known-sideslip
+    finite-time solution (here Delta = 15, t_f = 30^0.55 15 / (0.55 U) = 59 s)."""
+    from amsv_blocks.eso import eso_block
+
+
+    def kin(t, x, u, p):
+        return [3.0 * math.sin(u[0] + u[1])]
+
+    ship = ct.nlsys(kin, lambda t, x, u, p: [x[0], 3.0], inputs=["psi", "beta"], outputs=["y_e", "U"],
+                    states=["y_e"], name="ship")
+    sys = ct.interconnect(
+        [ship, eso_block(), los_block({"Delta": 15.0})],
+        connections=[
+            ["ship.psi", "los.psi_los"], ["los.y_e", "ship.y_e"], ["los.beta_hat", "eso.beta_hat"],
+            ["eso.y_e", "ship.y_e"], ["eso.U", "ship.U"], ["eso.psi", "los.psi_los"],
+        ],
+        inplist=["ship.beta", ["los.gamma_p", "eso.gamma_p"], "eso.gamma_p_dot", "eso.x_e"],
+        inputs=["beta", "gamma_p", "gamma_p_dot", "x_e"],
+        outlist=["ship.y_e", "eso.beta_hat", "eso.ye_hat"], outputs=["y_e", "beta_hat", "ye_hat"],
+    )
+    T = np.arange(0.0, 100.0, 0.005)
+    beta = math.radians(2.0) + math.radians(1.0) * np.sin(0.05 * T)
+    r = simulate(sys, T, U={"beta": beta, "gamma_p": 0.0, "gamma_p_dot": 0.0, "x_e": 0.0},
+                 X0=[30.0, 30.0, 0.0])
+    y = r.outputs["y_e"]
+    tf = 30.0 ** (1 - RHO2) * 15.0 / ((1 - RHO2) * 3.0)
+    assert tf == pytest.approx(59.0, abs=0.5)
+    # known sideslip: y' = -U sin(atan(y^rho2 / Delta)); in w = y^(1 - rho2) it is the smooth
+    # w' = -(1 - rho2) U / (Delta sqrt(1 + y^(2 rho2) / Delta^2)), solved by an adaptive solver
+    def w_rhs(t, w):
+        yy = max(w[0], 0.0) ** (1 / (1 - RHO2))
+        return [-(1 - RHO2) * 3.0 / (15.0 * math.sqrt(1 + yy ** (2 * RHO2) / 225.0))]
+
+    def hit(t, w):
+        return w[0]
+
+    hit.terminal = True
+    sol = solve_ivp(w_rhs, (0.0, T[-1]), [30.0 ** (1 - RHO2)], events=hit, dense_output=True, rtol=1e-10, atol=1e-12)
+    t_hit = sol.t_events[0][0]
+    known = np.where(T < t_hit, np.clip(sol.sol(np.minimum(T, t_hit))[0], 0.0, None) ** (1 / (1 - RHO2)), 0.0)
+    assert t_hit == pytest.approx(tf, rel=0.05)  # the small-angle estimate is close
+    # the ESO's 2 deg initial error costs a few cm in the first fraction of a second
+    assert np.max(np.abs(y - known)) < 0.05
+    assert np.all(np.abs(y[T >= tf + 10.0]) < 0.01)
+    assert y.min() > -0.01
+    # beta_hat: within the small-angle model's bias (0.011 deg at N = -0.3 rad) early, exact on the path
+    err = np.abs(r.outputs["beta_hat"] - beta)
+    assert np.max(err[T >= 1.0]) < math.radians(0.03)
+    assert np.max(err[T >= tf + 10.0]) < math.radians(0.002)  # the lag behind beta' = 8.7e-4 rad/s
 
 
 @pytest.mark.parametrize(
