@@ -1,6 +1,7 @@
 """Algorithm 1 (plan_path) and replanning (Section 3.2)."""
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -282,3 +283,16 @@ def test_rejoin_path_is_g2_and_ends_like_the_original(paper_path):
     s_j = path.length - (paper_path.length - 2500.0)
     for u in (0.0, 100.0, 1500.0):
         np.testing.assert_allclose(path.evaluate(s_j + u), paper_path.evaluate(2500.0 + u), atol=1e-6)
+
+
+def test_planning_figures_are_written(tmp_path, paper_path):
+    """The one-command report calls this: files exist and the numbers are the path's."""
+    from analysis.planning_figures import make_planning_figures
+
+    res = make_planning_figures(tmp_path, repeats=1)
+    for key in ("figure_1a", "figure_4", "figure_methods", "json"):
+        assert (tmp_path / pathlib.Path(res[key]).name).stat().st_size > 1000
+    assert res["length_m"] == pytest.approx(paper_path.length)
+    assert res["max_target_miss_m"] < 1e-6
+    assert res["orders"]["4"]["cost_J_per_m"] <= res["cost_J_per_m"]
+    assert res["direct"]["min_turn_radius_m"] > res["min_turn_radius_m"]
