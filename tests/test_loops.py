@@ -56,6 +56,13 @@ def test_interface_and_blocks(loops, guidance):
                  "tau1_hat", "tau3_hat", "tau_w[0]", "tau_w[2]"):  # fmt: skip
         assert name in loop.output_labels, name
     assert {s.name for s in loop.syslist} == set(COMMON_BLOCKS) | set(GUIDANCE_BLOCKS[guidance])
+    # interconnect pushes the union of the blocks' parameters to every block:
+    # a key shared by several blocks must carry one value, or one would be
+    # silently overridden at simulation time.
+    seen = {}
+    for sub in loop.syslist:
+        for key, value in sub.params.items():
+            assert seen.setdefault(key, value) == value, key
     # Every block input is driven by exactly one signal (nothing left open).
     n_external = np.asarray(loop.input_map).sum(axis=1)
     n_internal = np.asarray(loop.connect_map).sum(axis=1)
@@ -187,3 +194,14 @@ def test_step_check_comparison_rules():
     assert rows["mass 1.cte_rms_m"]["ok"]
     fine["guidance"]["g"]["settling_time_s"] = 40.0
     assert not {r["label"]: r for r in compare_tables(coarse, fine)}["g.settling_time_s"]["ok"]
+
+
+def test_mass_scale_reaches_the_plant_only():
+    path = PAPER_SCENARIO.path()
+    loop = build_loop("ft-eso-los", path, {**PAPER_SCENARIO.block_params("ft-eso-los"), "mass_scale": 7 / 6})
+    nominal = build_loop("ft-eso-los", path, PAPER_SCENARIO.block_params("ft-eso-los"))
+    subs, subs_n = {s.name: s for s in loop.syslist}, {s.name: s for s in nominal.syslist}
+    assert subs["vessel"].params["mass_scale"] == pytest.approx(7 / 6)
+    for name in ("fgo", "surge", "heading"):
+        assert subs[name].params == subs_n[name].params  # controllers keep the nominal model
+        assert "mass_scale" not in subs[name].params
