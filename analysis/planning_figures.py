@@ -24,13 +24,9 @@ import math
 import pathlib
 import time
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from amsv_blocks.planning import DEFAULT_K, PAPER_POSES, plan_path  # noqa: E402
+from amsv_blocks.planning import DEFAULT_K, PAPER_POSES, plan_path
 
 __all__ = ["make_planning_figures", "path_numbers"]
 
@@ -87,6 +83,11 @@ def make_planning_figures(out_dir, K: float = DEFAULT_K, repeats: int = 7) -> di
         per spiral order (``orders["4"]``, ``orders["5"]``) and for
         ``direct``.
     """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     poses = np.array(PAPER_POSES)
