@@ -373,7 +373,9 @@ def run_frequency(out_dir, loops, quick=False):
         for col, L in enumerate((Lr, Lu)):
             H = L(1j * OMEGA).ravel()
             axes[0, col].semilogx(OMEGA, 20 * np.log10(np.abs(H)), label=name)
-            axes[1, col].semilogx(OMEGA, np.degrees(np.unwrap(np.angle(H))), label=name)
+            ph = np.degrees(np.unwrap(np.angle(H)))
+            ph -= 360.0 * np.round((ph[-1] + 90.0) / 360.0)  # strictly proper: -90 deg at high frequency
+            axes[1, col].semilogx(OMEGA, ph, label=name)
     for col, title in enumerate(("heading loop, opened at the yaw moment", "surge loop, opened at the surge force")):
         axes[0, col].set_title(title)
         axes[0, col].axhline(0, color="k", lw=0.6)
