@@ -20,9 +20,10 @@ settling time that does not exist inside the transient window is ``null``)
 and the figures ``fig5_disturbance.png`` ... ``fig9_mass.png``.
 
 ``--quick`` runs the first 150 s only (CI); ``--sensitivity`` adds the FT-LOS
-look-ahead study on a straight path (:func:`lookahead_sensitivity`) and the
+look-ahead study on a straight path (:func:`lookahead_sensitivity`), the
 whole-path runs with other baseline look-aheads and heading-filter
-bandwidths (:func:`path_sensitivity`).
+bandwidths (:func:`path_sensitivity`) and the baselines' transient on a
+straight path (:func:`baseline_straight`).
 
 The metrics are those of :mod:`amsv_blocks.metrics` with the scenario's
 windows: settling band ``settle_fraction * |y_e(0)|`` over the transient
@@ -60,6 +61,7 @@ __all__ = [
     "make_figures",
     "lookahead_sensitivity",
     "path_sensitivity",
+    "baseline_straight",
     "make_tables",
     "main",
 ]
@@ -417,6 +419,28 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
     return rows
 
 
+def baseline_straight(scenario: Scenario = PAPER_SCENARIO, t_final_s: float = 1500.0, workers=None):
+    """Settling time and overshoot of ALOS and ILOS on a straight path (30 m off).
+
+    The baselines' transient without the path's turns, to compare with the
+    paper's Table 1 (ALOS 381 s / 15.8 %, ILOS 304 s / 29.2 %).
+    """
+    sc = dataclasses.replace(scenario, poses=((0.0, 0.0, 0.0, 0.0), (10000.0, 0.0, 0.0, 0.0)), s0_m=0.0,
+                             t_final_s=t_final_s, steady_start_s=t_final_s)  # fmt: skip
+    band = metrics.settling_band(sc.y_e0_m, sc.settle_fraction)
+    rows = []
+    for g, res in zip(("alos", "ilos"), _run_jobs([("alos", "1", sc, None), ("ilos", "1", sc, None)], workers)):
+        if isinstance(res, str):
+            rows.append({"guidance": g, "settling_time_s": None, "overshoot_pct": None, "diverged": res})
+            continue
+        ts = metrics.settling_time(res.t, res["y_e"], band)
+        rows.append({"guidance": g, "settling_time_s": None if math.isnan(ts) else ts,
+                     "overshoot_pct": metrics.overshoot_pct(res.t, res["y_e"])})  # fmt: skip
+        print(f"  {g} on a straight path: settling {_fmt(rows[-1]['settling_time_s'])} s, "
+              f"overshoot {rows[-1]['overshoot_pct']:.2f} %, wall {res.wall_s:.1f} s", flush=True)  # fmt: skip
+    return rows
+
+
 def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
     """Whole-path Table 1-2 metrics for other baseline look-aheads and filter bandwidths.
 
@@ -450,8 +474,22 @@ def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
     return rows
 
 
-def _sensitivity_markdown(rows, path_rows) -> str:
-    lines = [
+def _sensitivity_markdown(rows, path_rows, straight_rows=()) -> str:
+    lines = []
+    if straight_rows:
+        lines += [
+            "**Baselines on a straight path** (30 m initial offset, same ship and sea; paper Table 1 beside):",
+            "",
+            "| law | settling time (s) | paper | overshoot (%) | paper |",
+            "|---|---|---|---|---|",
+        ]
+        for r in straight_rows:
+            p = PAPER_TABLES["guidance"][r["guidance"]]
+            ov = "diverged" if r["overshoot_pct"] is None else f"{r['overshoot_pct']:.2f}"
+            lines.append(f"| {_GUIDANCE_LABEL[r['guidance']]} | {_fmt(r['settling_time_s'])} | "
+                         f"{p['settling_time_s']:g} | {ov} | {p['overshoot_pct']:g} |")  # fmt: skip
+        lines.append("")
+    lines += [
         "**FT-LOS look-ahead sensitivity** (straight path, 30 m initial offset, same ship and sea):",
         "",
         "| Delta | small-angle estimate (s) | settling time (s) | overshoot (%) | y_e RMS, last third (m) |",
@@ -492,7 +530,8 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
     dt : float, optional
         RK4 step (default the scenario's).
     sensitivity : bool
-        Also run :func:`lookahead_sensitivity` and :func:`path_sensitivity`.
+        Also run :func:`lookahead_sensitivity`, :func:`path_sensitivity` and
+        :func:`baseline_straight`.
     workers : int, optional
         Parallel processes (default 2).
 
@@ -521,9 +560,11 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
     if sensitivity:
         rows = lookahead_sensitivity(scenario=scenario, workers=workers)
         path_rows = path_sensitivity(scenario=scenario, workers=workers)
-        md += "\n" + _sensitivity_markdown(rows, path_rows)
+        straight_rows = baseline_straight(scenario=scenario, workers=workers)
+        md += "\n" + _sensitivity_markdown(rows, path_rows, straight_rows)
         data["lookahead_sensitivity"] = rows
         data["path_sensitivity"] = path_rows
+        data["baseline_straight"] = straight_rows
     files = make_figures(runs, out)
     json_path, md_path = out / "tables.json", out / "tables.md"
     json_path.write_text(json.dumps(data, indent=2))

@@ -21,10 +21,12 @@ What it leaves out, and the choices made here
 cruise speed ``u_cruise = 3.0 m/s``
     The supply-vessel model is a low-speed one, stated valid to about
     3 m/s; 3 m/s is its upper end and runs the ~7.5 km path in ~2500 s.
-    It also reproduces the paper's ALOS settling time: with a linear LOS of
-    look-ahead 381 m the small-angle cross-track dynamics are
-    ``y_e' = -U y_e / Delta`` (time constant 127 s), which enter the 5 %
-    band after ``ln(20) Delta / U = 380 s`` (paper: 381 s).
+    With it, the plain LOS part of the baselines (look-ahead 381 m) has the
+    small-angle dynamics ``y_e' = -U y_e / Delta`` (time constant 127 s),
+    which would enter the 5 % band after ``ln(20) Delta / U = 380 s`` (the
+    paper's ALOS: 381 s). The full ALOS loop settles much later (1388 s on
+    a straight path, with a 16 % overshoot, close to the paper's 15.8 %):
+    its adaptive estimate starts at 0 and swings slowly.
 FT-LOS look-ahead ``Delta = 15`` (unit m^rho2, the law uses ``sig^rho2(y_e)``)
     (34) with the paper's 381 m cannot give its 45 s settling time: for small
     angles it gives ``y_e' = -U sig^rho2(y_e) / Delta``, which from 30 m needs
