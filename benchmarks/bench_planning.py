@@ -25,7 +25,7 @@ import numpy as np
 
 from amsv_blocks.planning import DEFAULT_K, PAPER_POSES, assign_headings, plan_path, solve_spiral
 from amsv_blocks.reference import reference_block
-from benchmarks.bench_simulate import _median_time  # (fn, repeat, number) -> median seconds per call
+from benchmarks.timing import median_time
 
 
 def survey_poses(lines: int = 10, length: float = 2500.0, spacing: float = 1000.0) -> np.ndarray:
@@ -50,7 +50,7 @@ def main(argv=None):
     survey_path = plan_path(survey)
 
     rows = []
-    t_base = _median_time(lambda: solve_spiral(start, end, wrap=False), r, 20)
+    t_base = median_time(lambda: solve_spiral(start, end, wrap=False), r, 20)
     rows.append(("cubic spiral solve (baseline)", t_base))
     cases = [
         ("quartic spiral solve (min J)", lambda: solve_spiral(start, end, order=4, wrap=False), r, 3),
@@ -59,7 +59,7 @@ def main(argv=None):
         ("plan_path, 20-pose survey", lambda: plan_path(survey), r, 1),
         ("plan_path, 20-pose survey, order 4", lambda: plan_path(survey, order=4), max(3, r // 3), 1),
     ]
-    rows += [(name, _median_time(fn, rep, num)) for name, fn, rep, num in cases]
+    rows += [(name, median_time(fn, rep, num)) for name, fn, rep, num in cases]
 
     rng = np.random.default_rng(0)
     s_pts = rng.uniform(0.0, paper.length, 10_000)
@@ -69,16 +69,16 @@ def main(argv=None):
     def one_eval():
         paper.evaluate(s_list[next(it) % 10_000])
 
-    rows.append(("evaluate(s), one scalar", _median_time(one_eval, r, 2000)))
-    rows.append(("evaluate(s), 10,000 points", _median_time(lambda: paper.evaluate(s_pts), r, 3)))
+    rows.append(("evaluate(s), one scalar", median_time(one_eval, r, 2000)))
+    rows.append(("evaluate(s), 10,000 points", median_time(lambda: paper.evaluate(s_pts), r, 3)))
     x, y, _, _ = paper.evaluate(2300.0)
     qx, qy = x + 20.0, y - 15.0
-    rows.append(("project(x, y), global", _median_time(lambda: paper.project(qx, qy), r, 20)))
-    rows.append(("project(x, y, s_guess)", _median_time(lambda: paper.project(qx, qy, s_guess=2290.0), r, 200)))
+    rows.append(("project(x, y), global", median_time(lambda: paper.project(qx, qy), r, 20)))
+    rows.append(("project(x, y, s_guess)", median_time(lambda: paper.project(qx, qy, s_guess=2290.0), r, 200)))
     blk = reference_block(paper)
     xs = np.array([2300.0])
     u = np.array([x + 20.0, y - 15.0, 0.5, 3.0, 0.01])
-    rows.append(("reference block update (35)", _median_time(lambda: blk.updfcn(0.0, xs, u, blk.params), r, 2000)))
+    rows.append(("reference block update (35)", median_time(lambda: blk.updfcn(0.0, xs, u, blk.params), r, 2000)))
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"spiral planner benchmark (median of {r} repeats; K = {DEFAULT_K:g} m/rad; "

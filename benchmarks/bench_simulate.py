@@ -17,24 +17,14 @@ medians and ratios, it asserts nothing about time.
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 import warnings
 
 import control as ct
 import numpy as np
 
+from benchmarks.timing import median_time
 from amsv_blocks.simulate import LoopEvaluator, _as_input_array, _as_state_vector, simulate
-
-
-def _median_time(fn, repeat, number):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return statistics.median(times)
 
 
 def main(argv=None):
@@ -52,8 +42,8 @@ def main(argv=None):
     u = np.zeros(loop.ninputs)
     u[loop.input_labels.index("u_ref")] = sc.u_cruise
 
-    t_one = _median_time(lambda: ev.rhs(0.0, x, u), 7, 300)
-    t_ct = _median_time(lambda: loop._rhs(0.0, x, u), 7, 30)
+    t_one = median_time(lambda: ev.rhs(0.0, x, u), 7, 300)
+    t_ct = median_time(lambda: loop._rhs(0.0, x, u), 7, 30)
     print(f"rhs evaluation: one-pass {t_one * 1e6:.1f} us, interconnect {t_ct * 1e6:.1f} us, ratio {t_ct / t_one:.1f}x")
 
     dt = sc.dt_s
