@@ -70,6 +70,7 @@ __all__ = [
     "common_lyapunov_check",
     "cqlf_exists",
     "max_mu1_ratio",
+    "cqlf_kappa_threshold",
     "find_common_lyapunov",
     "case_boundary",
     "finite_time_bound_27",
@@ -266,6 +267,25 @@ def max_mu1_ratio(lambda1, lambda2, rho1, mu2, hi=1e4):
     return lo
 
 
+def cqlf_kappa_threshold(rho1, mu2=3.0, hi=1e4):
+    """Smallest ``kappa = lambda1^2 / (lambda2 mu2)`` for which a CQLF exists over ``mu1_max / mu1_min = hi``.
+
+    :func:`max_mu1_ratio` depends on the gains only through ``kappa``
+    (``A0`` scales with ``lambda1`` in time and with ``lambda2 / lambda1``
+    in its second state); above this ``kappa`` the quadratic function (16)
+    serves any range of ``|e1|``.
+    """
+    lo, up = 1e-3, 1e3
+    for _ in range(60):
+        mid = math.sqrt(lo * up)
+        lam1 = math.sqrt(mid * mu2 * 400.0)
+        if math.isinf(max_mu1_ratio(lam1, 400.0, rho1, mu2, hi=hi)):
+            up = mid
+        else:
+            lo = mid
+    return up
+
+
 def find_common_lyapunov(mats, seed=0, n_starts=12):
     """Search ``E = L L^T`` (trace 1) minimising ``max eig(A^T E + E A)`` over ``mats``.
 
@@ -453,11 +473,11 @@ def plot_gain_map(path, rho1, mu1_range, mu2_range, paper=(20.0, 400.0), n_grid=
     l1s = np.linspace(-10.0, 50.0, n_grid)
     l2s = np.linspace(-200.0, 1000.0, n_grid)
     panels = [
-        (f"mu2 in [{mu2_range[0]:.2f}, {mu2_range[1]:.2f}] m/s (the run)", mu2_range),
-        ("mu2 in [-0.5, 3.1] m/s (incl. |N| > 90 deg)", (-0.5, max(3.1, mu2_range[1]))),
+        (f"Hurwitz: mu2 in [{mu2_range[0]:.2f}, {mu2_range[1]:.2f}] m/s (the run)", mu2_range),
+        ("Hurwitz: mu2 in [-0.5, 3.1] m/s (incl. |N| > 90 deg)", (-0.5, max(3.1, mu2_range[1]))),
     ]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
-    for ax, (title, m2r) in zip(axes, panels):
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), constrained_layout=True)
+    for ax, (title, m2r) in zip(axes[:2], panels):
         Z = gain_map(l1s, l2s, rho1, mu1_range, m2r, n=7)
         lim = np.nanmax(np.abs(Z))
         pc = ax.pcolormesh(l1s, l2s, np.sign(Z) * np.log10(1 + np.abs(Z)), cmap="RdBu_r", shading="auto",
@@ -468,7 +488,27 @@ def plot_gain_map(path, rho1, mu1_range, mu2_range, paper=(20.0, 400.0), n_grid=
         ax.set_ylabel("lambda2")
         ax.set_title(title, fontsize=9)
         ax.legend(loc="upper left", fontsize=8)
-    fig.colorbar(pc, ax=axes, label="sign * log10(1 + |max Re eig A0|) (blue: Hurwitz)")
+    fig.colorbar(pc, ax=axes[:2], label="sign * log10(1 + |max Re eig A0|) (blue: Hurwitz)", shrink=0.9)
+    # Third panel: where one quadratic Lyapunov function (16) covers the mu1 range.
+    m2 = float(mu2_range[0])
+    kap = np.geomspace(1e-3, 1e2, 121)
+    ratios = np.array([max_mu1_ratio(math.sqrt(k * m2 * 400.0), 400.0, rho1, m2) for k in kap])
+    logr = np.log10(np.where(np.isfinite(ratios), ratios, 1e4))
+    L1p, L2p = np.meshgrid(np.linspace(0.5, 50.0, n_grid), np.linspace(10.0, 1000.0, n_grid))
+    R = np.interp(np.log10(L1p**2 / (L2p * m2)), np.log10(kap), logr)
+    ax = axes[2]
+    pc3 = ax.pcolormesh(L1p, L2p, R, cmap="viridis", shading="auto", vmin=0, vmax=4)
+    run_ratio = float(mu1_range[1]) / float(mu1_range[0])
+    full_ratio = 30.0 ** (1.0 - rho1) / 1e-6 ** (1.0 - rho1)
+    cs = ax.contour(L1p, L2p, R, levels=sorted({math.log10(run_ratio), math.log10(full_ratio)}), colors=["w", "r"])
+    ax.clabel(cs, fmt={cs.levels[0]: "run's mu1 range", **({cs.levels[1]: "|e1| 1e-6..30 m"} if len(cs.levels) > 1 else {})},
+              fontsize=7)  # fmt: skip
+    ax.plot(*paper, "k*", ms=12)
+    ax.set_xlabel("lambda1")
+    ax.set_ylabel("lambda2")
+    ax.set_title(f"log10 of the largest mu1_max/mu1_min with a common E0 (mu2 = {m2:.2f});\n"
+                 "a common quadratic L1 exists to the right of a line", fontsize=9)  # fmt: skip
+    fig.colorbar(pc3, ax=axes[2], label="log10 max mu1 ratio (4 = unbounded)")
     fig.suptitle(f"A0 of (17), worst case over mu1 in [{mu1_range[0]:.2f}, {mu1_range[1]:.2f}], rho1 = {rho1}")
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -577,6 +617,8 @@ def run_stability(out_dir, mu=None, beta2=None, quick=False):
         "mu1_ratio_of_box": m1r[1] / m1r[0],
     }
     _E, cq["best_search_max_eig"] = find_common_lyapunov(verts, n_starts=4 if quick else 12)
+    cq["kappa_paper"] = l1**2 / (l2 * m2r[0])
+    cq["kappa_threshold"] = cqlf_kappa_threshold(rho1, m2r[0])
     # Measured time to leave Case 1 from the same start (beta' = 0 in the run).
     t, e1, e2 = simulate_eso_error(l1, l2, rho1, m2r[0], 5.0, math.radians(2.0), t_final=2.0 if quick else 5.0)
     th = np.hypot(np.sign(e1) * np.abs(e1) ** rho1, e2)
@@ -614,7 +656,8 @@ def run_stability(out_dir, mu=None, beta2=None, quick=False):
         f"**{cq['exists_shorten_narendra']}**; it exists only while mu1_max / mu1_min < "
         f"{min(cq['max_mu1_ratio'].values()):.3g} (the box has {cq['mu1_ratio_of_box']:.3g}, i.e. |e1| over "
         f"{cq['mu1_ratio_of_box'] ** (1 / (1 - rho1)):.2g}x); numerical search: best max eig {cq['best_search_max_eig']:.3g} "
-        f"(trace-1 E).",
+        f"(trace-1 E). The ratio depends on the gains only through kappa = lambda1^2 / (lambda2 mu2) "
+        f"(paper: {cq['kappa_paper']:.3g}); from kappa = {cq['kappa_threshold']:.3g} on, (16) serves any |e1| range.",
         f"* Paper's step (23) over Case 1: min ratio lambda_min(P_d(mu1)) / (2 rho1 mu1 sigma_min(A2) sigma_min(E0)) = "
         f"{ft['step23_ratio_min']:.3g} (holds: {ft['step23_holds']}).",
         f"* Bound (27) from e1 = 5 m, e2 = 2 deg, beta2 = {beta2:g} rad/s: v1 = {ft['v1']:.3f}, "
