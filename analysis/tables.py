@@ -233,6 +233,11 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
         for g in ("alos", "ilos", "ft-eso-los"):
             cells += [_fmt(tables["guidance"][g][key]), _fmt(PAPER_TABLES["guidance"][g][key])]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    tiny = [_GUIDANCE_LABEL[g] for g in ("alos", "ilos", "ft-eso-los")
+            if tables["guidance"][g]["xe_max_m"] < 1e-3]  # fmt: skip
+    if tiny:
+        lines += ["", f"x_e of {', '.join(tiny)} stays below 1 mm: at that size it is the fixed step's chatter "
+                      "of the path-point law (35) and shrinks with the step (see analysis.step_check)."]  # fmt: skip
     lines += [
         "",
         "Time for beta_hat to come within 0.1 deg of the true sideslip: "
