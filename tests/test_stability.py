@@ -101,7 +101,7 @@ def test_decrease_profile_of_a_decaying_and_a_noisy_function():
 
 
 def test_cqlf_ratio_depends_on_kappa_only():
-    r = [st.max_mu1_ratio(l1, l2, 0.9, m2) for l1, l2, m2 in ((20, 400, 3.0), (40, 1600, 3.0), (10, 50, 1.5))]
+    r = [st.max_mu1_ratio(l1, l2, 0.9, m2) for l1, l2, m2 in ((20, 400, 3.0), (40, 1600, 3.0), (10, 200, 1.5))]
     assert r[0] == pytest.approx(r[1], rel=1e-9) and r[0] == pytest.approx(r[2], rel=1e-9)
     k = st.cqlf_kappa_threshold(0.9, 3.0)
     assert math.isinf(st.max_mu1_ratio(math.sqrt(1.01 * k * 1200.0), 400.0, 0.9, 3.0))
