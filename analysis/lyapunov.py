@@ -249,6 +249,11 @@ def run_lyapunov(out_dir, quick=False, runs=None):
         for name in ("L1", "L_su", "L_s_psi"):
             if name in ls:
                 d[name] = decrease_profile(ls["t"], ls[name], skip=1.0)
+        kap = np.abs(np.asarray(res["kappa_p"]))
+        for name in ("L1", "L_su"):
+            if name in ls:
+                d[f"{name}_median_straight"] = float(np.median(ls[name][kap < 1e-6])) if np.any(kap < 1e-6) else math.nan
+                d[f"{name}_median_curved"] = float(np.median(ls[name][kap >= 1e-6])) if np.any(kap >= 1e-6) else math.nan
         if "e1" in ls:
             d["mu"] = st.mu_range(0.9, np.abs(ls["e1"]), res["U"], np.asarray(res["psi"]) - np.asarray(res["gamma_p"]))
             d["beta2"] = float(np.max(np.abs(np.gradient(res["beta"], res.t))))
@@ -296,6 +301,10 @@ def run_lyapunov(out_dir, quick=False, runs=None):
             if name in d:
                 x = d[name]
                 md.append(f"| {g} | {name} | {x['share_decreasing']:.2f} | {x['level']:.2g} | {x['final_max']:.2g} |")
+    md += ["", "Median over the straight / curved parts of the path: " + "; ".join(
+        f"{g} {name} {d[name + '_median_straight']:.2g} / {d[name + '_median_curved']:.2g}"
+        for g, d in data.items() if g in runs for name in ("L1", "L_su") if name + "_median_straight" in d)
+        + " (the errors grow where the path bends: beta' and the heading lag of the turns)."]  # fmt: skip
     md += ["", "Cross-track convergence from the initial offset: "
            + "; ".join(f"{g}: 5 % band after {d['ye_first_in_band_s']:.4g} s, first zero crossing {d['ye_first_zero_s']:.4g} s"
                        for g, d in data.items() if g in runs)]  # fmt: skip
