@@ -447,12 +447,13 @@ def baseline_straight(scenario: Scenario = PAPER_SCENARIO, t_final_s: float = 15
 
 
 def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
-    """Whole-path Table 1-2 metrics for other baseline look-aheads and filter bandwidths.
+    """Whole-path Table 1-2 metrics for other baseline look-aheads and filter settings.
 
     ALOS and ILOS with ``Delta`` in :data:`BASELINE_DELTAS` (ALOS gain scaled
-    as ``1 / (2 Delta^2)``, the block default's damping rule), and the FT loop
-    with ``omega_f`` in :data:`FILTER_OMEGAS`; the scenario's own values are
-    the Table 1-2 runs and are not repeated here.
+    as ``1 / (2 Delta^2)``, the block default's damping rule), the FT loop
+    with ``omega_f`` in :data:`FILTER_OMEGAS`, and the FT and ALOS loops with
+    the heading filter's rate feed-forward switched (``rate_feedforward``);
+    the scenario's own values are the Table 1-2 runs and are not repeated.
     """
     cases = []
     for d in BASELINE_DELTAS:
@@ -464,6 +465,10 @@ def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
     for w in FILTER_OMEGAS:
         if w != scenario.omega_f:
             cases.append((f"ft-eso-los omega_f={w:g}", "ft-eso-los", dataclasses.replace(scenario, omega_f=w)))
+    # The heading filter's rate feed-forward of gamma_p' (the known part of psi_d').
+    for g in ("ft-eso-los", "alos"):
+        flip = not scenario.rate_feedforward
+        cases.append((f"{g} rate_feedforward={flip}", g, dataclasses.replace(scenario, rate_feedforward=flip)))
     results = _run_jobs([(g, "1", sc, None) for _l, g, sc in cases], workers)
     rows = []
     for (label, _g, _sc), res in zip(cases, results):
@@ -508,7 +513,7 @@ def _sensitivity_markdown(rows, path_rows, straight_rows=()) -> str:
                      f"{r['overshoot_pct']:.2f} | {r['ye_rms_m']:.3f} |")  # fmt: skip
     lines += [
         "",
-        "**Whole-path sensitivity** (other baseline look-aheads, other heading-filter bandwidths):",
+        "**Whole-path sensitivity** (other baseline look-aheads, heading-filter bandwidths and rate feed-forward):",
         "",
         "| case | " + " | ".join(label for _k, label in _TABLE12_KEYS) + " | peak tau_r (N m) |",
         "|---|" + "---|" * (len(_TABLE12_KEYS) + 1),

@@ -230,7 +230,9 @@ def _dispatch(guidance: str, params: dict | None) -> dict[str, dict]:
     return per_block
 
 
-def build_loop(guidance: str, path, params: dict | None = None, name: str | None = None):
+def build_loop(
+    guidance: str, path, params: dict | None = None, name: str | None = None, *, rate_feedforward: bool = False
+):
     """Build one closed path-following loop.
 
     Parameters
@@ -244,6 +246,11 @@ def build_loop(guidance: str, path, params: dict | None = None, name: str | None
         Parameter overrides, dispatched by key to the blocks that have them.
     name : str, optional
         System name (default ``"loop_<guidance>"``).
+    rate_feedforward : bool
+        Build the heading command filter with its rate feed-forward input
+        ``psi_rate_ff`` and feed it the path tangent rate
+        ``reference.gamma_p_dot`` (the known part of ``psi_d'``; see
+        ``amsv_blocks.command_filter``). Default off.
 
     Returns
     -------
@@ -265,11 +272,15 @@ def build_loop(guidance: str, path, params: dict | None = None, name: str | None
         make = getattr(importlib.import_module(module), factory)
         if block == "reference":
             syslist.append(make(path, params=per_block[block] or None, name=block))
+        elif block == "psi_filter" and rate_feedforward:
+            syslist.append(make(params=per_block[block] or None, name=block, rate_feedforward=True))
         else:
             syslist.append(make(params=per_block[block] or None, name=block))
 
     src = _GUIDANCE_SOURCES[guidance]
     pairs = _GUIDANCE_CONNECTIONS[guidance] + _common_connections(src["beta_hat"], src["psi_los"])
+    if rate_feedforward:
+        pairs.append(("psi_filter.psi_rate_ff", "reference.gamma_p_dot"))
     connections = [[dest, source] for dest, source in pairs]
     outputs = COMMON_OUTPUTS + [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"])]
     outputs = outputs + _GUIDANCE_OUTPUTS[guidance]

@@ -184,7 +184,7 @@ def run_scenario(
 
     t0 = time.perf_counter()
     block_params = {**sc.block_params(guidance), "mass_scale": float(mass_scale), **(params or {})}
-    loop = build_loop(guidance, sc.path(), block_params)
+    loop = build_loop(guidance, sc.path(), block_params, **sc.loop_options())
     T = _time_grid(t_end, step)
     U = input_signals(sc, T, seed)
     X0 = initial_state(loop, guidance, sc)

@@ -50,6 +50,12 @@ heading command filter ``omega_f = 1.0 rad/s``, ``zeta_f`` (block default, 1)
     with a peak yaw moment of 0.5, 1.1 and 3.0 x 10^8 N m (no actuator
     limits, as in the paper). 1 rad/s is the compromise: five times slower
     than the TSM surface (a = 5 1/s), twice the default's bandwidth.
+heading filter rate feed-forward ``rate_feedforward = False``
+    The filter can take the path tangent rate ``gamma_p'`` (the known part of
+    the paper's analytic ``psi_d'``) as a feed-forward, which removes its
+    lag on turns: FT loop y_e max / RMS 0.21 / 0.077 m instead of
+    0.51 / 0.11 m at the same ``omega_f`` and peak yaw moment. Off here, so
+    the tables show the plain filter; ``--sensitivity`` reports both.
 ``k5``, ``rho5``, ``rho6``
     ``None`` = the blocks' documented defaults (heading, surge).
 initial state
@@ -160,6 +166,7 @@ class Scenario:
     Delta_ilos: float = 381.0  # ILOS look-ahead, the paper's 5 L (m)
     sigma_ilos: float | None = None  # ILOS integral gain (block default)
     # --- heading command filter (chosen: block defaults) ----------------------------
+    rate_feedforward: bool = False  # feed gamma_p' forward into the heading filter (see above)
     omega_f: float | None = 1.0  # filter natural frequency (rad/s), chosen (see above)
     zeta_f: float | None = None  # filter damping (block default)
     # --- FGO (45)-(46), paper Section 6 -------------------------------------------
@@ -221,6 +228,10 @@ class Scenario:
         from amsv_blocks import vessel, waves
 
         return waves.DEFAULT_PARAMS["drift_mean_sway"] / vessel.DEFAULT_PARAMS["d22"]
+
+    def loop_options(self) -> dict:
+        """Keyword options of ``systems.loops.build_loop`` (beyond block parameters)."""
+        return {"rate_feedforward": bool(self.rate_feedforward)}
 
     def t_final(self) -> float:
         """Simulated time: given, or the time to run to ``end_margin_m`` before the end."""

@@ -205,3 +205,13 @@ def test_mass_scale_reaches_the_plant_only():
     for name in ("fgo", "surge", "heading"):
         assert subs[name].params == subs_n[name].params  # controllers keep the nominal model
         assert "mass_scale" not in subs[name].params
+
+
+@pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
+def test_rate_feedforward_option_feeds_the_path_tangent_rate(guidance):
+    path = PAPER_SCENARIO.path()
+    loop = build_loop(guidance, path, PAPER_SCENARIO.block_params(guidance), rate_feedforward=True)
+    pairs = _connections(loop)
+    assert ("psi_filter.psi_rate_ff", "reference.gamma_p_dot") in pairs
+    plain = _connections(build_loop(guidance, path, PAPER_SCENARIO.block_params(guidance)))
+    assert pairs - plain == {("psi_filter.psi_rate_ff", "reference.gamma_p_dot")}
