@@ -325,6 +325,15 @@ def run_frequency(out_dir, loops, quick=False):
     w_lo, w_hi = float(inband.min()), float(inband.max())
     data["pm"] = {"peak": wp, "band_5pct": [w_lo, w_hi]}
 
+    # Table 3's plant inertia change, controllers on the nominal model.
+    data["mass_scale"] = {}
+    for ms in (5.0 / 6.0, 1.0, 7.0 / 6.0):
+        mi = inner_margins(params={"mass_scale": ms})
+        with lz.surrogate():
+            sysm = lz.build_analysis_loop("ft-eso-los", lz.straight_path(), {"mass_scale": ms})
+            opm = lz.trim_loop(sysm, "ft-eso-los", "straight")
+            mre = lz.loop_eigenvalues(lz.linearise_loop(sysm, opm), opm)["max_real_eig"]
+        data["mass_scale"][f"{ms:.4f}"] = {"heading": mi["heading"], "surge": mi["surge"], "ft_max_real_eig": mre}
     Ls = {"inner": (inner["L_heading"], inner["L_surge"])}
     sens = {}
     with lz.surrogate():
@@ -435,6 +444,11 @@ def run_frequency(out_dir, loops, quick=False):
         d = data[g]
         md.append(f"| {g} | {d['heading_gm_db']:.3g} | {d['heading_pm_deg']:.4g} | {d['heading_wc']:.3g} | "
                   f"{d['surge_gm_db']:.3g} | {d['surge_pm_deg']:.4g} | {d['surge_wc']:.3g} |")  # fmt: skip
+    md += ["", "Plant inertia x 5/6, 1, 7/6 (Table 3), controllers nominal: heading PM "
+           + ", ".join(f"{v['heading']['pm_deg']:.1f}" for v in data["mass_scale"].values()) + " deg, GM "
+           + ", ".join(f"{v['heading']['gm_db']:.1f}" for v in data["mass_scale"].values()) + " dB; surge PM "
+           + ", ".join(f"{v['surge']['pm_deg']:.1f}" for v in data["mass_scale"].values()) + " deg; FT loop max Re eig "
+           + ", ".join(f"{v['ft_max_real_eig']:.4f}" for v in data["mass_scale"].values()) + " 1/s."]  # fmt: skip
     md += ["", "Delay margins PM / wc (s): " + ", ".join(
         f"{g} heading {data[g]['heading_delay_margin_s']:.3g}, surge {data[g]['surge_delay_margin_s']:.3g}" for g in loops)
         + ": the controllers cancel the hull's inertia and close the loops at tens of rad/s, so a few tens of "
