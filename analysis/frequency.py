@@ -37,7 +37,7 @@ import numpy as np
 
 from amsv_blocks.utils import sig
 from amsv_blocks.vessel import SUPPLY_VESSEL
-from amsv_blocks.waves import fit_wave_filter, pierson_moskowitz_spectrum, pm_peak_frequency
+from amsv_blocks.waves import pierson_moskowitz_spectrum, pm_peak_frequency
 
 from . import linearise as lz
 
