@@ -31,6 +31,8 @@ import time
 
 import numpy as np
 
+from .jsonable import jsonable
+
 __all__ = ["STAGES", "reproduce", "main"]
 
 #: (report key, title, module, function) in the order they run.
@@ -42,21 +44,6 @@ STAGES = [
     ("avoidance", "Obstacle avoidance (Figures 10 and 11)", "analysis.avoidance", "make_avoidance"),
     ("analysis", "Linearisation, stability, Lyapunov and frequency checks", "analysis.stability_report", "make_analysis"),
 ]
-
-
-def _jsonable(obj):
-    """Plain JSON types from numpy scalars/arrays (NaN stays a float)."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, pathlib.Path):
-        return str(obj)
-    return obj
 
 
 def _flatten(data, prefix=""):
@@ -81,7 +68,7 @@ def _normalise(res):
     markdown = res.pop("markdown", None)
     data = res.pop("data", res)
     if markdown is None:
-        rows = [f"| {k} | {v:.6g} |" for k, v in _flatten(_jsonable(data))]
+        rows = [f"| {k} | {v:.6g} |" for k, v in _flatten(jsonable(data))]
         figs = [f"![{pathlib.Path(f).stem}]({pathlib.Path(f).name})" for f in files if f.endswith(".png")]
         markdown = "\n".join((["| quantity | value |", "|---|---|"] + rows if rows else []) + [""] + figs)
     return files, data, markdown, timings
@@ -126,8 +113,8 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
         kwargs = {"quick": quick} if "quick" in inspect.signature(fn).parameters else {}
         files, data, markdown, timings = _normalise(fn(out, **kwargs))
         wall = time.perf_counter() - t0
-        report[key] = _jsonable(data)
-        report["timings"][key] = {"wall_s": wall, **_jsonable(timings)}
+        report[key] = jsonable(data)
+        report["timings"][key] = {"wall_s": wall, **jsonable(timings)}
         report["files"].extend(files)
         sections.append(f"## {title}\n\n{markdown.strip()}\n\n*Stage wall time: {wall:.1f} s.*\n")
     report["timings"]["total_wall_s"] = time.perf_counter() - t_all
@@ -146,7 +133,7 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
     md_path, js_path = out / "report.md", out / "report.json"
     report["files"] += [str(md_path), str(js_path)]
     md_path.write_text("\n".join(lines) + "\n" + "\n".join(sections))
-    js_path.write_text(json.dumps(_jsonable(report), indent=2, allow_nan=True))
+    js_path.write_text(json.dumps(jsonable(report), indent=2, allow_nan=True))
     return report
 
 

@@ -31,27 +31,9 @@ import pathlib
 import time
 
 from . import frequency, linearise, lyapunov, stability
+from .jsonable import jsonable
 
 __all__ = ["make_analysis", "main"]
-
-
-def _strip(obj):
-    """JSON-ready copy: complex -> [re, im], arrays -> lists, drop non-data objects."""
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _strip(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_strip(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _strip(obj.tolist())
-    if isinstance(obj, complex | np.complexfloating):
-        return [float(obj.real), float(obj.imag)]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, (int, float, str, bool)) or obj is None:
-        return obj
-    return str(obj)
 
 
 def make_analysis(out_dir, quick=False):
@@ -94,10 +76,10 @@ def make_analysis(out_dir, quick=False):
             "surge_delay_margin_s": fd["surge_delay_margin_s"],
             "a0_hurwitz": stab["data"]["a0"]["hurwitz"] if g == "ft-eso-los" else None,
         }
-    data["linearise"] = _strip(lin["data"])
-    data["stability"] = _strip(stab["data"])
-    data["lyapunov"] = _strip(lya["data"])
-    data["frequency"] = _strip(freq["data"])
+    data["linearise"] = jsonable(lin["data"])
+    data["stability"] = jsonable(stab["data"])
+    data["lyapunov"] = jsonable(lya["data"])
+    data["frequency"] = jsonable(freq["data"])
 
     summary = [
         "| loop | max Re eig, straight (1/s) | max Re eig, turn (1/s) | heading GM (dB) | heading PM (deg) | "
