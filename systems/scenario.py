@@ -36,8 +36,9 @@ FT-LOS look-ahead ``Delta = 15`` (unit m^rho2, the law uses ``sig^rho2(y_e)``)
     value near the 14 that the same estimate gives for the paper's 45 s; the
     tables' script shows the sensitivity to it (``analysis.tables``).
 ALOS / ILOS look-ahead 381 m (``Delta_alos``, ``Delta_ilos``)
-    The paper's "5 L", for the two linear laws, where it gives their
-    reported few-hundred-second settling times.
+    The paper's "5 L", kept for the two linear laws (the plain LOS part
+    then has the 380 s time scale above; the ALOS and ILOS loops settle
+    more slowly, see ``docs/path_following.md``).
 ALOS / ILOS gains ``gamma_alos``, ``sigma_ilos``
     The blocks' documented defaults (MSS ``ALOSpsi.m`` / ``ILOSpsi.m``
     ranges), unless overridden here (``None`` = block default).
@@ -45,11 +46,11 @@ heading command filter ``omega_f = 1.0 rad/s``, ``zeta_f`` (block default, 1)
     The paper differentiates ``psi_d`` analytically and has no filter; here a
     second-order filter gives the bounded ``psi_d'``, ``psi_d''`` (50) needs.
     Its bandwidth is the main knob on Table 2: along the whole path the FT
-    loop's steady ``y_e`` max / RMS were 2.14 / 0.46 m at 0.5 rad/s (the
-    block default), 0.54 / 0.11 m at 1 rad/s and 0.18 / 0.05 m at 2 rad/s,
-    with a peak yaw moment of 0.5, 1.1 and 3.0 x 10^8 N m (no actuator
-    limits, as in the paper). 1 rad/s is the compromise: five times slower
-    than the TSM surface (a = 5 1/s), twice the default's bandwidth.
+    loop's steady ``y_e`` max / RMS are 2.2 / 0.48 m at 0.5 rad/s (the
+    block default), 0.51 / 0.11 m at 1 rad/s and 0.16 / 0.046 m at 2 rad/s,
+    and the yaw moment grows with it (no actuator limits, as in the paper;
+    ``docs/path_following.md``). 1 rad/s is the compromise: five times
+    slower than the TSM surface (a = 5 1/s), twice the default's bandwidth.
 heading filter rate feed-forward ``rate_feedforward = False``
     The filter can take the path tangent rate ``gamma_p'`` (the known part of
     the paper's analytic ``psi_d'``) as a feed-forward, which removes its
