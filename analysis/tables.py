@@ -515,7 +515,7 @@ def _sensitivity_markdown(rows, path_rows, straight_rows=()) -> str:
         "",
         "**Whole-path sensitivity** (other baseline look-aheads, heading-filter bandwidths and rate feed-forward):",
         "",
-        "| case | " + " | ".join(label for _k, label in _TABLE12_KEYS) + " | peak tau_r (N m) |",
+        "| case | " + " | ".join(label for _k, label in _TABLE12_KEYS) + " | peak tau_r (N m, whole run) |",
         "|---|" + "---|" * (len(_TABLE12_KEYS) + 1),
     ]
     for r in path_rows:

@@ -55,7 +55,8 @@ heading filter rate feed-forward ``rate_feedforward = False``
     The filter can take the path tangent rate ``gamma_p'`` (the known part of
     the paper's analytic ``psi_d'``) as a feed-forward, which removes its
     lag on turns: FT loop y_e max / RMS 0.21 / 0.077 m instead of
-    0.51 / 0.11 m at the same ``omega_f`` and peak yaw moment. Off here, so
+    0.51 / 0.11 m at the same ``omega_f`` (same peak yaw moment after the
+    initial turn). Off here, so
     the tables show the plain filter; ``--sensitivity`` reports both.
 ``k5``, ``rho5``, ``rho6``
     ``None`` = the blocks' documented defaults (heading, surge).
