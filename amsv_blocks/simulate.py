@@ -47,8 +47,12 @@ class SimulationDiverged(RuntimeError):
     """
 
     def __init__(self, time: float, signal: str, value: float, reason: str):
-        self.time, self.signal, self.value = float(time), signal, float(value)
+        self.time, self.signal, self.value, self.reason = float(time), signal, float(value), reason
         super().__init__(f"simulation diverged at t = {time:.3f} s: {signal} = {value:.6g} ({reason})")
+
+    def __reduce__(self):
+        # Picklable (process pools), notes included.
+        return (type(self), (self.time, self.signal, self.value, self.reason), {"__notes__": getattr(self, "__notes__", [])})
 
 
 def _subsystems(sys):

@@ -151,3 +151,13 @@ def test_one_pass_equals_interconnect_on_the_paper_loops(guidance):
         u = rng.normal(size=loop.ninputs)
         np.testing.assert_allclose(ev.rhs(0.0, x, u), loop._rhs(0.0, x, u), rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(ev.output(0.0, x, u), loop._out(0.0, x, u), rtol=1e-12, atol=1e-12)
+
+
+def test_divergence_error_pickles_with_its_notes():
+    import pickle
+
+    err = SimulationDiverged(12.5, "y_e", 301.0, "|y_e| exceeded 300")
+    err.add_note("loop 'alos'")
+    back = pickle.loads(pickle.dumps(err))
+    assert (back.time, back.signal, back.value) == (12.5, "y_e", 301.0)
+    assert str(back) == str(err) and back.__notes__ == ["loop 'alos'"]
