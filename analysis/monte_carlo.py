@@ -1,0 +1,380 @@
+"""Tables 1-2 over several wave seeds: how much of the comparison is the sea.
+
+``python -m analysis.monte_carlo --out results/ [--quick] [--seeds 1 2 3 4]``
+
+The paper (and :mod:`analysis.tables`) reports Tables 1-2 from one sea. This
+study reruns the three loops ``"ft-eso-los", "alos", "ilos"`` of
+:data:`systems.scenario.PAPER_SCENARIO` with the white-noise seed changed
+(``dataclasses.replace(PAPER_SCENARIO, seed=k)``; everything else, the path,
+the initial state, the gains and the windows, stays), two runs at a time in
+separate processes, and reports per law and per Table 1-2 metric the mean,
+sample standard deviation, minimum and maximum across the seeds, and
+whether the ranking of the laws on that metric is the same in every seed.
+The FT loop's sideslip-estimate convergence time (within 0.1 deg) is
+aggregated the same way.
+
+The metrics are those of the tables, computed by the same function
+(:func:`analysis.tables.loop_metrics`, same windows); the runs go through
+the same worker (:func:`analysis.tables._run_one`).
+
+Writes ``monte_carlo.json`` (the ``data`` below), ``monte_carlo.md`` and
+``monte_carlo_seeds.png`` (y_e RMS and settling time per law, one dot per
+seed, with a box over them).
+
+Missing values: a settling time that does not exist inside the transient
+window ("not settled") and every metric of a diverged run are ``None``; the
+statistics are taken over the values that exist (``n`` of them), and in a
+ranking a missing value counts as the worst (``inf``: not settled is worse
+than any settling time), equal to other missing ones.
+
+``--quick`` runs the first 150 s of the scenario (as ``analysis.tables
+--quick``) on seeds 1 and 2 (CI); the full default is seeds 1-4 over the
+whole path (12 runs, about 3 minutes on 2 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import dataclasses
+import json
+import math
+import numbers
+import os
+import pathlib
+import time
+
+import numpy as np
+
+from analysis.jsonable import jsonable
+from analysis.tables import _GUIDANCE_LABEL, _TABLE12_KEYS, PAPER_TABLES, _fmt, _run_one, loop_metrics
+from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
+
+__all__ = [
+    "GUIDANCES",
+    "METRICS",
+    "BETA_METRIC",
+    "DEFAULT_SEEDS",
+    "QUICK_SEEDS",
+    "QUICK_T_FINAL_S",
+    "check_seeds",
+    "summary_stats",
+    "ranking",
+    "aggregate",
+    "run_seeds",
+    "monte_carlo_markdown",
+    "make_figure",
+    "make_monte_carlo",
+    "main",
+]
+
+#: The three loops, in the tables' order.
+GUIDANCES = ("ft-eso-los", "alos", "ilos")
+#: The Table 1-2 metrics (keys of ``analysis.tables.loop_metrics``); lower is better for each.
+METRICS = tuple(k for k, _label in _TABLE12_KEYS)
+#: The FT loop's sideslip-estimate convergence time (s), aggregated but not ranked.
+BETA_METRIC = "beta_within_0p1deg_s"
+#: Seeds of the full study (seed 1 is the tables' sea).
+DEFAULT_SEEDS = (1, 2, 3, 4)
+#: Seeds of the quick study.
+QUICK_SEEDS = (1, 2)
+#: Simulated time of the quick study (s): the one ``analysis.tables --quick`` uses.
+QUICK_T_FINAL_S = 150.0
+
+_LABELS = dict(_TABLE12_KEYS)
+_LABELS[BETA_METRIC] = "beta_hat within 0.1 deg (s)"
+
+
+def check_seeds(seeds) -> tuple:
+    """Validate wave seeds: a non-empty sequence of distinct non-negative integers.
+
+    Returns
+    -------
+    tuple of int
+
+    Raises
+    ------
+    ValueError
+        Naming the bad value: empty, not an integer, negative or repeated.
+    """
+    if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__iter__"):
+        raise ValueError(f"seeds must be a sequence of integers, got {seeds!r}")
+    given, seeds = seeds, list(seeds)
+    if not seeds:
+        raise ValueError(f"seeds must not be empty, got {given!r}")
+    out = []
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, numbers.Integral):
+            raise ValueError(f"seeds must be integers, got {s!r}")
+        if s < 0:
+            raise ValueError(f"seeds must be non-negative, got {s!r}")
+        if int(s) in out:
+            raise ValueError(f"seeds must be distinct, got {int(s)!r} twice in {seeds!r}")
+        out.append(int(s))
+    return tuple(out)
+
+
+def summary_stats(values) -> dict:
+    """Mean, sample standard deviation, min and max of the values that exist.
+
+    Parameters
+    ----------
+    values : sequence of float or None
+        One value per seed; ``None`` (or NaN) = missing (not settled, diverged).
+
+    Returns
+    -------
+    dict
+        ``mean, std, min, max`` (``None`` if no value exists; ``std`` with
+        ``ddof = 1``, ``None`` for fewer than two values), ``n`` (values that
+        exist) and ``values`` (the input, NaN as ``None``).
+    """
+    vals = [None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v) for v in values]
+    present = np.array([v for v in vals if v is not None], dtype=float)
+    n = int(present.size)
+    return {
+        "mean": float(np.mean(present)) if n else None,
+        "std": float(np.std(present, ddof=1)) if n >= 2 else None,
+        "min": float(np.min(present)) if n else None,
+        "max": float(np.max(present)) if n else None,
+        "n": n,
+        "values": vals,
+    }
+
+
+def ranking(values: dict) -> str:
+    """The laws ordered best (lowest) first, e.g. ``"ft-eso-los < alos = ilos"``.
+
+    ``values`` maps law -> value; ``None`` is the worst (``inf``). Equal
+    values are joined by ``=``; ties are listed in the order of ``values``.
+    """
+    keyed = [(math.inf if v is None or math.isnan(v) else float(v), g) for g, v in values.items()]
+    order = sorted(range(len(keyed)), key=lambda i: keyed[i][0])
+    parts = [keyed[order[0]][1]]
+    for prev, cur in zip(order, order[1:]):
+        parts.append(("= " if keyed[cur][0] == keyed[prev][0] else "< ") + keyed[cur][1])
+    return " ".join(parts)
+
+
+def aggregate(per_seed: dict) -> dict:
+    """The study's numbers from the per-seed metrics (pure: no runs, no files).
+
+    Parameters
+    ----------
+    per_seed : dict
+        ``seed -> guidance -> metric -> value`` (``None`` for a missing
+        value), or ``seed -> guidance -> None`` for a diverged run. Every seed
+        has the same laws.
+
+    Returns
+    -------
+    dict
+        ``seeds`` (in the input's order); per law ``guidance -> metric ->
+        {mean, std, min, max, n, values}`` for the :data:`METRICS` present in
+        the input (and :data:`BETA_METRIC` for the FT loop, if present);
+        ``rankings`` (``metric -> seed -> ranking string``),
+        ``ranking_consistent`` (``metric -> bool``: the same ranking in every
+        seed) and ``diverged`` (``guidance -> [seeds]``).
+    """
+    if not per_seed:
+        raise ValueError("per_seed must not be empty")
+    seeds = list(per_seed)
+    laws = list(per_seed[seeds[0]])
+    for s in seeds:
+        if list(per_seed[s]) != laws:
+            raise ValueError(f"seed {s!r} has laws {list(per_seed[s])}, seed {seeds[0]!r} has {laws}")
+    present = {m for s in seeds for g in laws if per_seed[s][g] for m in per_seed[s][g]}
+    metrics_here = [m for m in METRICS if m in present]
+
+    def value(s, g, m):
+        row = per_seed[s][g]
+        return None if row is None else row.get(m)
+
+    data = {"seeds": seeds}
+    for g in laws:
+        keys = metrics_here + ([BETA_METRIC] if g == "ft-eso-los" and BETA_METRIC in present else [])
+        data[g] = {m: summary_stats([value(s, g, m) for s in seeds]) for m in keys}
+    rankings = {m: {s: ranking({g: value(s, g, m) for g in laws}) for s in seeds} for m in metrics_here}
+    data["rankings"] = rankings
+    data["ranking_consistent"] = {m: len(set(r.values())) == 1 for m, r in rankings.items()}
+    data["diverged"] = {g: [s for s in seeds if per_seed[s][g] is None] for g in laws}
+    return data
+
+
+def _scenarios(quick: bool, seeds) -> dict:
+    base = quick_scenario(QUICK_T_FINAL_S) if quick else PAPER_SCENARIO
+    return {s: dataclasses.replace(base, seed=s) for s in seeds}
+
+
+def run_seeds(scenarios: dict, workers: int | None = None, verbose: bool = True):
+    """Run the three loops for every ``seed -> Scenario``; per-seed metrics and timings.
+
+    Returns
+    -------
+    (dict, dict, dict)
+        ``per_seed`` (``seed -> guidance -> loop_metrics subset`` or ``None``
+        if diverged), ``timings`` (``"<law> seed <k>" -> {sim_s, wall_s,
+        rtf}``) and ``diverged`` (``"<law> seed <k>" -> message``).
+    """
+    jobs = [(g, "1", sc, None) for s, sc in scenarios.items() for g in GUIDANCES]
+    keys = [(s, g) for s in scenarios for g in GUIDANCES]
+    workers = workers or min(2, os.cpu_count() or 1, len(jobs))
+    per_seed = {s: {} for s in scenarios}
+    timings, diverged = {}, {}
+    wanted = METRICS + (BETA_METRIC,)
+    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+        for (s, g), (_g, _m, res) in zip(keys, pool.map(_run_one, jobs)):
+            name = f"{g} seed {s}"
+            if isinstance(res, str):
+                per_seed[s][g] = None
+                diverged[name] = res
+                if verbose:
+                    print(f"  {name}: diverged: {res}", flush=True)
+                continue
+            m = loop_metrics(res)
+            per_seed[s][g] = {k: m[k] for k in wanted}
+            timings[name] = {"sim_s": float(res.t[-1]), "wall_s": res.wall_s, "rtf": res.rtf}
+            if verbose:
+                ts = m["settling_time_s"]
+                print(f"  {g:>10s}  seed {s:>3d}: {res.t[-1]:6.0f} s simulated in {res.wall_s:5.1f} s wall "
+                      f"({res.rtf:4.0f}x); y_e RMS {m['ye_rms_m']:.4g} m, "
+                      f"settling {_fmt(ts)}{'' if ts is None else ' s'}", flush=True)  # fmt: skip
+    return per_seed, timings, diverged
+
+
+def _cell(v, digits=4):
+    return "-" if v is None else _fmt(v, digits)
+
+
+def monte_carlo_markdown(data: dict, scenario: Scenario) -> str:
+    """The study as Markdown: statistics per law and metric, rankings, the paper's single sea."""
+    seeds = data["seeds"]
+    sc = scenario
+    lines = [
+        f"Wave seeds {', '.join(str(s) for s in seeds)} (seed {PAPER_SCENARIO.seed} is the tables' sea); "
+        f"otherwise the tables' scenario: H1/3 = {sc.hs_m} m, cruise {sc.u_cruise} m/s, "
+        f"initial y_e = {sc.y_e0_m} m, dt = {sc.dt_s} s, "
+        + ("the first " + f"{sc.t_final():.0f} s (quick). " if sc.t_final_s is not None else "the whole path. ")
+        + f"Settling band {100 * sc.settle_fraction:.0f} % of |y_e(0)| inside the transient window; "
+        f"steady state from {sc.steady_start_s:.0f} s (analysis.tables).",
+        "",
+        "Mean, sample standard deviation, min and max across seeds; n = seeds with a value "
+        "(a settling time that does not exist is not counted); paper = its single sea.",
+        "",
+        "| law | quantity | mean | std | min | max | n | paper | per seed |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for g in GUIDANCES:
+        if g not in data:
+            continue
+        for m, st in data[g].items():
+            paper = PAPER_TABLES["guidance"][g].get(m, 0.2 if m == BETA_METRIC and g == "ft-eso-los" else None)
+            per = ", ".join("not settled" if v is None else _fmt(v) for v in st["values"])
+            lines.append(
+                f"| {_GUIDANCE_LABEL[g]} | {_LABELS[m]} | {_cell(st['mean'])} | {_cell(st['std'], 2)} | "
+                f"{_cell(st['min'])} | {_cell(st['max'])} | {st['n']} | {_cell(paper)} | {per} |"
+            )
+    lines += ["", "Ranking of the laws (best first; 'not settled' counts as the worst) and whether it holds in every seed:",
+              "", "| quantity | same in every seed | rankings (per seed) |", "|---|---|---|"]  # fmt: skip
+    for m, per in data["rankings"].items():
+        distinct = list(dict.fromkeys(per.values()))
+        text = "; ".join(f"{r} (seed{'s' if sum(v == r for v in per.values()) > 1 else ''} "
+                         f"{', '.join(str(s) for s, v in per.items() if v == r)})" for r in distinct)  # fmt: skip
+        lines.append(f"| {_LABELS[m]} | {'yes' if data['ranking_consistent'][m] else 'no'} | {text} |")
+    bad = {g: s for g, s in data["diverged"].items() if s}
+    if bad:
+        lines += ["", "Diverged runs: " + "; ".join(f"{g}: seeds {s}" for g, s in bad.items()) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def make_figure(data: dict, out_dir) -> str:
+    """Strip plot with boxes: y_e RMS and settling time per law, one dot per seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    laws = [g for g in GUIDANCES if g in data]
+    for ax, m, log in ((axes[0], "ye_rms_m", True), (axes[1], "settling_time_s", False)):
+        for i, g in enumerate(laws):
+            vals = [v for v in data[g][m]["values"] if v is not None]
+            if vals:
+                ax.boxplot([vals], positions=[i], widths=0.5, showfliers=False)
+                jitter = np.linspace(-0.12, 0.12, len(vals)) if len(vals) > 1 else [0.0]
+                ax.plot(i + np.asarray(jitter), vals, "o", ms=5, alpha=0.8)
+            missing = data[g][m]["n"] < len(data["seeds"])
+            if missing:
+                k = len(data["seeds"]) - data[g][m]["n"]
+                ax.annotate(f"not settled\nin {k} of {len(data['seeds'])} seeds", (i, 0.5),
+                            xycoords=("data", "axes fraction"), ha="center", fontsize=8)  # fmt: skip
+        ax.set_xticks(range(len(laws)), [_GUIDANCE_LABEL[g] for g in laws], fontsize=8)
+        ax.set_xlim(-0.6, len(laws) - 0.4)
+        if log:
+            ax.set_yscale("log")
+        ax.set_ylabel(_LABELS[m])
+        ax.grid(True, axis="y", alpha=0.3)
+    fig.suptitle(f"Tables 1-2 across wave seeds {', '.join(str(s) for s in data['seeds'])} (one dot per seed)")
+    fig.tight_layout()
+    path = pathlib.Path(out_dir) / "monte_carlo_seeds.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
+def make_monte_carlo(out_dir, quick: bool = False, seeds=None, workers: int | None = None) -> dict:
+    """Run the study and write ``monte_carlo.json``, ``monte_carlo.md`` and the figure.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    quick : bool
+        The first 150 s of the scenario, seeds :data:`QUICK_SEEDS` by default (CI).
+    seeds : sequence of int, optional
+        Wave seeds (default :data:`DEFAULT_SEEDS`, or :data:`QUICK_SEEDS` in quick mode).
+    workers : int, optional
+        Parallel processes (default 2).
+
+    Returns
+    -------
+    dict
+        ``files``, ``data`` (:func:`aggregate`'s result), ``markdown`` and
+        ``timings`` (per run and ``total_wall_s``): the stage contract of
+        ``analysis.reproduce``.
+    """
+    seeds = check_seeds((QUICK_SEEDS if quick else DEFAULT_SEEDS) if seeds is None else seeds)
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    scenarios = _scenarios(quick, seeds)
+    print(f"Monte Carlo over wave seeds {list(seeds)}: {3 * len(seeds)} runs{' (quick)' if quick else ''}",
+          flush=True)  # fmt: skip
+    t0 = time.perf_counter()
+    per_seed, timings, diverged = run_seeds(scenarios, workers=workers)
+    timings["total_wall_s"] = time.perf_counter() - t0
+    data = aggregate(per_seed)
+    if diverged:
+        data["diverged_messages"] = diverged
+    md = monte_carlo_markdown(data, scenarios[seeds[0]])
+    md += f"\n{3 * len(seeds)} runs in {timings['total_wall_s']:.1f} s wall (two processes).\n"
+    fig = make_figure(data, out)
+    json_path, md_path = out / "monte_carlo.json", out / "monte_carlo.md"
+    json_path.write_text(json.dumps(jsonable({**data, "timings": timings}), indent=2))
+    md_path.write_text(f"# Tables 1-2 across wave seeds\n\n{md}\n![monte_carlo_seeds]({pathlib.Path(fig).name})\n")
+    return {"files": [str(md_path), str(json_path), fig], "data": data, "markdown": md, "timings": timings}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m analysis.monte_carlo", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results", help="output folder (default: results/)")
+    ap.add_argument("--quick", action="store_true", help="the first 150 s, seeds 1 2 (CI)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=None, help="wave seeds (default 1 2 3 4; quick: 1 2)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    res = make_monte_carlo(args.out, quick=args.quick, seeds=args.seeds)
+    print(res["markdown"])
+    print(f"wrote {len(res['files'])} files to {args.out}/ in {time.perf_counter() - t0:.1f} s wall")
+
+
+if __name__ == "__main__":
+    main()
