@@ -288,33 +288,45 @@ def monte_carlo_markdown(data: dict, scenario: Scenario) -> str:
 
 
 def make_figure(data: dict, out_dir) -> str:
-    """Strip plot with boxes: y_e RMS and settling time per law, one dot per seed."""
+    """Strip plot with boxes: y_e RMS and settling time per law, one dot per seed.
+
+    Log scales (the laws differ by orders of magnitude); each law's mean and
+    standard deviation are written under its dots, the paper's single-sea
+    value is a cross.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     laws = [g for g in GUIDANCES if g in data]
-    for ax, m, log in ((axes[0], "ye_rms_m", True), (axes[1], "settling_time_s", False)):
+    n_seeds = len(data["seeds"])
+    for ax, m in ((axes[0], "ye_rms_m"), (axes[1], "settling_time_s")):
         for i, g in enumerate(laws):
-            vals = [v for v in data[g][m]["values"] if v is not None]
+            st = data[g][m]
+            vals = [v for v in st["values"] if v is not None]
             if vals:
                 ax.boxplot([vals], positions=[i], widths=0.5, showfliers=False)
-                jitter = np.linspace(-0.12, 0.12, len(vals)) if len(vals) > 1 else [0.0]
-                ax.plot(i + np.asarray(jitter), vals, "o", ms=5, alpha=0.8)
-            missing = data[g][m]["n"] < len(data["seeds"])
-            if missing:
-                k = len(data["seeds"]) - data[g][m]["n"]
-                ax.annotate(f"not settled\nin {k} of {len(data['seeds'])} seeds", (i, 0.5),
+                jitter = np.linspace(-0.12, 0.12, len(vals)) if len(vals) > 1 else np.zeros(1)
+                ax.plot(i + jitter, vals, "o", ms=5, alpha=0.8, color=f"C{i}")
+                spread = "" if st["std"] is None else f" +- {st['std']:.2g}"
+                ax.annotate(f"{st['mean']:.4g}{spread}", (i, st["min"]), xytext=(0, -14),
+                            textcoords="offset points", ha="center", fontsize=8)  # fmt: skip
+            if st["n"] < n_seeds:
+                ax.annotate(f"not settled\nin {n_seeds - st['n']} of {n_seeds} seeds", (i, 0.1),
                             xycoords=("data", "axes fraction"), ha="center", fontsize=8)  # fmt: skip
+            paper = PAPER_TABLES["guidance"][g][m]
+            ax.plot(i + 0.3, paper, "x", color="r", ms=7, label="paper (one sea)" if i == 0 else None)
         ax.set_xticks(range(len(laws)), [_GUIDANCE_LABEL[g] for g in laws], fontsize=8)
-        ax.set_xlim(-0.6, len(laws) - 0.4)
-        if log:
-            ax.set_yscale("log")
+        ax.set_xlim(-0.6, len(laws) - 0.3)
+        ax.set_yscale("log")
+        ax.margins(y=0.12)
         ax.set_ylabel(_LABELS[m])
-        ax.grid(True, axis="y", alpha=0.3)
-    fig.suptitle(f"Tables 1-2 across wave seeds {', '.join(str(s) for s in data['seeds'])} (one dot per seed)")
+        ax.grid(True, axis="y", which="both", alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left")
+    fig.suptitle(f"Tables 1-2 across wave seeds {', '.join(str(s) for s in data['seeds'])} "
+                 "(one dot per seed; mean +- std below)")  # fmt: skip
     fig.tight_layout()
     path = pathlib.Path(out_dir) / "monte_carlo_seeds.png"
     fig.savefig(path, dpi=110)
