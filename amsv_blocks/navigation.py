@@ -1,0 +1,302 @@
+"""Heading / yaw-rate navigation filter: a Kalman-Bucy filter and its filterpy twin.
+
+Not in the paper (its controllers see the true ``psi`` and ``r``). The ship
+carries a gyro compass (heading) and a rate gyro (yaw rate, with a slowly
+varying bias); this module fuses them. The model, in textbook symbols::
+
+    x = [psi, r, b]        psi' = r,  r' = w_r,  b' = w_b
+    z = [psi_m, r_m]       psi_m = psi + v_psi,  r_m = r + b + v_r
+
+    x' = A x + G w,   z = C x + v,   E[w w^T] = Q_c delta,  E[v v^T] = R_c delta
+
+    A = [[0, 1, 0],      G = [[0, 0],     C = [[1, 0, 0],
+         [0, 0, 0],           [1, 0],          [0, 1, 1]]
+         [0, 0, 0]]           [0, 1]]
+
+    Q_c = diag(nav_q_r, nav_q_b),   R_c = diag(nav_sigma_psi^2, nav_sigma_r^2)
+
+The yaw rate is a random walk (the filter does not know the ship's yaw
+dynamics or the controller's moment: it stays a pure sensor block), the
+bias a random walk. The pair ``(A, C)`` is observable: ``psi`` is measured,
+``r = psi'`` and then ``b = r_m - r``.
+
+* :func:`nav_filter_block`: the continuous-time steady-state Kalman-Bucy
+  filter ``x_hat' = A x_hat + L (z - C x_hat)``, ``L = P C^T R_c^-1`` with
+  ``P`` from the continuous algebraic Riccati equation
+  ``A P + P A^T - P C^T R_c^-1 C P + G Q_c G^T = 0`` (computed once in the
+  factory). The heading innovation is wrapped (``wrap_angle``) so a
+  compass reading crossing +-pi is followed the short way round.
+* :func:`discrete_nav_filter`: the sampled-data reference, a
+  ``filterpy.kalman.KalmanFilter`` with ``F = expm(A dt)``, ``Q`` by van
+  Loan's method and ``R = R_c / dt``; as ``dt -> 0`` its steady-state gain
+  ``K / dt`` tends to ``L`` (first order in ``dt``).
+* :func:`sensor_noise`: seeded measurement-noise sequences for a time grid,
+  variance ``nav_sigma^2 / dt`` as :func:`amsv_blocks.waves.white_noise`,
+  so that a held sequence has the spectral density ``R_c``.
+
+Defaults (``DEFAULT_PARAMS``; see ``docs/navigation.md``): the noise
+intensities are spectral densities; a sequence sampled every ``dt`` has the
+standard deviation ``sigma / sqrt(dt)``.
+
+* ``nav_sigma_psi = 0.1 deg sqrt(s)``: 0.32 deg per sample at 10 Hz, 0.1 deg
+  at 1 Hz, inside the 0.1-0.5 deg (RMS) of marine gyro compasses;
+* ``nav_sigma_r = 0.01 deg/s sqrt(s)`` (an angle random walk of
+  0.6 deg/sqrt(h), a mid-grade MEMS rate gyro): 0.032 deg/s per sample at 10 Hz;
+* ``nav_q_r = 1e-6 rad^2/s^3``: yaw acceleration density ``1e-3 rad/s^2/sqrt(Hz)``,
+  the order of the wave-frequency yaw acceleration of the supply vessel in
+  the paper's sea (``wave_gain_yaw / m33 ~ 6e-4 rad/s^2`` per metre);
+* ``nav_q_b = 1e-10 rad^2/s^3``: bias random walk ``1e-5 rad/s/sqrt(s)``,
+  pessimistic for a MEMS gyro in a ship's thermal environment; it makes
+  the filter learn a bias within about a minute (slowest pole 0.073 1/s).
+
+With these the steady-state standard deviations are 0.038 deg (heading),
+0.024 deg/s (rate) and 0.0029 deg/s (bias).
+"""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+import numpy as np
+import scipy.linalg
+
+from .utils import check_positive, merge_params, wrap_angle
+
+__all__ = [
+    "DEFAULT_PARAMS",
+    "nav_model",
+    "continuous_gain",
+    "van_loan",
+    "discrete_nav_filter",
+    "nav_filter_block",
+    "sensor_noise",
+]
+
+_DEG = math.pi / 180.0
+
+DEFAULT_PARAMS = {
+    "nav_sigma_psi": 0.1 * _DEG,  # compass noise density (rad sqrt(s)); 0.32 deg RMS at 10 Hz
+    "nav_sigma_r": 0.01 * _DEG,  # rate-gyro noise density (rad/s sqrt(s)); 0.032 deg/s RMS at 10 Hz
+    "nav_q_r": 1.0e-6,  # yaw-rate random-walk intensity (rad^2/s^3)
+    "nav_q_b": 1.0e-10,  # gyro-bias random-walk intensity (rad^2/s^3)
+}
+
+_NOISE_KEYS = tuple(DEFAULT_PARAMS)
+_STATES = ["psi_hat", "r_hat", "b_hat"]
+_INPUTS = ["psi_m", "r_m"]
+_OUTPUTS = ["psi_hat", "r_hat"]
+
+
+def _validated(params: dict | None, block: str = "nav") -> dict:
+    p = merge_params(DEFAULT_PARAMS, params, block)
+    for key in _NOISE_KEYS:
+        p[key] = check_positive(key, p[key])
+    return p
+
+
+def nav_model(params: dict | None = None):
+    """The filter's model in textbook symbols: ``A, G, C, Q_c, R_c``.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``A`` (3x3), ``G`` (3x2), ``C`` (2x3), ``Q_c`` (2x2), ``R_c`` (2x2).
+
+    Raises
+    ------
+    ValueError
+        A non-positive or non-finite intensity, or an unknown key (named).
+    """
+    p = _validated(params)
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    G = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    C = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]])
+    Qc = np.diag([p["nav_q_r"], p["nav_q_b"]])
+    Rc = np.diag([p["nav_sigma_psi"] ** 2, p["nav_sigma_r"] ** 2])
+    return A, G, C, Qc, Rc
+
+
+def continuous_gain(params: dict | None = None):
+    """Steady-state Kalman-Bucy gain ``L`` and error covariance ``P``.
+
+    ``P`` solves ``A P + P A^T - P C^T R_c^-1 C P + G Q_c G^T = 0``
+    (``scipy.linalg.solve_continuous_are`` on the dual problem) and
+    ``L = P C^T R_c^-1``.
+
+    Returns
+    -------
+    L : ndarray
+        3x2 gain (columns: heading innovation, rate innovation).
+    P : ndarray
+        3x3 steady-state estimation-error covariance of ``[psi, r, b]``.
+    """
+    A, G, C, Qc, Rc = nav_model(params)
+    P = scipy.linalg.solve_continuous_are(A.T, C.T, G @ Qc @ G.T, Rc)
+    P = 0.5 * (P + P.T)
+    L = P @ C.T @ np.linalg.inv(Rc)
+    return L, P
+
+
+def van_loan(A, GQGt, dt):
+    """Exact discretisation ``F = expm(A dt)``, ``Q = int_0^dt e^(A s) G Q_c G^T e^(A^T s) ds``.
+
+    Van Loan (1978): ``expm([[-A, GQG^T], [0, A^T]] dt) = [[., M12], [0, M22]]``,
+    ``F = M22^T``, ``Q = F M12``.
+    """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n] = -A
+    M[:n, n:] = GQGt
+    M[n:, n:] = A.T
+    E = scipy.linalg.expm(M * dt)
+    F = E[n:, n:].T
+    Q = F @ E[:n, n:]
+    return F, 0.5 * (Q + Q.T)
+
+
+def discrete_nav_filter(dt: float, params: dict | None = None):
+    """The sampled-data twin of :func:`nav_filter_block` as a filterpy ``KalmanFilter``.
+
+    ``F = expm(A dt)``, ``Q`` by :func:`van_loan`, ``H = C``, ``R = R_c / dt``
+    (a measurement averaged over ``dt`` of noise with density ``R_c``); the
+    initial ``x`` is zero and ``P`` the continuous steady-state covariance.
+    Its innovation is the plain ``z - H x`` of filterpy: pass headings
+    unwrapped (or pre-wrap ``z[0]`` against ``x[0]``).
+
+    Parameters
+    ----------
+    dt : float
+        Sample time (s), ``> 0``.
+    params : dict, optional
+        Overrides of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    filterpy.kalman.KalmanFilter
+        ``dim_x = 3`` (``psi, r, b``), ``dim_z = 2`` (``psi_m, r_m``).
+    """
+    from filterpy.kalman import KalmanFilter
+
+    dt = check_positive("dt", dt)
+    A, G, C, Qc, Rc = nav_model(params)
+    _L, P = continuous_gain(params)
+    kf = KalmanFilter(dim_x=3, dim_z=2)
+    kf.F, kf.Q = van_loan(A, G @ Qc @ G.T, dt)
+    kf.H = C.copy()
+    kf.R = Rc / dt
+    kf.x = np.zeros((3, 1))
+    kf.P = P.copy()
+    return kf
+
+
+def nav_filter_block(params: dict | None = None, name: str = "nav") -> ct.NonlinearIOSystem:
+    """Steady-state Kalman-Bucy heading / yaw-rate filter as a ``NonlinearIOSystem``.
+
+    ::
+
+        e_psi = wrap(psi_m - psi_hat),   e_r = r_m - r_hat - b_hat
+        psi_hat' = r_hat + L00 e_psi + L01 e_r
+        r_hat'   =         L10 e_psi + L11 e_r
+        b_hat'   =         L20 e_psi + L21 e_r
+
+    with ``L`` from :func:`continuous_gain` (module docstring for the model).
+
+    States
+    ------
+    psi_hat : heading estimate (rad), integrated unwrapped
+    r_hat : yaw-rate estimate (rad/s)
+    b_hat : rate-gyro bias estimate (rad/s)
+
+    Inputs
+    ------
+    psi_m : compass heading (rad)
+    r_m : rate-gyro reading (rad/s)
+
+    Outputs
+    -------
+    psi_hat, r_hat : the estimates (rad, rad/s)
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides of :data:`DEFAULT_PARAMS` (``nav_sigma_psi``,
+        ``nav_sigma_r``, ``nav_q_r``, ``nav_q_b``). The gain is computed
+        here once; overriding these keys at simulation time raises
+        ``ValueError`` (rebuild the block instead).
+    name : str
+        System name.
+
+    Raises
+    ------
+    ValueError
+        A non-positive or non-finite intensity, or an unknown key (named).
+    """
+    p = _validated(params, name)
+    built = {k: p[k] for k in _NOISE_KEYS}
+    L, _P = continuous_gain(p)
+    l00, l01, l10, l11, l20, l21 = (float(v) for v in L.ravel())
+
+    def updfcn(t, x, u, params):
+        for key, value in built.items():
+            if params[key] != value:
+                raise ValueError(
+                    f"{name}: parameter {key!r} = {params[key]!r} differs from the value {value!r} "
+                    f"the gain was computed for; rebuild nav_filter_block(params={{{key!r}: ...}})"
+                )
+        e_psi = wrap_angle(u[0] - x[0])
+        e_r = u[1] - x[1] - x[2]
+        return [x[1] + l00 * e_psi + l01 * e_r, l10 * e_psi + l11 * e_r, l20 * e_psi + l21 * e_r]
+
+    def outfcn(t, x, u, params):
+        return [x[0], x[1]]
+
+    return ct.nlsys(
+        updfcn,
+        outfcn,
+        inputs=list(_INPUTS),
+        outputs=list(_OUTPUTS),
+        states=list(_STATES),
+        name=name,
+        params=p,
+    )
+
+
+def sensor_noise(T, seed, params: dict | None = None) -> dict:
+    """Seeded compass and rate-gyro noise on a uniform time grid.
+
+    Independent samples ``N(0, nav_sigma_psi^2 / dt)`` and
+    ``N(0, nav_sigma_r^2 / dt)`` per time point (held over each step by the
+    simulator, a spectral density ``R_c`` well below ``1/dt``), as
+    :func:`amsv_blocks.waves.white_noise` does for the sea.
+
+    Parameters
+    ----------
+    T : array_like
+        Uniform, strictly increasing time grid (s), at least 2 points.
+    seed : int or numpy.random.SeedSequence
+        Seed of ``numpy.random.default_rng``; required.
+    params : dict, optional
+        Overrides of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``{"psi": ndarray (rad), "r": ndarray (rad/s)}``, each of ``len(T)``.
+
+    Raises
+    ------
+    ValueError
+        A bad grid, a missing seed or a bad intensity (named).
+    """
+    from .waves import white_noise
+
+    p = _validated(params)
+    W = white_noise(T, n_channels=2, seed=seed)
+    return {"psi": p["nav_sigma_psi"] * W[0], "r": p["nav_sigma_r"] * W[1]}

@@ -1,0 +1,210 @@
+"""Navigation filter: filterpy against a textbook KF, discrete -> continuous gain,
+the Kalman-Bucy block against its Riccati covariance, bias removal, validation."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+from filterpy.common import van_loan_discretization
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from amsv_blocks.navigation import (
+    DEFAULT_PARAMS,
+    continuous_gain,
+    discrete_nav_filter,
+    nav_filter_block,
+    nav_model,
+    sensor_noise,
+    van_loan,
+)
+from amsv_blocks.simulate import simulate
+
+
+def _truth(T, seed, params=None, b0=0.0):
+    """A heading, yaw rate and bias drawn from the filter's own model (exact sampling)."""
+    _A, _G, _C, Qc, _Rc = nav_model(params)
+    h = T[1] - T[0]
+    rng = np.random.default_rng(seed)
+    n = T.size
+    # r and b are random walks; (psi, r) is sampled exactly over a step with
+    # the integrated random walk's covariance q_r [[h^3/3, h^2/2], [h^2/2, h]].
+    cov = Qc[0, 0] * np.array([[h**3 / 3, h**2 / 2], [h**2 / 2, h]])
+    Lc = np.linalg.cholesky(cov)
+    dpr = rng.standard_normal((n - 1, 2)) @ Lc.T
+    db = rng.standard_normal(n - 1) * math.sqrt(Qc[1, 1] * h)
+    psi, r, b = np.zeros(n), np.zeros(n), np.zeros(n)
+    psi[0], r[0], b[0] = 0.3, 0.01, b0
+    for k in range(n - 1):
+        psi[k + 1] = psi[k] + h * r[k] + dpr[k, 0]
+        r[k + 1] = r[k] + dpr[k, 1]
+        b[k + 1] = b[k] + db[k]
+    return psi, r, b
+
+
+def _textbook_kf(x, P, F, Q, H, R, zs):
+    """x, P, F, Q, H, R as in the textbook: predict, then update with P = (I - K H) P."""
+    xs, Ps = [], []
+    I = np.eye(F.shape[0])
+    for z in zs:
+        x = F @ x
+        P = F @ P @ F.T + Q
+        S = H @ P @ H.T + R
+        K = P @ H.T @ np.linalg.inv(S)
+        x = x + K @ (z.reshape(-1, 1) - H @ x)
+        P = (I - K @ H) @ P
+        P = 0.5 * (P + P.T)
+        xs.append(x.ravel().copy())
+        Ps.append(P.copy())
+    return np.array(xs), np.array(Ps)
+
+
+def test_filterpy_and_textbook_kf_agree():
+    dt = 0.1
+    T = np.arange(601) * dt
+    psi, r, b = _truth(T, seed=3, b0=0.002)
+    noise = sensor_noise(T, seed=4)
+    zs = np.column_stack((psi + noise["psi"], r + b + noise["r"]))[1:]
+    kf = discrete_nav_filter(dt)
+    kf.P = np.diag([1e-2, 1e-4, 1e-6])  # start away from steady state: P evolves
+    x0, P0 = kf.x.copy(), kf.P.copy()
+    xs_f, Ps_f = [], []
+    for z in zs:
+        kf.predict()
+        kf.update(z)
+        xs_f.append(kf.x.ravel().copy())
+        Ps_f.append(kf.P.copy())
+    xs_t, Ps_t = _textbook_kf(x0, P0, kf.F, kf.Q, kf.H, kf.R, zs)
+    np.testing.assert_allclose(np.array(xs_f), xs_t, rtol=0, atol=1e-12)
+    for Pf, Pt in zip(Ps_f, Ps_t):
+        np.testing.assert_allclose(Pf, Pt, rtol=1e-12, atol=1e-12 * np.abs(Pt).max())
+    # The estimate tracks: heading error well inside the raw compass noise.
+    err = np.array(xs_f)[200:, 0] - psi[201:]
+    assert np.std(err) < 0.3 * np.std(noise["psi"])
+
+
+def test_van_loan_matches_filterpy_and_closed_form():
+    A, G, _C, Qc, _Rc = nav_model()
+    dt = 0.5
+    F, Q = van_loan(A, G @ Qc @ G.T, dt)
+    F2, Q2 = van_loan_discretization(A, G @ np.sqrt(Qc), dt)
+    np.testing.assert_allclose(F, F2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(Q, Q2, rtol=1e-10, atol=1e-22)
+    # Integrated random walk: Q = q_r [[dt^3/3, dt^2/2], [dt^2/2, dt]], bias q_b dt.
+    q_r, q_b = Qc[0, 0], Qc[1, 1]
+    expected = np.array([[dt**3 / 3, dt**2 / 2, 0], [dt**2 / 2, dt, 0], [0, 0, 0]]) * q_r
+    expected[2, 2] = q_b * dt
+    np.testing.assert_allclose(Q, expected, rtol=1e-12, atol=1e-24)
+    np.testing.assert_allclose(F, np.array([[1, dt, 0], [0, 1, 0], [0, 0, 1]]), atol=1e-15)
+
+
+def _discrete_steady_gain(dt):
+    kf = discrete_nav_filter(dt)
+    P = scipy.linalg.solve_discrete_are(kf.F.T, kf.H.T, kf.Q, kf.R)  # prior covariance
+    return P @ kf.H.T @ np.linalg.inv(kf.H @ P @ kf.H.T + kf.R), kf
+
+
+def test_discrete_gain_tends_to_continuous_first_order():
+    L, P = continuous_gain()
+    # The Riccati solution is one: the residual vanishes.
+    A, G, C, Qc, Rc = nav_model()
+    res = A @ P + P @ A.T - P @ C.T @ np.linalg.solve(Rc, C @ P) + G @ Qc @ G.T
+    assert np.abs(res).max() < 1e-9 * np.abs(G @ Qc @ G.T).max()
+    errs = {}
+    for dt in (0.02, 0.01):
+        K, _kf = _discrete_steady_gain(dt)
+        errs[dt] = np.abs((K / dt - L) / L).max()  # every entry, relative
+    # About (fastest pole) * dt / 2 = 5.7 * 0.01 / 2 at dt = 0.01 s.
+    assert errs[0.01] < 0.04
+    # First order: halving dt halves the error.
+    assert errs[0.02] / errs[0.01] == pytest.approx(2.0, rel=0.1)
+
+
+def test_filterpy_iteration_reaches_the_dare_gain():
+    dt = 0.5
+    K, kf = _discrete_steady_gain(dt)
+    for _ in range(2000):
+        kf.predict()
+        kf.update(np.zeros(2))
+    np.testing.assert_allclose(kf.K, K, rtol=1e-6, atol=1e-12)
+
+
+def test_block_error_variance_matches_riccati_and_removes_bias():
+    # Finer sensor sampling than the loops' 10 Hz so that the hold does not
+    # colour the noise inside the filter's 5.7 rad/s rate bandwidth.
+    dt, b0 = 0.02, math.radians(0.3)
+    T = np.arange(int(1200 / dt) + 1) * dt
+    psi, r, b = _truth(T, seed=11, b0=b0)
+    noise = sensor_noise(T, seed=12)
+    nav = nav_filter_block()
+    resp = simulate(nav, T, U={"psi_m": psi + noise["psi"], "r_m": r + b + noise["r"]}, X0={"psi_hat": psi[0]})
+    L, P = continuous_gain()
+    keep = T > 200.0  # after the bias transient (slowest pole 0.073 1/s)
+    e_psi = resp.outputs["psi_hat"][keep] - psi[keep]
+    e_r = resp.outputs["r_hat"][keep] - r[keep]
+    e_b = resp.states["b_hat"][keep] - b[keep]
+    # Error variances within sampling tolerance of the Riccati P (the
+    # heading error is correlated over ~1/0.07 s, so ~70 independent samples).
+    assert np.var(e_psi) == pytest.approx(P[0, 0], rel=0.35)
+    assert np.var(e_r) == pytest.approx(P[1, 1], rel=0.15)
+    assert np.var(e_b) == pytest.approx(P[2, 2], rel=0.5)
+    # The constant 0.3 deg/s bias is removed: the bias estimate converges to
+    # it and the rate error has no mean beyond a few standard errors.
+    assert abs(np.mean(resp.states["b_hat"][keep]) - np.mean(b[keep])) < 0.05 * b0
+    assert abs(np.mean(e_r)) < 0.05 * b0
+    # Without the filter, the raw gyro carries the whole bias.
+    assert abs(np.mean((r + b + noise["r"])[keep] - r[keep])) > 0.9 * b0
+
+
+def test_heading_innovation_is_wrapped():
+    nav = nav_filter_block()
+    # Estimate just below +pi, compass just above -pi: a small positive error.
+    d = nav.updfcn(0.0, np.array([math.pi - 0.01, 0.0, 0.0]), np.array([-math.pi + 0.01, 0.0]), nav.params)
+    L, _P = continuous_gain()
+    assert d[0] == pytest.approx(L[0, 0] * 0.02, rel=1e-9)
+
+
+def test_names_sizes_and_gain_lock():
+    nav = nav_filter_block(name="nav")
+    assert nav.name == "nav"
+    assert list(nav.state_labels) == ["psi_hat", "r_hat", "b_hat"]
+    assert list(nav.input_labels) == ["psi_m", "r_m"]
+    assert list(nav.output_labels) == ["psi_hat", "r_hat"]
+    assert set(DEFAULT_PARAMS) <= set(nav.params)
+    with pytest.raises(ValueError, match="nav_sigma_psi"):
+        nav.updfcn(0.0, np.zeros(3), np.zeros(2), {**nav.params, "nav_sigma_psi": 1.0})
+    kf = discrete_nav_filter(0.1)
+    assert (kf.dim_x, kf.dim_z) == (3, 2)
+    n = sensor_noise(np.arange(11) * 0.1, seed=0)
+    assert set(n) == {"psi", "r"} and n["psi"].shape == (11,)
+
+
+def test_sensor_noise_variance_scales_with_sample_time():
+    for dt in (0.1, 0.5):
+        n = sensor_noise(np.arange(20001) * dt, seed=5)
+        assert np.var(n["psi"]) * dt == pytest.approx(DEFAULT_PARAMS["nav_sigma_psi"] ** 2, rel=0.05)
+        assert np.var(n["r"]) * dt == pytest.approx(DEFAULT_PARAMS["nav_sigma_r"] ** 2, rel=0.05)
+    a, b = sensor_noise(np.arange(5.0), seed=9), sensor_noise(np.arange(5.0), seed=9)
+    np.testing.assert_array_equal(a["psi"], b["psi"])
+    with pytest.raises(ValueError, match="seed"):
+        sensor_noise(np.arange(5.0), seed=None)
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(
+    key=st.sampled_from(sorted(DEFAULT_PARAMS)),
+    value=st.sampled_from([0.0, -1.0, math.nan, math.inf, "x"]),
+)
+def test_bad_parameters_raise_naming_them(key, value):
+    for make in (lambda: nav_filter_block({key: value}), lambda: discrete_nav_filter(0.1, {key: value}),
+                 lambda: sensor_noise(np.arange(3.0), 0, {key: value})):  # fmt: skip
+        with pytest.raises(ValueError, match=key):
+            make()
+
+
+def test_unknown_key_and_bad_dt():
+    with pytest.raises(ValueError, match="nav_sigma_x"):
+        nav_filter_block({"nav_sigma_x": 1.0})
+    with pytest.raises(ValueError, match="dt"):
+        discrete_nav_filter(0.0)
