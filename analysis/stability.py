@@ -542,11 +542,14 @@ def error_dynamics_eigenvalues(speed=3.0, slope=None, params=None):
     dict
         Subsystem -> list of complex eigenvalues (1/s).
     """
+    from systems.scenario import PAPER_SCENARIO
+
     p = {}
     for mod in (eso_mod, los_mod, fgo_mod, surge_mod, heading_mod, cf_mod, alos_mod, ilos_mod):
         p.update(mod.DEFAULT_PARAMS)
-    p["k1"] = 0.5
-    p["Delta"] = 15.0
+    # The scenario's values (Delta, omega_f, k1, ...), as in the simulated loops.
+    for guidance in ("ft-eso-los", "alos", "ilos"):
+        p.update(PAPER_SCENARIO.block_params(guidance))
     if params:
         p.update(params)
     g = {f"rho{i}": 1.0 for i in range(1, 7)}
