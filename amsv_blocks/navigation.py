@@ -42,15 +42,23 @@ standard deviation ``sigma / sqrt(dt)``.
   at 1 Hz, inside the 0.1-0.5 deg (RMS) of marine gyro compasses;
 * ``nav_sigma_r = 0.01 deg/s sqrt(s)`` (an angle random walk of
   0.6 deg/sqrt(h), a mid-grade MEMS rate gyro): 0.032 deg/s per sample at 10 Hz;
-* ``nav_q_r = 1e-6 rad^2/s^3``: yaw acceleration density ``1e-3 rad/s^2/sqrt(Hz)``,
-  the order of the wave-frequency yaw acceleration of the supply vessel in
-  the paper's sea (``wave_gain_yaw / m33 ~ 6e-4 rad/s^2`` per metre);
+* ``nav_q_r = 1e-5 rad^2/s^3``: yaw acceleration density ``3.2e-3 rad/s^2/sqrt(Hz)``.
+  It sets the rate estimate's bandwidth, ``sqrt(nav_q_r) / nav_sigma_r
+  = 18 rad/s``. The wave-frequency yaw acceleration of the supply vessel
+  (``wave_gain_yaw / m33 ~ 6e-4 rad/s^2`` per metre of the shaping filter)
+  would suggest ``1e-6``, but the yaw acceleration in the closed loop is
+  the controller's: with ``1e-6`` (5.7 rad/s) the TSM heading loop
+  (``a = 5 1/s``) and the FGO (``lambda5 = 10``) fed with ``r_hat``
+  diverge within 12 s, with ``3e-6`` (9.9 rad/s) they ring (the rate
+  error grows to 1.1 deg/s RMS); ``1e-5`` keeps the lag ``1/18 s`` well
+  inside their bandwidth (``docs/navigation.md``);
 * ``nav_q_b = 1e-10 rad^2/s^3``: bias random walk ``1e-5 rad/s/sqrt(s)``,
   pessimistic for a MEMS gyro in a ship's thermal environment; it makes
   the filter learn a bias within about a minute (slowest pole 0.073 1/s).
 
 With these the steady-state standard deviations are 0.038 deg (heading),
-0.024 deg/s (rate) and 0.0029 deg/s (bias).
+0.043 deg/s (rate) and 0.0029 deg/s (bias); the filter poles are
+``-0.073 +- 0.019j`` (heading / bias) and ``-18.1`` 1/s (rate).
 """
 
 from __future__ import annotations
@@ -78,7 +86,7 @@ _DEG = math.pi / 180.0
 DEFAULT_PARAMS = {
     "nav_sigma_psi": 0.1 * _DEG,  # compass noise density (rad sqrt(s)); 0.32 deg RMS at 10 Hz
     "nav_sigma_r": 0.01 * _DEG,  # rate-gyro noise density (rad/s sqrt(s)); 0.032 deg/s RMS at 10 Hz
-    "nav_q_r": 1.0e-6,  # yaw-rate random-walk intensity (rad^2/s^3)
+    "nav_q_r": 1.0e-5,  # yaw-rate random-walk intensity (rad^2/s^3)
     "nav_q_b": 1.0e-10,  # gyro-bias random-walk intensity (rad^2/s^3)
 }
 

@@ -21,10 +21,16 @@ Each builder composes the same plant and controllers with
 * ``surge``, ``heading`` -- finite-time surge control (48) and the terminal
   sliding-mode heading control (49)-(50);
 * ``vessel``     -- the 3-DOF supply vessel (2), (5);
-* ``waves``      -- Pierson-Moskowitz wave forces plus drift loads.
+* ``waves``      -- Pierson-Moskowitz wave forces plus drift loads;
+* ``nav``        -- optional (``navigation=True``): the heading / yaw-rate
+  Kalman-Bucy filter of ``amsv_blocks.navigation``; the guidance and the
+  controllers then see its ``psi_hat``, ``r_hat`` instead of the vessel's
+  ``psi``, ``r``.
 
 The external inputs are the surge-speed reference ``u_ref``, ``u_ref_dot`` and
-the unit white noise ``w[0..5]`` of the wave block. The outputs are the
+the unit white noise ``w[0..5]`` of the wave block (plus the compass and
+rate-gyro noise ``n_psi``, ``n_r`` when the loop has sensor noise or the
+navigation filter, :data:`SENSOR_INPUTS`). The outputs are the
 signals of :data:`COMMON_OUTPUTS` (plus ``ye_hat`` in the FT loop), read by
 name from a simulation result.
 
@@ -45,6 +51,8 @@ import control as ct
 __all__ = [
     "GUIDANCE_LAWS",
     "EXTERNAL_INPUTS",
+    "SENSOR_INPUTS",
+    "NAV_BLOCK",
     "COMMON_OUTPUTS",
     "COMMON_BLOCKS",
     "GUIDANCE_BLOCKS",
@@ -118,6 +126,17 @@ EXTERNAL_INPUTS = [
     ("u_ref", "surge.u_ref"),
     ("u_ref_dot", "surge.u_ref_dot"),
 ] + [(f"w[{i}]", f"waves.w[{i}]") for i in range(_N_NOISE)]
+
+#: The optional navigation filter block, in the (module, factory) form.
+NAV_BLOCK = {"nav": ("amsv_blocks.navigation", "nav_filter_block")}
+
+#: Sensor-noise inputs (name, measured vessel signal) of a loop with
+#: ``sensor_noise`` or ``navigation``: compass and rate-gyro noise, added to
+#: the vessel's ``psi`` and ``r`` where they are measured.
+SENSOR_INPUTS = [("n_psi", "vessel.psi"), ("n_r", "vessel.r")]
+
+#: Measured vessel signal -> the navigation filter's input and output.
+_NAV_SIGNALS = {"vessel.psi": ("nav.psi_m", "nav.psi_hat"), "vessel.r": ("nav.r_m", "nav.r_hat")}
 
 #: Outputs of every loop: (name, source). ``outlist`` and the output names
 #: are both built from this one list (``beta_hat``/``psi_los`` added per law).
@@ -206,23 +225,23 @@ def _check_guidance(guidance: str) -> str:
     return guidance
 
 
-def _loop_blocks(guidance: str) -> dict:
+def _loop_blocks(guidance: str, navigation: bool = False) -> dict:
     """Block name -> (module, factory) of one loop, guidance blocks first."""
-    return {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS}
+    return {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
 
 
-def loop_param_keys(guidance: str) -> dict[str, set]:
+def loop_param_keys(guidance: str, navigation: bool = False) -> dict[str, set]:
     """Block name -> the parameter keys its module's ``DEFAULT_PARAMS`` has."""
     keys = {}
-    for name, (module, _factory) in _loop_blocks(_check_guidance(guidance)).items():
+    for name, (module, _factory) in _loop_blocks(_check_guidance(guidance), navigation).items():
         keys[name] = set(importlib.import_module(module).DEFAULT_PARAMS)
     return keys
 
 
-def _dispatch(guidance: str, params: dict | None) -> dict[str, dict]:
+def _dispatch(guidance: str, params: dict | None, navigation: bool = False) -> dict[str, dict]:
     """Split ``params`` into per-block overrides by the blocks' known keys."""
     params = dict(params or {})
-    keys = loop_param_keys(guidance)
+    keys = loop_param_keys(guidance, navigation)
     per_block = {name: {k: v for k, v in params.items() if k in known} for name, known in keys.items()}
     unknown = sorted(set(params) - set().union(*keys.values()))
     if unknown:
@@ -231,7 +250,14 @@ def _dispatch(guidance: str, params: dict | None) -> dict[str, dict]:
 
 
 def build_loop(
-    guidance: str, path, params: dict | None = None, name: str | None = None, *, rate_feedforward: bool = False
+    guidance: str,
+    path,
+    params: dict | None = None,
+    name: str | None = None,
+    *,
+    rate_feedforward: bool = False,
+    navigation: bool = False,
+    sensor_noise: bool = False,
 ):
     """Build one closed path-following loop.
 
@@ -251,12 +277,25 @@ def build_loop(
         ``psi_rate_ff`` and feed it the path tangent rate
         ``reference.gamma_p_dot`` (the known part of ``psi_d'``; see
         ``amsv_blocks.command_filter``). Default off.
+    navigation : bool
+        Add the navigation filter ``nav`` (``amsv_blocks.navigation``) fed
+        with ``vessel.psi + n_psi`` and ``vessel.r + n_r``; every block
+        that reads the vessel's ``psi`` or ``r`` (reference, guidance,
+        FGO, surge, heading) reads ``nav.psi_hat`` / ``nav.r_hat`` instead.
+        Adds the inputs ``n_psi, n_r`` and the outputs ``psi_hat, r_hat``.
+        Default off.
+    sensor_noise : bool
+        Without ``navigation``: add the inputs ``n_psi, n_r`` to every
+        reading of the vessel's ``psi`` / ``r`` (noisy sensors fed raw to
+        the guidance and the controllers). Default off.
 
     Returns
     -------
     control.InterconnectedSystem
-        Inputs ``u_ref, u_ref_dot, w[0..5]``; outputs :data:`COMMON_OUTPUTS`
-        plus ``psi_los``, ``beta_hat`` (and ``ye_hat`` for the FT loop).
+        Inputs ``u_ref, u_ref_dot, w[0..5]`` (then ``n_psi, n_r`` with
+        ``navigation`` or ``sensor_noise``); outputs :data:`COMMON_OUTPUTS`
+        plus ``psi_los``, ``beta_hat`` (and ``ye_hat`` for the FT loop; and
+        ``psi_hat``, ``r_hat`` with ``navigation``).
         State names are ``<block>_<state>``, e.g. ``vessel_x``, ``eso_z2``.
 
     Raises
@@ -266,9 +305,9 @@ def build_loop(
         factory, naming it).
     """
     _check_guidance(guidance)
-    per_block = _dispatch(guidance, params)
+    per_block = _dispatch(guidance, params, navigation)
     syslist = []
-    for block, (module, factory) in _loop_blocks(guidance).items():
+    for block, (module, factory) in _loop_blocks(guidance, navigation).items():
         make = getattr(importlib.import_module(module), factory)
         if block == "reference":
             syslist.append(make(path, params=per_block[block] or None, name=block))
@@ -281,9 +320,21 @@ def build_loop(
     pairs = _GUIDANCE_CONNECTIONS[guidance] + _common_connections(src["beta_hat"], src["psi_los"])
     if rate_feedforward:
         pairs.append(("psi_filter.psi_rate_ff", "reference.gamma_p_dot"))
+    external = [(name_, [dest]) for name_, dest in EXTERNAL_INPUTS]
+    extra_outputs = []
+    if navigation or sensor_noise:
+        # Who measures psi and r: every block reading the vessel's psi or r.
+        readers = {meas: [d for d, s in pairs if s == meas] for _n, meas in SENSOR_INPUTS}
+        if navigation:
+            pairs = [(d, _NAV_SIGNALS[s][1] if s in _NAV_SIGNALS else s) for d, s in pairs]
+            pairs += [(nav_in, meas) for meas, (nav_in, _out) in _NAV_SIGNALS.items()]
+            external += [(n, [_NAV_SIGNALS[meas][0]]) for n, meas in SENSOR_INPUTS]
+            extra_outputs = [("psi_hat", "nav.psi_hat"), ("r_hat", "nav.r_hat")]
+        else:
+            external += [(n, readers[meas]) for n, meas in SENSOR_INPUTS]
     connections = [[dest, source] for dest, source in pairs]
     outputs = COMMON_OUTPUTS + [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"])]
-    outputs = outputs + _GUIDANCE_OUTPUTS[guidance]
+    outputs = outputs + _GUIDANCE_OUTPUTS[guidance] + extra_outputs
 
     with warnings.catch_warnings():
         # An unused signal is a wiring mistake here, not a warning to skim past.
@@ -291,8 +342,8 @@ def build_loop(
         return ct.interconnect(
             syslist,
             connections=connections,
-            inplist=[dest for _name, dest in EXTERNAL_INPUTS],
-            inputs=[name_ for name_, _dest in EXTERNAL_INPUTS],
+            inplist=[dests for _name, dests in external],
+            inputs=[name_ for name_, _dests in external],
             outlist=[source for _name, source in outputs],
             outputs=[name_ for name_, _source in outputs],
             check_unused=True,

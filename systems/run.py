@@ -12,7 +12,10 @@ whose message names the time, the signal, the loop and the mass scale.
 
 The noise is drawn on the scenario's own grid (``noise_dt_s``) and held
 between its samples, so a run at half the step sees the same sea
-(``analysis.step_check``).
+(``analysis.step_check``). With ``scenario.navigation`` or
+``scenario.sensor_noise`` the compass and rate-gyro noise ``n_psi``,
+``n_r`` come from ``amsv_blocks.navigation.sensor_noise`` on the same grid,
+seeded from a child stream of the seed (independent of the sea).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import time
 
 import numpy as np
 
+from amsv_blocks.navigation import sensor_noise
 from amsv_blocks.simulate import SimulationDiverged, simulate
 from amsv_blocks.waves import white_noise
 
@@ -82,11 +86,13 @@ def _time_grid(t_final: float, step: float) -> np.ndarray:
     return np.arange(n + 1) * step
 
 
-def input_signals(scenario: Scenario, T: np.ndarray, seed: int) -> dict:
+def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict | None = None) -> dict:
     """Inputs of a loop on the grid ``T``: ``u_ref``, ``u_ref_dot``, ``w[0..5]``.
 
     The white noise is drawn on the grid ``k * noise_dt_s`` covering ``T``
     and held (zero-order) onto ``T``; ``u_ref`` is the constant cruise speed.
+    With sensor noise in the scenario, also ``n_psi``, ``n_r`` (densities of
+    ``nav_params``, the ``nav_*`` keys of ``amsv_blocks.navigation``).
     """
     nd = scenario.noise_dt_s
     n_noise = int(math.floor(T[-1] / nd + 1e-9)) + 2
@@ -95,6 +101,10 @@ def input_signals(scenario: Scenario, T: np.ndarray, seed: int) -> dict:
     inputs = {"u_ref": scenario.u_cruise, "u_ref_dot": 0.0}
     for i in range(6):
         inputs[f"w[{i}]"] = W[i, idx]
+    if scenario.navigation or scenario.sensor_noise:
+        # A child stream of the seed: the sea stays that of the noise-free run.
+        noise = sensor_noise(np.arange(n_noise) * nd, np.random.SeedSequence(seed, spawn_key=(1,)), nav_params)
+        inputs["n_psi"], inputs["n_r"] = noise["psi"][idx], noise["r"][idx]
     return inputs
 
 
@@ -106,7 +116,8 @@ def initial_state(loop, guidance: str, scenario: Scenario) -> dict:
     start from the measurements (ESO ``z1 = y_e``; FGO ``uh = U cos(0)``,
     ``rh = r = 0``); the sideslip
     estimate, the disturbance integrals and the ALOS/ILOS states start at 0;
-    the heading command filter starts at the ship's heading, at rest.
+    the heading command filter starts at the ship's heading, at rest; the
+    navigation filter (if any) at the ship's heading, zero rate and bias.
     """
     x0, y0, psi0 = scenario.initial_pose()
     u0, v0 = scenario.u_cruise, scenario.initial_sway()
@@ -123,6 +134,8 @@ def initial_state(loop, guidance: str, scenario: Scenario) -> dict:
     }
     if guidance == "ft-eso-los":
         X0["eso.z1"] = scenario.y_e0_m
+    if scenario.navigation:
+        X0["nav.psi_hat"] = psi0
     labels = set(loop.state_labels)
     missing = [k for k in X0 if k.replace(".", "_") not in labels]
     if missing:
@@ -186,7 +199,8 @@ def run_scenario(
     block_params = {**sc.block_params(guidance), "mass_scale": float(mass_scale), **(params or {})}
     loop = build_loop(guidance, sc.path(), block_params, **sc.loop_options())
     T = _time_grid(t_end, step)
-    U = input_signals(sc, T, seed)
+    nav_params = {k: v for k, v in block_params.items() if k.startswith("nav_")}
+    U = input_signals(sc, T, seed, nav_params or None)
     X0 = initial_state(loop, guidance, sc)
     try:
         resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m})

@@ -58,6 +58,14 @@ heading filter rate feed-forward ``rate_feedforward = False``
     0.51 / 0.11 m at the same ``omega_f`` (same peak yaw moment after the
     initial turn). Off here, so
     the tables show the plain filter; ``--sensitivity`` reports both.
+sensors ``navigation = False``, ``sensor_noise = False``
+    Beyond the paper, off here: ``sensor_noise`` adds seeded compass and
+    rate-gyro noise (``amsv_blocks.navigation.sensor_noise``, its default
+    densities, drawn on the ``noise_dt_s`` grid from a stream of the
+    scenario seed apart from the sea's) to the ``psi`` and ``r`` the
+    guidance and controllers read; ``navigation`` (which implies the
+    noise) passes them through the Kalman-Bucy filter first
+    (``docs/navigation.md``).
 ``k5``, ``rho5``, ``rho6``
     ``None`` = the blocks' documented defaults (heading, surge).
 initial state
@@ -169,6 +177,9 @@ class Scenario:
     sigma_ilos: float | None = None  # ILOS integral gain (block default)
     # --- heading command filter (chosen: block defaults) ----------------------------
     rate_feedforward: bool = False  # feed gamma_p' forward into the heading filter (see above)
+    # --- sensors (beyond the paper; see above) ------------------------------------------
+    navigation: bool = False  # noisy compass and rate gyro through the navigation filter
+    sensor_noise: bool = False  # noisy compass and rate gyro (fed raw unless navigation)
     omega_f: float | None = 1.0  # filter natural frequency (rad/s), chosen (see above)
     zeta_f: float | None = None  # filter damping (block default)
     # --- FGO (45)-(46), paper Section 6 -------------------------------------------
@@ -233,7 +244,10 @@ class Scenario:
 
     def loop_options(self) -> dict:
         """Keyword options of ``systems.loops.build_loop`` (beyond block parameters)."""
-        return {"rate_feedforward": bool(self.rate_feedforward)}
+        opts = {"rate_feedforward": bool(self.rate_feedforward)}
+        if self.navigation or self.sensor_noise:
+            opts.update(navigation=bool(self.navigation), sensor_noise=True)
+        return opts
 
     def t_final(self) -> float:
         """Simulated time: given, or the time to run to ``end_margin_m`` before the end."""

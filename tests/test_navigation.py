@@ -112,13 +112,13 @@ def test_discrete_gain_tends_to_continuous_first_order():
     res = A @ P + P @ A.T - P @ C.T @ np.linalg.solve(Rc, C @ P) + G @ Qc @ G.T
     assert np.abs(res).max() < 1e-9 * np.abs(G @ Qc @ G.T).max()
     errs = {}
-    for dt in (0.02, 0.01):
+    for dt in (0.004, 0.002):
         K, _kf = _discrete_steady_gain(dt)
         errs[dt] = np.abs((K / dt - L) / L).max()  # every entry, relative
-    # About (fastest pole) * dt / 2 = 5.7 * 0.01 / 2 at dt = 0.01 s.
-    assert errs[0.01] < 0.04
+    # About (fastest pole) * dt / 2 = 18.1 * 0.002 / 2 at dt = 0.002 s.
+    assert errs[0.002] < 0.025
     # First order: halving dt halves the error.
-    assert errs[0.02] / errs[0.01] == pytest.approx(2.0, rel=0.1)
+    assert errs[0.004] / errs[0.002] == pytest.approx(2.0, rel=0.1)
 
 
 def test_filterpy_iteration_reaches_the_dare_gain():
@@ -131,10 +131,11 @@ def test_filterpy_iteration_reaches_the_dare_gain():
 
 
 def test_block_error_variance_matches_riccati_and_removes_bias():
-    # Finer sensor sampling than the loops' 10 Hz so that the hold does not
-    # colour the noise inside the filter's 5.7 rad/s rate bandwidth.
-    dt, b0 = 0.02, math.radians(0.3)
-    T = np.arange(int(1200 / dt) + 1) * dt
+    # Finer sensor sampling than the loops' 10 Hz so that the hold (of the
+    # noise and of the true rate) does not add to the error inside the
+    # filter's 18 rad/s rate bandwidth (at 0.02 s: +18 % on the rate variance).
+    dt, b0 = 0.01, math.radians(0.3)
+    T = np.arange(int(800 / dt) + 1) * dt
     psi, r, b = _truth(T, seed=11, b0=b0)
     noise = sensor_noise(T, seed=12)
     nav = nav_filter_block()
@@ -208,3 +209,75 @@ def test_unknown_key_and_bad_dt():
         nav_filter_block({"nav_sigma_x": 1.0})
     with pytest.raises(ValueError, match="dt"):
         discrete_nav_filter(0.0)
+
+
+# --- the optional wiring in the closed loops ---------------------------------------
+
+
+def _short(**kw):
+    from systems.scenario import quick_scenario
+
+    return quick_scenario(60.0, **kw)
+
+
+@pytest.mark.parametrize("guidance", ["ft-eso-los", "alos"])
+def test_loop_wiring_with_navigation(guidance):
+    from systems.loops import EXTERNAL_INPUTS, build_loop
+
+    sc = _short()
+    plain = build_loop(guidance, sc.path(), sc.block_params(guidance))
+    nav = build_loop(guidance, sc.path(), sc.block_params(guidance), navigation=True)
+    raw = build_loop(guidance, sc.path(), sc.block_params(guidance), sensor_noise=True)
+    base = [n for n, _ in EXTERNAL_INPUTS]
+    assert list(plain.input_labels) == base
+    assert list(nav.input_labels) == list(raw.input_labels) == base + ["n_psi", "n_r"]
+    assert {"psi_hat", "r_hat"} <= set(nav.output_labels)
+    assert "nav" in {s.name for s in nav.syslist} and "nav" not in {s.name for s in raw.syslist}
+
+    def sources(loop):
+        ins, outs = [], []
+        for sub in loop.syslist:
+            ins += [f"{sub.name}.{lab}" for lab in sub.input_labels]
+            outs += [f"{sub.name}.{lab}" for lab in sub.output_labels]
+        C = np.asarray(loop.connect_map)
+        return {ins[i]: outs[j] for i, j in zip(*np.nonzero(C))}
+
+    sp, sn = sources(plain), sources(nav)
+    readers = {d: s for d, s in sp.items() if s in ("vessel.psi", "vessel.r")}
+    assert len(readers) >= 5
+    for dest, src in readers.items():
+        assert sn[dest] == {"vessel.psi": "nav.psi_hat", "vessel.r": "nav.r_hat"}[src], dest
+    assert sn["nav.psi_m"] == "vessel.psi" and sn["nav.r_m"] == "vessel.r"
+    # The raw loop adds n_psi / n_r at every reader of psi / r.
+    B = np.asarray(raw.input_map)
+    ins = [f"{s.name}.{lab}" for s in raw.syslist for lab in s.input_labels]
+    fed = {ins[i] for i in np.flatnonzero(B[:, raw.input_labels.index("n_psi")])}
+    assert fed == {d for d, s in readers.items() if s == "vessel.psi"}
+
+
+def test_noise_free_sensors_raw_equal_default_and_filter_follows():
+    import dataclasses
+
+    from systems.loops import build_loop
+    from systems.run import initial_state, input_signals
+
+    sc = _short()
+    g = "ft-eso-los"
+    T = np.arange(int(60.0 / sc.dt_s) + 1) * sc.dt_s
+    runs = {}
+    for label, kw in (("plain", {}), ("raw", {"sensor_noise": True}), ("nav", {"navigation": True})):
+        s2 = dataclasses.replace(sc, **kw)
+        loop = build_loop(g, s2.path(), s2.block_params(g), **s2.loop_options())
+        U = input_signals(s2, T, s2.seed)
+        if kw:
+            # The sea is unchanged by the sensor noise (its own stream) ...
+            np.testing.assert_array_equal(U["w[2]"], input_signals(sc, T, sc.seed)["w[2]"])
+            assert np.std(U["n_psi"]) > 0
+            U["n_psi"], U["n_r"] = np.zeros_like(T), np.zeros_like(T)  # ... and switched off here.
+        runs[label] = simulate(loop, T, U=U, X0=initial_state(loop, g, s2))
+    # Zero noise fed raw: the default loop, to the last bit.
+    np.testing.assert_array_equal(runs["raw"].outputs["y_e"], runs["plain"].outputs["y_e"])
+    # Perfect sensors through the filter: close to the default loop.
+    nav, plain = runs["nav"].outputs, runs["plain"].outputs
+    assert np.max(np.abs(nav["y_e"] - plain["y_e"])) < 0.05 * abs(sc.y_e0_m)
+    assert np.max(np.abs(nav["psi_hat"] - nav["psi"])) < math.radians(0.5)
