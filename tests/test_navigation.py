@@ -281,3 +281,22 @@ def test_noise_free_sensors_raw_equal_default_and_filter_follows():
     nav, plain = runs["nav"].outputs, runs["plain"].outputs
     assert np.max(np.abs(nav["y_e"] - plain["y_e"])) < 0.05 * abs(sc.y_e0_m)
     assert np.max(np.abs(nav["psi_hat"] - nav["psi"])) < math.radians(0.5)
+
+
+def test_navigation_study_quick(tmp_path):
+    from analysis.navigation import make_navigation
+
+    res = make_navigation(tmp_path, quick=True)
+    assert {"files", "data", "markdown"} <= set(res)
+    for f in res["files"]:
+        assert (tmp_path / f.split("/")[-1]).exists()
+    d = res["data"]
+    assert set(d) == {"perfect", "raw", "filtered"}
+    # The raw compass error is the drawn noise: sigma / sqrt(noise_dt) (0.32 deg).
+    expected = math.degrees(DEFAULT_PARAMS["nav_sigma_psi"]) / math.sqrt(0.1)
+    assert d["raw"]["heading_read_err_rms_deg"] == pytest.approx(expected, rel=0.1)
+    assert d["perfect"]["heading_read_err_rms_deg"] == 0.0
+    # The filter reads the heading far better than the raw compass, and the
+    # controllers' yaw moment in the steady state is smaller with it.
+    assert d["filtered"]["heading_read_err_rms_deg"] < 0.3 * d["raw"]["heading_read_err_rms_deg"]
+    assert d["filtered"]["tau_r_rms_steady_Nm"] < 0.5 * d["raw"]["tau_r_rms_steady_Nm"]
