@@ -146,7 +146,7 @@ def test_block_error_variance_matches_riccati_and_removes_bias():
     e_r = resp.outputs["r_hat"][keep] - r[keep]
     e_b = resp.states["b_hat"][keep] - b[keep]
     # Error variances within sampling tolerance of the Riccati P (the
-    # heading error is correlated over ~1/0.07 s, so ~70 independent samples).
+    # heading error is correlated over ~1/0.073 s, so ~40 independent samples).
     assert np.var(e_psi) == pytest.approx(P[0, 0], rel=0.35)
     assert np.var(e_r) == pytest.approx(P[1, 1], rel=0.15)
     assert np.var(e_b) == pytest.approx(P[2, 2], rel=0.5)
