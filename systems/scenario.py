@@ -84,6 +84,11 @@ sea
     three loops; the unit white noise is drawn on its own grid
     ``noise_dt_s = 0.1 s`` and held, so that changing the integration step
     does not change the sea (``analysis.step_check``).
+planner ``planner = "algorithm1"``, drift loads ``drift_scale = 1``
+    Beyond the paper, for ``analysis.low_sideslip``: ``planner = "direct"``
+    plans one spiral per pose pair (``plan_path(..., method="direct")``,
+    gentler turns), and ``drift_scale`` multiplies the wave block's mean and
+    slowly varying drift loads (the block does not tie them to ``hs``).
 time step ``dt_s = 0.05 s``
     RK4 over the whole loop state (``amsv_blocks.simulate``); the ESO pole
     pair (lambda1 = 20, U lambda2 = 1200 1/s^2) is the fastest dynamics.
@@ -129,12 +134,16 @@ _COMMON_KEYS = (
 )  # fmt: skip
 
 
+#: Wave-block drift loads scaled by ``Scenario.drift_scale``.
+_DRIFT_KEYS = tuple(f"drift_{kind}_{ax}" for kind in ("mean", "sigma") for ax in ("surge", "sway", "yaw"))
+
+
 @functools.lru_cache(maxsize=8)
-def plan_scenario_path(poses: tuple):
-    """The planned path through ``poses`` (cached: planning is deterministic)."""
+def plan_scenario_path(poses: tuple, method: str = "algorithm1"):
+    """The path through ``poses`` planned with ``method`` (cached: planning is deterministic)."""
     from amsv_blocks.planning import plan_path
 
-    return plan_path(np.asarray(poses, dtype=float))
+    return plan_path(np.asarray(poses, dtype=float), method=method)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,6 +155,7 @@ class Scenario:
 
     # --- path (6.1) ---------------------------------------------------------
     poses: tuple = PAPER_POSES  # (x m, y m, heading rad, curvature 1/m) per target
+    planner: str = "algorithm1"  # plan_path method: "algorithm1" (the paper's) or "direct"
     # --- initial state --------------------------------------------------------
     s0_m: float = 0.0  # path parameter of the start point (m)
     y_e0_m: float = 30.0  # initial cross-track offset, left positive (m)
@@ -157,6 +167,7 @@ class Scenario:
     noise_dt_s: float = 0.1  # sample time of the white-noise inputs (s)
     current_speed: float = 0.0  # constant current (m/s); the paper's drift comes from waves
     current_dir: float = 0.0  # direction the current flows towards (rad)
+    drift_scale: float = 1.0  # factor on the wave block's drift loads, mean and varying (-)
     # --- simulation -----------------------------------------------------------
     dt_s: float = 0.05  # RK4 step (s)
     t_final_s: float | None = None  # None: until end_margin_m before the path end at u_cruise
@@ -219,11 +230,15 @@ class Scenario:
             raise ValueError(f"Scenario.t_final_s must be positive, got {self.t_final_s!r}")
         if not math.isfinite(self.y_e0_m) or self.y_e0_m == 0.0:
             raise ValueError(f"Scenario.y_e0_m must be a finite non-zero offset, got {self.y_e0_m!r}")
+        if self.planner not in ("algorithm1", "direct"):
+            raise ValueError(f"Scenario.planner must be 'algorithm1' or 'direct', got {self.planner!r}")
+        if not (isinstance(self.drift_scale, (int, float)) and math.isfinite(self.drift_scale) and self.drift_scale >= 0):
+            raise ValueError(f"Scenario.drift_scale must be a finite number >= 0, got {self.drift_scale!r}")
 
     # -- derived quantities ---------------------------------------------------------
     def path(self):
-        """The planned :class:`ReferencePath` through :attr:`poses`."""
-        return plan_scenario_path(tuple(tuple(float(v) for v in p) for p in self.poses))
+        """The :class:`ReferencePath` through :attr:`poses`, planned with :attr:`planner`."""
+        return plan_scenario_path(tuple(tuple(float(v) for v in p) for p in self.poses), self.planner)
 
     def initial_pose(self):
         """``(x0, y0, psi0)``: ``y_e0_m`` to the left of the path point ``s0_m``."""
@@ -265,6 +280,11 @@ class Scenario:
         keys = _COMMON_KEYS + _GUIDANCE_KEYS[guidance]
         params = {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
         params["hs"] = self.hs_m
+        if self.drift_scale != 1.0:
+            from amsv_blocks import waves
+
+            for key in _DRIFT_KEYS:
+                params[key] = self.drift_scale * waves.DEFAULT_PARAMS[key]
         return params
 
 
