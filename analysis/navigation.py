@@ -2,7 +2,7 @@
 
 ``python -m analysis.navigation --out results/ [--quick]``
 
-Three runs of the paper's loop over the paper scenario (``--quick``: the
+Five runs of the paper's loop over the paper scenario (``--quick``: the
 first 300 s, :func:`systems.scenario.quick_scenario`), the same sea:
 
 1. ``perfect``: the guidance and controllers read the vessel's true ``psi``
@@ -10,14 +10,16 @@ first 300 s, :func:`systems.scenario.quick_scenario`), the same sea:
 2. ``raw``: a gyro compass and a rate gyro with the default noise of
    ``amsv_blocks.navigation`` (``Scenario.sensor_noise``), fed raw;
 3. ``filtered``: the same readings through the Kalman-Bucy filter
-   ``nav_filter_block`` (``Scenario.navigation``).
+   ``nav_filter_block`` (``Scenario.navigation``);
+4. ``raw_bias``, ``filtered_bias``: as 2 and 3 with a constant rate-gyro
+   bias of :data:`GYRO_BIAS_DEGPS` (``Scenario.gyro_bias_degps``).
 
 Reported per run: ``y_e`` max / RMS over the steady-state window (the
 tables' metric code, ``analysis.tables.loop_metrics``), the yaw moment's
 peak over the whole run and its peak / RMS over the steady-state window,
 the heading-tracking error ``wrap(psi - psi_d)`` RMS, and the error of the
 heading and yaw rate the controllers read (zero, the raw noise, or the
-filter's error) as RMS over the same window. Writes ``navigation.md``,
+filter's error) as RMS over the same window, and its mean. Writes ``navigation.md``,
 ``navigation.json`` and ``navigation.png``.
 
 Stage contract of ``analysis.reproduce``: :func:`make_navigation` returns
@@ -42,24 +44,31 @@ from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 from .tables import _run_jobs, _t_end, loop_metrics
 
-__all__ = ["CASES", "navigation_cases", "case_metrics", "make_navigation", "main"]
+__all__ = ["GYRO_BIAS_DEGPS", "CASES", "navigation_cases", "case_metrics", "make_navigation", "main"]
+
+#: Constant rate-gyro bias of the bias cases (deg/s): a MEMS gyro's turn-on bias.
+GYRO_BIAS_DEGPS = 0.3
 
 #: Case -> the scenario switches that make it.
 CASES = {
     "perfect": {},
     "raw": {"sensor_noise": True},
     "filtered": {"navigation": True},
+    "raw_bias": {"sensor_noise": True, "gyro_bias_degps": GYRO_BIAS_DEGPS},
+    "filtered_bias": {"navigation": True, "gyro_bias_degps": GYRO_BIAS_DEGPS},
 }
 
 _LABELS = {
     "perfect": "perfect sensors (paper)",
     "raw": "noisy sensors, raw",
     "filtered": "noisy sensors, navigation filter",
+    "raw_bias": f"raw, gyro bias {GYRO_BIAS_DEGPS} deg/s",
+    "filtered_bias": f"filter, gyro bias {GYRO_BIAS_DEGPS} deg/s",
 }
 
 
 def navigation_cases(scenario: Scenario) -> dict:
-    """Case name -> its scenario (the same sea and seed in all three)."""
+    """Case name -> its scenario (the same sea and seed in all)."""
     return {name: dataclasses.replace(scenario, **changes) for name, changes in CASES.items()}
 
 
@@ -76,7 +85,7 @@ def case_metrics(res) -> dict:
         e_psi, e_r = wrap_angle(res["psi_hat"] - res["psi"]), res["r_hat"] - res["r"]
     elif sc.sensor_noise:
         U = input_signals(sc, t, sc.seed)
-        e_psi, e_r = U["n_psi"], U["n_r"]
+        e_psi, e_r = U["n_psi"], U["n_r"]  # the bias included
     else:
         e_psi, e_r = np.zeros_like(t), np.zeros_like(t)
     rms = lambda y: float(np.sqrt(np.mean(np.asarray(y)[win] ** 2)))  # noqa: E731
@@ -88,8 +97,10 @@ def case_metrics(res) -> dict:
         "tau_r_peak_steady_Nm": tau_peak_ss,
         "tau_r_rms_steady_Nm": tau_rms_ss,
         "heading_track_rms_deg": math.degrees(rms(e_track)),
+        "heading_track_mean_deg": math.degrees(float(np.mean(e_track[win]))),
         "heading_read_err_rms_deg": math.degrees(rms(e_psi)),
         "rate_read_err_rms_degps": math.degrees(rms(e_r)),
+        "rate_read_err_mean_degps": math.degrees(float(np.mean(np.asarray(e_r)[win]))),
         "steady_window_s": [t0, t1],
         "wall_s": res.wall_s,
         "rtf": res.rtf,
@@ -99,7 +110,7 @@ def case_metrics(res) -> dict:
 def _markdown(rows: dict, scenario: Scenario, wall: float) -> str:
     head = (
         "| case | y_e max (m) | y_e RMS (m) | peak tau_r, whole run (N m) | peak / RMS tau_r, steady (N m) "
-        "| heading tracking RMS (deg) | heading read error RMS (deg) | rate read error RMS (deg/s) |"
+        "| heading tracking RMS / mean (deg) | heading read error RMS (deg) | rate read error RMS / mean (deg/s) |"
     )
     lines = [head, "|" + "---|" * 8]
     for name, r in rows.items():
@@ -108,14 +119,14 @@ def _markdown(rows: dict, scenario: Scenario, wall: float) -> str:
             continue
         lines.append(
             f"| {_LABELS[name]} | {r['ye_max_m']:.3f} | {r['ye_rms_m']:.4f} | {r['tau_r_peak_Nm']:.3g} "
-            f"| {r['tau_r_peak_steady_Nm']:.3g} / {r['tau_r_rms_steady_Nm']:.3g} | {r['heading_track_rms_deg']:.3g} "
-            f"| {r['heading_read_err_rms_deg']:.3g} | {r['rate_read_err_rms_degps']:.3g} |"
+            f"| {r['tau_r_peak_steady_Nm']:.3g} / {r['tau_r_rms_steady_Nm']:.3g} | {r['heading_track_rms_deg']:.3g} / {r['heading_track_mean_deg']:.2g} "
+            f"| {r['heading_read_err_rms_deg']:.3g} | {r['rate_read_err_rms_degps']:.3g} / {r['rate_read_err_mean_degps']:.2g} |"
         )
     win = next((r["steady_window_s"] for r in rows.values() if "steady_window_s" in r), None)
     span = f"[{win[0]:.0f}, {win[1]:.0f}] s" if win else "n/a"
     return (
         f"FT-ESO-LOS loop, same sea (seed {scenario.seed}); steady-state window {span}; "
-        f"three runs in {wall:.1f} s wall.\n\n" + "\n".join(lines) + "\n"
+        f"five runs in {wall:.1f} s wall.\n\n" + "\n".join(lines) + "\n"
     )
 
 
@@ -132,6 +143,8 @@ def _figure(runs: dict, out: pathlib.Path) -> str:
         t = res.t
         axes[0].plot(t, res["y_e"], lw=0.6, label=_LABELS[name])
         axes[1].plot(t, res["tau_r"] / 1e6, lw=0.5, label=_LABELS[name])
+        if name.endswith("bias"):
+            continue  # the table has them; the figure shows the noise-only cases
         if name == "filtered":
             axes[2].plot(t, np.degrees(wrap_angle(res["psi_hat"] - res["psi"])), lw=0.5, label="psi_hat - psi (filter)")
         elif name == "raw":
@@ -155,7 +168,7 @@ def _figure(runs: dict, out: pathlib.Path) -> str:
 
 
 def make_navigation(out_dir, quick: bool = False, workers: int | None = None) -> dict:
-    """Run the three cases and write the table, JSON and figure.
+    """Run the five cases and write the table, JSON and figure.
 
     Parameters
     ----------
@@ -175,7 +188,7 @@ def make_navigation(out_dir, quick: bool = False, workers: int | None = None) ->
     out.mkdir(parents=True, exist_ok=True)
     scenario = quick_scenario() if quick else PAPER_SCENARIO
     cases = navigation_cases(scenario)
-    print(f"Navigation: three runs{' (quick)' if quick else ''}", flush=True)
+    print(f"Navigation: five runs{' (quick)' if quick else ''}", flush=True)
     t0 = time.perf_counter()
     results = _run_jobs([("ft-eso-los", "1", sc, None) for sc in cases.values()], workers=workers)
     wall = time.perf_counter() - t0
@@ -192,7 +205,7 @@ def make_navigation(out_dir, quick: bool = False, workers: int | None = None) ->
     md_path.write_text("# Sensor noise and the navigation filter\n\n" + md + f"\n![navigation]({pathlib.Path(fig).name})\n")
     timings = {name: {"sim_s": float(r.t[-1]), "wall_s": r.wall_s, "rtf": r.rtf} for name, r in runs.items()
                if not isinstance(r, str)}  # fmt: skip
-    timings["three_runs_wall_s"] = wall
+    timings["five_runs_wall_s"] = wall
     return {"files": [str(md_path), str(json_path), fig], "data": rows, "markdown": md, "timings": timings}
 
 

@@ -92,7 +92,8 @@ def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict
     The white noise is drawn on the grid ``k * noise_dt_s`` covering ``T``
     and held (zero-order) onto ``T``; ``u_ref`` is the constant cruise speed.
     With sensor noise in the scenario, also ``n_psi``, ``n_r`` (densities of
-    ``nav_params``, the ``nav_*`` keys of ``amsv_blocks.navigation``).
+    ``nav_params``, the ``nav_*`` keys of ``amsv_blocks.navigation``; ``n_r``
+    plus the scenario's constant ``gyro_bias_degps``).
     """
     nd = scenario.noise_dt_s
     n_noise = int(math.floor(T[-1] / nd + 1e-9)) + 2
@@ -104,7 +105,8 @@ def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict
     if scenario.navigation or scenario.sensor_noise:
         # A child stream of the seed: the sea stays that of the noise-free run.
         noise = sensor_noise(np.arange(n_noise) * nd, np.random.SeedSequence(seed, spawn_key=(1,)), nav_params)
-        inputs["n_psi"], inputs["n_r"] = noise["psi"][idx], noise["r"][idx]
+        inputs["n_psi"] = noise["psi"][idx]
+        inputs["n_r"] = noise["r"][idx] + math.radians(scenario.gyro_bias_degps)
     return inputs
 
 

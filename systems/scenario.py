@@ -65,7 +65,8 @@ sensors ``navigation = False``, ``sensor_noise = False``
     scenario seed apart from the sea's) to the ``psi`` and ``r`` the
     guidance and controllers read; ``navigation`` (which implies the
     noise) passes them through the Kalman-Bucy filter first
-    (``docs/navigation.md``).
+    (``docs/navigation.md``). ``gyro_bias_degps = 0`` adds a constant
+    rate-gyro bias to that noise.
 ``k5``, ``rho5``, ``rho6``
     ``None`` = the blocks' documented defaults (heading, surge).
 initial state
@@ -191,6 +192,7 @@ class Scenario:
     # --- sensors (beyond the paper; see above) ------------------------------------------
     navigation: bool = False  # noisy compass and rate gyro through the navigation filter
     sensor_noise: bool = False  # noisy compass and rate gyro (fed raw unless navigation)
+    gyro_bias_degps: float = 0.0  # constant rate-gyro bias in that noise (deg/s)
     omega_f: float | None = 1.0  # filter natural frequency (rad/s), chosen (see above)
     zeta_f: float | None = None  # filter damping (block default)
     # --- FGO (45)-(46), paper Section 6 -------------------------------------------
@@ -226,6 +228,8 @@ class Scenario:
             raise ValueError(
                 f"Scenario.noise_dt_s ({self.noise_dt_s}) must be a whole multiple of dt_s ({self.dt_s})"
             )
+        if not math.isfinite(self.gyro_bias_degps):
+            raise ValueError(f"Scenario.gyro_bias_degps must be finite, got {self.gyro_bias_degps!r}")
         if self.t_final_s is not None and not (math.isfinite(self.t_final_s) and self.t_final_s > 0):
             raise ValueError(f"Scenario.t_final_s must be positive, got {self.t_final_s!r}")
         if not math.isfinite(self.y_e0_m) or self.y_e0_m == 0.0:

@@ -291,7 +291,7 @@ def test_navigation_study_quick(tmp_path):
     for f in res["files"]:
         assert (tmp_path / f.split("/")[-1]).exists()
     d = res["data"]
-    assert set(d) == {"perfect", "raw", "filtered"}
+    assert set(d) == {"perfect", "raw", "filtered", "raw_bias", "filtered_bias"}
     # The raw compass error is the drawn noise: sigma / sqrt(noise_dt) (0.32 deg).
     expected = math.degrees(DEFAULT_PARAMS["nav_sigma_psi"]) / math.sqrt(0.1)
     assert d["raw"]["heading_read_err_rms_deg"] == pytest.approx(expected, rel=0.1)
@@ -300,3 +300,8 @@ def test_navigation_study_quick(tmp_path):
     # controllers' yaw moment in the steady state is smaller with it.
     assert d["filtered"]["heading_read_err_rms_deg"] < 0.3 * d["raw"]["heading_read_err_rms_deg"]
     assert d["filtered"]["tau_r_rms_steady_Nm"] < 0.5 * d["raw"]["tau_r_rms_steady_Nm"]
+    # A constant gyro bias reaches the controllers raw and is removed by the filter.
+    bias = 0.3
+    assert d["raw_bias"]["rate_read_err_mean_degps"] == pytest.approx(bias, abs=0.01)
+    assert abs(d["filtered_bias"]["rate_read_err_mean_degps"]) < 0.02 * bias
+    assert abs(d["filtered_bias"]["heading_track_mean_deg"]) < 0.2 * abs(d["raw_bias"]["heading_track_mean_deg"])
