@@ -228,7 +228,7 @@ class Scenario:
             raise ValueError(
                 f"Scenario.noise_dt_s ({self.noise_dt_s}) must be a whole multiple of dt_s ({self.dt_s})"
             )
-        if not math.isfinite(self.gyro_bias_degps):
+        if not (isinstance(self.gyro_bias_degps, (int, float)) and math.isfinite(self.gyro_bias_degps)):
             raise ValueError(f"Scenario.gyro_bias_degps must be finite, got {self.gyro_bias_degps!r}")
         if self.t_final_s is not None and not (math.isfinite(self.t_final_s) and self.t_final_s > 0):
             raise ValueError(f"Scenario.t_final_s must be positive, got {self.t_final_s!r}")
