@@ -72,6 +72,7 @@ __all__ = [
     "CALM_HS_M",
     "variant_scenarios",
     "sideslip_stats",
+    "untracked_sideslip",
     "run_variants",
     "low_sideslip_markdown",
     "make_figure",
@@ -157,6 +158,31 @@ def sideslip_stats(t: np.ndarray, beta: np.ndarray, t_from: float) -> dict:
     }
 
 
+def untracked_sideslip(res, guidance: str, window) -> dict:
+    """The sideslip the guidance law does not cancel, over the steady window.
+
+    ``beta_error_max_deg`` / ``beta_error_rms_deg`` of ``beta - beta_hat``.
+    For ALOS and ILOS also ``ye_quasi_static_max_m``: the largest
+    ``|Delta tan(beta - beta_hat)|``, the cross-track error at which the
+    course ``psi + beta`` equals the path tangent when the law commands
+    ``psi_d = gamma_p - beta_hat - atan(y_e / Delta)`` (the quasi-static
+    balance of the linear LOS part).
+    """
+    t0, t1 = window
+    sel = (res.t >= t0) & (res.t <= t1)
+    if not sel.any():
+        return {}
+    err = res["beta"][sel] - res["beta_hat"][sel]
+    out = {
+        "beta_error_max_deg": float(np.degrees(np.max(np.abs(err)))),
+        "beta_error_rms_deg": float(np.degrees(np.sqrt(np.mean(err * err)))),
+    }
+    delta = {"alos": res.scenario.Delta_alos, "ilos": res.scenario.Delta_ilos}.get(guidance)
+    if delta is not None:
+        out["ye_quasi_static_max_m"] = float(delta * np.max(np.abs(np.tan(err))))
+    return out
+
+
 def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = True):
     """Run the three loops on every scenario, two at a time; metrics, sideslip, y_e traces.
 
@@ -183,6 +209,7 @@ def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = Tr
                 continue
             m = loop_metrics(res)
             beta = sideslip_stats(res.t, res["beta"], beta_from_s(res.scenario))
+            beta.update(untracked_sideslip(res, g, m["steady_window_s"]))
             step = max(1, int(round(1.0 / res.dt)))  # 1 s is plenty for the figure
             results[k][g] = {
                 "metrics": {key: m[key] for key, _ in _TABLE12_KEYS},
@@ -262,6 +289,26 @@ def low_sideslip_markdown(data: dict) -> str:
         for key, label in _TABLE12_KEYS:
             cells = [_fmt(sc[k]["guidance"][g][key]) if g in sc[k]["guidance"] else "diverged" for k in names]
             lines.append(f"| {_GUIDANCE_LABEL[g]} | {label} | {_fmt(data['paper'][g][key])} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "**Untracked sideslip** over the steady window: max / RMS of beta - beta_hat (deg); for ALOS and ILOS "
+        "also the quasi-static cross-track error max |Delta tan(beta - beta_hat)| (m) beside the measured y_e max:",
+        "",
+        "| law | " + " | ".join(names) + " |",
+        "|---|" + "---|" * len(names),
+    ]
+    for g in ("alos", "ilos", "ft-eso-los"):
+        cells = []
+        for k in names:
+            b = sc[k]["beta"].get(g, {})
+            if "beta_error_max_deg" not in b:
+                cells.append("-")
+                continue
+            cell = f"{b['beta_error_max_deg']:.3g} / {b['beta_error_rms_deg']:.3g}"
+            if "ye_quasi_static_max_m" in b:
+                cell += f"; {b['ye_quasi_static_max_m']:.3g} m vs {_fmt(sc[k]['guidance'][g]['ye_max_m'])} m"
+            cells.append(cell)
+        lines.append(f"| {_GUIDANCE_LABEL[g]} | " + " | ".join(cells) + " |")
     lines += ["", "**Rankings** (best first):", "", "| quantity | paper | " + " | ".join(names) + " |",
               "|---|---|" + "---|" * len(names)]  # fmt: skip
     for key, label in _TABLE12_KEYS:
@@ -286,7 +333,7 @@ def make_figure(results: dict, data: dict, out_dir) -> str:
         e = data["scenarios"][k]
         ax.set_title(f"{k}: max |beta| {e['max_abs_beta_deg']:.1f} deg", fontsize=9)
         ax.set_ylabel("y_e (m)")
-        ax.set_yscale("symlog", linthresh=0.5)
+        ax.set_yscale("symlog", linthresh=1.0)  # FT errors (cm) and baselines (tens of m) on one axis
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("t (s)")

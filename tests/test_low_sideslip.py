@@ -15,8 +15,10 @@ from analysis.low_sideslip import (
     beta_from_s,
     make_low_sideslip,
     sideslip_stats,
+    untracked_sideslip,
     variant_scenarios,
 )
+from systems.run import RunResult
 from systems.scenario import PAPER_SCENARIO, Scenario
 
 CALM = "direct-1p5mps-calm"
@@ -98,6 +100,19 @@ def test_sideslip_stats_against_a_sine():
         sideslip_stats(t, beta, 200.0)
     with pytest.raises(ValueError, match="shape"):
         sideslip_stats(t, beta[:-1], 0.0)
+
+
+def test_untracked_sideslip_quasi_static_balance():
+    """A constant error beta - beta_hat = e balances at y_e = Delta tan(e) (course = path tangent)."""
+    t = np.linspace(0.0, 100.0, 1001)
+    beta = np.where(t < 50.0, 0.5, 0.05)  # the error outside the window must not count
+    signals = {"beta": beta, "beta_hat": np.full_like(t, 0.02)}
+    res = RunResult("alos", PAPER_SCENARIO, 1.0, 0.1, t, signals, 1.0)
+    out = untracked_sideslip(res, "alos", (50.0, 100.0))
+    assert out["beta_error_max_deg"] == pytest.approx(math.degrees(0.03))
+    assert out["beta_error_rms_deg"] == pytest.approx(math.degrees(0.03))
+    assert out["ye_quasi_static_max_m"] == pytest.approx(PAPER_SCENARIO.Delta_alos * math.tan(0.03))
+    assert "ye_quasi_static_max_m" not in untracked_sideslip(res, "ft-eso-los", (50.0, 100.0))
 
 
 @pytest.fixture(scope="module")
