@@ -60,7 +60,7 @@ import numpy as np
 from amsv_blocks import vessel, waves
 from analysis.jsonable import jsonable
 from analysis.monte_carlo import ranking
-from analysis.tables import _GUIDANCE_LABEL, _TABLE12_KEYS, PAPER_TABLES, _fmt, _run_one, loop_metrics
+from analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
 from systems.scenario import PAPER_SCENARIO, Scenario
 
 __all__ = [
@@ -201,7 +201,7 @@ def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = Tr
     results = {k: {} for k in scenarios}
     timings = {}
     with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        for (k, g), (_g, _m, res) in zip(keys, pool.map(_run_one, jobs)):
+        for (k, g), (_g, _m, res) in zip(keys, pool.map(run_one, jobs)):
             if isinstance(res, str):
                 results[k][g] = {"diverged": res}
                 if verbose:
@@ -212,7 +212,7 @@ def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = Tr
             beta.update(untracked_sideslip(res, g, m["steady_window_s"]))
             step = max(1, int(round(1.0 / res.dt)))  # 1 s is plenty for the figure
             results[k][g] = {
-                "metrics": {key: m[key] for key, _ in _TABLE12_KEYS},
+                "metrics": {key: m[key] for key, _ in TABLE12_KEYS},
                 "beta": beta,
                 "trace": (res.t[::step], res["y_e"][::step]),
             }
@@ -244,14 +244,14 @@ def _data(scenarios: dict, results: dict) -> dict:
             "beta": {g: r["beta"] for g, r in ok.items()},
             "guidance": {g: r["metrics"] for g, r in ok.items()},
             "rankings": {key: ranking({g: ok[g]["metrics"][key] if g in ok else None for g in GUIDANCES})
-                         for key, _ in _TABLE12_KEYS},  # fmt: skip
+                         for key, _ in TABLE12_KEYS},  # fmt: skip
         }
         diverged = {g: r["diverged"] for g, r in res.items() if "diverged" in r}
         if diverged:
             entry["diverged"] = diverged
         data["scenarios"][k] = entry
     data["paper_rankings"] = {key: ranking({g: PAPER_TABLES["guidance"][g][key] for g in GUIDANCES})
-                              for key, _ in _TABLE12_KEYS}  # fmt: skip
+                              for key, _ in TABLE12_KEYS}  # fmt: skip
     return data
 
 
@@ -286,9 +286,9 @@ def low_sideslip_markdown(data: dict) -> str:
         "|---|---|---|" + "---|" * len(names),
     ]
     for g in ("alos", "ilos", "ft-eso-los"):
-        for key, label in _TABLE12_KEYS:
-            cells = [_fmt(sc[k]["guidance"][g][key]) if g in sc[k]["guidance"] else "diverged" for k in names]
-            lines.append(f"| {_GUIDANCE_LABEL[g]} | {label} | {_fmt(data['paper'][g][key])} | " + " | ".join(cells) + " |")
+        for key, label in TABLE12_KEYS:
+            cells = [fmt(sc[k]["guidance"][g][key]) if g in sc[k]["guidance"] else "diverged" for k in names]
+            lines.append(f"| {GUIDANCE_LABEL[g]} | {label} | {fmt(data['paper'][g][key])} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "**Untracked sideslip** over the steady window: max / RMS of beta - beta_hat (deg); for ALOS and ILOS "
@@ -306,12 +306,12 @@ def low_sideslip_markdown(data: dict) -> str:
                 continue
             cell = f"{b['beta_error_max_deg']:.3g} / {b['beta_error_rms_deg']:.3g}"
             if "ye_quasi_static_max_m" in b:
-                cell += f"; {b['ye_quasi_static_max_m']:.3g} m vs {_fmt(sc[k]['guidance'][g]['ye_max_m'])} m"
+                cell += f"; {b['ye_quasi_static_max_m']:.3g} m vs {fmt(sc[k]['guidance'][g]['ye_max_m'])} m"
             cells.append(cell)
-        lines.append(f"| {_GUIDANCE_LABEL[g]} | " + " | ".join(cells) + " |")
+        lines.append(f"| {GUIDANCE_LABEL[g]} | " + " | ".join(cells) + " |")
     lines += ["", "**Rankings** (best first):", "", "| quantity | paper | " + " | ".join(names) + " |",
               "|---|---|" + "---|" * len(names)]  # fmt: skip
-    for key, label in _TABLE12_KEYS:
+    for key, label in TABLE12_KEYS:
         lines.append(f"| {label} | {data['paper_rankings'][key]} | " + " | ".join(sc[k]["rankings"][key] for k in names) + " |")
     return "\n".join(lines) + "\n"
 
@@ -329,7 +329,7 @@ def make_figure(results: dict, data: dict, out_dir) -> str:
         for g, style in (("alos", "--"), ("ilos", ":"), ("ft-eso-los", "-")):
             r = results[k].get(g, {})
             if "trace" in r:
-                ax.plot(*r["trace"], style, lw=0.9, label=_GUIDANCE_LABEL[g])
+                ax.plot(*r["trace"], style, lw=0.9, label=GUIDANCE_LABEL[g])
         e = data["scenarios"][k]
         ax.set_title(f"{k}: max |beta| {e['max_abs_beta_deg']:.1f} deg", fontsize=9)
         ax.set_ylabel("y_e (m)")

@@ -15,7 +15,7 @@ aggregated the same way.
 
 The metrics are those of the tables, computed by the same function
 (:func:`analysis.tables.loop_metrics`, same windows); the runs go through
-the same worker (:func:`analysis.tables._run_one`).
+the same worker (:func:`analysis.tables.run_one`).
 
 Writes ``monte_carlo.json`` (the ``data`` below), ``monte_carlo.md`` and
 ``monte_carlo_seeds.png`` (y_e RMS and settling time per law, one dot per
@@ -47,7 +47,7 @@ import time
 import numpy as np
 
 from analysis.jsonable import jsonable
-from analysis.tables import _GUIDANCE_LABEL, _TABLE12_KEYS, PAPER_TABLES, _fmt, _run_one, loop_metrics
+from analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
 from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
@@ -71,7 +71,7 @@ __all__ = [
 #: The three loops, in the tables' order.
 GUIDANCES = ("ft-eso-los", "alos", "ilos")
 #: The Table 1-2 metrics (keys of ``analysis.tables.loop_metrics``); lower is better for each.
-METRICS = tuple(k for k, _label in _TABLE12_KEYS)
+METRICS = tuple(k for k, _label in TABLE12_KEYS)
 #: The FT loop's sideslip-estimate convergence time (s), aggregated but not ranked.
 BETA_METRIC = "beta_within_0p1deg_s"
 #: Seeds of the full study (seed 1 is the tables' sea).
@@ -81,7 +81,7 @@ QUICK_SEEDS = (1, 2)
 #: Simulated time of the quick study (s): the one ``analysis.tables --quick`` uses.
 QUICK_T_FINAL_S = 150.0
 
-_LABELS = dict(_TABLE12_KEYS)
+_LABELS = dict(TABLE12_KEYS)
 _LABELS[BETA_METRIC] = "beta_hat within 0.1 deg (s)"
 
 
@@ -223,7 +223,7 @@ def run_seeds(scenarios: dict, workers: int | None = None, verbose: bool = True)
     timings, diverged = {}, {}
     wanted = METRICS + (BETA_METRIC,)
     with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        for (s, g), (_g, _m, res) in zip(keys, pool.map(_run_one, jobs)):
+        for (s, g), (_g, _m, res) in zip(keys, pool.map(run_one, jobs)):
             name = f"{g} seed {s}"
             if isinstance(res, str):
                 per_seed[s][g] = None
@@ -238,12 +238,12 @@ def run_seeds(scenarios: dict, workers: int | None = None, verbose: bool = True)
                 ts = m["settling_time_s"]
                 print(f"  {g:>10s}  seed {s:>3d}: {res.t[-1]:6.0f} s simulated in {res.wall_s:5.1f} s wall "
                       f"({res.rtf:4.0f}x); y_e RMS {m['ye_rms_m']:.4g} m, "
-                      f"settling {_fmt(ts)}{'' if ts is None else ' s'}", flush=True)  # fmt: skip
+                      f"settling {fmt(ts)}{'' if ts is None else ' s'}", flush=True)  # fmt: skip
     return per_seed, timings, diverged
 
 
 def _cell(v, digits=4):
-    return "-" if v is None else _fmt(v, digits)
+    return "-" if v is None else fmt(v, digits)
 
 
 def monte_carlo_markdown(data: dict, scenario: Scenario) -> str:
@@ -269,9 +269,9 @@ def monte_carlo_markdown(data: dict, scenario: Scenario) -> str:
             continue
         for m, st in data[g].items():
             paper = PAPER_TABLES["guidance"][g].get(m, 0.2 if m == BETA_METRIC and g == "ft-eso-los" else None)
-            per = ", ".join("not settled" if v is None else _fmt(v) for v in st["values"])
+            per = ", ".join("not settled" if v is None else fmt(v) for v in st["values"])
             lines.append(
-                f"| {_GUIDANCE_LABEL[g]} | {_LABELS[m]} | {_cell(st['mean'])} | {_cell(st['std'], 2)} | "
+                f"| {GUIDANCE_LABEL[g]} | {_LABELS[m]} | {_cell(st['mean'])} | {_cell(st['std'], 2)} | "
                 f"{_cell(st['min'])} | {_cell(st['max'])} | {st['n']} | {_cell(paper)} | {per} |"
             )
     lines += ["", "Ranking of the laws (best first; 'not settled' counts as the worst) and whether it holds in every seed:",
@@ -318,7 +318,7 @@ def make_figure(data: dict, out_dir) -> str:
                             xycoords=("data", "axes fraction"), ha="center", fontsize=8)  # fmt: skip
             paper = PAPER_TABLES["guidance"][g][m]
             ax.plot(i + 0.3, paper, "x", color="r", ms=7, label="paper (one sea)" if i == 0 else None)
-        ax.set_xticks(range(len(laws)), [_GUIDANCE_LABEL[g] for g in laws], fontsize=8)
+        ax.set_xticks(range(len(laws)), [GUIDANCE_LABEL[g] for g in laws], fontsize=8)
         ax.set_xlim(-0.6, len(laws) - 0.3)
         ax.set_yscale("log")
         ax.margins(y=0.12)

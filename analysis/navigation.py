@@ -42,7 +42,7 @@ from amsv_blocks.utils import wrap_angle
 from systems.run import input_signals
 from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
-from .tables import _run_jobs, _t_end, loop_metrics
+from .tables import loop_metrics, run_jobs
 
 __all__ = ["GYRO_BIAS_DEGPS", "CASES", "navigation_cases", "case_metrics", "make_navigation", "main"]
 
@@ -190,7 +190,7 @@ def make_navigation(out_dir, quick: bool = False, workers: int | None = None) ->
     cases = navigation_cases(scenario)
     print(f"Navigation: five runs{' (quick)' if quick else ''}", flush=True)
     t0 = time.perf_counter()
-    results = _run_jobs([("ft-eso-los", "1", sc, None) for sc in cases.values()], workers=workers)
+    results = run_jobs([("ft-eso-los", "1", sc, None) for sc in cases.values()], workers=workers)
     wall = time.perf_counter() - t0
     runs = dict(zip(cases, results))
     rows = {}

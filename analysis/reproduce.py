@@ -42,6 +42,7 @@ STAGES = [
     ("planning", "Multi-waypoint spiral path (Algorithm 1, Figures 1a and 4)", "analysis.planning_figures", "make_planning_figures"),
     ("tables", "Path following: Tables 1-3 and Figures 5-9", "analysis.tables", "make_tables"),
     ("monte_carlo", "Tables 1-2 across wave seeds", "analysis.monte_carlo", "make_monte_carlo"),
+    ("low_sideslip", "Tables 1-2 with the sideslip under 5 deg", "analysis.low_sideslip", "make_low_sideslip"),
     ("navigation", "Sensor noise and the navigation filter", "analysis.navigation", "make_navigation"),
     ("avoidance", "Obstacle avoidance (Figures 10 and 11)", "analysis.avoidance", "make_avoidance"),
     ("analysis", "Linearisation, stability, Lyapunov and frequency checks", "analysis.stability_report", "make_analysis"),

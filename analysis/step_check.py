@@ -30,7 +30,7 @@ import math
 import sys
 import time
 
-from analysis.tables import run_all, tables_from_runs
+from analysis.tables import fmt, run_all, tables_from_runs
 from systems.scenario import PAPER_SCENARIO, quick_scenario
 
 __all__ = ["compare_tables", "step_check", "main"]
@@ -83,10 +83,6 @@ def step_check(dt: float | None = None, quick: bool = False, workers: int | None
     return compare_tables(tables[dt], tables[dt / 2])
 
 
-def _fmt(v):
-    return "not settled" if v is None else f"{v:.6g}"
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.step_check", description=__doc__.splitlines()[0])
     ap.add_argument("--dt", type=float, default=None, help="coarse RK4 step (s), default the scenario's")
@@ -99,7 +95,7 @@ def main(argv=None) -> int:
     for r in rows:
         flag = "" if r["rel_change"] < TOLERANCE else (
             " (below 1 mm at both steps: resolution-limited)" if r["below_floor"] else "  <-- >= 5 %")
-        print(f"| {r['label']} | {_fmt(r['coarse'])} | {_fmt(r['fine'])} | {100 * r['rel_change']:.3f} %{flag} |")
+        print(f"| {r['label']} | {fmt(r['coarse'], 6)} | {fmt(r['fine'], 6)} | {100 * r['rel_change']:.3f} %{flag} |")
     held = [r for r in rows if not r["below_floor"]]
     worst = max(held, key=lambda r: r["rel_change"])
     floored = [r["label"] for r in rows if r["below_floor"] and r["rel_change"] >= TOLERANCE]

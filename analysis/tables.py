@@ -54,8 +54,14 @@ __all__ = [
     "PAPER_TABLES",
     "RUNS",
     "MASS_CASES",
+    "GUIDANCE_LABEL",
+    "TABLE12_KEYS",
+    "run_one",
+    "run_jobs",
     "run_all",
+    "evaluation_end",
     "loop_metrics",
+    "fmt",
     "tables_from_runs",
     "tables_markdown",
     "make_figures",
@@ -89,8 +95,8 @@ MASS_CASES = {"5/6": 5.0 / 6.0, "1": 1.0, "7/6": 7.0 / 6.0}
 #: The five runs: (guidance, mass key). The FT run at m serves Tables 1-3.
 RUNS = [("ft-eso-los", "1"), ("alos", "1"), ("ilos", "1"), ("ft-eso-los", "5/6"), ("ft-eso-los", "7/6")]
 
-_GUIDANCE_LABEL = {"ft-eso-los": "FT-ESO-LOS (proposed)", "alos": "ALOS", "ilos": "ILOS"}
-_TABLE12_KEYS = [
+GUIDANCE_LABEL = {"ft-eso-los": "FT-ESO-LOS (proposed)", "alos": "ALOS", "ilos": "ILOS"}
+TABLE12_KEYS = [
     ("settling_time_s", "settling time (s)"),
     ("overshoot_pct", "overshoot (%)"),
     ("ye_max_m", "y_e max (m)"),
@@ -104,7 +110,7 @@ class RunDiverged(RuntimeError):
     """A table run diverged (the worker's ``SimulationDiverged``, as text)."""
 
 
-def _run_one(job):
+def run_one(job):
     """Worker: one run; a divergence comes back as its message (picklable)."""
     guidance, mass_key, scenario, dt = job
     try:
@@ -131,10 +137,10 @@ def run_all(scenario: Scenario, dt: float | None = None, workers: int | None = N
     todo = [(g, m, scenario, dt) for g, m in jobs]
     out = {}
     if workers <= 1:
-        done = map(_run_one, todo)
+        done = map(run_one, todo)
     else:
         pool = cf.ProcessPoolExecutor(max_workers=workers)
-        futures = [pool.submit(_run_one, j) for j in todo]
+        futures = [pool.submit(run_one, j) for j in todo]
         done = (f.result() for f in cf.as_completed(futures))
     try:
         for guidance, mass_key, res in done:
@@ -153,7 +159,7 @@ def run_all(scenario: Scenario, dt: float | None = None, workers: int | None = N
     return {job: out[job] for job in jobs}
 
 
-def _t_end(res: RunResult) -> float:
+def evaluation_end(res: RunResult) -> float:
     """End of the evaluation: the run's end, or when the path point nears the path's end."""
     sc = res.scenario
     near_end = np.nonzero(res["s"] >= sc.path().length - 0.5 * sc.end_margin_m)[0]
@@ -168,7 +174,7 @@ def loop_metrics(res: RunResult) -> dict:
     """
     sc = res.scenario
     t, ye, xe = res.t, res["y_e"], res["x_e"]
-    t_end = _t_end(res)
+    t_end = evaluation_end(res)
     t_ss = min(sc.steady_start_s, t_end)
     band = metrics.settling_band(ye[0], sc.settle_fraction)
     ts = metrics.settling_time(t, ye, band, t_end=t_ss)
@@ -196,7 +202,7 @@ def tables_from_runs(runs: dict) -> dict:
     guidance, extra = {}, {}
     for g in ("ft-eso-los", "alos", "ilos"):
         m = loop_metrics(runs[(g, "1")])
-        guidance[g] = {k: m[k] for k, _ in _TABLE12_KEYS}
+        guidance[g] = {k: m[k] for k, _ in TABLE12_KEYS}
         extra[g] = {k: m[k] for k in ("beta_within_0p1deg_s", "settling_band_m", "steady_window_s")}
     mass = {}
     for key in MASS_CASES:
@@ -205,7 +211,7 @@ def tables_from_runs(runs: dict) -> dict:
     return {"guidance": guidance, "mass": mass, "details": extra}
 
 
-def _fmt(v, digits=4):
+def fmt(v, digits=4):
     if v is None:
         return "not settled"
     if isinstance(v, float) and math.isnan(v):
@@ -225,15 +231,15 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
         "",
         "**Table 1** (transient) and **Table 2** (steady state): ours / paper",
         "",
-        "| quantity | " + " | ".join(f"{_GUIDANCE_LABEL[g]} ours | paper" for g in ("alos", "ilos", "ft-eso-los")) + " |",
+        "| quantity | " + " | ".join(f"{GUIDANCE_LABEL[g]} ours | paper" for g in ("alos", "ilos", "ft-eso-los")) + " |",
         "|---|" + "---|---|" * 3,
     ]
-    for key, label in _TABLE12_KEYS:
+    for key, label in TABLE12_KEYS:
         cells = []
         for g in ("alos", "ilos", "ft-eso-los"):
-            cells += [_fmt(tables["guidance"][g][key]), _fmt(PAPER_TABLES["guidance"][g][key])]
+            cells += [fmt(tables["guidance"][g][key]), fmt(PAPER_TABLES["guidance"][g][key])]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    tiny = [_GUIDANCE_LABEL[g] for g in ("alos", "ilos", "ft-eso-los")
+    tiny = [GUIDANCE_LABEL[g] for g in ("alos", "ilos", "ft-eso-los")
             if tables["guidance"][g]["xe_max_m"] < 1e-3]  # fmt: skip
     if tiny:
         lines += ["", f"x_e of {', '.join(tiny)} stays below 1 mm: at that size it is the fixed step's chatter "
@@ -241,7 +247,7 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
     lines += [
         "",
         "Time for beta_hat to come within 0.1 deg of the true sideslip: "
-        + ", ".join(f"{_GUIDANCE_LABEL[g]} {_fmt(tables['details'][g]['beta_within_0p1deg_s'])} s"
+        + ", ".join(f"{GUIDANCE_LABEL[g]} {fmt(tables['details'][g]['beta_within_0p1deg_s'])} s"
                     for g in ("ft-eso-los", "alos", "ilos"))
         + " (paper, FT-ESO: 0.2 s).",
         "",
@@ -253,8 +259,8 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
     for key in MASS_CASES:
         o, p = tables["mass"][key], PAPER_TABLES["mass"][key]
         label = "m" if key == "1" else f"{key} m"
-        lines.append(f"| {label} | {_fmt(o['cte_max_m'])} | {_fmt(p['cte_max_m'])} | "
-                     f"{_fmt(o['cte_rms_m'])} | {_fmt(p['cte_rms_m'])} |")  # fmt: skip
+        lines.append(f"| {label} | {fmt(o['cte_max_m'])} | {fmt(p['cte_max_m'])} | "
+                     f"{fmt(o['cte_rms_m'])} | {fmt(p['cte_rms_m'])} |")  # fmt: skip
     if timings:
         lines += ["", "| run | simulated (s) | wall (s) | real-time factor |", "|---|---|---|---|"]
         for name, tm in timings.items():
@@ -323,7 +329,7 @@ def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
     ax.plot(px, py, "k", lw=1.5, label="planned path")
     for g, style in (("ft-eso-los", "-"), ("alos", "--"), ("ilos", ":")):
         r = runs[(g, "1")]
-        ax.plot(r["x"], r["y"], style, lw=1.0, label=_GUIDANCE_LABEL[g])
+        ax.plot(r["x"], r["y"], style, lw=1.0, label=GUIDANCE_LABEL[g])
     for x, y, *_ in ft.scenario.poses:
         ax.plot(x, y, "o", mfc="none", color="r")
     ax.set_xlabel("x (m)")
@@ -337,8 +343,8 @@ def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for g in ("alos", "ilos", "ft-eso-los"):
         r = runs[(g, "1")]
-        axes[0].plot(r.t, r["x_e"], lw=0.7, label=_GUIDANCE_LABEL[g])
-        axes[1].plot(r.t, r["y_e"], lw=0.7, label=_GUIDANCE_LABEL[g])
+        axes[0].plot(r.t, r["x_e"], lw=0.7, label=GUIDANCE_LABEL[g])
+        axes[1].plot(r.t, r["y_e"], lw=0.7, label=GUIDANCE_LABEL[g])
     axes[0].set_ylabel("x_e (m)")
     axes[1].set_ylabel("y_e (m)")
     axes[1].set_xlabel("t (s)")
@@ -368,11 +374,11 @@ BASELINE_DELTAS = (60.0, 150.0, 381.0)
 FILTER_OMEGAS = (0.5, 1.0, 2.0)
 
 
-def _run_jobs(jobs, workers=None):
+def run_jobs(jobs, workers=None):
     """Run ``(guidance, mass_key, scenario, dt)`` jobs, two at a time; results in order."""
     workers = workers or min(2, os.cpu_count() or 1)
     with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        return [res for _g, _m, res in pool.map(_run_one, jobs)]  # str = diverged
+        return [res for _g, _m, res in pool.map(run_one, jobs)]  # str = diverged
 
 
 def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_SCENARIO, workers=None):
@@ -400,7 +406,7 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
         est = (abs(base.y_e0_m) ** a - band**a) * d / (a * base.u_cruise)
         t_final = float(min(3000, max(300, 10 * math.ceil(2.5 * est / 10))))
         cases.append((d, est, dataclasses.replace(base, Delta=float(d), t_final_s=t_final, steady_start_s=t_final)))
-    results = _run_jobs([("ft-eso-los", "1", sc, None) for _d, _e, sc in cases], workers)
+    results = run_jobs([("ft-eso-los", "1", sc, None) for _d, _e, sc in cases], workers)
     rows = []
     for (d, est, _sc), res in zip(cases, results):
         if isinstance(res, str):
@@ -418,7 +424,7 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
             "ye_rms_m": metrics.window_max_rms(t, ye, 2.0 * t[-1] / 3.0)[1],
             "t_final_s": float(t[-1]),
         })  # fmt: skip
-        print(f"  FT Delta = {d:6.1f}: settling {_fmt(rows[-1]['settling_time_s'])} s "
+        print(f"  FT Delta = {d:6.1f}: settling {fmt(rows[-1]['settling_time_s'])} s "
               f"(estimate {est:.0f} s), overshoot {rows[-1]['overshoot_pct']:.2f} %, "
               f"wall {res.wall_s:.1f} s", flush=True)  # fmt: skip
     return rows
@@ -434,14 +440,14 @@ def baseline_straight(scenario: Scenario = PAPER_SCENARIO, t_final_s: float = 15
                              t_final_s=t_final_s, steady_start_s=t_final_s)  # fmt: skip
     band = metrics.settling_band(sc.y_e0_m, sc.settle_fraction)
     rows = []
-    for g, res in zip(("alos", "ilos"), _run_jobs([("alos", "1", sc, None), ("ilos", "1", sc, None)], workers)):
+    for g, res in zip(("alos", "ilos"), run_jobs([("alos", "1", sc, None), ("ilos", "1", sc, None)], workers)):
         if isinstance(res, str):
             rows.append({"guidance": g, "settling_time_s": None, "overshoot_pct": None, "diverged": res})
             continue
         ts = metrics.settling_time(res.t, res["y_e"], band)
         rows.append({"guidance": g, "settling_time_s": None if math.isnan(ts) else ts,
                      "overshoot_pct": metrics.overshoot_pct(res.t, res["y_e"])})  # fmt: skip
-        print(f"  {g} on a straight path: settling {_fmt(rows[-1]['settling_time_s'])} s, "
+        print(f"  {g} on a straight path: settling {fmt(rows[-1]['settling_time_s'])} s, "
               f"overshoot {rows[-1]['overshoot_pct']:.2f} %, wall {res.wall_s:.1f} s", flush=True)  # fmt: skip
     return rows
 
@@ -469,15 +475,15 @@ def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
     for g in ("ft-eso-los", "alos"):
         flip = not scenario.rate_feedforward
         cases.append((f"{g} rate_feedforward={flip}", g, dataclasses.replace(scenario, rate_feedforward=flip)))
-    results = _run_jobs([(g, "1", sc, None) for _l, g, sc in cases], workers)
+    results = run_jobs([(g, "1", sc, None) for _l, g, sc in cases], workers)
     rows = []
     for (label, _g, _sc), res in zip(cases, results):
         if isinstance(res, str):
-            rows.append({"case": label, **{k: None for k, _ in _TABLE12_KEYS}, "tau_r_peak_Nm": None, "diverged": res})
+            rows.append({"case": label, **{k: None for k, _ in TABLE12_KEYS}, "tau_r_peak_Nm": None, "diverged": res})
             print(f"  {label}: diverged: {res}", flush=True)
             continue
         m = loop_metrics(res)
-        row = {"case": label, **{k: m[k] for k, _ in _TABLE12_KEYS}, "tau_r_peak_Nm": float(np.max(np.abs(res["tau_r"])))}
+        row = {"case": label, **{k: m[k] for k, _ in TABLE12_KEYS}, "tau_r_peak_Nm": float(np.max(np.abs(res["tau_r"])))}
         rows.append(row)
         print(f"  {label}: y_e max {row['ye_max_m']:.3f} m, RMS {row['ye_rms_m']:.3f} m, "
               f"wall {res.wall_s:.1f} s", flush=True)  # fmt: skip
@@ -496,7 +502,7 @@ def _sensitivity_markdown(rows, path_rows, straight_rows=()) -> str:
         for r in straight_rows:
             p = PAPER_TABLES["guidance"][r["guidance"]]
             ov = "diverged" if r["overshoot_pct"] is None else f"{r['overshoot_pct']:.2f}"
-            lines.append(f"| {_GUIDANCE_LABEL[r['guidance']]} | {_fmt(r['settling_time_s'])} | "
+            lines.append(f"| {GUIDANCE_LABEL[r['guidance']]} | {fmt(r['settling_time_s'])} | "
                          f"{p['settling_time_s']:g} | {ov} | {p['overshoot_pct']:g} |")  # fmt: skip
         lines.append("")
     lines += [
@@ -509,20 +515,20 @@ def _sensitivity_markdown(rows, path_rows, straight_rows=()) -> str:
         if "diverged" in r:
             lines.append(f"| {r['Delta']:g} | {r['estimate_s']:.0f} | diverged: {r['diverged']} | | |")
             continue
-        lines.append(f"| {r['Delta']:g} | {r['estimate_s']:.0f} | {_fmt(r['settling_time_s'])} | "
+        lines.append(f"| {r['Delta']:g} | {r['estimate_s']:.0f} | {fmt(r['settling_time_s'])} | "
                      f"{r['overshoot_pct']:.2f} | {r['ye_rms_m']:.3f} |")  # fmt: skip
     lines += [
         "",
         "**Whole-path sensitivity** (other baseline look-aheads, heading-filter bandwidths and rate feed-forward):",
         "",
-        "| case | " + " | ".join(label for _k, label in _TABLE12_KEYS) + " | peak tau_r (N m, whole run) |",
-        "|---|" + "---|" * (len(_TABLE12_KEYS) + 1),
+        "| case | " + " | ".join(label for _k, label in TABLE12_KEYS) + " | peak tau_r (N m, whole run) |",
+        "|---|" + "---|" * (len(TABLE12_KEYS) + 1),
     ]
     for r in path_rows:
         if "diverged" in r:
-            lines.append(f"| {r['case']} | diverged: {r['diverged']} |" + " |" * len(_TABLE12_KEYS))
+            lines.append(f"| {r['case']} | diverged: {r['diverged']} |" + " |" * len(TABLE12_KEYS))
             continue
-        lines.append(f"| {r['case']} | " + " | ".join(_fmt(r[k]) for k, _ in _TABLE12_KEYS)
+        lines.append(f"| {r['case']} | " + " | ".join(fmt(r[k]) for k, _ in TABLE12_KEYS)
                      + f" | {r['tau_r_peak_Nm']:.3g} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
