@@ -49,7 +49,6 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import dataclasses
-import json
 import math
 import os
 import pathlib
@@ -58,7 +57,7 @@ import time
 import numpy as np
 
 from amsv_blocks import vessel, waves
-from analysis.jsonable import jsonable
+from analysis.report_io import write_stage_files
 from analysis.monte_carlo import ranking
 from analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
 from systems.scenario import PAPER_SCENARIO, Scenario
@@ -373,9 +372,9 @@ def make_low_sideslip(out_dir, quick: bool = False, workers: int | None = None) 
     md = low_sideslip_markdown(data)
     md += f"\n{3 * len(scenarios)} runs in {timings['total_wall_s']:.1f} s wall (two processes).\n"
     fig = make_figure(results, data, out)
-    json_path, md_path = out / "low_sideslip.json", out / "low_sideslip.md"
-    json_path.write_text(json.dumps(jsonable({**data, "timings": timings}), indent=2))
-    md_path.write_text(f"# Tables 1-2 with the sideslip under 5 deg\n\n{md}\n![low_sideslip_ye]({pathlib.Path(fig).name})\n")
+    json_path, md_path = write_stage_files(
+        out, "low_sideslip", "Tables 1-2 with the sideslip under 5 deg", {**data, "timings": timings}, md, fig
+    )
     return {"files": [str(md_path), str(json_path), fig], "data": data, "markdown": md, "timings": timings}
 
 

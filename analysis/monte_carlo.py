@@ -37,7 +37,6 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import dataclasses
-import json
 import math
 import numbers
 import os
@@ -46,7 +45,7 @@ import time
 
 import numpy as np
 
-from analysis.jsonable import jsonable
+from analysis.report_io import write_stage_files
 from analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
 from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
@@ -370,9 +369,9 @@ def make_monte_carlo(out_dir, quick: bool = False, seeds=None, workers: int | No
     md = monte_carlo_markdown(data, scenarios[seeds[0]])
     md += f"\n{3 * len(seeds)} runs in {timings['total_wall_s']:.1f} s wall (two processes).\n"
     fig = make_figure(data, out)
-    json_path, md_path = out / "monte_carlo.json", out / "monte_carlo.md"
-    json_path.write_text(json.dumps(jsonable({**data, "timings": timings}), indent=2))
-    md_path.write_text(f"# Tables 1-2 across wave seeds\n\n{md}\n![monte_carlo_seeds]({pathlib.Path(fig).name})\n")
+    json_path, md_path = write_stage_files(
+        out, "monte_carlo", "Tables 1-2 across wave seeds", {**data, "timings": timings}, md, fig
+    )
     return {"files": [str(md_path), str(json_path), fig], "data": data, "markdown": md, "timings": timings}
 
 

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import pathlib
 import time
@@ -42,6 +41,7 @@ from amsv_blocks.utils import wrap_angle
 from systems.run import input_signals
 from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
+from .report_io import write_stage_files
 from .tables import loop_metrics, run_jobs
 
 __all__ = ["GYRO_BIAS_DEGPS", "CASES", "navigation_cases", "case_metrics", "make_navigation", "main"]
@@ -200,9 +200,7 @@ def make_navigation(out_dir, quick: bool = False, workers: int | None = None) ->
             print(f"  {name:>8s}: {res.t[-1]:6.0f} s simulated in {res.wall_s:5.1f} s wall ({res.rtf:4.0f}x)", flush=True)
     md = _markdown(rows, scenario, wall)
     fig = _figure(runs, out)
-    json_path, md_path = out / "navigation.json", out / "navigation.md"
-    json_path.write_text(json.dumps(rows, indent=2))
-    md_path.write_text("# Sensor noise and the navigation filter\n\n" + md + f"\n![navigation]({pathlib.Path(fig).name})\n")
+    json_path, md_path = write_stage_files(out, "navigation", "Sensor noise and the navigation filter", rows, md, fig)
     timings = {name: {"sim_s": float(r.t[-1]), "wall_s": r.wall_s, "rtf": r.rtf} for name, r in runs.items()
                if not isinstance(r, str)}  # fmt: skip
     timings["five_runs_wall_s"] = wall

@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 
-from .jsonable import jsonable
+from .report_io import jsonable
 
 __all__ = ["STAGES", "reproduce", "main"]
 

@@ -31,7 +31,7 @@ import pathlib
 import time
 
 from . import frequency, linearise, lyapunov, stability
-from .jsonable import jsonable
+from .report_io import jsonable
 
 __all__ = ["make_analysis", "main"]
 

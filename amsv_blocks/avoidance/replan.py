@@ -237,7 +237,6 @@ def refit_direct(x, y, start_state, end_state, knot_spacing: float, tol: float =
     Nq = basis(q)
     H = M.T @ M
     rhs = M.T @ th
-    m_lin = C_lin.shape[0]
 
     def kkt(C, d):
         m = C.shape[0]

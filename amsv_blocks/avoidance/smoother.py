@@ -177,7 +177,7 @@ class _Problem:
         self.indptr = indptr
 
     def _a_values(self, normals: np.ndarray) -> np.ndarray:
-        n, k = normals.shape[0], self.k
+        n = normals.shape[0]
         ones = np.ones((n, 1))
         col_x = np.c_[normals[:, :, 0], ones]
         col_y = np.c_[normals[:, :, 1], ones]

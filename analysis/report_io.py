@@ -1,12 +1,13 @@
-"""One converter from analysis results to plain JSON types."""
+"""Writing analysis results: one JSON converter and one stage-file writer."""
 
 from __future__ import annotations
 
+import json
 import pathlib
 
 import numpy as np
 
-__all__ = ["jsonable"]
+__all__ = ["jsonable", "write_stage_files"]
 
 
 def jsonable(obj):
@@ -29,3 +30,19 @@ def jsonable(obj):
     if isinstance(obj, (int, float, str, bool)) or obj is None:
         return obj
     return str(obj)
+
+
+def write_stage_files(out_dir, stem: str, title: str, data: dict, markdown: str, figure=None):
+    """Write ``<stem>.json`` (``data``) and ``<stem>.md`` (``title``, ``markdown``, the figure).
+
+    Returns
+    -------
+    tuple of pathlib.Path
+        ``(json_path, md_path)``.
+    """
+    out = pathlib.Path(out_dir)
+    json_path, md_path = out / f"{stem}.json", out / f"{stem}.md"
+    json_path.write_text(json.dumps(jsonable(data), indent=2, allow_nan=True))
+    fig = f"\n![{pathlib.Path(figure).stem}]({pathlib.Path(figure).name})\n" if figure else ""
+    md_path.write_text(f"# {title}\n\n{markdown}\n{fig}")
+    return json_path, md_path
