@@ -232,22 +232,30 @@ class LoopEvaluator:
             S[ysl] = self._fns[k][1](t, x[self._xsl[k]], self._gather(k, S), self._params[k])
         return S
 
-    def rhs(self, t, x, u):
-        """State derivative of the whole system at ``(t, x, u)``."""
-        S = self._signals(t, x, u)
+    def _derivative(self, t, x, S):
         parts = []
         for k in self._with_states:
-            xsl = self._xsl[k]
-            d = self._fns[k][0](t, x[xsl], self._gather(k, S), self._params[k])
-            parts.extend(d)
+            parts.extend(self._fns[k][0](t, x[self._xsl[k]], self._gather(k, S), self._params[k]))
         return np.array(parts, dtype=float)
 
-    def output(self, t, x, u):
-        """System outputs at ``(t, x, u)`` (the ``outlist`` of ``interconnect``)."""
-        S = np.array(self._signals(t, x, u), dtype=float)
+    def _outputs(self, S, u):
+        S = np.asarray(S, dtype=float)
         Y = S[: self._ntot_out]
         Uin = self._C @ Y + self._B @ np.asarray(u, dtype=float)
         return self._out_map @ np.concatenate((Y, Uin))
+
+    def rhs(self, t, x, u):
+        """State derivative of the whole system at ``(t, x, u)``."""
+        return self._derivative(t, x, self._signals(t, x, u))
+
+    def output(self, t, x, u):
+        """System outputs at ``(t, x, u)`` (the ``outlist`` of ``interconnect``)."""
+        return self._outputs(self._signals(t, x, u), u)
+
+    def output_and_rhs(self, t, x, u):
+        """``(output, rhs)`` at ``(t, x, u)`` from one evaluation of the signals."""
+        S = self._signals(t, x, u)
+        return self._outputs(S, u), self._derivative(t, x, S)
 
 
 def _as_state_vector(sys, X0):
@@ -363,12 +371,13 @@ def simulate(
 
     X = np.empty((sys.nstates, n))
     Y = np.empty((sys.noutputs, n))
-    f, g = ev.rhs, ev.output
+    f = ev.rhs
     for k in range(n):
         t = T[k]
         u = Uarr[:, k]
         X[:, k] = x
-        y = g(t, x, u)
+        # The recorded output and the first RK4 stage share one signal evaluation.
+        y, k1 = ev.output_and_rhs(t, x, u)
         Y[:, k] = y
         if not np.all(np.isfinite(y)):
             j = int(np.argwhere(~np.isfinite(y))[0][0])
@@ -380,7 +389,8 @@ def simulate(
             break
         for i in range(nsub):
             ti = t + i * hs
-            k1 = f(ti, x, u)
+            if i:
+                k1 = f(ti, x, u)
             k2 = f(ti + 0.5 * hs, x + 0.5 * hs * k1, u)
             k3 = f(ti + 0.5 * hs, x + 0.5 * hs * k2, u)
             k4 = f(ti + hs, x + hs * k3, u)

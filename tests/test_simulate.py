@@ -161,3 +161,13 @@ def test_divergence_error_pickles_with_its_notes():
     back = pickle.loads(pickle.dumps(err))
     assert (back.time, back.signal, back.value) == (12.5, "y_e", 301.0)
     assert str(back) == str(err) and back.__notes__ == ["loop 'alos'"]
+
+
+def test_output_and_rhs_equal_the_separate_calls():
+    cl = _loop()
+    ev = LoopEvaluator(cl)
+    rng = np.random.default_rng(5)
+    x, u = rng.normal(size=cl.nstates), rng.normal(size=cl.ninputs)
+    y, dx = ev.output_and_rhs(0.0, x, u)
+    np.testing.assert_array_equal(y, ev.output(0.0, x, u))
+    np.testing.assert_array_equal(dx, ev.rhs(0.0, x, u))
