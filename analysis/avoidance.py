@@ -17,7 +17,7 @@
 * **Figure 11** (:func:`map_runs`): each built-in map planned start to
   goal (global spiral path, then avoidance), followed by the FT-ESO-LOS loop.
 
-``python -m analysis.avoidance --out results/ [--quick]``; ``make_avoidance``
+``python -m amsv_blocks.analysis.avoidance --out results/ [--quick]``; ``make_avoidance``
 is the reproduce stage and returns the report's ``avoidance`` entry.
 """
 
@@ -156,9 +156,9 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
 
 def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
     """Loop builder, time grid, inputs and initial state for ``path`` (starting at ``poses[0]``)."""
-    from systems.loops import build_loop
-    from systems.run import initial_state, input_signals
-    from systems.scenario import PAPER_SCENARIO
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=tuple(tuple(float(v) for v in p) for p in poses),
                              y_e0_m=y_e0, t_final_s=float(t_final), steady_start_s=0.5 * float(t_final),

@@ -485,7 +485,7 @@ def run_frequency(out_dir, loops, quick=False):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.frequency", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.frequency", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)

@@ -56,7 +56,7 @@ growing without bound as ``eps -> 0``. Treatments, in :func:`surrogate`:
   difference across the switch contributes at most ``2 k / eps`` (4e5 N
   per m/s, 0.3 % of ``m11 k2``), which :func:`sgn_contribution` measures.
 
-Run ``python -m analysis.linearise --out results/``.
+Run ``python -m amsv_blocks.analysis.linearise --out results/``.
 """
 
 from __future__ import annotations
@@ -202,7 +202,7 @@ def arc_path(kappa, length=None):
 
 def loop_params(guidance, extra=None):
     """The scenario's block parameters of a loop (``systems.scenario.PAPER_SCENARIO``)."""
-    from systems.scenario import PAPER_SCENARIO
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     p = PAPER_SCENARIO.block_params(guidance)
     if extra:
@@ -212,7 +212,7 @@ def loop_params(guidance, extra=None):
 
 def build_analysis_loop(guidance, path, params=None):
     """``systems.loops.build_loop`` with the scenario's parameters."""
-    from systems.loops import build_loop
+    from amsv_blocks.systems.loops import build_loop
 
     return build_loop(guidance, path, loop_params(guidance, params))
 
@@ -691,8 +691,8 @@ def run_linearise(out_dir, quick=False):
         ``files``, ``data``, ``markdown`` (a report section), and
         ``loops``: guidance -> {kind: (sys, op, lin)} for the frequency study.
     """
-    from systems.loops import GUIDANCE_LAWS
-    from systems.scenario import PAPER_SCENARIO
+    from amsv_blocks.systems.loops import GUIDANCE_LAWS
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -779,7 +779,7 @@ def _plot_sweep(path, sweep):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.linearise", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.linearise", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)

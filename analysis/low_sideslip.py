@@ -1,6 +1,6 @@
 """Tables 1-2 where the ship's sideslip stays under 5 deg, as the paper states.
 
-``python -m analysis.low_sideslip --out results/ [--quick]``
+``python -m amsv_blocks.analysis.low_sideslip --out results/ [--quick]``
 
 On the paper's scenario (:data:`systems.scenario.PAPER_SCENARIO`) the
 supply vessel crabs by up to ~22 deg: in a steady turn the sway balance
@@ -57,10 +57,10 @@ import time
 import numpy as np
 
 from amsv_blocks import vessel, waves
-from analysis.report_io import write_stage_files
-from analysis.monte_carlo import ranking
-from analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
-from systems.scenario import PAPER_SCENARIO, Scenario
+from amsv_blocks.analysis.report_io import write_stage_files
+from amsv_blocks.analysis.monte_carlo import ranking
+from amsv_blocks.analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
+from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 __all__ = [
     "BETA_BOUND_DEG",
@@ -379,7 +379,7 @@ def make_low_sideslip(out_dir, quick: bool = False, workers: int | None = None) 
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.low_sideslip", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.low_sideslip", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help=f"the first {QUICK_DISTANCE_M:g} m of each scenario (CI)")
     args = ap.parse_args(argv)

@@ -21,7 +21,7 @@ FGO + controllers, no waves) after a step (:func:`step_convergence`):
   ``|s0|^(1 - rho6) / (k4 (1 - rho6))``, then ``psi_tilde`` slides to 0 in
   the time after (49) (``analysis.stability.tsm_reaching_time``).
 
-Run ``python -m analysis.lyapunov --out results/``.
+Run ``python -m amsv_blocks.analysis.lyapunov --out results/``.
 """
 
 from __future__ import annotations
@@ -187,9 +187,9 @@ def eso_transient(error_deg=2.0, t_final=5.0, dt=0.01, lambda1=20.0, lambda2=400
     bound (27) from the same start with the run's ``mu2`` and ``|beta'|``.
     """
     from amsv_blocks.simulate import simulate
-    from systems.loops import build_loop
-    from systems.run import initial_state, input_signals
-    from systems.scenario import PAPER_SCENARIO as sc
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
 
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"))
     T = np.arange(0.0, t_final + 0.5 * dt, dt)
@@ -232,9 +232,9 @@ def run_lyapunov(out_dir, quick=False, runs=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from systems.loops import GUIDANCE_LAWS
-    from systems.run import run_scenario
-    from systems.scenario import PAPER_SCENARIO, quick_scenario
+    from amsv_blocks.systems.loops import GUIDANCE_LAWS
+    from amsv_blocks.systems.run import run_scenario
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -343,7 +343,7 @@ def run_lyapunov(out_dir, quick=False, runs=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.lyapunov", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.lyapunov", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)

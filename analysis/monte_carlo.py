@@ -1,6 +1,6 @@
 """Tables 1-2 over several wave seeds: how much of the comparison is the sea.
 
-``python -m analysis.monte_carlo --out results/ [--quick] [--seeds 1 2 3 4]``
+``python -m amsv_blocks.analysis.monte_carlo --out results/ [--quick] [--seeds 1 2 3 4]``
 
 The paper (and :mod:`analysis.tables`) reports Tables 1-2 from one sea. This
 study reruns the three loops ``"ft-eso-los", "alos", "ilos"`` of
@@ -45,9 +45,9 @@ import time
 
 import numpy as np
 
-from analysis.report_io import write_stage_files
-from analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
-from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
+from amsv_blocks.analysis.report_io import write_stage_files
+from amsv_blocks.analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
+from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
     "GUIDANCES",
@@ -376,7 +376,7 @@ def make_monte_carlo(out_dir, quick: bool = False, seeds=None, workers: int | No
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.monte_carlo", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.monte_carlo", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 150 s, seeds 1 2 (CI)")
     ap.add_argument("--seeds", type=int, nargs="+", default=None, help="wave seeds (default 1 2 3 4; quick: 1 2)")

@@ -1,6 +1,6 @@
 """Sensor noise and the navigation filter in the FT-ESO-LOS loop (beyond the paper).
 
-``python -m analysis.navigation --out results/ [--quick]``
+``python -m amsv_blocks.analysis.navigation --out results/ [--quick]``
 
 Five runs of the paper's loop over the paper scenario (``--quick``: the
 first 300 s, :func:`systems.scenario.quick_scenario`), the same sea:
@@ -38,8 +38,8 @@ import numpy as np
 
 from amsv_blocks import metrics
 from amsv_blocks.utils import wrap_angle
-from systems.run import input_signals
-from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
+from amsv_blocks.systems.run import input_signals
+from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 from .report_io import write_stage_files
 from .tables import loop_metrics, run_jobs
@@ -208,7 +208,7 @@ def make_navigation(out_dir, quick: bool = False, workers: int | None = None) ->
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.navigation", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.navigation", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 300 s only (CI)")
     args = ap.parse_args(argv)

@@ -7,7 +7,7 @@ moves the ship: the drift loads give a sideslip of a few degrees and the
 heading wanders without control. Also measured here: the vessel's surge and
 yaw time constants from free-decay runs, against ``m11/d11`` and ``m33/d33``.
 
-Run ``python -m analysis.open_loop --out results/``.
+Run ``python -m amsv_blocks.analysis.open_loop --out results/``.
 """
 
 from __future__ import annotations

@@ -36,7 +36,7 @@ In Case 1 (``|e1| >= e1_star``) the paper takes
 hence ``t1 <= 2 L1(t0)^(1/2) / Gamma1`` (27). Case 2 ends in the ball
 ``|theta| <= v2 = 2 beta2 |B0^T E0| / (2 sigma_min(A2) sigma_min(E0))`` (32).
 
-Run ``python -m analysis.stability --out results/`` for the figure and the
+Run ``python -m amsv_blocks.analysis.stability --out results/`` for the figure and the
 numbers.
 """
 
@@ -542,7 +542,7 @@ def error_dynamics_eigenvalues(speed=3.0, slope=None, params=None):
     dict
         Subsystem -> list of complex eigenvalues (1/s).
     """
-    from systems.scenario import PAPER_SCENARIO
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     p = {}
     for mod in (eso_mod, los_mod, fgo_mod, surge_mod, heading_mod, cf_mod, alos_mod, ilos_mod):
@@ -680,7 +680,7 @@ def run_stability(out_dir, mu=None, beta2=None, quick=False):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.stability", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.stability", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)

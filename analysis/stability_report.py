@@ -20,7 +20,7 @@ operating point, symmetry mode and the exogenous wave modes excluded),
 loops without the ESO), plus the sections ``linearise``, ``stability``,
 ``lyapunov``, ``frequency`` with everything else shown.
 
-``python -m analysis.stability_report --out results/ [--quick]``.
+``python -m amsv_blocks.analysis.stability_report --out results/ [--quick]``.
 """
 
 from __future__ import annotations
@@ -104,7 +104,7 @@ def make_analysis(out_dir, quick=False):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.stability_report", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.stability_report", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)

@@ -1,6 +1,6 @@
 """Numerical honesty: halving the RK4 step changes no table entry by 5 % or more.
 
-``python -m analysis.step_check [--quick] [--dt 0.05]``
+``python -m amsv_blocks.analysis.step_check [--quick] [--dt 0.05]``
 
 Runs the five table runs (``analysis.tables.RUNS``) at the step ``dt`` and at
 ``dt / 2`` with the *same* sea: the white noise is drawn on the scenario's
@@ -30,8 +30,8 @@ import math
 import sys
 import time
 
-from analysis.tables import fmt, run_all, tables_from_runs
-from systems.scenario import PAPER_SCENARIO, quick_scenario
+from amsv_blocks.analysis.tables import fmt, run_all, tables_from_runs
+from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 
 __all__ = ["compare_tables", "step_check", "main"]
 
@@ -84,7 +84,7 @@ def step_check(dt: float | None = None, quick: bool = False, workers: int | None
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m analysis.step_check", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.step_check", description=__doc__.splitlines()[0])
     ap.add_argument("--dt", type=float, default=None, help="coarse RK4 step (s), default the scenario's")
     ap.add_argument("--quick", action="store_true", help="the first 150 s only")
     args = ap.parse_args(argv)

@@ -1,6 +1,6 @@
 """The paper's Tables 1-3 and Figures 5-9 from five closed-loop runs.
 
-``python -m analysis.tables --out results/ [--quick] [--sensitivity]``
+``python -m amsv_blocks.analysis.tables --out results/ [--quick] [--sensitivity]``
 
 Runs (each over the whole planned path of :data:`systems.scenario.PAPER_SCENARIO`,
 the same sea for all):
@@ -47,8 +47,8 @@ import time
 import numpy as np
 
 from amsv_blocks import metrics
-from systems.run import RunResult, SimulationDiverged, run_scenario
-from systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
+from amsv_blocks.systems.run import RunResult, SimulationDiverged, run_scenario
+from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
     "PAPER_TABLES",
@@ -590,7 +590,7 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m analysis.tables", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.tables", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 150 s only (CI)")
     ap.add_argument("--dt", type=float, default=None, help="RK4 step (s), default the scenario's")

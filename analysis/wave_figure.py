@@ -7,7 +7,7 @@ estimate of the simulated sway load against the filter) and
 ``wave_figure.json`` (the spectrum checks, the fit, RMS loads and the
 resulting motion of the supply vessel).
 
-Run ``python -m analysis.wave_figure --out results/``.
+Run ``python -m amsv_blocks.analysis.wave_figure --out results/``.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from amsv_blocks.waves import (
     wave_filter_response,
     white_noise,
 )
-from analysis.open_loop import open_loop_system
+from amsv_blocks.analysis.open_loop import open_loop_system
 
 __all__ = ["spectrum_checks", "decoupled_motion_rms", "vessel_at_rest_rms", "make_wave_figure"]
 

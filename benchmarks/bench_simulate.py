@@ -32,9 +32,9 @@ def main(argv=None):
     ap.add_argument("--t-final", type=float, default=30.0, help="simulated time of the run comparison (s)")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore", UserWarning)
-    from systems.loops import build_loop
-    from systems.run import initial_state, input_signals
-    from systems.scenario import PAPER_SCENARIO as sc
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
 
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"))
     ev = LoopEvaluator(loop)

@@ -3,5 +3,5 @@
 ``systems.loops`` builds the three path-following loops (FT-ESO-LOS, ALOS,
 ILOS), ``systems.scenario`` holds the paper's test scenario in one place and
 ``systems.run`` simulates a loop over a scenario and returns its signals by
-name. Run from the repository root (``python -m ...``); not installed.
+name. Installed as ``amsv_blocks.systems``.
 """

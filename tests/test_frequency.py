@@ -8,8 +8,8 @@ import pytest
 from scipy.special import gamma as Gamma
 
 from amsv_blocks.utils import sig
-from analysis import frequency as fq
-from analysis import linearise as lz
+from amsv_blocks.analysis import frequency as fq
+from amsv_blocks.analysis import linearise as lz
 
 # Switching terms off (no slope) and wide surrogates, so the forward
 # difference of linearize is exact to ~1e-9: the comparison then tests the

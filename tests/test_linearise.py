@@ -11,7 +11,7 @@ from amsv_blocks import eso as eso_mod
 from amsv_blocks.alos import alos_block
 from amsv_blocks.utils import sig
 from amsv_blocks.vessel import SUPPLY_VESSEL, vessel_block
-from analysis import linearise as lz
+from amsv_blocks.analysis import linearise as lz
 
 
 def _scaled_close(num, ana, rel=1e-6):

@@ -9,7 +9,7 @@ import pytest
 
 from amsv_blocks import vessel, waves
 from amsv_blocks.planning import plan_path
-from analysis.low_sideslip import (
+from amsv_blocks.analysis.low_sideslip import (
     BETA_BOUND_DEG,
     GUIDANCES,
     beta_from_s,
@@ -18,8 +18,8 @@ from analysis.low_sideslip import (
     untracked_sideslip,
     variant_scenarios,
 )
-from systems.run import RunResult
-from systems.scenario import PAPER_SCENARIO, Scenario
+from amsv_blocks.systems.run import RunResult
+from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 CALM = "direct-1p5mps-calm"
 

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis import monte_carlo as mc
-from analysis.tables import loop_metrics, run_all
-from systems.scenario import quick_scenario
+from amsv_blocks.analysis import monte_carlo as mc
+from amsv_blocks.analysis.tables import loop_metrics, run_all
+from amsv_blocks.systems.scenario import quick_scenario
 
 
 @pytest.fixture(scope="module")

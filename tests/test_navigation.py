@@ -215,14 +215,14 @@ def test_unknown_key_and_bad_dt():
 
 
 def _short(**kw):
-    from systems.scenario import quick_scenario
+    from amsv_blocks.systems.scenario import quick_scenario
 
     return quick_scenario(60.0, **kw)
 
 
 @pytest.mark.parametrize("guidance", ["ft-eso-los", "alos"])
 def test_loop_wiring_with_navigation(guidance):
-    from systems.loops import EXTERNAL_INPUTS, build_loop
+    from amsv_blocks.systems.loops import EXTERNAL_INPUTS, build_loop
 
     sc = _short()
     plain = build_loop(guidance, sc.path(), sc.block_params(guidance))
@@ -258,8 +258,8 @@ def test_loop_wiring_with_navigation(guidance):
 def test_noise_free_sensors_raw_equal_default_and_filter_follows():
     import dataclasses
 
-    from systems.loops import build_loop
-    from systems.run import initial_state, input_signals
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state, input_signals
 
     sc = _short()
     g = "ft-eso-los"
@@ -284,7 +284,7 @@ def test_noise_free_sensors_raw_equal_default_and_filter_follows():
 
 
 def test_navigation_study_quick(tmp_path):
-    from analysis.navigation import make_navigation
+    from amsv_blocks.analysis.navigation import make_navigation
 
     res = make_navigation(tmp_path, quick=True)
     assert {"files", "data", "markdown"} <= set(res)

@@ -153,9 +153,9 @@ def test_online_replanning_in_the_closed_loop():
 
     from amsv_blocks.avoidance.replan import run_online
     from amsv_blocks.simulate import simulate
-    from systems.loops import build_loop
-    from systems.run import initial_state, input_signals
-    from systems.scenario import PAPER_SCENARIO
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=((0, 0, 0, 0), (2000, 0, 0, 0)), y_e0_m=2.0, t_final_s=230.0,
                              steady_start_s=100.0)

@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from amsv_blocks.reference import reference_signals
-from systems.loops import GUIDANCE_LAWS, loop_param_keys
-from systems.scenario import PAPER_POSES, PAPER_SCENARIO, Scenario, quick_scenario
+from amsv_blocks.systems.loops import GUIDANCE_LAWS, loop_param_keys
+from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO, Scenario, quick_scenario
 
 
 def test_paper_poses_of_section_6_1():

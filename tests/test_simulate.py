@@ -137,8 +137,8 @@ def test_blocks_doing_array_arithmetic_get_arrays():
 @pytest.mark.filterwarnings("ignore::UserWarning")
 @pytest.mark.parametrize("guidance", ["ft-eso-los", "alos", "ilos"])
 def test_one_pass_equals_interconnect_on_the_paper_loops(guidance):
-    from systems.loops import build_loop
-    from systems.scenario import PAPER_SCENARIO as sc
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
 
     loop = build_loop(guidance, sc.path(), sc.block_params(guidance))
     ev = LoopEvaluator(loop)

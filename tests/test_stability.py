@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
-from analysis import stability as st
+from amsv_blocks.analysis import stability as st
 from amsv_blocks.utils import sig
 
 PAPER = dict(lambda1=20.0, lambda2=400.0, rho1=0.9)
@@ -89,7 +89,7 @@ def test_mu_range_rejects_all_zero_errors():
 
 
 def test_decrease_profile_of_a_decaying_and_a_noisy_function():
-    from analysis.lyapunov import decrease_profile
+    from amsv_blocks.analysis.lyapunov import decrease_profile
 
     t = np.linspace(0.0, 10.0, 2001)
     rng = np.random.default_rng(0)
