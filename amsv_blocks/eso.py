@@ -32,32 +32,44 @@ from __future__ import annotations
 
 import math
 
-import control as ct
+from ._factory import BlockSpec, Block, compilable, make_block
+from .utils import check_in_interval, check_positive, sig_s, wrap_s
 
-from .utils import check_in_interval, check_positive, merge_params, sig, wrap_angle
-
-__all__ = ["DEFAULT_PARAMS", "eso_block", "eso_rhs", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "eso_block", "eso_update", "eso_output", "validate_params"]
 
 DEFAULT_PARAMS = {
     "lambda1": 20.0,  # ESO gain on sig^rho1(y_e - z1) in z1' (1/s * m^(1-rho1))
     "lambda2": 400.0,  # ESO gain on sig^rho1(y_e - z1) in z2' (rad/s per m^rho1)
     "rho1": 0.9,  # ESO exponent, 0.5 < rho1 < 1 (-)
+    "eps_eso": 0.0,  # smoothing width of sig^rho1 (m); 0 = exact (simulation)
 }
 
-_STATES = ["z1", "z2"]
-_INPUTS = ["y_e", "x_e", "U", "psi", "gamma_p", "gamma_p_dot"]
-_OUTPUTS = ["beta_hat", "ye_hat"]
+#: Smoothing width for linearisation (m): the surrogate ``sig`` of ``utils.sig_s``.
+LINEARISATION_WIDTHS = {"eps_eso": 0.05}
 
 
 def validate_params(p: dict) -> dict:
-    """Check the ESO gains in place; raise ``ValueError`` naming a bad one."""
+    """Check the ESO gains in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
     p["lambda1"] = check_positive("lambda1", p["lambda1"])
     p["lambda2"] = check_positive("lambda2", p["lambda2"])
     p["rho1"] = check_in_interval("rho1", p["rho1"], 0.5, 1.0)
+    p["eps_eso"] = check_positive("eps_eso", p["eps_eso"], allow_zero=True)
     return p
 
 
-def eso_rhs(t, x, u, params):
+@compilable
+def eso_update(t, x, u, lambda1, lambda2, rho1, eps_eso):
     """Right-hand side of (14).
 
     Parameters
@@ -68,33 +80,59 @@ def eso_rhs(t, x, u, params):
         ``[z1, z2]`` (m, rad).
     u : array_like
         ``[y_e, x_e, U, psi, gamma_p, gamma_p_dot]``.
-    params : dict
-        ``lambda1, lambda2, rho1``.
+    lambda1, lambda2, rho1 : float
+        The gains of (14).
+    eps_eso : float
+        Smoothing width of ``sig^rho1`` (m), 0 = exact.
 
     Returns
     -------
-    list of float
-        ``[z1', z2']``.
+    tuple of float
+        ``(z1', z2')``.
     """
     z1, z2 = x[0], x[1]
     y_e, x_e, speed = u[0], u[1], u[2]
-    n_ang = wrap_angle(u[3] - u[4])
-    corr = sig(y_e - z1, params["rho1"])
-    dz1 = (
-        speed * math.sin(n_ang)
-        + speed * math.cos(n_ang) * z2
-        - u[5] * x_e
-        + params["lambda1"] * corr
-    )
-    dz2 = params["lambda2"] * corr
-    return [dz1, dz2]
+    n_ang = wrap_s(u[3] - u[4])
+    corr = sig_s(y_e - z1, rho1, eps_eso)
+    dz1 = speed * math.sin(n_ang) + speed * math.cos(n_ang) * z2 - u[5] * x_e + lambda1 * corr
+    dz2 = lambda2 * corr
+    return (dz1, dz2)
 
 
-def _eso_output(t, x, u, params):
-    return [x[1], x[0]]
+@compilable
+def eso_output(t, x, u):
+    """Outputs ``(beta_hat, ye_hat) = (z2, z1)``: states only.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[z1, z2]``.
+    u : array_like
+        Inputs, unused.
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (x[1], x[0])
 
 
-def eso_block(params: dict | None = None, name: str = "eso") -> ct.NonlinearIOSystem:
+SPEC = BlockSpec(
+    name="eso",
+    states=("z1", "z2"),
+    inputs=("y_e", "x_e", "U", "psi", "gamma_p", "gamma_p_dot"),
+    outputs=("beta_hat", "ye_hat"),
+    defaults=DEFAULT_PARAMS,
+    update=eso_update,
+    output=eso_output,
+    feedthrough={},
+    validate=validate_params,
+)
+
+
+def eso_block(params: dict | None = None, name: str = "eso") -> Block:
     """Finite-time sideslip ESO (14) as a ``control.NonlinearIOSystem``.
 
     States
@@ -118,9 +156,14 @@ def eso_block(params: dict | None = None, name: str = "eso") -> ct.NonlinearIOSy
     Parameters
     ----------
     params : dict, optional
-        Overrides of ``DEFAULT_PARAMS`` (``lambda1``, ``lambda2``, ``rho1``).
+        Overrides of ``DEFAULT_PARAMS`` (``lambda1``, ``lambda2``, ``rho1``,
+        ``eps_eso``).
     name : str
         System name.
+
+    Returns
+    -------
+    Block
 
     Raises
     ------
@@ -128,13 +171,4 @@ def eso_block(params: dict | None = None, name: str = "eso") -> ct.NonlinearIOSy
         ``lambda1`` or ``lambda2`` not positive, ``rho1`` outside (0.5, 1),
         or an unknown key; the message names the parameter.
     """
-    p = validate_params(merge_params(DEFAULT_PARAMS, params, "eso"))
-    return ct.nlsys(
-        eso_rhs,
-        _eso_output,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        states=list(_STATES),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)

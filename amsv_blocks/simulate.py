@@ -186,7 +186,11 @@ class LoopEvaluator:
         """Order of output-function calls: whole blocks first, partial calls only when stuck."""
         deps = []
         for k, s in enumerate(self.subs):
-            deps.append(_probe_dependence(self._fns[k][1], s.nstates, s.ninputs, s.noutputs, self._params[k]))
+            spec = getattr(s, "spec", None)  # a factory block declares its feedthrough
+            if spec is not None:
+                deps.append(spec.feedthrough_matrix())
+            else:  # a user's foreign block: probe it
+                deps.append(_probe_dependence(self._fns[k][1], s.nstates, s.ninputs, s.noutputs, self._params[k]))
         nout = self._ntot_out
         known = np.zeros(nout + self.ninputs, dtype=bool)
         known[nout:] = True  # external inputs

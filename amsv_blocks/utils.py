@@ -11,8 +11,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ._factory import compilable
+
 __all__ = [
     "sig",
+    "sig_s",
+    "wrap_s",
     "wrap_angle",
     "merge_params",
     "check_positive",
@@ -22,11 +26,65 @@ __all__ = [
 ]
 
 
-def sig(x, a):
-    """Fractional power ``sig^a(x) = |x|^a sign(x)``.
+_TWO_PI = 2.0 * math.pi
 
-    Safe at 0 for any ``a > 0`` (returns 0, never NaN) and vectorised.
-    Scalars in, Python floats out, so block update functions stay cheap.
+
+@compilable
+def sig_s(x, a, w):
+    """Scalar ``sig^a(x)``, exact (``w = 0``) or smoothed over a width ``w > 0``.
+
+    Exact: ``|x|^a sign(x)``, 0 at 0 for any ``a >= 0`` (``a = 0`` is ``sgn``).
+    Smoothed: ``x (x^2 + w^2)^((a - 1)/2)``, which equals ``sig^a(x)`` for
+    ``|x| >> w`` and is differentiable at 0 (slope ``w^(a-1)``); this is how
+    the blocks linearise their non-smooth terms (``smoothing`` widths).
+    Compilable: block functions call it in both backends.
+
+    Parameters
+    ----------
+    x : float
+        Argument.
+    a : float
+        Exponent, ``a >= 0``.
+    w : float
+        Smoothing width in the units of ``x`` (0 = exact).
+
+    Returns
+    -------
+    float
+    """
+    if w > 0.0:
+        return x * (x * x + w * w) ** (0.5 * (a - 1.0))
+    if x == 0.0:
+        return 0.0
+    return math.copysign(abs(x) ** a, x)
+
+
+@compilable
+def wrap_s(angle):
+    """Scalar angle wrap to ``(-pi, pi]`` (compilable; see :func:`wrap_angle`).
+
+    Parameters
+    ----------
+    angle : float
+        Angle (rad).
+
+    Returns
+    -------
+    float
+    """
+    w = angle - _TWO_PI * math.floor((angle + math.pi) / _TWO_PI)
+    if w <= -math.pi:
+        return w + _TWO_PI
+    if w > math.pi:
+        return w - _TWO_PI
+    return w
+
+
+def sig(x, a, w=0.0):
+    """Fractional power ``sig^a(x) = |x|^a sign(x)``, vectorised.
+
+    Safe at 0 for any ``a > 0`` (returns 0, never NaN). Scalars go through
+    :func:`sig_s` (the blocks' form), arrays through numpy.
 
     Parameters
     ----------
@@ -34,6 +92,8 @@ def sig(x, a):
         Argument.
     a : float
         Exponent, ``a > 0``.
+    w : float, optional
+        Smoothing width (0 = exact); see :func:`sig_s`.
 
     Returns
     -------
@@ -41,11 +101,10 @@ def sig(x, a):
         ``|x|^a sign(x)``.
     """
     if isinstance(x, (float, int)) or np.ndim(x) == 0:  # scalar fast path first
-        xf = float(x)
-        if xf == 0.0:
-            return 0.0
-        return math.copysign(abs(xf) ** a, xf)
+        return sig_s(float(x), a, w)
     x = np.asarray(x, dtype=float)
+    if w > 0.0:
+        return x * (x * x + w * w) ** (0.5 * (a - 1.0))
     return np.sign(x) * np.abs(x) ** a
 
 
@@ -63,8 +122,7 @@ def wrap_angle(angle):
         The equivalent angle in ``(-pi, pi]``.
     """
     if isinstance(angle, (float, int)) or np.ndim(angle) == 0:
-        w = math.remainder(float(angle), 2.0 * math.pi)
-        return math.pi if w == -math.pi else w
+        return wrap_s(float(angle))
     a = np.asarray(angle, dtype=float)
     w = np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
     return np.where(w == -np.pi, np.pi, w)

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from amsv_blocks.eso import DEFAULT_PARAMS, eso_block, eso_rhs
+from amsv_blocks.eso import DEFAULT_PARAMS, eso_block, eso_update
 from amsv_blocks.simulate import simulate
 
 P = dict(DEFAULT_PARAMS)
@@ -60,20 +60,24 @@ def test_signals_and_sizes():
     assert sys.output(0, [1.5, 0.03], np.zeros(6)).tolist() == [0.03, 1.5]
 
 
+def eso_rhs(t, x, u):
+    return eso_update(t, x, u, P["lambda1"], P["lambda2"], P["rho1"], P["eps_eso"])
+
+
 def test_hand_calculation():
     # y_e = 12, z1 = 10: e1 = 2, sig^0.9(2) = 2^0.9 = 1.866066
     # N = 0.2 - 0.1 = 0.1; U = 3; z2 = 0.05; gamma_p' x_e = 0.01 * 4 = 0.04
     # z1' = 3 sin 0.1 + 3 cos 0.1 * 0.05 - 0.04 + 20 * 1.866066
-    dz1, dz2 = eso_rhs(0.0, [10.0, 0.05], [12.0, 4.0, 3.0, 0.2, 0.1, 0.01], P)
+    dz1, dz2 = eso_rhs(0.0, [10.0, 0.05], [12.0, 4.0, 3.0, 0.2, 0.1, 0.01])
     assert dz1 == pytest.approx(0.2995002 + 0.1492507 - 0.04 + 37.321319, rel=1e-6)
     assert dz2 == pytest.approx(400 * 1.866066, rel=1e-6)
     # negative error, odd power: sig^0.9(-2) = -1.866066; the angle difference is wrapped
     # N = wrap(2 pi - 0.1) = -0.1: z1' = 2 sin(-0.1) - 20 * 1.866066
-    dz1, dz2 = eso_rhs(0.0, [0.0, 0.0], [-2.0, 0.0, 2.0, math.pi - 0.05, -math.pi + 0.05, 0.0], P)
+    dz1, dz2 = eso_rhs(0.0, [0.0, 0.0], [-2.0, 0.0, 2.0, math.pi - 0.05, -math.pi + 0.05, 0.0])
     assert dz2 == pytest.approx(-746.4264, rel=1e-6)
     assert dz1 == pytest.approx(-0.1996668 - 37.321319, rel=1e-6)
     # zero error: no correction, only the model terms
-    assert eso_rhs(0.0, [1.0, 0.0], [1.0, 0.0, 2.0, 0.0, 0.0, 0.0], P) == [0.0, 0.0]
+    assert eso_rhs(0.0, [1.0, 0.0], [1.0, 0.0, 2.0, 0.0, 0.0, 0.0]) == (0.0, 0.0)
 
 
 @settings(max_examples=50, deadline=None, derandomize=True)
@@ -91,7 +95,7 @@ def test_error_dynamics_identity(e1, e2, beta, beta_dot, n_ang, speed, gpd, x_e)
     """(15) follows from (14) and the small-angle model (12), pointwise."""
     y_e = 7.0
     z1, z2 = y_e - e1, beta - e2
-    dz1, dz2 = eso_rhs(0.0, [z1, z2], [y_e, x_e, speed, n_ang, 0.0, gpd], P)
+    dz1, dz2 = eso_rhs(0.0, [z1, z2], [y_e, x_e, speed, n_ang, 0.0, gpd])
     dy_e = speed * math.sin(n_ang) + speed * math.cos(n_ang) * beta - gpd * x_e
     de1 = dy_e - dz1
     de2 = beta_dot - dz2

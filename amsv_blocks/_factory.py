@@ -1,0 +1,257 @@
+"""The one way to make a block.
+
+Every block of amsv-blocks is a :class:`Block` (a ``control.NonlinearIOSystem``)
+made by :func:`make_block` from a :class:`BlockSpec`:
+
+* the update and output functions are **module-level pure functions** with
+  the signature ``f(t, x, u, key1, key2, ...)``: the state and input arrays
+  (indexed ``x[0]``, ``u[3]``), then the block's parameters as positional
+  arguments, named exactly as the keys of the block's ``DEFAULT_PARAMS``.
+  Their argument names *are* the parameter binding: nothing can drift apart.
+  They return a tuple of floats, use ``math`` on scalars only and call only
+  helpers marked :func:`compilable` (``utils.sig_s``, ``utils.wrap_s``,
+  ``planning.path.evaluate_flat``), so the compiled backend can compile them
+  unchanged and the Python backend calls them as they are;
+* parameters are scalars, or float arrays for a block's data (the path's
+  tables): both are ``params`` of the system, overridable at simulation time
+  (``simulate(..., params=...)``, ``ct.input_output_response(..., params=...)``),
+  and checked by the spec's validator wherever they enter;
+* each output **declares** the inputs it reads directly (``feedthrough``); the
+  simulators order the evaluation from the declarations instead of probing;
+* the block pickles (process pools, Dask): the bound functions are
+  module-level objects.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from collections.abc import Callable, Mapping
+
+import control as ct
+import numpy as np
+
+__all__ = ["compilable", "BlockSpec", "Block", "make_block", "param_keys", "validate_block_params"]
+
+try:  # numba compiles these helpers when they are called from compiled code
+    from numba.extending import register_jitable as _register_jitable
+except ImportError:  # pragma: no cover - the Python backend needs no numba
+    _register_jitable = None
+
+
+def compilable(fn: Callable) -> Callable:
+    """Mark a scalar helper as callable from compiled block code.
+
+    Returns ``fn`` itself, so Python calls cost nothing extra; with numba
+    installed it is also registered (``numba.extending.register_jitable``)
+    so that the compiled backend can inline it.
+
+    Parameters
+    ----------
+    fn : callable
+        A function of scalars and arrays using ``math`` only.
+
+    Returns
+    -------
+    callable
+        ``fn``, unchanged.
+    """
+    if _register_jitable is not None:
+        return _register_jitable(fn)
+    return fn
+
+
+def param_keys(fn: Callable) -> tuple[str, ...]:
+    """Parameter keys a block function reads: its arguments after ``t, x, u``.
+
+    Parameters
+    ----------
+    fn : callable
+        An update or output function ``f(t, x, u, key1, ...)``.
+
+    Returns
+    -------
+    tuple of str
+        ``(key1, ...)``.
+    """
+    names = list(inspect.signature(fn).parameters)
+    if names[:3] != ["t", "x", "u"]:
+        raise TypeError(f"block function {fn.__qualname__} must start with (t, x, u), got {names[:3]}")
+    return tuple(names[3:])
+
+
+class _Bound:
+    """``(t, x, u, params)`` adapter of a block function (picklable)."""
+
+    __slots__ = ("fn", "keys")
+
+    def __init__(self, fn, keys):
+        self.fn, self.keys = fn, keys
+
+    def __call__(self, t, x, u, params):
+        return self.fn(t, x, u, *[params[k] for k in self.keys])
+
+    def __reduce__(self):
+        return (_Bound, (self.fn, self.keys))
+
+
+@dataclasses.dataclass(frozen=True)
+class BlockSpec:
+    """What a block is: its signals, parameters and pure functions.
+
+    Parameters
+    ----------
+    name : str
+        Default system name.
+    states, inputs, outputs : tuple of str
+        Signal names, in the order of ``x``, ``u`` and the returned outputs.
+    defaults : Mapping
+        The block's ``DEFAULT_PARAMS`` (the one place of its defaults).
+    output : callable
+        ``output(t, x, u, *params) -> tuple`` of ``len(outputs)`` floats.
+    update : callable or None
+        ``update(t, x, u, *params) -> tuple`` of ``len(states)`` floats
+        (None for a static block).
+    feedthrough : Mapping or None
+        Output name -> the input names it reads directly; an output not
+        listed reads no input (states only). None: every output reads every
+        input.
+    validate : callable or None
+        ``validate(p) -> p``: check and coerce a full parameter dict, raise
+        ``ValueError`` naming a bad value.
+    data : tuple of str
+        Keys whose values are float arrays (data, not gains).
+    """
+
+    name: str
+    states: tuple
+    inputs: tuple
+    outputs: tuple
+    defaults: Mapping
+    output: Callable
+    update: Callable | None = None
+    feedthrough: Mapping | None = None
+    validate: Callable | None = None
+    data: tuple = ()
+
+    def __post_init__(self):
+        for fn in (self.output, self.update):
+            if fn is not None:
+                missing = sorted(set(param_keys(fn)) - set(self.defaults))
+                if missing:
+                    raise TypeError(f"{self.name}: {fn.__qualname__} reads keys {missing} not in DEFAULT_PARAMS")
+        if self.feedthrough is not None:
+            bad = sorted(set(self.feedthrough) - set(self.outputs))
+            bad += sorted({i for ins in self.feedthrough.values() for i in ins} - set(self.inputs))
+            if bad:
+                raise TypeError(f"{self.name}: feedthrough names unknown signals {bad}")
+        if bool(self.states) != (self.update is not None):
+            raise TypeError(f"{self.name}: a block has an update function exactly when it has states")
+
+    def feedthrough_matrix(self) -> np.ndarray:
+        """Boolean ``(noutputs, ninputs)``: does output j read input i directly?
+
+        Returns
+        -------
+        ndarray of bool
+        """
+        if self.feedthrough is None:
+            return np.ones((len(self.outputs), len(self.inputs)), dtype=bool)
+        dep = np.zeros((len(self.outputs), len(self.inputs)), dtype=bool)
+        for out, ins in self.feedthrough.items():
+            j = self.outputs.index(out)
+            for name in ins:
+                dep[j, self.inputs.index(name)] = True
+        return dep
+
+
+class Block(ct.NonlinearIOSystem):
+    """A ``control.NonlinearIOSystem`` that carries its :class:`BlockSpec`.
+
+    Made by :func:`make_block`; ``spec`` is what the simulators and the
+    parameter validation read.
+    """
+
+    spec: BlockSpec
+
+    def validated_params(self, overrides: Mapping | None = None) -> dict:
+        """The block's parameters with ``overrides`` (other blocks' keys ignored), validated.
+
+        Parameters
+        ----------
+        overrides : Mapping, optional
+            Values for any keys; those of this block replace its own.
+
+        Returns
+        -------
+        dict
+            The block's full, validated parameter dict.
+        """
+        p = dict(self.params)
+        if overrides:
+            p.update({k: v for k, v in overrides.items() if k in self.spec.defaults})
+        return validate_block_params(self.spec, p)
+
+
+def validate_block_params(spec: BlockSpec, p: dict) -> dict:
+    """Validate a full parameter dict of one block with its spec's validator.
+
+    Parameters
+    ----------
+    spec : BlockSpec
+        The block.
+    p : dict
+        Values for every key of ``spec.defaults``.
+
+    Returns
+    -------
+    dict
+        ``p``, checked and coerced (floats; data keys as float arrays).
+    """
+    for key in spec.data:
+        p[key] = np.ascontiguousarray(p[key], dtype=float)
+    return spec.validate(p) if spec.validate is not None else p
+
+
+def make_block(spec: BlockSpec, params: Mapping | None = None, name: str | None = None) -> Block:
+    """Build a block from its spec: the one factory of the package.
+
+    Parameters
+    ----------
+    spec : BlockSpec
+        The block's signals, defaults and pure functions.
+    params : Mapping, optional
+        Overrides of ``spec.defaults``; every key must be one of them.
+    name : str, optional
+        System name (default ``spec.name``).
+
+    Returns
+    -------
+    Block
+
+    Raises
+    ------
+    ValueError
+        An unknown key (the message lists the known ones) or a bad value
+        (from the validator, naming it).
+    """
+    merged = dict(spec.defaults)
+    if params:
+        unknown = sorted(set(params) - set(spec.defaults))
+        if unknown:
+            raise ValueError(f"{spec.name}: unknown parameter(s) {unknown}; known: {sorted(spec.defaults)}")
+        merged.update(params)
+    merged = validate_block_params(spec, merged)
+    upd = _Bound(spec.update, param_keys(spec.update)) if spec.update is not None else None
+    out = _Bound(spec.output, param_keys(spec.output))
+    block = Block(
+        upd,
+        out,
+        inputs=list(spec.inputs),
+        outputs=list(spec.outputs),
+        states=list(spec.states),
+        name=name or spec.name,
+        params=merged,
+    )
+    block.spec = spec
+    return block
