@@ -121,6 +121,12 @@ class BlockSpec:
         ``ValueError`` naming a bad value.
     data : tuple of str
         Keys whose values are float arrays (data, not gains).
+    smoothing : Mapping
+        Smoothing-width key -> its width for linearisation (the block's
+        own units): the keys that smooth the block's ``sig`` / ``sgn`` terms
+        (``utils.sig_s``). Their defaults in ``defaults`` are 0 (exact, for
+        simulation); ``analysis.linearize_loop`` sets them to
+        ``smoothing * width``.
     """
 
     name: str
@@ -133,6 +139,7 @@ class BlockSpec:
     feedthrough: Mapping | None = None
     validate: Callable | None = None
     data: tuple = ()
+    smoothing: Mapping = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         for fn in (self.output, self.update):
@@ -145,6 +152,8 @@ class BlockSpec:
             bad += sorted({i for ins in self.feedthrough.values() for i in ins} - set(self.inputs))
             if bad:
                 raise TypeError(f"{self.name}: feedthrough names unknown signals {bad}")
+        if not set(self.smoothing) <= set(self.defaults):
+            raise TypeError(f"{self.name}: smoothing keys {sorted(set(self.smoothing) - set(self.defaults))} not in DEFAULT_PARAMS")
         if bool(self.states) != (self.update is not None):
             raise TypeError(f"{self.name}: a block has an update function exactly when it has states")
 

@@ -44,10 +44,6 @@ DEFAULT_PARAMS = {
     "eps_eso": 0.0,  # smoothing width of sig^rho1 (m); 0 = exact (simulation)
 }
 
-#: Smoothing width for linearisation (m): the surrogate ``sig`` of ``utils.sig_s``.
-LINEARISATION_WIDTHS = {"eps_eso": 0.05}
-
-
 def validate_params(p: dict) -> dict:
     """Check the ESO gains in place; raise ``ValueError`` naming a bad one.
 
@@ -129,6 +125,7 @@ SPEC = BlockSpec(
     output=eso_output,
     feedthrough={},
     validate=validate_params,
+    smoothing={"eps_eso": 0.05},  # m: y_e - z1 is smooth beyond a few cm
 )
 
 

@@ -22,6 +22,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from amsv_blocks._factory import compilable
 from amsv_blocks.planning.spiral import Segment, _gauss01
 
 __all__ = ["ReferencePath", "Joint", "Leg", "concatenate", "evaluate_flat"]
@@ -531,6 +532,7 @@ def _knot_table(sg, nint, tq, wq):
     return h, X, Y, float(err)
 
 
+@compilable
 def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_coef, knot_x, knot_y):
     """``ReferencePath.evaluate`` at one ``s`` from the arrays of ``as_arrays()``.
 
