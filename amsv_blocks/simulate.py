@@ -20,17 +20,38 @@ terms. This module simulates the *same* system object with
 
 The result is a ``control.TimeResponseData``, read by signal name just as
 the result of ``input_output_response``.
+
+Two backends run this scheme: ``"python"`` (:class:`LoopEvaluator`, the
+reference) and ``"numba"`` (the same step generated as source for the loop's
+structure and compiled, ``amsv_blocks._compiled``), for systems whose blocks
+are all factory blocks (:mod:`amsv_blocks._factory`). :func:`simulate_batch`
+runs many cases of one loop (gains, masses, seeds, starts) in compiled code
+over several threads.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
+import warnings
 from collections.abc import Mapping, Sequence
 
 import control as ct
 import numpy as np
 
-__all__ = ["SimulationDiverged", "LoopEvaluator", "simulate"]
+__all__ = [
+    "SimulationDiverged",
+    "BackendFallbackWarning",
+    "LoopEvaluator",
+    "BatchResult",
+    "simulate",
+    "simulate_batch",
+    "system_param_keys",
+    "resolve_params",
+]
+
+BACKENDS = ("auto", "python", "numba")
 
 
 class SimulationDiverged(RuntimeError):
@@ -53,6 +74,10 @@ class SimulationDiverged(RuntimeError):
     def __reduce__(self):
         # Picklable (process pools), notes included.
         return (type(self), (self.time, self.signal, self.value, self.reason), {"__notes__": getattr(self, "__notes__", [])})
+
+
+class BackendFallbackWarning(UserWarning):
+    """``backend="auto"`` ran the Python backend: a block cannot be compiled."""
 
 
 def _subsystems(sys):
@@ -97,6 +122,72 @@ def _probe_dependence(out, nstates, ninputs, noutputs, params, seed=12345):
     return dep
 
 
+def system_param_keys(sys) -> list[str]:
+    """Every parameter key a system knows: its own and its blocks'.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        A block or an ``interconnect``-ed system.
+
+    Returns
+    -------
+    list of str
+        Sorted keys.
+    """
+    keys = set(sys.params)
+    for sub in _subsystems(sys):
+        keys |= set(sub.params)
+        spec = getattr(sub, "spec", None)
+        if spec is not None:
+            keys |= set(spec.defaults)
+    return sorted(keys)
+
+
+def resolve_params(sys, params: Mapping | None = None) -> list[dict]:
+    """Each block's parameters for a run, merged and validated.
+
+    Merged as ``input_output_response`` does (each block's own parameters,
+    then the interconnected system's, then ``params``); a factory block's
+    values then go through its own validator (``Block.validated_params``).
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        A block or an ``interconnect``-ed system.
+    params : Mapping, optional
+        Overrides for any block's keys.
+
+    Returns
+    -------
+    list of dict
+        One dict per block, in the order of ``sys.syslist``.
+
+    Raises
+    ------
+    ValueError
+        A key no block of ``sys`` has (the message lists the system's keys),
+        or a value its block's validator refuses (the message names it).
+    """
+    params = dict(params or {})
+    if params:
+        known = system_param_keys(sys)
+        unknown = sorted(set(params) - set(known))
+        if unknown:
+            raise ValueError(f"simulate: unknown parameter(s) {unknown}; the system's keys are {known}")
+    out = []
+    for sub in _subsystems(sys):
+        over = {} if sub is sys else dict(sys.params)
+        over.update(params)
+        if getattr(sub, "spec", None) is not None:
+            out.append(sub.validated_params(over))
+        else:
+            local = dict(sub.params)
+            local.update(over)
+            out.append(local)
+    return out
+
+
 class LoopEvaluator:
     """One-pass right-hand side and output of a (possibly interconnected) system.
 
@@ -122,14 +213,7 @@ class LoopEvaluator:
         self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
         nsub = len(self.subs)
         self._fns = [_block_functions(s) for s in self.subs]
-        self._params = []
-        for s in self.subs:
-            local = dict(s.params)
-            if s is not sys:
-                local.update(sys.params)
-            if params:
-                local.update(params)
-            self._params.append(local)
+        self._params = resolve_params(sys, params)
 
         self._xsl, self._usl, self._ysl = [], [], []
         xo = uo = yo = 0
@@ -149,6 +233,11 @@ class LoopEvaluator:
             B = np.eye(uo, self.ninputs)
             self._out_map = np.eye(self.noutputs, yo + uo)
         self._C, self._B = C, B
+        # System outputs as combinations of S = [block outputs, external inputs]:
+        # a unit-gain selection gives exactly the dense product's numbers, and
+        # a non-finite signal is reported under its own name.
+        lift = np.vstack((np.hstack((np.eye(yo), np.zeros((yo, self.ninputs)))), np.hstack((C, B))))
+        self._out_feed = self._make_feed(self._out_map @ lift)
         # Signal vector S = [all block outputs, external inputs]; each block
         # input is one entry of S (unit gain) or a linear combination.
         self._feeds = [self._make_feed(np.hstack((C[sl], B[sl]))) for sl in self._usl]
@@ -243,10 +332,10 @@ class LoopEvaluator:
         return np.array(parts, dtype=float)
 
     def _outputs(self, S, u):
-        S = np.asarray(S, dtype=float)
-        Y = S[: self._ntot_out]
-        Uin = self._C @ Y + self._B @ np.asarray(u, dtype=float)
-        return self._out_map @ np.concatenate((Y, Uin))
+        kind, feed = self._out_feed
+        if kind == "index":
+            return np.array([S[i] for i in feed], dtype=float)
+        return np.array([sum(g * S[j] for j, g in f) for f in feed], dtype=float)
 
     def rhs(self, t, x, u):
         """State derivative of the whole system at ``(t, x, u)``."""
@@ -301,55 +390,8 @@ def _as_input_array(sys, U, n):
     raise ValueError(f"U has shape {U.shape}; expected a scalar, ({m},) or ({m}, {n})")
 
 
-def simulate(
-    sys,
-    T,
-    U=0.0,
-    X0=0.0,
-    params: Mapping | None = None,
-    *,
-    dt: float | None = None,
-    divergence: Mapping[str, float] | None = None,
-) -> ct.TimeResponseData:
-    """Simulate ``sys`` on the time grid ``T`` with fixed-step RK4.
-
-    Parameters
-    ----------
-    sys : control.NonlinearIOSystem
-        A block or an ``interconnect``-ed system (continuous time).
-    T : array_like
-        Uniform, increasing time grid (s); outputs are returned there.
-    U : float, array_like or dict, optional
-        Inputs: a scalar, one value per input, an ``(ninputs, len(T))``
-        array, or a mapping from input name to a scalar or a time series.
-        Inputs are held constant over each interval of ``T``.
-    X0 : float, array_like or dict, optional
-        Initial state: a scalar, a full vector, a list of per-block pieces,
-        or a mapping from state name (``"vessel.x"`` or ``"vessel_x"``) to
-        value, the rest zero.
-    params : dict, optional
-        Parameter overrides for every block.
-    dt : float, optional
-        Inner RK4 step (s); each interval of ``T`` is split into
-        ``ceil(dT / dt)`` equal steps. Default: the grid step.
-    divergence : dict, optional
-        ``{output_name: bound}``: stop when ``|output| > bound``.
-
-    Returns
-    -------
-    control.TimeResponseData
-        With ``outputs``, ``states`` and ``inputs`` addressable by name.
-
-    Raises
-    ------
-    SimulationDiverged
-        A state became NaN/inf or a guarded output passed its bound; the
-        message names the time and the signal.
-    ValueError
-        A bad time grid, input or initial state.
-    """
-    if not sys.isctime():
-        raise ValueError("simulate: the system must be continuous-time")
+def _time_grid(T, dt):
+    """``(T, hs, nsub)``: the checked grid, the inner step and steps per interval."""
     T = np.asarray(T, dtype=float).ravel()
     if T.size < 2 or not np.all(np.isfinite(T)):
         raise ValueError("simulate: T needs at least two finite times")
@@ -357,25 +399,86 @@ def simulate(
     h = steps[0]
     if h <= 0 or not np.allclose(steps, h, rtol=1e-9, atol=1e-12 * max(1.0, abs(T[-1]))):
         raise ValueError("simulate: T must be uniform and increasing")
+    if dt is not None and not (math.isfinite(float(dt)) and float(dt) > 0):
+        raise ValueError(f"simulate: dt must be a positive number, got {dt!r}")
     nsub = 1 if dt is None else max(1, math.ceil(h / float(dt) - 1e-9))
-    hs = h / nsub
+    return T, h / nsub, nsub
 
-    n = T.size
-    Uarr = _as_input_array(sys, U, n)
+
+def _checked_inputs(sys, U, n):
+    Uarr = _as_input_array(sys, 0.0 if U is None else U, n)
     if not np.all(np.isfinite(Uarr)):
         bad = int(np.argwhere(~np.isfinite(Uarr))[0][0])
         raise ValueError(f"simulate: input {sys.input_labels[bad]!r} has non-finite values")
-    x = _as_state_vector(sys, X0)
-    ev = LoopEvaluator(sys, params)
+    return np.ascontiguousarray(Uarr, dtype=float)
+
+
+def _guards(sys, divergence):
+    """``[(output index, name, bound)]`` of the guarded outputs."""
     guards = []
     for name, bound in (divergence or {}).items():
         if name not in sys.output_labels:
             raise ValueError(f"divergence: unknown output {name!r}; outputs are {sys.output_labels}")
-        guards.append((sys.output_labels.index(name), name, float(bound)))
+        b = float(bound)
+        if math.isnan(b) or b <= 0:
+            raise ValueError(f"divergence: bound of {name!r} must be > 0, got {bound!r}")
+        guards.append((sys.output_labels.index(name), name, b))
+    return guards
 
-    X = np.empty((sys.nstates, n))
-    Y = np.empty((sys.noutputs, n))
+
+def _not_compilable(sys):
+    """Name of the first block the numba backend cannot take, or None."""
+    for sub in _subsystems(sys):
+        if getattr(sub, "spec", None) is None:
+            return f"block {sub.name!r} ({type(sub).__name__}) is not a factory block"
+    return None
+
+
+def _choose_backend(sys, backend):
+    """``"python"`` or ``"numba"`` for ``backend``, warning or raising as documented."""
+    if backend not in BACKENDS:
+        raise ValueError(f"simulate: backend must be one of {BACKENDS}, got {backend!r}")
+    if backend == "python":
+        return "python"
+    reason = _not_compilable(sys)
+    if reason is None:
+        try:
+            import numba  # noqa: F401
+        except ImportError:  # pragma: no cover - numba is a dependency
+            reason = "numba is not installed"
+    if reason is None:
+        return "numba"
+    if backend == "numba":
+        raise TypeError(f"simulate: the numba backend cannot run {sys.name!r}: {reason}")
+    warnings.warn(f"simulate: running {sys.name!r} on the python backend: {reason}", BackendFallbackWarning, stacklevel=3)
+    return "python"
+
+
+def _progress_bar(progress, total, desc):
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="step", leave=False)
+
+
+def _diverged(sys, T, status, k, j, Y, x, guards):
+    """The :class:`SimulationDiverged` of a kernel status (1 output, 2 guard, 3 state)."""
+    if status == 1:
+        return SimulationDiverged(T[k], sys.output_labels[j], Y[j, k], "non-finite output")
+    if status == 2:
+        idx, name, bound = guards[j]
+        return SimulationDiverged(T[k], name, Y[idx, k], f"|{name}| exceeded {bound:g}")
+    return SimulationDiverged(T[k], sys.state_labels[j], x[j], "non-finite state")
+
+
+def _run_python(ev, T, Uarr, x, hs, nsub, guards, bar):
+    """The reference RK4 loop; returns ``(X, Y, None)`` or ``(X, Y, (status, k, j, x))``."""
+    n = T.size
+    X = np.empty((ev.nstates, n))
+    Y = np.empty((ev.noutputs, n))
     f = ev.rhs
+    tick = max(1, (n - 1) // 100)
     for k in range(n):
         t = T[k]
         u = Uarr[:, k]
@@ -384,11 +487,10 @@ def simulate(
         y, k1 = ev.output_and_rhs(t, x, u)
         Y[:, k] = y
         if not np.all(np.isfinite(y)):
-            j = int(np.argwhere(~np.isfinite(y))[0][0])
-            raise SimulationDiverged(t, sys.output_labels[j], y[j], "non-finite output")
-        for j, name, bound in guards:
+            return X, Y, (1, k, int(np.argwhere(~np.isfinite(y))[0][0]), x)
+        for g, (j, _name, bound) in enumerate(guards):
             if abs(y[j]) > bound:
-                raise SimulationDiverged(t, name, y[j], f"|{name}| exceeded {bound:g}")
+                return X, Y, (2, k, g, x)
         if k == n - 1:
             break
         for i in range(nsub):
@@ -400,9 +502,13 @@ def simulate(
             k4 = f(ti + hs, x + hs * k3, u)
             x = x + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not np.all(np.isfinite(x)):
-            j = int(np.argwhere(~np.isfinite(x))[0][0])
-            raise SimulationDiverged(T[k + 1], sys.state_labels[j], x[j], "non-finite state")
+            return X, Y, (3, k + 1, int(np.argwhere(~np.isfinite(x))[0][0]), x)
+        if bar is not None and (k + 1) % tick == 0:
+            bar.update(tick)
+    return X, Y, None
 
+
+def _response(sys, T, Y, X, Uarr, params):
     return ct.TimeResponseData(
         T,
         Y,
@@ -417,4 +523,269 @@ def simulate(
         transpose=False,
         issiso=False,
         squeeze=False,
+    )
+
+
+def simulate(
+    sys,
+    T,
+    U=None,
+    X0=None,
+    params: Mapping | None = None,
+    dt: float | None = None,
+    backend: str = "auto",
+    divergence: Mapping[str, float] | None = None,
+    progress: bool = False,
+) -> ct.TimeResponseData:
+    """Simulate ``sys`` on the time grid ``T`` with fixed-step RK4.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        A block or an ``interconnect``-ed system (continuous time).
+    T : array_like
+        Uniform, increasing time grid (s); outputs are returned there.
+    U : float, array_like or dict, optional
+        Inputs: a scalar, one value per input, an ``(ninputs, len(T))``
+        array, or a mapping from input name to a scalar or a time series.
+        Inputs are held constant over each interval of ``T``. Default 0.
+    X0 : float, array_like or dict, optional
+        Initial state: a scalar, a full vector, a list of per-block pieces,
+        or a mapping from state name (``"vessel.x"`` or ``"vessel_x"``) to
+        value, the rest zero. Default 0.
+    params : dict, optional
+        Parameter overrides for any block, checked by the blocks' own
+        validators.
+    dt : float, optional
+        Inner RK4 step (s); each interval of ``T`` is split into
+        ``ceil(dT / dt)`` equal steps. Default: the grid step.
+    backend : {"auto", "python", "numba"}
+        ``"python"``: the reference evaluator (:class:`LoopEvaluator`).
+        ``"numba"``: the same scheme compiled for the loop's structure
+        (every block must be a factory block; parameters, inputs and
+        initial states are data, so changing them never recompiles; the
+        compiled code is cached on disk). ``"auto"``: numba when every block
+        is a factory block, otherwise python with a
+        :class:`BackendFallbackWarning` naming the first block that is not.
+    divergence : dict, optional
+        ``{output_name: bound}``: stop when ``|output| > bound``.
+    progress : bool
+        Show a progress bar (tqdm) over the time grid.
+
+    Returns
+    -------
+    control.TimeResponseData
+        With ``outputs``, ``states`` and ``inputs`` addressable by name.
+
+    Raises
+    ------
+    SimulationDiverged
+        A state or output became NaN/inf or a guarded output passed its
+        bound; the message names the time and the signal.
+    ValueError
+        A bad time grid, input, initial state, backend, unknown parameter
+        key (the message lists the system's keys) or parameter value (the
+        message names it).
+    TypeError
+        ``backend="numba"`` with a block that is not a factory block (the
+        message names it).
+    """
+    if not sys.isctime():
+        raise ValueError("simulate: the system must be continuous-time")
+    T, hs, nsub = _time_grid(T, dt)
+    n = T.size
+    Uarr = _checked_inputs(sys, U, n)
+    x = _as_state_vector(sys, 0.0 if X0 is None else X0)
+    guards = _guards(sys, divergence)
+    chosen = _choose_backend(sys, backend)
+    bar = _progress_bar(progress, n - 1, sys.name)
+    try:
+        if chosen == "python":
+            X, Y, bad = _run_python(LoopEvaluator(sys, params), T, Uarr, x, hs, nsub, guards, bar)
+        else:
+            from ._compiled import compiled_loop
+
+            X, Y, bad = compiled_loop(sys).run(T, Uarr, x, resolve_params(sys, params), hs, nsub, guards, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    if bad is not None:
+        status, k, j, xbad = bad
+        raise _diverged(sys, T, status, k, j, Y, xbad, guards)
+    return _response(sys, T, Y, X, Uarr, params)
+
+
+@dataclasses.dataclass
+class BatchResult:
+    """The cases of :func:`simulate_batch`, by case and by signal name.
+
+    Attributes
+    ----------
+    time : ndarray
+        The time grid (s), shared by every case.
+    outputs, states : dict of str to ndarray
+        ``(ncases, len(time))`` arrays by output / state name; after a
+        case's divergence its entries are NaN.
+    inputs : dict of str to ndarray
+        ``(ncases, len(time))`` arrays by input name.
+    errors : list of SimulationDiverged or None
+        Per case: what stopped it (its own time and signal), or None.
+    """
+
+    time: np.ndarray
+    outputs: dict
+    states: dict
+    inputs: dict
+    errors: list
+
+    def __len__(self) -> int:
+        return len(self.errors)
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Boolean ``(ncases,)``: the cases that ran to the end."""
+        return np.array([e is None for e in self.errors], dtype=bool)
+
+    def case(self, i: int) -> ct.TimeResponseData:
+        """Case ``i`` as a ``control.TimeResponseData`` (up to its divergence, if any).
+
+        Parameters
+        ----------
+        i : int
+            Case index.
+
+        Returns
+        -------
+        control.TimeResponseData
+        """
+        names_y, names_x, names_u = list(self.outputs), list(self.states), list(self.inputs)
+        Y = np.array([self.outputs[s][i] for s in names_y]).reshape(len(names_y), -1)
+        X = np.array([self.states[s][i] for s in names_x]).reshape(len(names_x), -1)
+        Uc = np.array([self.inputs[s][i] for s in names_u]).reshape(len(names_u), -1)
+        m = self.time.size
+        err = self.errors[i]
+        if err is not None:  # the samples recorded before the stop
+            m = int(np.searchsorted(self.time, err.time, side="left"))
+        return ct.TimeResponseData(
+            self.time[:m], Y[:, :m], X[:, :m], Uc[:, :m],
+            output_labels=names_y, state_labels=names_x, input_labels=names_u,
+            return_x=True, transpose=False, issiso=False, squeeze=False,
+        )
+
+
+def _per_case(value, n_cases, what):
+    """``value`` as a list of ``n_cases`` items (a list/tuple of that length, else repeated)."""
+    if isinstance(value, (list, tuple)) and len(value) == n_cases:
+        return list(value)
+    if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n_cases and what in ("X0", "U"):
+        return list(value)
+    return [value] * n_cases
+
+
+def simulate_batch(
+    sys,
+    T,
+    U=None,
+    X0=None,
+    params=None,
+    dt: float | None = None,
+    divergence: Mapping[str, float] | None = None,
+    threads: int | None = None,
+    progress: bool = False,
+) -> BatchResult:
+    """Run many cases of one system in compiled code, over several threads.
+
+    A case is a choice of inputs (e.g. a noise seed), initial state and
+    parameters (gains, masses); each argument is either one value for every
+    case or a list with one value per case. All cases run the numba backend
+    of :func:`simulate` with the same grid and inner step; a case that
+    diverges stops alone and is reported in ``errors`` with its own time
+    and signal.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        Every block a factory block.
+    T : array_like
+        Uniform time grid (s), shared.
+    U : list or single value, optional
+        Inputs as :func:`simulate` takes them, per case (list) or shared;
+        an array of shape ``(ncases, ninputs, len(T))`` is per case.
+    X0 : list or single value, optional
+        Initial states as :func:`simulate` takes them, per case or shared;
+        an array of shape ``(ncases, nstates)`` is per case.
+    params : list of dict or dict, optional
+        Parameter overrides per case (list) or shared. Data keys (path
+        tables) must be the same in every case.
+    dt : float, optional
+        Inner RK4 step (s).
+    divergence : dict, optional
+        ``{output_name: bound}``, shared.
+    threads : int, optional
+        Worker threads (default: the machine's cores).
+    progress : bool
+        A progress bar over the cases.
+
+    Returns
+    -------
+    BatchResult
+
+    Raises
+    ------
+    ValueError
+        Bad grid, inputs, states or parameters (naming the case), cases
+        that disagree on a data key, or lists of different lengths.
+    TypeError
+        A block that is not a factory block.
+    """
+    if not sys.isctime():
+        raise ValueError("simulate_batch: the system must be continuous-time")
+    lengths = {len(v) for v, what in ((U, "U"), (X0, "X0"), (params, "params")) if isinstance(v, (list, tuple))}
+    for v, what in ((U, "U"), (X0, "X0")):
+        if isinstance(v, np.ndarray) and v.ndim == (3 if what == "U" else 2):
+            lengths.add(v.shape[0])
+    if len(lengths) > 1:
+        raise ValueError(f"simulate_batch: per-case lists have different lengths {sorted(lengths)}")
+    n_cases = lengths.pop() if lengths else 1
+    T, hs, nsub = _time_grid(T, dt)
+    n = T.size
+    _choose_backend(sys, "numba")
+    guards = _guards(sys, divergence)
+    Us, Xs, Ps = _per_case(U, n_cases, "U"), _per_case(X0, n_cases, "X0"), _per_case(params, n_cases, "params")
+    Uall = np.empty((n_cases, sys.ninputs, n))
+    X0all = np.empty((n_cases, sys.nstates))
+    resolved = []
+    for c in range(n_cases):
+        try:
+            Uall[c] = _checked_inputs(sys, Us[c], n)
+            X0all[c] = _as_state_vector(sys, 0.0 if Xs[c] is None else Xs[c])
+            resolved.append(resolve_params(sys, Ps[c]))
+        except ValueError as exc:
+            raise ValueError(f"simulate_batch: case {c}: {exc}") from None
+    from ._compiled import compiled_loop
+
+    kern = compiled_loop(sys)
+    threads = int(threads or os.cpu_count() or 1)
+    bar = _progress_bar(progress, n_cases, f"{sys.name} batch")
+    try:
+        X, Y, bads = kern.run_batch(T, Uall, X0all, resolved, hs, nsub, guards, threads, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    errors = []
+    for c, bad in enumerate(bads):
+        if bad is None:
+            errors.append(None)
+            continue
+        status, k, j, xbad = bad
+        errors.append(_diverged(sys, T, status, k, j, Y[c], xbad, guards))
+        # From the sample where the problem was seen on, the case has no data.
+        X[c, :, k:] = np.nan
+        Y[c, :, k:] = np.nan
+    return BatchResult(
+        time=T,
+        outputs={s: Y[:, i, :] for i, s in enumerate(sys.output_labels)},
+        states={s: X[:, i, :] for i, s in enumerate(sys.state_labels)},
+        inputs={s: Uall[:, i, :] for i, s in enumerate(sys.input_labels)},
+        errors=errors,
     )

@@ -1,0 +1,523 @@
+"""The numba backend of :func:`amsv_blocks.simulate.simulate`.
+
+For a system whose blocks are all factory blocks, the one-pass evaluation of
+:class:`~amsv_blocks.simulate.LoopEvaluator` (the same call order, from the
+declared feedthrough) and the RK4 loop of the Python backend are written out
+as the source of one module, specialised to the loop's *structure*: which
+block function is called when, with which state and input entries, which
+parameter slots and data arrays. Nothing that changes between runs is in the
+source: parameters are a flat float64 vector, data keys (path tables) are
+array arguments, inputs, initial states and guards are arrays. So new gains,
+masses, seeds or starts reuse the compiled code.
+
+The module is written to a cache directory (``$AMSV_BLOCKS_CACHE_DIR``,
+else ``$XDG_CACHE_HOME/amsv_blocks/kernels``, else
+``~/.cache/amsv_blocks/kernels``) under a hash of its source, of the source
+files of every block function and of the helpers they call, and of the
+Python, numpy and numba versions, then imported; its functions are
+``numba.njit(cache=True, nogil=True)``, so a new process loads the machine
+code from that directory instead of compiling (numba's own cache does not
+see changes in called functions: the hash does).
+
+The arithmetic is written in the Python backend's order (RK4 stages, the
+sums of held inputs), so both backends give the same numbers up to the
+rounding of the compiled block functions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import platform
+import sys as _sys
+import tempfile
+import threading
+import types
+import weakref
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from ._factory import param_keys
+
+__all__ = ["CACHE_ENV", "cache_dir", "CompiledLoop", "compiled_loop"]
+
+CACHE_ENV = "AMSV_BLOCKS_CACHE_DIR"
+_GENERATOR_VERSION = "1"
+_LOCK = threading.RLock()
+_MODULES: dict[str, types.ModuleType] = {}
+_BY_SYSTEM: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def cache_dir() -> Path:
+    """Directory of the generated modules and numba's cache files.
+
+    Returns
+    -------
+    pathlib.Path
+        ``$AMSV_BLOCKS_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/amsv_blocks/kernels``
+        or ``~/.cache/amsv_blocks/kernels``.
+    """
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "amsv_blocks" / "kernels"
+
+
+# ---------------------------------------------------------------------------
+# fingerprint of the code a kernel compiles in
+# ---------------------------------------------------------------------------
+def _code_names(code) -> set:
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            names |= _code_names(const)
+    return names
+
+
+def _top(modname: str | None) -> str:
+    return (modname or "").partition(".")[0]
+
+
+def _fingerprint(functions) -> str:
+    """Hash of the source files of ``functions`` and of the same-package code they reach."""
+    files, seen, todo = set(), set(), list(functions)
+    while todo:
+        fn = todo.pop()
+        fn = getattr(fn, "py_func", fn)  # a numba dispatcher: its Python function
+        if not isinstance(fn, types.FunctionType) or fn in seen:
+            continue
+        seen.add(fn)
+        try:
+            files.add(inspect.getsourcefile(fn) or "")
+        except TypeError:
+            continue
+        top = _top(fn.__module__)
+        g = fn.__globals__
+        names = _code_names(fn.__code__)
+        for name in names:
+            obj = g.get(name)
+            if isinstance(obj, types.ModuleType) and _top(obj.__name__) == top:
+                if getattr(obj, "__file__", None):
+                    files.add(obj.__file__)
+                todo.extend(v for k, v in vars(obj).items() if k in names and callable(v))
+            elif callable(obj) and _top(getattr(obj, "__module__", None)) == top:
+                todo.append(obj)
+    h = hashlib.sha256()
+    for path in sorted(files):
+        h.update(path.encode())
+        try:
+            h.update(Path(path).read_bytes())
+        except OSError:
+            h.update(b"?")
+    return h.hexdigest()
+
+
+# ---------------------------------------------------------------------------
+# source generation
+# ---------------------------------------------------------------------------
+def _tuple(items) -> str:
+    if not items:
+        return "()"
+    if len(items) == 1:
+        return f"({items[0]},)"
+    return "(" + ", ".join(items) + ")"
+
+
+def _feed_exprs(feed) -> list[str]:
+    """Expressions of a block's inputs in the signal array ``S``."""
+    kind, entries = feed
+    if kind == "index":
+        return [f"S[{i}]" for i in entries]
+    # Python's sum(g * S[j] ...) starts from 0: the same order of additions.
+    return ["(0.0" + "".join(f" + {g!r} * S[{j}]" for j, g in combo) + ")" for combo in entries]
+
+
+def _kind(value) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return "b"
+    if isinstance(value, (int, np.integer)):
+        return "i"
+    return "f"
+
+
+class _Layout:
+    """Parameter slots and data arguments of every block function of a loop."""
+
+    def __init__(self, subs):
+        self.slots: list[tuple[int, str]] = []  # (block, key) -> index in p
+        self.kinds: list[str] = []
+        self.data: list[tuple[int, str]] = []  # (block, key) -> d<i>
+        self.args: dict[tuple[int, str], list[str]] = {}
+        for k, sub in enumerate(subs):
+            spec = sub.spec
+            for role, fn in (("u", spec.update), ("o", spec.output)):
+                if fn is None:
+                    continue
+                exprs = []
+                for key in param_keys(fn):
+                    if key in spec.data:
+                        if (k, key) not in self.data:
+                            self.data.append((k, key))
+                        exprs.append(f"d{self.data.index((k, key))}")
+                        continue
+                    if (k, key) not in self.slots:
+                        self.slots.append((k, key))
+                        self.kinds.append(_kind(spec.defaults[key]))
+                    i = self.slots.index((k, key))
+                    kind = self.kinds[i]
+                    exprs.append(f"p[{i}]" if kind == "f" else (f"np.int64(p[{i}])" if kind == "i" else f"(p[{i}] != 0.0)"))
+                self.args[(k, role)] = exprs
+
+    def pack(self, subs, block_params):
+        """``(p, data)`` for one run from the blocks' resolved parameters."""
+        p = np.empty(len(self.slots))
+        for i, (k, key) in enumerate(self.slots):
+            value = block_params[k][key]
+            try:
+                p[i] = float(value)
+            except (TypeError, ValueError):
+                raise TypeError(
+                    f"numba backend: parameter {key!r} of block {subs[k].name!r} must be a number, got {value!r}"
+                ) from None
+        data = []
+        for k, key in self.data:
+            arr = np.ascontiguousarray(block_params[k][key])
+            if arr.dtype.kind not in "fiub":
+                raise TypeError(f"numba backend: data {key!r} of block {subs[k].name!r} must be a numeric array")
+            data.append(arr)
+        return p, tuple(data)
+
+
+def _generate(ev, layout) -> str:
+    """Source of the kernel module of the loop ``ev`` (a LoopEvaluator)."""
+    ny, nu, nx, nout = ev._ntot_out, ev.ninputs, ev.nstates, ev.noutputs
+    dargs = "".join(f", d{i}" for i in range(len(layout.data)))
+    L = [
+        f'"""RK4 kernel of one loop structure (amsv_blocks._compiled, generator {_GENERATOR_VERSION}); generated, do not edit."""',
+        "import numpy as np",
+        "from numba import njit",
+        "",
+        "",
+        "@njit(cache=True, nogil=True)",
+        f"def _signals(t, x, u, p, S{dargs}):",
+        f"    for i in range({ny}):",
+        "        S[i] = 0.0",
+        f"    for i in range({nu}):",
+        f"        S[{ny} + i] = u[i]",
+    ]
+
+    def call(k, role):
+        xs = _tuple([f"x[{i}]" for i in range(ev._xsl[k].start, ev._xsl[k].stop)])
+        us = _tuple(_feed_exprs(ev._feeds[k]))
+        extra = "".join(", " + a for a in layout.args[(k, role)])
+        return f"_{role}{k}(t, {xs}, {us}{extra})"
+
+    for c, k in enumerate(ev._schedule):
+        L.append(f"    r{c} = {call(k, 'o')}")
+        y0 = ev._ysl[k].start
+        for j in range(ev.subs[k].noutputs):
+            L.append(f"    S[{y0 + j}] = r{c}[{j}]")
+    L.append("    return 0")
+    L += ["", "", "@njit(cache=True, nogil=True)", f"def _deriv(t, x, p, S, dx{dargs}):"]
+    for k in ev._with_states:
+        L.append(f"    q{k} = {call(k, 'u')}")
+        x0 = ev._xsl[k].start
+        for j in range(ev.subs[k].nstates):
+            L.append(f"    dx[{x0 + j}] = q{k}[{j}]")
+    L.append("    return 0")
+    L += ["", "", "@njit(cache=True, nogil=True)", "def _outputs(S, y):"]
+    for j, e in enumerate(_feed_exprs(ev._out_feed)):
+        L.append(f"    y[{j}] = {e}")
+    L.append("    return 0")
+    L += [
+        "",
+        "",
+        "@njit(cache=True, nogil=True)",
+        f"def run(T, U, kstart, kstop, x, p, hs, nsub, gidx, gbound, X, Y, info{dargs}):",
+        "    # info <- (status, sample, index): 0 ran, 1 non-finite output, 2 guard, 3 non-finite state",
+        "    n = T.shape[0]",
+        f"    S = np.zeros({ny + nu})",
+        f"    y = np.empty({nout})",
+        f"    u = np.empty({nu})",
+        f"    k1 = np.empty({nx})",
+        f"    k2 = np.empty({nx})",
+        f"    k3 = np.empty({nx})",
+        f"    k4 = np.empty({nx})",
+        f"    xs = np.empty({nx})",
+        "    info[0] = 0",
+        "    for k in range(kstart, kstop):",
+        "        t = T[k]",
+        f"        for i in range({nu}):",
+        "            u[i] = U[i, k]",
+        f"        for i in range({nx}):",
+        "            X[i, k] = x[i]",
+        f"        _signals(t, x, u, p, S{dargs})",
+        "        _outputs(S, y)",
+        f"        for j in range({nout}):",
+        "            Y[j, k] = y[j]",
+        f"        for j in range({nout}):",
+        "            if not np.isfinite(y[j]):",
+        "                info[0] = 1",
+        "                info[1] = k",
+        "                info[2] = j",
+        "                return",
+        "        for g in range(gidx.shape[0]):",
+        "            if abs(y[gidx[g]]) > gbound[g]:",
+        "                info[0] = 2",
+        "                info[1] = k",
+        "                info[2] = g",
+        "                return",
+        "        if k == n - 1:",
+        "            return",
+        f"        _deriv(t, x, p, S, k1{dargs})",
+        "        for i in range(nsub):",
+        "            ti = t + i * hs",
+        "            if i > 0:",
+        f"                _signals(ti, x, u, p, S{dargs})",
+        f"                _deriv(ti, x, p, S, k1{dargs})",
+        f"            for m in range({nx}):",
+        "                xs[m] = x[m] + 0.5 * hs * k1[m]",
+        f"            _signals(ti + 0.5 * hs, xs, u, p, S{dargs})",
+        f"            _deriv(ti + 0.5 * hs, xs, p, S, k2{dargs})",
+        f"            for m in range({nx}):",
+        "                xs[m] = x[m] + 0.5 * hs * k2[m]",
+        f"            _signals(ti + 0.5 * hs, xs, u, p, S{dargs})",
+        f"            _deriv(ti + 0.5 * hs, xs, p, S, k3{dargs})",
+        f"            for m in range({nx}):",
+        "                xs[m] = x[m] + hs * k3[m]",
+        f"            _signals(ti + hs, xs, u, p, S{dargs})",
+        f"            _deriv(ti + hs, xs, p, S, k4{dargs})",
+        f"            for m in range({nx}):",
+        "                x[m] = x[m] + (hs / 6.0) * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])",
+        f"        for m in range({nx}):",
+        "            if not np.isfinite(x[m]):",
+        "                info[0] = 3",
+        "                info[1] = k + 1",
+        "                info[2] = m",
+        "                return",
+        "",
+    ]
+    return "\n".join(L)
+
+
+def _load(key: str, source: str, functions: dict) -> types.ModuleType:
+    """Write (once) and import the kernel module ``key``, its block functions injected."""
+    with _LOCK:
+        mod = _MODULES.get(key)
+        if mod is not None:
+            return mod
+        import numba
+
+        folder = cache_dir()
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"amsv_kernel_{key}.py"
+        if not path.exists() or path.read_text() != source:
+            # Atomic, and only when new: numba's cache is keyed by the file's time stamp.
+            fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+            with os.fdopen(fd, "w") as fh:
+                fh.write(source)
+            os.replace(tmp, path)
+        name = f"_amsv_kernel_{key}"
+        spec = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(spec)
+        for fname, fn in functions.items():
+            setattr(mod, fname, numba.njit(fn, nogil=True))
+        _sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+        _MODULES[key] = mod
+        return mod
+
+
+class CompiledLoop:
+    """The compiled RK4 of one system (built by :func:`compiled_loop`).
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        Every block a factory block (``.spec``).
+
+    Attributes
+    ----------
+    key : str
+        Hash naming the generated module (the structure and the code it calls).
+    module : module
+        The generated module; ``module.run`` is the numba dispatcher.
+    """
+
+    def __init__(self, sys):
+        from .simulate import LoopEvaluator, _subsystems
+
+        subs = _subsystems(sys)
+        for sub in subs:
+            if getattr(sub, "spec", None) is None:
+                raise TypeError(f"numba backend: block {sub.name!r} is not a factory block")
+        ev = LoopEvaluator(sys)
+        self.subs = subs
+        self.nstates, self.noutputs = ev.nstates, ev.noutputs
+        self.layout = _Layout(subs)
+        source = _generate(ev, self.layout)
+        functions = {}
+        for k, sub in enumerate(subs):
+            functions[f"_o{k}"] = sub.spec.output
+            if sub.spec.update is not None:
+                functions[f"_u{k}"] = sub.spec.update
+        import numba
+
+        h = hashlib.sha256()
+        for part in (source, _fingerprint(functions.values()), _sys.version, np.__version__, numba.__version__, platform.machine()):
+            h.update(part.encode())
+        self.key = h.hexdigest()[:24]
+        self.source = source
+        self.module = _load(self.key, source, functions)
+
+    def compilations(self) -> int:
+        """How many type signatures of the kernel this process compiled (not loaded from cache).
+
+        Returns
+        -------
+        int
+        """
+        return int(sum(self.module.run.stats.cache_misses.values()))
+
+    def _guard_arrays(self, guards):
+        gidx = np.array([j for j, _n, _b in guards], dtype=np.int64)
+        gbound = np.array([b for _j, _n, b in guards], dtype=float)
+        return gidx, gbound
+
+    def run(self, T, U, x0, block_params, hs, nsub, guards, bar=None):
+        """One run; returns ``(X, Y, None)`` or ``(X, Y, (status, k, j, x))`` as the Python backend.
+
+        Parameters
+        ----------
+        T : ndarray
+            Time grid.
+        U : ndarray
+            ``(ninputs, len(T))`` inputs.
+        x0 : ndarray
+            Initial state.
+        block_params : list of dict
+            Resolved parameters per block.
+        hs : float
+            Inner step (s).
+        nsub : int
+            Inner steps per interval.
+        guards : list
+            ``(output index, name, bound)``.
+        bar : tqdm or None
+            Progress bar (the run goes in chunks when given).
+
+        Returns
+        -------
+        tuple
+        """
+        p, data = self.layout.pack(self.subs, block_params)
+        gidx, gbound = self._guard_arrays(guards)
+        n = T.size
+        X = np.empty((self.nstates, n))
+        Y = np.empty((self.noutputs, n))
+        x = np.array(x0, dtype=float)
+        info = np.zeros(3, dtype=np.int64)
+        U = np.ascontiguousarray(U, dtype=float)
+        T = np.ascontiguousarray(T, dtype=float)
+        chunk = n if bar is None else max(1, n // 100)
+        for k0 in range(0, n, chunk):
+            k1 = min(n, k0 + chunk)
+            self.module.run(T, U, k0, k1, x, p, float(hs), int(nsub), gidx, gbound, X, Y, info, *data)
+            if info[0]:
+                return X, Y, (int(info[0]), int(info[1]), int(info[2]), x)
+            if bar is not None:
+                bar.update(min(k1, n - 1) - min(k0, n - 1))
+        return X, Y, None
+
+    def run_batch(self, T, U, X0, block_params, hs, nsub, guards, threads, bar=None):
+        """Many cases over ``threads`` threads (the kernel releases the GIL).
+
+        Parameters
+        ----------
+        T : ndarray
+            Time grid.
+        U : ndarray
+            ``(ncases, ninputs, len(T))``.
+        X0 : ndarray
+            ``(ncases, nstates)``.
+        block_params : list of list of dict
+            Resolved parameters per case and block.
+        hs, nsub, guards :
+            As :meth:`run`.
+        threads : int
+            Worker threads.
+        bar : tqdm or None
+            Progress bar over the cases.
+
+        Returns
+        -------
+        tuple
+            ``(X, Y, bads)``: ``(ncases, nstates, n)``, ``(ncases, noutputs, n)``
+            and per case None or ``(status, k, j, x)``.
+        """
+        n_cases, n = U.shape[0], T.size
+        packed = [self.layout.pack(self.subs, bp) for bp in block_params]
+        data0 = packed[0][1]
+        for c, (_p, data) in enumerate(packed):
+            if any(a.shape != b.shape or not np.array_equal(a, b) for a, b in zip(data, data0)):
+                names = [key for _k, key in self.layout.data]
+                raise ValueError(f"simulate_batch: case {c} changes a data key {names}; run it in its own batch")
+        gidx, gbound = self._guard_arrays(guards)
+        T = np.ascontiguousarray(T, dtype=float)
+        U = np.ascontiguousarray(U, dtype=float)
+        X = np.empty((n_cases, self.nstates, n))
+        Y = np.empty((n_cases, self.noutputs, n))
+        xs = np.array(X0, dtype=float)
+        infos = np.zeros((n_cases, 3), dtype=np.int64)
+        run = self.module.run
+
+        def one(c):
+            run(T, U[c], 0, n, xs[c], packed[c][0], float(hs), int(nsub), gidx, gbound, X[c], Y[c], infos[c], *data0)
+            return c
+
+        if n_cases:
+            one(0)  # compiles (or loads) once, before the threads share it
+            if bar is not None:
+                bar.update(1)
+        with ThreadPoolExecutor(max_workers=max(1, int(threads))) as pool:
+            for _c in pool.map(one, range(1, n_cases)):
+                if bar is not None:
+                    bar.update(1)
+        bads = [None if not infos[c, 0] else (int(infos[c, 0]), int(infos[c, 1]), int(infos[c, 2]), xs[c].copy()) for c in range(n_cases)]
+        return X, Y, bads
+
+
+def compiled_loop(sys) -> CompiledLoop:
+    """The :class:`CompiledLoop` of ``sys``, built once per system object.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        Every block a factory block.
+
+    Returns
+    -------
+    CompiledLoop
+
+    Raises
+    ------
+    TypeError
+        A block that is not a factory block (named).
+    """
+    with _LOCK:
+        try:
+            hit = _BY_SYSTEM.get(sys)
+        except TypeError:  # not weak-referenceable
+            hit = None
+        if hit is None:
+            hit = CompiledLoop(sys)
+            try:
+                _BY_SYSTEM[sys] = hit
+            except TypeError:
+                pass
+        return hit
