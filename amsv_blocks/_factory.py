@@ -31,7 +31,7 @@ from collections.abc import Callable, Mapping
 import control as ct
 import numpy as np
 
-__all__ = ["compilable", "BlockSpec", "Block", "make_block", "param_keys", "validate_block_params"]
+__all__ = ["compilable", "BlockSpec", "Block", "make_block", "param_keys", "bind", "validate_block_params"]
 
 try:  # numba compiles these helpers when they are called from compiled code
     from numba.extending import register_jitable as _register_jitable
@@ -78,6 +78,26 @@ def param_keys(fn: Callable) -> tuple[str, ...]:
     if names[:3] != ["t", "x", "u"]:
         raise TypeError(f"block function {fn.__qualname__} must start with (t, x, u), got {names[:3]}")
     return tuple(names[3:])
+
+
+def bind(fn: Callable) -> Callable:
+    """A block function in python-control's ``(t, x, u, params)`` form (picklable).
+
+    ``bind(f)(t, x, u, params)`` calls ``f(t, x, u, params[key1], ...)``
+    with the keys of :func:`param_keys`; extra keys of ``params`` are
+    ignored. This is what :func:`make_block` gives python-control.
+
+    Parameters
+    ----------
+    fn : callable
+        An update or output function ``f(t, x, u, key1, ...)``.
+
+    Returns
+    -------
+    callable
+        ``g(t, x, u, params)``.
+    """
+    return _Bound(fn, param_keys(fn))
 
 
 class _Bound:
@@ -222,6 +242,11 @@ def validate_block_params(spec: BlockSpec, p: dict) -> dict:
     return spec.validate(p) if spec.validate is not None else p
 
 
+def _no_update(t, x, u, params):
+    """State derivative of a block without states (picklable)."""
+    return np.zeros(0)
+
+
 def make_block(spec: BlockSpec, params: Mapping | None = None, name: str | None = None) -> Block:
     """Build a block from its spec: the one factory of the package.
 
@@ -251,7 +276,9 @@ def make_block(spec: BlockSpec, params: Mapping | None = None, name: str | None 
             raise ValueError(f"{spec.name}: unknown parameter(s) {unknown}; known: {sorted(spec.defaults)}")
         merged.update(params)
     merged = validate_block_params(spec, merged)
-    upd = _Bound(spec.update, param_keys(spec.update)) if spec.update is not None else None
+    # A static block gets a module-level no-op update (python-control would
+    # store a lambda, which does not pickle).
+    upd = _Bound(spec.update, param_keys(spec.update)) if spec.update is not None else _no_update
     out = _Bound(spec.output, param_keys(spec.output))
     block = Block(
         upd,
