@@ -37,43 +37,95 @@ from __future__ import annotations
 
 import math
 
-import control as ct
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_positive, wrap_s
 
-from .utils import check_positive, merge_params, wrap_angle
-
-__all__ = ["DEFAULT_PARAMS", "alos_block", "alos_rhs", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "alos_block", "alos_update", "alos_output", "validate_params"]
 
 DEFAULT_PARAMS = {
     "Delta_alos": 381.0,  # ALOS look-ahead distance (m)
     "gamma_alos": 3.5e-6,  # ALOS adaptation gain (rad/m^2)
 }
 
-_STATES = ["beta_hat_alos"]
-_INPUTS = ["y_e", "gamma_p", "U"]
-_OUTPUTS = ["psi_los", "beta_hat"]
-
 
 def validate_params(p: dict) -> dict:
-    """Check the ALOS gains in place; raise ``ValueError`` naming a bad one."""
+    """Check the ALOS gains in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
     p["Delta_alos"] = check_positive("Delta_alos", p["Delta_alos"])
     p["gamma_alos"] = check_positive("gamma_alos", p["gamma_alos"])
     return p
 
 
-def alos_rhs(t, x, u, params):
-    """Right-hand side ``[beta_hat']`` of the ALOS update law."""
+@compilable
+def alos_update(t, x, u, Delta_alos, gamma_alos):
+    """Right-hand side ``(beta_hat',)`` of the ALOS update law.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[beta_hat_alos]``.
+    u : array_like
+        ``[y_e, gamma_p, U]``.
+    Delta_alos, gamma_alos : float
+        Look-ahead (m) and adaptation gain (rad/m^2).
+
+    Returns
+    -------
+    tuple of float
+    """
     y_e = u[0]
-    delta = params["Delta_alos"]
-    return [params["gamma_alos"] * u[2] * delta * y_e / math.hypot(delta, y_e)]
+    return (gamma_alos * u[2] * Delta_alos * y_e / math.hypot(Delta_alos, y_e),)
 
 
-def _alos_output(t, x, u, params):
+@compilable
+def alos_output(t, x, u, Delta_alos):
+    """Outputs ``(psi_los, beta_hat)``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[beta_hat_alos]``.
+    u : array_like
+        ``[y_e, gamma_p, U]``.
+    Delta_alos : float
+        Look-ahead (m).
+
+    Returns
+    -------
+    tuple of float
+    """
     beta_hat = x[0]
-    psi_los = wrap_angle(u[1] - beta_hat - math.atan(u[0] / params["Delta_alos"]))
-    return [psi_los, beta_hat]
+    return (wrap_s(u[1] - beta_hat - math.atan(u[0] / Delta_alos)), beta_hat)
 
 
-def alos_block(params: dict | None = None, name: str = "alos") -> ct.NonlinearIOSystem:
+SPEC = BlockSpec(
+    name="alos",
+    states=("beta_hat_alos",),
+    inputs=("y_e", "gamma_p", "U"),
+    outputs=("psi_los", "beta_hat"),
+    defaults=DEFAULT_PARAMS,
+    update=alos_update,
+    output=alos_output,
+    feedthrough={"psi_los": ("y_e", "gamma_p")},
+    validate=validate_params,
+)
+
+
+def alos_block(params: dict | None = None, name: str = "alos") -> Block:
     """ALOS guidance as a ``control.NonlinearIOSystem``.
 
     States
@@ -98,18 +150,13 @@ def alos_block(params: dict | None = None, name: str = "alos") -> ct.NonlinearIO
     name : str
         System name.
 
+    Returns
+    -------
+    Block
+
     Raises
     ------
     ValueError
         A non-positive look-ahead or gain, or an unknown key.
     """
-    p = validate_params(merge_params(DEFAULT_PARAMS, params, "alos"))
-    return ct.nlsys(
-        alos_rhs,
-        _alos_output,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        states=list(_STATES),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)

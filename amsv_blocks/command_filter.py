@@ -54,49 +54,166 @@ filtered. ``psi_d''`` stays the state derivative, bounded and consistent.
 
 from __future__ import annotations
 
-import control as ct
+import dataclasses
 
-from .utils import check_positive, merge_params, wrap_angle
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_positive, wrap_s
 
-__all__ = ["DEFAULT_PARAMS", "command_filter_block", "command_filter_rhs", "validate_params"]
+__all__ = [
+    "DEFAULT_PARAMS",
+    "SPEC",
+    "SPEC_FF",
+    "command_filter_block",
+    "command_filter_update",
+    "command_filter_output",
+    "command_filter_ff_update",
+    "command_filter_ff_output",
+    "validate_params",
+]
 
 DEFAULT_PARAMS = {
     "omega_f": 0.5,  # command filter natural frequency (rad/s)
     "zeta_f": 1.0,  # command filter damping ratio (-)
 }
 
-_STATES = ["psi_d", "psi_d_dot"]
-_INPUTS = ["psi_los"]
-_INPUTS_FF = ["psi_los", "psi_rate_ff"]
-_OUTPUTS = ["psi_d", "psi_d_dot", "psi_d_ddot"]
-
 
 def validate_params(p: dict) -> dict:
-    """Check the filter parameters in place; raise ``ValueError`` naming a bad one."""
+    """Check the filter parameters in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
     p["omega_f"] = check_positive("omega_f", p["omega_f"])
     p["zeta_f"] = check_positive("zeta_f", p["zeta_f"])
     return p
 
 
-def _accel(x, u, params):
-    w = params["omega_f"]
-    # with the rate feed-forward input, the damping acts on the rate error
-    rate_ff = u[1] if len(u) > 1 else 0.0
-    return w * w * wrap_angle(u[0] - x[0]) + 2.0 * params["zeta_f"] * w * (rate_ff - x[1])
+@compilable
+def _accel(psi_d, psi_d_dot, psi_los, rate_ff, omega_f, zeta_f):
+    """``psi_d_dot'``: with a rate feed-forward the damping acts on the rate error."""
+    return omega_f * omega_f * wrap_s(psi_los - psi_d) + 2.0 * zeta_f * omega_f * (rate_ff - psi_d_dot)
 
 
-def command_filter_rhs(t, x, u, params):
-    """Right-hand side ``[psi_d', psi_d_dot']`` of the filter."""
-    return [x[1], _accel(x, u, params)]
+@compilable
+def command_filter_update(t, x, u, omega_f, zeta_f):
+    """Right-hand side ``(psi_d', psi_d_dot')`` of the filter, input ``[psi_los]``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[psi_d, psi_d_dot]``.
+    u : array_like
+        ``[psi_los]``.
+    omega_f, zeta_f : float
+        Natural frequency (rad/s) and damping (-).
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (x[1], _accel(x[0], x[1], u[0], 0.0, omega_f, zeta_f))
 
 
-def _filter_output(t, x, u, params):
-    return [wrap_angle(x[0]), x[1], _accel(x, u, params)]
+@compilable
+def command_filter_output(t, x, u, omega_f, zeta_f):
+    """Outputs ``(psi_d wrapped, psi_d', psi_d'')``, input ``[psi_los]``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[psi_d, psi_d_dot]``.
+    u : array_like
+        ``[psi_los]``.
+    omega_f, zeta_f : float
+        Natural frequency (rad/s) and damping (-).
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (wrap_s(x[0]), x[1], _accel(x[0], x[1], u[0], 0.0, omega_f, zeta_f))
+
+
+@compilable
+def command_filter_ff_update(t, x, u, omega_f, zeta_f):
+    """As :func:`command_filter_update`, inputs ``[psi_los, psi_rate_ff]``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[psi_d, psi_d_dot]``.
+    u : array_like
+        ``[psi_los, psi_rate_ff]``.
+    omega_f, zeta_f : float
+        Natural frequency (rad/s) and damping (-).
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (x[1], _accel(x[0], x[1], u[0], u[1], omega_f, zeta_f))
+
+
+@compilable
+def command_filter_ff_output(t, x, u, omega_f, zeta_f):
+    """As :func:`command_filter_output`, inputs ``[psi_los, psi_rate_ff]``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[psi_d, psi_d_dot]``.
+    u : array_like
+        ``[psi_los, psi_rate_ff]``.
+    omega_f, zeta_f : float
+        Natural frequency (rad/s) and damping (-).
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (wrap_s(x[0]), x[1], _accel(x[0], x[1], u[0], u[1], omega_f, zeta_f))
+
+
+SPEC = BlockSpec(
+    name="psi_filter",
+    states=("psi_d", "psi_d_dot"),
+    inputs=("psi_los",),
+    outputs=("psi_d", "psi_d_dot", "psi_d_ddot"),
+    defaults=DEFAULT_PARAMS,
+    update=command_filter_update,
+    output=command_filter_output,
+    feedthrough={"psi_d_ddot": ("psi_los",)},
+    validate=validate_params,
+)
+
+#: The structural variant with the rate feed-forward input ``psi_rate_ff``.
+SPEC_FF = dataclasses.replace(
+    SPEC,
+    inputs=("psi_los", "psi_rate_ff"),
+    update=command_filter_ff_update,
+    output=command_filter_ff_output,
+    feedthrough={"psi_d_ddot": ("psi_los", "psi_rate_ff")},
+)
 
 
 def command_filter_block(
     params: dict | None = None, name: str = "psi_filter", rate_feedforward: bool = False
-) -> ct.NonlinearIOSystem:
+) -> Block:
     """Heading command filter as a ``control.NonlinearIOSystem``.
 
     States
@@ -126,21 +243,16 @@ def command_filter_block(
     name : str
         System name.
     rate_feedforward : bool
-        Add the ``psi_rate_ff`` input (default off: the contract's single
-        input ``psi_los``).
+        Add the ``psi_rate_ff`` input (:data:`SPEC_FF`; default off: the
+        contract's single input ``psi_los``, :data:`SPEC`).
+
+    Returns
+    -------
+    Block
 
     Raises
     ------
     ValueError
         ``omega_f`` or ``zeta_f`` not positive, or an unknown key.
     """
-    p = validate_params(merge_params(DEFAULT_PARAMS, params, "command_filter"))
-    return ct.nlsys(
-        command_filter_rhs,
-        _filter_output,
-        inputs=list(_INPUTS_FF if rate_feedforward else _INPUTS),
-        outputs=list(_OUTPUTS),
-        states=list(_STATES),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC_FF if rate_feedforward else SPEC, params, name)

@@ -30,19 +30,19 @@ gains: critically damped at 5 rad/s, a sensible per-unit-inertia design,
 which supports the reading.
 
 Defaults: the paper's Section 6 gains; the nominal model of
-``amsv_blocks.vessel.nominal_params()``.
+``amsv_blocks.vessel.nominal_params()``. ``eps_fgo`` (default 0, exact)
+smooths both ``sig`` terms (``utils.sig_s``); linearisation uses 1e-3.
 """
 
 from __future__ import annotations
 
 import math
 
-import control as ct
-
-from .utils import check_in_interval, check_positive, merge_params, sig
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_in_interval, check_positive, sig_s
 from .vessel import nominal_params
 
-__all__ = ["DEFAULT_PARAMS", "fgo_block", "fgo_rhs", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "fgo_block", "fgo_update", "fgo_output", "validate_params"]
 
 DEFAULT_PARAMS = {
     "lambda3": 10.0,  # surge FGO proportional gain (1/s * (m/s)^(1-rho3))
@@ -51,50 +51,114 @@ DEFAULT_PARAMS = {
     "lambda6": 25.0,  # yaw FGO integral gain (1/s^2 * (rad/s)^(1-rho4))
     "rho3": 0.9,  # surge FGO exponent, 0 < rho3 < 1 (-)
     "rho4": 0.9,  # yaw FGO exponent, 0 < rho4 < 1 (-)
+    "eps_fgo": 0.0,  # smoothing width of sig^rho3, sig^rho4 (m/s, rad/s); 0 = exact (simulation)
     **nominal_params(),  # m11_nom, m22_nom, m33_nom (kg, kg m^2), d11_nom .. d33_nom (kg/s, kg m^2/s)
 }
 
-_STATES = ["uh", "rh", "I1", "I3"]
-_INPUTS = ["U", "beta_hat", "r", "tau_u", "tau_r"]
-_OUTPUTS = ["tau1_hat", "tau3_hat"]
 _NOMINAL_USED = ("m11_nom", "m22_nom", "m33_nom", "d11_nom", "d33_nom")
 
 
 def validate_params(p: dict) -> dict:
-    """Check the FGO gains and nominal model in place; raise ``ValueError`` naming a bad one."""
+    """Check the FGO gains and nominal model in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
     for key in ("lambda3", "lambda4", "lambda5", "lambda6"):
         p[key] = check_positive(key, p[key])
     p["rho3"] = check_in_interval("rho3", p["rho3"], 0.0, 1.0)
     p["rho4"] = check_in_interval("rho4", p["rho4"], 0.0, 1.0)
+    p["eps_fgo"] = check_positive("eps_fgo", p["eps_fgo"], allow_zero=True)
     for key in _NOMINAL_USED:
         p[key] = check_positive(key, p[key], allow_zero=key.startswith("d"))
     return p
 
 
-def fgo_rhs(t, x, u, params):
-    """Right-hand side ``[uh', rh', I1', I3']`` of (45)-(46), per unit inertia."""
+@compilable
+def fgo_update(t, x, u, lambda3, lambda4, lambda5, lambda6, rho3, rho4, eps_fgo, m11_nom, m22_nom, m33_nom, d11_nom, d33_nom):
+    """Right-hand side ``(uh', rh', I1', I3')`` of (45)-(46), per unit inertia.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[uh, rh, I1, I3]``.
+    u : array_like
+        ``[U, beta_hat, r, tau_u, tau_r]``.
+    lambda3, lambda4, lambda5, lambda6, rho3, rho4 : float
+        The gains of (46).
+    eps_fgo : float
+        Smoothing width of the ``sig`` terms (0 = exact).
+    m11_nom, m22_nom, m33_nom, d11_nom, d33_nom : float
+        The nominal model.
+
+    Returns
+    -------
+    tuple of float
+    """
     uh, rh, i1, i3 = x[0], x[1], x[2], x[3]
     speed, beta_hat, r, tau_u, tau_r = u[0], u[1], u[2], u[3], u[4]
     su = speed * math.cos(beta_hat)
     sv = speed * math.sin(beta_hat)
-    m11, m22, m33 = params["m11_nom"], params["m22_nom"], params["m33_nom"]
-    cu = sig(su - uh, params["rho3"])
-    cr = sig(r - rh, params["rho4"])
-    d1_hat = params["lambda3"] * cu + params["lambda4"] * i1
-    d3_hat = params["lambda5"] * cr + params["lambda6"] * i3
-    duh = (m22 * sv * r - params["d11_nom"] * su + tau_u) / m11 + d1_hat
-    drh = ((m11 - m22) * su * sv - params["d33_nom"] * r + tau_r) / m33 + d3_hat
-    return [duh, drh, cu, cr]
+    cu = sig_s(su - uh, rho3, eps_fgo)
+    cr = sig_s(r - rh, rho4, eps_fgo)
+    d1_hat = lambda3 * cu + lambda4 * i1
+    d3_hat = lambda5 * cr + lambda6 * i3
+    duh = (m22_nom * sv * r - d11_nom * su + tau_u) / m11_nom + d1_hat
+    drh = ((m11_nom - m22_nom) * su * sv - d33_nom * r + tau_r) / m33_nom + d3_hat
+    return (duh, drh, cu, cr)
 
 
-def _fgo_output(t, x, u, params):
+@compilable
+def fgo_output(t, x, u, lambda3, lambda4, lambda5, lambda6, rho3, rho4, eps_fgo, m11_nom, m33_nom):
+    """Outputs ``(tau1_hat, tau3_hat) = (m11 d1_hat, m33 d3_hat)`` of (46) (N, N m).
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[uh, rh, I1, I3]``.
+    u : array_like
+        ``[U, beta_hat, r, tau_u, tau_r]``.
+    lambda3, lambda4, lambda5, lambda6, rho3, rho4, eps_fgo : float
+        The gains of (46) and the smoothing width.
+    m11_nom, m33_nom : float
+        Nominal inertias.
+
+    Returns
+    -------
+    tuple of float
+    """
     su = u[0] * math.cos(u[1])
-    d1_hat = params["lambda3"] * sig(su - x[0], params["rho3"]) + params["lambda4"] * x[2]
-    d3_hat = params["lambda5"] * sig(u[2] - x[1], params["rho4"]) + params["lambda6"] * x[3]
-    return [params["m11_nom"] * d1_hat, params["m33_nom"] * d3_hat]
+    d1_hat = lambda3 * sig_s(su - x[0], rho3, eps_fgo) + lambda4 * x[2]
+    d3_hat = lambda5 * sig_s(u[2] - x[1], rho4, eps_fgo) + lambda6 * x[3]
+    return (m11_nom * d1_hat, m33_nom * d3_hat)
 
 
-def fgo_block(params: dict | None = None, name: str = "fgo") -> ct.NonlinearIOSystem:
+SPEC = BlockSpec(
+    name="fgo",
+    states=("uh", "rh", "I1", "I3"),
+    inputs=("U", "beta_hat", "r", "tau_u", "tau_r"),
+    outputs=("tau1_hat", "tau3_hat"),
+    defaults=DEFAULT_PARAMS,
+    update=fgo_update,
+    output=fgo_output,
+    feedthrough={"tau1_hat": ("U", "beta_hat"), "tau3_hat": ("r",)},
+    validate=validate_params,
+    smoothing={"eps_fgo": 1e-3},  # m/s and rad/s: the velocity errors of the steady runs stay below it
+)
+
+
+def fgo_block(params: dict | None = None, name: str = "fgo") -> Block:
     """Surge and yaw FGO (45)-(46) as a ``control.NonlinearIOSystem``.
 
     States
@@ -121,9 +185,13 @@ def fgo_block(params: dict | None = None, name: str = "fgo") -> ct.NonlinearIOSy
     ----------
     params : dict, optional
         Overrides of ``DEFAULT_PARAMS``: ``lambda3..lambda6``, ``rho3``,
-        ``rho4`` and the nominal model ``m11_nom ... d33_nom``.
+        ``rho4``, ``eps_fgo`` and the nominal model ``m11_nom ... d33_nom``.
     name : str
         System name.
+
+    Returns
+    -------
+    Block
 
     Raises
     ------
@@ -131,13 +199,4 @@ def fgo_block(params: dict | None = None, name: str = "fgo") -> ct.NonlinearIOSy
         A non-positive gain or inertia, a negative damping, ``rho3`` or
         ``rho4`` outside (0, 1), or an unknown key; the message names it.
     """
-    p = validate_params(merge_params(DEFAULT_PARAMS, params, "fgo"))
-    return ct.nlsys(
-        fgo_rhs,
-        _fgo_output,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        states=list(_STATES),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)

@@ -40,46 +40,97 @@ from __future__ import annotations
 
 import math
 
-import control as ct
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_positive, wrap_s
 
-from .utils import check_positive, merge_params, wrap_angle
-
-__all__ = ["DEFAULT_PARAMS", "ilos_block", "ilos_rhs", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "ilos_block", "ilos_update", "ilos_output", "validate_params"]
 
 DEFAULT_PARAMS = {
     "Delta_ilos": 381.0,  # ILOS look-ahead distance (m)
     "sigma_ilos": 1.5,  # ILOS integral gain (m/s)
 }
 
-_STATES = ["y_int"]
-_INPUTS = ["y_e", "gamma_p", "U"]
-_OUTPUTS = ["psi_los", "beta_hat"]
-
 
 def validate_params(p: dict) -> dict:
-    """Check the ILOS gains in place; raise ``ValueError`` naming a bad one."""
+    """Check the ILOS gains in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
     p["Delta_ilos"] = check_positive("Delta_ilos", p["Delta_ilos"])
     p["sigma_ilos"] = check_positive("sigma_ilos", p["sigma_ilos"])
     return p
 
 
-def ilos_rhs(t, x, u, params):
-    """Right-hand side ``[y_int']`` of the ILOS integral law."""
+@compilable
+def ilos_update(t, x, u, Delta_ilos, sigma_ilos):
+    """Right-hand side ``(y_int',)`` of the ILOS integral law.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[y_int]``.
+    u : array_like
+        ``[y_e, gamma_p, U]``.
+    Delta_ilos, sigma_ilos : float
+        Look-ahead (m) and integral gain (m/s).
+
+    Returns
+    -------
+    tuple of float
+    """
     y_e = u[0]
-    delta = params["Delta_ilos"]
-    arg = y_e + params["sigma_ilos"] * x[0]
-    return [delta * y_e / (delta * delta + arg * arg)]
+    arg = y_e + sigma_ilos * x[0]
+    return (Delta_ilos * y_e / (Delta_ilos * Delta_ilos + arg * arg),)
 
 
-def _ilos_output(t, x, u, params):
+@compilable
+def ilos_output(t, x, u, Delta_ilos, sigma_ilos):
+    """Outputs ``(psi_los, beta_hat)``, ``beta_hat`` the integral action's crab angle.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[y_int]``.
+    u : array_like
+        ``[y_e, gamma_p, U]``.
+    Delta_ilos, sigma_ilos : float
+        Look-ahead (m) and integral gain (m/s).
+
+    Returns
+    -------
+    tuple of float
+    """
     y_e = u[0]
-    delta = params["Delta_ilos"]
-    full = math.atan((y_e + params["sigma_ilos"] * x[0]) / delta)
-    psi_los = wrap_angle(u[1] - full)
-    return [psi_los, full - math.atan(y_e / delta)]
+    full = math.atan((y_e + sigma_ilos * x[0]) / Delta_ilos)
+    return (wrap_s(u[1] - full), full - math.atan(y_e / Delta_ilos))
 
 
-def ilos_block(params: dict | None = None, name: str = "ilos") -> ct.NonlinearIOSystem:
+SPEC = BlockSpec(
+    name="ilos",
+    states=("y_int",),
+    inputs=("y_e", "gamma_p", "U"),
+    outputs=("psi_los", "beta_hat"),
+    defaults=DEFAULT_PARAMS,
+    update=ilos_update,
+    output=ilos_output,
+    feedthrough={"psi_los": ("y_e", "gamma_p"), "beta_hat": ("y_e",)},
+    validate=validate_params,
+)
+
+
+def ilos_block(params: dict | None = None, name: str = "ilos") -> Block:
     """ILOS guidance as a ``control.NonlinearIOSystem``.
 
     States
@@ -104,18 +155,13 @@ def ilos_block(params: dict | None = None, name: str = "ilos") -> ct.NonlinearIO
     name : str
         System name.
 
+    Returns
+    -------
+    Block
+
     Raises
     ------
     ValueError
         A non-positive look-ahead or gain, or an unknown key.
     """
-    p = validate_params(merge_params(DEFAULT_PARAMS, params, "ilos"))
-    return ct.nlsys(
-        ilos_rhs,
-        _ilos_output,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        states=list(_STATES),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)

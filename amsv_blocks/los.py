@@ -19,44 +19,104 @@ heading controller takes ``psi_d'``, ``psi_d''`` from the command filter
 (``amsv_blocks.command_filter``), not from differentiating (34).
 
 Defaults are the paper's Section 6: ``Delta = 5 L = 381 m``, ``rho2 = 0.45``.
+``eps_los`` (default 0, exact) smooths ``sig^rho2`` over a width in metres
+(``utils.sig_s``); linearisation uses 0.05 m (``SPEC.smoothing``).
 """
 
 from __future__ import annotations
 
 import math
 
-import control as ct
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_in_interval, check_positive, sig_s, wrap_s
 
-from .utils import check_in_interval, check_positive, merge_params, sig, wrap_angle
-
-__all__ = ["DEFAULT_PARAMS", "los_block", "los_heading", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "los_block", "los_heading", "los_output", "validate_params"]
 
 DEFAULT_PARAMS = {
     "Delta": 381.0,  # look-ahead distance, 5 ship lengths (m)
     "rho2": 0.45,  # LOS / path-update exponent, 0 < rho2 < 0.5 (-)
+    "eps_los": 0.0,  # smoothing width of sig^rho2(y_e) (m); 0 = exact (simulation)
 }
-
-_INPUTS = ["y_e", "gamma_p", "beta_hat"]
-_OUTPUTS = ["psi_los"]
 
 
 def validate_params(p: dict) -> dict:
-    """Check the LOS gains in place; raise ``ValueError`` naming a bad one."""
+    """Check the LOS gains in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
     p["Delta"] = check_positive("Delta", p["Delta"])
     p["rho2"] = check_in_interval("rho2", p["rho2"], 0.0, 0.5)
+    p["eps_los"] = check_positive("eps_los", p["eps_los"], allow_zero=True)
     return p
 
 
-def los_heading(y_e, gamma_p, beta_hat, delta, rho2):
-    """The LOS heading command (34), wrapped to ``(-pi, pi]`` (rad)."""
-    return wrap_angle(gamma_p - math.atan(sig(y_e, rho2) / delta) - beta_hat)
+@compilable
+def los_heading(y_e, gamma_p, beta_hat, Delta, rho2, eps_los=0.0):
+    """The LOS heading command (34), wrapped to ``(-pi, pi]`` (rad).
+
+    Parameters
+    ----------
+    y_e : float
+        Cross-track error (m).
+    gamma_p, beta_hat : float
+        Path tangent angle and sideslip estimate (rad).
+    Delta, rho2 : float
+        Look-ahead (m) and exponent of (34).
+    eps_los : float
+        Smoothing width of ``sig^rho2`` (m), 0 = exact.
+
+    Returns
+    -------
+    float
+        ``psi_los`` (rad).
+    """
+    return wrap_s(gamma_p - math.atan(sig_s(y_e, rho2, eps_los) / Delta) - beta_hat)
 
 
-def _los_output(t, x, u, params):
-    return [los_heading(u[0], u[1], u[2], params["Delta"], params["rho2"])]
+@compilable
+def los_output(t, x, u, Delta, rho2, eps_los):
+    """Output ``(psi_los,)`` of (34) from ``u = [y_e, gamma_p, beta_hat]``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        No states.
+    u : array_like
+        ``[y_e, gamma_p, beta_hat]``.
+    Delta, rho2, eps_los : float
+        See :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (los_heading(u[0], u[1], u[2], Delta, rho2, eps_los),)
 
 
-def los_block(params: dict | None = None, name: str = "los") -> ct.NonlinearIOSystem:
+SPEC = BlockSpec(
+    name="los",
+    states=(),
+    inputs=("y_e", "gamma_p", "beta_hat"),
+    outputs=("psi_los",),
+    defaults=DEFAULT_PARAMS,
+    output=los_output,
+    feedthrough={"psi_los": ("y_e", "gamma_p", "beta_hat")},
+    validate=validate_params,
+    smoothing={"eps_los": 0.05},  # m: y_e is smooth beyond a few cm
+)
+
+
+def los_block(params: dict | None = None, name: str = "los") -> Block:
     """Finite-time LOS guidance (34) as a static ``control.NonlinearIOSystem``.
 
     Inputs
@@ -72,21 +132,18 @@ def los_block(params: dict | None = None, name: str = "los") -> ct.NonlinearIOSy
     Parameters
     ----------
     params : dict, optional
-        Overrides of ``DEFAULT_PARAMS`` (``Delta``, ``rho2``).
+        Overrides of ``DEFAULT_PARAMS`` (``Delta``, ``rho2``, ``eps_los``).
     name : str
         System name.
+
+    Returns
+    -------
+    Block
 
     Raises
     ------
     ValueError
-        ``Delta`` not positive, ``rho2`` outside (0, 0.5), or an unknown key.
+        ``Delta`` not positive, ``rho2`` outside (0, 0.5), a negative
+        ``eps_los``, or an unknown key.
     """
-    p = validate_params(merge_params(DEFAULT_PARAMS, params, "los"))
-    return ct.nlsys(
-        None,
-        _los_output,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)

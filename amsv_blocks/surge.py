@@ -31,22 +31,25 @@ inertia, 1/s); ``k3`` is a force (N). Defaults:
   forward thrust; ``tau_u_max = 9.0e5`` is that value (the steady drag at
   3 m/s is ``d11 * 3 = 2.3e5 N``). The limit is a symmetric clip of the
   commanded force.
+* ``eps_surge = 0`` (exact): the smoothing width of ``sig^rho5`` and ``sgn``
+  (``utils.sig_s``, ``sgn`` as ``sig^0``); linearisation uses 1e-3 m/s.
 """
 
 from __future__ import annotations
 
 import math
 
-import control as ct
-
-from .utils import check_in_interval, check_limit, check_positive, merge_params, sig
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_in_interval, check_limit, check_positive, sig_s
 from .vessel import nominal_params
 
 __all__ = [
     "DEFAULT_PARAMS",
     "SUPPLY_TAU_U_MAX",
+    "SPEC",
     "surge_block",
     "surge_force",
+    "surge_output",
     "validate_params",
 ]
 
@@ -60,50 +63,107 @@ DEFAULT_PARAMS = {
     "k3": 0.2,  # surge switching gain (N)
     "rho5": 0.9,  # surge exponent, 0 < rho5 < 1 (-)
     "tau_u_max": math.inf,  # surge force limit, inf = off (N)
+    "eps_surge": 0.0,  # smoothing width of sig^rho5 and sgn of u_tilde (m/s); 0 = exact (simulation)
     "m11_nom": _NOMINAL["m11_nom"],  # nominal surge inertia (kg)
     "m22_nom": _NOMINAL["m22_nom"],  # nominal sway inertia (kg)
     "d11_nom": _NOMINAL["d11_nom"],  # nominal surge damping (kg/s)
 }
 
-_INPUTS = ["U", "beta_hat", "r", "u_ref", "u_ref_dot", "tau1_hat"]
-_OUTPUTS = ["tau_u"]
-
 
 def validate_params(p: dict) -> dict:
-    """Check the surge gains in place; raise ``ValueError`` naming a bad one."""
+    """Check the surge gains in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
     p["k2"] = check_positive("k2", p["k2"])
     p["k3"] = check_positive("k3", p["k3"])
     p["rho5"] = check_in_interval("rho5", p["rho5"], 0.0, 1.0)
     p["tau_u_max"] = check_limit("tau_u_max", p["tau_u_max"])
+    p["eps_surge"] = check_positive("eps_surge", p["eps_surge"], allow_zero=True)
     p["m11_nom"] = check_positive("m11_nom", p["m11_nom"])
     p["m22_nom"] = check_positive("m22_nom", p["m22_nom"])
     p["d11_nom"] = check_positive("d11_nom", p["d11_nom"], allow_zero=True)
     return p
 
 
-def surge_force(speed, beta_hat, r, u_ref, u_ref_dot, tau1_hat, params):
-    """The surge force (48), clipped to ``+-tau_u_max`` (N)."""
+@compilable
+def surge_force(speed, beta_hat, r, u_ref, u_ref_dot, tau1_hat, k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom):
+    """The surge force (48), clipped to ``+-tau_u_max`` (N).
+
+    Parameters
+    ----------
+    speed, beta_hat, r : float
+        ``U`` (m/s), ``beta_hat`` (rad), yaw rate (rad/s).
+    u_ref, u_ref_dot : float
+        Speed reference (m/s) and its rate (m/s^2).
+    tau1_hat : float
+        FGO surge disturbance estimate (N).
+    k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom : float
+        See :data:`DEFAULT_PARAMS` (``surge_force(..., **params)``).
+
+    Returns
+    -------
+    float
+        ``tau_u`` (N).
+    """
     su = speed * math.cos(beta_hat)
     sv = speed * math.sin(beta_hat)
     u_tilde = su - u_ref
-    m11 = params["m11_nom"]
     tau = (
-        -params["m22_nom"] * sv * r
-        + params["d11_nom"] * su
-        + m11 * u_ref_dot
-        - m11 * params["k2"] * sig(u_tilde, params["rho5"])
-        - params["k3"] * (0.0 if u_tilde == 0.0 else math.copysign(1.0, u_tilde))
+        -m22_nom * sv * r
+        + d11_nom * su
+        + m11_nom * u_ref_dot
+        - m11_nom * k2 * sig_s(u_tilde, rho5, eps_surge)
+        - k3 * sig_s(u_tilde, 0.0, eps_surge)  # sgn, sgn(0) = 0
         - tau1_hat
     )
-    lim = params["tau_u_max"]
-    return min(max(tau, -lim), lim)
+    return min(max(tau, -tau_u_max), tau_u_max)
 
 
-def _surge_output(t, x, u, params):
-    return [surge_force(u[0], u[1], u[2], u[3], u[4], u[5], params)]
+@compilable
+def surge_output(t, x, u, k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom):
+    """Output ``(tau_u,)`` of (48) from ``u = [U, beta_hat, r, u_ref, u_ref_dot, tau1_hat]``.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        No states.
+    u : array_like
+        ``[U, beta_hat, r, u_ref, u_ref_dot, tau1_hat]``.
+    k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom : float
+        See :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (surge_force(u[0], u[1], u[2], u[3], u[4], u[5], k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom),)
 
 
-def surge_block(params: dict | None = None, name: str = "surge") -> ct.NonlinearIOSystem:
+SPEC = BlockSpec(
+    name="surge",
+    states=(),
+    inputs=("U", "beta_hat", "r", "u_ref", "u_ref_dot", "tau1_hat"),
+    outputs=("tau_u",),
+    defaults=DEFAULT_PARAMS,
+    output=surge_output,
+    feedthrough={"tau_u": ("U", "beta_hat", "r", "u_ref", "u_ref_dot", "tau1_hat")},
+    validate=validate_params,
+    smoothing={"eps_surge": 1e-3},  # m/s: the steady surge error stays below it
+)
+
+
+def surge_block(params: dict | None = None, name: str = "surge") -> Block:
     """Finite-time surge controller (48) as a static ``control.NonlinearIOSystem``.
 
     Inputs
@@ -123,9 +183,13 @@ def surge_block(params: dict | None = None, name: str = "surge") -> ct.Nonlinear
     ----------
     params : dict, optional
         Overrides of ``DEFAULT_PARAMS``: ``k2``, ``k3``, ``rho5``,
-        ``tau_u_max`` (``inf`` = no limit) and the nominal model.
+        ``tau_u_max`` (``inf`` = no limit), ``eps_surge`` and the nominal model.
     name : str
         System name.
+
+    Returns
+    -------
+    Block
 
     Raises
     ------
@@ -133,12 +197,4 @@ def surge_block(params: dict | None = None, name: str = "surge") -> ct.Nonlinear
         A non-positive gain, ``rho5`` outside (0, 1), a non-positive limit,
         or an unknown key; the message names the parameter.
     """
-    p = validate_params(merge_params(DEFAULT_PARAMS, params, "surge"))
-    return ct.nlsys(
-        None,
-        _surge_output,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)

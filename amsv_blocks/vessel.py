@@ -25,16 +25,20 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 
+from ._factory import Block, BlockSpec, bind, compilable, make_block
 from .utils import check_finite, check_positive, merge_params
 
 __all__ = [
     "DEFAULT_PARAMS",
     "SUPPLY_VESSEL",
+    "SPEC",
     "vessel_block",
+    "vessel_update",
+    "vessel_output",
     "vessel_rhs",
+    "validate_params",
     "nominal_params",
     "kinetic_energy",
 ]
@@ -70,9 +74,9 @@ DEFAULT_PARAMS = {
     "current_dir": 0.0,  # direction the current flows towards, world frame (rad)
 }
 
-_STATES = ["x", "y", "psi", "u", "v", "r"]
-_INPUTS = ["tau_u", "tau_r", "tau_d[0]", "tau_d[1]", "tau_d[2]"]
-_OUTPUTS = ["x", "y", "psi", "u", "v", "r", "U", "beta"]
+STATES = ("x", "y", "psi", "u", "v", "r")
+INPUTS = ("tau_u", "tau_r", "tau_d[0]", "tau_d[1]", "tau_d[2]")
+OUTPUTS = ("x", "y", "psi", "u", "v", "r", "U", "beta")
 
 
 def nominal_params(mass_scale: float = 1.0) -> dict:
@@ -82,6 +86,11 @@ def nominal_params(mass_scale: float = 1.0) -> dict:
     ----------
     mass_scale : float
         Factor on the nominal inertias (1 for the paper's controllers).
+
+    Returns
+    -------
+    dict
+        ``{"m11_nom": ..., ..., "d33_nom": ...}``.
     """
     s = check_positive("mass_scale", mass_scale)
     out = {}
@@ -91,16 +100,50 @@ def nominal_params(mass_scale: float = 1.0) -> dict:
     return out
 
 
-def _current_body(psi, params):
-    """Current velocity in body axes, ``nu_c = R(psi)^T V_c [cos, sin]``."""
-    vc = params["current_speed"]
-    if vc == 0.0:
+@compilable
+def current_body(psi, current_speed, current_dir):
+    """Current velocity in body axes, ``nu_c = R(psi)^T V_c [cos, sin]`` (m/s).
+
+    Parameters
+    ----------
+    psi : float
+        Heading (rad).
+    current_speed, current_dir : float
+        Current speed (m/s) and the direction it flows towards (rad).
+
+    Returns
+    -------
+    tuple of float
+        ``(u_c, v_c)``.
+    """
+    if current_speed == 0.0:
         return 0.0, 0.0
-    ang = params["current_dir"] - psi
-    return vc * math.cos(ang), vc * math.sin(ang)
+    ang = current_dir - psi
+    return current_speed * math.cos(ang), current_speed * math.sin(ang)
 
 
-def vessel_rhs(t, x, u, params):
+def validate_params(p: dict) -> dict:
+    """Check the plant parameters in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
+    for key in ("m11", "m22", "m33", "d11", "d22", "d33", "mass_scale"):
+        p[key] = check_positive(key, p[key], allow_zero=key.startswith("d"))
+    p["current_speed"] = check_positive("current_speed", p["current_speed"], allow_zero=True)
+    p["current_dir"] = check_finite("current_dir", p["current_dir"])
+    return p
+
+
+@compilable
+def vessel_update(t, x, u, m11, m22, m33, d11, d22, d33, mass_scale, current_speed, current_dir):
     """Right-hand side of (2) and (5).
 
     The states ``u, v`` are velocities relative to the water (equal to the
@@ -117,20 +160,19 @@ def vessel_rhs(t, x, u, params):
         ``[x, y, psi, u, v, r]``.
     u : array_like
         ``[tau_u, tau_r, tau_d0, tau_d1, tau_d2]``.
-    params : dict
-        Plant parameters (see ``DEFAULT_PARAMS``).
+    m11, m22, m33, d11, d22, d33, mass_scale, current_speed, current_dir : float
+        Plant parameters (:data:`DEFAULT_PARAMS`).
 
     Returns
     -------
-    list of float
-        ``[x', y', psi', u', v', r']``.
+    tuple of float
+        ``(x', y', psi', u', v', r')``.
     """
     psi, ur, vr, r = x[2], x[3], x[4], x[5]
     tau_u, tau_r, t1, t2, t3 = u[0], u[1], u[2], u[3], u[4]
-    k = params["mass_scale"]
-    m11, m22, m33 = k * params["m11"], k * params["m22"], k * params["m33"]
-    d11, d22, d33 = params["d11"], params["d22"], params["d33"]
-    uc, vc = _current_body(psi, params)
+    k = mass_scale
+    m11, m22, m33 = k * m11, k * m22, k * m33
+    uc, vc = current_body(psi, current_speed, current_dir)
     ug, vg = ur + uc, vr + vc
     c, s = math.cos(psi), math.sin(psi)
     # (5): the Coriolis/centripetal terms m22 v r, -m11 u r, (m11 - m22) u v
@@ -138,25 +180,70 @@ def vessel_rhs(t, x, u, params):
     du = (m22 * vr * r - d11 * ur + tau_u + t1) / m11
     dv = (-m11 * ur * r - d22 * vr + t2) / m22
     dr = ((m11 - m22) * ur * vr - d33 * r + tau_r + t3) / m33
-    return [ug * c - vg * s, ug * s + vg * c, r, du, dv, dr]
+    return (ug * c - vg * s, ug * s + vg * c, r, du, dv, dr)
 
 
-def _vessel_output(t, x, u, params):
-    """Pose, velocities over ground, speed ``U`` and sideslip ``beta`` (1)."""
-    uc, vc = _current_body(x[2], params)
+@compilable
+def vessel_output(t, x, u, current_speed, current_dir):
+    """Pose, velocities over ground, speed ``U`` and sideslip ``beta`` (1): states only.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[x, y, psi, u, v, r]``.
+    u : array_like
+        Inputs, unused.
+    current_speed, current_dir : float
+        The current (m/s, rad).
+
+    Returns
+    -------
+    tuple of float
+        ``(x, y, psi, u, v, r, U, beta)``.
+    """
+    uc, vc = current_body(x[2], current_speed, current_dir)
     ug, vg = x[3] + uc, x[4] + vc
-    return [x[0], x[1], x[2], ug, vg, x[5], math.hypot(ug, vg), math.atan2(vg, ug)]
+    return (x[0], x[1], x[2], ug, vg, x[5], math.hypot(ug, vg), math.atan2(vg, ug))
 
 
-def _validate(p: dict) -> dict:
-    for key in ("m11", "m22", "m33", "d11", "d22", "d33", "mass_scale"):
-        p[key] = check_positive(key, p[key], allow_zero=key.startswith("d"))
-    p["current_speed"] = check_positive("current_speed", p["current_speed"], allow_zero=True)
-    p["current_dir"] = check_finite("current_dir", p["current_dir"])
-    return p
+SPEC = BlockSpec(
+    name="vessel",
+    states=STATES,
+    inputs=INPUTS,
+    outputs=OUTPUTS,
+    defaults=DEFAULT_PARAMS,
+    update=vessel_update,
+    output=vessel_output,
+    feedthrough={},
+    validate=validate_params,
+)
+
+_vessel_rhs = bind(vessel_update)
 
 
-def vessel_block(params: dict | None = None, name: str = "vessel") -> ct.NonlinearIOSystem:
+def vessel_rhs(t, x, u, params: dict):
+    """:func:`vessel_update` with its parameters from a dict (python-control's form).
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    x, u : array_like
+        State and input.
+    params : dict
+        At least the keys of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    tuple of float
+        The state derivative.
+    """
+    return _vessel_rhs(t, x, u, params)
+
+
+def vessel_block(params: dict | None = None, name: str = "vessel") -> Block:
     """The 3-DOF vessel as a ``control.NonlinearIOSystem``.
 
     Kinematics (2) and dynamics (5) of the paper (EQUATIONS.md, "Vessel"),
@@ -192,26 +279,34 @@ def vessel_block(params: dict | None = None, name: str = "vessel") -> ct.Nonline
     name : str
         System name.
 
+    Returns
+    -------
+    Block
+
     Raises
     ------
     ValueError
         A non-positive inertia or mass scale, a negative damping, a
         non-finite value, or an unknown key; the message names it.
     """
-    p = _validate(merge_params(DEFAULT_PARAMS, params, "vessel"))
-    return ct.nlsys(
-        vessel_rhs,
-        _vessel_output,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        states=list(_STATES),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)
 
 
 def kinetic_energy(u, v, r, params: dict | None = None):
-    """Kinetic energy ``1/2 (m11 u^2 + m22 v^2 + m33 r^2)`` of the plant (J)."""
+    """Kinetic energy ``1/2 (m11 u^2 + m22 v^2 + m33 r^2)`` of the plant (J).
+
+    Parameters
+    ----------
+    u, v, r : float or array_like
+        Velocities relative to the water (m/s, m/s, rad/s).
+    params : dict, optional
+        Overrides of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    float or ndarray
+        The energy (J).
+    """
     p = merge_params(DEFAULT_PARAMS, params, "vessel")
     k = p["mass_scale"]
     u, v, r = np.asarray(u), np.asarray(v), np.asarray(r)

@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from amsv_blocks.alos import DEFAULT_PARAMS, alos_block, alos_rhs
+from amsv_blocks._factory import bind
+from amsv_blocks.alos import DEFAULT_PARAMS, alos_block, alos_update
+
+alos_rhs = bind(alos_update)
 from amsv_blocks.simulate import simulate
 
 P = dict(DEFAULT_PARAMS)

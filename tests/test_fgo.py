@@ -6,11 +6,13 @@ import control as ct
 import numpy as np
 import pytest
 
-from amsv_blocks.fgo import DEFAULT_PARAMS, fgo_block, fgo_rhs
+from amsv_blocks._factory import bind
+from amsv_blocks.fgo import DEFAULT_PARAMS, fgo_block, fgo_update
 from amsv_blocks.simulate import simulate
 from amsv_blocks.vessel import SUPPLY_VESSEL, nominal_params, vessel_block
 
 P = dict(DEFAULT_PARAMS)
+fgo_rhs = bind(fgo_update)
 M11, M22, M33 = SUPPLY_VESSEL["m11"], SUPPLY_VESSEL["m22"], SUPPLY_VESSEL["m33"]
 D11, D33 = SUPPLY_VESSEL["d11"], SUPPLY_VESSEL["d33"]
 TAU_D = ["tau_d[0]", "tau_d[1]", "tau_d[2]"]

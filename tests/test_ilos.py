@@ -8,10 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
 
-from amsv_blocks.ilos import DEFAULT_PARAMS, ilos_block, ilos_rhs
+from amsv_blocks._factory import bind
+from amsv_blocks.ilos import DEFAULT_PARAMS, ilos_block, ilos_update
 from amsv_blocks.simulate import simulate
 from amsv_blocks.utils import wrap_angle
 from test_alos import BETA, SPEED, crabbing_ship_loop
+
+ilos_rhs = bind(ilos_update)
 
 P = dict(DEFAULT_PARAMS)
 DELTA, SIGMA = P["Delta_ilos"], P["sigma_ilos"]

@@ -49,14 +49,14 @@ def test_hand_calculation():
     # u_tilde = -0.0037492, |u_tilde|^0.9 = 0.0065546; tau1_hat = 1e4
     #   -m22 v r = -17004.7, d11 u = 230806.5, m11 u_ref' = 67644.0,
     #   -m11 k2 sig^0.9 = +886759.8, -k3 sgn = +0.2, -tau1_hat = -1e4   -> 1158205.7 N
-    got = surge_force(3.0, 0.05, 0.01, 3.0, 0.01, 1.0e4, P)
+    got = surge_force(3.0, 0.05, 0.01, 3.0, 0.01, 1.0e4, **P)
     assert got == pytest.approx(1158205.7, abs=0.2)
     # on the reference with nothing else: only the damping is compensated
-    assert surge_force(2.0, 0.0, 0.0, 2.0, 0.0, 0.0, P) == pytest.approx(D11 * 2.0)
+    assert surge_force(2.0, 0.0, 0.0, 2.0, 0.0, 0.0, **P) == pytest.approx(D11 * 2.0)
     # the optional limit clips symmetrically
     lim = dict(P, tau_u_max=SUPPLY_TAU_U_MAX)
-    assert surge_force(2.0, 0.0, 0.0, 3.0, 0.0, 0.0, lim) == SUPPLY_TAU_U_MAX
-    assert surge_force(3.0, 0.0, 0.0, 2.0, 0.0, 0.0, lim) == -SUPPLY_TAU_U_MAX
+    assert surge_force(2.0, 0.0, 0.0, 3.0, 0.0, 0.0, **lim) == SUPPLY_TAU_U_MAX
+    assert surge_force(3.0, 0.0, 0.0, 2.0, 0.0, 0.0, **lim) == -SUPPLY_TAU_U_MAX
     assert SUPPLY_TAU_U_MAX == pytest.approx(9.0112e5)
 
 
