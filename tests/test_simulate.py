@@ -63,8 +63,8 @@ def test_rhs_and_output_equal_interconnect():
     rng = np.random.default_rng(1)
     for _ in range(5):
         x, u = rng.normal(size=cl.nstates), rng.normal(size=cl.ninputs)
-        np.testing.assert_allclose(ev.rhs(0.0, x, u), cl._rhs(0.0, x, u), rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(ev.output(0.0, x, u), cl._out(0.0, x, u), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(ev.rhs(0.0, x, u), cl.dynamics(0.0, x, u), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(ev.output(0.0, x, u), cl.output(0.0, x, u), rtol=1e-12, atol=1e-9)
 
 
 def test_rk4_fourth_order_on_linear_system():
@@ -149,8 +149,8 @@ def test_one_pass_equals_interconnect_on_the_paper_loops(guidance):
         x[loop.state_labels.index("reference_s")] = 500.0
         x[loop.state_labels.index("vessel_u")] = 3.0
         u = rng.normal(size=loop.ninputs)
-        np.testing.assert_allclose(ev.rhs(0.0, x, u), loop._rhs(0.0, x, u), rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(ev.output(0.0, x, u), loop._out(0.0, x, u), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ev.rhs(0.0, x, u), loop.dynamics(0.0, x, u), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ev.output(0.0, x, u), loop.output(0.0, x, u), rtol=1e-12, atol=1e-12)
 
 
 def test_divergence_error_pickles_with_its_notes():

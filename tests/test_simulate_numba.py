@@ -1,0 +1,357 @@
+"""The numba backend and batched runs against the Python backend (the reference).
+
+Synthetic factory blocks cover what the paper's blocks use: states, static
+feedthrough, a partial call (a block whose state-only output is needed
+before its inputs are known), ``sig_s`` terms, an integer and a boolean
+parameter, and float data arrays (a table).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import textwrap
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+from amsv_blocks._compiled import cache_dir, compiled_loop
+from amsv_blocks._factory import BlockSpec, compilable, make_block
+from amsv_blocks.simulate import (
+    BackendFallbackWarning,
+    SimulationDiverged,
+    _not_compilable,
+    simulate,
+    simulate_batch,
+)
+from amsv_blocks.utils import check_positive, sig_s
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _own_cache(tmp_path_factory):
+    """Kernels of these tests in a fresh cache directory."""
+    old = os.environ.get("AMSV_BLOCKS_CACHE_DIR")
+    os.environ["AMSV_BLOCKS_CACHE_DIR"] = str(tmp_path_factory.mktemp("kernels"))
+    yield
+    if old is None:
+        os.environ.pop("AMSV_BLOCKS_CACHE_DIR")
+    else:
+        os.environ["AMSV_BLOCKS_CACHE_DIR"] = old
+
+
+# -- synthetic factory blocks ------------------------------------------------
+PLANT_PARAMS = {"m_pl": 2.0, "c_pl": 0.4}  # mass (kg), damping (N s/m)
+
+
+@compilable
+def plant_update(t, x, u, m_pl, c_pl):
+    return (x[1], (u[0] - c_pl * x[1]) / m_pl)
+
+
+@compilable
+def plant_output(t, x, u):
+    return (x[0], x[1])
+
+
+def _validate_plant(p):
+    p["m_pl"] = check_positive("m_pl", p["m_pl"])
+    p["c_pl"] = check_positive("c_pl", p["c_pl"], allow_zero=True)
+    return p
+
+
+PLANT = BlockSpec("plant", ("p", "v"), ("f",), ("p", "v"), PLANT_PARAMS, plant_output, plant_update,
+                  feedthrough={}, validate=_validate_plant)
+
+CTRL_PARAMS = {"kp": 3.0, "kd": 2.0, "a_ct": 0.7, "eps_ct": 0.0, "n_pow": 1, "use_sig": True}
+
+
+@compilable
+def ctrl_output(t, x, u, kp, kd, a_ct, eps_ct, n_pow, use_sig):
+    e = u[0] - u[2]
+    f = -kd * u[1] - kp * e
+    if use_sig:
+        f -= kp * sig_s(e, a_ct, eps_ct) ** n_pow
+    return (f,)
+
+
+CTRL = BlockSpec("ctrl", (), ("p", "v", "r"), ("f",), CTRL_PARAMS, ctrl_output,
+                 feedthrough={"f": ("p", "v", "r")})
+
+TABLE_PARAMS = {"tab_t": np.array([0.0, 5.0, 10.0, 1e9]), "tab_r": np.array([0.0, 1.0, -0.5, -0.5])}
+
+
+@compilable
+def table_output(t, x, u, tab_t, tab_r):
+    i = 0
+    while i < tab_t.shape[0] - 2 and tab_t[i + 1] <= t:
+        i += 1
+    w = (t - tab_t[i]) / (tab_t[i + 1] - tab_t[i])
+    return (tab_r[i] + w * (tab_r[i + 1] - tab_r[i]),)
+
+
+TABLE = BlockSpec("table", (), (), ("r",), TABLE_PARAMS, table_output, feedthrough={}, data=("tab_t", "tab_r"))
+
+# A filter whose first output reads its state only and second its input: the
+# evaluator calls it twice (state-only output first).
+FILT_PARAMS = {"w_f": 4.0, "g_f": 0.5}
+
+
+@compilable
+def filt_update(t, x, u, w_f):
+    return (w_f * (u[0] - x[0]),)
+
+
+@compilable
+def filt_output(t, x, u, g_f):
+    return (x[0], g_f * u[0])
+
+
+FILT = BlockSpec("filt", ("z",), ("i",), ("zs", "zf"), FILT_PARAMS, filt_output, filt_update,
+                 feedthrough={"zf": ("i",)})
+GAIN = BlockSpec("gain", (), ("a",), ("b",), {"k_g": -0.8}, compilable(lambda t, x, u, k_g: (k_g * u[0],)),
+                 feedthrough={"b": ("a",)})
+
+
+def _loop(extra=None):
+    blocks = [make_block(TABLE), make_block(CTRL), make_block(PLANT), make_block(FILT), make_block(GAIN)]
+    blocks += list(extra or [])
+    conns = [
+        ["ctrl.r", "table.r"], ["ctrl.p", "plant.p"], ["ctrl.v", "plant.v"],
+        ["filt.i", "gain.b"], ["gain.a", "filt.zs"],
+    ]
+    if extra:
+        conns.append(["plant.f", "user.y"])
+        conns.append(["user.a", "ctrl.f"])
+        conns.append(["user.b", "filt.zf"])
+        inplist = ["user.d"]
+    else:
+        conns.append(["plant.f", "ctrl.f", "filt.zf"])  # a sum: a combination feed
+        inplist = ["filt.i"]
+    return ct.interconnect(
+        blocks, connections=conns, inplist=inplist, inputs=["d"],
+        outlist=["plant.p", "plant.v", "ctrl.f", "filt.zf", "table.r"], outputs=["p", "v", "f", "zf", "r"],
+        name="toy",
+    )
+
+
+def _user_block():
+    return ct.nlsys(None, lambda t, x, u, p: [u[0] + u[1] + 0.1 * u[2]], inputs=["a", "b", "d"], outputs=["y"], name="user")
+
+
+T = np.linspace(0.0, 20.0, 401)
+U = 0.3 * np.sin(1.7 * T)
+X0 = {"plant.p": 0.5, "filt.z": 0.2}
+
+
+def _assert_same(r_a, r_b, rtol=1e-9):
+    for name in r_a.output_labels:
+        a, b = np.asarray(r_a.outputs[name]), np.asarray(r_b.outputs[name])
+        scale = max(1e-300, float(np.max(np.abs(b))))
+        assert np.max(np.abs(a - b)) <= rtol * scale, name
+
+
+def test_backends_agree_on_every_output():
+    loop = _loop()
+    ev_order = compiled_loop(loop)
+    assert "r" in ev_order.source  # the kernel of this loop was generated
+    r_nb = simulate(loop, T, U, X0, backend="numba", dt=0.01)
+    r_py = simulate(loop, T, U, X0, backend="python", dt=0.01)
+    _assert_same(r_nb, r_py)
+    np.testing.assert_allclose(r_nb.states, r_py.states, rtol=1e-9, atol=1e-12)
+    # Something happened: the table reference was followed.
+    assert np.max(np.abs(r_py.outputs["p"])) > 0.4 and abs(r_py.outputs["r"][-1] + 0.5) < 1e-12
+
+
+def test_auto_picks_numba_for_factory_blocks_silently():
+    loop = _loop()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = simulate(loop, T, U, X0)
+    _assert_same(r, simulate(loop, T, U, X0, backend="python"))
+
+
+def test_partial_call_and_combination_feed_in_the_kernel():
+    src = compiled_loop(_loop()).source
+    assert src.count("_o3(") == 2  # the filter: state-only output first, then all
+    assert " + 1.0 * S[" in src  # plant.f = ctrl.f + filt.zf
+
+
+def test_user_lambda_block_falls_back_with_a_warning():
+    loop = _loop([_user_block()])
+    with pytest.warns(BackendFallbackWarning, match="'user'"):
+        r = simulate(loop, T, U, X0)
+    with pytest.raises(TypeError, match="'user'"):
+        simulate(loop, T, U, X0, backend="numba")
+    # The python backend ran it: the user block summed ctrl.f and filt.zf.
+    ref = simulate(loop, T, U, X0, backend="python")
+    np.testing.assert_array_equal(r.outputs["p"], ref.outputs["p"])
+
+
+def test_parameter_change_gives_new_answer_without_recompiling():
+    loop = _loop()
+    kern = compiled_loop(loop)
+    r1 = simulate(loop, T, U, X0, backend="numba")
+    n_compiled, n_sigs = kern.compilations(), len(kern.module.run.signatures)
+    new = {"kp": 7.0, "m_pl": 3.0, "tab_r": np.array([0.0, 2.0, 1.0, 1.0]), "n_pow": 3, "use_sig": False}
+    r2 = simulate(loop, T, U, X0, params=new, backend="numba")
+    assert kern.compilations() == n_compiled and len(kern.module.run.signatures) == n_sigs
+    assert compiled_loop(loop) is kern
+    assert np.max(np.abs(r2.outputs["p"] - r1.outputs["p"])) > 0.1
+    _assert_same(r2, simulate(loop, T, U, X0, params=new, backend="python"))
+    # A new system object of the same structure reuses the module.
+    assert compiled_loop(_loop()).module is kern.module
+
+
+def test_parameters_validated_by_the_blocks():
+    loop = _loop()
+    for backend in ("python", "numba"):
+        with pytest.raises(ValueError, match=r"unknown parameter\(s\) \['kq'\].*'kp'"):
+            simulate(loop, T, U, X0, params={"kq": 1.0}, backend=backend)
+        with pytest.raises(ValueError, match="'m_pl' must be > 0"):
+            simulate(loop, T, U, X0, params={"m_pl": -2.0}, backend=backend)
+    # A foreign block's own keys are known keys too.
+    user = ct.nlsys(None, lambda t, x, u, p: [p["g_u"] * u[0]], inputs=["a"], outputs=["y"], name="u1", params={"g_u": 2.0})
+    r = simulate(user, [0.0, 1.0], U=1.5, params={"g_u": 3.0}, backend="python")
+    assert r.outputs["y"][0] == 4.5
+    with pytest.raises(ValueError, match="'g_u'"):
+        simulate(user, [0.0, 1.0], U=1.5, params={"g_v": 3.0})
+
+
+def test_divergence_same_time_and_signal_in_both_backends():
+    loop = _loop()
+    bad = {"kd": -6.0}  # negative damping: the loop runs away
+    errs = {}
+    for backend in ("python", "numba"):
+        with pytest.raises(SimulationDiverged) as info:
+            simulate(loop, T, U, X0, params=bad, backend=backend, divergence={"v": 50.0})
+        errs[backend] = info.value
+    assert errs["python"].signal == errs["numba"].signal == "v"
+    assert errs["python"].time == errs["numba"].time > 0.5
+    assert errs["python"].value == pytest.approx(errs["numba"].value, rel=1e-9)
+    # Unguarded, it runs to a non-finite value, named alike in both.
+    Tl = np.linspace(0.0, 1000.0, 5001)
+    nonfin = {}
+    for backend in ("python", "numba"):
+        with pytest.raises(SimulationDiverged) as info:
+            with np.errstate(all="ignore"):
+                simulate(loop, Tl, 0.0, X0, params=bad, backend=backend)
+        nonfin[backend] = info.value
+    assert (nonfin["python"].time, nonfin["python"].signal) == (nonfin["numba"].time, nonfin["numba"].signal)
+    assert "non-finite" in nonfin["numba"].reason
+
+
+def test_batch_equals_single_runs_case_by_case():
+    loop = _loop()
+    gains = [{"kp": k, "m_pl": m} for k, m in ((1.0, 1.0), (3.0, 2.0), (9.0, 0.5), (2.0, 4.0))]
+    starts = [{"plant.p": s} for s in (0.0, 0.5, -1.0, 2.0)]
+    inputs = [a * np.sin(1.7 * T) for a in (0.0, 0.3, 1.0, -0.2)]
+    batch = simulate_batch(loop, T, inputs, starts, gains, dt=0.025, threads=2)
+    assert len(batch) == 4 and batch.ok.all()
+    for c in range(4):
+        one = simulate(loop, T, inputs[c], starts[c], gains[c], dt=0.025, backend="python")
+        for name in loop.output_labels:
+            np.testing.assert_allclose(batch.outputs[name][c], one.outputs[name], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(batch.case(c).states, one.states, rtol=1e-9, atol=1e-12)
+    assert batch.inputs["d"].shape == (4, T.size)
+
+
+def test_diverging_case_in_a_batch_reports_its_own_time_and_signal():
+    loop = _loop()
+    params = [{"kd": 2.0}, {"kd": -6.0}, {"kd": 1.0}]
+    batch = simulate_batch(loop, T, U, X0, params, divergence={"v": 50.0}, threads=2)
+    assert list(batch.ok) == [True, False, True]
+    with pytest.raises(SimulationDiverged) as info:
+        simulate(loop, T, U, X0, params[1], backend="python", divergence={"v": 50.0})
+    err = batch.errors[1]
+    assert (err.time, err.signal) == (info.value.time, info.value.signal)
+    k = int(np.searchsorted(T, err.time))
+    assert np.isnan(batch.outputs["p"][1, k:]).all() and np.isfinite(batch.outputs["p"][1, :k]).all()
+    assert batch.case(1).time[-1] < err.time
+    ok = simulate(loop, T, U, X0, params[2], backend="python")
+    np.testing.assert_allclose(batch.outputs["p"][2], ok.outputs["p"], rtol=1e-9, atol=1e-12)
+
+
+def test_batch_rejects_mismatched_cases():
+    loop = _loop()
+    with pytest.raises(ValueError, match="different lengths"):
+        simulate_batch(loop, T, [U, U], [X0, X0, X0])
+    with pytest.raises(ValueError, match="case 1.*'m_pl'"):
+        simulate_batch(loop, T, U, X0, [{}, {"m_pl": 0.0}])
+    with pytest.raises(ValueError, match="data key"):
+        simulate_batch(loop, T, U, X0, [{}, {"tab_r": np.ones(4)}])
+    with pytest.raises(TypeError, match="'user'"):
+        simulate_batch(_loop([_user_block()]), T, U, X0)
+
+
+def test_progress_bar_same_numbers(capsys):
+    loop = _loop()
+    quiet = simulate(loop, T, U, X0, backend="numba")
+    for backend in ("numba", "python"):
+        shown = simulate(loop, T, U, X0, backend=backend, progress=True)
+        np.testing.assert_array_equal(shown.outputs["p"], quiet.outputs["p"])
+    assert "step" in capsys.readouterr().err
+
+
+def test_bad_backend_name():
+    with pytest.raises(ValueError, match="backend"):
+        simulate(_loop(), T, U, X0, backend="jax")
+
+
+def test_kernel_cache_loads_in_a_new_process(tmp_path):
+    script = textwrap.dedent(
+        """
+        import numpy as np
+        from amsv_blocks.eso import eso_block
+        from amsv_blocks.simulate import simulate
+        from amsv_blocks._compiled import compiled_loop
+        b = eso_block()
+        r = simulate(b, np.linspace(0, 5, 51), {"y_e": 2.0, "U": 3.0}, [0.0, 0.0], backend="numba")
+        st = compiled_loop(b).module.run.stats
+        print(sum(st.cache_misses.values()), sum(st.cache_hits.values()), repr(float(r.outputs["beta_hat"][-1])))
+        """
+    )
+    env = dict(os.environ, AMSV_BLOCKS_CACHE_DIR=str(tmp_path))
+    runs = [subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True).stdout.split()
+            for _ in range(2)]
+    assert runs[0][:2] == ["1", "0"]  # compiled
+    assert runs[1][:2] == ["0", "1"]  # loaded from the cache
+    assert runs[0][2] == runs[1][2]
+    assert any(tmp_path.glob("amsv_kernel_*.py")) and cache_dir() != tmp_path
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize("navigation", [False, True])
+@pytest.mark.parametrize("guidance", ["ft-eso-los", "alos", "ilos"])
+def test_paper_loops_backends_agree(guidance, navigation):
+    """300 s of each closed loop: numba equals python to 1e-9 (or auto says why not)."""
+    import dataclasses
+
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
+
+    sc = dataclasses.replace(PAPER_SCENARIO, navigation=navigation)
+    loop = build_loop(guidance, sc.path(), sc.block_params(guidance), **sc.loop_options())
+    reason = _not_compilable(loop)
+    if reason is not None:  # a block not yet through the factory: auto must say which
+        name = reason.split("'")[1]
+        assert name in [s.name for s in loop.syslist]
+        with pytest.warns(BackendFallbackWarning, match=f"'{name}'"):
+            simulate(loop, [0.0, sc.dt_s], 0.0, initial_state(loop, guidance, sc))
+        with pytest.raises(TypeError, match=f"'{name}'"):
+            simulate(loop, [0.0, sc.dt_s], 0.0, initial_state(loop, guidance, sc), backend="numba")
+        return
+    T300 = np.arange(0.0, 300.0 + 0.5 * sc.dt_s, sc.dt_s)
+    U300 = input_signals(sc, T300, sc.seed)
+    X0p = initial_state(loop, guidance, sc)
+    r_nb = simulate(loop, T300, U300, X0p, backend="numba", divergence={"y_e": sc.ye_guard_m})
+    r_py = simulate(loop, T300, U300, X0p, backend="python", divergence={"y_e": sc.ye_guard_m})
+    for name in loop.output_labels:
+        a, b = np.asarray(r_nb.outputs[name]), np.asarray(r_py.outputs[name])
+        scale = max(1e-12, float(np.max(np.abs(b))))
+        assert np.max(np.abs(a - b)) <= 1e-9 * scale, (name, np.max(np.abs(a - b)) / scale)
+    assert math.isfinite(float(r_nb.outputs["y_e"][-1]))
