@@ -171,3 +171,43 @@ def test_output_and_rhs_equal_the_separate_calls():
     y, dx = ev.output_and_rhs(0.0, x, u)
     np.testing.assert_array_equal(y, ev.output(0.0, x, u))
     np.testing.assert_array_equal(dx, ev.rhs(0.0, x, u))
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_loop_parameters_validated_by_their_blocks():
+    # Issue 9: a bad gain or a misspelt key on a paper loop is refused, not run.
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
+
+    loop = build_loop("alos", sc.path(), sc.block_params("alos"))
+    T = [0.0, 0.05]
+    with pytest.raises(ValueError, match="'Delta_alos' must be > 0"):
+        simulate(loop, T, params={"Delta_alos": -3})
+    with pytest.raises(ValueError, match=r"unknown parameter\(s\) \['Delta_aloss'\]; the system's keys are \[.*'Delta_alos'"):
+        simulate(loop, T, params={"Delta_aloss": 3})
+    # A valid override reaches its block: a longer look-ahead changes the first command.
+    a = simulate(loop, T, 0.0, {"vessel.y": 30.0, "vessel.u": 3.0}, backend="python")
+    b = simulate(loop, T, 0.0, {"vessel.y": 30.0, "vessel.u": 3.0}, params={"Delta_alos": 50.0}, backend="python")
+    assert a.outputs["psi"][1] != b.outputs["psi"][1]
+
+
+def test_defaults_and_bad_arguments():
+    sys = ct.nlsys(lambda t, x, u, p: [-x[0] + u[0]], None, inputs=["a"], states=["z"], outputs=["z"], name="lag")
+    r = simulate(sys, [0.0, 1.0], backend="python")  # U and X0 default to 0
+    assert r.outputs["z"][1] == 0.0
+    with pytest.raises(ValueError, match="dt must be a positive"):
+        simulate(sys, [0.0, 1.0], dt=-0.1, backend="python")
+    with pytest.raises(ValueError, match="bound of 'z'"):
+        simulate(sys, [0.0, 1.0], divergence={"z": float("nan")}, backend="python")
+
+
+def test_internal_non_finite_signal_named_by_its_output():
+    # An output equal to a block's non-finite signal is reported under the
+    # system output's own name (a sparse selection, not a dense product that
+    # would smear the NaN over every output).
+    src = ct.nlsys(lambda t, x, u, p: [1.0], lambda t, x, u, p: [x[0], math.nan if x[0] > 0.5 else 0.0],
+                   inputs=0, states=["s"], outputs=["a", "b"], name="src")
+    cl = ct.interconnect([src], inplist=[], outlist=["src.a", "src.b"], outputs=["a", "b"])
+    with pytest.raises(SimulationDiverged) as info:
+        simulate(cl, np.linspace(0, 1, 11), backend="python")
+    assert info.value.signal == "b" and info.value.time == pytest.approx(0.6)
