@@ -122,6 +122,11 @@ class LoopEvaluator:
         self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
         nsub = len(self.subs)
         self._fns = [_block_functions(s) for s in self.subs]
+        if params:
+            known = set(sys.params).union(*(s.params for s in self.subs))
+            unknown = sorted(set(params) - known)
+            if unknown:
+                raise ValueError(f"{sys.name}: unknown parameter(s) {unknown}; known: {sorted(known)}")
         self._params = []
         for s in self.subs:
             local = dict(s.params)
@@ -129,6 +134,8 @@ class LoopEvaluator:
                 local.update(sys.params)
             if params:
                 local.update(params)
+            if hasattr(s, "validated_params"):  # a factory block checks its values (and derives any)
+                local = s.validated_params(local)
             self._params.append(local)
 
         self._xsl, self._usl, self._ysl = [], [], []
