@@ -48,6 +48,9 @@ Not in the paper:
   gain of ``sig^rho6`` near ``s_psi = 0`` moderate for fixed-step runs.
 * ``eps_tsm = 1e-3`` rad (0.06 deg): well below any heading accuracy of
   interest, yet the bounded gain ``b l1`` stays small against ``a``.
+* ``eps_heading = 0`` (exact): the smoothing width of ``sig^rho6(s_psi)``
+  and ``sgn(s_psi)`` (``utils.sig_s``; rad/s); linearisation uses 1e-3.
+  The surface term ``phi`` needs none: it is C1 with a bounded slope.
 * ``tau_r_max = inf`` (off, as in the paper). Yaw-moment limit of the
   supply vessel, when wanted: the Python Vehicle Simulator's ``supply.py``
   has two bow tunnel thrusters (2.4 N/rpm^2, 250 rpm, arms 30 m and 22 m),
@@ -60,23 +63,17 @@ from __future__ import annotations
 
 import math
 
-import control as ct
-
-from .utils import (
-    check_in_interval,
-    check_limit,
-    check_positive,
-    merge_params,
-    sig,
-    wrap_angle,
-)
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_in_interval, check_limit, check_positive, sig_s, wrap_s
 from .vessel import nominal_params
 
 __all__ = [
     "DEFAULT_PARAMS",
     "SUPPLY_TAU_R_MAX",
+    "SPEC",
     "heading_block",
     "heading_control",
+    "heading_output",
     "tsm_phi",
     "validate_params",
 ]
@@ -95,15 +92,13 @@ DEFAULT_PARAMS = {
     "k5": 0.2,  # yaw switching gain (N m)
     "rho6": 0.9,  # yaw exponent, 0 < rho6 < 1 (-)
     "eps_tsm": 1e-3,  # half-width of the band around psi_tilde = 0 (rad)
+    "eps_heading": 0.0,  # smoothing width of sig^rho6 and sgn of s_psi (rad/s); 0 = exact (simulation)
     "tau_r_max": math.inf,  # yaw moment limit, inf = off (N m)
     "m11_nom": _NOMINAL["m11_nom"],  # nominal surge inertia (kg)
     "m22_nom": _NOMINAL["m22_nom"],  # nominal sway inertia (kg)
     "m33_nom": _NOMINAL["m33_nom"],  # nominal yaw inertia (kg m^2)
     "d33_nom": _NOMINAL["d33_nom"],  # nominal yaw damping (kg m^2/s)
 }
-
-_INPUTS = ["psi", "r", "U", "beta_hat", "psi_d", "psi_d_dot", "psi_d_ddot", "tau3_hat"]
-_OUTPUTS = ["tau_r", "s_psi"]
 
 
 def _check_odd(name: str, value) -> int:
@@ -114,7 +109,18 @@ def _check_odd(name: str, value) -> int:
 
 
 def validate_params(p: dict) -> dict:
-    """Check the TSM gains in place; raise ``ValueError`` naming a bad one."""
+    """Check the TSM gains in place; raise ``ValueError`` naming a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats (``p1``, ``q1`` as ints).
+    """
     for key in ("a_tsm", "b_tsm", "k4", "k5"):
         p[key] = check_positive(key, p[key])
     p["p1"] = _check_odd("p1", p["p1"])
@@ -123,6 +129,7 @@ def validate_params(p: dict) -> dict:
         raise ValueError(f"parameters 'p1' < 'q1' required, got p1={p['p1']}, q1={p['q1']}")
     p["rho6"] = check_in_interval("rho6", p["rho6"], 0.0, 1.0)
     p["eps_tsm"] = check_in_interval("eps_tsm", p["eps_tsm"], 0.0, 1.0)
+    p["eps_heading"] = check_positive("eps_heading", p["eps_heading"], allow_zero=True)
     p["tau_r_max"] = check_limit("tau_r_max", p["tau_r_max"])
     for key in ("m11_nom", "m22_nom", "m33_nom"):
         p[key] = check_positive(key, p[key])
@@ -130,55 +137,121 @@ def validate_params(p: dict) -> dict:
     return p
 
 
+@compilable
 def tsm_phi(x, alpha, eps):
     """The bounded TSM surface term and its slope, ``(phi(x), phi'(x))``.
 
     ``phi = sig^alpha(x)`` for ``|x| >= eps``; ``l1 x + l2 x |x|`` inside,
     C1 at ``|x| = eps`` (see the module docstring).
+
+    Parameters
+    ----------
+    x : float
+        Heading error ``psi_tilde`` (rad).
+    alpha : float
+        ``p1 / q1``.
+    eps : float
+        Band half-width (rad).
+
+    Returns
+    -------
+    tuple of float
+        ``(phi, phi')``.
     """
     ax = abs(x)
     if ax >= eps:
-        return sig(x, alpha), alpha * ax ** (alpha - 1.0)
+        return sig_s(x, alpha, 0.0), alpha * ax ** (alpha - 1.0)
     l1 = (2.0 - alpha) * eps ** (alpha - 1.0)
     l2 = (alpha - 1.0) * eps ** (alpha - 2.0)
     return l1 * x + l2 * x * ax, l1 + 2.0 * l2 * ax
 
 
-def heading_control(psi, r, speed, beta_hat, psi_d, psi_d_dot, psi_d_ddot, tau3_hat, params):
+@compilable
+def heading_control(
+    psi, r, speed, beta_hat, psi_d, psi_d_dot, psi_d_ddot, tau3_hat,
+    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom,
+):
     """The yaw moment (50), clipped to ``+-tau_r_max``, and the surface (49).
+
+    Parameters
+    ----------
+    psi, r, speed, beta_hat : float
+        Heading (rad), yaw rate (rad/s), ``U`` (m/s), ``beta_hat`` (rad).
+    psi_d, psi_d_dot, psi_d_ddot : float
+        Heading command and its derivatives.
+    tau3_hat : float
+        FGO yaw disturbance estimate (N m).
+    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom : float
+        See :data:`DEFAULT_PARAMS` (``heading_control(..., **params)``).
 
     Returns
     -------
     tuple of float
         ``(tau_r, s_psi)`` in N m and rad/s.
     """
-    a, b = params["a_tsm"], params["b_tsm"]
-    alpha = params["p1"] / params["q1"]
-    psi_t = wrap_angle(psi - psi_d)
+    alpha = p1 / q1
+    psi_t = wrap_s(psi - psi_d)
     r_t = r - psi_d_dot
-    phi, dphi = tsm_phi(psi_t, alpha, params["eps_tsm"])
-    s_psi = r_t + a * psi_t + b * phi
+    phi, dphi = tsm_phi(psi_t, alpha, eps_tsm)
+    s_psi = r_t + a_tsm * psi_t + b_tsm * phi
     su = speed * math.cos(beta_hat)
     sv = speed * math.sin(beta_hat)
-    m33 = params["m33_nom"]
     tau = (
-        -(params["m11_nom"] - params["m22_nom"]) * su * sv
-        + params["d33_nom"] * r
-        + m33 * psi_d_ddot
-        - m33 * (a + b * dphi) * r_t
-        - m33 * params["k4"] * sig(s_psi, params["rho6"])
-        - params["k5"] * (0.0 if s_psi == 0.0 else math.copysign(1.0, s_psi))
+        -(m11_nom - m22_nom) * su * sv
+        + d33_nom * r
+        + m33_nom * psi_d_ddot
+        - m33_nom * (a_tsm + b_tsm * dphi) * r_t
+        - m33_nom * k4 * sig_s(s_psi, rho6, eps_heading)
+        - k5 * sig_s(s_psi, 0.0, eps_heading)  # sgn, sgn(0) = 0
         - tau3_hat
     )
-    lim = params["tau_r_max"]
-    return min(max(tau, -lim), lim), s_psi
+    return min(max(tau, -tau_r_max), tau_r_max), s_psi
 
 
-def _heading_output(t, x, u, params):
-    return list(heading_control(u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7], params))
+@compilable
+def heading_output(
+    t, x, u, a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom
+):
+    """Outputs ``(tau_r, s_psi)`` of (49)-(50).
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        No states.
+    u : array_like
+        ``[psi, r, U, beta_hat, psi_d, psi_d_dot, psi_d_ddot, tau3_hat]``.
+    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom : float
+        See :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    tuple of float
+    """
+    return heading_control(
+        u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7],
+        a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom,
+    )
 
 
-def heading_block(params: dict | None = None, name: str = "heading") -> ct.NonlinearIOSystem:
+SPEC = BlockSpec(
+    name="heading",
+    states=(),
+    inputs=("psi", "r", "U", "beta_hat", "psi_d", "psi_d_dot", "psi_d_ddot", "tau3_hat"),
+    outputs=("tau_r", "s_psi"),
+    defaults=DEFAULT_PARAMS,
+    output=heading_output,
+    feedthrough={
+        "tau_r": ("psi", "r", "U", "beta_hat", "psi_d", "psi_d_dot", "psi_d_ddot", "tau3_hat"),
+        "s_psi": ("psi", "r", "psi_d", "psi_d_dot"),
+    },
+    validate=validate_params,
+    smoothing={"eps_heading": 1e-3},  # rad/s: s_psi of the steady runs stays below it
+)
+
+
+def heading_block(params: dict | None = None, name: str = "heading") -> Block:
     """TSM heading controller (49)-(50) as a static ``control.NonlinearIOSystem``.
 
     Inputs
@@ -200,10 +273,14 @@ def heading_block(params: dict | None = None, name: str = "heading") -> ct.Nonli
     ----------
     params : dict, optional
         Overrides of ``DEFAULT_PARAMS``: ``a_tsm``, ``b_tsm``, ``p1``,
-        ``q1``, ``k4``, ``k5``, ``rho6``, ``eps_tsm``, ``tau_r_max``
-        (``inf`` = no limit) and the nominal model.
+        ``q1``, ``k4``, ``k5``, ``rho6``, ``eps_tsm``, ``eps_heading``,
+        ``tau_r_max`` (``inf`` = no limit) and the nominal model.
     name : str
         System name.
+
+    Returns
+    -------
+    Block
 
     Raises
     ------
@@ -212,12 +289,4 @@ def heading_block(params: dict | None = None, name: str = "heading") -> ct.Nonli
         ``p1 < q1``, ``rho6`` outside (0, 1), ``eps_tsm`` outside (0, 1), a
         non-positive limit, or an unknown key; the message names it.
     """
-    p = validate_params(merge_params(DEFAULT_PARAMS, params, "heading"))
-    return ct.nlsys(
-        None,
-        _heading_output,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)

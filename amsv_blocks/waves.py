@@ -29,11 +29,11 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 from scipy.optimize import least_squares
 
-from amsv_blocks.utils import check_finite, check_positive, merge_params
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_finite, check_positive
 
 __all__ = [
     "G",
@@ -41,6 +41,8 @@ __all__ = [
     "PM_A_COEFF",
     "PM_B_COEFF",
     "DEFAULT_PARAMS",
+    "PM_FILTER_LAMBDA",
+    "SPEC",
     "pierson_moskowitz_spectrum",
     "pm_peak_frequency",
     "pm_spectral_moment0",
@@ -48,6 +50,10 @@ __all__ = [
     "wave_filter_response",
     "wave_elevation",
     "wave_block",
+    "wave_filter_coefficients",
+    "wave_update",
+    "wave_output",
+    "validate_params",
     "white_noise",
 ]
 
@@ -87,6 +93,15 @@ DEFAULT_PARAMS = {
 #: Fit band of ``lam`` in multiples of ``omega0`` (the PM spectrum is below
 #: 1e-6 of its peak under 0.5 omega0, and holds 1.5 % of m0 above 3 omega0).
 FIT_BAND = (0.0, 3.0)
+
+PM_FILTER_LAMBDA = 0.2582138786498536
+"""Relative damping ``lam`` of the fitted wave filter over :data:`FIT_BAND` (-).
+
+The value :func:`fit_wave_filter` returns; it does not depend on ``H_1/3``
+(the spectrum's shape scales with ``omega0``: fits at 1 to 8 m agree to
+1e-9), so the block takes it as a constant and computes ``omega0`` and
+``K_w`` from ``hs`` in closed form (:func:`wave_filter_coefficients`).
+"""
 
 
 def _check_hs(hs) -> float:
@@ -274,9 +289,44 @@ def wave_elevation(t, hs, n_components=200, seed=0, band=(0.5, 3.0)):
     return np.cos(np.multiply.outer(t, wk) + phi) @ amp
 
 
-def _validated(params: dict) -> dict:
-    """Check every parameter of the block, raising ``ValueError`` naming it."""
-    p = dict(params)
+@compilable
+def wave_filter_coefficients(hs):
+    """``(omega0, K_w)`` of the fitted filter at ``hs``, in closed form (compilable).
+
+    ``omega0 = (4 B / 5)^(1/4)`` (:func:`pm_peak_frequency`),
+    ``sigma = sqrt(S(omega0))`` and ``K_w = 2 lam omega0 sigma`` with
+    ``lam = PM_FILTER_LAMBDA``: what :func:`fit_wave_filter` returns, computed
+    inside the block's functions so that ``hs`` may change at simulation time.
+
+    Parameters
+    ----------
+    hs : float
+        Significant wave height (m), ``> 0``.
+
+    Returns
+    -------
+    tuple of float
+        ``(omega0, K_w)`` (rad/s, m s^-1/2).
+    """
+    B = PM_B_COEFF / hs**2
+    omega0 = (4.0 * PM_B_COEFF / (5.0 * hs**2)) ** 0.25
+    sigma = math.sqrt(PM_A_COEFF * G**2 * omega0**-5 * math.exp(-B * omega0**-4))
+    return omega0, 2.0 * PM_FILTER_LAMBDA * omega0 * sigma
+
+
+def validate_params(p: dict) -> dict:
+    """Check every parameter of the block in place, raising ``ValueError`` naming it.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        ``p``, values as floats.
+    """
     p["hs"] = _check_hs(p["hs"])
     p["drift_T"] = check_positive("drift_T", p["drift_T"])
     for ax in AXES:
@@ -286,7 +336,86 @@ def _validated(params: dict) -> dict:
     return p
 
 
-def wave_block(params=None, name="waves"):
+@compilable
+def wave_update(t, x, u, hs, drift_T, drift_sigma_surge, drift_sigma_sway, drift_sigma_yaw):
+    """Right-hand side of the three shaping filters and drift biases.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[xw1[0..2], xw2[0..2], b[0..2]]``.
+    u : array_like
+        ``w[0..5]``.
+    hs, drift_T, drift_sigma_surge, drift_sigma_sway, drift_sigma_yaw : float
+        See :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    tuple of float
+    """
+    omega0, K_w = wave_filter_coefficients(hs)
+    w0sq = omega0 * omega0
+    two_lam_w0 = 2.0 * PM_FILTER_LAMBDA * omega0
+    inv_T = 1.0 / drift_T
+    return (
+        x[3],
+        x[4],
+        x[5],
+        -w0sq * x[0] - two_lam_w0 * x[3] + K_w * u[0],
+        -w0sq * x[1] - two_lam_w0 * x[4] + K_w * u[1],
+        -w0sq * x[2] - two_lam_w0 * x[5] + K_w * u[2],
+        -x[6] * inv_T + drift_sigma_surge * u[3],
+        -x[7] * inv_T + drift_sigma_sway * u[4],
+        -x[8] * inv_T + drift_sigma_yaw * u[5],
+    )
+
+
+@compilable
+def wave_output(
+    t, x, u, wave_gain_surge, wave_gain_sway, wave_gain_yaw, drift_mean_surge, drift_mean_sway, drift_mean_yaw
+):
+    """Loads ``tau_w[i] = wave_gain_i xw2[i] + drift_mean_i + b[i]``: states only.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[xw1[0..2], xw2[0..2], b[0..2]]``.
+    u : array_like
+        Unused.
+    wave_gain_surge, wave_gain_sway, wave_gain_yaw : float
+        First-order load gains.
+    drift_mean_surge, drift_mean_sway, drift_mean_yaw : float
+        Mean drift loads.
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (
+        wave_gain_surge * x[3] + drift_mean_surge + x[6],
+        wave_gain_sway * x[4] + drift_mean_sway + x[7],
+        wave_gain_yaw * x[5] + drift_mean_yaw + x[8],
+    )
+
+
+SPEC = BlockSpec(
+    name="waves",
+    states=tuple(f"xw1[{i}]" for i in range(3)) + tuple(f"xw2[{i}]" for i in range(3)) + tuple(f"b[{i}]" for i in range(3)),
+    inputs=tuple(f"w[{i}]" for i in range(6)),
+    outputs=tuple(f"tau_w[{i}]" for i in range(3)),
+    defaults=DEFAULT_PARAMS,
+    update=wave_update,
+    output=wave_output,
+    feedthrough={},
+    validate=validate_params,
+)
+
+
+def wave_block(params: dict | None = None, name: str = "waves") -> Block:
     """Wave and wave-drift loads on the three body axes (surge, sway, yaw).
 
     Per axis ``i`` (Fossen 2011, Sections 8.2.5 and 10.2):
@@ -300,12 +429,11 @@ def wave_block(params=None, name="waves"):
 
     ``tau_w[i] = wave_gain_i xw2[i] + drift_mean_i + b[i]``.
 
-    ``omega0, lam, K_w`` are fitted once here from ``hs``; changing ``hs``
-    afterwards (e.g. through ``input_output_response(params=...)``) raises
-    ``ValueError``: rebuild the block instead. The other parameters may be
-    overridden at simulation time. The loads are in body axes and do not
-    depend on the heading (the paper's ship keeps a sideslip of a few
-    degrees along the whole path); the three noise inputs are independent.
+    ``omega0`` and ``K_w`` are computed from ``hs`` inside the update
+    function (:func:`wave_filter_coefficients`), so every parameter, ``hs``
+    included, may be changed at simulation time. The loads are in body axes
+    and do not depend on the heading (the paper's ship keeps a sideslip of a
+    few degrees along the whole path); the three noise inputs are independent.
 
     States
     ------
@@ -333,53 +461,15 @@ def wave_block(params=None, name="waves"):
 
     Returns
     -------
-    control.NonlinearIOSystem
+    Block
         The block, 9 states, 6 inputs, 3 outputs.
+
+    Raises
+    ------
+    ValueError
+        A bad or unknown parameter (named).
     """
-    p = _validated(merge_params(DEFAULT_PARAMS, params, name))
-    hs_built = p["hs"]
-    omega0, lam, K_w, _sigma = fit_wave_filter(hs_built)
-    w0sq = omega0 * omega0
-    two_lam_w0 = 2.0 * lam * omega0
-
-    def updfcn(t, x, u, params):
-        if params["hs"] != hs_built:
-            raise ValueError(
-                f"{name}: parameter 'hs' = {params['hs']!r} differs from the value "
-                f"{hs_built!r} the filter was fitted for; rebuild wave_block(params={{'hs': ...}})"
-            )
-        T_d = params["drift_T"]
-        if not T_d > 0.0:  # validated at build; guards an override at simulation time
-            raise ValueError(f"{name}: parameter 'drift_T' must be > 0, got {T_d!r}")
-        inv_T = 1.0 / T_d
-        return [
-            x[3],
-            x[4],
-            x[5],
-            -w0sq * x[0] - two_lam_w0 * x[3] + K_w * u[0],
-            -w0sq * x[1] - two_lam_w0 * x[4] + K_w * u[1],
-            -w0sq * x[2] - two_lam_w0 * x[5] + K_w * u[2],
-            -x[6] * inv_T + params["drift_sigma_surge"] * u[3],
-            -x[7] * inv_T + params["drift_sigma_sway"] * u[4],
-            -x[8] * inv_T + params["drift_sigma_yaw"] * u[5],
-        ]
-
-    def outfcn(t, x, u, params):
-        return [
-            params["wave_gain_surge"] * x[3] + params["drift_mean_surge"] + x[6],
-            params["wave_gain_sway"] * x[4] + params["drift_mean_sway"] + x[7],
-            params["wave_gain_yaw"] * x[5] + params["drift_mean_yaw"] + x[8],
-        ]
-
-    return ct.nlsys(
-        updfcn,
-        outfcn,
-        inputs=[f"w[{i}]" for i in range(6)],
-        outputs=[f"tau_w[{i}]" for i in range(3)],
-        states=[f"xw1[{i}]" for i in range(3)] + [f"xw2[{i}]" for i in range(3)] + [f"b[{i}]" for i in range(3)],
-        name=name,
-        params=p,
-    )
+    return make_block(SPEC, params, name)
 
 
 def white_noise(T, n_channels=6, seed=0):

@@ -85,7 +85,7 @@ def test_hand_calculation_outside_band():
     # psi = 0.2, psi_d = 0.1: psi_tilde = 0.1, 0.1^(7/9) = 0.1668101, slope (7/9) 0.1^(-2/9) = 1.2974115
     # r = 0.01, psi_d' = 0.004: r_tilde = 0.006; s = 0.006 + 0.5 + 0.0834050 = 0.5894050
     # U = 3, beta_hat = 0: v = 0, no Coriolis term; psi_d'' = 0.001; tau3_hat = 1e6
-    tau, s = heading_control(0.2, 0.01, 3.0, 0.0, 0.1, 0.004, 0.001, 1.0e6, P)
+    tau, s = heading_control(0.2, 0.01, 3.0, 0.0, 0.1, 0.004, 0.001, 1.0e6, **P)
     assert s == pytest.approx(0.5894050, abs=1e-7)
     expected = (D33 * 0.01 + M33 * 0.001 - M33 * (5 * 0.006 + 0.5 * 1.2974115 * 0.006)
                 - M33 * 2.5 * 0.5894050**0.9 - 0.2 - 1.0e6)
@@ -95,7 +95,7 @@ def test_hand_calculation_outside_band():
 
 def test_coriolis_term_and_wrap():
     # with sideslip: -(m11 - m22) u v enters; psi_tilde wraps across +-pi
-    tau, s = heading_control(math.pi - 0.01, 0.0, 3.0, 0.1, -math.pi + 0.01, 0.0, 0.0, 0.0, dict(P, k4=1e-12))
+    tau, s = heading_control(math.pi - 0.01, 0.0, 3.0, 0.1, -math.pi + 0.01, 0.0, 0.0, 0.0, **dict(P, k4=1e-12))
     psi_t = -0.02
     s_exp = 5 * psi_t + 0.5 * sig(psi_t, ALPHA)
     assert s == pytest.approx(s_exp, rel=1e-9)
@@ -108,13 +108,13 @@ def test_tau_r_finite_at_zero_heading_error():
     surface keeps tau_r finite, and equal to the band formula with slope l1."""
     l1 = (2 - ALPHA) * EPS ** (ALPHA - 1)
     assert l1 == pytest.approx(5.6731, abs=1e-4)
-    tau, s = heading_control(0.3, 0.01, 3.0, 0.0, 0.3, 0.0, 0.0, 0.0, P)
+    tau, s = heading_control(0.3, 0.01, 3.0, 0.0, 0.3, 0.0, 0.0, 0.0, **P)
     assert math.isfinite(tau) and s == pytest.approx(0.01)
     expected = D33 * 0.01 - M33 * (5 + 0.5 * l1) * 0.01 - M33 * 2.5 * 0.01**0.9 - 0.2
     assert tau == pytest.approx(expected, rel=1e-9)
     # and tau_r is continuous across the band edge |psi_tilde| = eps
-    lo = heading_control(EPS * (1 - 1e-9), 0.01, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, P)[0]
-    hi = heading_control(EPS * (1 + 1e-9), 0.01, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, P)[0]
+    lo = heading_control(EPS * (1 - 1e-9), 0.01, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, **P)[0]
+    hi = heading_control(EPS * (1 + 1e-9), 0.01, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, **P)[0]
     assert lo == pytest.approx(hi, rel=1e-6)
 
 

@@ -21,6 +21,7 @@ from scipy import signal
 from scipy.linalg import expm
 
 from amsv_blocks import waves
+from amsv_blocks.simulate import simulate
 from amsv_blocks.waves import (
     DEFAULT_PARAMS,
     fit_wave_filter,
@@ -346,14 +347,32 @@ def test_block_rejects_unknown_params():
         wave_block({"hs_typo": 3.0})
 
 
-def test_block_rejects_hs_changed_after_build():
-    sys = wave_block()
-    with pytest.raises(ValueError, match="hs"):
-        sys.dynamics(0.0, np.zeros(9), np.zeros(6), params={"hs": 5.0})
+def test_block_coefficients_follow_hs_as_the_fit():
+    # the closed form inside the block against the least-squares fit, at several sea states
+    for hs in (1.0, 2.0, 3.8, 8.0):
+        omega0, lam, K_w, _ = fit_wave_filter(hs)
+        w0, kw = waves.wave_filter_coefficients(hs)
+        assert w0 == pytest.approx(omega0, rel=1e-12)
+        assert waves.PM_FILTER_LAMBDA == pytest.approx(lam, rel=1e-9)
+        assert kw == pytest.approx(K_w, rel=1e-9)
+
+
+def test_hs_changed_at_simulation_time_takes_effect():
+    # nothing is frozen at build time: the default block run with hs = 2 is the block built with hs = 2
+    T = np.arange(0.0, 60.0 + 0.05, 0.1)
+    W = white_noise(T, seed=3)
+    built = simulate(wave_block({"hs": 2.0}), T, U=W)
+    pushed = simulate(wave_block(), T, U=W, params={"hs": 2.0})
+    default = simulate(wave_block(), T, U=W)
+    np.testing.assert_array_equal(pushed.outputs, built.outputs)
+    assert np.max(np.abs(pushed.outputs[1] - default.outputs[1])) > 1e3  # and it is another sea
+    # python-control's own call path reads the run-time value too
+    dx5 = wave_block().dynamics(0.0, np.zeros(9), np.ones(6), params={"hs": 5.0})
+    np.testing.assert_array_equal(dx5, wave_block({"hs": 5.0}).dynamics(0.0, np.zeros(9), np.ones(6)))
+    # a bad value at simulation time is refused by the block's validator, named
     with pytest.raises(ValueError, match="drift_T"):
-        sys.dynamics(0.0, np.zeros(9), np.zeros(6), params={"drift_T": 0.0})
-    # other parameters may change at simulation time
-    y = sys.output(0.0, np.zeros(9), np.zeros(6), params={"drift_mean_sway": 1.0})
+        simulate(wave_block(), T, U=W, params={"drift_T": 0.0})
+    y = wave_block().output(0.0, np.zeros(9), np.zeros(6), params={"drift_mean_sway": 1.0})
     assert y[1] == 1.0
 
 
