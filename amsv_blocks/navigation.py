@@ -23,8 +23,11 @@ bias a random walk. The pair ``(A, C)`` is observable: ``psi`` is measured,
 * :func:`nav_filter_block`: the continuous-time steady-state Kalman-Bucy
   filter ``x_hat' = A x_hat + L (z - C x_hat)``, ``L = P C^T R_c^-1`` with
   ``P`` from the continuous algebraic Riccati equation
-  ``A P + P A^T - P C^T R_c^-1 C P + G Q_c G^T = 0`` (computed once in the
-  factory). The heading innovation is wrapped (``wrap_angle``) so a
+  ``A P + P A^T - P C^T R_c^-1 C P + G Q_c G^T = 0``. The gain entries
+  are derived parameters of the block (``nav_L00 ... nav_L21``) that its
+  validator recomputes from the four intensities wherever parameters enter
+  (the factory, ``simulate(..., params=...)``), so an intensity changed at
+  simulation time changes the gain. The heading innovation is wrapped (``wrap_angle``) so a
   compass reading crossing +-pi is followed the short way round.
 * :func:`discrete_nav_filter`: the sampled-data reference, a
   ``filterpy.kalman.KalmanFilter`` with ``F = expm(A dt)``, ``Q`` by van
@@ -65,19 +68,24 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 import scipy.linalg
 
-from .utils import check_positive, merge_params, wrap_angle
+from ._factory import Block, BlockSpec, compilable, make_block
+from .utils import check_positive, merge_params, wrap_s
 
 __all__ = [
     "DEFAULT_PARAMS",
+    "GAIN_KEYS",
+    "SPEC",
     "nav_model",
     "continuous_gain",
     "van_loan",
     "discrete_nav_filter",
     "nav_filter_block",
+    "nav_update",
+    "nav_output",
+    "validate_params",
     "sensor_noise",
 ]
 
@@ -91,9 +99,10 @@ DEFAULT_PARAMS = {
 }
 
 _NOISE_KEYS = tuple(DEFAULT_PARAMS)
-_STATES = ["psi_hat", "r_hat", "b_hat"]
-_INPUTS = ["psi_m", "r_m"]
-_OUTPUTS = ["psi_hat", "r_hat"]
+
+#: The block's derived parameters: the steady-state gain ``L`` (3x2) by entry,
+#: recomputed by :func:`validate_params` from the intensities (never set them).
+GAIN_KEYS = ("nav_L00", "nav_L01", "nav_L10", "nav_L11", "nav_L20", "nav_L21")
 
 
 def _validated(params: dict | None, block: str = "nav") -> dict:
@@ -122,11 +131,15 @@ def nav_model(params: dict | None = None):
         A non-positive or non-finite intensity, or an unknown key (named).
     """
     p = _validated(params)
+    return _model(p["nav_sigma_psi"], p["nav_sigma_r"], p["nav_q_r"], p["nav_q_b"])
+
+
+def _model(sigma_psi, sigma_r, q_r, q_b):
     A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
     G = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
     C = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]])
-    Qc = np.diag([p["nav_q_r"], p["nav_q_b"]])
-    Rc = np.diag([p["nav_sigma_psi"] ** 2, p["nav_sigma_r"] ** 2])
+    Qc = np.diag([q_r, q_b])
+    Rc = np.diag([sigma_psi**2, sigma_r**2])
     return A, G, C, Qc, Rc
 
 
@@ -144,11 +157,42 @@ def continuous_gain(params: dict | None = None):
     P : ndarray
         3x3 steady-state estimation-error covariance of ``[psi, r, b]``.
     """
-    A, G, C, Qc, Rc = nav_model(params)
+    return _gain(*nav_model(params))
+
+
+def _gain(A, G, C, Qc, Rc):
     P = scipy.linalg.solve_continuous_are(A.T, C.T, G @ Qc @ G.T, Rc)
     P = 0.5 * (P + P.T)
     L = P @ C.T @ np.linalg.inv(Rc)
     return L, P
+
+
+def validate_params(p: dict) -> dict:
+    """Check the intensities and (re)compute the gain keys, in place.
+
+    Parameters
+    ----------
+    p : dict
+        Every key of :data:`DEFAULT_PARAMS` (the gain keys, if present, are
+        overwritten).
+
+    Returns
+    -------
+    dict
+        ``p`` with float intensities and the :data:`GAIN_KEYS` of their
+        steady-state gain.
+
+    Raises
+    ------
+    ValueError
+        A non-positive or non-finite intensity (named).
+    """
+    for key in _NOISE_KEYS:
+        p[key] = check_positive(key, p[key])
+    L, _P = _gain(*_model(p["nav_sigma_psi"], p["nav_sigma_r"], p["nav_q_r"], p["nav_q_b"]))
+    for key, value in zip(GAIN_KEYS, L.ravel()):
+        p[key] = float(value)
+    return p
 
 
 def van_loan(A, GQGt, dt):
@@ -204,7 +248,68 @@ def discrete_nav_filter(dt: float, params: dict | None = None):
     return kf
 
 
-def nav_filter_block(params: dict | None = None, name: str = "nav") -> ct.NonlinearIOSystem:
+@compilable
+def nav_update(t, x, u, nav_L00, nav_L01, nav_L10, nav_L11, nav_L20, nav_L21):
+    """Right-hand side of the Kalman-Bucy filter, heading innovation wrapped.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[psi_hat, r_hat, b_hat]``.
+    u : array_like
+        ``[psi_m, r_m]``.
+    nav_L00, nav_L01, nav_L10, nav_L11, nav_L20, nav_L21 : float
+        The gain ``L`` by entry (derived parameters).
+
+    Returns
+    -------
+    tuple of float
+    """
+    e_psi = wrap_s(u[0] - x[0])
+    e_r = u[1] - x[1] - x[2]
+    return (
+        x[1] + nav_L00 * e_psi + nav_L01 * e_r,
+        nav_L10 * e_psi + nav_L11 * e_r,
+        nav_L20 * e_psi + nav_L21 * e_r,
+    )
+
+
+@compilable
+def nav_output(t, x, u):
+    """Outputs ``(psi_hat, r_hat)``: states only.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[psi_hat, r_hat, b_hat]``.
+    u : array_like
+        Unused.
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (x[0], x[1])
+
+
+SPEC = BlockSpec(
+    name="nav",
+    states=("psi_hat", "r_hat", "b_hat"),
+    inputs=("psi_m", "r_m"),
+    outputs=("psi_hat", "r_hat"),
+    defaults={**DEFAULT_PARAMS, **validate_params(dict(DEFAULT_PARAMS))},
+    update=nav_update,
+    output=nav_output,
+    feedthrough={},
+    validate=validate_params,
+)
+
+
+def nav_filter_block(params: dict | None = None, name: str = "nav") -> Block:
     """Steady-state Kalman-Bucy heading / yaw-rate filter as a ``NonlinearIOSystem``.
 
     ::
@@ -235,45 +340,26 @@ def nav_filter_block(params: dict | None = None, name: str = "nav") -> ct.Nonlin
     ----------
     params : dict, optional
         Overrides of :data:`DEFAULT_PARAMS` (``nav_sigma_psi``,
-        ``nav_sigma_r``, ``nav_q_r``, ``nav_q_b``). The gain is computed
-        here once; overriding these keys at simulation time raises
-        ``ValueError`` (rebuild the block instead).
+        ``nav_sigma_r``, ``nav_q_r``, ``nav_q_b``). The gain keys
+        :data:`GAIN_KEYS` are derived from them by the validator, here and
+        at simulation time (``simulate(..., params=...)``).
     name : str
         System name.
+
+    Returns
+    -------
+    Block
 
     Raises
     ------
     ValueError
-        A non-positive or non-finite intensity, or an unknown key (named).
+        A non-positive or non-finite intensity, a gain key given, or an
+        unknown key (named).
     """
-    p = _validated(params, name)
-    built = {k: p[k] for k in _NOISE_KEYS}
-    L, _P = continuous_gain(p)
-    l00, l01, l10, l11, l20, l21 = (float(v) for v in L.ravel())
-
-    def updfcn(t, x, u, params):
-        for key, value in built.items():
-            if params[key] != value:
-                raise ValueError(
-                    f"{name}: parameter {key!r} = {params[key]!r} differs from the value {value!r} "
-                    f"the gain was computed for; rebuild nav_filter_block(params={{{key!r}: ...}})"
-                )
-        e_psi = wrap_angle(u[0] - x[0])
-        e_r = u[1] - x[1] - x[2]
-        return [x[1] + l00 * e_psi + l01 * e_r, l10 * e_psi + l11 * e_r, l20 * e_psi + l21 * e_r]
-
-    def outfcn(t, x, u, params):
-        return [x[0], x[1]]
-
-    return ct.nlsys(
-        updfcn,
-        outfcn,
-        inputs=list(_INPUTS),
-        outputs=list(_OUTPUTS),
-        states=list(_STATES),
-        name=name,
-        params=p,
-    )
+    derived = sorted(set(params or {}) & set(GAIN_KEYS))
+    if derived:
+        raise ValueError(f"{name}: {derived} are derived from the noise intensities {list(_NOISE_KEYS)}; set those instead")
+    return make_block(SPEC, params, name)
 
 
 def sensor_noise(T, seed, params: dict | None = None) -> dict:

@@ -166,19 +166,37 @@ def test_heading_innovation_is_wrapped():
     assert d[0] == pytest.approx(L[0, 0] * 0.02, rel=1e-9)
 
 
-def test_names_sizes_and_gain_lock():
+def test_names_sizes_and_derived_gain():
     nav = nav_filter_block(name="nav")
     assert nav.name == "nav"
     assert list(nav.state_labels) == ["psi_hat", "r_hat", "b_hat"]
     assert list(nav.input_labels) == ["psi_m", "r_m"]
     assert list(nav.output_labels) == ["psi_hat", "r_hat"]
     assert set(DEFAULT_PARAMS) <= set(nav.params)
-    with pytest.raises(ValueError, match="nav_sigma_psi"):
-        nav.updfcn(0.0, np.zeros(3), np.zeros(2), {**nav.params, "nav_sigma_psi": 1.0})
+    with pytest.raises(ValueError, match="nav_L00"):
+        nav_filter_block({"nav_L00": 1.0})
     kf = discrete_nav_filter(0.1)
     assert (kf.dim_x, kf.dim_z) == (3, 2)
     n = sensor_noise(np.arange(11) * 0.1, seed=0)
     assert set(n) == {"psi", "r"} and n["psi"].shape == (11,)
+
+
+def test_intensity_changed_at_simulation_time_takes_effect():
+    # the gain is not frozen at build time: the default filter run with new
+    # intensities is the filter built with them (and another filter)
+    new = {"nav_q_r": 4.0e-5, "nav_sigma_psi": 0.2 * math.pi / 180.0}
+    T = np.arange(0.0, 20.0 + 0.025, 0.05)
+    rng = np.random.default_rng(4)
+    U = {"psi_m": 0.3 + 0.01 * rng.standard_normal(T.size), "r_m": 0.01 + 1e-3 * rng.standard_normal(T.size)}
+    built = simulate(nav_filter_block(new), T, U=U)
+    pushed = simulate(nav_filter_block(), T, U=U, params=new)
+    default = simulate(nav_filter_block(), T, U=U)
+    np.testing.assert_array_equal(pushed.states, built.states)
+    assert np.max(np.abs(pushed.states[1] - default.states[1])) > 1e-4
+    L_new, _P = continuous_gain(new)
+    assert nav_filter_block(new).params["nav_L10"] == pytest.approx(L_new[1, 0], rel=1e-12)
+    with pytest.raises(ValueError, match="nav_q_b"):
+        simulate(nav_filter_block(), T, U=U, params={"nav_q_b": -1.0})
 
 
 def test_sensor_noise_variance_scales_with_sample_time():
