@@ -1,69 +1,146 @@
-"""Benchmark: the one-pass RK4 simulator against python-control's own paths.
+"""Benchmark: the simulation backends on the paper's FT-ESO-LOS loop.
 
-Measured in one process on the paper's FT-ESO-LOS loop (14 blocks' worth of
-states through ``interconnect``):
+Measured in one process (plus two short subprocesses for the compile times)
+on ``amsv_blocks.systems.scenario.PAPER_SCENARIO`` over the full path at its
+``dt_s = 0.05 s``:
 
-1. one right-hand-side evaluation: ``LoopEvaluator.rhs`` against the
-   interconnected system's ``_rhs`` (python-control's sweeps);
-2. a short closed-loop run: ``simulate`` (RK4, dt = 0.05 s) against
-   ``control.input_output_response`` on the same system and inputs (RK45,
-   rtol 1e-6), with the largest difference in ``y_e`` between them;
-3. the real-time factor of ``simulate`` over that run.
+1. one right-hand side: ``LoopEvaluator.rhs`` against the interconnected
+   system's ``dynamics`` (python-control's sweeps);
+2. the full run: the python backend's wall time, the numba backend's warm
+   wall time (median of three), and ``input_output_response`` (RK45, rtol
+   1e-6) on a short run scaled to the full length; their ratios and
+   real-time factors;
+3. the numba backend's compile time cold (a subprocess with an empty cache
+   directory) and from the cache (a second subprocess);
+4. a batch of seeds (``simulate_batch``, default 64 on 2 threads) against
+   the same runs one after the other on one thread.
 
-Run ``python -m benchmarks.bench_simulate [--t-final 30]``; it prints
-medians and ratios, it asserts nothing about time.
+Run ``python -m benchmarks.bench_simulate [--t-final S] [--batch 64]``; it
+prints times and ratios and asserts nothing about them. While a block of the
+loop is not a factory block the numba parts are skipped with the reason.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
 import time
 import warnings
 
 import control as ct
 import numpy as np
 
+from amsv_blocks.simulate import LoopEvaluator, _as_input_array, _as_state_vector, _not_compilable, simulate, simulate_batch
 from benchmarks.timing import median_time
-from amsv_blocks.simulate import LoopEvaluator, _as_input_array, _as_state_vector, simulate
+
+_COMPILE_SCRIPT = textwrap.dedent(
+    """
+    import json, time, warnings
+    import numpy as np
+    warnings.simplefilter("ignore", UserWarning)
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
+    from amsv_blocks.simulate import simulate
+    from amsv_blocks._compiled import compiled_loop
+    loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
+    X0 = initial_state(loop, "ft-eso-los", sc)
+    t0 = time.perf_counter()
+    simulate(loop, np.arange(0.0, 1.0, sc.dt_s), {"u_ref": sc.u_cruise}, X0, backend="numba")
+    wall = time.perf_counter() - t0
+    print(json.dumps({"wall": wall, "compiled": compiled_loop(loop).compilations()}))
+    """
+)
+
+
+def _compile_subprocess(cache: str) -> dict:
+    env = dict(os.environ, AMSV_BLOCKS_CACHE_DIR=cache)
+    out = subprocess.run([sys.executable, "-c", _COMPILE_SCRIPT], env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _wall(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--t-final", type=float, default=30.0, help="simulated time of the run comparison (s)")
+    ap.add_argument("--t-final", type=float, default=None, help="simulated time of the full run (s); default the whole path")
+    ap.add_argument("--short", type=float, default=20.0, help="simulated time of the input_output_response run (s)")
+    ap.add_argument("--batch", type=int, default=64, help="seeds in the batch comparison")
+    ap.add_argument("--batch-t-final", type=float, default=300.0, help="simulated time of each batch case (s)")
+    ap.add_argument("--threads", type=int, default=2, help="threads of the batch")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore", UserWarning)
     from amsv_blocks.systems.loops import build_loop
     from amsv_blocks.systems.run import initial_state, input_signals
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
 
-    loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"))
-    ev = LoopEvaluator(loop)
-    x = _as_state_vector(loop, initial_state(loop, "ft-eso-los", sc))
-    u = np.zeros(loop.ninputs)
-    u[loop.input_labels.index("u_ref")] = sc.u_cruise
+    loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
+    X0 = initial_state(loop, "ft-eso-los", sc)
+    dt = sc.dt_s
+    t_full = sc.t_final() if args.t_final is None else args.t_final
+    T = np.arange(0.0, t_full + 0.5 * dt, dt)
+    U = _as_input_array(loop, input_signals(sc, T, sc.seed), T.size)
+    print(f"loop ft-eso-los: {loop.nstates} states, {len(loop.syslist)} blocks; {t_full:.0f} s at dt = {dt} s ({T.size - 1} steps)")
 
-    t_one = median_time(lambda: ev.rhs(0.0, x, u), 7, 300)
-    t_ct = median_time(lambda: loop._rhs(0.0, x, u), 7, 30)
+    ev = LoopEvaluator(loop)
+    x = _as_state_vector(loop, X0)
+    t_one = median_time(lambda: ev.rhs(0.0, x, U[:, 0]), 7, 300)
+    t_ct = median_time(lambda: loop.dynamics(0.0, x, U[:, 0]), 7, 30)
     print(f"rhs evaluation: one-pass {t_one * 1e6:.1f} us, interconnect {t_ct * 1e6:.1f} us, ratio {t_ct / t_one:.1f}x")
 
-    dt = sc.dt_s
-    T = np.arange(0.0, args.t_final + 0.5 * dt, dt)
-    U = _as_input_array(loop, input_signals(sc, T, sc.seed), T.size)
-    X0 = initial_state(loop, "ft-eso-los", sc)
-    t0 = time.perf_counter()
-    ours = simulate(loop, T, U, X0)
-    w_ours = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    ref = ct.input_output_response(
-        loop, T, U, _as_state_vector(loop, X0), solve_ivp_method="RK45", solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-8, "max_step": dt}
-    )
-    w_ref = time.perf_counter() - t0
-    diff = np.max(np.abs(np.asarray(ours.outputs["y_e"]) - np.asarray(ref.outputs["y_e"])))
-    print(
-        f"{args.t_final:.0f} s run: simulate {w_ours:.2f} s (real-time factor {args.t_final / w_ours:.0f}), "
-        f"input_output_response {w_ref:.2f} s (real-time factor {args.t_final / w_ref:.1f}), ratio {w_ref / w_ours:.1f}x"
-    )
-    print(f"largest |y_e| difference between the two: {diff:.3g} m (inputs held vs interpolated, and solver error)")
+    w_py, r_py = _wall(lambda: simulate(loop, T, U, X0, backend="python"))
+    print(f"python backend: {w_py:.2f} s, real-time factor {t_full / w_py:.0f}")
+
+    Ts = T[T <= args.short + 1e-9]
+    w_io, _ = _wall(lambda: ct.input_output_response(
+        loop, Ts, U[:, : Ts.size], x, solve_ivp_method="RK45", solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-8, "max_step": dt}))
+    w_io_full = w_io * t_full / Ts[-1]
+    print(f"input_output_response: {w_io:.2f} s for {Ts[-1]:.0f} s, scaled to {t_full:.0f} s: {w_io_full:.0f} s "
+          f"(real-time factor {Ts[-1] / w_io:.1f}); python backend {w_io_full / w_py:.0f}x faster")
+
+    reason = _not_compilable(loop)
+    if reason is not None:
+        print(f"numba backend: skipped ({reason})")
+        return
+
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _compile_subprocess(cache)
+        warm = _compile_subprocess(cache)
+    print(f"numba compile (new process, 1 s run): cold {cold['wall']:.2f} s ({cold['compiled']} compiled), "
+          f"from the cache {warm['wall']:.2f} s ({warm['compiled']} compiled)")
+
+    simulate(loop, T[:3], U[:, :3], X0, backend="numba")  # compile or load in this process
+    walls = []
+    for _ in range(3):
+        w, r_nb = _wall(lambda: simulate(loop, T, U, X0, backend="numba"))
+        walls.append(w)
+    w_nb = statistics.median(walls)
+    worst = max(float(np.max(np.abs(np.asarray(r_nb.outputs[s]) - np.asarray(r_py.outputs[s])))
+                     / max(1e-12, float(np.max(np.abs(np.asarray(r_py.outputs[s])))))) for s in loop.output_labels)
+    print(f"numba backend (warm, median of 3): {w_nb:.3f} s, real-time factor {t_full / w_nb:.0f}; "
+          f"{w_py / w_nb:.0f}x the python backend, {w_io_full / w_nb:.0f}x input_output_response; "
+          f"largest relative output difference to python {worst:.2g}")
+
+    n, tb = args.batch, args.batch_t_final
+    Tb = T[T <= tb + 1e-9]
+    seeds = list(range(1, n + 1))
+    Ub = [input_signals(sc, Tb, s) for s in seeds]
+    w_single, singles = _wall(lambda: [simulate(loop, Tb, u, X0, backend="numba") for u in Ub])
+    w_batch, batch = _wall(lambda: simulate_batch(loop, Tb, Ub, X0, threads=args.threads))
+    same = all(np.array_equal(batch.outputs["y_e"][i], np.asarray(singles[i].outputs["y_e"])) for i in range(n))
+    print(f"batch of {n} seeds x {tb:.0f} s: {n} single runs {w_single:.2f} s, simulate_batch on {args.threads} threads "
+          f"{w_batch:.2f} s: {w_single / w_batch:.2f}x the throughput ({n * tb / w_batch:.0f} simulated s per s); "
+          f"cases equal to single runs: {same}")
 
 
 if __name__ == "__main__":
