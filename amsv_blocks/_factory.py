@@ -140,7 +140,8 @@ class BlockSpec:
         ``validate(p) -> p``: check and coerce a full parameter dict, raise
         ``ValueError`` naming a bad value.
     data : tuple of str
-        Keys whose values are float arrays (data, not gains).
+        Keys whose values are arrays (data, not gains): float, or int64 for
+        integer index tables.
     smoothing : Mapping
         Smoothing-width key -> its width for linearisation (the block's
         own units): the keys that smooth the block's ``sig`` / ``sgn`` terms
@@ -235,10 +236,13 @@ def validate_block_params(spec: BlockSpec, p: dict) -> dict:
     Returns
     -------
     dict
-        ``p``, checked and coerced (floats; data keys as float arrays).
+        ``p``, checked and coerced (floats; data keys as contiguous float
+        arrays, or int64 arrays when given as integers).
     """
     for key in spec.data:
-        p[key] = np.ascontiguousarray(p[key], dtype=float)
+        a = np.asarray(p[key])
+        # index tables stay integers (the path's knot offsets), the rest floats
+        p[key] = np.ascontiguousarray(a, dtype=np.int64 if np.issubdtype(a.dtype, np.integer) else float)
     return spec.validate(p) if spec.validate is not None else p
 
 
