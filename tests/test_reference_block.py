@@ -33,7 +33,7 @@ def test_signal_names(block):
     assert block.output_labels == ["s", "x_p", "y_p", "gamma_p", "kappa_p", "gamma_p_dot", "s_dot", "x_e", "y_e"]
     assert block.state_labels == ["s"]
     assert block.name == "reference"
-    assert set(DEFAULT_PARAMS) == {"k1", "rho2"}
+    assert set(DEFAULT_PARAMS) == {"k1", "rho2", "eps_reference"}
     assert INPUTS == ["x", "y", "psi", "U", "beta_hat"]
 
 
