@@ -29,6 +29,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import inspect
+import math
 import os
 import platform
 import sys as _sys
@@ -40,6 +41,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+
+from numba.extending import register_jitable
 
 from ._factory import param_keys
 
@@ -115,6 +118,92 @@ def _fingerprint(functions) -> str:
         except OSError:
             h.update(b"?")
     return h.hexdigest()
+
+
+# ---------------------------------------------------------------------------
+# Python's own math where it is not the C library's
+# ---------------------------------------------------------------------------
+@register_jitable
+def _split(a):
+    """Veltkamp's split of ``a`` into two 26-bit halves."""
+    t = 134217729.0 * a
+    hi = t - (t - a)
+    return hi, a - hi
+
+@register_jitable
+def _exact_square(a):
+    """``(a*a, error)``: the exact square as a double-length number (Dekker)."""
+    p = a * a
+    hi, lo = _split(a)
+    err = ((hi * hi - p) + 2.0 * hi * lo) + lo * lo
+    return p, err
+
+@register_jitable
+def py_hypot(a, b):
+    """``math.hypot(a, b)`` as CPython computes it (its ``vector_norm``), compilable.
+
+    CPython's ``math.hypot`` is its own algorithm (scaled exact squares, a
+    compensated sum and one differential correction), not the C library's
+    ``hypot`` that numba calls; the two differ in the last bit in about one
+    call in 200, which the finite-time ``sgn`` terms amplify. This is the
+    same algorithm with Dekker's exact product in place of ``fma``
+    (the same numbers for normal inputs), so both backends agree bit for bit.
+    """
+    a = abs(a)
+    b = abs(b)
+    if math.isinf(a) or math.isinf(b):
+        return math.inf
+    if math.isnan(a) or math.isnan(b):
+        return math.nan
+    big = a if a > b else b
+    if big == 0.0:
+        return big
+    e = math.frexp(big)[1]
+    factor = 1.0
+    if e < -1023:  # subnormal: lift both to normal numbers first
+        a = a / 2.2250738585072014e-308
+        b = b / 2.2250738585072014e-308
+        big = big / 2.2250738585072014e-308
+        factor = 2.2250738585072014e-308
+        e = math.frexp(big)[1]
+    scale = math.ldexp(1.0, -e)
+    csum = 1.0
+    f1 = 0.0
+    f2 = 0.0
+    for v in (a, b):
+        x = v * scale
+        ph, pl = _exact_square(x)
+        s = csum + ph
+        f2 += (csum - s) + ph
+        csum = s
+        f1 += pl
+    h = math.sqrt(csum - 1.0 + (f1 + f2))
+    ph, pl = _exact_square(h)
+    ph = -ph
+    pl = -pl
+    s = csum + ph
+    f2 += (csum - s) + ph
+    csum = s
+    f1 += pl
+    x = csum - 1.0 + (f1 + f2)
+    h += x / (2.0 * h)
+    return factor * (h / scale)
+
+
+_PY_MATH = types.ModuleType("math")
+_PY_MATH.__dict__.update({k: v for k, v in vars(math).items() if not k.startswith("__")})
+_PY_MATH.hypot = py_hypot
+
+
+def _python_math(fn):
+    """``fn`` with ``math.hypot`` (module or imported name) computed as CPython does."""
+    g = fn.__globals__
+    names = _code_names(fn.__code__)
+    swap = {n: _PY_MATH for n in names if g.get(n) is math}
+    swap.update({n: py_hypot for n in names if g.get(n) is math.hypot})
+    if not swap:
+        return fn
+    return types.FunctionType(fn.__code__, {**g, **swap}, fn.__name__, fn.__defaults__, fn.__closure__)
 
 
 # ---------------------------------------------------------------------------
@@ -326,7 +415,7 @@ def _load(key: str, source: str, functions: dict) -> types.ModuleType:
         spec = importlib.util.spec_from_file_location(name, path)
         mod = importlib.util.module_from_spec(spec)
         for fname, fn in functions.items():
-            setattr(mod, fname, numba.njit(fn, nogil=True))
+            setattr(mod, fname, numba.njit(_python_math(fn), nogil=True))
         _sys.modules[name] = mod
         spec.loader.exec_module(mod)
         _MODULES[key] = mod
@@ -369,7 +458,8 @@ class CompiledLoop:
         import numba
 
         h = hashlib.sha256()
-        for part in (source, _fingerprint(functions.values()), _sys.version, np.__version__, numba.__version__, platform.machine()):
+        own = Path(__file__).read_text()  # the generator and py_hypot are part of the kernel
+        for part in (source, own, _fingerprint(functions.values()), _sys.version, np.__version__, numba.__version__, platform.machine()):
             h.update(part.encode())
         self.key = h.hexdigest()[:24]
         self.source = source
