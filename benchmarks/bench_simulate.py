@@ -51,10 +51,10 @@ _COMPILE_SCRIPT = textwrap.dedent(
     from amsv_blocks._compiled import compiled_loop
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
     X0 = initial_state(loop, "ft-eso-los", sc)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     simulate(loop, np.arange(0.0, 1.0, sc.dt_s), {"u_ref": sc.u_cruise}, X0, backend="numba")
-    wall = time.perf_counter() - t0
-    print(json.dumps({"wall": wall, "compiled": compiled_loop(loop).compilations()}))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    print(json.dumps({"wall": wall, "cpu": cpu, "compiled": compiled_loop(loop).compilations()}))
     """
 )
 
@@ -66,9 +66,10 @@ def _compile_subprocess(cache: str) -> dict:
 
 
 def _wall(fn):
-    t0 = time.perf_counter()
+    """``(wall s, cpu s, result)`` of ``fn()``: the CPU time shows what a busy machine hides."""
+    t0, c0 = time.perf_counter(), time.process_time()
     out = fn()
-    return time.perf_counter() - t0, out
+    return time.perf_counter() - t0, time.process_time() - c0, out
 
 
 def main(argv=None):
@@ -98,14 +99,14 @@ def main(argv=None):
     t_ct = median_time(lambda: loop.dynamics(0.0, x, U[:, 0]), 7, 30)
     print(f"rhs evaluation: one-pass {t_one * 1e6:.1f} us, interconnect {t_ct * 1e6:.1f} us, ratio {t_ct / t_one:.1f}x")
 
-    w_py, r_py = _wall(lambda: simulate(loop, T, U, X0, backend="python"))
-    print(f"python backend: {w_py:.2f} s, real-time factor {t_full / w_py:.0f}")
+    w_py, c_py, r_py = _wall(lambda: simulate(loop, T, U, X0, backend="python"))
+    print(f"python backend: {w_py:.2f} s wall ({c_py:.2f} s cpu), real-time factor {t_full / w_py:.0f}")
 
     Ts = T[T <= args.short + 1e-9]
-    w_io, _ = _wall(lambda: ct.input_output_response(
+    w_io, c_io, _ = _wall(lambda: ct.input_output_response(
         loop, Ts, U[:, : Ts.size], x, solve_ivp_method="RK45", solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-8, "max_step": dt}))
     w_io_full = w_io * t_full / Ts[-1]
-    print(f"input_output_response: {w_io:.2f} s for {Ts[-1]:.0f} s, scaled to {t_full:.0f} s: {w_io_full:.0f} s "
+    print(f"input_output_response: {w_io:.2f} s wall ({c_io:.2f} s cpu) for {Ts[-1]:.0f} s, scaled to {t_full:.0f} s: {w_io_full:.0f} s "
           f"(real-time factor {Ts[-1] / w_io:.1f}); python backend {w_io_full / w_py:.0f}x faster")
 
     reason = _not_compilable(loop)
@@ -116,18 +117,20 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as cache:
         cold = _compile_subprocess(cache)
         warm = _compile_subprocess(cache)
-    print(f"numba compile (new process, 1 s run): cold {cold['wall']:.2f} s ({cold['compiled']} compiled), "
-          f"from the cache {warm['wall']:.2f} s ({warm['compiled']} compiled)")
+    print(f"numba compile (new process, 1 s run): cold {cold['wall']:.2f} s wall ({cold['cpu']:.2f} s cpu, "
+          f"{cold['compiled']} compiled), from the cache {warm['wall']:.2f} s wall ({warm['cpu']:.2f} s cpu, {warm['compiled']} compiled)")
 
     simulate(loop, T[:3], U[:, :3], X0, backend="numba")  # compile or load in this process
-    walls = []
+    walls, cpus = [], []
     for _ in range(3):
-        w, r_nb = _wall(lambda: simulate(loop, T, U, X0, backend="numba"))
+        w, c, r_nb = _wall(lambda: simulate(loop, T, U, X0, backend="numba"))
         walls.append(w)
-    w_nb = statistics.median(walls)
+        cpus.append(c)
+    w_nb, c_nb = statistics.median(walls), statistics.median(cpus)
     worst = max(float(np.max(np.abs(np.asarray(r_nb.outputs[s]) - np.asarray(r_py.outputs[s])))
                      / max(1e-12, float(np.max(np.abs(np.asarray(r_py.outputs[s])))))) for s in loop.output_labels)
-    print(f"numba backend (warm, median of 3): {w_nb:.3f} s, real-time factor {t_full / w_nb:.0f}; "
+    print(f"numba backend (warm, median of 3): {w_nb:.3f} s wall ({c_nb:.3f} s cpu), real-time factor {t_full / w_nb:.0f} "
+          f"({t_full / c_nb:.0f} per cpu s); "
           f"{w_py / w_nb:.0f}x the python backend, {w_io_full / w_nb:.0f}x input_output_response; "
           f"largest relative output difference to python {worst:.2g}")
 
@@ -135,8 +138,8 @@ def main(argv=None):
     Tb = T[T <= tb + 1e-9]
     seeds = list(range(1, n + 1))
     Ub = [input_signals(sc, Tb, s) for s in seeds]
-    w_single, singles = _wall(lambda: [simulate(loop, Tb, u, X0, backend="numba") for u in Ub])
-    w_batch, batch = _wall(lambda: simulate_batch(loop, Tb, Ub, X0, threads=args.threads))
+    w_single, _c, singles = _wall(lambda: [simulate(loop, Tb, u, X0, backend="numba") for u in Ub])
+    w_batch, _c, batch = _wall(lambda: simulate_batch(loop, Tb, Ub, X0, threads=args.threads))
     same = all(np.array_equal(batch.outputs["y_e"][i], np.asarray(singles[i].outputs["y_e"])) for i in range(n))
     print(f"batch of {n} seeds x {tb:.0f} s: {n} single runs {w_single:.2f} s, simulate_batch on {args.threads} threads "
           f"{w_batch:.2f} s: {w_single / w_batch:.2f}x the throughput ({n * tb / w_batch:.0f} simulated s per s); "

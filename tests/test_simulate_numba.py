@@ -31,18 +31,6 @@ from amsv_blocks.simulate import (
 from amsv_blocks.utils import check_positive, sig_s
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _own_cache(tmp_path_factory):
-    """Kernels of these tests in a fresh cache directory."""
-    old = os.environ.get("AMSV_BLOCKS_CACHE_DIR")
-    os.environ["AMSV_BLOCKS_CACHE_DIR"] = str(tmp_path_factory.mktemp("kernels"))
-    yield
-    if old is None:
-        os.environ.pop("AMSV_BLOCKS_CACHE_DIR")
-    else:
-        os.environ["AMSV_BLOCKS_CACHE_DIR"] = old
-
-
 # -- synthetic factory blocks ------------------------------------------------
 PLANT_PARAMS = {"m_pl": 2.0, "c_pl": 0.4}  # mass (kg), damping (N s/m)
 
@@ -320,7 +308,7 @@ def test_kernel_cache_loads_in_a_new_process(tmp_path):
     assert runs[0][:2] == ["1", "0"]  # compiled
     assert runs[1][:2] == ["0", "1"]  # loaded from the cache
     assert runs[0][2] == runs[1][2]
-    assert any(tmp_path.glob("amsv_kernel_*.py")) and cache_dir() != tmp_path
+    assert any(tmp_path.glob("amsv_kernel_*.py")) and cache_dir() != tmp_path  # the variable moved it
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
