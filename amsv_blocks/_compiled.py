@@ -46,13 +46,17 @@ from numba.extending import register_jitable
 
 from ._factory import param_keys
 
-__all__ = ["CACHE_ENV", "cache_dir", "CompiledLoop", "compiled_loop"]
+__all__ = ["CACHE_ENV", "cache_dir", "NotCompilable", "CompiledLoop", "compiled_loop"]
 
 CACHE_ENV = "AMSV_BLOCKS_CACHE_DIR"
 _GENERATOR_VERSION = "1"
 _LOCK = threading.RLock()
 _MODULES: dict[str, types.ModuleType] = {}
 _BY_SYSTEM: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+class NotCompilable(TypeError):
+    """A system the numba backend cannot take (the message says which block and why)."""
 
 
 def cache_dir() -> Path:
@@ -270,14 +274,14 @@ class _Layout:
             try:
                 p[i] = float(value)
             except (TypeError, ValueError):
-                raise TypeError(
+                raise NotCompilable(
                     f"numba backend: parameter {key!r} of block {subs[k].name!r} must be a number, got {value!r}"
                 ) from None
         data = []
         for k, key in self.data:
             arr = np.ascontiguousarray(block_params[k][key])
             if arr.dtype.kind not in "fiub":
-                raise TypeError(f"numba backend: data {key!r} of block {subs[k].name!r} must be a numeric array")
+                raise NotCompilable(f"numba backend: data {key!r} of block {subs[k].name!r} must be a numeric array")
             data.append(arr)
         return p, tuple(data)
 
@@ -444,7 +448,7 @@ class CompiledLoop:
         subs = _subsystems(sys)
         for sub in subs:
             if getattr(sub, "spec", None) is None:
-                raise TypeError(f"numba backend: block {sub.name!r} is not a factory block")
+                raise NotCompilable(f"numba backend: block {sub.name!r} is not a factory block")
         ev = LoopEvaluator(sys)
         self.subs = subs
         self.nstates, self.noutputs = ev.nstates, ev.noutputs

@@ -508,6 +508,25 @@ def _run_python(ev, T, Uarr, x, hs, nsub, guards, bar):
     return X, Y, None
 
 
+class _CompileFailure(Exception):
+    """The numba backend could not compile a block (wraps the reason)."""
+
+
+def _run_numba(sys, T, Uarr, x, block_params, hs, nsub, guards, bar):
+    """The compiled run; a block it cannot compile raises :class:`_CompileFailure`."""
+    from numba.core.errors import NumbaError
+
+    from ._compiled import NotCompilable, compiled_loop
+
+    try:
+        return compiled_loop(sys).run(T, Uarr, x, block_params, hs, nsub, guards, bar)
+    except NotCompilable as exc:
+        raise _CompileFailure(str(exc)) from exc
+    except NumbaError as exc:  # a block function numba cannot type
+        first = next((ln.strip() for ln in str(exc).splitlines() if ln.strip()), type(exc).__name__)
+        raise _CompileFailure(f"numba could not compile it ({first})") from exc
+
+
 def _response(sys, T, Y, X, Uarr, params):
     return ct.TimeResponseData(
         T,
@@ -600,12 +619,16 @@ def simulate(
     chosen = _choose_backend(sys, backend)
     bar = _progress_bar(progress, n - 1, sys.name)
     try:
+        if chosen == "numba":
+            try:
+                X, Y, bad = _run_numba(sys, T, Uarr, x, resolve_params(sys, params), hs, nsub, guards, bar)
+            except _CompileFailure as exc:
+                if backend == "numba":
+                    raise TypeError(f"simulate: the numba backend cannot run {sys.name!r}: {exc}") from exc
+                warnings.warn(f"simulate: running {sys.name!r} on the python backend: {exc}", BackendFallbackWarning, stacklevel=2)
+                chosen = "python"
         if chosen == "python":
             X, Y, bad = _run_python(LoopEvaluator(sys, params), T, Uarr, x, hs, nsub, guards, bar)
-        else:
-            from ._compiled import compiled_loop
-
-            X, Y, bad = compiled_loop(sys).run(T, Uarr, x, resolve_params(sys, params), hs, nsub, guards, bar)
     finally:
         if bar is not None:
             bar.close()
@@ -673,11 +696,14 @@ class BatchResult:
         )
 
 
+_CASE_NDIM = {"U": 3, "X0": 2}  # an array with one more axis than one case's is per case
+
+
 def _per_case(value, n_cases, what):
-    """``value`` as a list of ``n_cases`` items (a list/tuple of that length, else repeated)."""
-    if isinstance(value, (list, tuple)) and len(value) == n_cases:
+    """``value`` as a list of ``n_cases`` items (a list/tuple or a stacked array, else repeated)."""
+    if isinstance(value, (list, tuple)):
         return list(value)
-    if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n_cases and what in ("X0", "U"):
+    if isinstance(value, np.ndarray) and value.ndim == _CASE_NDIM.get(what, -1):
         return list(value)
     return [value] * n_cases
 
@@ -709,11 +735,14 @@ def simulate_batch(
     T : array_like
         Uniform time grid (s), shared.
     U : list or single value, optional
-        Inputs as :func:`simulate` takes them, per case (list) or shared;
-        an array of shape ``(ncases, ninputs, len(T))`` is per case.
+        Inputs as :func:`simulate` takes them, per case (a list, or an
+        array of shape ``(ncases, ninputs, len(T))``) or shared (anything
+        else: a scalar, a dict, an ``(ninputs,)`` or ``(ninputs, len(T))``
+        array). A list is always per case.
     X0 : list or single value, optional
-        Initial states as :func:`simulate` takes them, per case or shared;
-        an array of shape ``(ncases, nstates)`` is per case.
+        Initial states as :func:`simulate` takes them, per case (a list, or
+        an ``(ncases, nstates)`` array) or shared (a scalar, a dict, an
+        ``(nstates,)`` array).
     params : list of dict or dict, optional
         Parameter overrides per case (list) or shared. Data keys (path
         tables) must be the same in every case.
@@ -740,9 +769,9 @@ def simulate_batch(
     """
     if not sys.isctime():
         raise ValueError("simulate_batch: the system must be continuous-time")
-    lengths = {len(v) for v, what in ((U, "U"), (X0, "X0"), (params, "params")) if isinstance(v, (list, tuple))}
+    lengths = {len(v) for v in (U, X0, params) if isinstance(v, (list, tuple))}
     for v, what in ((U, "U"), (X0, "X0")):
-        if isinstance(v, np.ndarray) and v.ndim == (3 if what == "U" else 2):
+        if isinstance(v, np.ndarray) and v.ndim == _CASE_NDIM[what]:
             lengths.add(v.shape[0])
     if len(lengths) > 1:
         raise ValueError(f"simulate_batch: per-case lists have different lengths {sorted(lengths)}")

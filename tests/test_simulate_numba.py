@@ -343,3 +343,20 @@ def test_paper_loops_backends_agree(guidance, navigation):
         scale = max(1e-12, float(np.max(np.abs(b))))
         assert np.max(np.abs(a - b)) <= 1e-9 * scale, (name, np.max(np.abs(a - b)) / scale)
     assert math.isfinite(float(r_nb.outputs["y_e"][-1]))
+
+
+def odd_output(t, x, u, g_odd):
+    # float.hex: fine in Python, unknown to numba.
+    return (g_odd * len(u[0].hex()),)
+
+
+ODD = BlockSpec("odd", (), ("a",), ("y",), {"g_odd": 2.0}, odd_output, feedthrough={"y": ("a",)})
+
+
+def test_block_numba_cannot_compile_falls_back_under_auto():
+    blk = make_block(ODD)
+    with pytest.warns(BackendFallbackWarning, match="numba could not compile"):
+        r = simulate(blk, [0.0, 1.0], U=1.5)
+    assert r.outputs["y"][0] == 2.0 * len((1.5).hex())
+    with pytest.raises(TypeError, match="numba backend cannot run"):
+        simulate(blk, [0.0, 1.0], U=1.5, backend="numba")
