@@ -360,3 +360,30 @@ def test_block_numba_cannot_compile_falls_back_under_auto():
     assert r.outputs["y"][0] == 2.0 * len((1.5).hex())
     with pytest.raises(TypeError, match="numba backend cannot run"):
         simulate(blk, [0.0, 1.0], U=1.5, backend="numba")
+
+
+def test_compiled_hypot_is_cpythons():
+    import numba
+
+    from amsv_blocks._compiled import py_hypot
+
+    @numba.njit
+    def many(a, b, out):
+        for i in range(a.size):
+            out[i] = py_hypot(a[i], b[i])
+
+    rng = np.random.default_rng(11)
+    n = 100_000
+    a = rng.normal(size=n) * 10.0 ** rng.integers(-8, 9, n)
+    b = rng.normal(size=n) * 10.0 ** rng.integers(-8, 9, n)
+    special = [0.0, -0.0, 5e-324, 1e-310, 1e308, math.inf, -math.inf, 3.0]
+    a = np.concatenate((a, np.repeat(special, len(special))))
+    b = np.concatenate((b, np.tile(special, len(special))))
+    out = np.empty(a.size)
+    many(a, b, out)
+    ref = np.array([math.hypot(x, y) for x, y in zip(a, b)])
+    assert np.array_equal(out, ref)
+    # ... where the C library's hypot (numba's math.hypot) is not.
+    libm = numba.njit(lambda x, y: math.hypot(x, y))
+    assert sum(libm(x, y) != r for x, y, r in zip(a[:20000], b[:20000], ref[:20000])) > 0
+    assert math.isnan(py_hypot(math.nan, 1.0)) and py_hypot(math.nan, math.inf) == math.inf
