@@ -48,6 +48,17 @@ def loops():
     return {g: build_loop(g, path, PAPER_SCENARIO.block_params(g)) for g in GUIDANCE_LAWS}
 
 
+def _same(a, b):
+    """Equal values; arrays (the reference block's path data) element by element."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+def _same_params(p, q):
+    return p.keys() == q.keys() and all(_same(p[k], q[k]) for k in p)
+
+
 @pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
 def test_interface_and_blocks(loops, guidance):
     loop = loops[guidance]
@@ -62,7 +73,7 @@ def test_interface_and_blocks(loops, guidance):
     seen = {}
     for sub in loop.syslist:
         for key, value in sub.params.items():
-            assert seen.setdefault(key, value) == value, key
+            assert _same(seen.setdefault(key, value), value), key
     # Every block input is driven by exactly one signal (nothing left open).
     n_external = np.asarray(loop.input_map).sum(axis=1)
     n_internal = np.asarray(loop.connect_map).sum(axis=1)
@@ -78,7 +89,7 @@ def test_alos_and_ilos_share_everything_but_guidance(loops):
         for name in common:
             sa, so = subs_a[name], subs_o[name]
             assert type(sa) is type(so)
-            assert sa.params == so.params, name
+            assert _same_params(sa.params, so.params), name
             assert list(sa.state_labels) == list(so.state_labels), name
             assert list(sa.input_labels) == list(so.input_labels), name
     # ALOS and ILOS: the same wiring once the guidance block is renamed.
@@ -203,7 +214,7 @@ def test_mass_scale_reaches_the_plant_only():
     subs, subs_n = {s.name: s for s in loop.syslist}, {s.name: s for s in nominal.syslist}
     assert subs["vessel"].params["mass_scale"] == pytest.approx(7 / 6)
     for name in ("fgo", "surge", "heading"):
-        assert subs[name].params == subs_n[name].params  # controllers keep the nominal model
+        assert _same_params(subs[name].params, subs_n[name].params)  # controllers keep the nominal model
         assert "mass_scale" not in subs[name].params
 
 
