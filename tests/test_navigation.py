@@ -161,7 +161,7 @@ def test_block_error_variance_matches_riccati_and_removes_bias():
 def test_heading_innovation_is_wrapped():
     nav = nav_filter_block()
     # Estimate just below +pi, compass just above -pi: a small positive error.
-    d = nav.updfcn(0.0, np.array([math.pi - 0.01, 0.0, 0.0]), np.array([-math.pi + 0.01, 0.0]), nav.params)
+    d = nav.dynamics(0.0, np.array([math.pi - 0.01, 0.0, 0.0]), np.array([-math.pi + 0.01, 0.0]))
     L, _P = continuous_gain()
     assert d[0] == pytest.approx(L[0, 0] * 0.02, rel=1e-9)
 

@@ -69,10 +69,10 @@ def test_update_law_35(path, block):
     s_dot = U * math.cos(psi - gp + beta_hat) + 0.5 * sig(x_e, 0.45)
     assert out["s_dot"] == pytest.approx(s_dot, rel=1e-12)
     assert out["gamma_p_dot"] == pytest.approx(kp * s_dot, rel=1e-12)
-    assert block.updfcn(0.0, np.array([s]), np.array([x, y, psi, U, beta_hat]), block.params)[0] == pytest.approx(s_dot)
+    assert block.dynamics(0.0, np.array([s]), np.array([x, y, psi, U, beta_hat]))[0] == pytest.approx(s_dot)
     # Parameters reach the law.
     blk2 = reference_block(path, {"k1": 2.0, "rho2": 0.3})
-    s_dot2 = blk2.updfcn(0.0, np.array([s]), np.array([x, y, psi, U, beta_hat]), blk2.params)[0]
+    s_dot2 = blk2.dynamics(0.0, np.array([s]), np.array([x, y, psi, U, beta_hat]))[0]
     assert s_dot2 == pytest.approx(U * math.cos(psi - gp + beta_hat) + 2.0 * sig(x_e, 0.3))
 
 
@@ -114,7 +114,7 @@ def test_tracks_a_vessel_moving_on_the_path(path, block):
         return np.array([x, y, th, U, 0.0])
 
     def f(t, s):
-        return block.updfcn(t, np.array([s]), inputs(t), block.params)[0]
+        return block.dynamics(t, np.array([s]), inputs(t))[0]
 
     s = 0.0
     s_hist = [s]
