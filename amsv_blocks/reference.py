@@ -174,6 +174,8 @@ def reference_point(
         sc, L, path_seg_s0, path_theta0, path_h, path_nint, path_koff,
         path_theta_coef, path_kappa_coef, path_knot_x, path_knot_y,
     )
+    # plain floats: numpy scalars would slow every block downstream (Python backend)
+    xp, yp, gp, kp = float(xp), float(yp), float(gp), float(kp)
     dx = x - xp
     dy = y - yp
     c = math.cos(gp)
