@@ -150,6 +150,11 @@ def continuous_gain(params: dict | None = None):
     (``scipy.linalg.solve_continuous_are`` on the dual problem) and
     ``L = P C^T R_c^-1``.
 
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides of :data:`DEFAULT_PARAMS`.
+
     Returns
     -------
     L : ndarray
@@ -200,6 +205,22 @@ def van_loan(A, GQGt, dt):
 
     Van Loan (1978): ``expm([[-A, GQG^T], [0, A^T]] dt) = [[., M12], [0, M22]]``,
     ``F = M22^T``, ``Q = F M12``.
+
+    Parameters
+    ----------
+    A : array_like
+        Continuous-time system matrix (n x n).
+    GQGt : array_like
+        Process-noise intensity ``G Q_c G^T`` (n x n).
+    dt : float
+        Sample time (s).
+
+    Returns
+    -------
+    F : ndarray
+        State transition matrix.
+    Q : ndarray
+        Discrete process-noise covariance (symmetrised).
     """
     A = np.asarray(A, dtype=float)
     n = A.shape[0]

@@ -171,7 +171,18 @@ def pm_peak_frequency(hs) -> float:
 
 
 def pm_spectral_moment0(hs) -> float:
-    """Zeroth spectral moment ``m0 = A / (4 B)`` of the spectrum (m^2), in closed form."""
+    """Zeroth spectral moment ``m0 = A / (4 B)`` of the spectrum (m^2), in closed form.
+
+    Parameters
+    ----------
+    hs : float
+        Significant wave height (m), ``> 0``.
+
+    Returns
+    -------
+    float
+        ``m0`` (m^2).
+    """
     hs = _check_hs(hs)
     return PM_A_COEFF * G**2 * hs**2 / (4.0 * PM_B_COEFF)
 
