@@ -57,7 +57,7 @@ BACKENDS = ("auto", "python", "numba")
 class SimulationDiverged(RuntimeError):
     """A simulation stopped because a signal became non-finite or ran away.
 
-    Attributes
+    Parameters
     ----------
     time : float
         Simulation time (s) at which the problem was seen.
@@ -65,6 +65,8 @@ class SimulationDiverged(RuntimeError):
         Name of the offending state or output.
     value : float
         Its value there.
+    reason : str
+        What was seen ("non-finite state", "|y_e| exceeded 500", ...).
     """
 
     def __init__(self, time: float, signal: str, value: float, reason: str):
@@ -642,7 +644,7 @@ def simulate(
 class BatchResult:
     """The cases of :func:`simulate_batch`, by case and by signal name.
 
-    Attributes
+    Parameters
     ----------
     time : ndarray
         The time grid (s), shared by every case.
@@ -662,6 +664,7 @@ class BatchResult:
     errors: list
 
     def __len__(self) -> int:
+        """Number of cases."""
         return len(self.errors)
 
     @property
