@@ -528,7 +528,7 @@ class CompiledLoop:
                 bar.update(min(k1, n - 1) - min(k0, n - 1))
         return X, Y, None
 
-    def run_batch(self, T, U, X0, block_params, hs, nsub, guards, threads, bar=None):
+    def run_batch(self, T, U, X0, block_params, hs, nsub, guards, threads, bar=None, keep_x=None, keep_y=None):
         """Many cases over ``threads`` threads (the kernel releases the GIL).
 
         Parameters
@@ -547,12 +547,16 @@ class CompiledLoop:
             Worker threads.
         bar : tqdm or None
             Progress bar over the cases.
+        keep_x, keep_y : sequence of int, optional
+            State and output rows to return (default all); the others live
+            only in one scratch array per thread.
 
         Returns
         -------
         tuple
-            ``(X, Y, bads)``: ``(ncases, nstates, n)``, ``(ncases, noutputs, n)``
-            and per case None or ``(status, k, j, x)``.
+            ``(X, Y, bads)``: ``(ncases, len(keep_x), n)``,
+            ``(ncases, len(keep_y), n)`` and per case None or
+            ``(status, k, j, value)``.
         """
         n_cases, n = U.shape[0], T.size
         packed = [self.layout.pack(self.subs, bp) for bp in block_params]
@@ -564,14 +568,33 @@ class CompiledLoop:
         gidx, gbound = self._guard_arrays(guards)
         T = np.ascontiguousarray(T, dtype=float)
         U = np.ascontiguousarray(U, dtype=float)
-        X = np.empty((n_cases, self.nstates, n))
-        Y = np.empty((n_cases, self.noutputs, n))
+        full = keep_x is None and keep_y is None
+        kx = np.arange(self.nstates) if keep_x is None else np.asarray(keep_x, dtype=np.int64)
+        ky = np.arange(self.noutputs) if keep_y is None else np.asarray(keep_y, dtype=np.int64)
+        X = np.empty((n_cases, kx.size, n))
+        Y = np.empty((n_cases, ky.size, n))
         xs = np.array(X0, dtype=float)
         infos = np.zeros((n_cases, 3), dtype=np.int64)
+        bads = [None] * n_cases
         run = self.module.run
+        local = threading.local()
 
         def one(c):
-            run(T, U[c], 0, n, xs[c], packed[c][0], float(hs), int(nsub), gidx, gbound, X[c], Y[c], infos[c], *data0)
+            if full:
+                Xc, Yc = X[c], Y[c]
+            else:  # one scratch pair per thread; only the kept rows are stored
+                if not hasattr(local, "X"):
+                    local.X, local.Y = np.empty((self.nstates, n)), np.empty((self.noutputs, n))
+                Xc, Yc = local.X, local.Y
+            info = infos[c]
+            run(T, U[c], 0, n, xs[c], packed[c][0], float(hs), int(nsub), gidx, gbound, Xc, Yc, info, *data0)
+            status, k, j = int(info[0]), int(info[1]), int(info[2])
+            if status:
+                value = xs[c, j] if status == 3 else Yc[j if status == 1 else gidx[j], k]
+                bads[c] = (status, k, j, float(value))
+            if not full:
+                X[c] = Xc[kx]
+                Y[c] = Yc[ky]
             return c
 
         if n_cases:
@@ -582,7 +605,6 @@ class CompiledLoop:
             for _c in pool.map(one, range(1, n_cases)):
                 if bar is not None:
                     bar.update(1)
-        bads = [None if not infos[c, 0] else (int(infos[c, 0]), int(infos[c, 1]), int(infos[c, 2]), xs[c].copy()) for c in range(n_cases)]
         return X, Y, bads
 
 

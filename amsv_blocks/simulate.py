@@ -464,14 +464,21 @@ def _progress_bar(progress, total, desc):
     return tqdm(total=total, desc=desc, unit="step", leave=False)
 
 
-def _diverged(sys, T, status, k, j, Y, x, guards):
+def _bad_value(status, k, j, Y, x, guards):
+    """The offending value of a stop (1 output, 2 guard, 3 state)."""
+    if status == 3:
+        return x[j]
+    return Y[j if status == 1 else guards[j][0], k]
+
+
+def _diverged(sys, T, status, k, j, value, guards):
     """The :class:`SimulationDiverged` of a kernel status (1 output, 2 guard, 3 state)."""
     if status == 1:
-        return SimulationDiverged(T[k], sys.output_labels[j], Y[j, k], "non-finite output")
+        return SimulationDiverged(T[k], sys.output_labels[j], value, "non-finite output")
     if status == 2:
-        idx, name, bound = guards[j]
-        return SimulationDiverged(T[k], name, Y[idx, k], f"|{name}| exceeded {bound:g}")
-    return SimulationDiverged(T[k], sys.state_labels[j], x[j], "non-finite state")
+        _idx, name, bound = guards[j]
+        return SimulationDiverged(T[k], name, value, f"|{name}| exceeded {bound:g}")
+    return SimulationDiverged(T[k], sys.state_labels[j], value, "non-finite state")
 
 
 def _run_python(ev, T, Uarr, x, hs, nsub, guards, bar):
@@ -636,7 +643,7 @@ def simulate(
             bar.close()
     if bad is not None:
         status, k, j, xbad = bad
-        raise _diverged(sys, T, status, k, j, Y, xbad, guards)
+        raise _diverged(sys, T, status, k, j, _bad_value(status, k, j, Y, xbad, guards), guards)
     return _response(sys, T, Y, X, Uarr, params)
 
 
@@ -721,6 +728,7 @@ def simulate_batch(
     divergence: Mapping[str, float] | None = None,
     threads: int | None = None,
     progress: bool = False,
+    keep: Sequence[str] | None = None,
 ) -> BatchResult:
     """Run many cases of one system in compiled code, over several threads.
 
@@ -757,6 +765,10 @@ def simulate_batch(
         Worker threads (default: the machine's cores).
     progress : bool
         A progress bar over the cases.
+    keep : sequence of str, optional
+        Names of the outputs and states to return (default: all). A long
+        batch keeps only what it needs: the rest lives in one scratch
+        array per thread.
 
     Returns
     -------
@@ -796,11 +808,22 @@ def simulate_batch(
             raise ValueError(f"simulate_batch: case {c}: {exc}") from None
     from ._compiled import compiled_loop
 
+    y_names, x_names = list(sys.output_labels), list(sys.state_labels)
+    keep_x = keep_y = None
+    if keep is not None:
+        keep = [str(k).replace(".", "_") if str(k) not in y_names else str(k) for k in keep]
+        unknown = [k for k in keep if k not in y_names and k not in x_names]
+        if unknown:
+            raise ValueError(f"simulate_batch: keep names unknown signal(s) {unknown}; outputs {y_names}, states {x_names}")
+        y_names = [k for k in y_names if k in keep]
+        x_names = [k for k in x_names if k in keep and k not in y_names]
+        keep_y = [sys.output_labels.index(k) for k in y_names]
+        keep_x = [sys.state_labels.index(k) for k in x_names]
     kern = compiled_loop(sys)
     threads = int(threads or os.cpu_count() or 1)
     bar = _progress_bar(progress, n_cases, f"{sys.name} batch")
     try:
-        X, Y, bads = kern.run_batch(T, Uall, X0all, resolved, hs, nsub, guards, threads, bar)
+        X, Y, bads = kern.run_batch(T, Uall, X0all, resolved, hs, nsub, guards, threads, bar, keep_x, keep_y)
     finally:
         if bar is not None:
             bar.close()
@@ -809,15 +832,15 @@ def simulate_batch(
         if bad is None:
             errors.append(None)
             continue
-        status, k, j, xbad = bad
-        errors.append(_diverged(sys, T, status, k, j, Y[c], xbad, guards))
+        status, k, j, value = bad
+        errors.append(_diverged(sys, T, status, k, j, value, guards))
         # From the sample where the problem was seen on, the case has no data.
         X[c, :, k:] = np.nan
         Y[c, :, k:] = np.nan
     return BatchResult(
         time=T,
-        outputs={s: Y[:, i, :] for i, s in enumerate(sys.output_labels)},
-        states={s: X[:, i, :] for i, s in enumerate(sys.state_labels)},
+        outputs={s: Y[:, i, :] for i, s in enumerate(y_names)},
+        states={s: X[:, i, :] for i, s in enumerate(x_names)},
         inputs={s: Uall[:, i, :] for i, s in enumerate(sys.input_labels)},
         errors=errors,
     )

@@ -387,3 +387,17 @@ def test_compiled_hypot_is_cpythons():
     libm = numba.njit(lambda x, y: math.hypot(x, y))
     assert sum(libm(x, y) != r for x, y, r in zip(a[:20000], b[:20000], ref[:20000])) > 0
     assert math.isnan(py_hypot(math.nan, 1.0)) and py_hypot(math.nan, math.inf) == math.inf
+
+
+def test_batch_keeps_only_the_named_signals():
+    loop = _loop()
+    params = [{"kd": 2.0}, {"kd": -6.0}, {"kp": 5.0}]
+    full = simulate_batch(loop, T, U, X0, params, divergence={"v": 50.0}, threads=2)
+    part = simulate_batch(loop, T, U, X0, params, divergence={"v": 50.0}, threads=2, keep=["p", "plant.v"])
+    assert list(part.outputs) == ["p"] and list(part.states) == ["plant_v"]
+    np.testing.assert_array_equal(part.outputs["p"], full.outputs["p"])
+    np.testing.assert_array_equal(part.states["plant_v"], full.states["plant_v"])
+    assert [(e.time, e.signal, e.value) if e else None for e in part.errors] == \
+        [(e.time, e.signal, e.value) if e else None for e in full.errors]
+    with pytest.raises(ValueError, match="keep names unknown"):
+        simulate_batch(loop, T, U, X0, keep=["q"])
