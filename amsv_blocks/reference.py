@@ -48,6 +48,7 @@ __all__ = [
     "reference_block",
     "reference_update",
     "reference_output",
+    "reference_point",
     "reference_signals",
     "path_params",
     "initial_s",

@@ -14,7 +14,8 @@ diagonals and scales them back to SI with the Bis system
 with ``Mbis_diag = (1.1274, 1.8902, 0.1278)`` and
 ``Dbis_diag = (0.0358, 0.1183, 0.0308)``, ``g = 9.8 m/s^2`` as in the source.
 The off-diagonal sway-yaw couplings (-0.0744 in Mbis; -0.0124, -0.0041 in
-Dbis) are dropped, as the paper's diagonal model (5) requires.
+Dbis) are dropped, as the paper's diagonal model (5) requires;
+:mod:`amsv_blocks.vessel_full` keeps them (same signals, a drop-in plant).
 
 The source model is a *linear low-speed* (dynamic positioning) model, stated
 valid below about 3 m/s; the paper uses it at transit speed, and so does this
@@ -37,6 +38,7 @@ __all__ = [
     "vessel_block",
     "vessel_update",
     "vessel_output",
+    "current_body",
     "vessel_rhs",
     "validate_params",
     "nominal_params",
