@@ -553,14 +553,19 @@ def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_co
         else:
             hi = mid - 1
     i = lo
-    u = s - seg_s0[i]
-    hi_ = h[i]
+    # Scalars read once as plain floats and rows taken once: in Python, numpy
+    # scalar arithmetic is several times slower (the values are the same).
+    u = s - float(seg_s0[i])
+    hi_ = float(h[i])
     j = int(u / hi_)
-    if j >= nint[i]:
-        j = nint[i] - 1
+    ni = int(nint[i])
+    if j >= ni:
+        j = ni - 1
     uj = j * hi_
     d = u - uj
     m = theta_coef.shape[1]
+    th0 = float(theta0[i])
+    tc = theta_coef[i]
     cx = 0.0
     cy = 0.0
     for q in range(3):
@@ -573,18 +578,19 @@ def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_co
         v = uj + tq * d
         acc = 0.0
         for p in range(m - 1, -1, -1):
-            acc = acc * v + theta_coef[i, p]
-        th = theta0[i] + acc
+            acc = acc * v + float(tc[p])
+        th = th0 + acc
         cx += wq * math.cos(th)
         cy += wq * math.sin(th)
-    k = koff[i] + j
+    k = int(koff[i]) + j
     acc = 0.0
     for p in range(m - 1, -1, -1):
-        acc = acc * u + theta_coef[i, p]
+        acc = acc * u + float(tc[p])
+    kc = kappa_coef[i]
     ka = 0.0
     for p in range(kappa_coef.shape[1] - 1, -1, -1):
-        ka = ka * u + kappa_coef[i, p]
-    return knot_x[k] + d * cx, knot_y[k] + d * cy, theta0[i] + acc, ka
+        ka = ka * u + float(kc[p])
+    return float(knot_x[k]) + d * cx, float(knot_y[k]) + d * cy, th0 + acc, ka
 
 
 def _horner_rows(coef, u):
