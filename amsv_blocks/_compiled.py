@@ -1,7 +1,7 @@
 """The numba backend of :func:`amsv_blocks.simulate.simulate`.
 
 For a system whose blocks are all factory blocks, the one-pass evaluation of
-:class:`~amsv_blocks.simulate.LoopEvaluator` (the same call order, from the
+:class:`~amsv_blocks._evaluator.LoopEvaluator` (the same call order, from the
 declared feedthrough) and the RK4 loop of the Python backend are written out
 as the source of one module, specialised to the loop's *structure*: which
 block function is called when, with which state and input entries, which
@@ -443,7 +443,7 @@ class CompiledLoop:
     """
 
     def __init__(self, sys):
-        from .simulate import LoopEvaluator, _subsystems
+        from ._evaluator import LoopEvaluator, _subsystems
 
         subs = _subsystems(sys)
         for sub in subs:
