@@ -18,6 +18,8 @@ import warnings
 import control as ct
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from amsv_blocks._compiled import cache_dir, compiled_loop
 from amsv_blocks._factory import BlockSpec, compilable, make_block
@@ -401,3 +403,36 @@ def test_batch_keeps_only_the_named_signals():
         [(e.time, e.signal, e.value) if e else None for e in full.errors]
     with pytest.raises(ValueError, match="keep names unknown"):
         simulate_batch(loop, T, U, X0, keep=["q"])
+
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    kp=st.floats(0.1, 10.0), kd=st.floats(0.1, 5.0), m_pl=st.floats(0.5, 5.0), a_ct=st.floats(0.3, 0.99),
+    n_pow=st.sampled_from([1, 2, 3]), use_sig=st.booleans(), p0=st.floats(-3.0, 3.0),
+)
+def test_any_valid_parameters_same_answer_in_both_backends(kp, kd, m_pl, a_ct, n_pow, use_sig, p0):
+    loop = _loop()
+    Ts = T[:101]
+    params = {"kp": kp, "kd": kd, "m_pl": m_pl, "a_ct": a_ct, "n_pow": n_pow, "use_sig": use_sig}
+    X0s = {"plant.p": p0}
+    out = {}
+    for backend in ("numba", "python"):
+        try:
+            out[backend] = simulate(loop, Ts, U[:101], X0s, params, backend=backend, divergence={"p": 1e6})
+        except SimulationDiverged as exc:  # some valid gains (an even n_pow) destabilise the loop
+            out[backend] = (exc.time, exc.signal, exc.value)
+    if isinstance(out["python"], tuple):
+        assert out["numba"][:2] == out["python"][:2]
+        assert out["numba"][2] == pytest.approx(out["python"][2], rel=1e-9)
+    else:
+        _assert_same(out["numba"], out["python"])
+
+
+@settings(max_examples=25, deadline=None)
+@given(m_pl=st.one_of(st.floats(max_value=0.0), st.just(float("nan")), st.just("heavy")))
+def test_any_bad_mass_refused_by_name_in_both_backends(m_pl):
+    loop = _loop()
+    for backend in ("python", "numba"):
+        with pytest.raises(ValueError, match="'m_pl'"):
+            simulate(loop, T[:3], U[:3], X0, {"m_pl": m_pl}, backend=backend)
