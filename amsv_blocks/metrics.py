@@ -27,6 +27,34 @@ first-entry time (:func:`first_entry_time`)
     The first time at which ``|error| <= tol``; used for the time the sideslip
     estimate needs to come within 0.1 deg of the true sideslip
     (:func:`sideslip_convergence_time`).
+
+Actuator effort and wear (:func:`actuator_metrics`; ``tau`` is ``tau_u`` in
+N or ``tau_r`` in N m, over the window's samples, uniform sampling)
+---------------------------------------------------------------------------
+RMS and peak
+    ``sqrt(mean(tau^2))`` and ``max |tau|``.
+time at the limit (:func:`time_at_limit_fraction`)
+    Share of the samples with ``|tau| >= (1 - rtol) tau_max`` (``rtol``
+    stated, default 1 %); 0 without a limit (``tau_max = inf``).
+sign changes per minute (:func:`sign_changes_per_minute`)
+    Reversals of ``tau`` per minute of the window: changes of sign between
+    consecutive samples outside ``|tau| <= deadband`` (samples inside the
+    dead band are skipped, so a signal must cross from ``> deadband`` to
+    ``< -deadband`` to count; default ``deadband = 0``, every reversal).
+mean absolute rate (:func:`mean_abs_rate`)
+    Total variation per second, ``sum |tau[k+1] - tau[k]| / (t_end - t_start)``
+    (N/s, N m/s): the wear proxy (actuator travel), the mean of ``|tau'|``
+    for a smooth signal.
+power shares (:func:`power_fraction`)
+    Share of the variance of ``tau`` (mean removed) in a frequency band,
+    from the periodogram (``scipy.signal.periodogram``, boxcar window,
+    one-sided): ``sum P(f_k), f_low <= f_k < f_high`` over the sum for all
+    ``f_k > 0`` (by Parseval the denominator is the variance). Reported
+    above ``f_high`` (default 2 Hz: numerical chattering at a 0.05 s step)
+    and in the wave band (default 0.05-0.3 Hz).
+mechanical work (:func:`mechanical_work`)
+    ``int |tau_u u| + |tau_r r| dt`` (J), trapezoidal: the energy the
+    thrusters put in without credit for braking.
 """
 
 from __future__ import annotations
@@ -44,6 +72,13 @@ __all__ = [
     "window_max_rms",
     "first_entry_time",
     "sideslip_convergence_time",
+    "ACTUATOR_METRIC_KEYS",
+    "time_at_limit_fraction",
+    "sign_changes_per_minute",
+    "mean_abs_rate",
+    "power_fraction",
+    "mechanical_work",
+    "actuator_metrics",
 ]
 
 
@@ -191,3 +226,269 @@ def sideslip_convergence_time(t, beta_hat, beta, tol_deg=0.1):
     """
     err = wrap_angle(np.asarray(beta_hat, dtype=float) - np.asarray(beta, dtype=float))
     return first_entry_time(t, err, math.radians(check_positive("tol_deg", tol_deg)))
+
+
+def _window_signal(t, y, t_start, t_end, min_samples=2):
+    """The window's samples of a validated signal (at least ``min_samples``)."""
+    t, y = _as_signal(t, y)
+    mask = _window(t, t_start, t_end)
+    tw, yw = t[mask], y[mask]
+    if tw.size < min_samples:
+        raise ValueError(f"the window [{t_start}, {t_end}] holds {tw.size} sample(s); need at least {min_samples}")
+    return tw, yw
+
+
+def _check_limit(name, value):
+    """A positive limit, ``inf`` allowed (no limit)."""
+    v = float(value)
+    if math.isnan(v) or v <= 0.0:
+        raise ValueError(f"{name} must be > 0 (inf for no limit), got {value!r}")
+    return v
+
+
+def time_at_limit_fraction(t, y, limit, rtol=0.01, t_start=None, t_end=None):
+    """Share of the window's samples at the limit: ``|y| >= (1 - rtol) limit``.
+
+    Parameters
+    ----------
+    t, y : array_like
+        Sampled signal (uniform sampling: a share of samples is a share of time).
+    limit : float
+        The actuator's limit, ``> 0``; ``inf`` for none (the share is 0).
+    rtol : float
+        Relative tolerance, ``0 <= rtol < 1``.
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
+    Returns
+    -------
+    float
+        A share in ``[0, 1]``.
+
+    Raises
+    ------
+    ValueError
+        A bad signal, window, limit or tolerance (named).
+    """
+    _tw, yw = _window_signal(t, y, t_start, t_end, min_samples=1)
+    limit = _check_limit("limit", limit)
+    rtol = check_positive("rtol", rtol, allow_zero=True)
+    if not rtol < 1.0:
+        raise ValueError(f"rtol must be < 1, got {rtol!r}")
+    if math.isinf(limit):
+        return 0.0
+    return float(np.mean(np.abs(yw) >= (1.0 - rtol) * limit))
+
+
+def sign_changes_per_minute(t, y, deadband=0.0, t_start=None, t_end=None):
+    """Reversals of ``y`` per minute: sign changes between samples outside the dead band.
+
+    Parameters
+    ----------
+    t, y : array_like
+        Sampled signal.
+    deadband : float
+        Half-width of the dead band, ``>= 0``, units of ``y``; samples with
+        ``|y| <= deadband`` are skipped (a hysteresis of ``2 deadband``).
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
+    Returns
+    -------
+    float
+        ``60 * changes / (t_end - t_start)`` (1/min).
+
+    Raises
+    ------
+    ValueError
+        A bad signal or window (fewer than 2 samples), or a negative dead band.
+    """
+    tw, yw = _window_signal(t, y, t_start, t_end)
+    deadband = check_positive("deadband", deadband, allow_zero=True)
+    signs = np.sign(yw[np.abs(yw) > deadband])
+    changes = int(np.count_nonzero(signs[1:] != signs[:-1])) if signs.size > 1 else 0
+    return 60.0 * changes / float(tw[-1] - tw[0])
+
+
+def mean_abs_rate(t, y, t_start=None, t_end=None):
+    """Total variation per second, ``sum |y[k+1] - y[k]| / (t_end - t_start)``.
+
+    Parameters
+    ----------
+    t, y : array_like
+        Sampled signal.
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
+    Returns
+    -------
+    float
+        Units of ``y`` per second; ``mean |y'|`` for a smooth signal.
+
+    Raises
+    ------
+    ValueError
+        A bad signal or window (fewer than 2 samples).
+    """
+    tw, yw = _window_signal(t, y, t_start, t_end)
+    return float(np.sum(np.abs(np.diff(yw)))) / float(tw[-1] - tw[0])
+
+
+def power_fraction(t, y, f_low, f_high=math.inf, t_start=None, t_end=None):
+    """Share of the variance of ``y`` in ``f_low <= f < f_high`` (Hz), from the periodogram.
+
+    One-sided periodogram (``scipy.signal.periodogram``, boxcar window,
+    mean removed) of the window's samples; the share is the sum over the
+    band's bins over the sum over every bin ``f > 0``.
+
+    Parameters
+    ----------
+    t, y : array_like
+        Uniformly sampled signal.
+    f_low : float
+        Lower band edge (Hz), ``>= 0``.
+    f_high : float
+        Upper band edge (Hz), ``> f_low``; ``inf`` for "everything above ``f_low``".
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
+    Returns
+    -------
+    float
+        A share in ``[0, 1]``; 0 for a constant signal (no variance).
+
+    Raises
+    ------
+    ValueError
+        A bad signal or window (fewer than 4 samples), a non-uniform grid,
+        or a bad band (named).
+    """
+    from scipy.signal import periodogram
+
+    tw, yw = _window_signal(t, y, t_start, t_end, min_samples=4)
+    f_low = check_positive("f_low", f_low, allow_zero=True)
+    f_high = float(f_high)
+    if math.isnan(f_high) or not f_high > f_low:
+        raise ValueError(f"f_high must exceed f_low = {f_low!r}, got {f_high!r}")
+    steps = np.diff(tw)
+    dt = float(tw[-1] - tw[0]) / (tw.size - 1)
+    if np.max(np.abs(steps - dt)) > 1e-6 * dt:
+        raise ValueError("power_fraction needs a uniform time grid (the periodogram assumes one)")
+    f, pxx = periodogram(yw, fs=1.0 / dt, window="boxcar", detrend="constant", scaling="spectrum")
+    total = float(np.sum(pxx[f > 0.0]))
+    if total == 0.0:
+        return 0.0
+    inband = (f >= f_low) & (f < f_high) & (f > 0.0)
+    return float(np.sum(pxx[inband])) / total
+
+
+def mechanical_work(t, tau_u, tau_r, u, r, t_start=None, t_end=None):
+    """The actuators' mechanical work ``int |tau_u u| + |tau_r r| dt`` (trapezoidal).
+
+    Parameters
+    ----------
+    t : array_like
+        Time (s).
+    tau_u, tau_r : array_like
+        Surge force (N) and yaw moment (N m).
+    u, r : array_like
+        Surge speed (m/s) and yaw rate (rad/s).
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
+    Returns
+    -------
+    float
+        Work (J).
+
+    Raises
+    ------
+    ValueError
+        Signals of different lengths, not finite, or a bad window.
+    """
+    tw, pu = _window_signal(t, np.abs(np.asarray(tau_u, dtype=float) * np.asarray(u, dtype=float)), t_start, t_end)
+    _tw, pr = _window_signal(t, np.abs(np.asarray(tau_r, dtype=float) * np.asarray(r, dtype=float)), t_start, t_end)
+    return float(np.trapezoid(pu + pr, tw))
+
+
+#: Keys of :func:`actuator_metrics` and their units (``{a}`` is ``tau_u`` / ``tau_r``).
+ACTUATOR_METRIC_KEYS = {
+    "{a}_rms": "N (tau_u), N m (tau_r)",
+    "{a}_peak": "N, N m",
+    "{a}_at_limit_frac": "share of time at |tau| >= (1 - limit_rtol) tau_max (-)",
+    "{a}_sign_changes_per_min": "1/min",
+    "{a}_rate_mean": "total variation per second: N/s, N m/s",
+    "{a}_power_above_f_high_frac": "share of the variance above f_high (-)",
+    "{a}_power_band_frac": "share of the variance in the band (-)",
+    "work_J": "int |tau_u u| + |tau_r r| dt (J)",
+}
+
+
+def actuator_metrics(
+    t,
+    tau_u,
+    tau_r,
+    u,
+    r,
+    tau_u_max=math.inf,
+    tau_r_max=math.inf,
+    f_high=2.0,
+    band=(0.05, 0.3),
+    limit_rtol=0.01,
+    deadband_u=0.0,
+    deadband_r=0.0,
+    t_start=None,
+    t_end=None,
+) -> dict:
+    """Effort and wear of both actuators over a window (module docstring).
+
+    Parameters
+    ----------
+    t : array_like
+        Uniform time grid (s).
+    tau_u, tau_r : array_like
+        Surge force (N) and yaw moment (N m), as applied.
+    u, r : array_like
+        Surge speed (m/s) and yaw rate (rad/s), for the work.
+    tau_u_max, tau_r_max : float
+        Actuator limits (N, N m); ``inf`` = none (time at the limit 0).
+    f_high : float
+        Frequency (Hz) above which the power share is reported (default
+        2 Hz).
+    band : tuple of float
+        Frequency band (Hz) of the second power share (default 0.05-0.3 Hz,
+        the wave band).
+    limit_rtol : float
+        Relative tolerance of "at the limit" (default 1 %).
+    deadband_u, deadband_r : float
+        Dead bands of the sign-change count (N, N m; default 0).
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
+    Returns
+    -------
+    dict
+        ``tau_u_*`` and ``tau_r_*`` for each key of
+        :data:`ACTUATOR_METRIC_KEYS`, and ``work_J``; floats.
+
+    Raises
+    ------
+    ValueError
+        Signals of different lengths, not finite, a non-uniform grid, a bad
+        window, limit, band or tolerance (named).
+    """
+    f_high = check_positive("f_high", f_high)
+    if len(band) != 2:
+        raise ValueError(f"band must be (f_low, f_high) in Hz, got {band!r}")
+    out = {}
+    for name, sig, lim, db in (("tau_u", tau_u, tau_u_max, deadband_u), ("tau_r", tau_r, tau_r_max, deadband_r)):
+        peak, rms = window_max_rms(t, sig, t_start, t_end)
+        out[f"{name}_rms"] = rms
+        out[f"{name}_peak"] = peak
+        out[f"{name}_at_limit_frac"] = time_at_limit_fraction(t, sig, lim, limit_rtol, t_start, t_end)
+        out[f"{name}_sign_changes_per_min"] = sign_changes_per_minute(t, sig, db, t_start, t_end)
+        out[f"{name}_rate_mean"] = mean_abs_rate(t, sig, t_start, t_end)
+        out[f"{name}_power_above_f_high_frac"] = power_fraction(t, sig, f_high, math.inf, t_start, t_end)
+        out[f"{name}_power_band_frac"] = power_fraction(t, sig, band[0], band[1], t_start, t_end)
+    out["work_J"] = mechanical_work(t, tau_u, tau_r, u, r, t_start, t_end)
+    return out

@@ -131,6 +131,7 @@ def test_wave_free_noise_free_input_returns_the_ship_heading_and_rate():
         inputs=["tau_u", "tau_r", "d0", "d1", "d2"],
         outlist=["vessel.psi", "vessel.r", "wave_filter.psi_hat", "wave_filter.r_hat", "wave_filter.b_hat"],
         outputs=["psi", "r", "psi_hat", "r_hat", "b_hat"],
+        check_unused=False,  # the pose and psi_w_hat are not read here
     )
     T = np.linspace(0.0, 400.0, 4001)
     d11 = ship.params["d11"]
