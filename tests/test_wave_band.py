@@ -78,7 +78,7 @@ def test_noise_variance_matches_the_lyapunov_equation():
     sub = ct.ss(lin.A, lin.B[:, [lin.input_labels.index("w[2]")]], lin.C[[lin.output_labels.index("psi")], :], 0.0)
     P = ct.lyap(sub.A, sub.B @ sub.B.T)
     want = float((sub.C @ P @ sub.C.T)[0, 0])
-    got = wb.noise_output_variance(lin, "psi", ["w[2]"], omega=np.geomspace(1e-4, 1e2, 200000))
+    got = wb.noise_output_variance(lin, "psi", ["w[2]"], omega=np.geomspace(1e-4, 1e2, 40000))
     assert got == pytest.approx(want, rel=1e-3)
     whole = wb.noise_output_variance(lin, "tau_r", ["w[2]"])
     in_band = wb.noise_output_variance(lin, "tau_r", ["w[2]"], band=(0.3, 1.9))
