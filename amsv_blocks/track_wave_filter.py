@@ -35,7 +35,11 @@ notch removes.
 
 Shares ``hs``, ``wf_omega0``, ``wf_lambda``, ``wf_zeta`` with
 :mod:`amsv_blocks.wave_filter` (one sea, one wave model); its own poles are
-``twf_omega_y``.
+``twf_omega_y``. Default 0.3 rad/s: the gain ``ye_lf / y_e`` is then 0.27
+at ``omega0`` and 1 at DC; in the paper's FT-ESO-LOS loop (seed 1, dt
+0.025 s, window 600-900 s) 0.1 rad/s let the cross-track RMS grow from
+0.11 m to 2.5 m, 0.3 rad/s to 0.47 m, 1.0 rad/s to 0.15 m while keeping
+72 % of the yaw moment's power in the wave band (``docs/wave_filter.md``).
 """
 
 from __future__ import annotations
@@ -54,7 +58,7 @@ DEFAULT_PARAMS = {
     "wf_omega0": _WF["wf_omega0"],  # wave model peak frequency (rad/s); 0 = the PM peak of hs
     "wf_lambda": _WF["wf_lambda"],  # wave model damping (-)
     "wf_zeta": _WF["wf_zeta"],  # notch damping (-), > wf_lambda
-    "twf_omega_y": 0.1,  # double low-frequency pole of the cross-track filter (rad/s)
+    "twf_omega_y": 0.3,  # double low-frequency pole of the cross-track filter (rad/s)
     "twf_u_min": 0.5,  # floor of U cos(N) in the crab-angle gain (m/s)
 }
 

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from amsv_blocks import wave_filter as wf
+from amsv_blocks.simulate import simulate
 from amsv_blocks.vessel import vessel_block
 from amsv_blocks.waves import fit_wave_filter, pierson_moskowitz_spectrum, pm_peak_frequency
 
@@ -161,7 +162,8 @@ def test_a_pure_wave_heading_is_removed_at_the_peak():
     T = np.linspace(0.0, 600.0, 12001)
     amp = math.radians(2.0)
     U = np.vstack([amp * np.sin(w0 * T), np.zeros_like(T), np.zeros_like(T), np.zeros_like(T)])
-    res = ct.input_output_response(filt, T, U, np.zeros(5), solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-12})
+    # fixed-step RK4, input held over 0.05 s: amplitude error sinc(omega0 dt / 2) - 1 ~ 4e-5
+    res = simulate(filt, T, U=U, X0=np.zeros(5))
     late = T > 300.0
     got = np.max(np.abs(res.outputs[0][late]))
     assert got == pytest.approx(abs(_analytic_heading(1j * w0, P)) * amp, rel=2e-3)
