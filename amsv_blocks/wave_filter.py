@@ -88,6 +88,7 @@ DEFAULT_PARAMS = {
     "wf_lambda": 0.2582,  # wave model relative damping (-): fit_wave_filter's lam
     "wf_zeta": 1.0,  # notch damping zeta_n > wf_lambda (-)
     "wf_omega_c": 0.1,  # low-frequency observer poles (rad/s)
+    "wf_munk": 1.0,  # factor on the modelled Munk moment (-): 0 leaves it to the bias state
     "m11_nom": _NOMINAL["m11_nom"],  # nominal surge inertia (kg), Munk moment
     "m22_nom": _NOMINAL["m22_nom"],  # nominal sway inertia (kg), Munk moment
     "m33_nom": _NOMINAL["m33_nom"],  # nominal yaw inertia (kg m^2)
@@ -126,6 +127,7 @@ def validate_params(p: dict) -> dict:
             f"got {p['wf_zeta']!r}"
         )
     p["wf_omega_c"] = check_positive("wf_omega_c", p["wf_omega_c"])
+    p["wf_munk"] = check_positive("wf_munk", p["wf_munk"], allow_zero=True)
     p["m33_nom"] = check_positive("m33_nom", p["m33_nom"])
     for key in ("m11_nom", "m22_nom", "d33_nom"):
         p[key] = check_positive(key, p[key], allow_zero=key.startswith("d"))
@@ -220,7 +222,7 @@ def observer_gains(omega0, lam, zeta, omega_c, m33, d33):
 
 @compilable
 def wave_filter_update(
-    t, x, u, hs, wf_omega0, wf_lambda, wf_zeta, wf_omega_c, m11_nom, m22_nom, m33_nom, d33_nom
+    t, x, u, hs, wf_omega0, wf_lambda, wf_zeta, wf_omega_c, wf_munk, m11_nom, m22_nom, m33_nom, d33_nom
 ):
     """Right-hand side of the wave filter (module docstring).
 
@@ -234,6 +236,8 @@ def wave_filter_update(
         ``[psi_m, tau_r, U, beta_hat]`` (rad, N m, m/s, rad).
     hs, wf_omega0, wf_lambda, wf_zeta, wf_omega_c : float
         Wave model and observer poles (see :data:`DEFAULT_PARAMS`).
+    wf_munk : float
+        Factor on the modelled Munk moment (1 = the model, 0 = none).
     m11_nom, m22_nom, m33_nom, d33_nom : float
         The nominal model (kg, kg, kg m^2, kg m^2/s).
 
@@ -247,7 +251,7 @@ def wave_filter_update(
     xi, psi_w, psi, r, b = x[0], x[1], x[2], x[3], x[4]
     e = wrap_s(u[0] - psi - psi_w)  # the compass crosses +-pi the short way round
     speed, beta = u[2], u[3]
-    munk = (m11_nom - m22_nom) * speed * speed * math.cos(beta) * math.sin(beta)
+    munk = wf_munk * (m11_nom - m22_nom) * speed * speed * math.cos(beta) * math.sin(beta)
     return (
         psi_w + k1 * e,
         -w0 * w0 * xi - 2.0 * wf_lambda * w0 * psi_w + k2 * e,
@@ -319,7 +323,7 @@ def wave_filter_block(params: dict | None = None, name: str = "wave_filter") -> 
     ----------
     params : dict, optional
         Overrides of :data:`DEFAULT_PARAMS` (``hs``, ``wf_omega0``,
-        ``wf_lambda``, ``wf_zeta``, ``wf_omega_c``, ``m11_nom``,
+        ``wf_lambda``, ``wf_zeta``, ``wf_omega_c``, ``wf_munk``, ``m11_nom``,
         ``m22_nom``, ``m33_nom``, ``d33_nom``); all may also be overridden
         at simulation time (the gains are computed from them in the update
         function).

@@ -88,3 +88,12 @@ def test_gain_stays_finite_at_rest():
 def test_bad_parameters_raise_naming_them(key, value):
     with pytest.raises(ValueError, match=key):
         twf.track_wave_filter_block({key: value})
+
+
+def test_update_compiles_and_agrees_with_python():
+    numba = pytest.importorskip("numba")
+    from amsv_blocks._factory import param_keys
+
+    args = [P[k] for k in param_keys(twf.track_filter_update)]
+    x, u = np.array([0.1, 0.2, 1.0, 0.03]), np.array([1.3, 2.0, 3.0, 0.1, 0.05, 0.001])
+    np.testing.assert_allclose(numba.njit(twf.track_filter_update)(0.0, x, u, *args), twf.track_filter_update(0.0, x, u, *args), rtol=1e-13)

@@ -228,3 +228,12 @@ def test_bad_parameters_raise_naming_them(key, value):
 def test_unknown_key_is_rejected():
     with pytest.raises(ValueError, match="unknown"):
         wf.wave_filter_block({"omega0": 1.0})
+
+
+def test_update_compiles_and_agrees_with_python():
+    numba = pytest.importorskip("numba")
+    from amsv_blocks._factory import param_keys
+
+    args = [P[k] for k in param_keys(wf.wave_filter_update)]
+    x, u = np.array([0.01, 0.02, 0.3, 0.01, 1e5]), np.array([0.35, 1e6, 3.0, 0.05])
+    np.testing.assert_allclose(numba.njit(wf.wave_filter_update)(0.0, x, u, *args), wf.wave_filter_update(0.0, x, u, *args), rtol=1e-13)
