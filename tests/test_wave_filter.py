@@ -237,3 +237,36 @@ def test_update_compiles_and_agrees_with_python():
     args = [P[k] for k in param_keys(wf.wave_filter_update)]
     x, u = np.array([0.01, 0.02, 0.3, 0.01, 1e5]), np.array([0.35, 1e6, 3.0, 0.05])
     np.testing.assert_allclose(numba.njit(wf.wave_filter_update)(0.0, x, u, *args), wf.wave_filter_update(0.0, x, u, *args), rtol=1e-13)
+
+
+def test_feedback_through_the_filter_keeps_the_separation_of_poles():
+    # A PD heading law on the filter's estimates: the closed loop's poles are the law's
+    # (m33 s^2 + (d33 + Kd) s + Kp) and the filter's own, placed ones (separation principle).
+    m33, d33, kp, kd = P["m33_nom"], P["d33_nom"], 2.0e9, 6.0e9
+    ship = ct.ss([[0.0, 1.0], [0.0, -d33 / m33]], [[0.0], [1.0 / m33]], np.eye(2), 0.0,
+                 inputs=["tau_r"], outputs=["psi", "r"], name="ship")
+    law = ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[-kp, -kd]],
+                inputs=["psi_hat", "r_hat"], outputs=["tau_r"], name="law")
+    loop = ct.interconnect(
+        [ship, law, wf.wave_filter_block()],
+        connections=[
+            ["ship.tau_r", "law.tau_r"],
+            ["wave_filter.tau_r", "law.tau_r"],
+            ["wave_filter.psi_m", "ship.psi"],
+            ["law.psi_hat", "wave_filter.psi_hat"],
+            ["law.r_hat", "wave_filter.r_hat"],
+        ],
+        inplist=["wave_filter.U", "wave_filter.beta_hat"],
+        inputs=["U", "beta_hat"],
+        outlist=["ship.psi"],
+        outputs=["psi"],
+        check_unused=False,  # ship.r, psi_w_hat and b_hat are not read
+    )
+    lin = ct.linearize(loop, np.zeros(loop.nstates), [0.0, 0.0])
+    eigs = np.linalg.eigvals(lin.A)
+    assert np.all(eigs.real < 0)
+    w0 = pm_peak_frequency(P["hs"])
+    want = np.polymul(
+        np.polymul([m33, d33 + kd, kp], [1, 2 * P["wf_zeta"] * w0, w0 * w0]), np.poly([-P["wf_omega_c"]] * 3)
+    )
+    np.testing.assert_allclose(np.poly(eigs).real, want / m33, rtol=1e-6, atol=1e-12)
