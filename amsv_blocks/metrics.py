@@ -122,6 +122,11 @@ def settling_band(y0, fraction=0.05, minimum=0.0):
         Fraction of the initial error (0.05 = the 5 % band).
     minimum : float
         Lower bound of the band, same unit as ``y0``.
+
+    Returns
+    -------
+    float
+        The band half-width, units of ``y0``.
     """
     check_positive("fraction", fraction)
     check_positive("minimum", minimum, allow_zero=True)
@@ -207,7 +212,22 @@ def window_max_rms(t, y, t_start=None, t_end=None):
 
 
 def first_entry_time(t, error, tol, t_start=None, t_end=None):
-    """First time at which ``|error| <= tol`` (``nan`` if never in the window)."""
+    """First time at which ``|error| <= tol`` (``nan`` if never in the window).
+
+    Parameters
+    ----------
+    t, error : array_like
+        Sampled signal.
+    tol : float
+        Tolerance, ``> 0``, units of ``error``.
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
+    Returns
+    -------
+    float
+        The first sample time inside the tolerance, or ``nan``.
+    """
     t, e = _as_signal(t, error)
     tol = check_positive("tol", tol)
     mask = _window(t, t_start, t_end)
@@ -223,6 +243,20 @@ def sideslip_convergence_time(t, beta_hat, beta, tol_deg=0.1):
     The error ``beta_hat - beta`` is wrapped to ``(-pi, pi]``; the result is
     the first sample time with ``|error| <= tol_deg`` (degrees at the edge,
     radians inside).
+
+    Parameters
+    ----------
+    t : array_like
+        Time (s).
+    beta_hat, beta : array_like
+        Estimated and true sideslip (rad).
+    tol_deg : float
+        Tolerance (deg), ``> 0``.
+
+    Returns
+    -------
+    float
+        The time (s), or ``nan`` if the estimate never comes within ``tol_deg``.
     """
     err = wrap_angle(np.asarray(beta_hat, dtype=float) - np.asarray(beta, dtype=float))
     return first_entry_time(t, err, math.radians(check_positive("tol_deg", tol_deg)))
