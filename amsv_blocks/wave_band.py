@@ -41,6 +41,7 @@ from .waves import pierson_moskowitz_spectrum, pm_peak_frequency
 
 __all__ = [
     "WAVE_CHANNELS",
+    "LOAD_UNITS",
     "disturbance_response",
     "wave_band_gains",
     "noise_output_variance",
@@ -48,6 +49,9 @@ __all__ = [
 
 #: Wave channels: name -> (load signal, the unit noise that drives it).
 WAVE_CHANNELS = {"sway": ("tau_w[1]", "w[1]"), "yaw": ("tau_w[2]", "w[2]")}
+
+#: Units of the loads, for the reported gains' units.
+LOAD_UNITS = {"tau_w[0]": "N", "tau_w[1]": "N", "tau_w[2]": "N m", "tau_d[0]": "N", "tau_d[1]": "N", "tau_d[2]": "N m"}
 
 
 def _siso(lin: ct.StateSpace, output: str, input_: str) -> ct.StateSpace:
@@ -168,7 +172,7 @@ def wave_band_gains(
         T = np.abs(disturbance_response(lin, np.r_[omega0, w], output, dist, src))
         t0, tb = float(T[0]), T[1:]
         k = int(np.argmax(tb))
-        unit_in = "N m" if dist.endswith("[2]") else "N"
+        unit_in = LOAD_UNITS.get(dist, f"unit of {dist}")
         out[name] = {
             "gain_at_peak": t0,
             "gain_max_band": float(tb[k]),
