@@ -44,9 +44,11 @@ validate them. A key that no block of the loop knows is a ``ValueError``.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import warnings
 
 import control as ct
+import numpy as np
 
 __all__ = [
     "GUIDANCE_LAWS",
@@ -61,6 +63,11 @@ __all__ = [
     "build_alos_loop",
     "build_ilos_loop",
     "loop_param_keys",
+    "library_param_keys",
+    "VESSEL_MODELS",
+    "VESSEL_INPUTS",
+    "VESSEL_OUTPUTS",
+    "check_vessel",
 ]
 
 GUIDANCE_LAWS = ("ft-eso-los", "alos", "ilos")
@@ -75,6 +82,17 @@ COMMON_BLOCKS = {
     "vessel": ("amsv_blocks.vessel", "vessel_block"),
     "waves": ("amsv_blocks.waves", "wave_block"),
 }
+
+#: Vessel model name -> (module, factory): the ships the library has.
+VESSEL_MODELS = {
+    "supply": ("amsv_blocks.vessel", "vessel_block"),  # diagonal model (5)
+    "supply-full": ("amsv_blocks.vessel_full", "vessel_full_block"),  # MSS supply.m full matrices
+}
+
+#: The vessel signal contract (``build_loop(vessel=...)``): its inputs, in
+#: the units of ``amsv_blocks.vessel``, and the outputs the loop reads.
+VESSEL_INPUTS = ("tau_u", "tau_r", "tau_d[0]", "tau_d[1]", "tau_d[2]")
+VESSEL_OUTPUTS = ("x", "y", "psi", "u", "v", "r", "U", "beta")
 
 #: Guidance law -> its blocks, in the same (module, factory) form.
 GUIDANCE_BLOCKS = {
@@ -225,39 +243,177 @@ def _check_guidance(guidance: str) -> str:
     return guidance
 
 
+def _module_keys(module: str) -> dict:
+    """``DEFAULT_PARAMS`` of a block module (the one place of its defaults)."""
+    return dict(importlib.import_module(module).DEFAULT_PARAMS)
+
+
+def _vessel_model(model: str) -> tuple[str, str]:
+    if model not in VESSEL_MODELS:
+        raise ValueError(f"vessel model must be one of {tuple(VESSEL_MODELS)} or a block, got {model!r}")
+    module, factory = VESSEL_MODELS[model]
+    if importlib.util.find_spec(module) is None:
+        raise ValueError(f"vessel model {model!r} needs the module {module}, which this installation lacks")
+    return module, factory
+
+
+def _vessel_keys(vessel) -> dict:
+    """Parameter keys (with their values) of the loop's vessel: a model name or a block."""
+    if vessel is None or isinstance(vessel, str):
+        return _module_keys(_vessel_model(vessel or "supply")[0])
+    return dict(getattr(vessel, "params", None) or {})
+
+
+def library_param_keys() -> dict:
+    """Every block-parameter key a loop of the library can have, with its default.
+
+    Read from the blocks' ``DEFAULT_PARAMS`` (every guidance law, the shared
+    blocks, the navigation filter and every installed vessel model); a key
+    shared by several blocks has one default.
+
+    Returns
+    -------
+    dict
+        ``key -> default value``.
+    """
+    modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
+    modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
+    modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
+    keys = {}
+    for module in modules:
+        for key, value in _module_keys(module).items():
+            keys.setdefault(key, value)
+    return keys
+
+
 def _loop_blocks(guidance: str, navigation: bool = False) -> dict:
     """Block name -> (module, factory) of one loop, guidance blocks first."""
     return {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
 
 
-def loop_param_keys(guidance: str, navigation: bool = False) -> dict[str, set]:
-    """Block name -> the parameter keys its module's ``DEFAULT_PARAMS`` has."""
+def loop_param_keys(guidance: str, navigation: bool = False, *, vessel=None) -> dict[str, set]:
+    """Block name -> the parameter keys that block of the loop has.
+
+    Parameters
+    ----------
+    guidance : {"ft-eso-los", "alos", "ilos"}
+        The law.
+    navigation : bool
+        With the navigation filter ``nav``.
+    vessel : str or control.NonlinearIOSystem, optional
+        The vessel as :func:`build_loop` takes it (default the diagonal
+        supply vessel): a model of :data:`VESSEL_MODELS` or a block, whose
+        ``params`` are its keys.
+
+    Returns
+    -------
+    dict
+        ``block name -> set of keys``, read from the blocks' ``DEFAULT_PARAMS``.
+
+    Raises
+    ------
+    ValueError
+        Unknown guidance law or vessel model.
+    """
     keys = {}
     for name, (module, _factory) in _loop_blocks(_check_guidance(guidance), navigation).items():
-        keys[name] = set(importlib.import_module(module).DEFAULT_PARAMS)
+        keys[name] = set(_vessel_keys(vessel)) if name == "vessel" else set(_module_keys(module))
     return keys
 
 
-def _dispatch(guidance: str, params: dict | None, navigation: bool = False) -> dict[str, dict]:
+def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None) -> dict[str, dict]:
     """Split ``params`` into per-block overrides by the blocks' known keys."""
     params = dict(params or {})
-    keys = loop_param_keys(guidance, navigation)
+    keys = loop_param_keys(guidance, navigation, vessel=vessel)
     per_block = {name: {k: v for k, v in params.items() if k in known} for name, known in keys.items()}
-    unknown = sorted(set(params) - set().union(*keys.values()))
+    every = set().union(*keys.values())
+    unknown = sorted(set(params) - every)
     if unknown:
-        raise ValueError(f"{guidance} loop: unknown parameter(s) {unknown}; no block of the loop has them")
+        raise ValueError(
+            f"{guidance} loop: unknown parameter(s) {unknown}; no block of the loop has them. "
+            f"The loop's keys are {sorted(every)}"
+        )
     return per_block
+
+
+def check_vessel(vessel) -> None:
+    """Check that a block honours the vessel's signal contract.
+
+    Parameters
+    ----------
+    vessel : control.InputOutputSystem
+        A continuous-time system with the inputs :data:`VESSEL_INPUTS`
+        (exactly those, any order) and at least the outputs
+        :data:`VESSEL_OUTPUTS`.
+
+    Raises
+    ------
+    ValueError
+        Not a continuous-time input/output system, a missing input or
+        output (named), or an input the loop would leave unconnected.
+    """
+    if not isinstance(vessel, ct.InputOutputSystem):
+        raise ValueError(f"vessel must be a control.InputOutputSystem or a model name, got {type(vessel).__name__}")
+    if not vessel.isctime():
+        raise ValueError(f"vessel {vessel.name!r} must be a continuous-time system (dt = 0), got dt = {vessel.dt}")
+    inputs, outputs = list(vessel.input_labels), list(vessel.output_labels)
+    missing_in = [s for s in VESSEL_INPUTS if s not in inputs]
+    missing_out = [s for s in VESSEL_OUTPUTS if s not in outputs]
+    extra_in = [s for s in inputs if s not in VESSEL_INPUTS]
+    if missing_in or missing_out:
+        raise ValueError(
+            f"vessel {vessel.name!r} lacks the signal(s) inputs {missing_in}, outputs {missing_out} of the "
+            f"vessel contract (inputs {list(VESSEL_INPUTS)}, outputs {list(VESSEL_OUTPUTS)})"
+        )
+    if extra_in:
+        raise ValueError(
+            f"vessel {vessel.name!r} has input(s) {extra_in} that the loop would leave unconnected; "
+            f"the contract's inputs are {list(VESSEL_INPUTS)}"
+        )
+
+
+def _loop_vessel(vessel, overrides: dict):
+    """The loop's vessel, named ``vessel``, with its parameter overrides."""
+    if vessel is None or isinstance(vessel, str):
+        module, factory = _vessel_model(vessel or "supply")
+        return getattr(importlib.import_module(module), factory)(params=overrides or None, name="vessel")
+    check_vessel(vessel)
+    own = vessel.copy(name="vessel")
+    if overrides:
+        if hasattr(vessel, "validated_params"):  # a block of the factory: its own validator
+            own.params = vessel.validated_params(overrides)
+        else:
+            own.params = {**vessel.params, **overrides}
+    return own
+
+
+def _check_shared_values(syslist) -> None:
+    """A key held by several blocks must have one value: interconnect merges them."""
+    seen = {}
+    for sub in syslist:
+        for key, value in (sub.params or {}).items():
+            if key in seen:
+                other, first = seen[key]
+                same = np.array_equal(np.asarray(first), np.asarray(value))
+                if not same:
+                    raise ValueError(
+                        f"parameter {key!r} is {first!r} in block {other!r} and {value!r} in block "
+                        f"{sub.name!r}; interconnect would give both one value: rename it in one block"
+                    )
+            else:
+                seen[key] = (sub.name, value)
 
 
 def build_loop(
     guidance: str,
     path,
     params: dict | None = None,
-    name: str | None = None,
     *,
-    rate_feedforward: bool = False,
+    vessel=None,
     navigation: bool = False,
     sensor_noise: bool = False,
+    rate_feedforward: bool = False,
+    name: str | None = None,
 ):
     """Build one closed path-following loop.
 
@@ -267,16 +423,31 @@ def build_loop(
         The guidance law; everything else (ship, sea, path, controllers) is
         the same in the three loops.
     path : ReferencePath
-        The planned path (``amsv_blocks.planning.plan_path``).
+        The planned path (``amsv_blocks.planning.plan_path``), any path.
     params : dict, optional
-        Parameter overrides, dispatched by key to the blocks that have them.
-    name : str, optional
-        System name (default ``"loop_<guidance>"``).
-    rate_feedforward : bool
-        Build the heading command filter with its rate feed-forward input
-        ``psi_rate_ff`` and feed it the path tangent rate
-        ``reference.gamma_p_dot`` (the known part of ``psi_d'``; see
-        ``amsv_blocks.command_filter``). Default off.
+        Block-parameter overrides, dispatched by key to every block of the
+        loop whose ``DEFAULT_PARAMS`` has the key (the vessel's: its
+        ``params``) and checked there by the block's own validator.
+    vessel : str or control.InputOutputSystem, optional
+        The ship. A model name of :data:`VESSEL_MODELS` (default
+        ``"supply"``: the diagonal supply vessel (5); ``"supply-full"``:
+        the full-matrix one), or any continuous-time block with the
+        **vessel signal contract**:
+
+        * inputs exactly ``tau_u`` (N), ``tau_r`` (N m) and the sea's
+          ``tau_d[0]``, ``tau_d[1]``, ``tau_d[2]`` (N, N, N m, body axes);
+        * outputs at least ``x, y`` (m, world frame, x north / y east as
+          the path), ``psi`` (rad, not wrapped), ``u, v`` (m/s, body-axis
+          velocities over ground), ``r`` (rad/s), ``U`` (m/s, speed over
+          ground) and ``beta`` (rad, ``atan2(v, u)``); further outputs are
+          allowed (left out of the loop's outputs);
+        * states named ``x, y, psi, u, v, r`` are set by
+          ``initial_state``; other states start at 0.
+
+        The block is copied under the name ``vessel`` (its states are
+        ``vessel_<state>`` in the loop); ``params`` keys of its ``params``
+        reach it. The controllers keep their nominal model (``*_nom``
+        keys): set those to the new ship's values for a fair test.
     navigation : bool
         Add the navigation filter ``nav`` (``amsv_blocks.navigation``) fed
         with ``vessel.psi + n_psi`` and ``vessel.r + n_r``; every block
@@ -288,6 +459,13 @@ def build_loop(
         Without ``navigation``: add the inputs ``n_psi, n_r`` to every
         reading of the vessel's ``psi`` / ``r`` (noisy sensors fed raw to
         the guidance and the controllers). Default off.
+    rate_feedforward : bool
+        Build the heading command filter with its rate feed-forward input
+        ``psi_rate_ff`` and feed it the path tangent rate
+        ``reference.gamma_p_dot`` (the known part of ``psi_d'``; see
+        ``amsv_blocks.command_filter``). Default off.
+    name : str, optional
+        System name (default ``"loop_<guidance>"``).
 
     Returns
     -------
@@ -301,13 +479,18 @@ def build_loop(
     Raises
     ------
     ValueError
-        Unknown guidance law or parameter key, or a bad gain (from the block
-        factory, naming it).
+        Unknown guidance law or parameter key (the message lists the loop's
+        keys), a bad value (from the block's validator, naming it), a vessel
+        that breaks the signal contract (naming the missing signal), or a
+        key two blocks hold with different values.
     """
     _check_guidance(guidance)
-    per_block = _dispatch(guidance, params, navigation)
+    per_block = _dispatch(guidance, params, navigation, vessel)
     syslist = []
     for block, (module, factory) in _loop_blocks(guidance, navigation).items():
+        if block == "vessel":
+            syslist.append(_loop_vessel(vessel, per_block[block]))
+            continue
         make = getattr(importlib.import_module(module), factory)
         if block == "reference":
             syslist.append(make(path, params=per_block[block] or None, name=block))
@@ -315,6 +498,7 @@ def build_loop(
             syslist.append(make(params=per_block[block] or None, name=block, rate_feedforward=True))
         else:
             syslist.append(make(params=per_block[block] or None, name=block))
+    _check_shared_values(syslist)
 
     src = _GUIDANCE_SOURCES[guidance]
     pairs = _GUIDANCE_CONNECTIONS[guidance] + _common_connections(src["beta_hat"], src["psi_los"])
@@ -335,6 +519,9 @@ def build_loop(
     connections = [[dest, source] for dest, source in pairs]
     outputs = COMMON_OUTPUTS + [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"])]
     outputs = outputs + _GUIDANCE_OUTPUTS[guidance] + extra_outputs
+    # A user's vessel may have outputs beyond the contract: declared unused.
+    vessel_sys = next(s for s in syslist if s.name == "vessel")
+    spare = [f"vessel.{o}" for o in vessel_sys.output_labels if o not in VESSEL_OUTPUTS]
 
     with warnings.catch_warnings():
         # An unused signal is a wiring mistake here, not a warning to skim past.
@@ -347,6 +534,7 @@ def build_loop(
             outlist=[source for _name, source in outputs],
             outputs=[name_ for name_, _source in outputs],
             check_unused=True,
+            ignore_outputs=spare or None,
             name=name or f"loop_{guidance}",
         )
 
@@ -369,7 +557,7 @@ def build_ft_eso_los_loop(path, params: dict | None = None, name: str = "loop_ft
     ``beta_hat`` (from the ESO) also feeds the reference block (35), the FGO,
     surge and heading controllers. See :func:`build_loop`.
     """
-    return build_loop("ft-eso-los", path, params, name)
+    return build_loop("ft-eso-los", path, params, name=name)
 
 
 def build_alos_loop(path, params: dict | None = None, name: str = "loop_alos"):
@@ -387,7 +575,7 @@ def build_alos_loop(path, params: dict | None = None, name: str = "loop_alos"):
     Same ship, sea, path, controllers and filter as the FT loop; the ALOS
     block replaces ESO + LOS. See :func:`build_loop`.
     """
-    return build_loop("alos", path, params, name)
+    return build_loop("alos", path, params, name=name)
 
 
 def build_ilos_loop(path, params: dict | None = None, name: str = "loop_ilos"):
@@ -405,4 +593,4 @@ def build_ilos_loop(path, params: dict | None = None, name: str = "loop_ilos"):
     Same ship, sea, path, controllers and filter as the FT loop; the ILOS
     block replaces ESO + LOS. See :func:`build_loop`.
     """
-    return build_loop("ilos", path, params, name)
+    return build_loop("ilos", path, params, name=name)

@@ -33,7 +33,7 @@ from amsv_blocks.waves import white_noise
 from .loops import build_loop
 from .scenario import PAPER_SCENARIO, Scenario
 
-__all__ = ["RunResult", "run_scenario", "initial_state", "input_signals", "SimulationDiverged"]
+__all__ = ["RunResult", "run_scenario", "initial_state", "scenario_initial_state", "input_signals", "SimulationDiverged"]
 
 
 @dataclasses.dataclass
@@ -110,46 +110,137 @@ def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict
     return inputs
 
 
-def initial_state(loop, guidance: str, scenario: Scenario) -> dict:
-    """Initial state of a loop by state name (the rest zero).
+def _block_states(loop) -> dict[str, list[str]]:
+    """Block name -> its state names, from the loop's subsystems."""
+    return {sub.name: list(sub.state_labels) for sub in loop.syslist}
 
-    The ship: ``y_e0_m`` off the path point ``s0_m``, on the path heading,
-    surging at the cruise speed with the scenario's initial sway. Observers
-    start from the measurements (ESO ``z1 = y_e``; FGO ``uh = U cos(0)``,
-    ``rh = r = 0``); the sideslip
-    estimate, the disturbance integrals and the ALOS/ILOS states start at 0;
-    the heading command filter starts at the ship's heading, at rest; the
-    navigation filter (if any) at the ship's heading, zero rate and bias.
+
+def initial_state(
+    loop,
+    path,
+    *,
+    s0: float = 0.0,
+    y_e0: float = 0.0,
+    psi_offset: float = 0.0,
+    u0: float | None = None,
+    v0: float = 0.0,
+    r0: float = 0.0,
+) -> dict:
+    """A consistent initial state of any loop built by ``build_loop``, on any path.
+
+    The ship is placed ``y_e0`` to the left of the path point ``s0`` (along
+    the path normal, so the reference block's (3) gives ``x_e = 0``,
+    ``y_e = y_e0``), heading along the path tangent plus ``psi_offset``, at
+    surge ``u0``, sway ``v0`` and yaw rate ``r0``. Every observer starts from
+    what it measures, found from the blocks present in the loop (by their
+    names in ``loop.syslist``):
+
+    * ``reference``: ``s = s0``;
+    * ``eso`` (14): ``z1 = y_e0`` (it estimates ``y_e``), ``z2 = 0``: the
+      true sideslip is then the initial estimate error;
+    * ``fgo`` (45)-(46): ``uh = U cos(beta_hat) = U = hypot(u0, v0)``
+      (``beta_hat(0) = 0`` in every law), ``rh = r0``, integrals 0;
+    * ``psi_filter``: at the ship's heading, ``psi_d = psi0``,
+      ``psi_d_dot = r0``;
+    * ``nav``: at the measurement, ``psi_hat = psi0``, ``r_hat = r0``,
+      bias 0;
+    * ``alos``, ``ilos``: 0 (no crab estimate, no integral);
+    * any other block (a user's extra states): 0.
+
+    Without this the loops can diverge from a plain start: with the ESO's
+    ``z1`` left at 0 and a 29 m offset the FT loop's ``y_e - z1`` error
+    drives ``z2`` through ``lambda2 sig^rho1`` to a sideslip estimate far
+    beyond any heading the LOS law can use.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        A loop of :func:`~amsv_blocks.systems.loops.build_loop` (any law,
+        vessel, navigation on or off).
+    path : ReferencePath
+        The path the loop was built on.
+    s0 : float
+        Path parameter of the start point (m), in ``[0, path.length)``.
+    y_e0 : float
+        Cross-track offset, positive to the left of the path (m).
+    psi_offset : float
+        Heading relative to the path tangent (rad).
+    u0 : float, optional
+        Initial surge speed through the water (m/s). Default: the paper
+        scenario's cruise speed ``PAPER_SCENARIO.u_cruise`` (3 m/s), the
+        speed the loop's ``u_ref`` holds in the paper's runs; pass the
+        ``u_ref`` you simulate with.
+    v0, r0 : float
+        Initial sway (m/s) and yaw rate (rad/s).
+
+    Returns
+    -------
+    dict
+        ``{"<block>.<state>": value}`` for the states set (the rest are 0),
+        as ``amsv_blocks.simulate.simulate(..., X0=...)`` takes it.
+
+    Raises
+    ------
+    ValueError
+        A non-finite value, ``s0`` outside the path, or a loop without a
+        ``vessel`` or ``reference`` block.
     """
-    x0, y0, psi0 = scenario.initial_pose()
-    u0, v0 = scenario.u_cruise, scenario.initial_sway()
-    X0 = {
-        "vessel.x": x0,
-        "vessel.y": y0,
-        "vessel.psi": psi0,
-        "vessel.u": u0,
-        "vessel.v": v0,
-        "reference.s": scenario.s0_m,
-        "psi_filter.psi_d": psi0,
-        # The FGO sees u = U cos(beta_hat) with beta_hat(0) = 0.
-        "fgo.uh": math.hypot(u0, v0),
+    u0 = PAPER_SCENARIO.u_cruise if u0 is None else u0
+    for key, value in (("s0", s0), ("y_e0", y_e0), ("psi_offset", psi_offset), ("u0", u0), ("v0", v0), ("r0", r0)):
+        if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)):
+            raise ValueError(f"initial_state: {key} must be a finite number, got {value!r}")
+    if not 0.0 <= s0 < path.length:
+        raise ValueError(f"initial_state: s0 ({s0}) must lie in [0, path length {path.length:.1f})")
+    states = _block_states(loop)
+    for needed in ("vessel", "reference"):
+        if needed not in states:
+            raise ValueError(f"initial_state: the loop has no {needed!r} block; blocks are {sorted(states)}")
+    xp, yp, theta, _kappa = (float(np.asarray(a).ravel()[0]) for a in path.evaluate(np.array([float(s0)])))
+    # y_e = -(x - x_p) sin(theta) + (y - y_p) cos(theta): the left normal.
+    x0, y0 = xp - y_e0 * math.sin(theta), yp + y_e0 * math.cos(theta)
+    psi0 = theta + psi_offset
+    speed = math.hypot(u0, v0)
+    wanted = {
+        "vessel": {"x": x0, "y": y0, "psi": psi0, "u": u0, "v": v0, "r": r0},
+        "reference": {"s": s0},
+        "eso": {"z1": y_e0},
+        "fgo": {"uh": speed, "rh": r0},
+        "psi_filter": {"psi_d": psi0, "psi_d_dot": r0},
+        "nav": {"psi_hat": psi0, "r_hat": r0},
     }
-    if guidance == "ft-eso-los":
-        X0["eso.z1"] = scenario.y_e0_m
-    if scenario.navigation:
-        X0["nav.psi_hat"] = psi0
-    labels = set(loop.state_labels)
-    missing = [k for k in X0 if k.replace(".", "_") not in labels]
-    if missing:
-        raise ValueError(f"{guidance} loop has no state(s) {missing}; states are {loop.state_labels}")
+    X0 = {}
+    for block, values in wanted.items():
+        for state, value in values.items():
+            # Only states the block has; zeros are the default for the rest.
+            if state in states.get(block, ()):
+                X0[f"{block}.{state}"] = float(value)
     return X0
 
 
+def scenario_initial_state(loop, scenario: Scenario) -> dict:
+    """:func:`initial_state` of a loop with the scenario's start.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        A loop of ``build_loop`` on ``scenario.path()``.
+    scenario : Scenario
+        Its ``s0_m``, ``y_e0_m``, ``u_cruise`` and initial sway.
+
+    Returns
+    -------
+    dict
+        ``{"<block>.<state>": value}``.
+    """
+    return initial_state(loop, scenario.path(), s0=scenario.s0_m, y_e0=scenario.y_e0_m,
+                         u0=scenario.u_cruise, v0=scenario.initial_sway())  # fmt: skip
+
+
 def run_scenario(
-    guidance: str,
+    guidance: str | None = None,
     scenario: Scenario | None = None,
     *,
-    mass_scale: float = 1.0,
+    mass_scale: float | None = None,
     dt: float | None = None,
     t_final: float | None = None,
     seed: int | None = None,
@@ -159,13 +250,13 @@ def run_scenario(
 
     Parameters
     ----------
-    guidance : {"ft-eso-los", "alos", "ilos"}
-        The loop.
+    guidance : {"ft-eso-los", "alos", "ilos"}, optional
+        The loop; default the scenario's ``guidance``.
     scenario : Scenario, optional
-        Default :data:`~systems.scenario.PAPER_SCENARIO`.
-    mass_scale : float
+        Default :data:`~amsv_blocks.systems.scenario.PAPER_SCENARIO`.
+    mass_scale : float, optional
         Plant inertia factor (Table 3: 5/6, 1, 7/6); the controllers keep
-        the nominal model.
+        the nominal model. Default the scenario's ``mass_scale``.
     dt : float, optional
         RK4 step (s); default the scenario's ``dt_s``. Must divide the
         noise sample time ``noise_dt_s``.
@@ -174,7 +265,8 @@ def run_scenario(
     seed : int, optional
         Noise seed; default the scenario's.
     params : dict, optional
-        Extra block-parameter overrides (applied after the scenario's).
+        Extra block-parameter overrides, applied after the scenario's; every
+        key must belong to a block of this loop.
 
     Returns
     -------
@@ -185,9 +277,11 @@ def run_scenario(
     SimulationDiverged
         The run went non-finite or ``|y_e|`` passed ``scenario.ye_guard_m``.
     ValueError
-        Bad scenario, step or parameter.
+        Bad scenario, step or parameter: an unknown key (the message lists
+        the loop's keys) or a value its block's validator refuses (named).
     """
     sc = PAPER_SCENARIO if scenario is None else scenario
+    guidance = sc.guidance if guidance is None else guidance
     step = sc.dt_s if dt is None else float(dt)
     if not (math.isfinite(step) and step > 0):
         raise ValueError(f"dt must be positive, got {dt!r}")
@@ -196,22 +290,24 @@ def run_scenario(
         raise ValueError(f"dt ({step}) must divide the noise sample time noise_dt_s ({sc.noise_dt_s})")
     t_end = sc.t_final() if t_final is None else float(t_final)
     seed = sc.seed if seed is None else int(seed)
+    if mass_scale is not None:
+        sc = dataclasses.replace(sc, mass_scale=float(mass_scale))
 
     t0 = time.perf_counter()
-    block_params = {**sc.block_params(guidance), "mass_scale": float(mass_scale), **(params or {})}
+    block_params = {**sc.block_params(guidance), **(params or {})}
     loop = build_loop(guidance, sc.path(), block_params, **sc.loop_options())
     T = _time_grid(t_end, step)
     nav_params = {k: v for k, v in block_params.items() if k.startswith("nav_")}
     U = input_signals(sc, T, seed, nav_params or None)
-    X0 = initial_state(loop, guidance, sc)
+    X0 = scenario_initial_state(loop, sc)
     try:
         resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m})
     except SimulationDiverged as exc:
-        exc.add_note(f"loop {guidance!r}, mass_scale {mass_scale}, dt {step} s, seed {seed}")
+        exc.add_note(f"loop {guidance!r}, mass_scale {sc.mass_scale}, dt {step} s, seed {seed}")
         raise
     wall = time.perf_counter() - t0
 
     signals = {name: np.asarray(resp.outputs[name], dtype=float) for name in loop.output_labels}
     for name in loop.state_labels:
         signals.setdefault(name, np.asarray(resp.states[name], dtype=float))
-    return RunResult(guidance, sc, float(mass_scale), step, np.asarray(resp.time, dtype=float), signals, wall)
+    return RunResult(guidance, sc, float(sc.mass_scale), step, np.asarray(resp.time, dtype=float), signals, wall)

@@ -2,8 +2,18 @@
 
 :class:`Scenario` is a frozen dataclass: every number of the test case is a
 field with its unit, its source (the paper, EQUATIONS.md) or the reason it
-was chosen where the paper is silent. Change a value with
-``dataclasses.replace(PAPER_SCENARIO, Delta=20.0)``.
+was chosen where the paper is silent.
+
+A scenario holds only its own choices (route, planner, ship, speed, sea,
+seed, step, durations, metric windows, loop options) and one mapping
+:attr:`Scenario.params` of **block-parameter overrides**: the paper's values
+that differ from the blocks' defaults (``Delta = 15``, ``omega_f = 1.0``).
+Every other gain is the default of the block that owns it, read from that
+block's ``DEFAULT_PARAMS`` (:meth:`Scenario.param_value`); there is no second
+table of gains here. Change a gain with
+``PAPER_SCENARIO.with_params(Delta=20.0)`` (``None`` restores the block
+default) and a scenario choice with ``dataclasses.replace(PAPER_SCENARIO,
+seed=2)``.
 
 What the paper fixes
 --------------------
@@ -11,7 +21,7 @@ What the paper fixes
   third pose's heading is -90 deg (the extracted text lost the minus sign);
 * a ~30 m initial cross-track error;
 * Pierson-Moskowitz waves with H_1/3 = 3.8 m;
-* the gains of Section 6 (lambda1 = 20, lambda2 = 400, rho1 = 0.9,
+* the gains of Section 6, all of them the blocks' defaults (lambda1 = 20, lambda2 = 400, rho1 = 0.9,
   rho2 = 0.45, k1 = 0.5, lambda3 = lambda5 = 10, lambda4 = lambda6 = 25,
   rho3 = rho4 = 0.9, a = 5, b = 0.5, p1 = 7, q1 = 9, k2 = 20, k3 = 0.2,
   k4 = 2.5) and the look-ahead "5 L" = 381 m.
@@ -105,10 +115,12 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import numbers
+from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["PAPER_POSES", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
+__all__ = ["PAPER_POSES", "PAPER_PARAMS", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
 
 #: The five poses of Section 6.1: ``(x m, y m, heading rad, curvature 1/m)``.
 PAPER_POSES = (
@@ -119,107 +131,120 @@ PAPER_POSES = (
     (5000.0, 0.0, 0.0, 0.0),
 )
 
-
-#: Block parameters that belong to one guidance law only.
-_GUIDANCE_KEYS = {
-    "ft-eso-los": ("lambda1", "lambda2", "rho1", "Delta"),
-    "alos": ("Delta_alos", "gamma_alos"),
-    "ilos": ("Delta_ilos", "sigma_ilos"),
-}
-#: Block parameters every loop uses (reference, filter, FGO, surge, heading, vessel).
-_COMMON_KEYS = (
-    "rho2", "k1", "omega_f", "zeta_f",
-    "lambda3", "lambda4", "lambda5", "lambda6", "rho3", "rho4",
-    "k2", "k3", "rho5", "a_tsm", "b_tsm", "p1", "q1", "k4", "k5", "rho6",
-    "current_speed", "current_dir",
-)  # fmt: skip
-
+#: The paper scenario's block-parameter overrides: its values that differ
+#: from the blocks' defaults (see the module docstring for both choices).
+PAPER_PARAMS = (("Delta", 15.0), ("omega_f", 1.0))
 
 #: Wave-block drift loads scaled by ``Scenario.drift_scale``.
 _DRIFT_KEYS = tuple(f"drift_{kind}_{ax}" for kind in ("mean", "sigma") for ax in ("surge", "sway", "yaw"))
 
+#: Block keys a scenario sets from its own fields (field, block key); they
+#: may not also appear in ``params``.
+_FIELD_KEYS = (("hs_m", "hs"), ("mass_scale", "mass_scale"), ("current_speed", "current_speed"),
+               ("current_dir", "current_dir"))  # fmt: skip
+
 
 @functools.lru_cache(maxsize=8)
 def plan_scenario_path(poses: tuple, method: str = "algorithm1"):
-    """The path through ``poses`` planned with ``method`` (cached: planning is deterministic)."""
+    """The path through ``poses`` planned with ``method`` (cached: planning is deterministic).
+
+    Parameters
+    ----------
+    poses : tuple
+        ``((x, y, heading, curvature), ...)`` in m, m, rad, 1/m.
+    method : {"algorithm1", "direct"}
+        ``plan_path`` method.
+
+    Returns
+    -------
+    ReferencePath
+    """
     from amsv_blocks.planning import plan_path
 
     return plan_path(np.asarray(poses, dtype=float), method=method)
 
 
+def _frozen_params(params) -> tuple:
+    """``params`` (mapping or pairs) as a sorted tuple of ``(key, value)``, ``None`` values dropped."""
+    items = params.items() if isinstance(params, Mapping) else params
+    out = {}
+    for item in items:
+        try:
+            key, value = item
+        except (TypeError, ValueError):
+            raise ValueError(f"Scenario.params must be a mapping or (key, value) pairs, got {item!r}") from None
+        if not isinstance(key, str):
+            raise ValueError(f"Scenario.params: keys are block-parameter names (str), got {key!r}")
+        if key in out:
+            raise ValueError(f"Scenario.params: key {key!r} given twice")
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ValueError(f"Scenario.params[{key!r}] must be a real number or None, got {value!r}")
+        out[key] = value
+    return tuple(sorted(out.items()))
+
+
 @dataclasses.dataclass(frozen=True)
 class Scenario:
-    """The path-following test case; see the module docstring for each choice.
+    """A path-following case; see the module docstring for each choice.
 
-    ``None`` for a gain means "the block's documented default".
+    The dataclass is frozen and hashable: :attr:`params`, the block-parameter
+    overrides, is stored as a sorted tuple of ``(key, value)`` pairs (a
+    mapping given to the constructor is converted; ``None`` values are
+    dropped, meaning "the block's default"). Read it as a dict with
+    ``dict(scenario.params)``; change it with :meth:`with_params`.
+
+    Raises
+    ------
+    ValueError
+        A field out of range, or a ``params`` key that no block of the
+        library has (the message lists the known keys) or that a scenario
+        field sets (``hs``: use ``hs_m``; ``mass_scale``, ``current_speed``,
+        ``current_dir``: the fields of those names).
     """
 
-    # --- path (6.1) ---------------------------------------------------------
+    # --- route (6.1) ------------------------------------------------------------
     poses: tuple = PAPER_POSES  # (x m, y m, heading rad, curvature 1/m) per target
     planner: str = "algorithm1"  # plan_path method: "algorithm1" (the paper's) or "direct"
-    # --- initial state --------------------------------------------------------
+    # --- ship ---------------------------------------------------------------------
+    vessel_model: str = "supply"  # systems.loops.VESSEL_MODELS: "supply" (diagonal (5)), "supply-full"
+    mass_scale: float = 1.0  # plant inertia factor (Table 3: 5/6, 1, 7/6); controllers keep the nominal model
+    actuator_limits: bool = False  # thruster limits (stored; the actuator block is not in the loops yet)
+    # --- guidance -------------------------------------------------------------------
+    guidance: str = "ft-eso-los"  # the law run_scenario uses when none is named
+    # --- initial state --------------------------------------------------------------
     s0_m: float = 0.0  # path parameter of the start point (m)
     y_e0_m: float = 30.0  # initial cross-track offset, left positive (m)
     u_cruise: float = 3.0  # cruise (surge) speed reference and initial surge speed (m/s)
     v0_mps: float | None = None  # initial sway (m/s); None: drift_mean_sway / d22
-    # --- sea ------------------------------------------------------------------
+    # --- sea ------------------------------------------------------------------------
     hs_m: float = 3.8  # significant wave height H_1/3 (m), paper Section 6
     seed: int = 1  # white-noise seed (same sea for every loop)
     noise_dt_s: float = 0.1  # sample time of the white-noise inputs (s)
     current_speed: float = 0.0  # constant current (m/s); the paper's drift comes from waves
     current_dir: float = 0.0  # direction the current flows towards (rad)
     drift_scale: float = 1.0  # factor on the wave block's drift loads, mean and varying (-)
-    # --- simulation -----------------------------------------------------------
+    # --- simulation -----------------------------------------------------------------
     dt_s: float = 0.05  # RK4 step (s)
     t_final_s: float | None = None  # None: until end_margin_m before the path end at u_cruise
     end_margin_m: float = 250.0  # stop this far before the path end at u_cruise (m)
     ye_guard_m: float = 300.0  # |y_e| beyond this stops the run as diverged (m)
-    # --- FT-ESO (14), paper Section 6 --------------------------------------------
-    lambda1: float = 20.0
-    lambda2: float = 400.0
-    rho1: float = 0.9
-    # --- FT-LOS (34) and path law (35) ------------------------------------------
-    Delta: float = 15.0  # FT-LOS look-ahead (m^rho2), chosen (see module docstring)
-    rho2: float = 0.45
-    k1: float = 0.5
-    # --- baselines ---------------------------------------------------------------
-    Delta_alos: float = 381.0  # ALOS look-ahead, the paper's 5 L (m)
-    gamma_alos: float | None = None  # ALOS adaptation gain (block default)
-    Delta_ilos: float = 381.0  # ILOS look-ahead, the paper's 5 L (m)
-    sigma_ilos: float | None = None  # ILOS integral gain (block default)
-    # --- heading command filter (chosen: block defaults) ----------------------------
-    rate_feedforward: bool = False  # feed gamma_p' forward into the heading filter (see above)
-    # --- sensors (beyond the paper; see above) ------------------------------------------
+    # --- loop options (beyond the paper; see the module docstring) --------------------
+    rate_feedforward: bool = False  # feed gamma_p' forward into the heading filter
     navigation: bool = False  # noisy compass and rate gyro through the navigation filter
     sensor_noise: bool = False  # noisy compass and rate gyro (fed raw unless navigation)
     gyro_bias_degps: float = 0.0  # constant rate-gyro bias in that noise (deg/s)
-    omega_f: float | None = 1.0  # filter natural frequency (rad/s), chosen (see above)
-    zeta_f: float | None = None  # filter damping (block default)
-    # --- FGO (45)-(46), paper Section 6 -------------------------------------------
-    lambda3: float = 10.0
-    lambda4: float = 25.0
-    lambda5: float = 10.0
-    lambda6: float = 25.0
-    rho3: float = 0.9
-    rho4: float = 0.9
-    # --- surge (48) and heading (49)-(50), paper Section 6 --------------------------
-    k2: float = 20.0
-    k3: float = 0.2
-    rho5: float | None = None  # not in the paper (block default)
-    a_tsm: float = 5.0  # the paper's beta1
-    b_tsm: float = 0.5  # the paper's beta2
-    p1: int = 7
-    q1: int = 9
-    k4: float = 2.5
-    k5: float | None = None  # not in the paper (block default)
-    rho6: float | None = None  # not in the paper (block default)
-    # --- metrics ------------------------------------------------------------------
+    # --- metrics --------------------------------------------------------------------
     settle_fraction: float = 0.05  # settling band, fraction of |y_e(0)| (-)
     steady_start_s: float = 600.0  # start of the steady-state window (s)
+    # --- block-parameter overrides (None / absent: the block's default) ---------------
+    params: tuple = PAPER_PARAMS  # sorted ((key, value), ...); a mapping is converted
 
     def __post_init__(self):
+        object.__setattr__(self, "params", _frozen_params(self.params))
         for name in ("u_cruise", "dt_s", "noise_dt_s", "hs_m", "end_margin_m", "ye_guard_m",
-                     "settle_fraction", "steady_start_s"):  # fmt: skip
+                     "settle_fraction", "steady_start_s", "mass_scale"):  # fmt: skip
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"Scenario.{name} must be a positive number, got {value!r}")
@@ -228,8 +253,13 @@ class Scenario:
             raise ValueError(
                 f"Scenario.noise_dt_s ({self.noise_dt_s}) must be a whole multiple of dt_s ({self.dt_s})"
             )
-        if not (isinstance(self.gyro_bias_degps, (int, float)) and math.isfinite(self.gyro_bias_degps)):
-            raise ValueError(f"Scenario.gyro_bias_degps must be finite, got {self.gyro_bias_degps!r}")
+        for name in ("gyro_bias_degps", "current_dir", "s0_m"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise ValueError(f"Scenario.{name} must be finite, got {value!r}")
+        if not (isinstance(self.current_speed, (int, float)) and math.isfinite(self.current_speed)
+                and self.current_speed >= 0):  # fmt: skip
+            raise ValueError(f"Scenario.current_speed must be a finite number >= 0, got {self.current_speed!r}")
         if self.t_final_s is not None and not (math.isfinite(self.t_final_s) and self.t_final_s > 0):
             raise ValueError(f"Scenario.t_final_s must be positive, got {self.t_final_s!r}")
         if not math.isfinite(self.y_e0_m) or self.y_e0_m == 0.0:
@@ -238,14 +268,148 @@ class Scenario:
             raise ValueError(f"Scenario.planner must be 'algorithm1' or 'direct', got {self.planner!r}")
         if not (isinstance(self.drift_scale, (int, float)) and math.isfinite(self.drift_scale) and self.drift_scale >= 0):
             raise ValueError(f"Scenario.drift_scale must be a finite number >= 0, got {self.drift_scale!r}")
+        for name in ("actuator_limits", "rate_feedforward", "navigation", "sensor_noise"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"Scenario.{name} must be True or False, got {getattr(self, name)!r}")
+        from .loops import GUIDANCE_LAWS, VESSEL_MODELS, library_param_keys
+
+        if self.guidance not in GUIDANCE_LAWS:
+            raise ValueError(f"Scenario.guidance must be one of {GUIDANCE_LAWS}, got {self.guidance!r}")
+        if self.vessel_model not in VESSEL_MODELS:
+            raise ValueError(f"Scenario.vessel_model must be one of {tuple(VESSEL_MODELS)}, got {self.vessel_model!r}")
+        keys = dict(self.params)
+        for field, key in _FIELD_KEYS:
+            if key in keys:
+                raise ValueError(f"Scenario.params: {key!r} is set by the field Scenario.{field}, not by params")
+        known = library_param_keys()
+        unknown = sorted(set(keys) - set(known))
+        if unknown:
+            raise ValueError(
+                f"Scenario.params: unknown block parameter(s) {unknown}; the blocks' keys are {sorted(known)}"
+            )
+
+    # -- parameters ---------------------------------------------------------------
+    def with_params(self, **overrides) -> Scenario:
+        """A new scenario with block-parameter overrides changed.
+
+        Parameters
+        ----------
+        **overrides
+            ``key=value`` per block parameter; ``key=None`` removes an
+            override (the block's default applies again).
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ValueError
+            An unknown key or a non-numeric value (range checks happen when
+            the loop is built, by the block that owns the key).
+        """
+        merged = dict(self.params)
+        merged.update(overrides)
+        return dataclasses.replace(self, params={k: v for k, v in merged.items() if v is not None})
+
+    def param_value(self, key: str):
+        """The value a block parameter has in this scenario: the override or the block default.
+
+        Parameters
+        ----------
+        key : str
+            A block-parameter key (``"Delta"``, ``"k4"``, ``"hs"``...).
+
+        Returns
+        -------
+        float
+            ``params[key]`` if given, the field value for the keys a field
+            sets (``hs``...), else the default of the block that owns it.
+
+        Raises
+        ------
+        ValueError
+            No block of the library has ``key``.
+        """
+        from .loops import library_param_keys
+
+        own = dict(self.params)
+        fields = {key_: getattr(self, field) for field, key_ in _FIELD_KEYS}
+        known = library_param_keys()
+        if key not in known:
+            raise ValueError(f"no block has a parameter {key!r}; the blocks' keys are {sorted(known)}")
+        if key in own:
+            value = own[key]
+        elif key in fields:
+            return fields[key]
+        else:
+            value = known[key]
+        return self.drift_scale * value if key in _DRIFT_KEYS else value
+
+    def block_params(self, guidance: str | None = None) -> dict:
+        """Block-parameter overrides of one loop, as ``build_loop`` takes them.
+
+        The overrides of :attr:`params` that a block of that loop has (a key
+        of another law's guidance block, e.g. ``Delta`` for ALOS, is left
+        out), plus the keys set by fields: ``hs`` always, ``mass_scale``,
+        ``current_speed``, ``current_dir`` when they differ from the plant's
+        default, and the drift loads scaled by ``drift_scale`` when it is
+        not 1.
+
+        Parameters
+        ----------
+        guidance : str, optional
+            The law (default :attr:`guidance`).
+
+        Returns
+        -------
+        dict
+            ``key -> value``; each value is checked by its block's validator
+            when the loop is built.
+
+        Raises
+        ------
+        ValueError
+            Unknown guidance law.
+        """
+        from .loops import loop_param_keys
+
+        guidance = self.guidance if guidance is None else guidance
+        keys = set().union(*loop_param_keys(guidance, self.navigation, vessel=self.vessel_model).values())
+        params = {k: v for k, v in self.params if k in keys}
+        params["hs"] = self.hs_m
+        for field, key in _FIELD_KEYS[1:]:
+            value = getattr(self, field)
+            if value != (1.0 if key == "mass_scale" else 0.0):
+                params[key] = value
+        if self.drift_scale != 1.0:
+            for key in _DRIFT_KEYS:
+                params[key] = self.param_value(key)
+        return params
 
     # -- derived quantities ---------------------------------------------------------
     def path(self):
-        """The :class:`ReferencePath` through :attr:`poses`, planned with :attr:`planner`."""
+        """The :class:`ReferencePath` through :attr:`poses`, planned with :attr:`planner`.
+
+        Returns
+        -------
+        ReferencePath
+        """
         return plan_scenario_path(tuple(tuple(float(v) for v in p) for p in self.poses), self.planner)
 
-    def initial_pose(self):
-        """``(x0, y0, psi0)``: ``y_e0_m`` to the left of the path point ``s0_m``."""
+    def initial_pose(self) -> tuple[float, float, float]:
+        """``(x0, y0, psi0)``: ``y_e0_m`` to the left of the path point ``s0_m``.
+
+        Returns
+        -------
+        tuple of float
+            Position (m) and heading (rad, the path tangent).
+
+        Raises
+        ------
+        ValueError
+            ``s0_m`` outside the path.
+        """
         path = self.path()
         if not 0.0 <= self.s0_m < path.length:
             raise ValueError(f"Scenario.s0_m ({self.s0_m}) must lie in [0, path length {path.length:.1f})")
@@ -254,42 +418,51 @@ class Scenario:
         return xp - self.y_e0_m * math.sin(theta), yp + self.y_e0_m * math.cos(theta), theta
 
     def initial_sway(self) -> float:
-        """Initial sway ``v0``: given, or the steady sway of the mean sway drift load."""
+        """Initial sway ``v0``: given, or the steady sway of the mean sway drift load.
+
+        Returns
+        -------
+        float
+            ``v0_mps``, or ``drift_mean_sway / d22`` with this scenario's
+            values of both (m/s).
+        """
         if self.v0_mps is not None:
             return float(self.v0_mps)
-        from amsv_blocks import vessel, waves
-
-        return waves.DEFAULT_PARAMS["drift_mean_sway"] / vessel.DEFAULT_PARAMS["d22"]
+        return self.param_value("drift_mean_sway") / self.param_value("d22")
 
     def loop_options(self) -> dict:
-        """Keyword options of ``systems.loops.build_loop`` (beyond block parameters)."""
-        opts = {"rate_feedforward": bool(self.rate_feedforward)}
+        """Keyword options of ``build_loop`` (beyond block parameters).
+
+        Returns
+        -------
+        dict
+            ``rate_feedforward``, ``vessel`` and, with sensors, ``navigation``
+            and ``sensor_noise``.
+        """
+        opts = {"rate_feedforward": bool(self.rate_feedforward), "vessel": self.vessel_model}
         if self.navigation or self.sensor_noise:
             opts.update(navigation=bool(self.navigation), sensor_noise=True)
         return opts
 
     def t_final(self) -> float:
-        """Simulated time: given, or the time to run to ``end_margin_m`` before the end."""
+        """Simulated time: given, or the time to run to ``end_margin_m`` before the end.
+
+        Returns
+        -------
+        float
+            Seconds.
+
+        Raises
+        ------
+        ValueError
+            The path is shorter than ``s0_m + end_margin_m``.
+        """
         if self.t_final_s is not None:
             return float(self.t_final_s)
         run = self.path().length - self.s0_m - self.end_margin_m
         if run <= 0:
             raise ValueError("Scenario: the path is shorter than s0_m + end_margin_m")
         return math.floor(run / self.u_cruise)
-
-    def block_params(self, guidance: str) -> dict:
-        """Block parameter overrides of one loop (``None`` fields left out)."""
-        if guidance not in _GUIDANCE_KEYS:
-            raise ValueError(f"guidance must be one of {tuple(_GUIDANCE_KEYS)}, got {guidance!r}")
-        keys = _COMMON_KEYS + _GUIDANCE_KEYS[guidance]
-        params = {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
-        params["hs"] = self.hs_m
-        if self.drift_scale != 1.0:
-            from amsv_blocks import waves
-
-            for key in _DRIFT_KEYS:
-                params[key] = self.drift_scale * waves.DEFAULT_PARAMS[key]
-        return params
 
 
 #: The paper's scenario with this project's documented choices.
@@ -300,6 +473,17 @@ def quick_scenario(t_final_s: float = 300.0, **changes) -> Scenario:
     """A shortened scenario (the first ``t_final_s`` seconds) for CI and tests.
 
     The steady-state window starts at half the run so every metric exists.
+
+    Parameters
+    ----------
+    t_final_s : float
+        Simulated time (s).
+    **changes
+        Other fields of :class:`Scenario`.
+
+    Returns
+    -------
+    Scenario
     """
     changes.setdefault("steady_start_s", 0.5 * t_final_s)
     return dataclasses.replace(PAPER_SCENARIO, t_final_s=t_final_s, **changes)

@@ -9,7 +9,7 @@ import pytest
 
 from amsv_blocks.simulate import SimulationDiverged, simulate
 from amsv_blocks.systems.loops import COMMON_BLOCKS, EXTERNAL_INPUTS, GUIDANCE_BLOCKS, GUIDANCE_LAWS, build_loop
-from amsv_blocks.systems.run import initial_state, input_signals, run_scenario
+from amsv_blocks.systems.run import input_signals, run_scenario, scenario_initial_state
 from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
 STRAIGHT = ((0.0, 0.0, 0.0, 0.0), (3000.0, 0.0, 0.0, 0.0))
@@ -84,7 +84,7 @@ def test_alos_and_ilos_share_everything_but_guidance(loops):
     # ALOS and ILOS: the same wiring once the guidance block is renamed.
     assert _rename_guidance(_connections(a), "alos") == _rename_guidance(_connections(i), "ilos")
     # Same initial state outside the guidance block, same sea.
-    x_a, x_i = initial_state(a, "alos", PAPER_SCENARIO), initial_state(i, "ilos", PAPER_SCENARIO)
+    x_a, x_i = scenario_initial_state(a, PAPER_SCENARIO), scenario_initial_state(i, PAPER_SCENARIO)
     assert x_a == x_i
     T = np.arange(0, 20.0, 0.05)
     u1, u2 = input_signals(PAPER_SCENARIO, T, 3), input_signals(PAPER_SCENARIO, T, 3)
@@ -104,7 +104,7 @@ def test_unknown_parameter_and_law_rejected():
 @pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
 @pytest.mark.parametrize("poses", [STRAIGHT, CURVED], ids=["straight", "curved"])
 def test_short_run_bounded_and_converges(guidance, poses):
-    sc = _scenario(poses, 400.0, **SHORT_BASELINES)
+    sc = _scenario(poses, 400.0).with_params(**SHORT_BASELINES)
     res = run_scenario(guidance, sc)
     ye = res["y_e"]
     assert np.all(np.isfinite(ye))
@@ -142,7 +142,7 @@ def test_simulate_agrees_with_input_output_response_on_the_loop():
     T = np.arange(0.0, 4.0 + 1e-9, 0.01)
     U = {name: np.zeros_like(T) for name, _ in EXTERNAL_INPUTS}
     U["u_ref"] = np.full_like(T, sc.u_cruise)
-    X0 = initial_state(loop, "ft-eso-los", sc)
+    X0 = scenario_initial_state(loop, sc)
     ours = simulate(loop, T, U=U, X0=X0)
     x0 = np.zeros(loop.nstates)
     for k, v in X0.items():

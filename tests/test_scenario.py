@@ -31,13 +31,92 @@ def test_path_passes_through_every_pose():
 
 def test_paper_gains_of_section_6():
     sc = PAPER_SCENARIO
+    # Section 6's values (paper), against what the scenario's loops get.
     paper = dict(lambda1=20, lambda2=400, rho1=0.9, rho2=0.45, k1=0.5, lambda3=10, lambda5=10,
                  lambda4=25, lambda6=25, rho3=0.9, rho4=0.9, a_tsm=5, b_tsm=0.5, p1=7, q1=9,
-                 k2=20, k3=0.2, k4=2.5, hs_m=3.8)  # fmt: skip
+                 k2=20, k3=0.2, k4=2.5, hs=3.8)  # fmt: skip
     for key, value in paper.items():
-        assert getattr(sc, key) == value, key
-    # The baselines keep the paper's 5 L look-ahead.
-    assert sc.Delta_alos == sc.Delta_ilos == pytest.approx(5 * 76.2)
+        assert sc.param_value(key) == value, key
+    # The baselines keep the paper's 5 L look-ahead; the two documented choices.
+    assert sc.param_value("Delta_alos") == sc.param_value("Delta_ilos") == pytest.approx(5 * 76.2)
+    assert (sc.param_value("Delta"), sc.param_value("omega_f")) == (15.0, 1.0)
+
+
+def test_params_hold_only_what_differs_from_the_blocks():
+    from amsv_blocks import command_filter, los
+
+    assert dict(PAPER_SCENARIO.params) == {"Delta": 15.0, "omega_f": 1.0}
+    assert los.DEFAULT_PARAMS["Delta"] != 15.0 and command_filter.DEFAULT_PARAMS["omega_f"] != 1.0
+
+
+def test_with_params_merges_and_none_restores_the_default():
+    from amsv_blocks import los
+
+    sc = PAPER_SCENARIO.with_params(Delta=20.0, k4=3.0)
+    assert dict(sc.params) == {"Delta": 20.0, "omega_f": 1.0, "k4": 3.0}
+    assert PAPER_SCENARIO.param_value("Delta") == 15.0  # frozen: the original is unchanged
+    back = sc.with_params(Delta=None)
+    assert back.param_value("Delta") == los.DEFAULT_PARAMS["Delta"]
+    assert "Delta" not in dict(back.params)
+    # Hashable and equal by value, whatever order the overrides came in.
+    a = Scenario(params={"k4": 3.0, "Delta": 20.0, "omega_f": 1.0})
+    assert a == sc and hash(a) == hash(sc)
+    assert len({PAPER_SCENARIO, Scenario(), a}) == 2
+
+
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        ({"Deltaa": 15.0}, "Deltaa"),  # misspelt: the message lists the keys
+        ({"hs": 2.0}, "hs_m"),  # set by a field
+        ({"mass_scale": 1.1}, "mass_scale"),
+        ({"k4": "2.5"}, "k4"),
+        ({"k4": [1.0]}, "k4"),
+    ],
+)
+def test_bad_params_raise_naming_the_key(params, match):
+    with pytest.raises(ValueError, match=match):
+        Scenario(params=params)
+    with pytest.raises(ValueError, match=match):
+        PAPER_SCENARIO.with_params(**params)
+
+
+def test_unknown_key_message_lists_the_blocks_keys():
+    with pytest.raises(ValueError, match="lambda1") as err:
+        PAPER_SCENARIO.with_params(lamda1=20.0)
+    assert "Delta_alos" in str(err.value)
+
+
+@pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
+def test_out_of_range_override_fails_when_the_loop_is_built(guidance):
+    from amsv_blocks.systems import run_scenario
+
+    sc = quick_scenario(10.0).with_params(rho2=1.5)  # (34)/(35): 0 < rho2 < 1
+    with pytest.raises(ValueError, match="rho2"):
+        run_scenario(guidance, sc)
+
+
+def test_new_fields_defaults_and_checks():
+    sc = PAPER_SCENARIO
+    assert (sc.vessel_model, sc.mass_scale, sc.actuator_limits, sc.guidance) == ("supply", 1.0, False, "ft-eso-los")
+    assert (sc.current_speed, sc.current_dir) == (0.0, 0.0)
+    for changes, field in [
+        (dict(vessel_model="tanker"), "vessel_model"),
+        (dict(guidance="pid"), "guidance"),
+        (dict(mass_scale=0.0), "mass_scale"),
+        (dict(current_speed=-0.5), "current_speed"),
+        (dict(current_dir=math.inf), "current_dir"),
+        (dict(actuator_limits=1), "actuator_limits"),
+    ]:
+        with pytest.raises(ValueError, match=field):
+            dataclasses.replace(sc, **changes)
+
+
+def test_fields_reach_the_plant():
+    sc = dataclasses.replace(PAPER_SCENARIO, mass_scale=7 / 6, current_speed=0.5, current_dir=1.0)
+    p = sc.block_params("ilos")
+    assert (p["mass_scale"], p["current_speed"], p["current_dir"], p["hs"]) == (7 / 6, 0.5, 1.0, 3.8)
+    assert "mass_scale" not in PAPER_SCENARIO.block_params("ilos")  # default: the plant's own
 
 
 def test_initial_state_is_30_m_left_of_the_path_on_its_heading():
@@ -79,6 +158,8 @@ def test_block_params_are_known_to_the_loop(guidance):
     known = set().union(*loop_param_keys(guidance).values())
     assert set(params) <= known
     assert params["hs"] == 3.8
+    # Delta is the FT-LOS look-ahead: only the FT loop takes it.
+    assert ("Delta" in params) == (guidance == "ft-eso-los")
 
 
 def test_alos_and_ilos_params_differ_only_in_guidance_keys():
@@ -117,6 +198,7 @@ def test_initial_sway_balances_the_mean_drift_load():
     from amsv_blocks import vessel, waves
 
     v0 = PAPER_SCENARIO.initial_sway()
+    assert v0 == pytest.approx(waves.DEFAULT_PARAMS["drift_mean_sway"] / vessel.DEFAULT_PARAMS["d22"], rel=1e-15)
     x = [0.0, 0.0, 0.0, PAPER_SCENARIO.u_cruise, v0, 0.0]
     u = [0.0, 0.0, 0.0, waves.DEFAULT_PARAMS["drift_mean_sway"], 0.0]
     assert vessel.vessel_rhs(0.0, x, u, vessel.DEFAULT_PARAMS)[4] == pytest.approx(0.0, abs=1e-12)
