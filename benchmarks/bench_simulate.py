@@ -33,12 +33,12 @@ def main(argv=None):
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore", UserWarning)
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
 
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"))
     ev = LoopEvaluator(loop)
-    x = _as_state_vector(loop, initial_state(loop, "ft-eso-los", sc))
+    x = _as_state_vector(loop, scenario_initial_state(loop, sc))
     u = np.zeros(loop.ninputs)
     u[loop.input_labels.index("u_ref")] = sc.u_cruise
 
@@ -49,7 +49,7 @@ def main(argv=None):
     dt = sc.dt_s
     T = np.arange(0.0, args.t_final + 0.5 * dt, dt)
     U = _as_input_array(loop, input_signals(sc, T, sc.seed), T.size)
-    X0 = initial_state(loop, "ft-eso-los", sc)
+    X0 = scenario_initial_state(loop, sc)
     t0 = time.perf_counter()
     ours = simulate(loop, T, U, X0)
     w_ours = time.perf_counter() - t0

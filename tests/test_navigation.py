@@ -259,7 +259,7 @@ def test_noise_free_sensors_raw_equal_default_and_filter_follows():
     import dataclasses
 
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
 
     sc = _short()
     g = "ft-eso-los"
@@ -274,7 +274,7 @@ def test_noise_free_sensors_raw_equal_default_and_filter_follows():
             np.testing.assert_array_equal(U["w[2]"], input_signals(sc, T, sc.seed)["w[2]"])
             assert np.std(U["n_psi"]) > 0
             U["n_psi"], U["n_r"] = np.zeros_like(T), np.zeros_like(T)  # ... and switched off here.
-        runs[label] = simulate(loop, T, U=U, X0=initial_state(loop, g, s2))
+        runs[label] = simulate(loop, T, U=U, X0=scenario_initial_state(loop, s2))
     # Zero noise fed raw: the default loop, to the last bit.
     np.testing.assert_array_equal(runs["raw"].outputs["y_e"], runs["plain"].outputs["y_e"])
     # Perfect sensors through the filter: close to the default loop.

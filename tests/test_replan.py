@@ -154,7 +154,7 @@ def test_online_replanning_in_the_closed_loop():
     from amsv_blocks.avoidance.replan import run_online
     from amsv_blocks.simulate import simulate
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=((0, 0, 0, 0), (2000, 0, 0, 0)), y_e0_m=2.0, t_final_s=230.0,
@@ -167,7 +167,7 @@ def test_online_replanning_in_the_closed_loop():
 
     T = np.arange(int(round(sc.t_final() / sc.dt_s)) + 1) * sc.dt_s
     U = input_signals(sc, T, sc.seed)
-    X0 = initial_state(build(ref), "ft-eso-los", sc)
+    X0 = scenario_initial_state(build(ref), sc)
     # the second obstacle is revealed later, while the ship is on (or past) the first detour
     obs = ObstacleSet.circles([(450.0, 10.0, 40.0), (950.0, -20.0, 40.0)])
     run = run_online(build, ref, obs, T, U, X0, speed=sc.u_cruise, sensor_range=300.0, check_every_s=5.0)
