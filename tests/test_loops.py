@@ -2,6 +2,8 @@
 
 import dataclasses
 import math
+import re
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -215,3 +217,136 @@ def test_rate_feedforward_option_feeds_the_path_tangent_rate(guidance):
     assert ("psi_filter.psi_rate_ff", "reference.gamma_p_dot") in pairs
     plain = _connections(build_loop(guidance, path, PAPER_SCENARIO.block_params(guidance)))
     assert pairs - plain == {("psi_filter.psi_rate_ff", "reference.gamma_p_dot")}
+
+
+# --- your own ship: the vessel signal contract ---------------------------------------
+
+OWN_SHIP_DOC = Path(__file__).resolve().parents[1] / "docs" / "own_ship.md"
+
+
+def _docs_script() -> str:
+    text = OWN_SHIP_DOC.read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 1, "docs/own_ship.md holds one complete script"
+    return blocks[0]
+
+
+@pytest.fixture(scope="module")
+def own_ship_run():
+    namespace = {"__name__": "own_ship_example"}
+    exec(compile(_docs_script(), str(OWN_SHIP_DOC), "exec"), namespace)  # noqa: S102 - the docs' own script
+    return namespace
+
+
+def test_docs_own_ship_example_runs(own_ship_run, capsys):
+    ns = own_ship_run
+    ye, T = ns["ye"], ns["T"]
+    assert ye[0] == pytest.approx(20.0, abs=1e-9)
+    assert np.max(np.abs(ye[T >= 60.0])) < 1.0  # converged to the path on the user's route
+    vessel = {s.name: s for s in ns["loop"].syslist}["vessel"]
+    assert vessel.params["ship_m11"] == pytest.approx(0.6**3 * ns["SUPPLY_VESSEL"]["m11"])
+    assert ns["ship"].name == "my_ship"  # the user's object is not renamed
+    # The printed line of the docs is the one the script prints.
+    m = re.search(r"max \|y_e\| ([0-9.]+) m", OWN_SHIP_DOC.read_text().split("It prints", 1)[1])
+    assert float(m.group(1)) == pytest.approx(np.max(np.abs(ye[T >= 60.0])), abs=0.006)
+
+
+def test_own_ship_matrix_form_reproduces_the_library_vessel(own_ship_run):
+    """Second formulation: the docs' matrix-form ship with the supply vessel's matrices."""
+    ns = own_ship_run
+    from amsv_blocks.vessel import SUPPLY_VESSEL
+
+    same = ct.nlsys(ns["ship_update"], ns["ship_output"], name="matrix_ship",
+                    params={f"ship_{k}": SUPPLY_VESSEL[k] for k in ("m11", "m22", "m33", "d11", "d22", "d33")},
+                    states=ns["ship"].state_labels, inputs=ns["ship"].input_labels,
+                    outputs=ns["ship"].output_labels)  # fmt: skip
+    sc = _scenario(CURVED, 60.0)
+    path, params = sc.path(), sc.block_params("ft-eso-los")
+    T = np.arange(int(round(60.0 / sc.dt_s)) + 1) * sc.dt_s
+    U = input_signals(sc, T, sc.seed)
+    runs = {}
+    for label, vessel in (("library", None), ("matrix", same)):
+        loop = build_loop("ft-eso-los", path, params, vessel=vessel)
+        runs[label] = simulate(loop, T, U=U, X0=scenario_initial_state(loop, sc))
+    for name, tol in (("y_e", 1e-6), ("psi", 1e-9), ("beta", 1e-9)):
+        err = np.max(np.abs(runs["library"].outputs[name] - runs["matrix"].outputs[name]))
+        assert err < tol, (name, err)
+    assert np.max(np.abs(runs["library"].outputs["y_e"])) > 29.0  # a real transient was compared
+
+
+def _ship(outputs=("x", "y", "psi", "u", "v", "r", "U", "beta"), inputs=None, dt=0, params=None):
+    from amsv_blocks import vessel
+
+    inputs = list(inputs or ["tau_u", "tau_r", "tau_d[0]", "tau_d[1]", "tau_d[2]"])
+    base = vessel.vessel_block()
+    n_in = len(inputs)
+
+    def upd(t, x, u, p):
+        return base.dynamics(t, x, np.asarray(u)[:5]) if n_in >= 5 else np.zeros(6)
+
+    def out(t, x, u, p):
+        full = base.output(t, x, np.zeros(5))
+        return [full[list(base.output_labels).index(o)] if o in base.output_labels else 0.0 for o in outputs]
+
+    return ct.nlsys(upd, out, states=list(base.state_labels), inputs=inputs, outputs=list(outputs),
+                    name="their_ship", params=params or {}, dt=dt)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "ship, match",
+    [
+        (lambda: _ship(outputs=("x", "y", "psi", "u", "v", "r", "U")), r"outputs \['beta'\]"),
+        (lambda: _ship(inputs=["tau_u", "tau_r", "tau_d[0]", "tau_d[1]"]), r"inputs \['tau_d\[2\]'\]"),
+        (lambda: _ship(inputs=["tau_u", "tau_r", "tau_d[0]", "tau_d[1]", "tau_d[2]", "wind"]), "wind"),
+        (lambda: _ship(dt=0.1), "continuous-time"),
+        (lambda: _ship(params={"k1": 3.0}), "k1"),  # collides with the reference block's k1 = 0.5
+        (lambda: "tanker", "vessel model"),
+        (lambda: ct.tf([1], [1, 1]), "signal"),
+    ],
+    ids=["no-beta", "no-tau_d2", "extra-input", "discrete", "key-collision", "unknown-model", "transfer-function"],
+)
+def test_vessel_contract_is_checked_naming_the_signal(ship, match):
+    with pytest.raises(ValueError, match=match):
+        build_loop("alos", PAPER_SCENARIO.path(), vessel=ship())
+
+
+def test_own_vessel_with_extra_outputs_and_its_parameters():
+    ship = _ship(outputs=("x", "y", "psi", "u", "v", "r", "U", "beta", "speed_knots"), params={"ship_gain": 1.0})
+    loop = build_loop("ilos", PAPER_SCENARIO.path(), {"ship_gain": 2.0}, vessel=ship)
+    subs = {s.name: s for s in loop.syslist}
+    assert subs["vessel"].params == {"ship_gain": 2.0} and ship.params == {"ship_gain": 1.0}
+    assert "speed_knots" not in loop.output_labels
+    assert [lab for lab in loop.state_labels if lab.startswith("vessel_")] == [f"vessel_{s}" for s in "x y psi u v r".split()]
+    with pytest.raises(ValueError, match="ship_gian") as err:
+        build_loop("ilos", PAPER_SCENARIO.path(), {"ship_gian": 2.0}, vessel=ship)
+    assert "ship_gain" in str(err.value) and "Delta_ilos" in str(err.value)  # the loop's keys listed
+
+
+def test_vessel_model_names():
+    from amsv_blocks.systems.loops import VESSEL_MODELS
+
+    assert VESSEL_MODELS["supply"] == ("amsv_blocks.vessel", "vessel_block")
+    by_name = build_loop("alos", PAPER_SCENARIO.path(), vessel="supply")
+    default = build_loop("alos", PAPER_SCENARIO.path())
+    assert {s.name: s.params for s in by_name.syslist}["vessel"] == {s.name: s.params for s in default.syslist}["vessel"]
+
+
+@pytest.mark.parametrize(
+    "params, match",
+    [({"Delta_alos": -3.0}, "Delta_alos"), ({"Delta_alos": math.nan}, "Delta_alos"), ({"gamma_alos": -1.0}, "gamma_alos"),
+     ({"k4": -1.0}, "k4"), ({"omega_f": 0.0}, "omega_f"), ({"hs": -1.0}, "hs")],  # fmt: skip
+)
+def test_bad_values_are_refused_by_the_blocks_validators(params, match):
+    with pytest.raises(ValueError, match=match):
+        build_loop("alos", PAPER_SCENARIO.path(), params)
+    with pytest.raises(ValueError, match=match):
+        run_scenario("alos", _scenario(STRAIGHT, 1.0), params=params)
+
+
+def test_run_scenario_unknown_key_lists_the_loop_keys():
+    with pytest.raises(ValueError, match="Delta_ilos") as err:
+        run_scenario("ilos", _scenario(STRAIGHT, 1.0), params={"Delta_ilo": 100.0})
+    assert "Delta_ilo'" in str(err.value) and "sigma_ilos" in str(err.value)
+    # The scenario's own law and mass scale are the defaults.
+    res = run_scenario(scenario=dataclasses.replace(_scenario(STRAIGHT, 1.0), guidance="ilos", mass_scale=7 / 6))
+    assert (res.guidance, res.mass_scale) == ("ilos", 7 / 6)
