@@ -31,7 +31,7 @@ from collections.abc import Callable, Mapping
 import control as ct
 import numpy as np
 
-__all__ = ["compilable", "BlockSpec", "Block", "make_block", "param_keys", "validate_block_params"]
+__all__ = ["compilable", "BlockSpec", "Block", "make_block", "param_keys", "bind", "validate_block_params"]
 
 try:  # numba compiles these helpers when they are called from compiled code
     from numba.extending import register_jitable as _register_jitable
@@ -80,6 +80,26 @@ def param_keys(fn: Callable) -> tuple[str, ...]:
     return tuple(names[3:])
 
 
+def bind(fn: Callable) -> Callable:
+    """A block function in python-control's ``(t, x, u, params)`` form (picklable).
+
+    ``bind(f)(t, x, u, params)`` calls ``f(t, x, u, params[key1], ...)``
+    with the keys of :func:`param_keys`; extra keys of ``params`` are
+    ignored. This is what :func:`make_block` gives python-control.
+
+    Parameters
+    ----------
+    fn : callable
+        An update or output function ``f(t, x, u, key1, ...)``.
+
+    Returns
+    -------
+    callable
+        ``g(t, x, u, params)``.
+    """
+    return _Bound(fn, param_keys(fn))
+
+
 class _Bound:
     """``(t, x, u, params)`` adapter of a block function (picklable)."""
 
@@ -120,7 +140,8 @@ class BlockSpec:
         ``validate(p) -> p``: check and coerce a full parameter dict, raise
         ``ValueError`` naming a bad value.
     data : tuple of str
-        Keys whose values are float arrays (data, not gains).
+        Keys whose values are arrays (data, not gains): float, or int64 for
+        integer index tables.
     smoothing : Mapping
         Smoothing-width key -> its width for linearisation (the block's
         own units): the keys that smooth the block's ``sig`` / ``sgn`` terms
@@ -215,11 +236,19 @@ def validate_block_params(spec: BlockSpec, p: dict) -> dict:
     Returns
     -------
     dict
-        ``p``, checked and coerced (floats; data keys as float arrays).
+        ``p``, checked and coerced (floats; data keys as contiguous float
+        arrays, or int64 arrays when given as integers).
     """
     for key in spec.data:
-        p[key] = np.ascontiguousarray(p[key], dtype=float)
+        a = np.asarray(p[key])
+        # index tables stay integers (the path's knot offsets), the rest floats
+        p[key] = np.ascontiguousarray(a, dtype=np.int64 if np.issubdtype(a.dtype, np.integer) else float)
     return spec.validate(p) if spec.validate is not None else p
+
+
+def _no_update(t, x, u, params):
+    """State derivative of a block without states (picklable)."""
+    return np.zeros(0)
 
 
 def make_block(spec: BlockSpec, params: Mapping | None = None, name: str | None = None) -> Block:
@@ -251,7 +280,9 @@ def make_block(spec: BlockSpec, params: Mapping | None = None, name: str | None 
             raise ValueError(f"{spec.name}: unknown parameter(s) {unknown}; known: {sorted(spec.defaults)}")
         merged.update(params)
     merged = validate_block_params(spec, merged)
-    upd = _Bound(spec.update, param_keys(spec.update)) if spec.update is not None else None
+    # A static block gets a module-level no-op update (python-control would
+    # store a lambda, which does not pickle).
+    upd = _Bound(spec.update, param_keys(spec.update)) if spec.update is not None else _no_update
     out = _Bound(spec.output, param_keys(spec.output))
     block = Block(
         upd,
