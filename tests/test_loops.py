@@ -36,6 +36,11 @@ def _connections(loop):
     return {(ins[i], outs[j]) for i, j in zip(*np.nonzero(C))}
 
 
+def _same_params(a, b):
+    """Equal parameter dicts (the path's tables are arrays)."""
+    return set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
+
+
 def _rename_guidance(pairs, guidance):
     names = set(GUIDANCE_BLOCKS[guidance])
     def ren(sig):
@@ -64,7 +69,7 @@ def test_interface_and_blocks(loops, guidance):
     seen = {}
     for sub in loop.syslist:
         for key, value in sub.params.items():
-            assert seen.setdefault(key, value) == value, key
+            assert np.array_equal(seen.setdefault(key, value), value), key
     # Every block input is driven by exactly one signal (nothing left open).
     n_external = np.asarray(loop.input_map).sum(axis=1)
     n_internal = np.asarray(loop.connect_map).sum(axis=1)
@@ -80,7 +85,7 @@ def test_alos_and_ilos_share_everything_but_guidance(loops):
         for name in common:
             sa, so = subs_a[name], subs_o[name]
             assert type(sa) is type(so)
-            assert sa.params == so.params, name
+            assert _same_params(sa.params, so.params), name
             assert list(sa.state_labels) == list(so.state_labels), name
             assert list(sa.input_labels) == list(so.input_labels), name
     # ALOS and ILOS: the same wiring once the guidance block is renamed.
