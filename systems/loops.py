@@ -20,7 +20,10 @@ Each builder composes the same plant and controllers with
 * ``fgo``        -- finite-time disturbance observer (45)-(46);
 * ``surge``, ``heading`` -- finite-time surge control (48) and the terminal
   sliding-mode heading control (49)-(50);
-* ``vessel``     -- the 3-DOF supply vessel (2), (5);
+* ``vessel``     -- the ship: the 3-DOF supply vessel (2), (5) by default,
+  another model of :data:`VESSEL_MODELS`, or any block of the user's with
+  the vessel signal contract (:data:`VESSEL_INPUTS`, :data:`VESSEL_OUTPUTS`;
+  ``build_loop(..., vessel=block)``, ``docs/own_ship.md``);
 * ``waves``      -- Pierson-Moskowitz wave forces plus drift loads;
 * ``nav``        -- optional (``navigation=True``): the heading / yaw-rate
   Kalman-Bucy filter of ``amsv_blocks.navigation``; the guidance and the
@@ -35,10 +38,14 @@ signals of :data:`COMMON_OUTPUTS` (plus ``ye_hat`` in the FT loop), read by
 name from a simulation result.
 
 Parameters are dispatched by key: every key of ``params`` goes to each block
-whose module's ``DEFAULT_PARAMS`` has it (so ``rho2`` reaches both the
-reference block (35) and the LOS law (34), and the nominal model
-``m11_nom``... reaches FGO, surge and heading), and the block factories
-validate them. A key that no block of the loop knows is a ``ValueError``.
+whose module's ``DEFAULT_PARAMS`` has it (a user's vessel: its ``params``),
+so ``rho2`` reaches both the reference block (35) and the LOS law (34), and
+the nominal model ``m11_nom``... reaches FGO, surge and heading; the block
+factories validate them. Which block owns a key is read from the blocks
+only (:func:`loop_param_keys`, :func:`library_param_keys`). A key that no
+block of the loop knows is a ``ValueError`` listing the loop's keys; a key
+two blocks hold with different values is refused too (``interconnect``
+merges the blocks' parameters into one dict).
 """
 
 from __future__ import annotations
@@ -556,6 +563,20 @@ def build_ft_eso_los_loop(path, params: dict | None = None, name: str = "loop_ft
 
     ``beta_hat`` (from the ESO) also feeds the reference block (35), the FGO,
     surge and heading controllers. See :func:`build_loop`.
+
+    Parameters
+    ----------
+    path : ReferencePath
+        The planned path.
+    params : dict, optional
+        Block-parameter overrides (see :func:`build_loop`).
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        The loop of :func:`build_loop`.
     """
     return build_loop("ft-eso-los", path, params, name=name)
 
@@ -574,6 +595,20 @@ def build_alos_loop(path, params: dict | None = None, name: str = "loop_alos"):
 
     Same ship, sea, path, controllers and filter as the FT loop; the ALOS
     block replaces ESO + LOS. See :func:`build_loop`.
+
+    Parameters
+    ----------
+    path : ReferencePath
+        The planned path.
+    params : dict, optional
+        Block-parameter overrides (see :func:`build_loop`).
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        The loop of :func:`build_loop`.
     """
     return build_loop("alos", path, params, name=name)
 
@@ -592,5 +627,19 @@ def build_ilos_loop(path, params: dict | None = None, name: str = "loop_ilos"):
 
     Same ship, sea, path, controllers and filter as the FT loop; the ILOS
     block replaces ESO + LOS. See :func:`build_loop`.
+
+    Parameters
+    ----------
+    path : ReferencePath
+        The planned path.
+    params : dict, optional
+        Block-parameter overrides (see :func:`build_loop`).
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        The loop of :func:`build_loop`.
     """
     return build_loop("ilos", path, params, name=name)

@@ -94,6 +94,22 @@ def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict
     With sensor noise in the scenario, also ``n_psi``, ``n_r`` (densities of
     ``nav_params``, the ``nav_*`` keys of ``amsv_blocks.navigation``; ``n_r``
     plus the scenario's constant ``gyro_bias_degps``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``u_cruise``, ``noise_dt_s``, sensor options and gyro bias.
+    T : ndarray
+        Time grid (s), starting at 0.
+    seed : int
+        Seed of the sea (the sensor noise uses a child stream of it).
+    nav_params : dict, optional
+        ``nav_*`` noise densities (default: the navigation block's).
+
+    Returns
+    -------
+    dict
+        Input name -> value (scalar) or array over ``T``.
     """
     nd = scenario.noise_dt_s
     n_noise = int(math.floor(T[-1] / nd + 1e-9)) + 2

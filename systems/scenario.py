@@ -193,7 +193,61 @@ class Scenario:
     overrides, is stored as a sorted tuple of ``(key, value)`` pairs (a
     mapping given to the constructor is converted; ``None`` values are
     dropped, meaning "the block's default"). Read it as a dict with
-    ``dict(scenario.params)``; change it with :meth:`with_params`.
+    ``dict(scenario.params)``; change it with :meth:`with_params`. A
+    ``params`` given to the constructor replaces the paper's overrides;
+    :meth:`with_params` merges into them.
+
+    Attributes
+    ----------
+    poses : tuple
+        Route: ``((x m, y m, heading rad, curvature 1/m), ...)`` per target.
+    planner : {"algorithm1", "direct"}
+        ``plan_path`` method.
+    vessel_model : str
+        A model of ``systems.loops.VESSEL_MODELS`` (``"supply"``: the
+        diagonal model (5); ``"supply-full"``: the full-matrix one).
+    mass_scale : float
+        Plant inertia factor (Table 3); the controllers keep the nominal model.
+    actuator_limits : bool
+        Thruster limits on (stored for scenario files; the loops do not
+        have the actuator block yet).
+    guidance : str
+        The law :func:`~amsv_blocks.systems.run.run_scenario` uses when none is named.
+    s0_m, y_e0_m : float
+        Start point on the path and the initial cross-track offset, left
+        positive (m).
+    u_cruise : float
+        Surge-speed reference and initial surge speed (m/s).
+    v0_mps : float or None
+        Initial sway (m/s); None: the steady sway of the mean drift load.
+    hs_m : float
+        Significant wave height H_1/3 (m): the wave block's ``hs``.
+    seed : int
+        White-noise seed.
+    noise_dt_s : float
+        Sample time of the white noise (s), a whole multiple of ``dt_s``.
+    current_speed, current_dir : float
+        Constant current: speed (m/s) and the direction it flows towards (rad).
+    drift_scale : float
+        Factor on the wave block's drift loads (-).
+    dt_s : float
+        RK4 step (s).
+    t_final_s : float or None
+        Simulated time (s); None: to ``end_margin_m`` before the path end.
+    end_margin_m : float
+        Stop this far before the path end (m).
+    ye_guard_m : float
+        ``|y_e|`` beyond this stops a run as diverged (m).
+    rate_feedforward, navigation, sensor_noise : bool
+        Loop options of ``build_loop``.
+    gyro_bias_degps : float
+        Constant rate-gyro bias in the sensor noise (deg/s).
+    settle_fraction : float
+        Settling band as a fraction of ``|y_e(0)|`` (-).
+    steady_start_s : float
+        Start of the steady-state metric window (s).
+    params : tuple
+        Block-parameter overrides, sorted ``((key, value), ...)``.
 
     Raises
     ------
