@@ -50,6 +50,7 @@ merges the blocks' parameters into one dict).
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.util
 import warnings
@@ -283,6 +284,12 @@ def library_param_keys() -> dict:
     dict
         ``key -> default value``.
     """
+    return dict(_library_keys())
+
+
+@functools.lru_cache(maxsize=1)
+def _library_keys() -> tuple:
+    # Cached: every Scenario checks its overrides against these keys.
     modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
     modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
     modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
@@ -290,7 +297,7 @@ def library_param_keys() -> dict:
     for module in modules:
         for key, value in _module_keys(module).items():
             keys.setdefault(key, value)
-    return keys
+    return tuple(keys.items())
 
 
 def _loop_blocks(guidance: str, navigation: bool = False) -> dict:
