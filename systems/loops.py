@@ -337,7 +337,8 @@ def loop_param_keys(guidance: str, navigation: bool = False, *, vessel=None) -> 
 
 def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None) -> dict[str, dict]:
     """Split ``params`` into per-block overrides by the blocks' known keys."""
-    params = dict(params or {})
+    # None means "the block's default", as in Scenario.params.
+    params = {k: v for k, v in (params or {}).items() if v is not None}
     keys = loop_param_keys(guidance, navigation, vessel=vessel)
     per_block = {name: {k: v for k, v in params.items() if k in known} for name, known in keys.items()}
     every = set().union(*keys.values())
@@ -396,7 +397,11 @@ def _loop_vessel(vessel, overrides: dict):
     if overrides:
         if hasattr(vessel, "validated_params"):  # a block of the factory: its own validator
             own.params = vessel.validated_params(overrides)
-        else:
+        else:  # a foreign block has no validator: at least finite numbers
+            for key, value in overrides.items():
+                arr = np.asarray(value)
+                if arr.dtype.kind not in "biuf" or not np.all(np.isfinite(arr)):
+                    raise ValueError(f"vessel {vessel.name!r}: parameter {key!r} must be a finite number, got {value!r}")
             own.params = {**vessel.params, **overrides}
     return own
 
@@ -441,7 +446,9 @@ def build_loop(
     params : dict, optional
         Block-parameter overrides, dispatched by key to every block of the
         loop whose ``DEFAULT_PARAMS`` has the key (the vessel's: its
-        ``params``) and checked there by the block's own validator.
+        ``params``) and checked there by the block's own validator (a
+        foreign vessel's values: finite numbers). ``None`` values mean the
+        block's default.
     vessel : str or control.InputOutputSystem, optional
         The ship. A model name of :data:`VESSEL_MODELS` (default
         ``"supply"``: the diagonal supply vessel (5); ``"supply-full"``:

@@ -322,6 +322,10 @@ def test_own_vessel_with_extra_outputs_and_its_parameters():
     assert subs["vessel"].params == {"ship_gain": 2.0} and ship.params == {"ship_gain": 1.0}
     assert "speed_knots" not in loop.output_labels
     assert [lab for lab in loop.state_labels if lab.startswith("vessel_")] == [f"vessel_{s}" for s in "x y psi u v r".split()]
+    with pytest.raises(ValueError, match="ship_gain"):
+        build_loop("ilos", PAPER_SCENARIO.path(), {"ship_gain": math.nan}, vessel=ship)
+    assert {s.name: s for s in build_loop("ilos", PAPER_SCENARIO.path(), {"ship_gain": None, "k4": None},
+                                          vessel=ship).syslist}["vessel"].params == {"ship_gain": 1.0}
     with pytest.raises(ValueError, match="ship_gian") as err:
         build_loop("ilos", PAPER_SCENARIO.path(), {"ship_gian": 2.0}, vessel=ship)
     assert "ship_gain" in str(err.value) and "Delta_ilos" in str(err.value)  # the loop's keys listed
