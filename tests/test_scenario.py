@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from amsv_blocks.reference import reference_signals
-from amsv_blocks.systems.loops import GUIDANCE_LAWS, loop_param_keys
+from amsv_blocks.systems.loops import GUIDANCE_LAWS, library_param_keys, loop_param_keys
 from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO, Scenario, quick_scenario
 
 
@@ -205,3 +205,25 @@ def test_initial_sway_balances_the_mean_drift_load():
     beta0 = math.degrees(math.atan2(v0, PAPER_SCENARIO.u_cruise))
     assert 1.0 < beta0 < 5.0  # "a few degrees", the paper's < 5 deg
     assert dataclasses.replace(PAPER_SCENARIO, v0_mps=0.0).initial_sway() == 0.0
+
+
+_KNOWN = sorted(library_param_keys())
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    chosen=st.dictionaries(st.sampled_from([k for k in _KNOWN if k not in ("hs", "mass_scale", "current_speed",
+                                                                                 "current_dir")]),
+                           st.floats(0.1, 10.0), max_size=6),
+    bogus=st.text(alphabet="abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=12),
+)
+def test_params_validation_and_order_free_storage(chosen, bogus):
+    sc = Scenario(params=chosen)
+    assert dict(sc.params) == chosen
+    assert Scenario(params=dict(reversed(list(chosen.items())))) == sc  # order does not matter
+    assert hash(sc) == hash(Scenario(params=list(chosen.items())))
+    for key, value in chosen.items():
+        assert sc.param_value(key) == value
+    if bogus not in _KNOWN:
+        with pytest.raises(ValueError, match=bogus):
+            sc.with_params(**{bogus: 1.0})
