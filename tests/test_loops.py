@@ -36,11 +36,6 @@ def _connections(loop):
     return {(ins[i], outs[j]) for i, j in zip(*np.nonzero(C))}
 
 
-def _same_params(a, b):
-    """Equal parameter dicts (the path's tables are arrays)."""
-    return set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
-
-
 def _rename_guidance(pairs, guidance):
     names = set(GUIDANCE_BLOCKS[guidance])
     def ren(sig):
@@ -53,6 +48,17 @@ def _rename_guidance(pairs, guidance):
 def loops():
     path = PAPER_SCENARIO.path()
     return {g: build_loop(g, path, PAPER_SCENARIO.block_params(g)) for g in GUIDANCE_LAWS}
+
+
+def _same(a, b):
+    """Equal values; arrays (the reference block's path data) element by element."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+def _same_params(p, q):
+    return p.keys() == q.keys() and all(_same(p[k], q[k]) for k in p)
 
 
 @pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
@@ -69,7 +75,7 @@ def test_interface_and_blocks(loops, guidance):
     seen = {}
     for sub in loop.syslist:
         for key, value in sub.params.items():
-            assert np.array_equal(seen.setdefault(key, value), value), key
+            assert _same(seen.setdefault(key, value), value), key
     # Every block input is driven by exactly one signal (nothing left open).
     n_external = np.asarray(loop.input_map).sum(axis=1)
     n_internal = np.asarray(loop.connect_map).sum(axis=1)
@@ -210,7 +216,7 @@ def test_mass_scale_reaches_the_plant_only():
     subs, subs_n = {s.name: s for s in loop.syslist}, {s.name: s for s in nominal.syslist}
     assert subs["vessel"].params["mass_scale"] == pytest.approx(7 / 6)
     for name in ("fgo", "surge", "heading"):
-        assert subs[name].params == subs_n[name].params  # controllers keep the nominal model
+        assert _same_params(subs[name].params, subs_n[name].params)  # controllers keep the nominal model
         assert "mass_scale" not in subs[name].params
 
 
