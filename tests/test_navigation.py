@@ -161,7 +161,7 @@ def test_block_error_variance_matches_riccati_and_removes_bias():
 def test_heading_innovation_is_wrapped():
     nav = nav_filter_block()
     # Estimate just below +pi, compass just above -pi: a small positive error.
-    d = nav.updfcn(0.0, np.array([math.pi - 0.01, 0.0, 0.0]), np.array([-math.pi + 0.01, 0.0]), nav.params)
+    d = nav.dynamics(0.0, np.array([math.pi - 0.01, 0.0, 0.0]), np.array([-math.pi + 0.01, 0.0]))
     L, _P = continuous_gain()
     assert d[0] == pytest.approx(L[0, 0] * 0.02, rel=1e-9)
 
@@ -277,7 +277,7 @@ def test_noise_free_sensors_raw_equal_default_and_filter_follows():
     import dataclasses
 
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
 
     sc = _short()
     g = "ft-eso-los"
@@ -292,7 +292,7 @@ def test_noise_free_sensors_raw_equal_default_and_filter_follows():
             np.testing.assert_array_equal(U["w[2]"], input_signals(sc, T, sc.seed)["w[2]"])
             assert np.std(U["n_psi"]) > 0
             U["n_psi"], U["n_r"] = np.zeros_like(T), np.zeros_like(T)  # ... and switched off here.
-        runs[label] = simulate(loop, T, U=U, X0=initial_state(loop, g, s2))
+        runs[label] = simulate(loop, T, U=U, X0=scenario_initial_state(loop, s2))
     # Zero noise fed raw: the default loop, to the last bit.
     np.testing.assert_array_equal(runs["raw"].outputs["y_e"], runs["plain"].outputs["y_e"])
     # Perfect sensors through the filter: close to the default loop.
