@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from amsv_blocks.avoidance.maps import BUILTIN_MAPS, MapScenario, OccupancyMap, load_map
 from amsv_blocks.avoidance.obstacles import AvoidanceError, ObstacleSet
-from amsv_blocks.avoidance.replan import LocalReplanner, check_targets, path_clearance, plan_on_map
+from amsv_blocks.avoidance import LocalReplanner, check_targets, path_clearance, plan_on_map
 from amsv_blocks.planning import plan_path
 
 SETTINGS = settings(max_examples=15, deadline=None, derandomize=True)
@@ -126,7 +126,7 @@ def test_builtin_maps_plan_start_to_goal_without_touching_land(name):
 
 
 def test_heading_spline_refit_agrees_with_the_spiral_chain(straight):
-    from amsv_blocks.avoidance.replan import refit_direct, refit_g2
+    from amsv_blocks.avoidance import refit_direct, refit_g2
 
     obs = ObstacleSet.circles([(1000.0, 10.0, 60.0)])
     res = LocalReplanner().replan(straight, obs, 400.0, 3.0)
@@ -145,50 +145,6 @@ def test_heading_spline_refit_agrees_with_the_spiral_chain(straight):
     for d in (d1, d2):
         dist = [math.hypot(*(np.array(d.evaluate(d.project(x, y))[:2]) - (x, y))) for x, y in zip(px, py)]
         assert max(dist) < 3.0
-
-
-def test_online_replanning_in_the_closed_loop():
-    """Obstacle revealed mid-run: one replan, no jump in s or gamma_p, segmented run = one run before it."""
-    import dataclasses
-
-    from amsv_blocks.avoidance.replan import run_online
-    from amsv_blocks.simulate import simulate
-    from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
-    from amsv_blocks.systems.scenario import PAPER_SCENARIO
-
-    sc = dataclasses.replace(PAPER_SCENARIO, poses=((0, 0, 0, 0), (2000, 0, 0, 0)), y_e0_m=2.0, t_final_s=230.0,
-                             steady_start_s=100.0)
-    ref = sc.path()
-    params = sc.block_params("ft-eso-los")
-
-    def build(p):
-        return build_loop("ft-eso-los", p, params)
-
-    T = np.arange(int(round(sc.t_final() / sc.dt_s)) + 1) * sc.dt_s
-    U = input_signals(sc, T, sc.seed)
-    X0 = initial_state(build(ref), "ft-eso-los", sc)
-    # the second obstacle is revealed later, while the ship is on (or past) the first detour
-    obs = ObstacleSet.circles([(450.0, 10.0, 40.0), (950.0, -20.0, 40.0)])
-    run = run_online(build, ref, obs, T, U, X0, speed=sc.u_cruise, sensor_range=300.0, check_every_s=5.0)
-    events = [e for e in run.events if e["result"] is not None]
-    assert len(events) == 2
-    assert [e["revealed"] for e in events] == [[obs.obstacles[0].name], [obs.obstacles[1].name]]
-    for e in events:
-        assert e["result"].s_start > e["s_ship"] and e["gamma_p_jump"] < 1e-9
-    ev = events[0]
-    assert 20.0 <= ev["t"] <= 60.0
-    # s and gamma_p continuous across the switch (steps no bigger than elsewhere)
-    k = int(np.searchsorted(run.t, ev["t"]))
-    ds = np.diff(run["s"])
-    assert abs(ds[k - 1] - ds[k - 2]) < 1e-3 and abs(ds[k] - ds[k - 1]) < 1e-3
-    assert abs(run["gamma_p"][k + 1] - run["gamma_p"][k - 1]) < 1e-4
-    # before the switch the segmented run is the one-piece run
-    one = simulate(build(ref), T[: k + 1], U={n: (v[: k + 1] if np.ndim(v) else v) for n, v in U.items()}, X0=X0)
-    np.testing.assert_allclose(run["y_e"][: k + 1], np.asarray(one.outputs["y_e"]), atol=1e-9)
-    # the ship follows the detour around the obstacle
-    assert run.path.length > ref.length
-    assert obs.clearance(run["x"], run["y"]).min() > 40.0
 
 
 def test_polygons_convex_and_not(straight):

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.utils import check_positive
+from amsv_blocks.planning._checks import check_real
 
 __all__ = ["GridAStarResult", "grid_astar"]
 
@@ -72,9 +72,19 @@ def grid_astar(field, start, goal, bounds, resolution: float, d_safe: float,
     AvoidanceError
         ``start_blocked``, ``target_blocked`` or ``channel_blocked``.
     """
-    res = check_positive("resolution", resolution)
-    check_positive("d_safe", d_safe)
-    x_min, x_max, y_min, y_max = (float(b) for b in bounds)
+    arg = "grid_astar: argument"
+    res = check_real("resolution", resolution, low=0.0, low_open=True, label=arg)
+    d_safe = check_real("d_safe", d_safe, low=0.0, low_open=True, label=arg)
+    w_obs = check_real("w_obs", w_obs, low=0.0, label=arg)
+    d_buffer = check_real("d_buffer", d_buffer, low=0.0, low_open=True, label=arg)
+    if len(bounds) != 4:
+        raise ValueError(f"grid_astar: bounds must be (x_min, x_max, y_min, y_max), got {bounds!r}")
+    x_min, x_max, y_min, y_max = (check_real(f"bounds[{k}]", b, label=arg) for k, b in enumerate(bounds))
+    for name, pt in (("start", start), ("goal", goal)):
+        if len(pt) != 2:
+            raise ValueError(f"grid_astar: {name} must be a point (x, y), got {pt!r}")
+        for k, v in enumerate(pt):
+            check_real(f"{name}[{k}]", v, label=arg)
     if not (x_max > x_min and y_max > y_min):
         raise ValueError(f"bounds must be (x_min, x_max, y_min, y_max) with positive extent, got {bounds!r}")
     nx = int(math.ceil((x_max - x_min) / res)) + 1

@@ -38,9 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.utils import check_finite, check_in_interval, check_positive, merge_params
+from amsv_blocks.planning._checks import check_params, check_real
+from amsv_blocks.utils import merge_params
 
-__all__ = ["DEFAULT_PARAMS", "Lattice", "station_spacing", "find_conflicts", "end_station", "build_lattice"]
+__all__ = ["DEFAULT_PARAMS", "SCHEMA", "validate_params", "Lattice", "station_spacing", "find_conflicts", "end_station", "build_lattice"]
 
 DEFAULT_PARAMS = {
     "D_safe": 50.0,  # m, safe distance from the ship's path to any obstacle
@@ -59,31 +60,59 @@ DEFAULT_PARAMS = {
 }
 
 
+#: Type and range of each option: ("real", low, high, low_open, high_open) or ("int", low, high).
+SCHEMA = {
+    "D_safe": ("real", 0.0, None, True, False),
+    "L_min": ("real", 0.0, None, True, False),
+    "L_max": ("real", 0.0, None, True, False),
+    "t_station": ("real", 0.0, None, True, False),
+    "lateral_step": ("real", 0.0, None, True, False),
+    "lateral_max": ("real", 0.0, None, True, False),
+    "delta_max": ("real", 0.0, math.pi / 2, True, True),
+    "w_obs": ("real", 0.0, None, False, False),
+    "D_buffer": ("real", 0.0, None, True, False),
+    "w_lat": ("real", 0.0, None, False, False),
+    "rejoin_length": ("real", 0.0, None, True, False),
+    "t_rejoin": ("real", 0.0, None, False, False),
+    "edge_samples": ("int", 2, None),
+}
+
+
 def _params(params):
-    p = merge_params(DEFAULT_PARAMS, params, "lattice")
-    check_positive("D_safe", p["D_safe"])
-    check_positive("L_min", p["L_min"])
-    check_positive("L_max", p["L_max"])
+    p = check_params(merge_params(DEFAULT_PARAMS, params, "lattice"), SCHEMA, "lattice")
     if p["L_min"] > p["L_max"]:
-        raise ValueError(f"L_min ({p['L_min']}) must not exceed L_max ({p['L_max']})")
-    check_positive("t_station", p["t_station"])
-    check_positive("lateral_step", p["lateral_step"])
-    check_positive("lateral_max", p["lateral_max"])
-    check_in_interval("delta_max", p["delta_max"], 0.0, math.pi / 2)
-    check_positive("w_obs", p["w_obs"], allow_zero=True)
-    check_positive("D_buffer", p["D_buffer"])
-    check_positive("w_lat", p["w_lat"], allow_zero=True)
-    check_positive("rejoin_length", p["rejoin_length"])
-    check_positive("t_rejoin", p["t_rejoin"], allow_zero=True)
-    if int(p["edge_samples"]) < 2:
-        raise ValueError(f"edge_samples must be >= 2, got {p['edge_samples']!r}")
+        raise ValueError(f"lattice: option 'L_min' ({p['L_min']}) must not exceed option 'L_max' ({p['L_max']})")
+    if p["lateral_step"] > p["lateral_max"]:
+        raise ValueError(f"lattice: option 'lateral_step' ({p['lateral_step']}) must not exceed "
+                         f"option 'lateral_max' ({p['lateral_max']})")
     return p
+
+
+def validate_params(params=None) -> dict:
+    """The lattice options merged with :data:`DEFAULT_PARAMS` and checked.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides.
+
+    Returns
+    -------
+    dict
+        Every option, as float or int.
+
+    Raises
+    ------
+    ValueError
+        An unknown option (the known ones listed) or a bad value (the option named).
+    """
+    return _params(params)
 
 
 def station_spacing(speed: float, params=None) -> float:
     """Station spacing ``L = clip(U t_station, L_min, L_max)`` (m) for speed ``U`` (m/s)."""
     p = _params(params)
-    u = check_positive("speed", speed, allow_zero=True)
+    u = check_real("speed", speed, low=0.0, label="station_spacing: argument")
     return float(min(max(u * p["t_station"], p["L_min"]), p["L_max"]))
 
 
@@ -210,8 +239,9 @@ def build_lattice(path, field, s_start: float, s_end: float, speed: float, param
         (both on the reference path) is closer than ``D_safe`` to an obstacle.
     """
     p = _params(params)
-    s_start = check_finite("s_start", s_start)
-    s_end = check_finite("s_end", s_end)
+    s_start = check_real("s_start", s_start, label="build_lattice: argument")
+    s_end = check_real("s_end", s_end, label="build_lattice: argument")
+    check_real("speed", speed, low=0.0, label="build_lattice: argument")
     if not (0.0 <= s_start < s_end <= path.length + 1e-9):
         raise ValueError(f"window [s_start, s_end] = [{s_start}, {s_end}] must satisfy 0 <= s_start < s_end <= {path.length}")
     L = station_spacing(speed, p)

@@ -28,7 +28,7 @@ from importlib import resources
 import numpy as np
 from scipy import ndimage
 
-from amsv_blocks.utils import check_finite, check_positive
+from amsv_blocks.planning._checks import check_real
 
 __all__ = [
     "OccupancyMap",
@@ -58,8 +58,11 @@ class OccupancyMap:
         free = np.asarray(free, dtype=bool)
         if free.ndim != 2 or min(free.shape) < 2:
             raise ValueError(f"free must be a 2-D boolean image of at least 2x2 pixels, got shape {free.shape}")
-        self.resolution = check_positive("resolution", resolution)
-        self.origin = (check_finite("origin[0]", origin[0]), check_finite("origin[1]", origin[1]))
+        arg = "OccupancyMap: argument"
+        self.resolution = check_real("resolution", resolution, low=0.0, low_open=True, label=arg)
+        if len(origin) != 2:
+            raise ValueError(f"OccupancyMap: origin must be (x, y), got {origin!r}")
+        self.origin = (check_real("origin[0]", origin[0], label=arg), check_real("origin[1]", origin[1], label=arg))
         self.name = name
         # store with row index growing northwards, so (i, j) ~ (y, x)
         self.free = np.ascontiguousarray(free[::-1, :])
@@ -91,8 +94,8 @@ class OccupancyMap:
         """
         import matplotlib.image as mpimg
 
-        if not 0.0 < threshold < 1.0:
-            raise ValueError(f"threshold must lie in (0, 1), got {threshold!r}")
+        threshold = check_real("threshold", threshold, low=0.0, high=1.0, low_open=True, high_open=True,
+                               label="from_image: argument")
         img = np.asarray(mpimg.imread(path), dtype=float)
         if img.dtype.kind in "iu" or img.max() > 1.0:
             img = img / 255.0
@@ -160,7 +163,7 @@ class OccupancyMap:
         8-connected components of the pixels whose clearance is at least
         ``d_safe``; a point outside every such region is connected to nothing.
         """
-        check_positive("d_safe", d_safe, allow_zero=True)
+        d_safe = check_real("d_safe", d_safe, low=0.0, label="connected: argument")
         labels, _ = ndimage.label(self.sdf >= d_safe, structure=np.ones((3, 3), dtype=int))
         n_rows, n_cols = self.shape
 

@@ -30,7 +30,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 import shapely
 
-from amsv_blocks.utils import check_finite, check_positive
+from amsv_blocks.planning._checks import check_real
 
 __all__ = ["AvoidanceError", "CircleObstacle", "PolygonObstacle", "ObstacleSet"]
 
@@ -67,9 +67,10 @@ class CircleObstacle:
     convex = True
 
     def __init__(self, x: float, y: float, radius: float, name: str | None = None):
-        self.x = check_finite("x", x)
-        self.y = check_finite("y", y)
-        self.radius = check_positive("radius", radius)
+        arg = "CircleObstacle: argument"
+        self.x = check_real("x", x, label=arg)
+        self.y = check_real("y", y, label=arg)
+        self.radius = check_real("radius", radius, low=0.0, low_open=True, label=arg)
         self.name = name or f"circle({self.x:g}, {self.y:g}, r={self.radius:g})"
 
     @property
@@ -287,7 +288,9 @@ class ObstacleSet:
         This is the sensor model of the online replanner: an obstacle is
         revealed once any part of it comes within sensor range.
         """
-        check_positive("radius", radius)
+        radius = check_real("radius", radius, low=0.0, low_open=True, label="within: argument")
+        x = check_real("x", x, label="within: argument")
+        y = check_real("y", y, label="within: argument")
         if not self.obstacles:
             return ObstacleSet()
         d = self.distances([x], [y])[0]

@@ -9,10 +9,11 @@ of the current reference path:
    (:func:`~amsv_blocks.avoidance.lattice.build_lattice`);
 3. A* (:func:`~amsv_blocks.avoidance.astar.lattice_astar`): the rough path;
 4. the QP smoother (:class:`~amsv_blocks.avoidance.smoother.PathSmoother`);
-5. the refit (:func:`refit_direct`): a heading spline ``theta(sigma)``
+5. the refit (:func:`~amsv_blocks.avoidance.refit.refit_direct`): a heading spline ``theta(sigma)``
    fitted to the smoothed points with the start and end states as exact
    constraints, cut into polynomial-curvature segments, so the detour is
-   G2 by construction; if that fit fails, :func:`refit_g2` joins knots
+   G2 by construction; if that fit fails,
+   :func:`~amsv_blocks.avoidance.refit.refit_g2` joins knots
    every ``refit_spacing`` metres (position, heading and curvature estimated
    from the smoothed points) by cubic spirals
    (:func:`~amsv_blocks.planning.solve_spiral`). Either way the first and
@@ -26,9 +27,11 @@ of the current reference path:
    cut a corner the knots are halved and the refit repeated, then
    ``refit_failed`` is raised.
 
-:func:`plan_around` applies the replanner to every conflict of a whole
-path (the built-in maps); :func:`run_online` is the segmented closed-loop
-simulation with obstacles revealed by a sensor range.
+The whole-route planners (``plan_around``, ``plan_on_map``) live in
+:mod:`~amsv_blocks.avoidance.route`, the refit in
+:mod:`~amsv_blocks.avoidance.refit`, the clearance checks in
+:mod:`~amsv_blocks.avoidance.clearance`, and the closed loop with online
+replanning (``run_online``) in :mod:`amsv_blocks.systems.online`.
 """
 
 from __future__ import annotations
@@ -42,22 +45,20 @@ import numpy as np
 from amsv_blocks.avoidance import lattice as _lattice
 from amsv_blocks.avoidance import smoother as _smoother
 from amsv_blocks.avoidance.astar import AStarResult, lattice_astar
+from amsv_blocks.avoidance.clearance import check_targets, path_clearance  # noqa: F401 (re-exported)
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.utils import check_positive, merge_params
+from amsv_blocks.avoidance.refit import refit_direct, refit_g2
+from amsv_blocks.planning import ReferencePath, concatenate
+from amsv_blocks.planning._checks import check_params, check_real
+from amsv_blocks.utils import merge_params
 
 __all__ = [
     "DEFAULT_PARAMS",
+    "SCHEMA",
+    "validate_params",
     "ReplanResult",
     "LocalReplanner",
-    "refit_direct",
-    "refit_g2",
     "splice",
-    "path_clearance",
-    "check_targets",
-    "plan_around",
-    "plan_on_map",
-    "OnlineResult",
-    "run_online",
 ]
 
 #: Replanner parameters: the lattice's, the smoother's and the refit's.
@@ -72,15 +73,49 @@ DEFAULT_PARAMS = {
 }
 
 
+#: Type and range of the replanner's own options (the lattice's and the smoother's have theirs).
+SCHEMA = {
+    "refit_spacing": ("real", 0.0, None, True, False),
+    "refit_check_step": ("real", 0.0, None, True, False),
+    "refit_margin_stations": ("int", 0, None),
+    "approach_length": ("real", 0.0, None, True, False),
+    "t_approach": ("real", 0.0, None, False, False),
+}
+
+
 def _split(params):
     p = merge_params(DEFAULT_PARAMS, params, "replan")
-    lat = {k: p[k] for k in _lattice.DEFAULT_PARAMS}
-    smo = {k: p[k] for k in _smoother.DEFAULT_PARAMS}
-    check_positive("refit_spacing", p["refit_spacing"])
-    check_positive("refit_check_step", p["refit_check_step"])
-    check_positive("approach_length", p["approach_length"])
-    check_positive("t_approach", p["t_approach"], allow_zero=True)
+    try:
+        lat = _lattice.validate_params({k: p[k] for k in _lattice.DEFAULT_PARAMS})
+        smo = _smoother.validate_params({k: p[k] for k in _smoother.DEFAULT_PARAMS})
+    except ValueError as exc:
+        raise ValueError(f"replan: {exc}") from None
+    p = check_params(p, SCHEMA, "replan")
+    p.update(lat)
+    p.update(smo)
     return p, lat, smo
+
+
+def validate_params(params=None) -> dict:
+    """The replanner's options (lattice, smoother, refit) merged with the defaults and checked.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    dict
+        Every option, as float or int.
+
+    Raises
+    ------
+    ValueError
+        An unknown option (the known ones listed) or a bad value: the message
+        names the option, its allowed range and the value given.
+    """
+    return _split(params)[0]
 
 
 @dataclass
@@ -127,74 +162,21 @@ class ReplanResult:
     timings_ms: dict = field(default_factory=dict)
 
 
-def _knot_states(x, y, every: int):
-    """Heading and curvature at every ``every``-th smoothed point (interior knots)."""
-    ds = np.hypot(np.diff(x), np.diff(y))
-    s = np.r_[0.0, np.cumsum(ds)]
-    th = np.unwrap(np.arctan2(np.gradient(y, s), np.gradient(x, s)))
-    kap = np.gradient(th, s)
-    # light three-point average: curvature from second differences is the noisiest estimate
-    kap = np.convolve(np.r_[kap[0], kap, kap[-1]], [0.25, 0.5, 0.25], mode="valid")
-    n = x.size
-    m = max(1, (n - 1) // max(1, int(round((n - 1) / every))))
-    idx = list(range(m, n - 1 - m // 2, m))
-    return [(float(x[i]), float(y[i]), float(th[i]), float(kap[i])) for i in idx]
+def splice(path, detour, s_start: float, s_end: float):
+    """``path[0, s_start] + detour + path[s_end, L]`` as one ReferencePath (G2 checked).
 
-
-def refit_g2(x, y, start_state, end_state, knot_every: int):
-    """Join smoothed points by cubic spirals through knots: a G2 ReferencePath.
+    The targets and legs stay those of ``path``: the junctions are plain
+    joints (see :func:`~amsv_blocks.planning.concatenate`), and the leg the
+    detour lies on runs on through it.
 
     Parameters
     ----------
-    x, y : array_like
-        Smoothed points, ``x[0], y[0]`` at the start state, the last at the end state.
-    start_state, end_state : array_like
-        ``[x, y, theta, kappa]`` of the reference path at the two ends; used
-        as the first and last knots exactly (heading unwrapped onto the detour).
-    knot_every : int
-        Knot spacing in points.
-
-    Raises
-    ------
-    AvoidanceError
-        ``refit_failed`` if a spiral between knots has no solution.
-    """
-    from amsv_blocks.planning import ReferencePath, SpiralError, solve_spiral
-
-    x = np.asarray(x, float)
-    y = np.asarray(y, float)
-    interior = _knot_states(x, y, knot_every)
-    start = [float(v) for v in start_state]
-    end = [float(v) for v in end_state]
-    knots = [start] + [list(k) for k in interior] + [end]
-    # unwrap headings along the knots so each spiral turns the short way
-    for a, b in zip(knots[:-1], knots[1:]):
-        b[2] = a[2] + math.remainder(b[2] - a[2], 2.0 * math.pi)
-    segs = []
-    for k, (a, b) in enumerate(zip(knots[:-1], knots[1:])):
-        try:
-            segs.append(solve_spiral(a, b, wrap=False, label=f"refit knot {k}"))
-        except SpiralError as exc:
-            raise AvoidanceError("refit_failed", str(exc)) from exc
-    return ReferencePath.from_segments(segs)
-
-
-def refit_direct(x, y, start_state, end_state, knot_spacing: float, tol: float = 1e-9, max_iter: int = 10):
-    """G2 refit without a boundary-value solve per piece: a constrained heading spline.
-
-    The heading along the smoothed points is fitted by a quartic B-spline
-    ``theta(sigma)`` (knots every ``knot_spacing`` metres of arc length) in
-    least squares, subject to ``theta`` and ``theta' = kappa`` equal to the
-    start and end states (linear constraints) and to the end position
-    ``int_0^L [cos theta, sin theta] dsigma = p_end - p_start`` (two
-    nonlinear constraints, enforced by Gauss-Newton on their linearisation
-    with Gauss-Legendre quadrature, to ``tol`` metres). Between knots the
-    curvature ``theta'`` is a cubic polynomial: each knot interval is one
-    cubic spiral :class:`~amsv_blocks.planning.Segment` (``kappa(s) = a0 +
-    a1 s + a2 s^2 + a3 s^3``, the form (8) of the planner)
-    chained from the previous segment's end, so positions, headings and
-    curvatures are continuous by construction, and the chain ends at the
-    end state.
+    path : ReferencePath
+        The current reference.
+    detour : ReferencePath
+        Starts at ``path``'s state at ``s_start`` and ends at its state at ``s_end``.
+    s_start, s_end : float
+        Where the detour leaves and rejoins ``path`` (m), ``0 <= s_start < s_end <= path.length``.
 
     Returns
     -------
@@ -202,97 +184,16 @@ def refit_direct(x, y, start_state, end_state, knot_spacing: float, tol: float =
 
     Raises
     ------
-    AvoidanceError
-        ``refit_failed`` if the constraints cannot be met to tolerance.
+    ValueError
+        A bad range, or a junction that is not G2.
     """
-    from scipy.interpolate import BSpline, PPoly
-
-    from amsv_blocks.planning import ReferencePath, Segment
-
-    x = np.asarray(x, float)
-    y = np.asarray(y, float)
-    xa, ya, tha, ka = (float(v) for v in start_state)
-    xb, yb, thb, kb = (float(v) for v in end_state)
-    sig = np.r_[0.0, np.cumsum(np.hypot(np.diff(x), np.diff(y)))]
-    L = float(sig[-1])
-    th = np.unwrap(np.arctan2(np.gradient(y, sig), np.gradient(x, sig)))
-    th += 2.0 * math.pi * round((tha - th[0]) / (2.0 * math.pi))
-    thb = th[-1] + math.remainder(thb - th[-1], 2.0 * math.pi)
-    n_int = max(4, int(math.ceil(L / knot_spacing)))
-    kn = np.linspace(0.0, L, n_int + 1)
-    # quartic heading spline: the curvature is a cubic polynomial on each
-    # knot interval, i.e. every piece is a cubic spiral as in (8)
-    deg = 4
-    t = np.r_[[0.0] * deg, kn, [L] * deg]
-    n = t.size - deg - 1
-    basis = BSpline(t, np.eye(n), deg)
-    dbasis = basis.derivative()
-    M = basis(sig)
-    C_lin = np.vstack([basis(np.array([0.0, L])), dbasis(np.array([0.0, L]))])
-    d_lin = np.array([tha, thb, ka, kb])
-    gq, gw = np.polynomial.legendre.leggauss(8)
-    a_, b_ = kn[:-1, None], kn[1:, None]
-    q = (0.5 * (a_ + b_) + 0.5 * (b_ - a_) * gq[None, :]).ravel()
-    w = (0.5 * (b_ - a_) * gw[None, :]).ravel()
-    Nq = basis(q)
-    H = M.T @ M
-    rhs = M.T @ th
-
-    def kkt(C, d):
-        m = C.shape[0]
-        K = np.zeros((n + m, n + m))
-        K[:n, :n] = 2.0 * H
-        K[:n, n:] = C.T
-        K[n:, :n] = C
-        sol = np.linalg.solve(K, np.r_[2.0 * rhs, d])
-        return sol[:n]
-
-    c = kkt(C_lin, d_lin)
-    gap = math.inf
-    for _ in range(max_iter):
-        thq = Nq @ c
-        gx = float(w @ np.cos(thq)) - (xb - xa)
-        gy = float(w @ np.sin(thq)) - (yb - ya)
-        gap = math.hypot(gx, gy)
-        if gap < tol:
-            break
-        Jx = -(w * np.sin(thq)) @ Nq
-        Jy = (w * np.cos(thq)) @ Nq
-        C = np.vstack([C_lin, Jx, Jy])
-        d = np.r_[d_lin, Jx @ c - gx, Jy @ c - gy]
-        try:
-            c = kkt(C, d)
-        except np.linalg.LinAlgError as exc:
-            raise AvoidanceError("refit_failed", f"heading-spline refit is singular: {exc}") from exc
-    if not gap < tol:
-        raise AvoidanceError("refit_failed", f"heading-spline refit misses the rejoin point by {gap:.3g} m")
-    spline = BSpline(t, c, deg)
-    pp = PPoly.from_spline(spline.derivative())
-    # knot positions by the same Gauss-Legendre rule (exact to ~1e-12 m on these smooth pieces)
-    thq = (Nq @ c).reshape(n_int, -1)
-    wq = w.reshape(n_int, -1)
-    kx = xa + np.r_[0.0, np.cumsum((wq * np.cos(thq)).sum(axis=1))]
-    ky = ya + np.r_[0.0, np.cumsum((wq * np.sin(thq)).sum(axis=1))]
-    kth = spline(kn)
-    kth[0] = tha
-    segs = []
-    for k in range(pp.x.size - 1):
-        lo, hi = float(pp.x[k]), float(pp.x[k + 1])
-        if hi - lo <= 0.0:
-            continue
-        i = len(segs)
-        a = tuple(float(v) for v in pp.c[::-1, k])  # kappa = a0 + a1 u + a2 u^2 + a3 u^3
-        segs.append(Segment(float(kx[i]), float(ky[i]), float(kth[i]), a, hi - lo, "spiral"))
-    end_gap = math.hypot(kx[-1] - xb, ky[-1] - yb)
-    if end_gap > 1e-7:
-        raise AvoidanceError("refit_failed", f"heading-spline chain ends {end_gap:.3g} m from the rejoin point")
-    return ReferencePath.from_segments(segs)
-
-
-def splice(path, detour, s_start: float, s_end: float):
-    """``path[0, s_start] + detour + path[s_end, L]`` as one ReferencePath (G2 checked)."""
-    from amsv_blocks.planning import concatenate
-
+    for name, p in (("path", path), ("detour", detour)):
+        if not isinstance(p, ReferencePath):
+            raise ValueError(f"splice: {name} must be a ReferencePath, got {type(p).__name__}")
+    s_start = check_real("s_start", s_start, low=0.0, label="splice: argument")
+    s_end = check_real("s_end", s_end, high=path.length, label="splice: argument")
+    if not s_start < s_end:
+        raise ValueError(f"splice: need s_start < s_end, got {s_start!r} and {s_end!r}")
     parts = []
     if s_start > 1e-9:
         parts.append(path.truncated(0.0, s_start))
@@ -300,26 +201,6 @@ def splice(path, detour, s_start: float, s_end: float):
     if s_end < path.length - 1e-9:
         parts.append(path.truncated(s_end, path.length))
     return concatenate(parts) if len(parts) > 1 else detour
-
-
-def path_clearance(path, field, s0: float = 0.0, s1: float | None = None, step: float = 2.0):
-    """Clearance (m) of a path sampled every ``step`` m on ``[s0, s1]``: ``(s, clearance)``."""
-    s1 = path.length if s1 is None else s1
-    n = max(2, int(math.ceil((s1 - s0) / step)) + 1)
-    s = np.linspace(s0, s1, n)
-    x, y, _, _ = path.evaluate(s)
-    return s, field.clearance(np.asarray(x), np.asarray(y))
-
-
-def check_targets(poses, field, d_safe: float):
-    """Raise ``target_blocked`` / ``start_blocked`` if a pose lies closer than ``d_safe`` to an obstacle."""
-    for k, pose in enumerate(poses):
-        c = float(field.clearance(np.array([pose[0]]), np.array([pose[1]]))[0])
-        if c < d_safe:
-            which = "start" if k == 0 else ("goal" if k == len(poses) - 1 else f"target pose {k}")
-            reason = "start_blocked" if k == 0 else "target_blocked"
-            raise AvoidanceError(reason, f"{which} ({pose[0]:.1f}, {pose[1]:.1f}) is {c:.1f} m from an obstacle, "
-                                 f"less than D_safe = {d_safe} m")
 
 
 class LocalReplanner:
@@ -346,9 +227,43 @@ class LocalReplanner:
         return float(self.params["D_safe"])
 
     def end_of_window(self, path, field, s_start: float, speed: float, s_limit: float | None = None):
-        """GetEndPoint from ``s_start`` up to ``s_limit`` (default: the path's end), or None."""
-        s_limit = path.length if s_limit is None else min(s_limit, path.length)
+        """GetEndPoint from ``s_start`` up to ``s_limit`` (default: the path's end), or None.
+
+        Parameters
+        ----------
+        path : ReferencePath
+            The current reference.
+        field : ObstacleSet or OccupancyMap
+            The obstacles.
+        s_start : float
+            Start of the window (m).
+        speed : float
+            Ship speed (m/s), ``>= 0``.
+        s_limit : float, optional
+            Search no further than this (m).
+
+        Returns
+        -------
+        float or None
+            The end vertex's arc length (m), None when nothing is in the way.
+        """
+        s_start, speed, s_limit = self._window_args(path, field, s_start, speed, s_limit)
         return _lattice.end_station(path, field, s_start, s_limit, speed, self._lat_p)
+
+    @staticmethod
+    def _window_args(path, field, s_start, speed, s_limit):
+        arg = "replan: argument"
+        if not isinstance(path, ReferencePath):
+            raise ValueError(f"replan: path must be a ReferencePath, got {type(path).__name__}")
+        if not callable(getattr(field, "clearance", None)):
+            raise ValueError(f"replan: the obstacle field must have clearance(x, y), got {type(field).__name__}")
+        s_start = check_real("s_start", s_start, low=0.0, high=path.length, high_open=True, label=arg)
+        speed = check_real("speed", speed, low=0.0, label=arg)
+        if s_limit is None:
+            s_limit = path.length
+        else:
+            s_limit = min(check_real("s_limit", s_limit, low=s_start, low_open=True, label=arg), path.length)
+        return s_start, speed, s_limit
 
     def replan(self, path, field, s_start: float, speed: float, s_end: float | None = None,
                s_limit: float | None = None) -> ReplanResult | None:
@@ -374,15 +289,26 @@ class LocalReplanner:
         -------
         ReplanResult or None
             None when the path is already clear from ``s_start`` on.
+
+        Raises
+        ------
+        AvoidanceError
+            ``channel_blocked`` (the message gives the window, how far it
+            could be moved on, and what to change), ``start_blocked``,
+            ``target_blocked``, ``smoother_failed`` or ``refit_failed``.
+        ValueError
+            Bad arguments (named).
         """
         t0 = time.perf_counter()
-        limit = path.length if s_limit is None else min(float(s_limit), path.length)
+        s_start, speed, limit = self._window_args(path, field, s_start, speed, s_limit)
         extend = s_end is None
         if s_end is None:
-            s_end = self.end_of_window(path, field, s_start, speed, limit)
+            s_end = _lattice.end_station(path, field, s_start, limit, speed, self._lat_p)
             if s_end is None:
                 return None
             s_end = min(s_end, limit)
+        else:
+            s_end = check_real("s_end", s_end, low=s_start, low_open=True, high=path.length, label="replan: argument")
         rejoin = max(self.params["rejoin_length"], speed * self.params["t_rejoin"])
         while True:
             lat = _lattice.build_lattice(path, field, s_start, s_end, speed, self._lat_p)
@@ -390,11 +316,29 @@ class LocalReplanner:
             try:
                 rough = lattice_astar(lat)
                 break
-            except AvoidanceError:
+            except AvoidanceError as exc:
                 # a wide detour may need more room to rejoin: move the end vertex on
-                if not extend or s_end >= limit - 1e-9:
+                if extend and s_end < limit - 1e-9:
+                    s_end = min(s_end + rejoin, limit)
+                    continue
+                if exc.reason != "channel_blocked":
                     raise
-                s_end = min(s_end + rejoin, limit)
+                p = self.params
+                if extend and limit < path.length - 1e-9:
+                    why = (f"the window was moved on to s_limit = {limit:.1f} m and may not pass it "
+                           f"(in plan_around that is the next target pose: a window never passes a waypoint, "
+                           f"so the path still goes through every pose)")
+                elif extend:
+                    why = "the window was moved on to the end of the path"
+                else:
+                    why = "the window's end was given (s_end)"
+                raise AvoidanceError(
+                    "channel_blocked",
+                    f"window [{s_start:.1f}, {s_end:.1f}] m: {exc.args[0].split(': ', 1)[1]}; {why}. "
+                    f"To fix: widen the lattice (lateral_max = {p['lateral_max']:g} m), lower D_safe "
+                    f"(= {p['D_safe']:g} m) or delta_max (edges up to {math.degrees(p['delta_max']):.0f} deg), "
+                    f"start the window earlier, or move the next waypoint away from the obstacle",
+                ) from exc
         t2 = time.perf_counter()
         sm = self.smoother.smooth(rough.x, rough.y, field, self.d_safe)
         t3 = time.perf_counter()
@@ -443,202 +387,16 @@ class LocalReplanner:
         )
 
 
-def plan_around(path, field, speed: float, params=None, targets_s=None, replanner: LocalReplanner | None = None):
-    """Replan every conflict of a whole path, window by window, never across a target pose.
+def __getattr__(name):
+    # run_online and OnlineResult moved to amsv_blocks.systems.online (they build and simulate
+    # loops), plan_around and plan_on_map to amsv_blocks.avoidance.route; kept reachable here
+    # so existing imports keep working
+    if name in ("run_online", "OnlineResult"):
+        from amsv_blocks.systems import online
 
-    Parameters
-    ----------
-    path : ReferencePath
-        The global path (e.g. from :func:`~amsv_blocks.planning.plan_path`).
-    field : obstacle field
-    speed : float
-        Ship speed (m/s).
-    params : dict, optional
-        Replanner parameters (ignored when ``replanner`` is given).
-    targets_s : sequence of float, optional
-        Arc lengths of the target poses (default ``path.targets_s``): windows
-        end at them, so the path still passes through every target pose.
+        return getattr(online, name)
+    if name in ("plan_around", "plan_on_map"):
+        from amsv_blocks.avoidance import route
 
-    Returns
-    -------
-    path : ReferencePath
-        The obstacle-free path.
-    results : list of ReplanResult
-    """
-    rp = replanner or LocalReplanner(params)
-    p = rp.params
-    targets = sorted(getattr(path, "targets_s", ()) if targets_s is None else targets_s)
-    approach = max(p["approach_length"], speed * p["t_approach"])
-    results = []
-    cursor = 0.0
-    for _ in range(200):
-        conflicts = _lattice.find_conflicts(path, field, cursor, path.length, rp.d_safe, 0.5 * p["lateral_step"])
-        if conflicts.size == 0:
-            return path, results
-        s_c = float(conflicts[0])
-        before = [t for t in targets if t <= s_c + 1e-9]
-        s_start = max(cursor, s_c - approach, before[-1] if before else 0.0)
-        after = [t for t in targets if t > s_start + 1e-6]
-        s_limit = after[0] if after else path.length
-        res = rp.replan(path, field, s_start, speed, s_limit=s_limit)
-        if res is None:  # conflict beyond the limit only; move on
-            cursor = s_limit
-            continue
-        shift = res.s_end_new - res.s_end_old
-        targets = [t + shift if t >= res.s_end_old - 1e-9 else t for t in targets]
-        path = res.path
-        results.append(res)
-        cursor = res.s_end_new
-    raise AvoidanceError("channel_blocked", "more than 200 avoidance windows: the path keeps meeting obstacles")
-
-
-def plan_on_map(scenario, speed: float = 3.0, params=None, K: float | None = None):
-    """Plan a built-in map scenario: global spiral path through the poses, then avoidance.
-
-    Checks first that no pose is closer than ``D_safe`` to land
-    (``start_blocked`` / ``target_blocked``) and that the goal is reachable
-    through water with that clearance (``start_enclosed``).
-
-    Returns
-    -------
-    path : ReferencePath
-    results : list of ReplanResult
-    """
-    from amsv_blocks.planning import plan_path
-
-    rp = LocalReplanner(params)
-    occ = scenario.map
-    check_targets(scenario.poses, occ, rp.d_safe)
-    connected = getattr(occ, "connected", None)
-    if connected is not None:
-        for k, pose in enumerate(scenario.poses[1:], start=1):
-            if not connected(scenario.start, pose, rp.d_safe):
-                raise AvoidanceError("start_enclosed", f"the start ({scenario.start[0]:.0f}, {scenario.start[1]:.0f}) "
-                                     f"is enclosed: pose {k} cannot be reached with clearance D_safe = {rp.d_safe} m")
-    global_path = plan_path(np.array(scenario.poses)) if K is None else plan_path(np.array(scenario.poses), K=K)
-    return plan_around(global_path, occ, speed, replanner=rp)
-
-
-@dataclass
-class OnlineResult:
-    """A segmented closed-loop run with online replanning.
-
-    Attributes
-    ----------
-    t : ndarray
-        Time grid (s).
-    signals : dict
-        Output name -> array over ``t``, segments joined.
-    path : ReferencePath
-        The reference at the end of the run (every splice applied).
-    events : list of dict
-        One per replan: ``t`` (s), ``s_ship`` (m), ``revealed`` (obstacle
-        names), ``result`` (:class:`ReplanResult`), ``gamma_p_jump`` (rad,
-        the change of ``gamma_p`` at the ship's ``s`` across the switch).
-    known : ObstacleSet
-        Obstacles revealed by the end.
-    """
-
-    t: np.ndarray
-    signals: dict
-    path: object
-    events: list
-    known: object
-
-    def __getitem__(self, name):
-        return self.signals[name]
-
-
-def run_online(build, path, obstacles, T, U, X0, *, speed: float, sensor_range: float = 500.0,
-               check_every_s: float = 5.0, lead_length: float = 60.0, t_lead: float = 20.0,
-               replanner: LocalReplanner | None = None, divergence=None) -> OnlineResult:
-    """Simulate a closed loop in segments, revealing obstacles and replanning on the way.
-
-    The run is cut every ``check_every_s`` seconds (on the grid ``T``). At
-    each cut the obstacles whose nearest point is within ``sensor_range`` of
-    the ship are revealed; when that adds one, the path is replanned around
-    every known obstacle from the splice point ``s_ship + max(lead_length,
-    U t_lead)`` ahead of the ship, the loop is rebuilt with the spliced path
-    and the simulation continues from the final state. The spliced path is
-    identical to the old one up to the splice point, so the reference
-    state ``s`` carries over and ``gamma_p`` does not jump. A fixed-step
-    RK4 run cut into segments on the same grid is the same run.
-
-    Parameters
-    ----------
-    build : callable
-        ``build(path) -> control.InterconnectedSystem``, a closed loop with
-        outputs ``x``, ``y``, ``s``, ``gamma_p`` (e.g. ``lambda p:
-        systems.loops.build_loop("ft-eso-los", p, params)``).
-    path : ReferencePath
-        The global reference at the start.
-    obstacles : ObstacleSet
-        All obstacles (the sensor reveals them).
-    T : array_like
-        Uniform time grid (s).
-    U : dict
-        Inputs by name, each a scalar or an array over ``T``.
-    X0 : dict or array_like
-        Initial state.
-    speed : float
-        Ship speed used by the replanner (m/s).
-    divergence : dict, optional
-        Passed to :func:`amsv_blocks.simulate.simulate`.
-
-    Raises
-    ------
-    AvoidanceError
-        A replan found no safe path (the run stops there).
-    """
-    from amsv_blocks.avoidance.obstacles import ObstacleSet
-    from amsv_blocks.simulate import simulate
-
-    check_positive("sensor_range", sensor_range)
-    check_positive("check_every_s", check_every_s)
-    T = np.asarray(T, dtype=float)
-    if T.ndim != 1 or T.size < 2:
-        raise ValueError("T must be a 1-D time grid with at least two points")
-    dt = float(T[1] - T[0])
-    every = max(1, int(round(check_every_s / dt)))
-    rp = replanner or LocalReplanner()
-    lead = max(lead_length, speed * t_lead)
-    known = ObstacleSet()
-    loop = build(path)
-    x0 = X0
-    chunks: dict[str, list] = {}
-    events = []
-    k0 = 0
-    n = T.size
-    while k0 < n - 1:
-        k1 = min(k0 + every, n - 1)
-        Uk = {key: (val[k0:k1 + 1] if np.ndim(val) else val) for key, val in U.items()}
-        resp = simulate(loop, T[k0:k1 + 1], U=Uk, X0=x0, divergence=divergence)
-        first = 0 if k0 == 0 else 1  # the boundary sample belongs to the previous segment
-        for name in loop.output_labels:
-            chunks.setdefault(name, []).append(np.asarray(resp.outputs[name], dtype=float)[first:])
-        x0 = np.asarray(resp.states, dtype=float).reshape(loop.nstates, -1)[:, -1]
-        k0 = k1
-        if k0 >= n - 1:
-            break
-        xs = float(chunks["x"][-1][-1])
-        ys = float(chunks["y"][-1][-1])
-        s_ship = float(chunks["s"][-1][-1])
-        seen = obstacles.within(xs, ys, sensor_range)
-        new = [ob for ob in seen if all(ob is not o for o in known)]
-        if not new:
-            continue
-        known = known.union(ObstacleSet(new))
-        s_splice = s_ship + lead
-        if s_splice >= path.length - 1.0:
-            continue
-        res = rp.replan(path, known, s_splice, speed)
-        event = {"t": float(T[k0]), "s_ship": s_ship, "revealed": [ob.name for ob in new], "result": res}
-        if res is not None:
-            g_old = float(path.evaluate(s_ship)[2])
-            path = res.path
-            event["gamma_p_jump"] = abs(float(path.evaluate(s_ship)[2]) - g_old)
-            loop = build(path)
-        events.append(event)
-    signals = {name: np.concatenate(parts) for name, parts in chunks.items()}
-    return OnlineResult(t=T[: next(iter(signals.values())).size], signals=signals, path=path, events=events,
-                        known=known)
+        return getattr(route, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

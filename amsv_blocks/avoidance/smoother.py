@@ -50,9 +50,10 @@ import osqp
 import scipy.sparse as sp
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.utils import check_positive, merge_params
+from amsv_blocks.planning._checks import check_params, check_real
+from amsv_blocks.utils import merge_params
 
-__all__ = ["DEFAULT_PARAMS", "SmoothResult", "PathSmoother", "resample_polyline", "smoothing_cost"]
+__all__ = ["DEFAULT_PARAMS", "SCHEMA", "validate_params", "SmoothResult", "PathSmoother", "resample_polyline", "smoothing_cost"]
 
 DEFAULT_PARAMS = {
     "w_smooth": 200.0,  # -, weight of cost1 (second differences)
@@ -68,17 +69,44 @@ DEFAULT_PARAMS = {
 }
 
 
+#: Type and range of each option: ("real", low, high, low_open, high_open) or ("int", low, high).
+SCHEMA = {
+    "w_smooth": ("real", 0.0, None, False, False),
+    "w_dev": ("real", 0.0, None, True, False),  # > 0: it makes the QP strictly convex
+    "w_len": ("real", 0.0, None, False, False),
+    "qp_spacing": ("real", 0.0, None, True, False),
+    "qp_margin": ("real", 0.0, None, False, False),
+    "qp_halfplanes": ("int", 0, None),
+    "qp_box_max": ("real", 0.0, None, True, False),
+    "qp_fixed_ends": ("int", 1, None),
+    "osqp_eps": ("real", 0.0, None, True, False),
+    "osqp_max_iter": ("int", 1, None),
+}
+
+
 def _params(params):
-    p = merge_params(DEFAULT_PARAMS, params, "smoother")
-    for key in ("w_smooth", "w_dev", "w_len", "qp_margin"):
-        check_positive(key, p[key], allow_zero=True)
-    if p["w_dev"] <= 0.0:
-        raise ValueError(f"w_dev must be > 0 (it makes the QP strictly convex), got {p['w_dev']!r}")
-    for key in ("qp_spacing", "qp_box_max", "osqp_eps"):
-        check_positive(key, p[key])
-    if int(p["qp_halfplanes"]) < 0 or int(p["qp_fixed_ends"]) < 1 or int(p["osqp_max_iter"]) < 1:
-        raise ValueError("qp_halfplanes must be >= 0, qp_fixed_ends >= 1, osqp_max_iter >= 1")
-    return p
+    return check_params(merge_params(DEFAULT_PARAMS, params, "smoother"), SCHEMA, "smoother")
+
+
+def validate_params(params=None) -> dict:
+    """The smoother options merged with :data:`DEFAULT_PARAMS` and checked.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides.
+
+    Returns
+    -------
+    dict
+        Every option, as float or int.
+
+    Raises
+    ------
+    ValueError
+        An unknown option (the known ones listed) or a bad value (the option named).
+    """
+    return _params(params)
 
 
 def resample_polyline(x, y, spacing: float):
@@ -215,7 +243,7 @@ class PathSmoother:
             ``smoother_failed`` if OSQP does not return ``solved``.
         """
         p = self.params
-        d_safe = check_positive("d_safe", d_safe)
+        d_safe = check_real("d_safe", d_safe, low=0.0, low_open=True, label="smooth: argument")
         rx, ry = resample_polyline(rough_x, rough_y, p["qp_spacing"])
         n = rx.size
         prob = self._problems.get(n)

@@ -23,6 +23,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from amsv_blocks._factory import compilable
+from amsv_blocks.planning._checks import check_real
 from amsv_blocks.planning.spiral import Segment, _gauss01
 
 __all__ = ["ReferencePath", "Joint", "Leg", "concatenate", "evaluate_flat"]
@@ -38,6 +39,7 @@ _W2 = 5.0 / 18.0
 TOL_POS = 1e-6  # m, junction position tolerance
 TOL_THETA = 1e-8  # rad, junction heading tolerance
 TOL_KAPPA = 1e-8  # 1/m, junction curvature tolerance
+_ARG_PROJECT = "project: argument"
 
 
 class Joint(NamedTuple):
@@ -228,6 +230,11 @@ class ReferencePath:
     def evaluate(self, s):
         """Pose and curvature at arc length ``s`` (scalar or array).
 
+        Parameters
+        ----------
+        s : float or array_like
+            Arc length (m); values outside ``[0, length]`` are clamped.
+
         Returns
         -------
         x, y : float or ndarray
@@ -236,12 +243,20 @@ class ReferencePath:
             Tangent angle ``gamma_p`` (rad, unwrapped along the path).
         kappa : float or ndarray
             Curvature ``kappa_p`` (1/m).
+
+        Raises
+        ------
+        ValueError
+            If ``s`` is not numeric or holds NaN or infinity (the value is named).
         """
-        if isinstance(s, float | int):
+        if isinstance(s, float | int) and not isinstance(s, bool):
+            if not math.isfinite(s):
+                raise ValueError(f"evaluate: s must be finite, got {s!r}")
             return self._evaluate_scalar(float(s))
-        if np.ndim(s) == 0:
-            return self._evaluate_scalar(float(s))
-        return self._evaluate_array(np.asarray(s, dtype=float))
+        arr = _finite_array("evaluate: s", s)
+        if arr.ndim == 0:
+            return self._evaluate_scalar(float(arr))
+        return self._evaluate_array(arr)
 
     def _evaluate_scalar(self, s):
         L = self.length
@@ -303,17 +318,48 @@ class ReferencePath:
         return x.reshape(shape), y.reshape(shape), theta.reshape(shape), kappa.reshape(shape)
 
     def dkappa(self, s):
-        """Derivative of curvature ``d kappa / ds`` (1/m^2) at ``s``."""
-        if np.ndim(s) == 0:
-            s = min(max(float(s), 0.0), self.length)
+        """Derivative of curvature ``d kappa / ds`` (1/m^2) at ``s``.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Arc length (m), clamped to ``[0, length]``.
+
+        Returns
+        -------
+        float or ndarray
+
+        Raises
+        ------
+        ValueError
+            If ``s`` is not numeric or not finite.
+        """
+        s_arr = _finite_array("dkappa: s", s)
+        if s_arr.ndim == 0:
+            s = min(max(float(s_arr), 0.0), self.length)
             i = bisect_right(self._s0, s) - 1
             return _poly(self._data[i][8], s - self._s0[i])
-        s_arr = np.asarray(s, dtype=float)
         _, i, u = self._locate(s_arr.ravel())
         return _horner_rows(self._dkcoef[i], u[:, None])[:, 0].reshape(s_arr.shape)
 
     def sample(self, ds: float = 1.0):
-        """``s`` on a grid of spacing at most ``ds`` (with both ends) and ``evaluate(s)``."""
+        """``s`` on a grid of spacing at most ``ds`` (with both ends) and ``evaluate(s)``.
+
+        Parameters
+        ----------
+        ds : float
+            Largest spacing (m), ``> 0``.
+
+        Returns
+        -------
+        s, x, y, theta, kappa : ndarray
+
+        Raises
+        ------
+        ValueError
+            If ``ds`` is not a positive finite number.
+        """
+        ds = check_real("ds", ds, low=0.0, low_open=True, label="sample: argument")
         n = max(2, math.ceil(self.length / ds) + 1)
         s = np.linspace(0.0, self.length, n)
         return (s, *self.evaluate(s))
@@ -342,13 +388,32 @@ class ReferencePath:
         ``d/ds |P(s) - q|^2 / 2 = 0``. With ``s_guess``: a local Newton /
         golden-section search in ``[s_guess - window, s_guess + window]``,
         cheap enough for every time step.
+
+        Parameters
+        ----------
+        x, y : float
+            The point (m).
+        s_guess : float, optional
+            Arc length to search around (m), clamped to ``[0, length]``.
+        window : float
+            Half-width of the local search (m), ``> 0``.
+
+        Returns
+        -------
+        float
+            Arc length (m) in ``[0, length]``.
+
+        Raises
+        ------
+        ValueError
+            If the point, ``s_guess`` or ``window`` is not finite (named in the message).
         """
-        x = float(x)
-        y = float(y)
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise ValueError(f"project: point must be finite, got ({x!r}, {y!r})")
+        x = check_real("x", x, label=_ARG_PROJECT)
+        y = check_real("y", y, label=_ARG_PROJECT)
         if s_guess is not None:
-            s_guess = min(max(float(s_guess), 0.0), self.length)
+            s_guess = check_real("s_guess", s_guess, label=_ARG_PROJECT)
+            window = check_real("window", window, low=0.0, low_open=True, label=_ARG_PROJECT)
+            s_guess = min(max(s_guess, 0.0), self.length)
             lo = max(0.0, s_guess - window)
             hi = min(self.length, s_guess + window)
             return self._refine(x, y, s_guess, lo, hi)
@@ -432,10 +497,12 @@ class ReferencePath:
                 continue
             px, py, _, _ = self._evaluate_scalar(lo) if lo > a_ else (sg.x0, sg.y0, 0, 0)
             segs.append(sg.shifted(lo - a_, hi - a_, px, py) if (lo > a_ or hi < b_) else sg)
-        first = [j for j in self.joints if j.s == s0]
-        last = [j for j in self.joints if j.s == s1]
+        # a joint within rounding of a cut is that joint (arc lengths are sums of segment lengths)
+        eps = 1e-9 * max(1.0, self.length)
+        first = [j for j in self.joints if abs(j.s - s0) <= eps]
+        last = [j for j in self.joints if abs(j.s - s1) <= eps]
         joints = [(first[0] if first else self._joint_at(s0, "end"))._replace(s=0.0)]
-        joints += [j._replace(s=j.s - s0) for j in self.joints if s0 < j.s < s1]
+        joints += [j._replace(s=j.s - s0) for j in self.joints if s0 + eps < j.s < s1 - eps]
         joints.append((last[0] if last else self._joint_at(s1, "end"))._replace(s=s1 - s0))
         legs = []
         for lg in self.legs:
@@ -587,6 +654,20 @@ def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_co
     return knot_x[k] + d * cx, knot_y[k] + d * cy, theta0[i] + acc, ka
 
 
+def _finite_array(name, s):
+    """``s`` as a float array, or ``ValueError`` naming the first non-finite value."""
+    raw = np.asarray(s)
+    if raw.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be a real number or an array of them, got {s!r}")
+    arr = raw.astype(float, copy=False)
+    if not np.all(np.isfinite(arr)):
+        bad = arr.ravel()[~np.isfinite(arr.ravel())][0]
+        where = "" if arr.ndim == 0 else f" (first bad value {bad!r})"
+        raise ValueError(f"{name} must be finite, got {s!r}{where}" if arr.size < 8 else
+                         f"{name} must be finite: {int(np.sum(~np.isfinite(arr)))} non-finite value(s){where}")
+    return arr
+
+
 def _horner_rows(coef, u):
     """Row-wise polynomials: ``sum_p coef[r, p] u[r, :]^p``."""
     acc = np.zeros_like(u)
@@ -635,6 +716,30 @@ def concatenate(
     Each junction must be G2 within the tolerances (headings may differ by
     whole turns: later paths are unwrapped onto the first). Otherwise a
     ``ValueError`` names the junction and what jumps there.
+
+    Targets and legs stay the user's: a junction is a target only when
+    *both* sides have a target there (two planned paths sharing a pose); a
+    cut made by :meth:`ReferencePath.truncated`, or the end of a detour
+    built from bare segments, is a plain ``"joint"``, and the two legs that
+    meet at such a junction are merged into one. So splicing a detour into
+    a planned path keeps one target per pose and one leg per pair of
+    consecutive poses.
+
+    Parameters
+    ----------
+    paths : sequence of ReferencePath
+        At least one.
+    tol_pos, tol_theta, tol_kappa : float
+        Junction tolerances (m, rad, 1/m), ``> 0``.
+
+    Returns
+    -------
+    ReferencePath
+
+    Raises
+    ------
+    ValueError
+        No paths, a non-path, a bad tolerance, or a junction that is not G2.
     """
     paths = list(paths)
     if not paths:
@@ -642,6 +747,9 @@ def concatenate(
     for k, p in enumerate(paths):
         if not isinstance(p, ReferencePath):
             raise ValueError(f"concatenate: paths[{k}] is not a ReferencePath: {type(p).__name__}")
+    tol_pos = check_real("tol_pos", tol_pos, low=0.0, low_open=True, label="concatenate: option")
+    tol_theta = check_real("tol_theta", tol_theta, low=0.0, low_open=True, label="concatenate: option")
+    tol_kappa = check_real("tol_kappa", tol_kappa, low=0.0, low_open=True, label="concatenate: option")
     segs = list(paths[0].segments)
     joints = list(paths[0].joints)
     legs = list(paths[0].legs)
@@ -658,14 +766,21 @@ def concatenate(
         shift = -2.0 * math.pi * turns
         for sg in nxt.segments:
             segs.append(Segment(sg.x0, sg.y0, sg.theta0 + shift, sg.a, sg.length, sg.kind))
+        at_target = False
         for j in nxt.joints:
             if j.s == 0.0 and joints and abs(joints[-1].s - offset) < 1e-9:
-                # One joint for the shared junction: a target if either side says so.
-                kinds = {joints[-1].kind, j.kind}
-                joints[-1] = joints[-1]._replace(kind="target" if "target" in kinds else "joint")
+                # One joint for the shared junction: a target only if both sides say so
+                # (a cut or a detour's end is not one of the user's poses).
+                at_target = joints[-1].kind == "target" and j.kind == "target"
+                joints[-1] = joints[-1]._replace(kind="target" if at_target else "joint")
                 continue
             joints.append(j._replace(s=j.s + offset, theta=j.theta + shift))
-        for lg in nxt.legs:
-            legs.append(Leg(len(legs), lg.s_start + offset, lg.s_end + offset))
+        nxt_legs = [Leg(0, lg.s_start + offset, lg.s_end + offset) for lg in nxt.legs]
+        if (not at_target and legs and nxt_legs and abs(legs[-1].s_end - offset) < 1e-9
+                and abs(nxt_legs[0].s_start - offset) < 1e-9):
+            # the leg goes on through a junction that is not a target: one leg
+            legs[-1] = legs[-1]._replace(s_end=nxt_legs.pop(0).s_end)
+        for lg in nxt_legs:
+            legs.append(Leg(len(legs), lg.s_start, lg.s_end))
         offset += nxt.length
     return ReferencePath(segs, joints, legs)
