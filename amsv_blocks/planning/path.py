@@ -368,6 +368,26 @@ class ReferencePath:
         """Largest ``|kappa|`` along the path (1/m)."""
         return max(sg.max_abs_kappa() for sg in self.segments)
 
+    def peak_abs_kappa(self) -> float:
+        """Largest ``|kappa|`` along the path (1/m), exact per segment.
+
+        Returns
+        -------
+        float
+            At least :meth:`max_abs_kappa` (which samples each segment).
+        """
+        return max(sg.peak_abs_kappa() for sg in self.segments)
+
+    def max_abs_dkappa(self) -> float:
+        """Largest ``|d kappa / ds|`` along the path (1/m^2), exact per segment.
+
+        Returns
+        -------
+        float
+            The sharpness the path asks of the ship.
+        """
+        return max(sg.peak_abs_dkappa() for sg in self.segments)
+
     def cost(self) -> float:
         """``J = 1/2 int kappa^2 ds`` over the whole path (1/m)."""
         return float(sum(sg.cost() for sg in self.segments))

@@ -29,6 +29,21 @@ Shrink rule: if the two joint distances of a leg add up to more than
 ``f`` so they fit; if ``f < min_shrink`` (default 0.25, i.e. turns tighter
 than a quarter of the nominal radius) the leg is rejected with a
 ``ValueError`` naming it.
+
+Curvature bound
+---------------
+``kappa_max`` (1/m) and ``sharpness_max`` (1/m^2) bound ``|kappa|`` and
+``|d kappa / ds|`` of the planned path by what the ship can hold (a steady
+turn within its thrusters, a rate its rudder or thrusters can follow). The
+straight parts meet both. Each joint spiral whose exact peak exceeds a
+bound has its joint distance ``d`` grown (a larger ``K`` for that turn
+only) by ``f = max(peak kappa / kappa_max, sqrt(peak sharpness /
+sharpness_max))``: a spiral between zero-curvature states at a fixed
+heading change is self-similar in ``d``, so its curvature scales as
+``1/d`` and its sharpness as ``1/d^2`` and one step meets the bound; with
+a curved pose it is repeated. If the grown distances no longer fit in the
+chord (or a pose's own curvature exceeds ``kappa_max``) a ``ValueError``
+names the leg and the distance the turn needs.
 """
 
 from __future__ import annotations
@@ -37,14 +52,17 @@ import math
 
 import numpy as np
 
+from amsv_blocks.planning._checks import check_choice, check_real
 from amsv_blocks.planning.path import Joint, Leg, ReferencePath
 from amsv_blocks.planning.spiral import SpiralError, check_order, solve_spiral, straight_segment
-from amsv_blocks.utils import check_finite, check_positive, wrap_angle
+from amsv_blocks.utils import wrap_angle
 
 __all__ = ["plan_path", "assign_headings", "validate_poses", "DEFAULT_K", "PAPER_POSES"]
 
 DEFAULT_K = 800.0  # m/rad, joint distance per radian of heading change
 MIN_LEG = 1e-6  # m, consecutive poses closer than this are "identical"
+BOUND_GROWTH = 1.0 + 1e-6  # -, margin on the growth factor so a grown spiral lands inside the bound
+BOUND_ITER = 30  # -, growth steps per spiral (one suffices between zero-curvature states)
 
 #: The paper's five target poses (Section 6.1) as [x (m), y (m), heading (rad), curvature (1/m)].
 #: The extracted text prints "90" for point 3; EQUATIONS.md restores the sign: -90 deg.
@@ -63,9 +81,27 @@ PAPER_POSES.flags.writeable = False
 def validate_poses(poses, name: str = "poses") -> np.ndarray:
     """Check a pose array and return it as ``(n, 4)`` floats.
 
-    Raises ``ValueError`` naming the problem: wrong shape, fewer than two
-    poses, non-finite entries, identical consecutive positions.
+    Parameters
+    ----------
+    poses : array_like, shape (n, 4) or (n, 3)
+        ``[x (m), y (m), heading (rad), curvature (1/m)]`` per row.
+    name : str
+        Used in the messages.
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        A missing curvature column filled with 0.
+
+    Raises
+    ------
+    ValueError
+        Naming the problem: wrong shape, fewer than two poses, non-numeric
+        or non-finite entries, identical consecutive positions.
     """
+    raw = np.asarray(poses, dtype=object) if not isinstance(poses, np.ndarray) else poses
+    if raw.dtype == object and any(isinstance(v, (str, bytes, bool)) for v in np.ravel(raw)):
+        raise ValueError(f"{name} must be numeric (numbers only), got {poses!r}")
     try:
         P = np.array(poses, dtype=float)
     except (TypeError, ValueError):
@@ -93,11 +129,28 @@ def validate_poses(poses, name: str = "poses") -> np.ndarray:
 def assign_headings(points) -> np.ndarray:
     """Step 1 of Algorithm 1: headings for bare waypoints.
 
-    ``points`` is ``(n, 2)`` positions. The first and last headings follow
-    the first and last chords; an interior one bisects its two chords.
-    Returns ``(n, 4)`` poses with zero curvature.
+    The first and last headings follow the first and last chords; an
+    interior one bisects its two chords.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Waypoint positions (m).
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        Poses with zero curvature.
+
+    Raises
+    ------
+    ValueError
+        Wrong shape, non-finite or identical consecutive points.
     """
-    P = np.array(points, dtype=float)
+    try:
+        P = np.array(points, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"points must be a numeric (n, 2) array, got {points!r}") from None
     if P.ndim != 2 or P.shape[1] != 2:
         raise ValueError(f"points must have shape (n, 2), got {P.shape}")
     P = validate_poses(np.hstack([P, np.zeros((len(P), 1))]), "points")
@@ -117,6 +170,8 @@ def plan_path(
     min_shrink: float = 0.25,
     straight_margin: float = 0.0,
     method: str = "algorithm1",
+    kappa_max: float | None = None,
+    sharpness_max: float | None = None,
 ) -> ReferencePath:
     """Plan a G2 path through every pose (Algorithm 1).
 
@@ -142,6 +197,12 @@ def plan_path(
         avoids the S-bends of the chord joints: on the paper's poses the
         smallest radius grows from 213 m to 729 m and ``J`` falls sixfold, for
         an 11 % longer path.
+    kappa_max : float, optional
+        Largest ``|kappa|`` the ship can hold (1/m), ``> 0``; the turn radius
+        is at least ``1 / kappa_max``. Spirals that exceed it get a longer
+        joint distance (see the module docstring). ``None``: no bound.
+    sharpness_max : float, optional
+        Largest ``|d kappa / ds|`` (1/m^2), ``> 0``, handled the same way.
 
     Returns
     -------
@@ -152,22 +213,23 @@ def plan_path(
     Raises
     ------
     ValueError
-        Bad poses or options, or a leg that cannot be planned (the message
-        names the leg and the reason).
+        Bad poses or options (the option named), or a leg that cannot be
+        planned or cannot meet the curvature bound (the message names the
+        leg and the reason).
     """
     P = validate_poses(poses).tolist()
-    K = check_positive("K", K)
+    K = check_real("K", K, low=0.0, low_open=True)
     order = check_order(order)
-    min_shrink = check_finite("min_shrink", min_shrink)
-    if not 0.0 < min_shrink <= 1.0:
-        raise ValueError(f"parameter 'min_shrink' must lie in (0, 1], got {min_shrink!r}")
-    straight_margin = check_finite("straight_margin", straight_margin)
-    if not 0.0 <= straight_margin < 1.0:
-        raise ValueError(f"parameter 'straight_margin' must lie in [0, 1), got {straight_margin!r}")
+    min_shrink = check_real("min_shrink", min_shrink, low=0.0, high=1.0, low_open=True)
+    straight_margin = check_real("straight_margin", straight_margin, low=0.0, high=1.0, high_open=True)
+    method = check_choice("method", method, ("algorithm1", "direct"))
+    bound = _Bound(kappa_max, sharpness_max)
+    for k, pose in enumerate(P):
+        if abs(pose[3]) > bound.kappa_max:
+            raise ValueError(f"pose {k} has curvature {pose[3]:.6g} 1/m, above kappa_max = {bound.kappa_max:.6g} "
+                             f"1/m: no path through it can meet the bound")
     if method == "direct":
-        return _plan_direct(P, order)
-    if method != "algorithm1":
-        raise ValueError(f"parameter 'method' must be 'algorithm1' or 'direct', got {method!r}")
+        return _plan_direct(P, order, bound)
 
     segments = []
     joints = [Joint(0.0, *P[0], "target")]
@@ -197,26 +259,31 @@ def plan_path(
                 )
             d1 *= f
             d2 *= f
-        j1 = (x0 + d1 * ct, y0 + d1 * st)
-        j2 = (x1 - d2 * ct, y1 - d2 * st)
         s_leg = s
-        leg_segs = []
+        leg = f"leg {k} (pose {k} -> pose {k + 1})"
+
+        def first(d, k=k, x0=x0, y0=y0, th0=theta_k, kap0=kap0, tk=tk, ct=ct, st=st):
+            return solve_spiral([x0, y0, th0, kap0], [x0 + d * ct, y0 + d * st, tk, 0.0], order, wrap=False,
+                                label=f"leg {k} (pose {k} -> joint 1)")
+
+        def second(d, k=k, x1=x1, y1=y1, th1=th1, kap1=kap1, tk=tk, ct=ct, st=st):
+            return solve_spiral([x1 - d * ct, y1 - d * st, tk, 0.0], [x1, y1, th1, kap1], order, wrap=False,
+                                label=f"leg {k} (joint 2 -> pose {k + 1})")
+
         try:
-            if d1 > MIN_LEG:
-                leg_segs.append(
-                    solve_spiral([x0, y0, theta_k, kap0], [j1[0], j1[1], tk, 0.0], order, wrap=False,
-                                 label=f"leg {k} (pose {k} -> joint 1)")
-                )
-            straight = chord - d1 - d2
-            if straight > MIN_LEG:
-                leg_segs.append(straight_segment(j1[0], j1[1], tk, straight))
-            if d2 > MIN_LEG:
-                leg_segs.append(
-                    solve_spiral([j2[0], j2[1], tk, 0.0], [x1, y1, th1, kap1], order, wrap=False,
-                                 label=f"leg {k} (joint 2 -> pose {k + 1})")
-                )
+            sp1 = first(d1) if d1 > MIN_LEG else None
+            sp2 = second(d2) if d2 > MIN_LEG else None
+            if bound.active:
+                sp1, d1, sp2, d2 = bound.grow(leg, k, sp1, d1, first, sp2, d2, second, room, chord)
         except SpiralError as exc:
-            raise ValueError(f"leg {k} (pose {k} -> pose {k + 1}) cannot be planned: {exc}") from exc
+            raise ValueError(f"{leg} cannot be planned: {exc}") from exc
+        j1 = (x0 + d1 * ct, y0 + d1 * st)
+        leg_segs = [sp1] if sp1 is not None else []
+        straight = chord - d1 - d2
+        if straight > MIN_LEG:
+            leg_segs.append(straight_segment(j1[0], j1[1], tk, straight))
+        if sp2 is not None:
+            leg_segs.append(sp2)
         for sg_ in leg_segs:
             if s > s_leg:
                 kind = "joint"
@@ -231,7 +298,52 @@ def plan_path(
     return ReferencePath(segments, joints, legs)
 
 
-def _plan_direct(P, order) -> ReferencePath:
+class _Bound:
+    """The curvature / sharpness bound of :func:`plan_path` and how a spiral is grown to meet it."""
+
+    def __init__(self, kappa_max, sharpness_max):
+        self.kappa_max = math.inf if kappa_max is None else check_real("kappa_max", kappa_max, low=0.0, low_open=True)
+        self.sharpness_max = (math.inf if sharpness_max is None
+                              else check_real("sharpness_max", sharpness_max, low=0.0, low_open=True))
+        self.active = math.isfinite(self.kappa_max) or math.isfinite(self.sharpness_max)
+
+    def factor(self, seg) -> float:
+        """How much longer the spiral must be (``> 1``: it breaks the bound)."""
+        if seg is None:
+            return 0.0
+        return max(seg.peak_abs_kappa() / self.kappa_max, math.sqrt(seg.peak_abs_dkappa() / self.sharpness_max))
+
+    def describe(self) -> str:
+        parts = []
+        if math.isfinite(self.kappa_max):
+            parts.append(f"|kappa| <= kappa_max = {self.kappa_max:.6g} 1/m (radius >= {1.0 / self.kappa_max:.6g} m)")
+        if math.isfinite(self.sharpness_max):
+            parts.append(f"|dkappa/ds| <= sharpness_max = {self.sharpness_max:.6g} 1/m^2")
+        return " and ".join(parts)
+
+    def grow(self, leg, k, sp1, d1, first, sp2, d2, second, room, chord):
+        """Grow the joint distances of the leg's two spirals until both meet the bound."""
+        for _ in range(BOUND_ITER):
+            f1, f2 = self.factor(sp1), self.factor(sp2)
+            if f1 <= 1.0 and f2 <= 1.0:
+                return sp1, d1, sp2, d2
+            if f1 > 1.0:
+                d1 *= f1 * BOUND_GROWTH
+            if f2 > 1.0:
+                d2 *= f2 * BOUND_GROWTH
+            if d1 + d2 > room:
+                raise ValueError(
+                    f"{leg}: the turns need joint distances of at least {d1:.6g} m (at pose {k}) + {d2:.6g} m "
+                    f"(at pose {k + 1}) to keep {self.describe()}, but the chord is {chord:.6g} m "
+                    f"({room:.6g} m usable); move the poses apart, reduce the heading changes, or relax the bound"
+                )
+            sp1 = first(d1) if f1 > 1.0 else sp1
+            sp2 = second(d2) if f2 > 1.0 else sp2
+        raise ValueError(f"{leg}: no joint distance met {self.describe()} in {BOUND_ITER} steps "
+                         f"(reached {d1:.6g} + {d2:.6g} m)")
+
+
+def _plan_direct(P, order, bound) -> ReferencePath:
     """One spiral per leg, pose to pose (``method="direct"``)."""
     segments = []
     joints = [Joint(0.0, *P[0], "target")]
@@ -247,6 +359,12 @@ def _plan_direct(P, order) -> ReferencePath:
                                label=f"leg {k} (pose {k} -> pose {k + 1})")
         except SpiralError as exc:
             raise ValueError(f"leg {k} (pose {k} -> pose {k + 1}) cannot be planned: {exc}") from exc
+        if bound.active and bound.factor(seg) > 1.0:
+            raise ValueError(
+                f"leg {k} (pose {k} -> pose {k + 1}): the direct spiral peaks at |kappa| = {seg.peak_abs_kappa():.6g} "
+                f"1/m, |dkappa/ds| = {seg.peak_abs_dkappa():.6g} 1/m^2, breaking {bound.describe()}; "
+                f"method='direct' has no joint distance to grow: use method='algorithm1' or move the poses apart"
+            )
         segments.append(seg)
         legs.append(Leg(k, s, s + seg.length))
         s += seg.length

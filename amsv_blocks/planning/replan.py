@@ -15,10 +15,11 @@ import math
 
 import numpy as np
 
+from amsv_blocks.planning._checks import check_real
 from amsv_blocks.planning.path import ReferencePath, concatenate
-from amsv_blocks.planning.planner import DEFAULT_K, plan_path
+from amsv_blocks.planning.planner import DEFAULT_K, plan_path, validate_poses
 from amsv_blocks.planning.spiral import as_state
-from amsv_blocks.utils import check_finite, check_positive, wrap_angle
+from amsv_blocks.utils import wrap_angle
 
 __all__ = ["needs_replan", "replan_from_pose", "rejoin_path"]
 
@@ -44,11 +45,12 @@ def needs_replan(y_e: float, psi: float, gamma_p: float, y_e_max: float, delta: 
     bool
         True when the path should be replanned.
     """
-    y_e = check_finite("y_e", y_e)
-    psi = check_finite("psi", psi)
-    gamma_p = check_finite("gamma_p", gamma_p)
-    y_e_max = check_positive("y_e_max", y_e_max)
-    delta = check_finite("delta", delta)
+    arg = "needs_replan: argument"
+    y_e = check_real("y_e", y_e, label=arg)
+    psi = check_real("psi", psi, label=arg)
+    gamma_p = check_real("gamma_p", gamma_p, label=arg)
+    y_e_max = check_real("y_e_max", y_e_max, low=0.0, low_open=True, label=arg)
+    delta = check_real("delta", delta, label=arg)
     if not 0.0 < delta < 0.5 * math.pi:
         raise ValueError(f"parameter 'delta' must lie in (0, pi/2) as (10) requires, got {delta!r}")
     return abs(y_e) > y_e_max or abs(wrap_angle(psi - gamma_p)) > delta
@@ -92,13 +94,21 @@ def replan_from_pose(
         Bad pose or targets, or no feasible plan.
     """
     start = as_state("pose", pose)
-    T = np.asarray(targets, dtype=float)
+    if not isinstance(skip_infeasible, bool):
+        raise ValueError(f"option 'skip_infeasible' must be True or False, got {skip_infeasible!r}")
+    try:
+        T = np.asarray(targets, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"targets must be a numeric (m, 4) or (m, 3) array, got {targets!r}") from None
     if T.ndim == 1:
         T = T[None, :]
     if T.ndim != 2 or T.shape[1] not in (3, 4) or T.shape[0] < 1:
         raise ValueError(f"targets must have shape (m, 4) or (m, 3) with m >= 1, got {np.shape(targets)}")
     if T.shape[1] == 3:
         T = np.hstack([T, np.zeros((T.shape[0], 1))])
+    if not np.all(np.isfinite(T)):
+        r, c = np.argwhere(~np.isfinite(T))[0]
+        raise ValueError(f"targets[{r}, {c}] is not finite ({T[r, c]!r})")
     first_error = None
     while True:
         try:
@@ -120,12 +130,36 @@ def rejoin_path(pose, path: ReferencePath, s_join: float, K: float = DEFAULT_K, 
 
     The joining part is Algorithm 1 from the pose to the path's pose *and
     curvature* at ``s_join``, so the junction is G2; the result is
-    ``concatenate([join, path.truncated(s_join, path.length)])``.
+    ``concatenate([join, path.truncated(s_join, path.length)])``: its
+    targets are the pose and the targets of ``path`` after ``s_join`` (the
+    rejoin point is a joint, not a target).
+
+    Parameters
+    ----------
+    pose : array_like
+        ``[x, y, psi]`` or ``[x, y, psi, kappa]`` (m, m, rad, 1/m).
+    path : ReferencePath
+        The path to rejoin.
+    s_join : float
+        Where to rejoin it (m), in ``[0, path.length)``.
+    K : float
+        Joint distance per radian (m/rad).
+    **options
+        Passed to :func:`plan_path`.
+
+    Returns
+    -------
+    ReferencePath
+
+    Raises
+    ------
+    ValueError
+        Bad arguments, or no feasible join.
     """
     if not isinstance(path, ReferencePath):
         raise ValueError(f"path must be a ReferencePath, got {type(path).__name__}")
     start = as_state("pose", pose)
-    s_join = check_finite("s_join", s_join)
+    s_join = check_real("s_join", s_join, label="rejoin_path: argument")
     if not 0.0 <= s_join < path.length:
         raise ValueError(f"s_join must lie in [0, {path.length:.6g}), got {s_join!r}")
     target = np.array(path.evaluate(s_join), dtype=float)

@@ -46,6 +46,7 @@ from functools import cached_property
 import numpy as np
 from scipy.optimize import minimize
 
+from amsv_blocks.planning._checks import check_int, check_real
 from amsv_blocks.utils import wrap_angle
 
 __all__ = ["Segment", "SpiralError", "solve_spiral", "straight_segment", "spiral_cost"]
@@ -160,6 +161,29 @@ class Segment:
         s = np.linspace(0.0, self.length, 65)
         return float(np.max(np.abs(self.kappa(s))))
 
+    def peak_abs_kappa(self) -> float:
+        """Largest ``|kappa|`` on the segment, exact (ends and the roots of ``dkappa``).
+
+        :meth:`max_abs_kappa` samples 65 points and sets the position table's
+        knots; this one is for bounds that must hold (the planner's ``kappa_max``).
+
+        Returns
+        -------
+        float
+            ``max |kappa(s)|`` over ``[0, length]`` (1/m).
+        """
+        return _abs_max(self.a, self.length)
+
+    def peak_abs_dkappa(self) -> float:
+        """Largest ``|d kappa / ds|`` on the segment (1/m^2), exact.
+
+        Returns
+        -------
+        float
+            The sharpness bound the segment needs.
+        """
+        return _abs_max(tuple(i * ai for i, ai in enumerate(self.a))[1:] or (0.0,), self.length)
+
     def start_state(self) -> np.ndarray:
         """``[x, y, theta, kappa]`` at ``s = 0``."""
         return np.array([self.x0, self.y0, self.theta0, self.a[0]], dtype=float)
@@ -188,6 +212,17 @@ class Segment:
         return Segment(float(x0), float(y0), float(self.theta(u0)), tuple(b), float(u1 - u0), self.kind)
 
 
+def _abs_max(coeffs, length: float) -> float:
+    """``max |sum_i c_i s^i|`` over ``[0, length]``: the ends and the real roots of the derivative."""
+    c = np.asarray(coeffs, dtype=float)
+    cand = [0.0, float(length)]
+    if c.size > 2:
+        roots = np.polynomial.polynomial.polyroots(np.polynomial.polynomial.polyder(c))
+        cand += [float(r.real) for r in np.atleast_1d(roots)
+                 if abs(r.imag) <= 1e-9 * max(1.0, abs(r.real)) and 0.0 < r.real < length]
+    return float(np.max(np.abs(np.polynomial.polynomial.polyval(np.array(cand), c))))
+
+
 def spiral_cost(a, length: float) -> float:
     """``1/2 int_0^length (sum_i a_i s^i)^2 ds`` in closed form."""
     n = len(a)
@@ -199,8 +234,31 @@ def spiral_cost(a, length: float) -> float:
 
 
 def straight_segment(x0: float, y0: float, theta0: float, length: float) -> Segment:
-    """A straight line of ``length`` metres from ``(x0, y0)`` along ``theta0``."""
-    return Segment(float(x0), float(y0), float(theta0), (0.0,), float(length), "straight")
+    """A straight line of ``length`` metres from ``(x0, y0)`` along ``theta0``.
+
+    Parameters
+    ----------
+    x0, y0 : float
+        Start (m).
+    theta0 : float
+        Heading (rad).
+    length : float
+        Length (m), ``>= 0``.
+
+    Returns
+    -------
+    Segment
+        ``kind="straight"``.
+
+    Raises
+    ------
+    ValueError
+        A non-finite value or a negative length (named).
+    """
+    arg = "straight_segment: argument"
+    return Segment(check_real("x0", x0, label=arg), check_real("y0", y0, label=arg),
+                   check_real("theta0", theta0, label=arg), (0.0,), check_real("length", length, low=0.0, label=arg),
+                   "straight")
 
 
 # ---------------------------------------------------------------------------
@@ -411,7 +469,10 @@ def check_order(order) -> int:
 
 def as_state(name, value) -> np.ndarray:
     """``[x, y, theta, kappa]`` as 4 floats (kappa defaults to 0); ``ValueError`` naming ``name`` otherwise."""
-    arr = np.asarray(value, dtype=float).ravel()
+    try:
+        arr = np.asarray(value, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numeric [x, y, theta, kappa], got {value!r}") from None
     if arr.size == 3:
         arr = np.append(arr, 0.0)
     if arr.size != 4:
@@ -472,6 +533,15 @@ def solve_spiral(
     start = as_state("start", start)
     end = as_state("end", end)
     order = check_order(order)
+    arg = "solve_spiral: argument"
+    if not isinstance(wrap, bool):
+        raise ValueError(f"{arg} 'wrap' must be True or False, got {wrap!r}")
+    tol = check_real("tol", tol, low=0.0, low_open=True, label=arg)
+    nquad = check_int("nquad", nquad, low=4, label=arg)
+    if max_turn is not None:
+        max_turn = check_real("max_turn", max_turn, low=0.0, low_open=True, label=arg)
+    if not isinstance(label, str):
+        raise ValueError(f"{arg} 'label' must be a string, got {label!r}")
     dtheta = wrap_angle(end[2] - start[2]) if wrap else float(end[2] - start[2])
     where = f"{label}: " if label else ""
     desc = f"spiral from {_fmt_state(start)} to {_fmt_state(end)}"
