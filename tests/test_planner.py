@@ -223,6 +223,98 @@ def test_random_pose_sets_g2_or_clear_error(poses, K, method):
 
 
 # ---------------------------------------------------------------------------
+# curvature bound (kappa_max, sharpness_max)
+# ---------------------------------------------------------------------------
+
+
+def test_joint_spiral_curvature_scales_as_one_over_its_distance():
+    """The growth rule's premise: a spiral between zero-curvature states is self-similar in d."""
+    from amsv_blocks.planning import solve_spiral
+
+    peaks = []
+    for d in (300.0, 600.0, 1200.0):
+        sg = solve_spiral([0, 0, 0.9, 0], [d * math.cos(0.2), d * math.sin(0.2), 0.2, 0])
+        peaks.append((sg.peak_abs_kappa() * d, sg.peak_abs_dkappa() * d * d))
+    np.testing.assert_allclose(peaks, [peaks[0]] * 3, rtol=1e-7)
+
+
+def test_paper_poses_under_a_radius_bound(paper_path):
+    assert 1 / paper_path.peak_abs_kappa() < 300.0  # the K-rule alone breaks it
+    bounded = plan_path(PAPER_POSES, kappa_max=1 / 300.0)
+    assert bounded.peak_abs_kappa() <= 1 / 300.0
+    assert_hits_targets(bounded, PAPER_POSES)
+    assert_g2(bounded, ds=0.5)
+    assert bounded.length > paper_path.length
+    # the default path is unchanged when the bound already holds
+    loose = plan_path(PAPER_POSES, kappa_max=1 / 100.0)
+    assert [sg.a for sg in loose.segments] == [sg.a for sg in paper_path.segments]
+    with pytest.raises(ValueError, match=r"leg 0 \(pose 0 -> pose 1\).*kappa_max.*radius >= 400 m.*chord"):
+        plan_path(PAPER_POSES, kappa_max=1 / 400.0)
+    with pytest.raises(ValueError, match="leg 0.*direct spiral.*kappa_max"):
+        plan_path(PAPER_POSES, method="direct", kappa_max=1 / 800.0)
+    assert plan_path(PAPER_POSES, method="direct", kappa_max=1 / 700.0).peak_abs_kappa() <= 1 / 700.0
+
+
+def test_sharpness_bound(paper_path):
+    limit = 0.5 * paper_path.max_abs_dkappa()
+    path = plan_path(PAPER_POSES, K=400.0, sharpness_max=limit)
+    s = np.linspace(0.0, path.length, 200_001)
+    assert np.max(np.abs(path.dkappa(s))) <= limit
+    assert_hits_targets(path, PAPER_POSES)
+
+
+def test_a_curved_pose_beyond_the_bound_is_named():
+    poses = [[0, 0, 0, 0], [2000, 0, 0, 0.01], [4000, 0, 0, 0]]
+    with pytest.raises(ValueError, match="pose 1 has curvature 0.01"):
+        plan_path(poses, kappa_max=1 / 200.0)
+
+
+@st.composite
+def feasible_pose_sets(draw):
+    """Legs of 1-3 km with heading changes up to 100 deg: feasible for moderate radii."""
+    n = draw(st.integers(2, 5))
+    pts, heads = [(0.0, 0.0)], []
+    chord = draw(st.floats(-math.pi, math.pi))
+    for _ in range(n - 1):
+        r = draw(st.floats(1000.0, 3000.0))
+        chord += draw(st.floats(-1.0, 1.0))
+        pts.append((pts[-1][0] + r * math.cos(chord), pts[-1][1] + r * math.sin(chord)))
+    P = np.array(pts)
+    ch = np.arctan2(np.diff(P[:, 1]), np.diff(P[:, 0]))
+    heads = np.r_[ch[0], ch[:-1] + 0.5 * np.angle(np.exp(1j * (ch[1:] - ch[:-1]))), ch[-1]]
+    heads = heads + np.array([draw(st.floats(-0.4, 0.4)) for _ in range(n)])
+    kap = [draw(st.sampled_from([0.0, 0.0, 5e-4, -1e-3])) for _ in range(n)]
+    return np.c_[P, heads, kap]
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(poses=feasible_pose_sets(), K=st.sampled_from([200.0, DEFAULT_K, 1500.0]),
+       radius=st.floats(120.0, 500.0), sharp=st.one_of(st.none(), st.floats(2e-6, 1e-4)))
+def test_planned_paths_respect_the_curvature_bound(poses, K, radius, sharp):
+    try:
+        path = plan_path(poses, K, kappa_max=1.0 / radius, sharpness_max=sharp)
+    except ValueError as exc:
+        assert str(exc).startswith("leg ") and ("kappa_max" in str(exc) or "sharpness_max" in str(exc)), str(exc)
+        return
+    assert path.max_abs_kappa() <= path.peak_abs_kappa() <= 1.0 / radius
+    if sharp is not None:
+        assert path.max_abs_dkappa() <= sharp
+    assert_hits_targets(path, poses)
+    assert_g2(path, ds=max(0.5, path.length / 20000))
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [({"kappa_max": 0.0}, "'kappa_max'"), ({"kappa_max": "0.01"}, "'kappa_max'"), ({"kappa_max": math.nan}, "'kappa_max'"),
+     ({"sharpness_max": -1e-5}, "'sharpness_max'"), ({"K": "800"}, "'K'"), ({"method": "spline"}, "'method'"),
+     ({"min_shrink": True}, "'min_shrink'")],
+)
+def test_bad_bound_and_option_types(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        plan_path(PAPER_POSES, **kwargs)
+
+
+# ---------------------------------------------------------------------------
 # replanning
 # ---------------------------------------------------------------------------
 

@@ -215,3 +215,69 @@ def test_flat_evaluator_matches(path):
     s_all = np.concatenate([rng.uniform(-5, path.length + 5, 300), [j.s for j in path.joints]])
     for s in s_all:
         assert evaluate_flat(float(s), *arrs) == pytest.approx(path.evaluate(float(s)), abs=1e-11)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, np.float64("nan"), "10", None])
+def test_evaluate_refuses_non_finite_or_non_numeric_s(path, bad):
+    with pytest.raises(ValueError, match="evaluate: s must be"):
+        path.evaluate(bad)
+    with pytest.raises(ValueError, match="dkappa: s must be"):
+        path.dkappa(bad)
+
+
+def test_evaluate_refuses_arrays_with_a_non_finite_value(path):
+    s = np.linspace(0.0, path.length, 20)
+    s[7] = math.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        path.evaluate(s)
+    with pytest.raises(ValueError, match="first bad value"):
+        path.evaluate([1.0, math.inf])
+
+
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [({"x": math.inf}, "'x'"), ({"y": "0"}, "'y'"), ({"s_guess": math.nan}, "'s_guess'"),
+     ({"s_guess": 10.0, "window": 0.0}, "'window'")],
+)
+def test_project_names_the_bad_argument(path, kwargs, name):
+    args = {"x": 100.0, "y": 0.0, **kwargs}
+    with pytest.raises(ValueError, match=name):
+        path.project(**args)
+
+
+def test_peak_curvature_and_sharpness_are_the_dense_maxima(path):
+    """Exact per-segment extrema against a fine sampling (independent of the root finding)."""
+    s = np.linspace(0.0, path.length, 400_001)
+    _, _, _, ka = path.evaluate(s)
+    dense_k = np.max(np.abs(ka))
+    dense_dk = np.max(np.abs(path.dkappa(s)))
+    assert dense_k <= path.peak_abs_kappa() <= dense_k * (1 + 1e-8)
+    assert dense_dk <= path.max_abs_dkappa() <= dense_dk * (1 + 1e-8)
+    assert path.max_abs_kappa() <= path.peak_abs_kappa()
+
+
+def test_concatenated_plans_share_their_common_pose(path):
+    a = plan_path(PAPER_POSES[:3])
+    b = plan_path(PAPER_POSES[2:])
+    whole = concatenate([a, b])
+    assert whole.targets_s == pytest.approx(path.targets_s, abs=1e-6)
+    np.testing.assert_allclose(np.array(whole.legs, dtype=float), np.array(path.legs, dtype=float), atol=1e-6)
+
+
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(cuts=st.lists(st.floats(0.01, 0.99), min_size=1, max_size=4, unique=True))
+def test_cuts_do_not_add_targets_or_legs(path, cuts):
+    s_cut = [0.0] + sorted(c * path.length for c in cuts) + [path.length]
+    if min(np.diff(s_cut)) < 1e-3:
+        return
+    whole = concatenate([path.truncated(a, b) for a, b in zip(s_cut[:-1], s_cut[1:])])
+    assert len(whole.targets_s) == len(path.targets_s)
+    np.testing.assert_allclose(np.array(whole.legs, dtype=float), np.array(path.legs, dtype=float), atol=1e-9)
+    assert all(j.kind in ("target", "joint") for j in whole.joints)
+
+
+def test_concatenate_checks_its_tolerances(path):
+    with pytest.raises(ValueError, match="'tol_pos'"):
+        concatenate([path], tol_pos=0.0)
+    with pytest.raises(ValueError, match="'tol_kappa'"):
+        concatenate([path], tol_kappa="1e-8")
