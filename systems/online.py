@@ -89,9 +89,6 @@ def run_online(build, path, obstacles, T, U, X0, *, speed: float, sensor_range: 
         Initial state.
     speed : float
         Ship speed used by the replanner (m/s).
-    divergence : dict, optional
-        Passed to :func:`amsv_blocks.simulate.simulate`.
-
     sensor_range : float
         Obstacles whose nearest point is within this of the ship are revealed (m), ``> 0``.
     check_every_s : float
@@ -100,6 +97,8 @@ def run_online(build, path, obstacles, T, U, X0, *, speed: float, sensor_range: 
         The splice point lies ``max(lead_length, speed t_lead)`` ahead of the ship (m, s), ``>= 0``.
     replanner : LocalReplanner, optional
         Default ``LocalReplanner()``.
+    divergence : dict, optional
+        Passed to :func:`amsv_blocks.simulate.simulate`.
 
     Returns
     -------

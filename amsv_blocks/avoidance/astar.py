@@ -57,11 +57,23 @@ class AStarResult:
 def lattice_astar(lat: Lattice) -> AStarResult:
     """Search the lattice from ``(0, j0)`` to the end vertex ``(n_st - 1, j0)``.
 
+    Parameters
+    ----------
+    lat : Lattice
+        From :func:`~amsv_blocks.avoidance.lattice.build_lattice`.
+
+    Returns
+    -------
+    AStarResult
+        The optimal rough path on the lattice.
+
     Raises
     ------
     AvoidanceError
         ``channel_blocked`` when no obstacle-free path exists inside the lattice.
     """
+    if not isinstance(lat, Lattice):
+        raise ValueError(f"lattice_astar: lat must be a Lattice (from build_lattice), got {type(lat).__name__}")
     n_st, n_off = lat.x.shape
     m_max = lat.max_step
     n_m = 2 * m_max + 1

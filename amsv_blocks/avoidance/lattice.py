@@ -110,7 +110,19 @@ def validate_params(params=None) -> dict:
 
 
 def station_spacing(speed: float, params=None) -> float:
-    """Station spacing ``L = clip(U t_station, L_min, L_max)`` (m) for speed ``U`` (m/s)."""
+    """Station spacing ``L = clip(U t_station, L_min, L_max)`` (m) for speed ``U`` (m/s).
+
+    Parameters
+    ----------
+    speed : float
+        Ship speed (m/s), ``>= 0``.
+    params : dict, optional
+        Lattice options.
+
+    Returns
+    -------
+    float
+    """
     p = _params(params)
     u = check_real("speed", speed, low=0.0, label="station_spacing: argument")
     return float(min(max(u * p["t_station"], p["L_min"]), p["L_max"]))
@@ -171,7 +183,36 @@ def _sample_path(path, s):
 
 
 def find_conflicts(path, field, s0: float, s1: float, d_safe: float, step: float) -> np.ndarray:
-    """Arc lengths in ``[s0, s1]`` (sampled every ``step`` m) where the reference comes closer than ``d_safe``."""
+    """Arc lengths in ``[s0, s1]`` (sampled every ``step`` m) where the reference comes closer than ``d_safe``.
+
+    Parameters
+    ----------
+    path : reference path
+        Anything with ``length`` and a vectorised ``evaluate``.
+    field : obstacle field
+        With ``clearance(x, y)``.
+    s0, s1 : float
+        Range (m), ``s0 <= s1``.
+    d_safe : float
+        Safe distance (m), ``> 0``.
+    step : float
+        Sampling step (m), ``> 0``.
+
+    Returns
+    -------
+    ndarray
+        The sampled arc lengths in conflict (empty when the range is clear).
+
+    Raises
+    ------
+    ValueError
+        A bad range, distance or step (named).
+    """
+    arg = "find_conflicts: argument"
+    s0 = check_real("s0", s0, label=arg)
+    s1 = check_real("s1", s1, low=s0, label=arg)
+    d_safe = check_real("d_safe", d_safe, low=0.0, low_open=True, label=arg)
+    step = check_real("step", step, low=0.0, low_open=True, label=arg)
     n = max(2, int(math.ceil((s1 - s0) / step)) + 1)
     s = np.linspace(s0, s1, n)
     x, y, _, _ = _sample_path(path, s)
@@ -183,8 +224,10 @@ def end_station(path, field, s_start: float, s_search_end: float, speed: float, 
 
     Parameters
     ----------
-    path : reference path (``length``, ``evaluate``)
-    field : obstacle field (``clearance``)
+    path : reference path
+        Anything with ``length`` and a vectorised ``evaluate``.
+    field : obstacle field
+        With ``clearance(x, y)``.
     s_start : float
         Start of the window (m).
     s_search_end : float
@@ -192,12 +235,21 @@ def end_station(path, field, s_start: float, s_search_end: float, speed: float, 
     speed : float
         Ship speed (m/s); the rejoin distance is ``max(rejoin_length, U t_rejoin)``.
 
+    params : dict, optional
+        Lattice options (:data:`DEFAULT_PARAMS`).
+
     Returns
     -------
     float or None
         End arc length, clipped to the path's length.
+
+    Raises
+    ------
+    ValueError
+        Bad arguments or options (named).
     """
     p = _params(params)
+    check_real("speed", speed, low=0.0, label="end_station: argument")
     s_search_end = min(float(s_search_end), float(path.length))
     conflicts = find_conflicts(path, field, s_start, s_search_end, p["D_safe"], 0.5 * p["lateral_step"])
     if conflicts.size == 0:
@@ -231,6 +283,10 @@ def build_lattice(path, field, s_start: float, s_end: float, speed: float, param
         Ship speed (m/s), sets the station spacing.
     params : dict, optional
         Overrides of :data:`DEFAULT_PARAMS`.
+
+    Returns
+    -------
+    Lattice
 
     Raises
     ------

@@ -112,7 +112,12 @@ class OccupancyMap:
         return (x0, x0 + n_cols * self.resolution, y0, y0 + n_rows * self.resolution)
 
     def image(self) -> np.ndarray:
-        """The navigable mask in image order (row 0 north), for ``imshow(origin='upper')``."""
+        """The navigable mask in image order (row 0 north), for ``imshow(origin='upper')``.
+
+        Returns
+        -------
+        ndarray of bool
+        """
         return self.free[::-1, :]
 
     def _fractional_index(self, x, y):
@@ -126,9 +131,29 @@ class OccupancyMap:
 
         Points outside the map get the field at the nearest edge minus their
         distance outside it (negative: outside counts as land).
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Query points (m), finite.
+
+        Returns
+        -------
+        ndarray
+            Same shape as ``x``.
+
+        Raises
+        ------
+        ValueError
+            A non-finite query point.
         """
         shape = np.shape(x)
-        fi, fj = self._fractional_index(np.ravel(x), np.ravel(y))
+        xa, ya = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
+        bad = ~(np.isfinite(xa) & np.isfinite(ya))
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"OccupancyMap {self.name!r}: query point {k} is not finite ({xa[k]!r}, {ya[k]!r})")
+        fi, fj = self._fractional_index(xa, ya)
         n_rows, n_cols = self.shape
         fi_c = np.clip(fi, 0.0, n_rows - 1.0)
         fj_c = np.clip(fj, 0.0, n_cols - 1.0)
@@ -150,8 +175,18 @@ class OccupancyMap:
     def constraint_data(self, x, y, k: int = 2):
         """Smoother constraints: land is not convex, so no half-planes, only the residual box.
 
-        Same return layout as :meth:`ObstacleSet.constraint_data
-        <amsv_blocks.avoidance.obstacles.ObstacleSet.constraint_data>`.
+        Parameters
+        ----------
+        x, y : array_like
+            Points (m).
+        k : int
+            Half-plane slots per point (all unused here).
+
+        Returns
+        -------
+        normals, anchors, residual : ndarray
+            Same layout as :meth:`ObstacleSet.constraint_data
+            <amsv_blocks.avoidance.obstacles.ObstacleSet.constraint_data>`.
         """
         x = np.asarray(x, float).ravel()
         n = x.size
@@ -162,6 +197,17 @@ class OccupancyMap:
 
         8-connected components of the pixels whose clearance is at least
         ``d_safe``; a point outside every such region is connected to nothing.
+
+        Parameters
+        ----------
+        p, q : array_like
+            Points ``[x, y, ...]`` (m).
+        d_safe : float
+            Clearance (m), ``>= 0``.
+
+        Returns
+        -------
+        bool
         """
         d_safe = check_real("d_safe", d_safe, low=0.0, label="connected: argument")
         labels, _ = ndimage.label(self.sdf >= d_safe, structure=np.ones((3, 3), dtype=int))
@@ -251,7 +297,22 @@ def map_image_path(name: str):
 
 
 def load_map(name: str) -> MapScenario:
-    """Load a built-in map (``"coast"``, ``"island"`` or ``"reef"``) with its poses."""
+    """Load a built-in map (``"coast"``, ``"island"`` or ``"reef"``) with its poses.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_MAPS`.
+
+    Returns
+    -------
+    MapScenario
+
+    Raises
+    ------
+    ValueError
+        An unknown name (the built-in ones listed).
+    """
     spec = BUILTIN_MAPS.get(name)
     if spec is None:
         raise ValueError(f"unknown map {name!r}; built-in maps: {sorted(BUILTIN_MAPS)}")

@@ -30,7 +30,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 import shapely
 
-from amsv_blocks.planning._checks import check_real
+from amsv_blocks.planning._checks import check_int, check_real
 
 __all__ = ["AvoidanceError", "CircleObstacle", "PolygonObstacle", "ObstacleSet"]
 
@@ -44,6 +44,13 @@ class AvoidanceError(ValueError):
     goal), ``"channel_blocked"`` (no obstacle-free path inside the lattice),
     ``"smoother_failed"`` (OSQP did not solve the QP), ``"refit_failed"``
     (the G2 refit came closer than ``D_safe``).
+
+    Parameters
+    ----------
+    reason : str
+        One of the reasons above.
+    message : str
+        What happened and what to change.
     """
 
     def __init__(self, reason: str, message: str):
@@ -79,11 +86,31 @@ class CircleObstacle:
         return shapely.Point(self.x, self.y).buffer(self.radius, quad_segs=16)
 
     def signed_distance(self, x, y) -> np.ndarray:
-        """Signed distance (m) of points to the circle (negative inside)."""
+        """Signed distance (m) of points to the circle (negative inside).
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Points (m).
+
+        Returns
+        -------
+        ndarray
+        """
         return np.hypot(np.asarray(x, float) - self.x, np.asarray(y, float) - self.y) - self.radius
 
     def nearest_points(self, x, y) -> tuple[np.ndarray, np.ndarray]:
-        """Nearest points of the circle's boundary to the given points."""
+        """Nearest points of the circle's boundary to the given points.
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Points (m); the centre itself maps to the boundary point on +x.
+
+        Returns
+        -------
+        x, y : ndarray
+        """
         dx = np.asarray(x, float) - self.x
         dy = np.asarray(y, float) - self.y
         rho = np.hypot(dx, dy)
@@ -109,7 +136,12 @@ class PolygonObstacle:
     """
 
     def __init__(self, vertices: Sequence[Sequence[float]], name: str | None = None):
-        pts = np.asarray(vertices, dtype=float)
+        if any(isinstance(v, (str, bytes)) for v in np.ravel(np.asarray(vertices, dtype=object))):
+            raise ValueError(f"vertices must be numbers, got {vertices!r}")
+        try:
+            pts = np.asarray(vertices, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"vertices must be a sequence of >= 3 (x, y) pairs, got {vertices!r}") from None
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
             raise ValueError(f"vertices must be a sequence of >= 3 (x, y) pairs, got shape {pts.shape}")
         if not np.all(np.isfinite(pts)):
@@ -131,7 +163,17 @@ class PolygonObstacle:
         return self._poly
 
     def signed_distance(self, x, y) -> np.ndarray:
-        """Signed distance (m) of points to the polygon (negative inside)."""
+        """Signed distance (m) of points to the polygon (negative inside).
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Points (m).
+
+        Returns
+        -------
+        ndarray
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         pts = shapely.points(x, y)
@@ -140,7 +182,17 @@ class PolygonObstacle:
         return np.where(inside, -d, d)
 
     def nearest_points(self, x, y) -> tuple[np.ndarray, np.ndarray]:
-        """Nearest points of the polygon's boundary to the given points."""
+        """Nearest points of the polygon's boundary to the given points.
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Points (m).
+
+        Returns
+        -------
+        x, y : ndarray
+        """
         pts = shapely.points(np.asarray(x, float), np.asarray(y, float))
         lines = shapely.shortest_line(self._boundary, pts)
         coords = shapely.get_coordinates(lines).reshape(-1, 2, 2)
@@ -148,6 +200,22 @@ class PolygonObstacle:
 
     def __repr__(self) -> str:
         return f"PolygonObstacle({shapely.get_coordinates(self._poly.exterior)[:-1].tolist()!r})"
+
+
+def _query_points(x, y, who):
+    """Query points as flat float arrays; a NaN point would give a NaN clearance, so refuse it."""
+    try:
+        x = np.atleast_1d(np.asarray(x, float)).ravel()
+        y = np.atleast_1d(np.asarray(y, float)).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"{who}: query points must be numeric") from None
+    if x.shape != y.shape:
+        raise ValueError(f"{who}: x and y must have the same size, got {x.size} and {y.size}")
+    bad = ~(np.isfinite(x) & np.isfinite(y))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{who}: query point {k} is not finite ({x[k]!r}, {y[k]!r})")
+    return x, y
 
 
 class ObstacleSet:
@@ -189,9 +257,24 @@ class ObstacleSet:
 
     # -- queries --------------------------------------------------------
     def distances(self, x, y) -> np.ndarray:
-        """Signed distance of every point to every obstacle, shape ``(n, m)``."""
-        x = np.atleast_1d(np.asarray(x, float)).ravel()
-        y = np.atleast_1d(np.asarray(y, float)).ravel()
+        """Signed distance of every point to every obstacle.
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Query points (m), same size, finite.
+
+        Returns
+        -------
+        ndarray, shape (n, m)
+            ``n`` points, ``m`` obstacles; negative inside.
+
+        Raises
+        ------
+        ValueError
+            Points of different sizes, non-numeric or non-finite.
+        """
+        x, y = _query_points(x, y, "ObstacleSet")
         out = np.empty((x.size, len(self.obstacles)))
         if self._cx.size:
             out[:, self._circle_idx] = (
@@ -216,11 +299,25 @@ class ObstacleSet:
         """
         shape = np.shape(x)
         if not self.obstacles:
+            _query_points(x, y, "ObstacleSet")
             return np.full(shape, np.inf)
         return self.distances(x, y).min(axis=1).reshape(shape)
 
     def nearest_obstacle(self, x: float, y: float) -> tuple[object, float]:
-        """The obstacle nearest to one point and its signed distance (m)."""
+        """The obstacle nearest to one point and its signed distance (m).
+
+        Parameters
+        ----------
+        x, y : float
+            The point (m).
+
+        Returns
+        -------
+        obstacle : CircleObstacle or PolygonObstacle or None
+            None for an empty set.
+        distance : float
+            Signed distance (m), ``inf`` for an empty set.
+        """
         if not self.obstacles:
             return None, math.inf
         d = self.distances([x], [y])[0]
@@ -247,8 +344,8 @@ class ObstacleSet:
         residual : ndarray, shape (n,)
             Clearance to every obstacle without a half-plane (``+inf`` if none).
         """
-        x = np.asarray(x, float).ravel()
-        y = np.asarray(y, float).ravel()
+        x, y = _query_points(x, y, "ObstacleSet")
+        k = check_int("k", k, low=0, label="constraint_data: argument")
         n, m = x.size, len(self.obstacles)
         normals = np.zeros((n, k, 2))
         anchors = np.full((n, k), -np.inf)
@@ -287,6 +384,17 @@ class ObstacleSet:
 
         This is the sensor model of the online replanner: an obstacle is
         revealed once any part of it comes within sensor range.
+
+        Parameters
+        ----------
+        x, y : float
+            The sensor's position (m).
+        radius : float
+            Sensor range (m), ``> 0``.
+
+        Returns
+        -------
+        ObstacleSet
         """
         radius = check_real("radius", radius, low=0.0, low_open=True, label="within: argument")
         x = check_real("x", x, label="within: argument")
@@ -297,10 +405,25 @@ class ObstacleSet:
         return ObstacleSet(ob for ob, dj in zip(self.obstacles, d) if dj <= radius)
 
     def union(self, other: ObstacleSet) -> ObstacleSet:
-        """A new set with the obstacles of both (no duplicates by identity)."""
+        """A new set with the obstacles of both (no duplicates by identity).
+
+        Parameters
+        ----------
+        other : ObstacleSet
+            The obstacles to add.
+
+        Returns
+        -------
+        ObstacleSet
+        """
         seen = {id(o) for o in self.obstacles}
         return ObstacleSet(self.obstacles + [o for o in other.obstacles if id(o) not in seen])
 
     def geometries(self) -> list:
-        """Shapely geometries of the obstacles, for plotting."""
+        """Shapely geometries of the obstacles, for plotting.
+
+        Returns
+        -------
+        list of shapely.Polygon
+        """
         return [ob.geometry for ob in self.obstacles]

@@ -31,7 +31,8 @@ def plan_around(path, field, speed: float, params=None, targets_s=None, replanne
     ----------
     path : ReferencePath
         The global path (e.g. from :func:`~amsv_blocks.planning.plan_path`).
-    field : obstacle field
+    field : ObstacleSet or OccupancyMap
+        The obstacles.
     speed : float
         Ship speed (m/s).
     params : dict, optional

@@ -109,13 +109,26 @@ def validate_params(params=None) -> dict:
     return _params(params)
 
 
+def _polyline(x, y, who, n_min=2):
+    try:
+        x = np.asarray(x, float).ravel()
+        y = np.asarray(y, float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"{who}: x and y must be numeric arrays") from None
+    if x.shape != y.shape or x.size < n_min:
+        raise ValueError(f"{who}: x and y must have the same length >= {n_min}, got {x.size} and {y.size}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError(f"{who}: x and y must be finite")
+    return x, y
+
+
 def resample_polyline(x, y, spacing: float):
     """Resample a polyline at (nearly) uniform arc length, keeping both ends.
 
     Returns ``(xs, ys)`` with ``N + 1`` points, ``N = ceil(length / spacing)``.
     """
-    x = np.asarray(x, float)
-    y = np.asarray(y, float)
+    spacing = check_real("spacing", spacing, low=0.0, low_open=True, label="resample_polyline: argument")
+    x, y = _polyline(x, y, "resample_polyline")
     seg = np.hypot(np.diff(x), np.diff(y))
     s = np.r_[0.0, np.cumsum(seg)]
     n = max(4, int(math.ceil(s[-1] / spacing - 1e-9)))
@@ -237,6 +250,10 @@ class PathSmoother:
         d_safe : float
             Safe distance (m).
 
+        Returns
+        -------
+        SmoothResult
+
         Raises
         ------
         AvoidanceError
@@ -244,6 +261,9 @@ class PathSmoother:
         """
         p = self.params
         d_safe = check_real("d_safe", d_safe, low=0.0, low_open=True, label="smooth: argument")
+        rough_x, rough_y = _polyline(rough_x, rough_y, "smooth")
+        if not callable(getattr(field, "constraint_data", None)):
+            raise ValueError(f"smooth: the obstacle field needs constraint_data(x, y, k), got {type(field).__name__}")
         rx, ry = resample_polyline(rough_x, rough_y, p["qp_spacing"])
         n = rx.size
         prob = self._problems.get(n)

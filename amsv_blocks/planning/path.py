@@ -149,7 +149,18 @@ class ReferencePath:
     # ------------------------------------------------------------------
     @classmethod
     def from_segments(cls, segments: Sequence[Segment]) -> "ReferencePath":
-        """A path from consecutive segments (checked for G2 continuity)."""
+        """A path from consecutive segments (checked for G2 continuity).
+
+        Parameters
+        ----------
+        segments : sequence of Segment
+            Consecutive segments.
+
+        Returns
+        -------
+        ReferencePath
+            Junctions as ``"joint"``, both ends as ``"target"``, one leg.
+        """
         return cls(list(segments))
 
     def _joint(self, s, kind):
@@ -365,7 +376,13 @@ class ReferencePath:
         return (s, *self.evaluate(s))
 
     def max_abs_kappa(self) -> float:
-        """Largest ``|kappa|`` along the path (1/m)."""
+        """Largest ``|kappa|`` along the path (1/m), sampled 65 times per segment.
+
+        Returns
+        -------
+        float
+            At most :meth:`peak_abs_kappa` (the exact value).
+        """
         return max(sg.max_abs_kappa() for sg in self.segments)
 
     def peak_abs_kappa(self) -> float:
@@ -389,7 +406,13 @@ class ReferencePath:
         return max(sg.peak_abs_dkappa() for sg in self.segments)
 
     def cost(self) -> float:
-        """``J = 1/2 int kappa^2 ds`` over the whole path (1/m)."""
+        """``J = 1/2 int kappa^2 ds`` over the whole path (9).
+
+        Returns
+        -------
+        float
+            The cost (1/m), in closed form per segment.
+        """
         return float(sum(sg.cost() for sg in self.segments))
 
     @property
@@ -499,6 +522,20 @@ class ReferencePath:
 
         Joints inside are kept; a cut that is not at an existing joint becomes
         a joint of kind ``"end"``. Legs are clipped to the range.
+
+        Parameters
+        ----------
+        s0, s1 : float
+            The range (m), ``0 <= s0 < s1 <= length``.
+
+        Returns
+        -------
+        ReferencePath
+
+        Raises
+        ------
+        ValueError
+            A non-finite or out-of-order range.
         """
         s0 = float(s0)
         s1 = float(s1)
@@ -570,7 +607,22 @@ class ReferencePath:
         """Draw the path (x east, y north) on ``ax`` (a new axes if None).
 
         Targets are drawn as circles with heading arrows, segment junctions
-        as small dots. Returns the axes.
+        as small dots.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Where to draw.
+        ds : float
+            Sampling step (m).
+        show_joints : bool
+            Draw targets and junctions.
+        **kwargs
+            Passed to ``ax.plot`` for the path line.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
         """
         import matplotlib.pyplot as plt
 

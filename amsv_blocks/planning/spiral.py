@@ -116,15 +116,45 @@ class Segment:
         return (0.0,) + tuple(ai / (i + 1) for i, ai in enumerate(self.a))
 
     def kappa(self, s):
-        """Curvature (1/m) at arc length ``s`` from the segment start."""
+        """Curvature (1/m) at arc length ``s`` from the segment start.
+
+        Parameters
+        ----------
+        s : float or ndarray
+            Arc length from the segment start (m).
+
+        Returns
+        -------
+        float or ndarray
+        """
         return _horner(self.a, s)
 
     def dkappa(self, s):
-        """Derivative ``d kappa / ds`` (1/m^2)."""
+        """Derivative ``d kappa / ds`` (1/m^2).
+
+        Parameters
+        ----------
+        s : float or ndarray
+            Arc length from the segment start (m).
+
+        Returns
+        -------
+        float or ndarray
+        """
         return _horner(tuple(i * ai for i, ai in enumerate(self.a))[1:] or (0.0,), s)
 
     def theta(self, s):
-        """Heading (rad, unwrapped) at arc length ``s``."""
+        """Heading (rad, unwrapped) at arc length ``s``.
+
+        Parameters
+        ----------
+        s : float or ndarray
+            Arc length from the segment start (m).
+
+        Returns
+        -------
+        float or ndarray
+        """
         return self.theta0 + _horner(self.theta_coeffs, s)
 
     def xy(self, s, panels: int | None = None):
@@ -132,6 +162,18 @@ class Segment:
 
         Accurate (about 1e-12 relative) for every ``s`` in ``[0, length]``;
         used to build tables and to check end states, not in hot loops.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Arc length(s) from the segment start (m).
+        panels : int, optional
+            Panels of the composite rule (default from length and curvature).
+
+        Returns
+        -------
+        x, y : float or ndarray
+            Position (m).
         """
         s_arr = np.atleast_1d(np.asarray(s, dtype=float))
         tq, wq = _gauss01(12)
@@ -151,7 +193,13 @@ class Segment:
         return x, y
 
     def max_abs_kappa(self) -> float:
-        """Largest ``|kappa|`` on the segment (sampled densely, computed once)."""
+        """Largest ``|kappa|`` on the segment, sampled at 65 points (computed once).
+
+        Returns
+        -------
+        float
+            At most :meth:`peak_abs_kappa` (the exact value).
+        """
         return self._kmax
 
     @cached_property
@@ -185,16 +233,32 @@ class Segment:
         return _abs_max(tuple(i * ai for i, ai in enumerate(self.a))[1:] or (0.0,), self.length)
 
     def start_state(self) -> np.ndarray:
-        """``[x, y, theta, kappa]`` at ``s = 0``."""
+        """``[x, y, theta, kappa]`` at ``s = 0``.
+
+        Returns
+        -------
+        ndarray, shape (4,)
+        """
         return np.array([self.x0, self.y0, self.theta0, self.a[0]], dtype=float)
 
     def end_state(self) -> np.ndarray:
-        """``[x, y, theta, kappa]`` at ``s = length``."""
+        """``[x, y, theta, kappa]`` at ``s = length``.
+
+        Returns
+        -------
+        ndarray, shape (4,)
+        """
         x, y = self.xy(self.length)
         return np.array([x, y, self.theta(self.length), self.kappa(self.length)], dtype=float)
 
     def cost(self) -> float:
-        """``J = 1/2 int_0^sf kappa^2 ds`` (1/m), in closed form."""
+        """``J = 1/2 int_0^sf kappa^2 ds`` (9), in closed form.
+
+        Returns
+        -------
+        float
+            The cost (1/m).
+        """
         return spiral_cost(self.a, self.length)
 
     def shifted(self, u0: float, u1: float, x0: float, y0: float) -> "Segment":
@@ -202,6 +266,17 @@ class Segment:
 
         ``x0, y0`` is the position at ``u0`` (computed by the caller, who
         usually has it more cheaply and consistently from its own table).
+
+        Parameters
+        ----------
+        u0, u1 : float
+            The part, in arc length from this segment's start (m).
+        x0, y0 : float
+            Position at ``u0`` (m).
+
+        Returns
+        -------
+        Segment
         """
         n = len(self.a)
         # Re-expand kappa(u0 + v) in powers of v (binomial theorem).
