@@ -260,9 +260,11 @@ class ReferencePath:
         ValueError
             If ``s`` is not numeric or holds NaN or infinity (the value is named).
         """
-        if isinstance(s, float | int) and not isinstance(s, bool):
-            if not math.isfinite(s):
+        if isinstance(s, float):  # the closed loop's call (also numpy float64): keep it cheap
+            if s - s != 0.0:  # NaN for NaN and for +-inf
                 raise ValueError(f"evaluate: s must be finite, got {s!r}")
+            return self._evaluate_scalar(float(s))
+        if isinstance(s, int) and not isinstance(s, bool):
             return self._evaluate_scalar(float(s))
         arr = _finite_array("evaluate: s", s)
         if arr.ndim == 0:
