@@ -67,6 +67,10 @@ def grid_astar(field, start, goal, bounds, resolution: float, d_safe: float,
     w_obs, d_buffer : float
         Obstacle cost ``w_obs * resolution * max(0, 1 - (c - d_safe)/d_buffer)^2`` per cell entered.
 
+    Returns
+    -------
+    GridAStarResult
+
     Raises
     ------
     AvoidanceError

@@ -91,6 +91,12 @@ class OccupancyMap:
             World coordinates (m) of the image's lower-left corner.
         threshold : float
             Grey level in (0, 1) above which a pixel is navigable.
+        name : str, optional
+            Default: the file name.
+
+        Returns
+        -------
+        OccupancyMap
         """
         import matplotlib.image as mpimg
 
@@ -290,7 +296,23 @@ BUILTIN_MAPS = {
 
 
 def map_image_path(name: str):
-    """Path of a built-in map's PNG inside the installed package."""
+    """Path of a built-in map's PNG inside the installed package.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_MAPS`.
+
+    Returns
+    -------
+    importlib.resources.abc.Traversable
+        The PNG (use ``importlib.resources.as_file`` for a file-system path).
+
+    Raises
+    ------
+    ValueError
+        An unknown name.
+    """
     if name not in BUILTIN_MAPS:
         raise ValueError(f"unknown map {name!r}; built-in maps: {sorted(BUILTIN_MAPS)}")
     return resources.files("amsv_blocks") / "data" / "maps" / f"{name}.png"

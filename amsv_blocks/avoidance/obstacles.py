@@ -246,7 +246,17 @@ class ObstacleSet:
 
     @classmethod
     def circles(cls, centres_radii: Iterable[Sequence[float]]) -> ObstacleSet:
-        """Build a set of circles from ``(x, y, radius)`` triples."""
+        """Build a set of circles from ``(x, y, radius)`` triples.
+
+        Parameters
+        ----------
+        centres_radii : iterable of (float, float, float)
+            Centre ``x``, ``y`` and radius (m) of each circle.
+
+        Returns
+        -------
+        ObstacleSet
+        """
         return cls(CircleObstacle(*c) for c in centres_radii)
 
     def __len__(self) -> int:

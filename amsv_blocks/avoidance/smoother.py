@@ -125,7 +125,22 @@ def _polyline(x, y, who, n_min=2):
 def resample_polyline(x, y, spacing: float):
     """Resample a polyline at (nearly) uniform arc length, keeping both ends.
 
-    Returns ``(xs, ys)`` with ``N + 1`` points, ``N = ceil(length / spacing)``.
+    Parameters
+    ----------
+    x, y : array_like
+        Polyline vertices (m), at least two, finite.
+    spacing : float
+        Target spacing (m), ``> 0``.
+
+    Returns
+    -------
+    xs, ys : ndarray
+        ``N + 1`` points, ``N = max(4, ceil(length / spacing))``.
+
+    Raises
+    ------
+    ValueError
+        Bad points or spacing.
     """
     spacing = check_real("spacing", spacing, low=0.0, low_open=True, label="resample_polyline: argument")
     x, y = _polyline(x, y, "resample_polyline")
@@ -144,7 +159,21 @@ def _diff_matrix(n_pts: int, order: int) -> sp.csc_matrix:
 
 
 def smoothing_cost(px, py, rx, ry, params=None) -> float:
-    """``J = w_smooth cost1 + w_dev cost2 + w_len cost3`` of points ``p`` against rough points ``r``."""
+    """``J = w_smooth cost1 + w_dev cost2 + w_len cost3`` of points ``p`` against rough points ``r``.
+
+    Parameters
+    ----------
+    px, py : array_like
+        Points (m).
+    rx, ry : array_like
+        Rough points (m), same length.
+    params : dict, optional
+        Smoother options (the weights).
+
+    Returns
+    -------
+    float
+    """
     p = _params(params)
     px, py, rx, ry = (np.asarray(a, float) for a in (px, py, rx, ry))
     c1 = np.sum((px[:-2] + px[2:] - 2 * px[1:-1]) ** 2 + (py[:-2] + py[2:] - 2 * py[1:-1]) ** 2)

@@ -49,6 +49,19 @@ class Joint(NamedTuple):
     path built from bare segments), ``"joint"`` (a junction of two segments)
     or ``"end"`` (an end made by :meth:`ReferencePath.truncated` that is not a
     target).
+
+    Attributes
+    ----------
+    s : float
+        Arc length (m).
+    x, y : float
+        Position (m).
+    theta : float
+        Heading (rad, unwrapped along the path).
+    kappa : float
+        Curvature (1/m).
+    kind : str
+        ``"target"``, ``"joint"`` or ``"end"``.
     """
 
     s: float
@@ -60,7 +73,15 @@ class Joint(NamedTuple):
 
 
 class Leg(NamedTuple):
-    """The part of the path between two consecutive target poses."""
+    """The part of the path between two consecutive target poses.
+
+    Attributes
+    ----------
+    index : int
+        Leg number, from 0.
+    s_start, s_end : float
+        Its arc-length range (m).
+    """
 
     index: int
     s_start: float
@@ -679,8 +700,29 @@ def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_co
 
     Plain loops, indexing and ``math`` only (no Python objects), the same
     scheme as the scalar fast path: bisection for the segment, the knot
-    below ``s``, a three-node Gauss-Legendre correction. Returns
-    ``(x, y, theta, kappa)``.
+    below ``s``, a three-node Gauss-Legendre correction. No input checks
+    (it runs compiled, inside the loop's right-hand side).
+
+    Parameters
+    ----------
+    s : float
+        Arc length (m), clamped to ``[0, length]``.
+    length : float
+        Path length (m).
+    seg_s0, theta0, h : ndarray
+        Per segment: start arc length (m), start heading (rad), knot spacing (m).
+    nint, koff : ndarray of int
+        Per segment: knot intervals, offset of its first knot in ``knot_x``.
+    theta_coef, kappa_coef : ndarray, 2-D
+        Per segment (row): coefficients of ``theta - theta0`` and of ``kappa``
+        in powers of the local arc length.
+    knot_x, knot_y : ndarray
+        Knot positions (m). All as returned by :meth:`ReferencePath.as_arrays`.
+
+    Returns
+    -------
+    tuple of float
+        ``(x, y, theta, kappa)``.
     """
     if s <= 0.0:
         s = 0.0

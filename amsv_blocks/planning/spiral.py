@@ -299,7 +299,20 @@ def _abs_max(coeffs, length: float) -> float:
 
 
 def spiral_cost(a, length: float) -> float:
-    """``1/2 int_0^length (sum_i a_i s^i)^2 ds`` in closed form."""
+    """``1/2 int_0^length (sum_i a_i s^i)^2 ds`` in closed form (the cost (9)).
+
+    Parameters
+    ----------
+    a : sequence of float
+        Curvature coefficients (``a[i]`` in ``1/m^(i+1)``).
+    length : float
+        Arc length (m).
+
+    Returns
+    -------
+    float
+        The cost (1/m).
+    """
     n = len(a)
     total = 0.0
     for i in range(n):
