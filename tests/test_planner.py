@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
+from amsv_blocks.planning._checks import check_int, check_real
 from amsv_blocks.planning import (
     PAPER_POSES,
     DEFAULT_K,
@@ -388,3 +389,91 @@ def test_planning_figures_are_written(tmp_path, paper_path):
     assert res["max_target_miss_m"] < 1e-6
     assert res["orders"]["4"]["cost_J_per_m"] <= res["cost_J_per_m"]
     assert res["direct"]["min_turn_radius_m"] > res["min_turn_radius_m"]
+
+
+# ---------------------------------------------------------------------------
+# the option checks shared by planning and avoidance
+# ---------------------------------------------------------------------------
+NOT_REAL = st.one_of(st.text(max_size=4), st.none(), st.booleans(), st.lists(st.floats(), max_size=2),
+                     st.sampled_from([math.nan, math.inf, -math.inf]))
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(lo=st.floats(-1e3, 1e3), width=st.floats(1e-3, 1e3), u=st.floats(0.0, 1.0),
+       lo_open=st.booleans(), hi_open=st.booleans())
+def test_check_real_accepts_exactly_the_interval(lo, width, u, lo_open, hi_open):
+    hi = lo + width
+    v = lo + u * width
+    inside = (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    if inside:
+        assert check_real("opt", v, low=lo, high=hi, low_open=lo_open, high_open=hi_open) == v
+    else:
+        with pytest.raises(ValueError, match="'opt' must lie in"):
+            check_real("opt", v, low=lo, high=hi, low_open=lo_open, high_open=hi_open)
+    # just outside either end is refused, whatever the openness
+    for out in (lo - 1e-3 * width - 1e-9, hi + 1e-3 * width + 1e-9):
+        with pytest.raises(ValueError, match="'opt'"):
+            check_real("opt", out, low=lo, high=hi, low_open=lo_open, high_open=hi_open)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(bad=NOT_REAL)
+def test_check_real_refuses_what_is_not_a_finite_number(bad):
+    with pytest.raises(ValueError, match="'opt' must be"):
+        check_real("opt", bad)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(v=st.one_of(st.integers(-50, 50), st.integers(-50, 50).map(float), st.floats(-50, 50), NOT_REAL))
+def test_check_int_accepts_integers_only(v):
+    lo = 0
+    ok = (not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+          and float(v).is_integer() and v >= lo)
+    if ok:
+        assert check_int("opt", v, low=lo) == int(v) and type(check_int("opt", v, low=lo)) is int
+    else:
+        with pytest.raises(ValueError, match="'opt' must be an integer"):
+            check_int("opt", v, low=lo)
+
+
+PLAN_OPTIONS = {
+    "K": st.one_of(NOT_REAL, st.floats(-1e4, 0.0)),
+    "min_shrink": st.one_of(NOT_REAL, st.floats(-1.0, 0.0), st.floats(1.0, 10.0, exclude_min=True)),
+    "straight_margin": st.one_of(NOT_REAL, st.floats(-1.0, 0.0, exclude_max=True), st.floats(1.0, 10.0)),
+    "kappa_max": st.one_of(NOT_REAL.filter(lambda v: v is not None), st.floats(-1.0, 0.0)),
+    "sharpness_max": st.one_of(NOT_REAL.filter(lambda v: v is not None), st.floats(-1.0, 0.0)),
+    "order": st.one_of(st.integers(-5, 2), st.just(3.5), st.just("3"), st.just(True)),
+    "method": st.one_of(st.text(max_size=5), st.none()),
+}
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(data=st.data())
+def test_every_plan_path_option_is_checked_by_name(data):
+    key = data.draw(st.sampled_from(sorted(PLAN_OPTIONS)))
+    value = data.draw(PLAN_OPTIONS[key])
+    with pytest.raises(ValueError, match=key):
+        plan_path(PAPER_POSES, **{key: value})
+
+
+def test_replanning_keeps_the_curvature_bound(paper_path):
+    bounded = plan_path(PAPER_POSES, kappa_max=1 / 300.0)
+    s = 1900.0
+    x, y, th, _ = bounded.evaluate(s)
+    new = rejoin_path([x + 40.0, y - 30.0, th + 0.2], bounded, 3500.0, kappa_max=1 / 300.0)
+    assert new.peak_abs_kappa() <= 1 / 300.0
+    remaining = PAPER_POSES[[k for k, st_ in enumerate(bounded.targets_s) if st_ > s + 500.0]]
+    rep = replan_from_pose([x + 40.0, y - 30.0, th + 0.2], remaining, kappa_max=1 / 300.0)
+    assert rep.peak_abs_kappa() <= 1 / 300.0
+    assert len(rep.targets_s) == len(remaining) + 1
+
+
+def test_reference_path_options_are_checked():
+    from amsv_blocks.planning import straight_segment
+
+    seg = straight_segment(0.0, 0.0, 0.0, 100.0)
+    for key in ("h_max", "dtheta_max", "tol_table"):
+        with pytest.raises(ValueError, match=f"'{key}'"):
+            ReferencePath([seg], **{key: 0.0})
+    with pytest.raises(ValueError, match="'length'"):
+        straight_segment(0.0, 0.0, 0.0, -1.0)

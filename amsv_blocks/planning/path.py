@@ -139,6 +139,10 @@ class ReferencePath:
         dtheta_max: float = 0.1,
         tol_table: float = 1e-10,
     ):
+        arg = "ReferencePath: option"
+        h_max = check_real("h_max", h_max, low=0.0, low_open=True, label=arg)
+        dtheta_max = check_real("dtheta_max", dtheta_max, low=0.0, low_open=True, label=arg)
+        tol_table = check_real("tol_table", tol_table, low=0.0, low_open=True, label=arg)
         segs = [sg for sg in segments if sg.length > 0.0]
         if not segs:
             raise ValueError("segments: a path needs at least one segment of positive length")
