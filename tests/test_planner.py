@@ -19,6 +19,7 @@ from amsv_blocks.planning import (
     plan_path,
     rejoin_path,
     replan_from_pose,
+    with_lead_in,
 )
 
 
@@ -477,3 +478,20 @@ def test_reference_path_options_are_checked():
             ReferencePath([seg], **{key: 0.0})
     with pytest.raises(ValueError, match="'length'"):
         straight_segment(0.0, 0.0, 0.0, -1.0)
+
+
+def test_lead_in_is_a_straight_first_leg():
+    poses = with_lead_in(PAPER_POSES, 1500.0)
+    assert poses.shape == (6, 4)
+    path = plan_path(poses, kappa_max=1 / 300.0)
+    lead = path.legs[0]
+    assert lead.s_end == pytest.approx(1500.0, abs=1e-9)
+    s = np.linspace(0.0, 1500.0, 301)
+    x, y, th, ka = path.evaluate(s)
+    np.testing.assert_allclose(x, s - 1500.0, atol=1e-9)
+    np.testing.assert_allclose(np.c_[y, th, ka], 0.0, atol=1e-12)
+    assert_hits_targets(path, poses)
+    with pytest.raises(ValueError, match="'length'"):
+        with_lead_in(PAPER_POSES, 0.0)
+    with pytest.raises(ValueError, match="curvature"):
+        with_lead_in([[0, 0, 0, 0.01], [1000, 0, 0, 0]], 100.0)

@@ -3,7 +3,10 @@
 Public API
 ----------
 plan_path(poses, K=DEFAULT_K, **options) -> ReferencePath
-    Algorithm 1: a G2 spiral-straight-spiral path through every pose.
+    Algorithm 1: a G2 spiral-straight-spiral path through every pose;
+    ``kappa_max`` / ``sharpness_max`` bound its curvature.
+with_lead_in(poses, length)
+    The poses with a straight lead-in before pose 0.
 ReferencePath, concatenate(paths)
     The path: ``evaluate``, ``dkappa``, ``project``, ``truncated``, ...
 solve_spiral(start, end, order=3, ...) -> Segment
@@ -13,7 +16,14 @@ replan_from_pose(pose, targets, **options), rejoin_path(...), needs_replan(...)
 """
 
 from amsv_blocks.planning.path import Joint, Leg, ReferencePath, concatenate, evaluate_flat
-from amsv_blocks.planning.planner import DEFAULT_K, PAPER_POSES, assign_headings, plan_path, validate_poses
+from amsv_blocks.planning.planner import (
+    DEFAULT_K,
+    PAPER_POSES,
+    assign_headings,
+    plan_path,
+    validate_poses,
+    with_lead_in,
+)
 from amsv_blocks.planning.replan import needs_replan, rejoin_path, replan_from_pose
 from amsv_blocks.planning.spiral import Segment, SpiralError, solve_spiral, straight_segment
 
@@ -21,6 +31,7 @@ __all__ = [
     "plan_path",
     "assign_headings",
     "validate_poses",
+    "with_lead_in",
     "DEFAULT_K",
     "PAPER_POSES",
     "ReferencePath",

@@ -57,7 +57,7 @@ from amsv_blocks.planning.path import Joint, Leg, ReferencePath
 from amsv_blocks.planning.spiral import SpiralError, check_order, solve_spiral, straight_segment
 from amsv_blocks.utils import wrap_angle
 
-__all__ = ["plan_path", "assign_headings", "validate_poses", "DEFAULT_K", "PAPER_POSES"]
+__all__ = ["plan_path", "assign_headings", "validate_poses", "with_lead_in", "DEFAULT_K", "PAPER_POSES"]
 
 DEFAULT_K = 800.0  # m/rad, joint distance per radian of heading change
 MIN_LEG = 1e-6  # m, consecutive poses closer than this are "identical"
@@ -160,6 +160,41 @@ def assign_headings(points) -> np.ndarray:
     head[1:-1] = chord[:-1] + 0.5 * wrap_angle(chord[1:] - chord[:-1])
     P[:, 2] = head
     return P
+
+
+def with_lead_in(poses, length: float) -> np.ndarray:
+    """The poses with a straight lead-in: a new first pose ``length`` metres behind pose 0.
+
+    The new pose lies on pose 0's heading line, with its heading and zero
+    curvature, so Algorithm 1 makes the first leg a straight line (no heading
+    change, no joint spirals). A transient from an initial offset can then
+    settle on a straight part before the first turn, and settling and
+    overshoot measure the guidance law, not turn tracking.
+
+    Parameters
+    ----------
+    poses : array_like, shape (n, 4) or (n, 3)
+        Target poses, as for :func:`plan_path`.
+    length : float
+        Lead-in length (m), ``> 0``.
+
+    Returns
+    -------
+    ndarray, shape (n + 1, 4)
+
+    Raises
+    ------
+    ValueError
+        Bad poses, a bad length, or a pose 0 with non-zero curvature (a
+        straight cannot join it G2).
+    """
+    P = validate_poses(poses)
+    length = check_real("length", length, low=0.0, low_open=True, label="with_lead_in: argument")
+    x0, y0, th0, k0 = P[0]
+    if k0 != 0.0:
+        raise ValueError(f"with_lead_in: pose 0 has curvature {k0!r}; a straight lead-in needs a zero-curvature start")
+    start = [x0 - length * math.cos(th0), y0 - length * math.sin(th0), th0, 0.0]
+    return np.vstack([start, P])
 
 
 def plan_path(
