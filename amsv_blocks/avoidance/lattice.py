@@ -38,9 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.utils import check_finite, check_in_interval, check_positive, merge_params
+from amsv_blocks.planning._checks import check_params, check_real
+from amsv_blocks.utils import merge_params
 
-__all__ = ["DEFAULT_PARAMS", "Lattice", "station_spacing", "find_conflicts", "end_station", "build_lattice"]
+__all__ = ["DEFAULT_PARAMS", "SCHEMA", "validate_params", "Lattice", "station_spacing", "find_conflicts", "end_station", "build_lattice"]
 
 DEFAULT_PARAMS = {
     "D_safe": 50.0,  # m, safe distance from the ship's path to any obstacle
@@ -59,31 +60,71 @@ DEFAULT_PARAMS = {
 }
 
 
+#: Type and range of each option: ("real", low, high, low_open, high_open) or ("int", low, high).
+SCHEMA = {
+    "D_safe": ("real", 0.0, None, True, False),
+    "L_min": ("real", 0.0, None, True, False),
+    "L_max": ("real", 0.0, None, True, False),
+    "t_station": ("real", 0.0, None, True, False),
+    "lateral_step": ("real", 0.0, None, True, False),
+    "lateral_max": ("real", 0.0, None, True, False),
+    "delta_max": ("real", 0.0, math.pi / 2, True, True),
+    "w_obs": ("real", 0.0, None, False, False),
+    "D_buffer": ("real", 0.0, None, True, False),
+    "w_lat": ("real", 0.0, None, False, False),
+    "rejoin_length": ("real", 0.0, None, True, False),
+    "t_rejoin": ("real", 0.0, None, False, False),
+    "edge_samples": ("int", 2, None),
+}
+
+
 def _params(params):
-    p = merge_params(DEFAULT_PARAMS, params, "lattice")
-    check_positive("D_safe", p["D_safe"])
-    check_positive("L_min", p["L_min"])
-    check_positive("L_max", p["L_max"])
+    p = check_params(merge_params(DEFAULT_PARAMS, params, "lattice"), SCHEMA, "lattice")
     if p["L_min"] > p["L_max"]:
-        raise ValueError(f"L_min ({p['L_min']}) must not exceed L_max ({p['L_max']})")
-    check_positive("t_station", p["t_station"])
-    check_positive("lateral_step", p["lateral_step"])
-    check_positive("lateral_max", p["lateral_max"])
-    check_in_interval("delta_max", p["delta_max"], 0.0, math.pi / 2)
-    check_positive("w_obs", p["w_obs"], allow_zero=True)
-    check_positive("D_buffer", p["D_buffer"])
-    check_positive("w_lat", p["w_lat"], allow_zero=True)
-    check_positive("rejoin_length", p["rejoin_length"])
-    check_positive("t_rejoin", p["t_rejoin"], allow_zero=True)
-    if int(p["edge_samples"]) < 2:
-        raise ValueError(f"edge_samples must be >= 2, got {p['edge_samples']!r}")
+        raise ValueError(f"lattice: option 'L_min' ({p['L_min']}) must not exceed option 'L_max' ({p['L_max']})")
+    if p["lateral_step"] > p["lateral_max"]:
+        raise ValueError(f"lattice: option 'lateral_step' ({p['lateral_step']}) must not exceed "
+                         f"option 'lateral_max' ({p['lateral_max']})")
     return p
 
 
+def validate_params(params=None) -> dict:
+    """The lattice options merged with :data:`DEFAULT_PARAMS` and checked.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides.
+
+    Returns
+    -------
+    dict
+        Every option, as float or int.
+
+    Raises
+    ------
+    ValueError
+        An unknown option (the known ones listed) or a bad value (the option named).
+    """
+    return _params(params)
+
+
 def station_spacing(speed: float, params=None) -> float:
-    """Station spacing ``L = clip(U t_station, L_min, L_max)`` (m) for speed ``U`` (m/s)."""
+    """Station spacing ``L = clip(U t_station, L_min, L_max)`` (m) for speed ``U`` (m/s).
+
+    Parameters
+    ----------
+    speed : float
+        Ship speed (m/s), ``>= 0``.
+    params : dict, optional
+        Lattice options.
+
+    Returns
+    -------
+    float
+    """
     p = _params(params)
-    u = check_positive("speed", speed, allow_zero=True)
+    u = check_real("speed", speed, low=0.0, label="station_spacing: argument")
     return float(min(max(u * p["t_station"], p["L_min"]), p["L_max"]))
 
 
@@ -142,7 +183,36 @@ def _sample_path(path, s):
 
 
 def find_conflicts(path, field, s0: float, s1: float, d_safe: float, step: float) -> np.ndarray:
-    """Arc lengths in ``[s0, s1]`` (sampled every ``step`` m) where the reference comes closer than ``d_safe``."""
+    """Arc lengths in ``[s0, s1]`` (sampled every ``step`` m) where the reference comes closer than ``d_safe``.
+
+    Parameters
+    ----------
+    path : reference path
+        Anything with ``length`` and a vectorised ``evaluate``.
+    field : obstacle field
+        With ``clearance(x, y)``.
+    s0, s1 : float
+        Range (m), ``s0 <= s1``.
+    d_safe : float
+        Safe distance (m), ``> 0``.
+    step : float
+        Sampling step (m), ``> 0``.
+
+    Returns
+    -------
+    ndarray
+        The sampled arc lengths in conflict (empty when the range is clear).
+
+    Raises
+    ------
+    ValueError
+        A bad range, distance or step (named).
+    """
+    arg = "find_conflicts: argument"
+    s0 = check_real("s0", s0, label=arg)
+    s1 = check_real("s1", s1, low=s0, label=arg)
+    d_safe = check_real("d_safe", d_safe, low=0.0, low_open=True, label=arg)
+    step = check_real("step", step, low=0.0, low_open=True, label=arg)
     n = max(2, int(math.ceil((s1 - s0) / step)) + 1)
     s = np.linspace(s0, s1, n)
     x, y, _, _ = _sample_path(path, s)
@@ -154,8 +224,10 @@ def end_station(path, field, s_start: float, s_search_end: float, speed: float, 
 
     Parameters
     ----------
-    path : reference path (``length``, ``evaluate``)
-    field : obstacle field (``clearance``)
+    path : reference path
+        Anything with ``length`` and a vectorised ``evaluate``.
+    field : obstacle field
+        With ``clearance(x, y)``.
     s_start : float
         Start of the window (m).
     s_search_end : float
@@ -163,12 +235,21 @@ def end_station(path, field, s_start: float, s_search_end: float, speed: float, 
     speed : float
         Ship speed (m/s); the rejoin distance is ``max(rejoin_length, U t_rejoin)``.
 
+    params : dict, optional
+        Lattice options (:data:`DEFAULT_PARAMS`).
+
     Returns
     -------
     float or None
         End arc length, clipped to the path's length.
+
+    Raises
+    ------
+    ValueError
+        Bad arguments or options (named).
     """
     p = _params(params)
+    check_real("speed", speed, low=0.0, label="end_station: argument")
     s_search_end = min(float(s_search_end), float(path.length))
     conflicts = find_conflicts(path, field, s_start, s_search_end, p["D_safe"], 0.5 * p["lateral_step"])
     if conflicts.size == 0:
@@ -203,6 +284,10 @@ def build_lattice(path, field, s_start: float, s_end: float, speed: float, param
     params : dict, optional
         Overrides of :data:`DEFAULT_PARAMS`.
 
+    Returns
+    -------
+    Lattice
+
     Raises
     ------
     AvoidanceError
@@ -210,8 +295,9 @@ def build_lattice(path, field, s_start: float, s_end: float, speed: float, param
         (both on the reference path) is closer than ``D_safe`` to an obstacle.
     """
     p = _params(params)
-    s_start = check_finite("s_start", s_start)
-    s_end = check_finite("s_end", s_end)
+    s_start = check_real("s_start", s_start, label="build_lattice: argument")
+    s_end = check_real("s_end", s_end, label="build_lattice: argument")
+    check_real("speed", speed, low=0.0, label="build_lattice: argument")
     if not (0.0 <= s_start < s_end <= path.length + 1e-9):
         raise ValueError(f"window [s_start, s_end] = [{s_start}, {s_end}] must satisfy 0 <= s_start < s_end <= {path.length}")
     L = station_spacing(speed, p)

@@ -28,7 +28,7 @@ from importlib import resources
 import numpy as np
 from scipy import ndimage
 
-from amsv_blocks.utils import check_finite, check_positive
+from amsv_blocks.planning._checks import check_real
 
 __all__ = [
     "OccupancyMap",
@@ -58,8 +58,11 @@ class OccupancyMap:
         free = np.asarray(free, dtype=bool)
         if free.ndim != 2 or min(free.shape) < 2:
             raise ValueError(f"free must be a 2-D boolean image of at least 2x2 pixels, got shape {free.shape}")
-        self.resolution = check_positive("resolution", resolution)
-        self.origin = (check_finite("origin[0]", origin[0]), check_finite("origin[1]", origin[1]))
+        arg = "OccupancyMap: argument"
+        self.resolution = check_real("resolution", resolution, low=0.0, low_open=True, label=arg)
+        if len(origin) != 2:
+            raise ValueError(f"OccupancyMap: origin must be (x, y), got {origin!r}")
+        self.origin = (check_real("origin[0]", origin[0], label=arg), check_real("origin[1]", origin[1], label=arg))
         self.name = name
         # store with row index growing northwards, so (i, j) ~ (y, x)
         self.free = np.ascontiguousarray(free[::-1, :])
@@ -88,11 +91,17 @@ class OccupancyMap:
             World coordinates (m) of the image's lower-left corner.
         threshold : float
             Grey level in (0, 1) above which a pixel is navigable.
+        name : str, optional
+            Default: the file name.
+
+        Returns
+        -------
+        OccupancyMap
         """
         import matplotlib.image as mpimg
 
-        if not 0.0 < threshold < 1.0:
-            raise ValueError(f"threshold must lie in (0, 1), got {threshold!r}")
+        threshold = check_real("threshold", threshold, low=0.0, high=1.0, low_open=True, high_open=True,
+                               label="from_image: argument")
         img = np.asarray(mpimg.imread(path), dtype=float)
         if img.dtype.kind in "iu" or img.max() > 1.0:
             img = img / 255.0
@@ -109,7 +118,12 @@ class OccupancyMap:
         return (x0, x0 + n_cols * self.resolution, y0, y0 + n_rows * self.resolution)
 
     def image(self) -> np.ndarray:
-        """The navigable mask in image order (row 0 north), for ``imshow(origin='upper')``."""
+        """The navigable mask in image order (row 0 north), for ``imshow(origin='upper')``.
+
+        Returns
+        -------
+        ndarray of bool
+        """
         return self.free[::-1, :]
 
     def _fractional_index(self, x, y):
@@ -123,9 +137,29 @@ class OccupancyMap:
 
         Points outside the map get the field at the nearest edge minus their
         distance outside it (negative: outside counts as land).
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Query points (m), finite.
+
+        Returns
+        -------
+        ndarray
+            Same shape as ``x``.
+
+        Raises
+        ------
+        ValueError
+            A non-finite query point.
         """
         shape = np.shape(x)
-        fi, fj = self._fractional_index(np.ravel(x), np.ravel(y))
+        xa, ya = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
+        bad = ~(np.isfinite(xa) & np.isfinite(ya))
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"OccupancyMap {self.name!r}: query point {k} is not finite ({xa[k]!r}, {ya[k]!r})")
+        fi, fj = self._fractional_index(xa, ya)
         n_rows, n_cols = self.shape
         fi_c = np.clip(fi, 0.0, n_rows - 1.0)
         fj_c = np.clip(fj, 0.0, n_cols - 1.0)
@@ -147,8 +181,18 @@ class OccupancyMap:
     def constraint_data(self, x, y, k: int = 2):
         """Smoother constraints: land is not convex, so no half-planes, only the residual box.
 
-        Same return layout as :meth:`ObstacleSet.constraint_data
-        <amsv_blocks.avoidance.obstacles.ObstacleSet.constraint_data>`.
+        Parameters
+        ----------
+        x, y : array_like
+            Points (m).
+        k : int
+            Half-plane slots per point (all unused here).
+
+        Returns
+        -------
+        normals, anchors, residual : ndarray
+            Same layout as :meth:`ObstacleSet.constraint_data
+            <amsv_blocks.avoidance.obstacles.ObstacleSet.constraint_data>`.
         """
         x = np.asarray(x, float).ravel()
         n = x.size
@@ -159,8 +203,19 @@ class OccupancyMap:
 
         8-connected components of the pixels whose clearance is at least
         ``d_safe``; a point outside every such region is connected to nothing.
+
+        Parameters
+        ----------
+        p, q : array_like
+            Points ``[x, y, ...]`` (m).
+        d_safe : float
+            Clearance (m), ``>= 0``.
+
+        Returns
+        -------
+        bool
         """
-        check_positive("d_safe", d_safe, allow_zero=True)
+        d_safe = check_real("d_safe", d_safe, low=0.0, label="connected: argument")
         labels, _ = ndimage.label(self.sdf >= d_safe, structure=np.ones((3, 3), dtype=int))
         n_rows, n_cols = self.shape
 
@@ -241,14 +296,45 @@ BUILTIN_MAPS = {
 
 
 def map_image_path(name: str):
-    """Path of a built-in map's PNG inside the installed package."""
+    """Path of a built-in map's PNG inside the installed package.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_MAPS`.
+
+    Returns
+    -------
+    importlib.resources.abc.Traversable
+        The PNG (use ``importlib.resources.as_file`` for a file-system path).
+
+    Raises
+    ------
+    ValueError
+        An unknown name.
+    """
     if name not in BUILTIN_MAPS:
         raise ValueError(f"unknown map {name!r}; built-in maps: {sorted(BUILTIN_MAPS)}")
     return resources.files("amsv_blocks") / "data" / "maps" / f"{name}.png"
 
 
 def load_map(name: str) -> MapScenario:
-    """Load a built-in map (``"coast"``, ``"island"`` or ``"reef"``) with its poses."""
+    """Load a built-in map (``"coast"``, ``"island"`` or ``"reef"``) with its poses.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BUILTIN_MAPS`.
+
+    Returns
+    -------
+    MapScenario
+
+    Raises
+    ------
+    ValueError
+        An unknown name (the built-in ones listed).
+    """
     spec = BUILTIN_MAPS.get(name)
     if spec is None:
         raise ValueError(f"unknown map {name!r}; built-in maps: {sorted(BUILTIN_MAPS)}")
