@@ -258,7 +258,7 @@ def make_block(spec: BlockSpec, params: Mapping | None = None, name: str | None 
         out,
         inputs=list(spec.inputs),
         outputs=list(spec.outputs),
-        states=list(spec.states),
+        states=list(spec.states) or None,  # None: a static block (nlsys rejects [] without an update)
         name=name or spec.name,
         params=merged,
     )
