@@ -1,0 +1,435 @@
+"""One tuning protocol for every guidance law: the cost, the optimiser, the budget.
+
+The fair comparison (issue 11) tunes each law's free parameters (its
+look-ahead and its own gain) by the same procedure, on the same training
+wave seeds, and scores them on held-out seeds. This module is that
+procedure, generic over a *run function*, so the Python loop, the compiled
+backend or a toy loop plug in alike:
+
+    run_fn(gains: Mapping[str, float], seed: int) -> Mapping[str, array]
+
+returning the signals of one run on a uniform time grid: ``t``, ``y_e``,
+``tau_r`` and, for constraint (10), ``psi`` and ``gamma_p``. A run that
+diverges raises (``amsv_blocks.simulate.SimulationDiverged``, or any
+``ArithmeticError``) or returns non-finite signals.
+
+The cost of one run (:func:`cost_terms`)::
+
+    J = RMS(y_e) + w RMS(tau_r) / tau_r_scale + penalty_10 * f_10
+
+over the whole run (``t >= t_start``, default 0), where ``f_10`` is the
+fraction of samples breaking constraint (10) of the paper,
+``|psi - gamma_p| <= delta < pi/2`` (EQUATIONS.md: the heading must stay
+within ``delta`` of the path tangent, else the path is replanned), and
+a diverged run costs ``penalty_diverged`` (above any finite cost a law can
+reach, so the optimiser leaves such gains). ``tau_r_scale`` is the supply
+vessel's yaw-moment limit 7.8e6 N m in both regimes, so a cost means the
+same with the limits on and off. A gain set's cost is the mean over the
+training seeds.
+
+The optimiser (:func:`tune`): ``scipy.optimize.minimize(method="Nelder-Mead")``
+in the logarithms of the gains (all positive; a factor of 2 is the same
+step at 15 m as at 381 m), inside box bounds, from a stated start, with a
+hard budget of ``budget`` cost evaluations (each one run per training seed)
+counted by this module, not by scipy. Nelder-Mead because the cost of a
+closed loop with switching terms and divergence is not differentiable, the
+free parameters are few (two per law) and a derivative-free simplex is
+deterministic for a given start: the same seeds give the same gains.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+from scipy.optimize import minimize
+
+from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
+from amsv_blocks.simulate import SimulationDiverged
+from amsv_blocks.utils import check_positive
+
+__all__ = [
+    "CostSpec",
+    "GainSpace",
+    "TuningResult",
+    "cost_terms",
+    "run_cost",
+    "mean_cost",
+    "tune",
+    "tune_laws",
+    "diverged_terms",
+    "seeds_disjoint",
+    "DEFAULT_BUDGET",
+]
+
+#: Cost evaluations per law (each one run per training seed).
+DEFAULT_BUDGET = 60
+
+
+@dataclasses.dataclass(frozen=True)
+class CostSpec:
+    """The cost of one run (module docstring).
+
+    Parameters
+    ----------
+    w : float
+        Weight of the effort term ``RMS(tau_r) / tau_r_scale`` (m per unit).
+    tau_r_scale : float
+        Yaw-moment scale (N m); the supply vessel's limit in both regimes.
+    delta_10 : float
+        The bound ``delta`` of constraint (10) (rad), ``0 < delta < pi/2``;
+        60 deg: beyond it the ship heads across the path rather than along it.
+    penalty_10 : float
+        Cost per unit fraction of samples breaking (10) (m).
+    penalty_diverged : float
+        Cost of a diverged run (m).
+    t_start : float
+        Start of the scored window (s); 0 = the whole run.
+    """
+
+    w: float = 1.0
+    tau_r_scale: float = SUPPLY_TAU_R_MAX
+    delta_10: float = math.radians(60.0)
+    penalty_10: float = 100.0
+    penalty_diverged: float = 1.0e4
+    t_start: float = 0.0
+
+    def __post_init__(self):
+        check_positive("w", self.w, allow_zero=True)
+        check_positive("tau_r_scale", self.tau_r_scale)
+        if not 0.0 < self.delta_10 < 0.5 * math.pi:
+            raise ValueError(f"delta_10 must lie in (0, pi/2), got {self.delta_10!r}")
+        check_positive("penalty_10", self.penalty_10, allow_zero=True)
+        check_positive("penalty_diverged", self.penalty_diverged)
+        check_positive("t_start", self.t_start, allow_zero=True)
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def cost_terms(signals: Mapping, spec: CostSpec = CostSpec()) -> dict:
+    """The cost of one run and its terms.
+
+    Parameters
+    ----------
+    signals : Mapping
+        ``t``, ``y_e`` (m), ``tau_r`` (N m); optional ``psi``, ``gamma_p``
+        (rad) for constraint (10) (absent: ``f_10 = 0``).
+    spec : CostSpec
+        Weights and penalties.
+
+    Returns
+    -------
+    dict
+        ``ye_rms_m``, ``effort`` (``RMS(tau_r) / tau_r_scale``), ``f_10``,
+        ``diverged`` (bool) and ``cost``. Non-finite signals count as diverged.
+
+    Raises
+    ------
+    ValueError
+        Missing signals or mismatched lengths.
+    """
+    for key in ("t", "y_e", "tau_r"):
+        if key not in signals:
+            raise ValueError(f"cost_terms: the run returned no {key!r} signal")
+    t = np.asarray(signals["t"], dtype=float)
+    keep = t >= spec.t_start
+    arrs = {k: np.asarray(signals[k], dtype=float) for k in ("y_e", "tau_r", "psi", "gamma_p") if k in signals}
+    for k, a in arrs.items():
+        if a.shape != t.shape:
+            raise ValueError(f"cost_terms: signal {k!r} has shape {a.shape}, t has {t.shape}")
+    if not keep.any():
+        raise ValueError(f"cost_terms: no sample at t >= t_start = {spec.t_start}")
+    if not all(np.all(np.isfinite(a)) for a in arrs.values()):
+        return diverged_terms(spec)
+    ye = _rms(arrs["y_e"][keep])
+    effort = _rms(arrs["tau_r"][keep]) / spec.tau_r_scale
+    f10 = 0.0
+    if "psi" in arrs and "gamma_p" in arrs:
+        gap = np.angle(np.exp(1j * (arrs["psi"][keep] - arrs["gamma_p"][keep])))  # wrapped psi - gamma_p
+        f10 = float(np.mean(np.abs(gap) > spec.delta_10))
+    cost = ye + spec.w * effort + spec.penalty_10 * f10
+    return {"ye_rms_m": ye, "effort": effort, "f_10": f10, "diverged": False, "cost": cost}
+
+
+def diverged_terms(spec: CostSpec = CostSpec()) -> dict:
+    """The cost terms of a diverged run: NaN terms, ``cost = penalty_diverged``.
+
+    Parameters
+    ----------
+    spec : CostSpec
+        Penalties.
+
+    Returns
+    -------
+    dict
+    """
+    nan = float("nan")
+    return {"ye_rms_m": nan, "effort": nan, "f_10": nan, "diverged": True, "cost": spec.penalty_diverged}
+
+
+def run_cost(run_fn: Callable, gains: Mapping, seed: int, spec: CostSpec = CostSpec()) -> dict:
+    """Run once and score it; a divergence is a penalised cost, not an error.
+
+    Parameters
+    ----------
+    run_fn : callable
+        ``run_fn(gains, seed) -> signals`` (module docstring).
+    gains : Mapping
+        Gain name -> value.
+    seed : int
+        Wave seed.
+    spec : CostSpec
+        Weights and penalties.
+
+    Returns
+    -------
+    dict
+        :func:`cost_terms` of the run.
+    """
+    try:
+        signals = run_fn(dict(gains), int(seed))
+    except (SimulationDiverged, ArithmeticError):
+        return diverged_terms(spec)
+    return cost_terms(signals, spec)
+
+
+def _one(run_fn, spec, gains, seed):
+    return run_cost(run_fn, gains, seed, spec)
+
+
+def mean_cost(run_fn: Callable, gains: Mapping, seeds: Sequence[int], spec: CostSpec = CostSpec(),
+              map_fn: Callable = map) -> tuple[float, list[dict]]:
+    """Mean cost of one gain set over seeds.
+
+    Parameters
+    ----------
+    run_fn : callable
+        ``run_fn(gains, seed) -> signals``.
+    gains : Mapping
+        Gain name -> value.
+    seeds : sequence of int
+        Training seeds.
+    spec : CostSpec
+        Weights and penalties.
+    map_fn : callable
+        ``map``-like evaluator of the seeds (e.g. a process pool's ``map``).
+
+    Returns
+    -------
+    float
+        The mean cost.
+    list of dict
+        The per-seed cost terms.
+    """
+    terms = list(map_fn(functools.partial(_one, run_fn, spec, dict(gains)), list(seeds)))
+    return float(np.mean([t["cost"] for t in terms])), terms
+
+
+@dataclasses.dataclass(frozen=True)
+class GainSpace:
+    """The free parameters of one law: names, box bounds and the start (all positive).
+
+    Parameters
+    ----------
+    names : tuple of str
+        Parameter keys, e.g. ``("Delta_ilos", "sigma_ilos")``.
+    lower, upper : tuple of float
+        Bounds, ``0 < lower < upper``.
+    start : tuple of float
+        Starting point inside the bounds.
+    """
+
+    names: tuple
+    lower: tuple
+    upper: tuple
+    start: tuple
+
+    def __post_init__(self):
+        n = len(self.names)
+        if n == 0 or not (len(self.lower) == len(self.upper) == len(self.start) == n):
+            raise ValueError(f"GainSpace: names, lower, upper and start need the same length >= 1, got {self!r}")
+        for name, lo, hi, x0 in zip(self.names, self.lower, self.upper, self.start):
+            if not (0.0 < lo < hi and lo <= x0 <= hi and math.isfinite(hi)):
+                raise ValueError(f"GainSpace: {name!r} needs 0 < lower <= start <= upper < inf, got {lo}, {x0}, {hi}")
+
+    def to_gains(self, z: np.ndarray) -> dict:
+        """Gains of a point in log space, clipped into the bounds."""
+        lo, hi = np.log(self.lower), np.log(self.upper)
+        return {n: float(math.exp(v)) for n, v in zip(self.names, np.clip(z, lo, hi))}
+
+
+@dataclasses.dataclass(frozen=True)
+class TuningResult:
+    """The outcome of :func:`tune`.
+
+    Attributes
+    ----------
+    gains : dict
+        The best gains found.
+    cost : float
+        Their mean training cost.
+    n_evaluations : int
+        Cost evaluations spent (``<= budget``).
+    budget : int
+        The budget.
+    optimizer : str
+        Description of the optimiser.
+    history : list of (dict, float)
+        Every evaluated gain set and its cost, in order.
+    terms : list of dict
+        Per-seed cost terms of the best gains.
+    """
+
+    gains: dict
+    cost: float
+    n_evaluations: int
+    budget: int
+    optimizer: str
+    history: list
+    terms: list
+
+
+class _BudgetSpent(Exception):
+    pass
+
+
+def tune(
+    run_fn: Callable,
+    space: GainSpace,
+    seeds: Sequence[int],
+    spec: CostSpec = CostSpec(),
+    budget: int = DEFAULT_BUDGET,
+    *,
+    initial_step: float = math.log(2.0),
+    map_fn: Callable = map,
+) -> TuningResult:
+    """Tune one law's gains: Nelder-Mead in log-gains, hard evaluation budget.
+
+    Parameters
+    ----------
+    run_fn : callable
+        ``run_fn(gains, seed) -> signals``.
+    space : GainSpace
+        Free parameters, bounds, start.
+    seeds : sequence of int
+        Training seeds (the same for every law).
+    spec : CostSpec
+        The cost.
+    budget : int
+        Cost evaluations allowed (each ``len(seeds)`` runs).
+    initial_step : float
+        Initial simplex edge in log space (``log 2``: a factor 2 per gain).
+    map_fn : callable
+        ``map``-like evaluator of the seeds.
+
+    Returns
+    -------
+    TuningResult
+
+    Raises
+    ------
+    ValueError
+        No seeds, a budget below ``len(names) + 2``, a bad step.
+    """
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("tune: at least one training seed is needed")
+    n = len(space.names)
+    budget = int(budget)
+    if budget < n + 2:
+        raise ValueError(f"tune: budget must be >= {n + 2} evaluations (a simplex and one step), got {budget}")
+    check_positive("initial_step", initial_step)
+    history: list = []
+    cache: dict = {}
+    best = {"cost": math.inf, "gains": None, "terms": None}
+
+    def objective(z):
+        gains = space.to_gains(np.asarray(z, dtype=float))
+        key = tuple(round(math.log(v), 12) for v in gains.values())
+        if key in cache:
+            return cache[key]
+        if len(history) >= budget:
+            raise _BudgetSpent
+        cost, terms = mean_cost(run_fn, gains, seeds, spec, map_fn)
+        history.append((gains, cost))
+        cache[key] = cost
+        if cost < best["cost"]:
+            best.update(cost=cost, gains=gains, terms=terms)
+        return cost
+
+    z0 = np.log(np.asarray(space.start, dtype=float))
+    lo, hi = np.log(space.lower), np.log(space.upper)
+    simplex = [z0]
+    for i in range(n):
+        z = z0.copy()
+        # step up, or down when the start is near the upper bound
+        z[i] = z0[i] + initial_step if z0[i] + initial_step <= hi[i] else z0[i] - initial_step
+        simplex.append(np.clip(z, lo, hi))
+    try:
+        minimize(objective, z0, method="Nelder-Mead", bounds=list(zip(lo, hi)),
+                 options={"initial_simplex": np.array(simplex), "maxfev": 10 * budget,
+                          "xatol": 1e-3, "fatol": 1e-6})
+    except _BudgetSpent:
+        pass
+    desc = (f"scipy.optimize.minimize Nelder-Mead in log-gains, box bounds, initial step "
+            f"{initial_step:.3f} (log), budget {budget} evaluations x {len(seeds)} seeds")
+    return TuningResult(best["gains"], best["cost"], len(history), budget, desc, history, best["terms"])
+
+
+def _law_run(run_fn, law, gains, seed):
+    return run_fn(law, gains, seed)
+
+
+def tune_laws(
+    run_fn: Callable,
+    spaces: Mapping[str, GainSpace],
+    seeds: Sequence[int],
+    spec: CostSpec = CostSpec(),
+    budget: int = DEFAULT_BUDGET,
+    *,
+    map_fn: Callable = map,
+) -> dict[str, TuningResult]:
+    """Tune every law by the same protocol (same seeds, cost, optimiser, budget).
+
+    Parameters
+    ----------
+    run_fn : callable
+        ``run_fn(law, gains, seed) -> signals``.
+    spaces : Mapping
+        Law -> its :class:`GainSpace`.
+    seeds : sequence of int
+        Training seeds.
+    spec : CostSpec
+        The cost.
+    budget : int
+        Evaluations per law.
+    map_fn : callable
+        ``map``-like evaluator of the seeds.
+
+    Returns
+    -------
+    dict
+        Law -> :class:`TuningResult`.
+    """
+    return {law: tune(functools.partial(_law_run, run_fn, law), space, seeds, spec, budget, map_fn=map_fn)
+            for law, space in spaces.items()}
+
+
+def seeds_disjoint(train: Iterable[int], heldout: Iterable[int]) -> bool:
+    """True when no held-out seed was used in tuning.
+
+    Parameters
+    ----------
+    train, heldout : iterable of int
+        Seeds.
+
+    Returns
+    -------
+    bool
+    """
+    return not (set(map(int, train)) & set(map(int, heldout)))
