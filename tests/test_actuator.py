@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 
@@ -202,14 +203,16 @@ def test_loop_with_actuator_off_reproduces_the_loop_bit_for_bit(guidance):
 # --- the TSM heading law in saturation, and why the FGO must see the applied moment
 
 
-def _heading_out(t, x, u, params):
+def _heading_out(t, x, u, params, k4=None):
     from amsv_blocks import heading
 
     p = {**heading.DEFAULT_PARAMS, "tau_r_max": math.inf}
+    if k4 is not None:
+        p["k4"] = k4
     return list(heading.heading_control(*u, p))
 
 
-def _unclipped_heading():
+def _unclipped_heading(k4=None):
     """The TSM law (50) with no clip of its own: the actuator owns the limit.
 
     (Its parameters stay out of the interconnection: python-control hands
@@ -218,16 +221,17 @@ def _unclipped_heading():
     """
     from amsv_blocks import heading
 
-    return ct.nlsys(None, _heading_out, inputs=list(heading._INPUTS), outputs=list(heading._OUTPUTS), name="heading")
+    out = _heading_out if k4 is None else functools.partial(_heading_out, k4=k4)
+    return ct.nlsys(None, out, inputs=list(heading._INPUTS), outputs=list(heading._OUTPUTS), name="heading")
 
 
-def _yaw_loop(fgo_sees_applied: bool, limit: float, lag: float = 0.0):
+def _yaw_loop(fgo_sees_applied: bool, limit: float, lag: float = 0.0, k4=None):
     """Vessel at rest + TSM heading control (50) + FGO + actuator, psi_d an input."""
     from amsv_blocks.fgo import fgo_block
     from amsv_blocks.vessel import vessel_block
 
     ap = {"tau_r_max": limit} if lag == 0.0 else {"tau_r_max": limit, "T_u_act": lag, "T_r_act": lag}
-    blocks = [vessel_block(name="vessel"), _unclipped_heading(), fgo_block(name="fgo"), act.actuator_block(ap)]
+    blocks = [vessel_block(name="vessel"), _unclipped_heading(k4), fgo_block(name="fgo"), act.actuator_block(ap)]
     fgo_tau_r = "actuator.tau_r" if fgo_sees_applied else "heading.tau_r"
     conns = [
         ["heading.psi", "vessel.psi"], ["heading.r", "vessel.r"], ["heading.U", "vessel.U"],
@@ -311,6 +315,15 @@ def test_tsm_with_the_supply_lag_limit_cycles_but_stays_bounded():
     late = np.degrees(r.outputs["psi"][T > 300.0]) - 90.0
     assert np.abs(late).max() < 2.0
     assert np.ptp(late) > 0.1  # a limit cycle, not a fixed point
+
+
+def test_tsm_with_a_detuned_reaching_gain_tolerates_the_lag():
+    """k4 = 0.25 (a tenth of the paper's) converges with the 1 s lag, limited or not."""
+    T = np.arange(0.0, 400.0 + 1e-9, 0.1)
+    for lim in (act.SUPPLY_TAU_R_MAX, math.inf):
+        r = _yaw_step(_yaw_loop(True, lim, lag=act.SUPPLY_T_THRUSTER, k4=0.25), T)
+        late = np.degrees(r.outputs["psi"][T > 300.0]) - 90.0
+        assert np.abs(late).max() < 1e-3
 
 
 # --- anti-windup helpers on a toy PI loop -----------------------------------
