@@ -62,6 +62,7 @@ __all__ = [
     "tune_laws",
     "diverged_terms",
     "seeds_disjoint",
+    "pareto_front",
     "DEFAULT_BUDGET",
 ]
 
@@ -433,3 +434,33 @@ def seeds_disjoint(train: Iterable[int], heldout: Iterable[int]) -> bool:
     bool
     """
     return not (set(map(int, train)) & set(map(int, heldout)))
+
+
+def pareto_front(error, effort) -> np.ndarray:
+    """Indices of the non-dominated points of (error, effort), both minimised.
+
+    A point is dominated when another is no worse in both and better in one.
+    Used for the error-against-effort front over the weight ``w``.
+
+    Parameters
+    ----------
+    error, effort : array_like
+        One value per candidate (NaN candidates, e.g. diverged, are left out).
+
+    Returns
+    -------
+    ndarray of int
+        Indices of the front, sorted by increasing effort.
+    """
+    e = np.asarray(error, dtype=float).ravel()
+    f = np.asarray(effort, dtype=float).ravel()
+    if e.shape != f.shape:
+        raise ValueError(f"pareto_front: error and effort need the same length, got {e.size} and {f.size}")
+    ok = np.flatnonzero(np.isfinite(e) & np.isfinite(f))
+    order = ok[np.lexsort((e[ok], f[ok]))]  # by effort, then error
+    front, best = [], math.inf
+    for i in order:
+        if e[i] < best:
+            front.append(int(i))
+            best = e[i]
+    return np.array(front, dtype=int)

@@ -48,6 +48,7 @@ __all__ = [
     "write_table",
     "toy_run",
     "compare_tables",
+    "client_map",
     "MEASURED_COLUMNS",
 ]
 
@@ -333,6 +334,26 @@ def run_campaign(
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def client_map(client) -> Callable:
+    """A ``map``-like evaluator on a Dask client (for ``analysis.tuning``'s ``map_fn``).
+
+    Parameters
+    ----------
+    client : distributed.Client
+        A connected client.
+
+    Returns
+    -------
+    callable
+        ``f(fn, items) -> list``: ``fn`` on every item on the cluster, results in order.
+    """
+
+    def _map(fn, items):
+        return client.gather(client.map(fn, list(items), pure=False))
+
+    return _map
 
 
 def compare_tables(a, b, ignore: Sequence[str] = MEASURED_COLUMNS) -> bool:

@@ -136,6 +136,18 @@ def test_one_and_two_workers_and_a_running_scheduler(tmp_path):
     assert cp.compare_tables(cp.read_table(tmp_path / "w1.csv"), cp.read_table(tmp_path / "w2.csv"))
 
 
+def test_client_map_keeps_the_order(scheduler):
+    from distributed import Client
+
+    with Client(scheduler) as client:
+        fmap = cp.client_map(client)
+        run = functools.partial(cp.run_task, cp.toy_run)
+        tasks = _tasks()
+        rows = fmap(run, tasks)
+    assert [r["key"] for r in rows] == [t.key for t in tasks]
+    assert [r["cost"] for r in rows] == [cp.run_task(cp.toy_run, t)["cost"] for t in tasks]
+
+
 def test_bad_input_raises(tmp_path):
     with pytest.raises(ValueError, match="parquet or .csv"):
         cp.run_campaign(cp.toy_run, _tasks(), tmp_path / "x.json")

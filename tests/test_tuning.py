@@ -125,3 +125,19 @@ def test_validation():
     with pytest.raises(ValueError, match="y_e"):
         tuning.cost_terms({"t": [0.0], "tau_r": [0.0]})
     assert tuning.seeds_disjoint([1, 2], [11, 12]) and not tuning.seeds_disjoint([1, 2], [2, 3])
+
+
+def test_pareto_front_against_brute_force():
+    rng = np.random.default_rng(4)
+    e, f = rng.uniform(size=60), rng.uniform(size=60)
+    e[3] = np.nan
+    front = set(tuning.pareto_front(e, f).tolist())
+    for i in range(60):
+        if not np.isfinite(e[i]):
+            assert i not in front
+            continue
+        dominated = any(np.isfinite(e[j]) and e[j] <= e[i] and f[j] <= f[i] and (e[j] < e[i] or f[j] < f[i])
+                        for j in range(60))
+        assert (i in front) == (not dominated)
+    idx = tuning.pareto_front(e, f)
+    assert np.all(np.diff(f[idx]) >= 0) and np.all(np.diff(e[idx]) < 0)
