@@ -75,7 +75,7 @@ def summarize(values) -> dict:
 class WilcoxonResult:
     """Result of a two-sided Wilcoxon signed-rank test.
 
-    Attributes
+    Parameters
     ----------
     statistic : float
         ``min(r_plus, r_minus)`` (scipy's two-sided statistic).

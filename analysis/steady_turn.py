@@ -160,7 +160,7 @@ class VesselModel:
 class SteadyTurn:
     """One steady turn (SI units, radians).
 
-    Attributes
+    Parameters
     ----------
     U, kappa : float
         Speed over ground (m/s) and path curvature (1/m); ``kappa > 0`` turns left.
@@ -186,7 +186,7 @@ class SteadyTurn:
 class SeaLoad:
     """Statistics of one axis of the wave block's load (N or N m).
 
-    Attributes
+    Parameters
     ----------
     mean : float
         Mean drift load.

@@ -259,7 +259,18 @@ class GainSpace:
                 raise ValueError(f"GainSpace: {name!r} needs 0 < lower <= start <= upper < inf, got {lo}, {x0}, {hi}")
 
     def to_gains(self, z: np.ndarray) -> dict:
-        """Gains of a point in log space, clipped into the bounds."""
+        """Gains of a point in log space, clipped into the bounds.
+
+        Parameters
+        ----------
+        z : ndarray
+            Logarithms of the gains, in the order of ``names``.
+
+        Returns
+        -------
+        dict
+            Gain name -> value.
+        """
         lo, hi = np.log(self.lower), np.log(self.upper)
         return {n: float(math.exp(v)) for n, v in zip(self.names, np.clip(z, lo, hi))}
 
@@ -268,7 +279,7 @@ class GainSpace:
 class TuningResult:
     """The outcome of :func:`tune`.
 
-    Attributes
+    Parameters
     ----------
     gains : dict
         The best gains found.

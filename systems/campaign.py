@@ -101,7 +101,13 @@ class Task:
         return cls(str(law), str(regime), int(seed), items)
 
     def gains_dict(self) -> dict:
-        """The gains as a dict."""
+        """The gains as a dict.
+
+        Returns
+        -------
+        dict
+            Gain name -> value.
+        """
         return dict(self.gains)
 
     @property
