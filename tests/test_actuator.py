@@ -183,7 +183,7 @@ def _loop_with_actuator(guidance, path, params, actuator_params=None):
 @pytest.mark.parametrize("guidance", ["ft-eso-los", "ilos"])
 def test_loop_with_actuator_off_reproduces_the_loop_bit_for_bit(guidance):
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import quick_scenario
 
     sc = quick_scenario(t_final_s=40.0)
@@ -193,8 +193,8 @@ def test_loop_with_actuator_off_reproduces_the_loop_bit_for_bit(guidance):
     ref = build_loop(guidance, sc.path(), params)
     new = _loop_with_actuator(guidance, sc.path(), params)
     assert new.nstates == ref.nstates
-    a = simulate(ref, T, U=U, X0=initial_state(ref, guidance, sc))
-    b = simulate(new, T, U=U, X0=initial_state(new, guidance, sc))
+    a = simulate(ref, T, U=U, X0=scenario_initial_state(ref, sc))
+    b = simulate(new, T, U=U, X0=scenario_initial_state(new, sc))
     for name in ("y_e", "psi", "tau_r", "tau_u", "tau3_hat", "beta_hat"):
         assert np.array_equal(a.outputs[name], b.outputs[name]), name
     assert np.array_equal(a.states, b.states)
