@@ -118,3 +118,15 @@ def test_bad_start_raises_naming_it(paths, kw, name):
     loop = build_loop("ilos", paths["paper"])
     with pytest.raises(ValueError, match=name):
         initial_state(loop, paths["paper"], **kw)
+
+
+@pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
+def test_full_matrix_vessel_starts_and_stays_bounded(paths, guidance):
+    path = paths["user"]
+    sc, T, U = _inputs(False)
+    loop = build_loop(guidance, path, sc.block_params(guidance), vessel="supply-full")
+    for frac, y_e0, off_deg in STARTS:
+        X0 = initial_state(loop, path, s0=frac * path.length, y_e0=y_e0, psi_offset=math.radians(off_deg), u0=3.0)
+        ye = np.asarray(simulate(loop, T, U=U, X0=X0, divergence={"y_e": 300.0}).outputs["y_e"])
+        margin = 10.0 if guidance == "ft-eso-los" else 60.0
+        assert np.max(np.abs(ye)) < abs(y_e0) + margin, (frac, y_e0, off_deg)

@@ -365,3 +365,24 @@ def test_run_scenario_unknown_key_lists_the_loop_keys():
     # The scenario's own law and mass scale are the defaults.
     res = run_scenario(scenario=dataclasses.replace(_scenario(STRAIGHT, 1.0), guidance="ilos", mass_scale=7 / 6))
     assert (res.guidance, res.mass_scale) == ("ilos", 7 / 6)
+
+
+def test_full_matrix_vessel_in_the_loops():
+    """vessel_model "supply-full": without its couplings it is the diagonal loop, bit for bit."""
+    from amsv_blocks.vessel_full import vessel_full_block
+
+    path = PAPER_SCENARIO.path()
+    by_name = build_loop("ft-eso-los", path, vessel="supply-full")
+    by_block = build_loop("ft-eso-los", path, vessel=vessel_full_block(name="tanker"))
+    for loop in (by_name, by_block):
+        assert _same_params({s.name: s for s in loop.syslist}["vessel"].params, vessel_full_block().params)
+    sc = dataclasses.replace(_scenario(CURVED, 60.0), vessel_model="supply-full")
+    diagonal = run_scenario("ilos", _scenario(CURVED, 60.0))
+    uncoupled = run_scenario("ilos", sc.with_params(m23=0.0, d23=0.0, d32=0.0))
+    coupled = run_scenario("ilos", sc)
+    np.testing.assert_array_equal(uncoupled["y_e"], diagonal["y_e"])
+    assert np.max(np.abs(coupled["y_e"] - diagonal["y_e"])) > 0.1  # the couplings matter
+    with pytest.raises(ValueError, match="m23"):
+        build_loop("alos", path, {"m23": 1e12}, vessel="supply-full")  # M not positive definite
+    with pytest.raises(ValueError, match="m23"):
+        build_loop("alos", path, {"m23": 0.0})  # the diagonal vessel has no coupling
