@@ -311,9 +311,13 @@ def run_scenario(
 
     t0 = time.perf_counter()
     block_params = {**sc.block_params(guidance), **(params or {})}
-    loop = build_loop(guidance, sc.path(), block_params, **sc.loop_options())
+    # The nav_* densities shape the sensor noise even without the filter block.
+    nav_params = {k: v for k, v in {**dict(sc.params), **block_params}.items() if k.startswith("nav_")}
+    options = sc.loop_options()
+    if not options.get("navigation"):
+        block_params = {k: v for k, v in block_params.items() if not k.startswith("nav_")}
+    loop = build_loop(guidance, sc.path(), block_params, **options)
     T = _time_grid(t_end, step)
-    nav_params = {k: v for k, v in block_params.items() if k.startswith("nav_")}
     U = input_signals(sc, T, seed, nav_params or None)
     X0 = scenario_initial_state(loop, sc)
     try:

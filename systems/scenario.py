@@ -424,12 +424,23 @@ class Scenario:
         Raises
         ------
         ValueError
-            Unknown guidance law.
+            Unknown guidance law, or an override no loop of this scenario
+            has (a coupling ``m23`` with the diagonal ``vessel_model``).
         """
-        from .loops import loop_param_keys
+        from .loops import GUIDANCE_LAWS, loop_param_keys
 
         guidance = self.guidance if guidance is None else guidance
         keys = set().union(*loop_param_keys(guidance, self.navigation, vessel=self.vessel_model).values())
+        # A key of no loop this scenario can build (e.g. m23 with the diagonal
+        # vessel) would be dropped silently: refuse it instead.
+        reachable = set().union(*(set().union(*loop_param_keys(g, True, vessel=self.vessel_model).values())
+                                  for g in GUIDANCE_LAWS))  # fmt: skip
+        stray = sorted(set(dict(self.params)) - reachable)
+        if stray:
+            raise ValueError(
+                f"Scenario.params: {stray} belong to no block of this scenario's loops "
+                f"(vessel_model {self.vessel_model!r}); their keys are {sorted(reachable)}"
+            )
         params = {k: v for k, v in self.params if k in keys}
         params["hs"] = self.hs_m
         for field, key in _FIELD_KEYS[1:]:

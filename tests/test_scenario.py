@@ -227,3 +227,23 @@ def test_params_validation_and_order_free_storage(chosen, bogus):
     if bogus not in _KNOWN:
         with pytest.raises(ValueError, match=bogus):
             sc.with_params(**{bogus: 1.0})
+
+
+def test_override_of_no_loop_of_the_scenario_is_refused():
+    sc = PAPER_SCENARIO.with_params(m23=0.0)  # a key of the full-matrix vessel only
+    with pytest.raises(ValueError, match="m23"):
+        sc.block_params("ft-eso-los")
+    assert dataclasses.replace(sc, vessel_model="supply-full").block_params("ft-eso-los")["m23"] == 0.0
+
+
+def test_sensor_noise_densities_reach_the_noise_without_the_filter():
+    from amsv_blocks import navigation
+    from amsv_blocks.systems import run_scenario
+
+    sc = dataclasses.replace(quick_scenario(2.0), sensor_noise=True)
+    base = run_scenario("alos", sc)
+    same = run_scenario("alos", sc.with_params(nav_sigma_psi=navigation.DEFAULT_PARAMS["nav_sigma_psi"]))
+    louder = run_scenario("alos", sc.with_params(nav_sigma_psi=0.01))
+    np.testing.assert_array_equal(same["tau_r"], base["tau_r"])  # the default, given explicitly
+    assert not np.array_equal(louder["tau_r"], base["tau_r"])  # the compass noise the heading loop reads
+    assert not any(name.startswith("nav_") for name in louder.signals)  # no filter block was added
