@@ -9,24 +9,23 @@ from scipy.special import gamma as Gamma
 
 from amsv_blocks.utils import sig
 from amsv_blocks.analysis import frequency as fq
-from amsv_blocks.analysis import linearise as lz
 
 # Switching terms off (no slope) and wide surrogates, so the forward
 # difference of linearize is exact to ~1e-9: the comparison then tests the
 # wiring, the loop opening and the hand derivation, not the step size.
 PARAMS = {"k3": 1e-30, "k5": 1e-30, "eps_tsm": 0.1}
-WIDTHS = {**lz.DEFAULT_WIDTHS, "fgo": 0.1, "surge": 0.1, "heading": 0.1}
+WIDTHS = {"eps_fgo": 0.1, "eps_surge": 0.1, "eps_heading": 0.1}
 
 
 @pytest.fixture(scope="module")
 def inner():
-    return fq.inner_margins(drift=False, params=PARAMS, widths=WIDTHS)
+    return fq.inner_margins(drift=False, params=PARAMS, smoothing=WIDTHS)
 
 
 @pytest.mark.parametrize("axis", ["heading", "surge"])
 def test_linearised_loop_matches_hand_built_ss(inner, axis):
     build = fq.hand_built_yaw_loop if axis == "heading" else fq.hand_built_surge_loop
-    L_hand = build(u0=3.0, params=PARAMS, widths=WIDTHS)
+    L_hand = build(u0=3.0, params=PARAMS, smoothing=WIDTHS)
     L_lin = inner[f"L_{axis}"]
     w = np.logspace(-3, 2.5, 23)
     np.testing.assert_allclose(L_lin(1j * w).ravel(), L_hand(1j * w).ravel(), rtol=1e-5)
@@ -62,7 +61,7 @@ def test_describing_function_of_sig_matches_closed_form(a):
         ref = 2 / math.sqrt(math.pi) * A ** (a - 1) * Gamma(a / 2 + 1) / Gamma(a / 2 + 1.5)
         df = complex(np.ravel(ct.describing_function(lambda x: sig(x, a), A))[0])
         assert df.real == pytest.approx(ref, rel=1e-3) and abs(df.imag) < 1e-6 * abs(df)
-    bw, g, _T = fq.eso_bandwidth(1.0)
+    bw, g, _T = fq.eso_bandwidth(1.0, 3.0, 20.0, 400.0, 0.9)
     assert g == pytest.approx(2 / math.sqrt(math.pi) * Gamma(0.9 / 2 + 1) / Gamma(0.9 / 2 + 1.5), rel=1e-3)
     assert bw > 10 * 1.5  # far above the wave band
 
@@ -71,3 +70,15 @@ def test_predicted_rms_of_a_first_order_filter():
     # var = (1/pi) int_0^inf 1/(1 + w^2) dw = 1/2 for unit two-sided PSD.
     G = ct.ss([[-1.0]], [[1.0]], [[1.0]], 0.0)
     assert fq.predicted_ye_rms([G], channels=(0,), omega=np.logspace(-5, 5, 200001)) == pytest.approx(math.sqrt(0.5), rel=1e-3)
+
+
+def test_margins_agree_with_stability_margins_of_a_transfer_function():
+    # L = 10 / ((s + 1)(s + 2)(s + 3)): finite gain margin (6 at w = sqrt(11)) and phase margin.
+    L = ct.tf([10.0], np.polymul([1.0, 1.0], np.polymul([1.0, 2.0], [1.0, 3.0])))
+    gm, pm, _sm, wpc, wgc, _ = ct.stability_margins(L)
+    m = fq.margins(L)
+    assert gm == pytest.approx(6.0, rel=1e-9) and wpc == pytest.approx(math.sqrt(11.0), rel=1e-9)
+    assert m["gm_db"] == pytest.approx(20 * math.log10(gm), rel=1e-4)
+    assert m["pm_deg"] == pytest.approx(pm, rel=1e-4)
+    assert m["wg"] == pytest.approx(wpc, rel=1e-4) and m["wc"] == pytest.approx(wgc, rel=1e-4)
+    assert m["delay_margin_s"] == pytest.approx(math.radians(pm) / wgc, rel=1e-4)

@@ -9,7 +9,7 @@ import pytest
 
 from amsv_blocks import vessel, waves
 from amsv_blocks.planning import plan_path
-from amsv_blocks.analysis.low_sideslip import (
+from amsv_blocks.analysis.studies.low_sideslip import (
     BETA_BOUND_DEG,
     GUIDANCES,
     beta_from_s,

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from amsv_blocks.analysis import monte_carlo as mc
-from amsv_blocks.analysis.tables import loop_metrics, run_all
+from amsv_blocks.analysis.studies import monte_carlo as mc
+from amsv_blocks.systems.batch import loop_metrics, run_all
 from amsv_blocks.systems.scenario import quick_scenario
 
 
@@ -40,7 +40,7 @@ def test_per_seed_values_equal_the_tables_for_that_seed(quick_study):
     # The tables' own path (run_all + loop_metrics) on seed 2's sea, in this process.
     _out, res = quick_study
     sc = dataclasses.replace(quick_scenario(mc.QUICK_T_FINAL_S), seed=2)
-    runs = run_all(sc, workers=1, jobs=[(g, "1") for g in mc.GUIDANCES], verbose=False)
+    runs = run_all(sc, workers=1, jobs=[(g, "1") for g in mc.GUIDANCES])
     for g in mc.GUIDANCES:
         ref = loop_metrics(runs[(g, "1")])
         for m in mc.METRICS:

@@ -5,7 +5,7 @@ import pathlib
 
 import pytest
 
-from amsv_blocks.analysis.reproduce import STAGES, reproduce
+from amsv_blocks.analysis.studies.reproduce import STAGES, reproduce
 
 
 @pytest.fixture(scope="module")

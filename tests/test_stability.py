@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
+from amsv_blocks.analysis import error_dynamics as ed
 from amsv_blocks.analysis import stability as st
+from amsv_blocks.analysis.error_dynamics import block_gains
 from amsv_blocks.utils import sig
 
 PAPER = dict(lambda1=20.0, lambda2=400.0, rho1=0.9)
@@ -66,21 +68,26 @@ def test_convergence_time_formulas_against_integration():
     while psi > 0.0 and t < 10.0:  # finite time: it crosses 0
         psi -= dt * (a * psi + b * sig(psi, 7 / 9))
         t += dt
-    assert t == pytest.approx(st.tsm_reaching_time(math.radians(10.0), a, b, 7, 9), rel=2e-3)
+    assert t == pytest.approx(ed.tsm_reaching_time(math.radians(10.0), a, b, 7, 9), rel=2e-3)
     # Surge: u' = -k2 sig^rho5(u).
     u, t = 0.5, 0.0
     while u > 0.0 and t < 10.0:
         u -= dt * 20.0 * sig(u, 0.9)
         t += dt
-    assert t == pytest.approx(st.surge_convergence_time(0.5, 20.0, 0.9), rel=2e-3)
+    assert t == pytest.approx(ed.surge_convergence_time(0.5, 20.0, 0.9), rel=2e-3)
 
 
 def test_error_dynamics_eigenvalues_stable_and_eso_matches_a0():
-    eig = st.error_dynamics_eigenvalues(speed=3.0)
+    eig = ed.error_dynamics_eigenvalues(block_gains(), speed=3.0)
     for name, ev in eig.items():
         assert all(z.real < 0 for z in ev), name
     ref = np.linalg.eigvals(st.eso_A0(20.0, 400.0, 0.9, 1.0, 3.0))
     np.testing.assert_allclose(np.sort_complex(eig["eso"]), np.sort_complex(ref))
+    # Gains come from the caller: a doubled k2 doubles the surge pole, a new omega_f moves the filter's.
+    g = block_gains({"k2": 40.0, "omega_f": 2.0, "zeta_f": 1.0})
+    eig2 = ed.error_dynamics_eigenvalues(g, speed=3.0)
+    assert eig2["surge"][0] == pytest.approx(2 * eig["surge"][0])
+    np.testing.assert_allclose(eig2["command_filter"], [-2.0, -2.0], atol=1e-6)
 
 
 def test_mu_range_rejects_all_zero_errors():
@@ -103,6 +110,7 @@ def test_decrease_profile_of_a_decaying_and_a_noisy_function():
 def test_cqlf_ratio_depends_on_kappa_only():
     r = [st.max_mu1_ratio(l1, l2, 0.9, m2) for l1, l2, m2 in ((20, 400, 3.0), (40, 1600, 3.0), (10, 200, 1.5))]
     assert r[0] == pytest.approx(r[1], rel=1e-9) and r[0] == pytest.approx(r[2], rel=1e-9)
-    k = st.cqlf_kappa_threshold(0.9, 3.0)
+    k = st.cqlf_kappa_threshold(0.9, 400.0, 3.0)
+    assert st.cqlf_kappa_threshold(0.9, 100.0, 3.0) == pytest.approx(k, rel=1e-6)  # kappa only
     assert math.isinf(st.max_mu1_ratio(math.sqrt(1.01 * k * 1200.0), 400.0, 0.9, 3.0))
     assert math.isfinite(st.max_mu1_ratio(math.sqrt(0.9 * k * 1200.0), 400.0, 0.9, 3.0))

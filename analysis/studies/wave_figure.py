@@ -7,7 +7,7 @@ estimate of the simulated sway load against the filter) and
 ``wave_figure.json`` (the spectrum checks, the fit, RMS loads and the
 resulting motion of the supply vessel).
 
-Run ``python -m amsv_blocks.analysis.wave_figure --out results/``.
+Run ``python -m amsv_blocks.analysis.studies.wave_figure --out results/``.
 """
 
 from __future__ import annotations

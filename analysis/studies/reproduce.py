@@ -1,6 +1,6 @@
 """Reproduce the paper in one command: figures, tables, avoidance, analysis.
 
-``python -m amsv_blocks.analysis.reproduce [--out DIR] [--quick]`` runs every stage
+``python -m amsv_blocks.analysis.studies.reproduce [--out DIR] [--quick]`` runs every stage
 below in order, shows a progress bar, and writes into ``DIR`` (default
 ``results/``):
 
@@ -37,15 +37,15 @@ __all__ = ["STAGES", "reproduce", "main"]
 
 #: (report key, title, module, function) in the order they run.
 STAGES = [
-    ("waves", "Pierson-Moskowitz waves (Figure 3)", "amsv_blocks.analysis.wave_figure", "make_wave_figure"),
-    ("open_loop", "Open-loop vessel in waves", "amsv_blocks.analysis.open_loop", "make_open_loop"),
-    ("planning", "Multi-waypoint spiral path (Algorithm 1, Figures 1a and 4)", "amsv_blocks.analysis.planning_figures", "make_planning_figures"),
-    ("tables", "Path following: Tables 1-3 and Figures 5-9", "amsv_blocks.analysis.tables", "make_tables"),
-    ("monte_carlo", "Tables 1-2 across wave seeds", "amsv_blocks.analysis.monte_carlo", "make_monte_carlo"),
-    ("low_sideslip", "Tables 1-2 with the sideslip under 5 deg", "amsv_blocks.analysis.low_sideslip", "make_low_sideslip"),
-    ("navigation", "Sensor noise and the navigation filter", "amsv_blocks.analysis.navigation", "make_navigation"),
-    ("avoidance", "Obstacle avoidance (Figures 10 and 11)", "amsv_blocks.analysis.avoidance", "make_avoidance"),
-    ("analysis", "Linearisation, stability, Lyapunov and frequency checks", "amsv_blocks.analysis.stability_report", "make_analysis"),
+    ("waves", "Pierson-Moskowitz waves (Figure 3)", "amsv_blocks.analysis.studies.wave_figure", "make_wave_figure"),
+    ("open_loop", "Open-loop vessel in waves", "amsv_blocks.analysis.studies.open_loop", "make_open_loop"),
+    ("planning", "Multi-waypoint spiral path (Algorithm 1, Figures 1a and 4)", "amsv_blocks.analysis.studies.planning_figures", "make_planning_figures"),
+    ("tables", "Path following: Tables 1-3 and Figures 5-9", "amsv_blocks.analysis.studies.tables", "make_tables"),
+    ("monte_carlo", "Tables 1-2 across wave seeds", "amsv_blocks.analysis.studies.monte_carlo", "make_monte_carlo"),
+    ("low_sideslip", "Tables 1-2 with the sideslip under 5 deg", "amsv_blocks.analysis.studies.low_sideslip", "make_low_sideslip"),
+    ("navigation", "Sensor noise and the navigation filter", "amsv_blocks.analysis.studies.navigation", "make_navigation"),
+    ("avoidance", "Obstacle avoidance (Figures 10 and 11)", "amsv_blocks.analysis.studies.avoidance", "make_avoidance"),
+    ("analysis", "Linearisation, stability, Lyapunov and frequency checks", "amsv_blocks.analysis.studies.stability_report", "make_analysis"),
 ]
 
 
@@ -141,7 +141,7 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.reproduce", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.reproduce", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="shortened runs, as in CI")
     ap.add_argument("--stage", action="append", dest="stages", help="run only this stage (repeatable)")

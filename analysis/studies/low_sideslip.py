@@ -1,6 +1,6 @@
 """Tables 1-2 where the ship's sideslip stays under 5 deg, as the paper states.
 
-``python -m amsv_blocks.analysis.low_sideslip --out results/ [--quick]``
+``python -m amsv_blocks.analysis.studies.low_sideslip --out results/ [--quick]``
 
 On the paper's scenario (:data:`systems.scenario.PAPER_SCENARIO`) the
 supply vessel crabs by up to ~22 deg: in a steady turn the sway balance
@@ -35,7 +35,7 @@ The true sideslip (the plant's ``beta`` output) is measured after the
 initial transient: from ``BETA_FROM_M / u_cruise`` (the approach to the
 path, set in metres by the look-ahead, and the sway's ``m22 / d22 = 45 s``
 lag; 100 s at 3 m/s, 200 s at 1.5 m/s) to the end; the Table 1-2 metrics are
-:func:`analysis.tables.loop_metrics` of each run (same code as the tables),
+:func:`amsv_blocks.systems.batch.loop_metrics` of each run (same code as the tables),
 and the main scenario's three loops are rerun beside them.
 
 Writes ``low_sideslip.json`` (the ``data`` below), ``low_sideslip.md`` and
@@ -57,9 +57,8 @@ import time
 import numpy as np
 
 from amsv_blocks import vessel, waves
-from amsv_blocks.analysis.report_io import write_stage_files
-from amsv_blocks.analysis.monte_carlo import ranking
-from amsv_blocks.analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
+from amsv_blocks.analysis.studies.report_io import write_stage_files
+from amsv_blocks.systems.batch import GUIDANCE_LABEL, PAPER_TABLES, TABLE12_KEYS, fmt, loop_metrics, ranking, run_one
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 __all__ = [
@@ -176,7 +175,8 @@ def untracked_sideslip(res, guidance: str, window) -> dict:
         "beta_error_max_deg": float(np.degrees(np.max(np.abs(err)))),
         "beta_error_rms_deg": float(np.degrees(np.sqrt(np.mean(err * err)))),
     }
-    delta = {"alos": res.scenario.Delta_alos, "ilos": res.scenario.Delta_ilos}.get(guidance)
+    delta = {"alos": "Delta_alos", "ilos": "Delta_ilos"}.get(guidance)
+    delta = None if delta is None else res.scenario.param_value(delta)
     if delta is not None:
         out["ye_quasi_static_max_m"] = float(delta * np.max(np.abs(np.tan(err))))
     return out
@@ -359,7 +359,7 @@ def make_low_sideslip(out_dir, quick: bool = False, workers: int | None = None) 
     -------
     dict
         ``files``, ``data``, ``markdown`` and ``timings``: the stage contract
-        of ``analysis.reproduce``.
+        of ``analysis.studies.reproduce``.
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -379,7 +379,7 @@ def make_low_sideslip(out_dir, quick: bool = False, workers: int | None = None) 
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.low_sideslip", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.low_sideslip", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help=f"the first {QUICK_DISTANCE_M:g} m of each scenario (CI)")
     args = ap.parse_args(argv)

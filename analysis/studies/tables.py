@@ -1,6 +1,6 @@
 """The paper's Tables 1-3 and Figures 5-9 from five closed-loop runs.
 
-``python -m amsv_blocks.analysis.tables --out results/ [--quick] [--sensitivity]``
+``python -m amsv_blocks.analysis.studies.tables --out results/ [--quick] [--sensitivity]``
 
 Runs (each over the whole planned path of :data:`systems.scenario.PAPER_SCENARIO`,
 the same sea for all):
@@ -36,33 +36,29 @@ before the path's end, whichever is first.
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import dataclasses
 import json
 import math
-import os
 import pathlib
 import time
 
 import numpy as np
 
 from amsv_blocks import metrics
-from amsv_blocks.systems.run import RunResult, SimulationDiverged, run_scenario
+from amsv_blocks.systems.batch import (
+    GUIDANCE_LABEL,
+    MASS_CASES,
+    PAPER_TABLES,
+    TABLE12_KEYS,
+    fmt,
+    loop_metrics,
+    run_all,
+    run_jobs,
+    tables_from_runs,
+)
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
-    "PAPER_TABLES",
-    "RUNS",
-    "MASS_CASES",
-    "GUIDANCE_LABEL",
-    "TABLE12_KEYS",
-    "run_one",
-    "run_jobs",
-    "run_all",
-    "evaluation_end",
-    "loop_metrics",
-    "fmt",
-    "tables_from_runs",
     "tables_markdown",
     "make_figures",
     "lookahead_sensitivity",
@@ -72,151 +68,8 @@ __all__ = [
     "main",
 ]
 
-#: The paper's Tables 1-3 (Han & Sun 2025), in the keys of ``tables.json``.
-PAPER_TABLES = {
-    "guidance": {
-        "alos": {"settling_time_s": 381.0, "overshoot_pct": 15.8, "ye_max_m": 4.7684, "ye_rms_m": 0.6520,
-                 "xe_max_m": 0.2587, "xe_rms_m": 0.0266},
-        "ilos": {"settling_time_s": 304.0, "overshoot_pct": 29.2, "ye_max_m": 8.7522, "ye_rms_m": 1.2627,
-                 "xe_max_m": 0.4267, "xe_rms_m": 0.0440},
-        "ft-eso-los": {"settling_time_s": 45.17, "overshoot_pct": 1.12, "ye_max_m": 0.3391, "ye_rms_m": 0.0151,
-                       "xe_max_m": 0.1176, "xe_rms_m": 0.0047},
-    },
-    "mass": {
-        "5/6": {"cte_max_m": 0.4326, "cte_rms_m": 0.0876},
-        "1": {"cte_max_m": 0.3391, "cte_rms_m": 0.0151},
-        "7/6": {"cte_max_m": 0.6912, "cte_rms_m": 0.0978},
-    },
-}  # fmt: skip
-
-#: Table 3's plant mass factors (controllers keep the nominal model).
-MASS_CASES = {"5/6": 5.0 / 6.0, "1": 1.0, "7/6": 7.0 / 6.0}
-
-#: The five runs: (guidance, mass key). The FT run at m serves Tables 1-3.
-RUNS = [("ft-eso-los", "1"), ("alos", "1"), ("ilos", "1"), ("ft-eso-los", "5/6"), ("ft-eso-los", "7/6")]
-
-GUIDANCE_LABEL = {"ft-eso-los": "FT-ESO-LOS (proposed)", "alos": "ALOS", "ilos": "ILOS"}
-TABLE12_KEYS = [
-    ("settling_time_s", "settling time (s)"),
-    ("overshoot_pct", "overshoot (%)"),
-    ("ye_max_m", "y_e max (m)"),
-    ("ye_rms_m", "y_e RMS (m)"),
-    ("xe_max_m", "x_e max (m)"),
-    ("xe_rms_m", "x_e RMS (m)"),
-]
-
-
-class RunDiverged(RuntimeError):
-    """A table run diverged (the worker's ``SimulationDiverged``, as text)."""
-
-
-def run_one(job):
-    """Worker: one run; a divergence comes back as its message (picklable)."""
-    guidance, mass_key, scenario, dt = job
-    try:
-        res = run_scenario(guidance, scenario, mass_scale=MASS_CASES[mass_key], dt=dt)
-    except SimulationDiverged as exc:
-        notes = "; ".join(getattr(exc, "__notes__", []))
-        return guidance, mass_key, f"{exc} [{notes}]"
-    return guidance, mass_key, res
-
-
-def _checked(guidance, mass_key, res):
-    if isinstance(res, str):
-        raise RunDiverged(f"{guidance} (mass {mass_key}): {res}")
-    return res
-
-
-def run_all(scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs=None, verbose=True):
-    """Run ``jobs`` (default :data:`RUNS`) in parallel; ``{(guidance, mass_key): RunResult}``.
-
-    Prints each run's wall time and real-time factor as it finishes.
-    """
-    jobs = list(RUNS if jobs is None else jobs)
-    workers = workers or min(2, os.cpu_count() or 1, len(jobs))
-    todo = [(g, m, scenario, dt) for g, m in jobs]
-    out = {}
-    if workers <= 1:
-        done = map(run_one, todo)
-    else:
-        pool = cf.ProcessPoolExecutor(max_workers=workers)
-        futures = [pool.submit(run_one, j) for j in todo]
-        done = (f.result() for f in cf.as_completed(futures))
-    try:
-        for guidance, mass_key, res in done:
-            res = _checked(guidance, mass_key, res)
-            out[(guidance, mass_key)] = res
-            if verbose:
-                sim = res.t[-1] - res.t[0]
-                print(
-                    f"  {guidance:>10s}  mass {mass_key:>3s} m: {sim:7.0f} s simulated in "
-                    f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)",
-                    flush=True,
-                )
-    finally:
-        if workers > 1:
-            pool.shutdown()
-    return {job: out[job] for job in jobs}
-
-
-def evaluation_end(res: RunResult) -> float:
-    """End of the evaluation: the run's end, or when the path point nears the path's end."""
-    sc = res.scenario
-    near_end = np.nonzero(res["s"] >= sc.path().length - 0.5 * sc.end_margin_m)[0]
-    return float(res.t[near_end[0]]) if near_end.size else float(res.t[-1])
-
-
-def loop_metrics(res: RunResult) -> dict:
-    """Table 1-2 metrics of one run (plus the sideslip-estimate convergence time).
-
-    ``settling_time_s`` is ``None`` when ``y_e`` is still outside the band at
-    the end of the transient window.
-    """
-    sc = res.scenario
-    t, ye, xe = res.t, res["y_e"], res["x_e"]
-    t_end = evaluation_end(res)
-    t_ss = min(sc.steady_start_s, t_end)
-    band = metrics.settling_band(ye[0], sc.settle_fraction)
-    ts = metrics.settling_time(t, ye, band, t_end=t_ss)
-    ye_max, ye_rms = metrics.window_max_rms(t, ye, t_ss, t_end)
-    xe_max, xe_rms = metrics.window_max_rms(t, xe, t_ss, t_end)
-    return {
-        "settling_time_s": None if math.isnan(ts) else ts,
-        "overshoot_pct": metrics.overshoot_pct(t, ye, t_end=t_ss),
-        "ye_max_m": ye_max,
-        "ye_rms_m": ye_rms,
-        "xe_max_m": xe_max,
-        "xe_rms_m": xe_rms,
-        "beta_within_0p1deg_s": _nan_to_none(metrics.sideslip_convergence_time(t, res["beta_hat"], res["beta"])),
-        "settling_band_m": band,
-        "steady_window_s": [t_ss, t_end],
-    }
-
-
-def _nan_to_none(v):
-    return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
-
-
-def tables_from_runs(runs: dict) -> dict:
-    """``{"guidance": ..., "mass": ...}`` (the ``tables.json`` content) from the runs."""
-    guidance, extra = {}, {}
-    for g in ("ft-eso-los", "alos", "ilos"):
-        m = loop_metrics(runs[(g, "1")])
-        guidance[g] = {k: m[k] for k, _ in TABLE12_KEYS}
-        extra[g] = {k: m[k] for k in ("beta_within_0p1deg_s", "settling_band_m", "steady_window_s")}
-    mass = {}
-    for key in MASS_CASES:
-        m = loop_metrics(runs[("ft-eso-los", key)])
-        mass[key] = {"cte_max_m": m["ye_max_m"], "cte_rms_m": m["ye_rms_m"]}
-    return {"guidance": guidance, "mass": mass, "details": extra}
-
-
-def fmt(v, digits=4):
-    if v is None:
-        return "not settled"
-    if isinstance(v, float) and math.isnan(v):
-        return "n/a"
-    return f"{v:.{digits}g}"
+def _print(line: str) -> None:
+    print(line, flush=True)
 
 
 def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = None) -> str:
@@ -225,7 +78,8 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
     win = tables["details"]["ft-eso-los"]["steady_window_s"]
     lines = [
         f"Scenario: cruise {sc.u_cruise} m/s, initial y_e = {sc.y_e0_m} m, H1/3 = {sc.hs_m} m, seed {sc.seed}, "
-        f"dt = {sc.dt_s} s; FT-LOS Delta = {sc.Delta}, ALOS/ILOS Delta = {sc.Delta_alos} / {sc.Delta_ilos} m.",
+        f"dt = {sc.dt_s} s; FT-LOS Delta = {sc.param_value('Delta')}, ALOS/ILOS Delta = "
+        f"{sc.param_value('Delta_alos')} / {sc.param_value('Delta_ilos')} m.",
         f"Settling band {100 * sc.settle_fraction:.0f} % of |y_e(0)| inside [0, {win[0]:.0f}] s; "
         f"steady-state window [{win[0]:.0f}, {win[1]:.0f}] s.",
         "",
@@ -243,7 +97,7 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
             if tables["guidance"][g]["xe_max_m"] < 1e-3]  # fmt: skip
     if tiny:
         lines += ["", f"x_e of {', '.join(tiny)} stays below 1 mm: at that size it is the fixed step's chatter "
-                      "of the path-point law (35) and shrinks with the step (see analysis.step_check)."]  # fmt: skip
+                      "of the path-point law (35) and shrinks with the step (see analysis.studies.step_check)."]  # fmt: skip
     lines += [
         "",
         "Time for beta_hat to come within 0.1 deg of the true sideslip: "
@@ -374,13 +228,6 @@ BASELINE_DELTAS = (60.0, 150.0, 381.0)
 FILTER_OMEGAS = (0.5, 1.0, 2.0)
 
 
-def run_jobs(jobs, workers=None):
-    """Run ``(guidance, mass_key, scenario, dt)`` jobs, two at a time; results in order."""
-    workers = workers or min(2, os.cpu_count() or 1)
-    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        return [res for _g, _m, res in pool.map(run_one, jobs)]  # str = diverged
-
-
 def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_SCENARIO, workers=None):
     """Settling time and overshoot of the FT loop against its look-ahead ``Delta``.
 
@@ -399,13 +246,13 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
     base = dataclasses.replace(
         scenario, poses=((0.0, 0.0, 0.0, 0.0), (10000.0, 0.0, 0.0, 0.0)), s0_m=0.0, end_margin_m=100.0
     )
-    a = 1.0 - base.rho2
+    a = 1.0 - base.param_value("rho2")
     band = metrics.settling_band(base.y_e0_m, base.settle_fraction)
     cases = []
     for d in deltas:
         est = (abs(base.y_e0_m) ** a - band**a) * d / (a * base.u_cruise)
         t_final = float(min(3000, max(300, 10 * math.ceil(2.5 * est / 10))))
-        cases.append((d, est, dataclasses.replace(base, Delta=float(d), t_final_s=t_final, steady_start_s=t_final)))
+        cases.append((d, est, dataclasses.replace(base.with_params(Delta=float(d)), t_final_s=t_final, steady_start_s=t_final)))
     results = run_jobs([("ft-eso-los", "1", sc, None) for _d, _e, sc in cases], workers)
     rows = []
     for (d, est, _sc), res in zip(cases, results):
@@ -463,14 +310,14 @@ def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
     """
     cases = []
     for d in BASELINE_DELTAS:
-        if d != scenario.Delta_alos:
+        if d != scenario.param_value("Delta_alos"):
             cases.append((f"alos Delta={d:g}", "alos",
-                          dataclasses.replace(scenario, Delta_alos=d, gamma_alos=1.0 / (2.0 * d * d))))
-        if d != scenario.Delta_ilos:
-            cases.append((f"ilos Delta={d:g}", "ilos", dataclasses.replace(scenario, Delta_ilos=d)))
+                          scenario.with_params(Delta_alos=d, gamma_alos=1.0 / (2.0 * d * d))))
+        if d != scenario.param_value("Delta_ilos"):
+            cases.append((f"ilos Delta={d:g}", "ilos", scenario.with_params(Delta_ilos=d)))
     for w in FILTER_OMEGAS:
-        if w != scenario.omega_f:
-            cases.append((f"ft-eso-los omega_f={w:g}", "ft-eso-los", dataclasses.replace(scenario, omega_f=w)))
+        if w != scenario.param_value("omega_f"):
+            cases.append((f"ft-eso-los omega_f={w:g}", "ft-eso-los", scenario.with_params(omega_f=w)))
     # The heading filter's rate feed-forward of gamma_p' (the known part of psi_d').
     for g in ("ft-eso-los", "alos"):
         flip = not scenario.rate_feedforward
@@ -556,14 +403,14 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
     dict
         ``files``, ``data`` (the ``tables.json`` content), ``markdown`` and
         ``timings`` (per run: ``sim_s``, ``wall_s``, ``rtf``), the form
-        ``analysis.reproduce`` expects.
+        ``analysis.studies.reproduce`` expects.
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scenario = quick_scenario(150.0) if quick else PAPER_SCENARIO
     t0 = time.perf_counter()
     print(f"Tables 1-3: five runs{' (quick)' if quick else ''}", flush=True)
-    runs = run_all(scenario, dt=dt, workers=workers)
+    runs = run_all(scenario, dt=dt, workers=workers, progress=_print)
     wall_total = time.perf_counter() - t0
     tables = tables_from_runs(runs)
     timings = {
@@ -590,7 +437,7 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.tables", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.tables", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 150 s only (CI)")
     ap.add_argument("--dt", type=float, default=None, help="RK4 step (s), default the scenario's")

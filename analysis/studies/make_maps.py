@@ -5,7 +5,7 @@ pixel and origin come from :data:`amsv_blocks.avoidance.maps.BUILTIN_MAPS`;
 the land shapes are defined here as shapely geometries in metres and
 rasterised at the pixel centres. Run from the repository root::
 
-    python -m amsv_blocks.analysis.make_maps [--out amsv_blocks/data/maps]
+    python -m amsv_blocks.analysis.studies.make_maps [--out amsv_blocks/data/maps]
 """
 
 from __future__ import annotations

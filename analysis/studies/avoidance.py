@@ -17,7 +17,7 @@
 * **Figure 11** (:func:`map_runs`): each built-in map planned start to
   goal (global spiral path, then avoidance), followed by the FT-ESO-LOS loop.
 
-``python -m amsv_blocks.analysis.avoidance --out results/ [--quick]``; ``make_avoidance``
+``python -m amsv_blocks.analysis.studies.avoidance --out results/ [--quick]``; ``make_avoidance``
 is the reproduce stage and returns the report's ``avoidance`` entry.
 """
 
@@ -157,7 +157,7 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
 def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
     """Loop builder, time grid, inputs and initial state for ``path`` (starting at ``poses[0]``)."""
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=tuple(tuple(float(v) for v in p) for p in poses),
@@ -170,7 +170,7 @@ def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
 
     T = np.arange(int(round(sc.t_final() / sc.dt_s)) + 1) * sc.dt_s
     U = input_signals(sc, T, sc.seed)
-    X0 = initial_state(build(path), guidance, sc)
+    X0 = scenario_initial_state(build(path), sc)
     return build, T, U, X0, sc
 
 

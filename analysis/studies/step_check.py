@@ -1,8 +1,8 @@
 """Numerical honesty: halving the RK4 step changes no table entry by 5 % or more.
 
-``python -m amsv_blocks.analysis.step_check [--quick] [--dt 0.05]``
+``python -m amsv_blocks.analysis.studies.step_check [--quick] [--dt 0.05]``
 
-Runs the five table runs (``analysis.tables.RUNS``) at the step ``dt`` and at
+Runs the five table runs (``amsv_blocks.systems.batch.RUNS``) at the step ``dt`` and at
 ``dt / 2`` with the *same* sea: the white noise is drawn on the scenario's
 own grid (``noise_dt_s``) and held, so both runs integrate the same
 differential equation with the same inputs. Prints every Table 1-3 entry at
@@ -30,7 +30,7 @@ import math
 import sys
 import time
 
-from amsv_blocks.analysis.tables import fmt, run_all, tables_from_runs
+from amsv_blocks.systems.batch import fmt, run_all, tables_from_runs
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 
 __all__ = ["compare_tables", "step_check", "main"]
@@ -78,13 +78,13 @@ def step_check(dt: float | None = None, quick: bool = False, workers: int | None
     for step in (dt, dt / 2):
         t0 = time.perf_counter()
         print(f"five runs at dt = {step} s", flush=True)
-        tables[step] = tables_from_runs(run_all(scenario, dt=step, workers=workers))
+        tables[step] = tables_from_runs(run_all(scenario, dt=step, workers=workers, progress=print))
         print(f"  {time.perf_counter() - t0:.1f} s wall", flush=True)
     return compare_tables(tables[dt], tables[dt / 2])
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.step_check", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.step_check", description=__doc__.splitlines()[0])
     ap.add_argument("--dt", type=float, default=None, help="coarse RK4 step (s), default the scenario's")
     ap.add_argument("--quick", action="store_true", help="the first 150 s only")
     args = ap.parse_args(argv)

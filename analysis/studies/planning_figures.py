@@ -13,7 +13,7 @@ Writes ``planning_fig1a.png``, ``planning_fig4.png``,
 length, peak curvature, the worst target miss, planning time; the same for
 spiral orders 4 and 5 and for the direct method).
 
-Run ``python -m amsv_blocks.analysis.planning_figures --out results/``.
+Run ``python -m amsv_blocks.analysis.studies.planning_figures --out results/``.
 """
 
 from __future__ import annotations

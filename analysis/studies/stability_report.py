@@ -2,13 +2,13 @@
 
 ``make_analysis(out_dir, quick=False)`` runs, in order,
 
-1. ``analysis.linearise``: trim and linearise the three loops (straight
+1. ``analysis.studies.linearise``: trim and linearise the three loops (straight
    line and steady turn), the surrogate-width and ``eps`` sweeps;
-2. ``analysis.lyapunov``: the scenario runs, ``L1``, ``L_su``, ``L_s_psi``
+2. ``analysis.studies.lyapunov``: the scenario runs, ``L1``, ``L_su``, ``L_s_psi``
    along them, step experiments against the finite-time bounds;
-3. ``analysis.stability``: ``A0`` Hurwitz over the ``mu1``, ``mu2`` range
+3. ``analysis.studies.stability``: ``A0`` Hurwitz over the ``mu1``, ``mu2`` range
    of the FT run, (18) with ``control.lyap``, the bound (27), the gain map;
-4. ``analysis.frequency``: heading and surge margins, Bode plots, the wave
+4. ``analysis.studies.frequency``: heading and surge margins, Bode plots, the wave
    sensitivity of ``y_e``, the ESO bandwidth;
 
 and returns ``{"files", "data", "markdown"}``. ``data`` holds, per loop
@@ -20,7 +20,7 @@ operating point, symmetry mode and the exogenous wave modes excluded),
 loops without the ESO), plus the sections ``linearise``, ``stability``,
 ``lyapunov``, ``frequency`` with everything else shown.
 
-``python -m amsv_blocks.analysis.stability_report --out results/ [--quick]``.
+``python -m amsv_blocks.analysis.studies.stability_report --out results/ [--quick]``.
 """
 
 from __future__ import annotations
@@ -104,7 +104,7 @@ def make_analysis(out_dir, quick=False):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.stability_report", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.stability_report", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)

@@ -1,8 +1,8 @@
 """Tables 1-2 over several wave seeds: how much of the comparison is the sea.
 
-``python -m amsv_blocks.analysis.monte_carlo --out results/ [--quick] [--seeds 1 2 3 4]``
+``python -m amsv_blocks.analysis.studies.monte_carlo --out results/ [--quick] [--seeds 1 2 3 4]``
 
-The paper (and :mod:`analysis.tables`) reports Tables 1-2 from one sea. This
+The paper (and :mod:`analysis.studies.tables`) reports Tables 1-2 from one sea. This
 study reruns the three loops ``"ft-eso-los", "alos", "ilos"`` of
 :data:`systems.scenario.PAPER_SCENARIO` with the white-noise seed changed
 (``dataclasses.replace(PAPER_SCENARIO, seed=k)``; everything else, the path,
@@ -14,8 +14,8 @@ The FT loop's sideslip-estimate convergence time (within 0.1 deg) is
 aggregated the same way.
 
 The metrics are those of the tables, computed by the same function
-(:func:`analysis.tables.loop_metrics`, same windows); the runs go through
-the same worker (:func:`analysis.tables.run_one`).
+(:func:`amsv_blocks.systems.batch.loop_metrics`, same windows); the runs go through
+the same worker (:func:`amsv_blocks.systems.batch.run_one`).
 
 Writes ``monte_carlo.json`` (the ``data`` below), ``monte_carlo.md`` and
 ``monte_carlo_seeds.png`` (y_e RMS and settling time per law, one dot per
@@ -27,7 +27,7 @@ statistics are taken over the values that exist (``n`` of them), and in a
 ranking a missing value counts as the worst (``inf``: not settled is worse
 than any settling time), equal to other missing ones.
 
-``--quick`` runs the first 150 s of the scenario (as ``analysis.tables
+``--quick`` runs the first 150 s of the scenario (as ``analysis.studies.tables
 --quick``) on seeds 1 and 2 (CI); the full default is seeds 1-4 over the
 whole path (12 runs, about 3 minutes on 2 cores).
 """
@@ -37,7 +37,6 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import dataclasses
-import math
 import numbers
 import os
 import pathlib
@@ -45,8 +44,17 @@ import time
 
 import numpy as np
 
-from amsv_blocks.analysis.report_io import write_stage_files
-from amsv_blocks.analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
+from amsv_blocks.analysis.studies.report_io import write_stage_files
+from amsv_blocks.systems.batch import (
+    GUIDANCE_LABEL,
+    PAPER_TABLES,
+    TABLE12_KEYS,
+    fmt,
+    loop_metrics,
+    ranking,
+    run_one,
+    summary_stats,
+)
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
@@ -57,8 +65,6 @@ __all__ = [
     "QUICK_SEEDS",
     "QUICK_T_FINAL_S",
     "check_seeds",
-    "summary_stats",
-    "ranking",
     "aggregate",
     "run_seeds",
     "monte_carlo_markdown",
@@ -69,7 +75,7 @@ __all__ = [
 
 #: The three loops, in the tables' order.
 GUIDANCES = ("ft-eso-los", "alos", "ilos")
-#: The Table 1-2 metrics (keys of ``analysis.tables.loop_metrics``); lower is better for each.
+#: The Table 1-2 metrics (keys of ``systems.batch.loop_metrics``); lower is better for each.
 METRICS = tuple(k for k, _label in TABLE12_KEYS)
 #: The FT loop's sideslip-estimate convergence time (s), aggregated but not ranked.
 BETA_METRIC = "beta_within_0p1deg_s"
@@ -77,7 +83,7 @@ BETA_METRIC = "beta_within_0p1deg_s"
 DEFAULT_SEEDS = (1, 2, 3, 4)
 #: Seeds of the quick study.
 QUICK_SEEDS = (1, 2)
-#: Simulated time of the quick study (s): the one ``analysis.tables --quick`` uses.
+#: Simulated time of the quick study (s): the one ``analysis.studies.tables --quick`` uses.
 QUICK_T_FINAL_S = 150.0
 
 _LABELS = dict(TABLE12_KEYS)
@@ -111,48 +117,6 @@ def check_seeds(seeds) -> tuple:
             raise ValueError(f"seeds must be distinct, got {int(s)!r} twice in {seeds!r}")
         out.append(int(s))
     return tuple(out)
-
-
-def summary_stats(values) -> dict:
-    """Mean, sample standard deviation, min and max of the values that exist.
-
-    Parameters
-    ----------
-    values : sequence of float or None
-        One value per seed; ``None`` (or NaN) = missing (not settled, diverged).
-
-    Returns
-    -------
-    dict
-        ``mean, std, min, max`` (``None`` if no value exists; ``std`` with
-        ``ddof = 1``, ``None`` for fewer than two values), ``n`` (values that
-        exist) and ``values`` (the input, NaN as ``None``).
-    """
-    vals = [None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v) for v in values]
-    present = np.array([v for v in vals if v is not None], dtype=float)
-    n = int(present.size)
-    return {
-        "mean": float(np.mean(present)) if n else None,
-        "std": float(np.std(present, ddof=1)) if n >= 2 else None,
-        "min": float(np.min(present)) if n else None,
-        "max": float(np.max(present)) if n else None,
-        "n": n,
-        "values": vals,
-    }
-
-
-def ranking(values: dict) -> str:
-    """The laws ordered best (lowest) first, e.g. ``"ft-eso-los < alos = ilos"``.
-
-    ``values`` maps law -> value; ``None`` is the worst (``inf``). Equal
-    values are joined by ``=``; ties are listed in the order of ``values``.
-    """
-    keyed = [(math.inf if v is None or math.isnan(v) else float(v), g) for g, v in values.items()]
-    order = sorted(range(len(keyed)), key=lambda i: keyed[i][0])
-    parts = [keyed[order[0]][1]]
-    for prev, cur in zip(order, order[1:]):
-        parts.append(("= " if keyed[cur][0] == keyed[prev][0] else "< ") + keyed[cur][1])
-    return " ".join(parts)
 
 
 def aggregate(per_seed: dict) -> dict:
@@ -255,7 +219,7 @@ def monte_carlo_markdown(data: dict, scenario: Scenario) -> str:
         f"initial y_e = {sc.y_e0_m} m, dt = {sc.dt_s} s, "
         + ("the first " + f"{sc.t_final():.0f} s (quick). " if sc.t_final_s is not None else "the whole path. ")
         + f"Settling band {100 * sc.settle_fraction:.0f} % of |y_e(0)| inside the transient window; "
-        f"steady state from {sc.steady_start_s:.0f} s (analysis.tables).",
+        f"steady state from {sc.steady_start_s:.0f} s (analysis.studies.tables).",
         "",
         "Mean, sample standard deviation, min and max across seeds; n = seeds with a value "
         "(a settling time that does not exist is not counted); paper = its single sea.",
@@ -352,7 +316,7 @@ def make_monte_carlo(out_dir, quick: bool = False, seeds=None, workers: int | No
     dict
         ``files``, ``data`` (:func:`aggregate`'s result), ``markdown`` and
         ``timings`` (per run and ``total_wall_s``): the stage contract of
-        ``analysis.reproduce``.
+        ``analysis.studies.reproduce``.
     """
     seeds = check_seeds((QUICK_SEEDS if quick else DEFAULT_SEEDS) if seeds is None else seeds)
     out = pathlib.Path(out_dir)
@@ -376,7 +340,7 @@ def make_monte_carlo(out_dir, quick: bool = False, seeds=None, workers: int | No
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.monte_carlo", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.monte_carlo", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 150 s, seeds 1 2 (CI)")
     ap.add_argument("--seeds", type=int, nargs="+", default=None, help="wave seeds (default 1 2 3 4; quick: 1 2)")

@@ -1,6 +1,6 @@
 """Sensor noise and the navigation filter in the FT-ESO-LOS loop (beyond the paper).
 
-``python -m amsv_blocks.analysis.navigation --out results/ [--quick]``
+``python -m amsv_blocks.analysis.studies.navigation --out results/ [--quick]``
 
 Five runs of the paper's loop over the paper scenario (``--quick``: the
 first 300 s, :func:`systems.scenario.quick_scenario`), the same sea:
@@ -15,14 +15,14 @@ first 300 s, :func:`systems.scenario.quick_scenario`), the same sea:
    bias of :data:`GYRO_BIAS_DEGPS` (``Scenario.gyro_bias_degps``).
 
 Reported per run: ``y_e`` max / RMS over the steady-state window (the
-tables' metric code, ``analysis.tables.loop_metrics``), the yaw moment's
+tables' metric code, ``amsv_blocks.systems.batch.loop_metrics``), the yaw moment's
 peak over the whole run and its peak / RMS over the steady-state window,
 the heading-tracking error ``wrap(psi - psi_d)`` RMS, and the error of the
 heading and yaw rate the controllers read (zero, the raw noise, or the
 filter's error) as RMS over the same window, and its mean. Writes ``navigation.md``,
 ``navigation.json`` and ``navigation.png``.
 
-Stage contract of ``analysis.reproduce``: :func:`make_navigation` returns
+Stage contract of ``analysis.studies.reproduce``: :func:`make_navigation` returns
 ``{"files", "data", "markdown", "timings"}``.
 """
 
@@ -42,7 +42,7 @@ from amsv_blocks.systems.run import input_signals
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 from .report_io import write_stage_files
-from .tables import loop_metrics, run_jobs
+from amsv_blocks.systems.batch import loop_metrics, run_jobs
 
 __all__ = ["GYRO_BIAS_DEGPS", "CASES", "navigation_cases", "case_metrics", "make_navigation", "main"]
 
@@ -208,7 +208,7 @@ def make_navigation(out_dir, quick: bool = False, workers: int | None = None) ->
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.navigation", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.navigation", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 300 s only (CI)")
     args = ap.parse_args(argv)

@@ -1,0 +1,379 @@
+"""Many runs and their metrics: the paper's table runs, workers, Table 1-3 numbers.
+
+What the studies share: a picklable worker (:func:`run_one`) that runs one
+loop over a scenario and returns a divergence as its message, the pools
+that run many of them (:func:`run_jobs`, :func:`run_all`), the Table 1-2
+metrics of a run (:func:`loop_metrics`, with the scenario's windows), the
+Tables 1-3 from the five runs (:func:`tables_from_runs`), the paper's own
+numbers (:data:`PAPER_TABLES`) and the labels and number format of the
+tables. No file is written here.
+
+The metrics are those of :mod:`amsv_blocks.metrics` with the scenario's
+windows: settling band ``settle_fraction * |y_e(0)|`` over the transient
+window ``[0, steady_start_s]``; overshoot over the same window; max / RMS
+over the steady-state window ``[steady_start_s, t_end]``, where ``t_end`` is
+the end of the run or the moment the path point reaches ``end_margin_m / 2``
+before the path's end, whichever is first.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+import os
+from collections.abc import Callable, Iterable, Mapping
+
+import numpy as np
+
+from amsv_blocks import metrics
+
+from .loops import library_param_keys
+from .run import RunResult, SimulationDiverged, run_scenario
+from .scenario import Scenario
+
+__all__ = [
+    "PAPER_TABLES",
+    "MASS_CASES",
+    "RUNS",
+    "GUIDANCE_LABEL",
+    "TABLE12_KEYS",
+    "RunDiverged",
+    "run_one",
+    "run_jobs",
+    "run_all",
+    "evaluation_end",
+    "loop_metrics",
+    "tables_from_runs",
+    "fmt",
+    "ranking",
+    "summary_stats",
+    "scenario_gains",
+    "run_gains",
+]
+
+#: The paper's Tables 1-3 (Han & Sun 2025), in the keys of :func:`tables_from_runs`.
+PAPER_TABLES = {
+    "guidance": {
+        "alos": {"settling_time_s": 381.0, "overshoot_pct": 15.8, "ye_max_m": 4.7684, "ye_rms_m": 0.6520,
+                 "xe_max_m": 0.2587, "xe_rms_m": 0.0266},
+        "ilos": {"settling_time_s": 304.0, "overshoot_pct": 29.2, "ye_max_m": 8.7522, "ye_rms_m": 1.2627,
+                 "xe_max_m": 0.4267, "xe_rms_m": 0.0440},
+        "ft-eso-los": {"settling_time_s": 45.17, "overshoot_pct": 1.12, "ye_max_m": 0.3391, "ye_rms_m": 0.0151,
+                       "xe_max_m": 0.1176, "xe_rms_m": 0.0047},
+    },
+    "mass": {
+        "5/6": {"cte_max_m": 0.4326, "cte_rms_m": 0.0876},
+        "1": {"cte_max_m": 0.3391, "cte_rms_m": 0.0151},
+        "7/6": {"cte_max_m": 0.6912, "cte_rms_m": 0.0978},
+    },
+}  # fmt: skip
+
+#: Table 3's plant mass factors (controllers keep the nominal model).
+MASS_CASES = {"5/6": 5.0 / 6.0, "1": 1.0, "7/6": 7.0 / 6.0}
+
+#: The five table runs: (guidance, mass key). The FT run at m serves Tables 1-3.
+RUNS = [("ft-eso-los", "1"), ("alos", "1"), ("ilos", "1"), ("ft-eso-los", "5/6"), ("ft-eso-los", "7/6")]
+
+#: Display names of the laws.
+GUIDANCE_LABEL = {"ft-eso-los": "FT-ESO-LOS (proposed)", "alos": "ALOS", "ilos": "ILOS"}
+#: Table 1-2 metric keys and their labels, in the tables' order.
+TABLE12_KEYS = [
+    ("settling_time_s", "settling time (s)"),
+    ("overshoot_pct", "overshoot (%)"),
+    ("ye_max_m", "y_e max (m)"),
+    ("ye_rms_m", "y_e RMS (m)"),
+    ("xe_max_m", "x_e max (m)"),
+    ("xe_rms_m", "x_e RMS (m)"),
+]
+
+
+class RunDiverged(RuntimeError):
+    """A batch run diverged (the worker's ``SimulationDiverged``, as text)."""
+
+
+def run_one(job: tuple) -> tuple:
+    """Worker: one run; a divergence comes back as its message (picklable).
+
+    Parameters
+    ----------
+    job : tuple
+        ``(guidance, mass_key, scenario, dt)``: the law, a key of
+        :data:`MASS_CASES`, the :class:`Scenario` and the RK4 step (``None``
+        = the scenario's).
+
+    Returns
+    -------
+    tuple
+        ``(guidance, mass_key, RunResult or str)``; a string is the message
+        of a diverged run.
+    """
+    guidance, mass_key, scenario, dt = job
+    try:
+        res = run_scenario(guidance, scenario, mass_scale=MASS_CASES[mass_key], dt=dt)
+    except SimulationDiverged as exc:
+        notes = "; ".join(getattr(exc, "__notes__", []))
+        return guidance, mass_key, f"{exc} [{notes}]"
+    return guidance, mass_key, res
+
+
+def run_jobs(jobs: Iterable[tuple], workers: int | None = None) -> list:
+    """Run :func:`run_one` jobs in a process pool; results in the jobs' order.
+
+    Parameters
+    ----------
+    jobs : iterable of tuple
+        :func:`run_one` jobs.
+    workers : int, optional
+        Processes (default 2, at most the cores).
+
+    Returns
+    -------
+    list
+        ``RunResult`` or the divergence message, per job.
+    """
+    workers = workers or min(2, os.cpu_count() or 1)
+    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+        return [res for _g, _m, res in pool.map(run_one, list(jobs))]
+
+
+def run_all(
+    scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs: Iterable[tuple] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict:  # fmt: skip
+    """Run ``(guidance, mass_key)`` jobs (default :data:`RUNS`) on one scenario, in parallel.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario of every run.
+    dt : float, optional
+        RK4 step (default the scenario's).
+    workers : int, optional
+        Processes (default 2).
+    jobs : iterable of (str, str), optional
+        ``(guidance, mass_key)`` pairs.
+    progress : callable, optional
+        Called with one line per finished run (wall time, real-time factor).
+
+    Returns
+    -------
+    dict
+        ``{(guidance, mass_key): RunResult}`` in the jobs' order.
+
+    Raises
+    ------
+    RunDiverged
+        A run diverged (the message names it).
+    """
+    jobs = list(RUNS if jobs is None else jobs)
+    workers = workers or min(2, os.cpu_count() or 1, len(jobs))
+    todo = [(g, m, scenario, dt) for g, m in jobs]
+    out = {}
+    if workers <= 1:
+        done = map(run_one, todo)
+    else:
+        pool = cf.ProcessPoolExecutor(max_workers=workers)
+        futures = [pool.submit(run_one, j) for j in todo]
+        done = (f.result() for f in cf.as_completed(futures))
+    try:
+        for guidance, mass_key, res in done:
+            if isinstance(res, str):
+                raise RunDiverged(f"{guidance} (mass {mass_key}): {res}")
+            out[(guidance, mass_key)] = res
+            if progress is not None:
+                sim = res.t[-1] - res.t[0]
+                progress(f"  {guidance:>10s}  mass {mass_key:>3s} m: {sim:7.0f} s simulated in "
+                         f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)")  # fmt: skip
+    finally:
+        if workers > 1:
+            pool.shutdown()
+    return {job: out[job] for job in jobs}
+
+
+def evaluation_end(res: RunResult) -> float:
+    """End of the evaluation: the run's end, or when the path point nears the path's end.
+
+    Parameters
+    ----------
+    res : RunResult
+        A run.
+
+    Returns
+    -------
+    float
+        Time (s).
+    """
+    sc = res.scenario
+    near_end = np.nonzero(res["s"] >= sc.path().length - 0.5 * sc.end_margin_m)[0]
+    return float(res.t[near_end[0]]) if near_end.size else float(res.t[-1])
+
+
+def _nan_to_none(v):
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
+
+
+def loop_metrics(res: RunResult) -> dict:
+    """Table 1-2 metrics of one run (plus the sideslip-estimate convergence time).
+
+    Parameters
+    ----------
+    res : RunResult
+        A run.
+
+    Returns
+    -------
+    dict
+        :data:`TABLE12_KEYS` (``settling_time_s`` is ``None`` when ``y_e``
+        is still outside the band at the end of the transient window),
+        ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``.
+    """
+    sc = res.scenario
+    t, ye, xe = res.t, res["y_e"], res["x_e"]
+    t_end = evaluation_end(res)
+    t_ss = min(sc.steady_start_s, t_end)
+    band = metrics.settling_band(ye[0], sc.settle_fraction)
+    ts = metrics.settling_time(t, ye, band, t_end=t_ss)
+    ye_max, ye_rms = metrics.window_max_rms(t, ye, t_ss, t_end)
+    xe_max, xe_rms = metrics.window_max_rms(t, xe, t_ss, t_end)
+    return {
+        "settling_time_s": None if math.isnan(ts) else ts,
+        "overshoot_pct": metrics.overshoot_pct(t, ye, t_end=t_ss),
+        "ye_max_m": ye_max,
+        "ye_rms_m": ye_rms,
+        "xe_max_m": xe_max,
+        "xe_rms_m": xe_rms,
+        "beta_within_0p1deg_s": _nan_to_none(metrics.sideslip_convergence_time(t, res["beta_hat"], res["beta"])),
+        "settling_band_m": band,
+        "steady_window_s": [t_ss, t_end],
+    }
+
+
+def tables_from_runs(runs: Mapping) -> dict:
+    """Tables 1-3 from the five runs.
+
+    Parameters
+    ----------
+    runs : Mapping
+        ``{(guidance, mass_key): RunResult}`` for :data:`RUNS`.
+
+    Returns
+    -------
+    dict
+        ``guidance`` (law -> :data:`TABLE12_KEYS`), ``mass`` (mass key ->
+        ``cte_max_m``, ``cte_rms_m``) and ``details`` (law ->
+        ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``).
+    """
+    guidance, extra = {}, {}
+    for g in ("ft-eso-los", "alos", "ilos"):
+        m = loop_metrics(runs[(g, "1")])
+        guidance[g] = {k: m[k] for k, _ in TABLE12_KEYS}
+        extra[g] = {k: m[k] for k in ("beta_within_0p1deg_s", "settling_band_m", "steady_window_s")}
+    mass = {}
+    for key in MASS_CASES:
+        m = loop_metrics(runs[("ft-eso-los", key)])
+        mass[key] = {"cte_max_m": m["ye_max_m"], "cte_rms_m": m["ye_rms_m"]}
+    return {"guidance": guidance, "mass": mass, "details": extra}
+
+
+def fmt(v, digits: int = 4) -> str:
+    """A table number: ``digits`` significant digits, "not settled" for ``None``, "n/a" for NaN.
+
+    Parameters
+    ----------
+    v : float or None
+        The value.
+    digits : int
+        Significant digits.
+
+    Returns
+    -------
+    str
+    """
+    if v is None:
+        return "not settled"
+    if isinstance(v, float) and math.isnan(v):
+        return "n/a"
+    return f"{v:.{digits}g}"
+
+
+def ranking(values: Mapping) -> str:
+    """The laws ordered best (lowest) first, e.g. ``"ft-eso-los < alos = ilos"``.
+
+    Parameters
+    ----------
+    values : Mapping
+        Law -> value; ``None`` (or NaN) is the worst (``inf``).
+
+    Returns
+    -------
+    str
+        Equal values joined by ``=``, ties in the order of ``values``.
+    """
+    keyed = [(math.inf if v is None or math.isnan(v) else float(v), g) for g, v in values.items()]
+    order = sorted(range(len(keyed)), key=lambda i: keyed[i][0])
+    parts = [keyed[order[0]][1]]
+    for prev, cur in zip(order, order[1:]):
+        parts.append(("= " if keyed[cur][0] == keyed[prev][0] else "< ") + keyed[cur][1])
+    return " ".join(parts)
+
+
+def summary_stats(values: Iterable) -> dict:
+    """Mean, sample standard deviation, min and max of the values that exist.
+
+    Parameters
+    ----------
+    values : iterable of float or None
+        One value per run; ``None`` (or NaN) = missing (not settled, diverged).
+
+    Returns
+    -------
+    dict
+        ``mean, std, min, max`` (``None`` if no value exists; ``std`` with
+        ``ddof = 1``, ``None`` for fewer than two values), ``n`` (values that
+        exist) and ``values`` (the input, NaN as ``None``).
+    """
+    vals = [None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v) for v in values]
+    present = np.array([v for v in vals if v is not None], dtype=float)
+    n = int(present.size)
+    return {
+        "mean": float(np.mean(present)) if n else None,
+        "std": float(np.std(present, ddof=1)) if n >= 2 else None,
+        "min": float(np.min(present)) if n else None,
+        "max": float(np.max(present)) if n else None,
+        "n": n,
+        "values": vals,
+    }
+
+
+def scenario_gains(scenario: Scenario) -> dict:
+    """Every block parameter's value in a scenario: its override, or the owning block's default.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+
+    Returns
+    -------
+    dict
+        Key -> value (``Scenario.param_value``) for every key of the library's blocks.
+    """
+    return {k: scenario.param_value(k) for k in library_param_keys()}
+
+
+def run_gains(res: RunResult) -> dict:
+    """The block parameters a run used: :func:`scenario_gains` of its scenario, its mass scale.
+
+    Parameters
+    ----------
+    res : RunResult
+        A run.
+
+    Returns
+    -------
+    dict
+        Key -> value.
+    """
+    g = scenario_gains(res.scenario)
+    g["mass_scale"] = res.mass_scale
+    return g
