@@ -20,7 +20,7 @@ import argparse
 import os
 import time
 
-from amsv_blocks.analysis.avoidance import measure_replanning
+from amsv_blocks.analysis.studies.avoidance import measure_replanning
 
 
 def main(argv=None):

@@ -161,7 +161,7 @@ def test_simulate_agrees_with_input_output_response_on_the_loop():
 def test_make_tables_quick_writes_the_contracted_json(tmp_path):
     import json
 
-    from amsv_blocks.analysis.tables import make_tables
+    from amsv_blocks.analysis.studies.tables import make_tables
 
     res = make_tables(tmp_path, quick=True)
     data = json.loads((tmp_path / "tables.json").read_text())
@@ -180,7 +180,7 @@ def test_make_tables_quick_writes_the_contracted_json(tmp_path):
 
 
 def test_step_check_comparison_rules():
-    from amsv_blocks.analysis.step_check import compare_tables
+    from amsv_blocks.analysis.studies.step_check import compare_tables
 
     coarse = {"guidance": {"g": {"settling_time_s": None, "ye_max_m": 0.50, "xe_max_m": 1.7e-4, "overshoot_pct": 2.0}},
               "mass": {"1": {"cte_rms_m": 0.2}}}  # fmt: skip

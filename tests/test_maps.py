@@ -64,7 +64,7 @@ def test_bad_map_arguments():
 
 @pytest.mark.parametrize("name", sorted(BUILTIN_MAPS))
 def test_builtin_maps_load_with_clear_poses_and_match_their_script(name):
-    from amsv_blocks.analysis.make_maps import rasterise
+    from amsv_blocks.analysis.studies.make_maps import rasterise
 
     sc = load_map(name)
     assert len(sc.poses) >= 3 and len(sc.targets) >= 1

@@ -302,7 +302,7 @@ def test_noise_free_sensors_raw_equal_default_and_filter_follows():
 
 
 def test_navigation_study_quick(tmp_path):
-    from amsv_blocks.analysis.navigation import make_navigation
+    from amsv_blocks.analysis.studies.navigation import make_navigation
 
     res = make_navigation(tmp_path, quick=True)
     assert {"files", "data", "markdown"} <= set(res)

@@ -287,7 +287,7 @@ def test_rejoin_path_is_g2_and_ends_like_the_original(paper_path):
 
 def test_planning_figures_are_written(tmp_path, paper_path):
     """The one-command report calls this: files exist and the numbers are the path's."""
-    from amsv_blocks.analysis.planning_figures import make_planning_figures
+    from amsv_blocks.analysis.studies.planning_figures import make_planning_figures
 
     res = make_planning_figures(tmp_path, repeats=1)
     for key in ("figure_1a", "figure_4", "figure_methods", "json"):

@@ -387,7 +387,7 @@ def test_documented_motion_numbers_agree_with_frequency_domain():
     # analysis.wave_figure's RMS motion (Lyapunov equation) against the
     # integral of the motion spectrum g^2 |H|^2 / |m j omega + d|^2 (sway
     # velocity), /omega^2 more for the displacement; var = (1/pi) int_0^inf.
-    from amsv_blocks.analysis.wave_figure import decoupled_motion_rms
+    from amsv_blocks.analysis.studies.wave_figure import decoupled_motion_rms
 
     omega0, lam, K_w, _ = fit_wave_filter(DEFAULT_PARAMS["hs"])
     m, d, g = 1.13412e7, 2.5455e5, DEFAULT_PARAMS["wave_gain_sway"]
