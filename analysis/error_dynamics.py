@@ -63,6 +63,7 @@ def tsm_reaching_time(psi_tilde0: float, a: float, b: float, p1: float, q1: floa
     Returns
     -------
     float
+        The time (s).
     """
     x = abs(float(psi_tilde0)) ** ((q1 - p1) / q1)
     return q1 / (a * (q1 - p1)) * math.log((a * x + b) / b)
@@ -84,6 +85,7 @@ def surge_convergence_time(u_tilde0: float, k2: float, rho5: float) -> float:
     Returns
     -------
     float
+        The time (s).
     """
     return abs(float(u_tilde0)) ** (1.0 - rho5) / (k2 * (1.0 - rho5))
 

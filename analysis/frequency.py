@@ -300,6 +300,7 @@ def predicted_ye_rms(noise_systems, channels=(0, 1, 2), omega: np.ndarray | None
     Returns
     -------
     float
+        RMS (m).
     """
     omega = np.logspace(-4, 2, 20000) if omega is None else omega
     S = sum(np.abs(noise_systems[i](1j * omega)).ravel() ** 2 for i in channels)

@@ -24,7 +24,15 @@ __all__ = ["open_loop_system", "run_open_loop", "measured_time_constants"]
 def open_loop_system(wave_params=None, vessel_params=None):
     """Vessel with the wave block on its disturbance inputs.
 
-    Inputs ``tau_u, tau_r, w[0..5]``; outputs the vessel's and ``tau_w[0..2]``.
+    Parameters
+    ----------
+    wave_params, vessel_params : dict, optional
+        Overrides of the wave and vessel blocks.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        Inputs ``tau_u, tau_r, w[0..5]``; outputs the vessel's and ``tau_w[0..2]``.
     """
     vessel = vessel_block(vessel_params)
     waves = wave_block(wave_params)
@@ -54,6 +62,11 @@ def run_open_loop(t_final=600.0, dt=0.1, u_cruise=2.5, seed=0, wave_params=None)
         Noise seed.
     wave_params : dict, optional
         Overrides of the wave block's parameters.
+
+    Returns
+    -------
+    control.TimeResponseData
+        The response of :func:`open_loop_system`.
     """
     sys = open_loop_system(wave_params)
     T = np.arange(0.0, t_final + 0.5 * dt, dt)
@@ -64,7 +77,13 @@ def run_open_loop(t_final=600.0, dt=0.1, u_cruise=2.5, seed=0, wave_params=None)
 
 
 def measured_time_constants():
-    """Surge and yaw time constants from free decay (time to fall to 1/e)."""
+    """Surge and yaw time constants from free decay (time to fall to 1/e).
+
+    Returns
+    -------
+    dict
+        ``u`` and ``r``: ``measured_s`` and ``model_s`` (``m11/d11``, ``m33/d33``).
+    """
     out = {}
     for state, m, d, x0 in (("u", "m11", "d11", 1.0), ("r", "m33", "d33", 0.01)):
         tc = DEFAULT_PARAMS[m] / DEFAULT_PARAMS[d]

@@ -29,6 +29,7 @@ def wiring(sys) -> tuple[list, list, list]:
     Returns
     -------
     connections : list of [dest, source]
+        Every connection, by signal name.
     inplist : list of list of dest
         One list per external input.
     outlist : list of str
@@ -92,6 +93,7 @@ def open_at(sys, dest: str, scale: float = 1.0, cut: bool = True, name: str | No
     Returns
     -------
     control.InterconnectedSystem
+        The rebuilt system.
 
     Raises
     ------

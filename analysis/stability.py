@@ -71,13 +71,39 @@ __all__ = [
 B0 = np.array([[0.0], [1.0]])
 
 
-def eso_A0(lambda1, lambda2, rho1, mu1, mu2):
-    """The matrix ``A0`` of (17) (2 x 2)."""
+def eso_A0(lambda1: float, lambda2: float, rho1: float, mu1: float, mu2: float) -> np.ndarray:
+    """The matrix ``A0`` of (17) (2 x 2).
+
+    Parameters
+    ----------
+    lambda1, lambda2, rho1 : float
+        ESO gains and exponent of (14).
+    mu1, mu2 : float
+        ``|e1|^(rho1 - 1)`` and ``U cos(N)`` (m/s).
+
+    Returns
+    -------
+    ndarray
+        ``[[-rho1 mu1 lambda1, rho1 mu1 mu2], [-lambda2, 0]]``.
+    """
     return np.array([[-rho1 * mu1 * lambda1, rho1 * mu1 * mu2], [-lambda2, 0.0]], dtype=float)
 
 
-def eso_A2(lambda1, lambda2, mu2):
-    """The factor ``A2`` of (21), ``A0 = diag(rho1 mu1, 1) A2``."""
+def eso_A2(lambda1: float, lambda2: float, mu2: float) -> np.ndarray:
+    """The factor ``A2`` of (21), ``A0 = diag(rho1 mu1, 1) A2``.
+
+    Parameters
+    ----------
+    lambda1, lambda2 : float
+        ESO gains.
+    mu2 : float
+        ``U cos(N)`` (m/s).
+
+    Returns
+    -------
+    ndarray
+        ``[[-lambda1, mu2], [-lambda2, 0]]``.
+    """
     return np.array([[-lambda1, mu2], [-lambda2, 0.0]], dtype=float)
 
 
@@ -161,11 +187,18 @@ def a0_hurwitz_check(lambda1, lambda2, rho1, mu1_range, mu2_range, n=41):
     }
 
 
-def solve_lyapunov_18(A0, Pd=None):
+def solve_lyapunov_18(A0: np.ndarray, Pd: np.ndarray | None = None) -> dict:
     """Solve (18) ``A0^T E0 + E0 A0 = -P_d`` with ``control.lyap``.
 
     ``control.lyap(A, Q)`` solves ``A X + X A^T + Q = 0``; (18) is that
     equation for ``A = A0^T``.
+
+    Parameters
+    ----------
+    A0 : ndarray
+        The matrix of (17).
+    Pd : ndarray, optional
+        Right-hand side (default identity).
 
     Returns
     -------
@@ -187,13 +220,24 @@ def solve_lyapunov_18(A0, Pd=None):
     }
 
 
-def common_lyapunov_check(E0, lambda1, lambda2, rho1, mu1_range, mu2_range, n=41):
+def common_lyapunov_check(E0, lambda1, lambda2, rho1, mu1_range, mu2_range, n: int = 41) -> dict:
     """Does one ``E0`` make ``A0(mu1, mu2)^T E0 + E0 A0(mu1, mu2) < 0`` on the whole box?
 
     The proof of Theorem 1 uses a single ``E0`` while ``mu1`` changes with
     ``e1``; this is what it needs. ``A0`` is affine in ``mu1`` for fixed
     ``mu2`` (and the condition is an LMI in ``A0``), so checking the grid
     is conservative only between the grid lines.
+
+    Parameters
+    ----------
+    E0 : ndarray
+        Candidate Lyapunov matrix.
+    lambda1, lambda2, rho1 : float
+        ESO gains and exponent of (14).
+    mu1_range, mu2_range : (float, float)
+        The box.
+    n : int
+        Grid points per axis.
 
     Returns
     -------
@@ -212,7 +256,7 @@ def common_lyapunov_check(E0, lambda1, lambda2, rho1, mu1_range, mu2_range, n=41
     return {"common": bool(worst < 0.0), "max_eig": worst, "worst_mu1": arg[0], "worst_mu2": arg[1]}
 
 
-def cqlf_exists(A, B):
+def cqlf_exists(A: np.ndarray, B: np.ndarray) -> bool:
     """Shorten-Narendra test: do two Hurwitz 2 x 2 matrices share a quadratic Lyapunov function?
 
     For Hurwitz ``A, B`` in R^{2x2} a common ``E > 0`` with ``A^T E + E A < 0``
@@ -220,6 +264,16 @@ def cqlf_exists(A, B):
     ``A B^-1`` has a negative real eigenvalue (Shorten & Narendra 2003,
     "On common quadratic Lyapunov functions for pairs of stable LTI
     systems whose system matrices are in companion form", IEEE TAC 48(4)).
+
+    Parameters
+    ----------
+    A, B : ndarray
+        Hurwitz 2 x 2 matrices.
+
+    Returns
+    -------
+    bool
+        Whether a common quadratic Lyapunov function exists.
     """
     def neg_real(M):
         ev = np.linalg.eigvals(M)
@@ -230,13 +284,27 @@ def cqlf_exists(A, B):
     return not (neg_real(A @ B) or neg_real(A @ np.linalg.inv(B)))
 
 
-def max_mu1_ratio(lambda1, lambda2, rho1, mu2, hi=1e4):
+def max_mu1_ratio(lambda1: float, lambda2: float, rho1: float, mu2: float, hi: float = 1e4) -> float:
     """Largest ``mu1_max / mu1_min`` for which ``A0(mu1_min)``, ``A0(mu1_max)`` share a CQLF.
 
     ``A0`` is affine in ``mu1`` (for fixed ``mu2``), so a common Lyapunov
     matrix of the two end points is one of the whole segment. Bisection on
     the ratio with :func:`cqlf_exists`; the answer does not depend on
     ``mu1_min`` (``A0(c mu1)`` is ``A0(mu1)`` rescaled in time and state).
+
+    Parameters
+    ----------
+    lambda1, lambda2, rho1 : float
+        ESO gains and exponent of (14).
+    mu2 : float
+        ``U cos(N)`` (m/s).
+    hi : float
+        Largest ratio tried.
+
+    Returns
+    -------
+    float
+        The ratio (``inf`` when even ``hi`` shares one).
     """
     A = eso_A0(lambda1, lambda2, rho1, 1.0, mu2)
     if cqlf_exists(A, eso_A0(lambda1, lambda2, rho1, hi, mu2)):
@@ -274,6 +342,7 @@ def cqlf_kappa_threshold(rho1: float, lambda2: float, mu2: float = 3.0, hi: floa
     Returns
     -------
     float
+        The threshold ``kappa``.
     """
     lo, up = 1e-3, 1e3
     for _ in range(60):
@@ -286,11 +355,23 @@ def cqlf_kappa_threshold(rho1: float, lambda2: float, mu2: float = 3.0, hi: floa
     return up
 
 
-def find_common_lyapunov(mats, seed=0, n_starts=12):
+def find_common_lyapunov(mats, seed: int = 0, n_starts: int = 12) -> tuple:
     """Search ``E = L L^T`` (trace 1) minimising ``max eig(A^T E + E A)`` over ``mats``.
 
-    Returns ``(E, worst)``; ``worst < 0`` means ``E`` is a common quadratic
-    Lyapunov matrix of every matrix in ``mats``.
+    Parameters
+    ----------
+    mats : sequence of ndarray
+        Square matrices of one size.
+    seed : int
+        Seed of the random starts.
+    n_starts : int
+        Nelder-Mead starts.
+
+    Returns
+    -------
+    tuple
+        ``(E, worst)``; ``worst < 0`` means ``E`` is a common quadratic
+        Lyapunov matrix of every matrix in ``mats``.
     """
     from scipy.optimize import minimize
 
@@ -313,8 +394,19 @@ def find_common_lyapunov(mats, seed=0, n_starts=12):
     return unpack(best.x), float(best.fun)
 
 
-def case_boundary(rho1):
-    """``e1_star = rho1^(1/(1-rho1))``: ``rho1 mu1 = 1`` there (the Case 1/2 boundary, m)."""
+def case_boundary(rho1: float) -> float:
+    """``e1_star = rho1^(1/(1-rho1))``: ``rho1 mu1 = 1`` there (the Case 1/2 boundary, m).
+
+    Parameters
+    ----------
+    rho1 : float
+        ESO exponent, ``0.5 < rho1 < 1``.
+
+    Returns
+    -------
+    float
+        ``e1_star`` (m).
+    """
     rho1 = check_in_interval("rho1", rho1, 0.5, 1.0)
     return rho1 ** (1.0 / (1.0 - rho1))
 
@@ -396,8 +488,21 @@ def finite_time_bound_27(lambda1, lambda2, rho1, mu2, beta2, e1_0, e2_0, Pd=None
     }
 
 
-def simulate_eso_error(lambda1, lambda2, rho1, mu2, e1_0, e2_0, t_final=5.0, dt=1e-4, h=0.0):
+def simulate_eso_error(lambda1, lambda2, rho1, mu2, e1_0, e2_0, t_final=5.0, dt=1e-4, h=0.0) -> tuple:
     """Integrate the error dynamics (15) with constant ``mu2`` and ``beta' = h`` (RK4).
+
+    Parameters
+    ----------
+    lambda1, lambda2, rho1 : float
+        ESO gains and exponent of (14).
+    mu2 : float
+        ``U cos(N)`` (m/s).
+    e1_0, e2_0 : float
+        Initial errors (m, rad).
+    t_final, dt : float
+        Run length and step (s).
+    h : float
+        Constant ``beta'`` (rad/s).
 
     Returns
     -------
@@ -423,8 +528,19 @@ def simulate_eso_error(lambda1, lambda2, rho1, mu2, e1_0, e2_0, t_final=5.0, dt=
     return np.arange(n + 1) * dt, out[:, 0], out[:, 1]
 
 
-def gain_map(lambda1s, lambda2s, rho1, mu1_range, mu2_range, n=9):
+def gain_map(lambda1s, lambda2s, rho1, mu1_range, mu2_range, n: int = 9) -> np.ndarray:
     """Worst ``max Re eig(A0)`` over the ``mu`` box on a ``(lambda1, lambda2)`` grid.
+
+    Parameters
+    ----------
+    lambda1s, lambda2s : array_like
+        Grid of the gains.
+    rho1 : float
+        ESO exponent.
+    mu1_range, mu2_range : (float, float)
+        The box.
+    n : int
+        Grid points per axis of the box.
 
     Returns
     -------

@@ -76,6 +76,7 @@ def straight_path(length: float = 50000.0) -> ReferencePath:
     Returns
     -------
     ReferencePath
+        The line.
     """
     return ReferencePath.from_segments([straight_segment(0.0, 0.0, 0.0, length)])
 
@@ -93,6 +94,7 @@ def arc_path(kappa: float, length: float | None = None) -> ReferencePath:
     Returns
     -------
     ReferencePath
+        The arc.
 
     Raises
     ------

@@ -288,6 +288,7 @@ def fmt(v, digits: int = 4) -> str:
     Returns
     -------
     str
+        The formatted number.
     """
     if v is None:
         return "not settled"

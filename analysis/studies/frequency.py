@@ -233,7 +233,7 @@ def run_frequency(out_dir, loops, quick=False, scenario=None):
                   f"{d['ye_rms_first_order_waves_linear']:.3g} | {d['ye_std_first_order_waves_simulated']:.3g} |")  # fmt: skip
     md += [
         "",
-        "ESO bandwidth (beta_hat / beta, -3 dB) against the error amplitude |e1| (describing-function gain of sig^0.9): "
+        "ESO bandwidth (beta_hat / beta, -3 dB) against the error amplitude |e1| (describing-function gain of sig^" + f"{gains['rho1']:g}): "
         + ", ".join(f"{a:.0e} m: {b:.0f} rad/s" for a, b in zip(amps[::3], data["eso_bandwidth"]["bandwidth"][::3]))
         + f"; the wave band ends at {w_hi:.2f} rad/s, so the ESO passes the wave-frequency sideslip into beta_hat "
         f"(the command filter, omega_f = {gains['omega_f']:g} rad/s, is what attenuates it).",
