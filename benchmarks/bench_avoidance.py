@@ -2,7 +2,7 @@
 
 Replanning = lattice + A* + QP + G2 refit for the 1 km window [500, 1500] m
 of a straight reference, around one obstacle and around five
-(``analysis.avoidance.ONE_OBSTACLE``, ``FIVE_OBSTACLES``): median and worst
+(``analysis.studies.avoidance.ONE_OBSTACLE``, ``FIVE_OBSTACLES``): median and worst
 of N warm runs (the cold first run, which sets up OSQP, is printed apart),
 the median per stage, and the splice into the full path apart. The
 baseline is an 8-connected grid A* over the same window at the same
