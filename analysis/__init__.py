@@ -16,7 +16,10 @@ eigenvalues), ``opening`` (loop opening, loop transfer functions), ``inner``
 (18), (27), common Lyapunov functions), ``error_dynamics`` (the
 subsystems' linearised error dynamics, convergence times), ``lyapunov``
 (the paper's Lyapunov functions along runs, step experiments) and
-``frequency`` (margins, hand-built loops, wave sensitivity, ESO bandwidth).
+``frequency`` (margins, hand-built loops, wave sensitivity, ESO bandwidth),
+``common_lyapunov`` (common quadratic Lyapunov functions of ``A0``),
+``limit_cycle`` (the FT loop's critical width and limit cycle) and
+``open_loop`` (the vessel in waves without control).
 """
 
 from .error_dynamics import block_gains, error_dynamics_eigenvalues, surge_convergence_time, tsm_reaching_time
@@ -35,14 +38,9 @@ from .linearize import eps_sweep, linearize_loop, loop_eigenvalues, width_sweep
 from .lyapunov import decrease_profile, eso_transient, lyapunov_signals, step_convergence
 from .opening import loop_transfer, open_at, opened_op, wiring
 from .smoothing import smoothing_params, smoothing_widths
-from .stability import (
-    a0_hurwitz_check,
-    common_lyapunov_check,
-    cqlf_exists,
-    eso_A0,
-    finite_time_bound_27,
-    solve_lyapunov_18,
-)
+from .common_lyapunov import common_lyapunov_check, cqlf_exists
+from .limit_cycle import critical_width, limit_cycle
+from .stability import a0_hurwitz_check, eso_A0, finite_time_bound_27, solve_lyapunov_18
 from .trim import arc_path, operating_point, path_point, straight_path
 
 __all__ = [
@@ -70,6 +68,8 @@ __all__ = [
     "wave_sensitivity",
     "predicted_ye_rms",
     "eso_bandwidth",
+    "critical_width",
+    "limit_cycle",
     "eso_A0",
     "a0_hurwitz_check",
     "solve_lyapunov_18",

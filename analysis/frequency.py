@@ -37,10 +37,9 @@ import numpy as np
 from amsv_blocks.utils import sig
 
 from .inner import inner_loop, trim_inner
-from .linearize import linearize_loop, loop_eigenvalues
 from .opening import open_at, opened_op, loop_transfer
 from .smoothing import smoothing_params
-from .trim import loop_block_params, operating_point
+from .trim import loop_block_params
 
 __all__ = [
     "OMEGA",
@@ -52,9 +51,6 @@ __all__ = [
     "wave_sensitivity",
     "predicted_ye_rms",
     "eso_bandwidth",
-    "critical_width",
-    "limit_cycle",
-    "simulated_ye_std",
 ]
 
 #: Frequency grid of the margins and plots (rad/s).
@@ -330,118 +326,3 @@ def eso_bandwidth(amplitude: float, speed: float, lambda1: float, lambda2: float
     g = float(np.real(np.ravel(ct.describing_function(lambda x: sig(x, rho1), amplitude))[0]))
     T = ct.tf([speed * lambda2 * g], [1.0, lambda1 * g, speed * lambda2 * g])
     return float(ct.bandwidth(T)), g, T
-
-
-def critical_width(loop, path, s: float, U: float, lo: float = 1e-3, hi: float = 1.0, iters: int = 12) -> tuple:
-    """Smoothing factor at which a loop's linearisation at ``s`` loses stability (bisection).
-
-    Parameters
-    ----------
-    loop : control.InterconnectedSystem
-        The loop.
-    path : ReferencePath
-        Its path.
-    s, U : float
-        Path point (m) and speed (m/s) of the operating point.
-    lo, hi : float
-        Bracket of the factor.
-    iters : int
-        Bisection steps (geometric).
-
-    Returns
-    -------
-    tuple
-        ``(factor, max_real_eig at lo, at hi)``; ``factor`` is ``None`` when
-        the sign does not change on ``[lo, hi]``.
-    """
-
-    def mre(fac):
-        op = operating_point(loop, path, s, U, smoothing=fac)
-        return loop_eigenvalues(linearize_loop(loop, op), op)["max_real_eig"]
-
-    a, b = mre(lo), mre(hi)
-    if a * b > 0:
-        return None, a, b
-    x0, x1 = lo, hi
-    for _ in range(iters):
-        mid = math.sqrt(x0 * x1)
-        if (mre(mid) > 0) == (a > 0):
-            x0 = mid
-        else:
-            x1 = mid
-    return math.sqrt(x0 * x1), a, b
-
-
-def limit_cycle(loop, path, s: float, U: float, t_final: float = 600.0, dt: float = 0.05) -> dict:
-    """The exact loop (no smoothing) without waves, from its trim point: the oscillation it settles into.
-
-    Parameters
-    ----------
-    loop : control.InterconnectedSystem
-        The loop.
-    path : ReferencePath
-        Its path.
-    s, U : float
-        Path point (m) and speed (m/s) of the trim.
-    t_final, dt : float
-        Run length and RK4 step (s).
-
-    Returns
-    -------
-    dict
-        ``y_e`` and heading half-amplitudes over the second half of the run,
-        the period (mean spacing of upward zero crossings), the trim residual.
-    """
-    from amsv_blocks.simulate import simulate
-
-    op = operating_point(loop, path, s, U, smoothing=0.0)
-    T = np.arange(0.0, t_final + 0.5 * dt, dt)
-    Uin = np.repeat(op["u"][:, None], T.size, axis=1)
-    resp = simulate(loop, T, Uin, op["x"])
-    late = T > 0.5 * t_final
-    ye = np.asarray(resp.outputs["y_e"])[late]
-    psi = np.asarray(resp.outputs["psi"])[late]
-    y = ye - ye.mean()
-    up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
-    period = float(np.diff(T[late][up]).mean()) if up.size > 2 else math.inf
-    return {"lc_ye_amplitude_m": float(0.5 * np.ptp(ye)), "lc_psi_amplitude_deg": float(np.degrees(0.5 * np.ptp(psi))),
-            "lc_period_s": period, "lc_trim_residual": op["residual"]}  # fmt: skip
-
-
-def simulated_ye_std(sys, op: Mapping, t_final: float, seed: int = 3, dt: float = 0.05) -> float:
-    """Std of ``y_e`` over the second half of a run from the trim point in first-order waves.
-
-    The same (smoothed) loop as the linear prediction: simulated with
-    ``op["params"]``.
-
-    Parameters
-    ----------
-    sys : control.InterconnectedSystem
-        The loop.
-    op : Mapping
-        Its operating point.
-    t_final : float
-        Run length (s).
-    seed : int
-        White-noise seed.
-    dt : float
-        RK4 step (s).
-
-    Returns
-    -------
-    float
-        (m).
-    """
-    from amsv_blocks.simulate import simulate
-    from amsv_blocks.waves import white_noise
-
-    T = np.arange(0.0, t_final + 0.5 * dt, dt)
-    U = np.zeros((sys.ninputs, T.size))
-    U[sys.input_labels.index("u_ref")] = op["u"][sys.input_labels.index("u_ref")]
-    w = white_noise(T, 6, seed)
-    w[3:] = 0.0  # first-order waves only, as in the prediction
-    for i in range(6):
-        U[sys.input_labels.index(f"w[{i}]")] = w[i]
-    resp = simulate(sys, T, U, op["x"], params=dict(op.get("params") or {}))
-    ye = np.asarray(resp.outputs["y_e"])
-    return float(np.std(ye[T > 0.5 * t_final]))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
+from amsv_blocks.analysis import common_lyapunov as cl
 from amsv_blocks.analysis import error_dynamics as ed
 from amsv_blocks.analysis import stability as st
 from amsv_blocks.analysis.error_dynamics import block_gains
@@ -40,14 +41,14 @@ def test_lyap_18_residual_and_independent_solver():
 
 def test_cqlf_test_agrees_with_numerical_search():
     l1, l2, r = PAPER.values()
-    ratio = st.max_mu1_ratio(l1, l2, r, 3.0)
+    ratio = cl.max_mu1_ratio(l1, l2, r, 3.0)
     assert 2.0 < ratio < 20.0
     inside = [st.eso_A0(l1, l2, r, m, 3.0) for m in (1.0, 0.8 * ratio)]
     outside = [st.eso_A0(l1, l2, r, m, 3.0) for m in (1.0, 1.5 * ratio)]
-    assert st.cqlf_exists(*inside) and not st.cqlf_exists(*outside)
-    E, worst = st.find_common_lyapunov(inside, n_starts=6)
+    assert cl.cqlf_exists(*inside) and not cl.cqlf_exists(*outside)
+    E, worst = cl.find_common_lyapunov(inside, n_starts=6)
     assert worst < 0 and np.all(np.linalg.eigvalsh(E) > 0)
-    _E, worst_out = st.find_common_lyapunov(outside, n_starts=6)
+    _E, worst_out = cl.find_common_lyapunov(outside, n_starts=6)
     assert worst_out > 0
 
 
@@ -108,9 +109,9 @@ def test_decrease_profile_of_a_decaying_and_a_noisy_function():
 
 
 def test_cqlf_ratio_depends_on_kappa_only():
-    r = [st.max_mu1_ratio(l1, l2, 0.9, m2) for l1, l2, m2 in ((20, 400, 3.0), (40, 1600, 3.0), (10, 200, 1.5))]
+    r = [cl.max_mu1_ratio(l1, l2, 0.9, m2) for l1, l2, m2 in ((20, 400, 3.0), (40, 1600, 3.0), (10, 200, 1.5))]
     assert r[0] == pytest.approx(r[1], rel=1e-9) and r[0] == pytest.approx(r[2], rel=1e-9)
-    k = st.cqlf_kappa_threshold(0.9, 400.0, 3.0)
-    assert st.cqlf_kappa_threshold(0.9, 100.0, 3.0) == pytest.approx(k, rel=1e-6)  # kappa only
-    assert math.isinf(st.max_mu1_ratio(math.sqrt(1.01 * k * 1200.0), 400.0, 0.9, 3.0))
-    assert math.isfinite(st.max_mu1_ratio(math.sqrt(0.9 * k * 1200.0), 400.0, 0.9, 3.0))
+    k = cl.cqlf_kappa_threshold(0.9, 400.0, 3.0)
+    assert cl.cqlf_kappa_threshold(0.9, 100.0, 3.0) == pytest.approx(k, rel=1e-6)  # kappa only
+    assert math.isinf(cl.max_mu1_ratio(math.sqrt(1.01 * k * 1200.0), 400.0, 0.9, 3.0))
+    assert math.isfinite(cl.max_mu1_ratio(math.sqrt(0.9 * k * 1200.0), 400.0, 0.9, 3.0))

@@ -18,18 +18,16 @@ import pathlib
 import control as ct
 import numpy as np
 
+from amsv_blocks.analysis.limit_cycle import critical_width, limit_cycle, simulated_ye_std
 from amsv_blocks.analysis.frequency import (
     OMEGA,
-    critical_width,
     eso_bandwidth,
     hand_built_surge_loop,
     hand_built_yaw_loop,
     inner_margins,
-    limit_cycle,
     loop_margins,
     margins,
     predicted_ye_rms,
-    simulated_ye_std,
     wave_sensitivity,
 )
 from amsv_blocks.analysis.linearize import linearize_loop, loop_eigenvalues

@@ -20,18 +20,14 @@ import pathlib
 import numpy as np
 
 from amsv_blocks.analysis.error_dynamics import error_dynamics_eigenvalues, surge_convergence_time, tsm_reaching_time
-from amsv_blocks.analysis.stability import (
-    a0_hurwitz_check,
+from amsv_blocks.analysis.common_lyapunov import (
     common_lyapunov_check,
     cqlf_exists,
     cqlf_kappa_threshold,
-    eso_A0,
     find_common_lyapunov,
-    finite_time_bound_27,
-    gain_map,
     max_mu1_ratio,
-    simulate_eso_error,
 )
+from amsv_blocks.analysis.stability import a0_hurwitz_check, eso_A0, finite_time_bound_27, gain_map, simulate_eso_error
 from amsv_blocks.systems.batch import scenario_gains
 from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
