@@ -1,9 +1,13 @@
 """The analysis stage of the reproduction report: linearisation, stability, Lyapunov, frequency.
 
-``make_analysis(out_dir, quick=False)`` runs, in order,
+``make_analysis(out_dir, quick=False)`` runs its four sections, in order,
+through their entry functions (``run_linearise``, ``run_lyapunov``,
+``run_stability``, ``run_frequency``: the sections' public interface, the
+way ``reproduce`` runs its stages; every number comes from the library
+``amsv_blocks.analysis``):
 
 1. ``analysis.studies.linearise``: trim and linearise the three loops (straight
-   line and steady turn), the surrogate-width and ``eps`` sweeps;
+   line and steady turn), the smoothing-width and ``eps`` sweeps;
 2. ``analysis.studies.lyapunov``: the scenario runs, ``L1``, ``L_su``, ``L_s_psi``
    along them, step experiments against the finite-time bounds;
 3. ``analysis.studies.stability``: ``A0`` Hurwitz over the ``mu1``, ``mu2`` range
