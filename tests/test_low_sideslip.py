@@ -107,11 +107,12 @@ def test_untracked_sideslip_quasi_static_balance():
     t = np.linspace(0.0, 100.0, 1001)
     beta = np.where(t < 50.0, 0.5, 0.05)  # the error outside the window must not count
     signals = {"beta": beta, "beta_hat": np.full_like(t, 0.02)}
-    res = RunResult("alos", PAPER_SCENARIO, 1.0, 0.1, t, signals, 1.0)
+    sc = PAPER_SCENARIO.with_params(Delta_alos=200.0)  # the scenario's look-ahead, not the block default
+    res = RunResult("alos", sc, 1.0, 0.1, t, signals, 1.0)
     out = untracked_sideslip(res, "alos", (50.0, 100.0))
     assert out["beta_error_max_deg"] == pytest.approx(math.degrees(0.03))
     assert out["beta_error_rms_deg"] == pytest.approx(math.degrees(0.03))
-    assert out["ye_quasi_static_max_m"] == pytest.approx(PAPER_SCENARIO.Delta_alos * math.tan(0.03))
+    assert out["ye_quasi_static_max_m"] == pytest.approx(200.0 * math.tan(0.03))
     assert "ye_quasi_static_max_m" not in untracked_sideslip(res, "ft-eso-los", (50.0, 100.0))
 
 

@@ -77,6 +77,17 @@ def _straight(length=3000.0):
 def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3.0, params=None) -> dict:
     """Replanning time over the 1 km window around one and five obstacles, and the grid A* ratio.
 
+    Parameters
+    ----------
+    n_runs : int
+        Replanning repetitions (median and worst).
+    n_grid_runs : int
+        Repetitions of the grid A* comparison.
+    speed : float
+        Ship speed of the replanner (m/s).
+    params : dict, optional
+        Replanner options.
+
     Returns
     -------
     dict
@@ -187,6 +198,13 @@ def _resettle(t, ye, t_switch, band):
 def avoidance_scenario(quick: bool = False, replanner: LocalReplanner | None = None) -> dict:
     """The Figure 10 scenario for the three guidance laws.
 
+    Parameters
+    ----------
+    quick : bool
+        Shortened runs (CI).
+    replanner : LocalReplanner, optional
+        The replanner (default its defaults).
+
     Returns
     -------
     dict
@@ -219,7 +237,20 @@ def avoidance_scenario(quick: bool = False, replanner: LocalReplanner | None = N
 
 
 def map_runs(quick: bool = False, guidance: str = "ft-eso-los") -> dict:
-    """Plan each built-in map and follow the planned path (Figure 11)."""
+    """Plan each built-in map and follow the planned path (Figure 11).
+
+    Parameters
+    ----------
+    quick : bool
+        Shortened runs (CI).
+    guidance : str
+        The guidance law.
+
+    Returns
+    -------
+    dict
+        Map name -> its path, windows, track and clearances.
+    """
     out = {}
     for name in sorted(BUILTIN_MAPS):
         sc_map = load_map(name)
@@ -338,6 +369,18 @@ def make_avoidance(out_dir, quick: bool = False) -> dict:
     ``track_min_clearance_m``, ``plan_ms``, ``n_windows``); ``benchmark``
     (everything :func:`measure_replanning` measured); and, for the reproduce
     stage, ``files``, ``markdown``, ``timings``.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    quick : bool
+        Shortened runs (CI).
+
+    Returns
+    -------
+    dict
+        ``files``, ``data``, ``markdown`` (the report section) and, where measured, ``timings``.
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -400,6 +443,13 @@ def make_avoidance(out_dir, quick: bool = False) -> dict:
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(description="Obstacle avoidance study (Figures 10 and 11, replanning times).")
     ap.add_argument("--out", default="results", help="output folder")
     ap.add_argument("--quick", action="store_true", help="shortened runs")

@@ -60,6 +60,13 @@ def run_frequency(out_dir, loops, quick=False, scenario=None):
         ``linearise.run_linearise``.
     quick : bool
         Shorter verification runs.
+    scenario : Scenario, optional
+        The scenario (default ``PAPER_SCENARIO``).
+
+    Returns
+    -------
+    dict
+        ``files``, ``data``, ``markdown`` (the report section) and, where measured, ``timings``.
     """
     import matplotlib
 
@@ -250,7 +257,13 @@ def run_frequency(out_dir, loops, quick=False, scenario=None):
 
 
 def main(argv=None):
-    """Command line: ``--out DIR [--quick]`` (the linearisation section's loops first)."""
+    """Command line: ``--out DIR [--quick]`` (the linearisation section's loops first).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.frequency", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")

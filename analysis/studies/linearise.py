@@ -44,7 +44,18 @@ STRAIGHT_S_M = 1000.0
 
 
 def trim_points(kappa: float) -> dict:
-    """``kind -> (path, s)``: the straight line and the arc of curvature ``kappa``."""
+    """``kind -> (path, s)``: the straight line and the arc of curvature ``kappa``.
+
+    Parameters
+    ----------
+    kappa : float
+        Curvature of the turn (1/m).
+
+    Returns
+    -------
+    dict
+        ``{"straight": (path, s), "turn": (path, s)}``.
+    """
     return {"straight": (straight_path(), STRAIGHT_S_M), "turn": (arc_path(kappa), 0.5 * math.pi / kappa)}
 
 
@@ -162,7 +173,13 @@ def _plot_sweep(path, sweep):
 
 
 def main(argv=None):
-    """Command line: ``--out DIR [--quick]``."""
+    """Command line: ``--out DIR [--quick]``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.linearise", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")

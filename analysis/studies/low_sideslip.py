@@ -102,6 +102,16 @@ def variant_scenarios(quick: bool = False) -> dict:
     the fields named in its description changed. In quick mode every
     scenario is cut to the time it takes to sail :data:`QUICK_DISTANCE_M`,
     with the steady window from half of it.
+
+    Parameters
+    ----------
+    quick : bool
+        Shortened runs (CI).
+
+    Returns
+    -------
+    dict
+        ``name -> (description, Scenario)``.
     """
     drift_scale = (CALM_HS_M / PAPER_SCENARIO.hs_m) ** 2
     # The ship has been sailing in that sea: the steady sway of its mean drift.
@@ -135,12 +145,38 @@ def _quick_t(sc: Scenario) -> float:
 
 
 def beta_from_s(sc: Scenario) -> float:
-    """Start of the sideslip window of a scenario (s): :data:`BETA_FROM_M` sailed at ``u_cruise``."""
+    """Start of the sideslip window of a scenario (s): :data:`BETA_FROM_M` sailed at ``u_cruise``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    float
+        Time (s).
+    """
     return BETA_FROM_M / sc.u_cruise
 
 
 def sideslip_stats(t: np.ndarray, beta: np.ndarray, t_from: float) -> dict:
-    """``max_abs_deg``, ``max_deg``, ``min_deg``, ``rms_deg`` of ``beta`` (rad) over ``t >= t_from``."""
+    """``max_abs_deg``, ``max_deg``, ``min_deg``, ``rms_deg`` of ``beta`` (rad) over ``t >= t_from``.
+
+    Parameters
+    ----------
+    t : ndarray
+        Time (s).
+    beta : ndarray
+        Sideslip (rad).
+    t_from : float
+        Start of the window (s).
+
+    Returns
+    -------
+    dict
+        Sideslip statistics (deg) over ``t >= t_from``.
+    """
     t, beta = np.asarray(t, float), np.asarray(beta, float)
     if t.shape != beta.shape or t.size == 0:
         raise ValueError(f"t and beta must be non-empty arrays of one shape, got {t.shape} and {beta.shape}")
@@ -165,6 +201,20 @@ def untracked_sideslip(res, guidance: str, window) -> dict:
     course ``psi + beta`` equals the path tangent when the law commands
     ``psi_d = gamma_p - beta_hat - atan(y_e / Delta)`` (the quasi-static
     balance of the linear LOS part).
+
+    Parameters
+    ----------
+    res : RunResult
+        The run.
+    guidance : str
+        Its law.
+    window : (float, float)
+        Steady window (s).
+
+    Returns
+    -------
+    dict
+        ``beta - beta_hat`` max and RMS (deg); for ALOS / ILOS the quasi-static ``Delta tan(.)`` cross-track error (m).
     """
     t0, t1 = window
     sel = (res.t >= t0) & (res.t <= t1)
@@ -184,6 +234,15 @@ def untracked_sideslip(res, guidance: str, window) -> dict:
 
 def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = True):
     """Run the three loops on every scenario, two at a time; metrics, sideslip, y_e traces.
+
+    Parameters
+    ----------
+    scenarios : dict
+        :func:`variant_scenarios`.
+    workers : int, optional
+        Processes (default two).
+    verbose : bool
+        Print one line per run.
 
     Returns
     -------
@@ -262,7 +321,18 @@ def _min_radius(sc: Scenario) -> float:
 
 
 def low_sideslip_markdown(data: dict) -> str:
-    """The study as Markdown: sideslip per scenario, Tables 1-2 beside the paper's and the main run's."""
+    """The study as Markdown: sideslip per scenario, Tables 1-2 beside the paper's and the main run's.
+
+    Parameters
+    ----------
+    data : dict
+        The study's numbers.
+
+    Returns
+    -------
+    str
+        The report section.
+    """
     names = list(data["scenarios"])
     sc = data["scenarios"]
     lines = [
@@ -316,7 +386,22 @@ def low_sideslip_markdown(data: dict) -> str:
 
 
 def make_figure(results: dict, data: dict, out_dir) -> str:
-    """``low_sideslip_ye.png``: y_e of the three laws, one panel per scenario."""
+    """``low_sideslip_ye.png``: y_e of the three laws, one panel per scenario.
+
+    Parameters
+    ----------
+    results : dict
+        The runs' traces.
+    data : dict
+        The study's numbers.
+    out_dir : str or pathlib.Path
+        Output folder (created).
+
+    Returns
+    -------
+    str
+        The figure's path.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -379,6 +464,13 @@ def make_low_sideslip(out_dir, quick: bool = False, workers: int | None = None) 
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.low_sideslip", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help=f"the first {QUICK_DISTANCE_M:g} m of each scenario (CI)")

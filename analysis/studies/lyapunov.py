@@ -29,9 +29,18 @@ def run_lyapunov(out_dir, quick=False, runs=None):
 
     Parameters
     ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    quick : bool
+        Shortened runs (CI).
     runs : dict, optional
         ``guidance -> RunResult`` already simulated (default: simulated here;
         ``quick`` runs 300 s, else the whole scenario).
+
+    Returns
+    -------
+    dict
+        ``files``, ``data``, ``markdown``, ``runs``.
     """
     import matplotlib
 
@@ -152,6 +161,13 @@ def run_lyapunov(out_dir, quick=False, runs=None):
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.lyapunov", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")

@@ -93,6 +93,11 @@ _LABELS[BETA_METRIC] = "beta_hat within 0.1 deg (s)"
 def check_seeds(seeds) -> tuple:
     """Validate wave seeds: a non-empty sequence of distinct non-negative integers.
 
+    Parameters
+    ----------
+    seeds : sequence of int
+        Wave seeds.
+
     Returns
     -------
     tuple of int
@@ -172,6 +177,15 @@ def _scenarios(quick: bool, seeds) -> dict:
 def run_seeds(scenarios: dict, workers: int | None = None, verbose: bool = True):
     """Run the three loops for every ``seed -> Scenario``; per-seed metrics and timings.
 
+    Parameters
+    ----------
+    scenarios : dict
+        ``seed -> Scenario``.
+    workers : int, optional
+        Processes (default two).
+    verbose : bool
+        Print one line per run.
+
     Returns
     -------
     (dict, dict, dict)
@@ -210,7 +224,20 @@ def _cell(v, digits=4):
 
 
 def monte_carlo_markdown(data: dict, scenario: Scenario) -> str:
-    """The study as Markdown: statistics per law and metric, rankings, the paper's single sea."""
+    """The study as Markdown: statistics per law and metric, rankings, the paper's single sea.
+
+    Parameters
+    ----------
+    data : dict
+        The study's numbers.
+    scenario : Scenario
+        The base scenario.
+
+    Returns
+    -------
+    str
+        The report section.
+    """
     seeds = data["seeds"]
     sc = scenario
     lines = [
@@ -256,6 +283,18 @@ def make_figure(data: dict, out_dir) -> str:
     Log scales (the laws differ by orders of magnitude); each law's mean and
     standard deviation are written under its dots, the paper's single-sea
     value is a cross.
+
+    Parameters
+    ----------
+    data : dict
+        The study's numbers.
+    out_dir : str or pathlib.Path
+        Output folder (created).
+
+    Returns
+    -------
+    str
+        The figure's path.
     """
     import matplotlib
 
@@ -340,6 +379,13 @@ def make_monte_carlo(out_dir, quick: bool = False, seeds=None, workers: int | No
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.monte_carlo", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 150 s, seeds 1 2 (CI)")

@@ -68,12 +68,34 @@ _LABELS = {
 
 
 def navigation_cases(scenario: Scenario) -> dict:
-    """Case name -> its scenario (the same sea and seed in all)."""
+    """Case name -> its scenario (the same sea and seed in all).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The base scenario.
+
+    Returns
+    -------
+    dict
+        Case name -> Scenario.
+    """
     return {name: dataclasses.replace(scenario, **changes) for name, changes in CASES.items()}
 
 
 def case_metrics(res) -> dict:
-    """The numbers of one run (see the module docstring)."""
+    """The numbers of one run (see the module docstring).
+
+    Parameters
+    ----------
+    res : RunResult
+        One run.
+
+    Returns
+    -------
+    dict
+        Its numbers (see the module docstring).
+    """
     sc = res.scenario
     m = loop_metrics(res)
     t = res.t
@@ -208,6 +230,13 @@ def make_navigation(out_dir, quick: bool = False, workers: int | None = None) ->
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.navigation", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 300 s only (CI)")

@@ -28,6 +28,13 @@ __all__ = ["make_open_loop", "main"]
 def make_open_loop(out_dir, quick=False):
     """Write ``open_loop.png`` and ``open_loop.json``; return the summary.
 
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    quick : bool
+        Shortened runs (CI).
+
     Returns
     -------
     dict
@@ -107,6 +114,13 @@ def make_open_loop(out_dir, quick=False):
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default results/)")
     ap.add_argument("--quick", action="store_true", help="a shorter run")

@@ -32,7 +32,20 @@ __all__ = ["make_planning_figures", "path_numbers"]
 
 
 def path_numbers(path, poses) -> dict:
-    """Length, curvature extremes, cost and the worst miss of the target poses."""
+    """Length, curvature extremes, cost and the worst miss of the target poses.
+
+    Parameters
+    ----------
+    path : ReferencePath
+        The planned path.
+    poses : ndarray
+        Its target poses.
+
+    Returns
+    -------
+    dict
+        Length, cost, curvature and pose errors.
+    """
     miss_pos, miss_th = 0.0, 0.0
     for s, pose in zip(path.targets_s, poses):
         x, y, th, _ = path.evaluate(s)

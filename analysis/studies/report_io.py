@@ -16,6 +16,16 @@ def jsonable(obj):
     Dicts and sequences recursively; arrays to lists; numpy scalars to Python
     ones; complex numbers to ``[re, im]``; paths and any other object to its
     string. NaN and inf stay floats (``json.dumps(allow_nan=True)``).
+
+    Parameters
+    ----------
+    obj : object
+        Any value.
+
+    Returns
+    -------
+    object
+        A JSON-ready copy.
     """
     if isinstance(obj, dict):
         return {str(k): jsonable(v) for k, v in obj.items()}
@@ -34,6 +44,21 @@ def jsonable(obj):
 
 def write_stage_files(out_dir, stem: str, title: str, data: dict, markdown: str, figure=None):
     """Write ``<stem>.json`` (``data``) and ``<stem>.md`` (``title``, ``markdown``, the figure).
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    stem : str
+        File name stem.
+    title : str
+        Markdown title.
+    data : dict
+        The numbers.
+    markdown : str
+        The section.
+    figure : str, optional
+        A figure to show.
 
     Returns
     -------

@@ -40,6 +40,26 @@ def plot_gain_map(path, rho1, mu1_range, mu2_range, paper, n_grid=61):
     Two panels: the ship moving forward (``mu2`` of the run) and the same
     gains with ``mu2`` extended to negative values (heading more than
     90 deg off the path tangent), where ``A0`` loses the Hurwitz property.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Figure file.
+    rho1 : float
+        ESO exponent.
+    mu1_range : (float, float)
+        Range of ``mu1``.
+    mu2_range : (float, float)
+        Range of ``mu2`` (m/s).
+    paper : (float, float)
+        The scenario's ``(lambda1, lambda2)`` (marked; ``lambda2`` held in the third panel).
+    n_grid : int
+        Grid points per axis.
+
+    Returns
+    -------
+    pathlib.Path
+        The figure's path.
     """
     import matplotlib
 
@@ -110,6 +130,8 @@ def run_stability(out_dir, mu=None, beta2=None, quick=False, scenario=None):
         Bound on ``|beta'|`` of the run (rad/s; default 1e-3).
     quick : bool
         Coarser gain map.
+    scenario : Scenario, optional
+        The scenario (default ``PAPER_SCENARIO``).
 
     Returns
     -------
@@ -195,6 +217,13 @@ def run_stability(out_dir, mu=None, beta2=None, quick=False, scenario=None):
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.stability", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")

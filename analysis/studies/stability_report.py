@@ -43,6 +43,13 @@ __all__ = ["make_analysis", "main"]
 def make_analysis(out_dir, quick=False):
     """Run the four analyses and write their figures into ``out_dir``.
 
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    quick : bool
+        Shortened runs (CI).
+
     Returns
     -------
     dict
@@ -108,6 +115,13 @@ def make_analysis(out_dir, quick=False):
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.stability_report", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")

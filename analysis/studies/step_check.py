@@ -52,7 +52,20 @@ def _entries(tables: dict):
 
 
 def compare_tables(coarse: dict, fine: dict) -> list[dict]:
-    """Per entry: ``label``, ``coarse``, ``fine``, ``rel_change``, ``below_floor``, ``ok``."""
+    """Per entry: ``label``, ``coarse``, ``fine``, ``rel_change``, ``below_floor``, ``ok``.
+
+    Parameters
+    ----------
+    coarse : dict
+        Tables at ``dt``.
+    fine : dict
+        Tables at ``dt / 2``.
+
+    Returns
+    -------
+    list of dict
+        Per entry: ``label``, ``coarse``, ``fine``, ``rel_change``, ``below_floor``, ``ok``.
+    """
     fine_d = dict(_entries(fine))
     rows = []
     for label, a in _entries(coarse):
@@ -71,7 +84,22 @@ def compare_tables(coarse: dict, fine: dict) -> list[dict]:
 
 
 def step_check(dt: float | None = None, quick: bool = False, workers: int | None = None) -> list[dict]:
-    """Run the five runs at ``dt`` and ``dt / 2``; return :func:`compare_tables` rows."""
+    """Run the five runs at ``dt`` and ``dt / 2``; return :func:`compare_tables` rows.
+
+    Parameters
+    ----------
+    dt : float, optional
+        Coarse step (s), default the scenario's.
+    quick : bool
+        Shortened runs (CI).
+    workers : int, optional
+        Processes (default two).
+
+    Returns
+    -------
+    list of dict
+        :func:`compare_tables` rows.
+    """
     scenario = quick_scenario(150.0) if quick else PAPER_SCENARIO
     dt = scenario.dt_s if dt is None else float(dt)
     tables = {}
@@ -84,6 +112,18 @@ def step_check(dt: float | None = None, quick: bool = False, workers: int | None
 
 
 def main(argv=None) -> int:
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+
+    Returns
+    -------
+    int
+        Exit status: 1 if an entry changed by 5 % or more.
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.step_check", description=__doc__.splitlines()[0])
     ap.add_argument("--dt", type=float, default=None, help="coarse RK4 step (s), default the scenario's")
     ap.add_argument("--quick", action="store_true", help="the first 150 s only")

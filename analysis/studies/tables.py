@@ -73,7 +73,22 @@ def _print(line: str) -> None:
 
 
 def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = None) -> str:
-    """Tables 1-3 as Markdown, ours beside the paper's."""
+    """Tables 1-3 as Markdown, ours beside the paper's.
+
+    Parameters
+    ----------
+    tables : dict
+        ``tables_from_runs``.
+    scenario : Scenario
+        The scenario run.
+    timings : dict, optional
+        Per-run timings.
+
+    Returns
+    -------
+    str
+        The tables as Markdown.
+    """
     sc = scenario
     win = tables["details"]["ft-eso-los"]["steady_window_s"]
     lines = [
@@ -124,7 +139,20 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
 
 
 def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
-    """Figures like the paper's 5-9; returns the files written."""
+    """Figures like the paper's 5-9; returns the files written.
+
+    Parameters
+    ----------
+    runs : dict
+        The five runs.
+    out_dir : str or pathlib.Path
+        Output folder (created).
+
+    Returns
+    -------
+    list of str
+        The files written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -237,6 +265,15 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
     ((1 - rho2) U)`` of the time to reach the band, at least 300 s and at
     most 3000 s.
 
+    Parameters
+    ----------
+    deltas : sequence of float
+        Look-aheads (m^rho2).
+    scenario : Scenario
+        The base scenario.
+    workers : int, optional
+        Processes (default two).
+
     Returns
     -------
     list of dict
@@ -282,6 +319,20 @@ def baseline_straight(scenario: Scenario = PAPER_SCENARIO, t_final_s: float = 15
 
     The baselines' transient without the path's turns, to compare with the
     paper's Table 1 (ALOS 381 s / 15.8 %, ILOS 304 s / 29.2 %).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The base scenario.
+    t_final_s : float
+        Run length (s).
+    workers : int, optional
+        Processes (default two).
+
+    Returns
+    -------
+    list of dict
+        Per law: settling time and overshoot.
     """
     sc = dataclasses.replace(scenario, poses=((0.0, 0.0, 0.0, 0.0), (10000.0, 0.0, 0.0, 0.0)), s0_m=0.0,
                              t_final_s=t_final_s, steady_start_s=t_final_s)  # fmt: skip
@@ -307,6 +358,18 @@ def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
     with ``omega_f`` in :data:`FILTER_OMEGAS`, and the FT and ALOS loops with
     the heading filter's rate feed-forward switched (``rate_feedforward``);
     the scenario's own values are the Table 1-2 runs and are not repeated.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The base scenario.
+    workers : int, optional
+        Processes (default two).
+
+    Returns
+    -------
+    list of dict
+        Per case: its Table 1-2 metrics and peak yaw moment.
     """
     cases = []
     for d in BASELINE_DELTAS:
@@ -437,6 +500,13 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.tables", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="the first 150 s only (CI)")

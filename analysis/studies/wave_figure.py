@@ -43,7 +43,18 @@ _MASS_DAMPING = (("m11", "d11"), ("m22", "d22"), ("m33", "d33"))
 
 
 def spectrum_checks(hs):
-    """``m0`` by quadrature against ``Hs^2/16``, numerical peak against ``0.4 sqrt(g/Hs)``."""
+    """``m0`` by quadrature against ``Hs^2/16``, numerical peak against ``0.4 sqrt(g/Hs)``.
+
+    Parameters
+    ----------
+    hs : float
+        Significant wave height (m).
+
+    Returns
+    -------
+    dict
+        Spectral moments and peak checks.
+    """
     omega0 = pm_peak_frequency(hs)
     w = np.linspace(0.0, 60.0 * omega0, 400_001)
     S = pierson_moskowitz_spectrum(w, hs)
@@ -68,6 +79,11 @@ def decoupled_motion_rms(params=None):
     (``q`` is the displacement: the filter output is ``xw1'``) is a linear
     system driven by unit-intensity noise; its stationary covariance solves
     ``A P + P A^T + B B^T = 0`` (``control.lyap``). Drift loads excluded.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Wave-block overrides.
 
     Returns
     -------
@@ -100,6 +116,20 @@ def vessel_at_rest_rms(t_final=2400.0, dt=0.1, seed=0):
     600 s (the sway transient ``m22/d22 = 45 s``), velocities with their
     mean removed, displacements detrended by a straight line (the slow
     drift from the filter's low-frequency tail is kept).
+
+    Parameters
+    ----------
+    t_final : float
+        Run length (s).
+    dt : float
+        Step (s).
+    seed : int
+        Noise seed.
+
+    Returns
+    -------
+    dict
+        RMS of the motions.
     """
     wave_params = {f"drift_{k}_{ax}": 0.0 for k in ("mean", "sigma") for ax in AXES}
     sys = open_loop_system(wave_params)
