@@ -20,7 +20,10 @@ Each builder composes the same plant and controllers with
 * ``fgo``        -- finite-time disturbance observer (45)-(46);
 * ``surge``, ``heading`` -- finite-time surge control (48) and the terminal
   sliding-mode heading control (49)-(50);
-* ``vessel``     -- the 3-DOF supply vessel (2), (5);
+* ``vessel``     -- the ship: the 3-DOF supply vessel (2), (5) by default,
+  another model of :data:`VESSEL_MODELS`, or any block of the user's with
+  the vessel signal contract (:data:`VESSEL_INPUTS`, :data:`VESSEL_OUTPUTS`;
+  ``build_loop(..., vessel=block)``, ``docs/own_ship.md``);
 * ``waves``      -- Pierson-Moskowitz wave forces plus drift loads;
 * ``nav``        -- optional (``navigation=True``): the heading / yaw-rate
   Kalman-Bucy filter of ``amsv_blocks.navigation``; the guidance and the
@@ -35,14 +38,19 @@ signals of :data:`COMMON_OUTPUTS` (plus ``ye_hat`` in the FT loop), read by
 name from a simulation result.
 
 Parameters are dispatched by key: every key of ``params`` goes to each block
-whose module's ``DEFAULT_PARAMS`` has it (so ``rho2`` reaches both the
-reference block (35) and the LOS law (34), and the nominal model
-``m11_nom``... reaches FGO, surge and heading), and the block factories
-validate them. A key that no block of the loop knows is a ``ValueError``.
+whose module's ``DEFAULT_PARAMS`` has it (a user's vessel: its ``params``),
+so ``rho2`` reaches both the reference block (35) and the LOS law (34), and
+the nominal model ``m11_nom``... reaches FGO, surge and heading; the block
+factories validate them. Which block owns a key is read from the blocks
+only (:func:`loop_param_keys`, :func:`library_param_keys`). A key that no
+block of the loop knows is a ``ValueError`` listing the loop's keys; a key
+two blocks hold with different values is refused too (``interconnect``
+merges the blocks' parameters into one dict).
 """
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.util
 import warnings
@@ -276,6 +284,12 @@ def library_param_keys() -> dict:
     dict
         ``key -> default value``.
     """
+    return dict(_library_keys())
+
+
+@functools.lru_cache(maxsize=1)
+def _library_keys() -> tuple:
+    # Cached: every Scenario checks its overrides against these keys.
     modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
     modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
     modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
@@ -283,7 +297,7 @@ def library_param_keys() -> dict:
     for module in modules:
         for key, value in _module_keys(module).items():
             keys.setdefault(key, value)
-    return keys
+    return tuple(keys.items())
 
 
 def _loop_blocks(guidance: str, navigation: bool = False) -> dict:
@@ -323,7 +337,8 @@ def loop_param_keys(guidance: str, navigation: bool = False, *, vessel=None) -> 
 
 def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None) -> dict[str, dict]:
     """Split ``params`` into per-block overrides by the blocks' known keys."""
-    params = dict(params or {})
+    # None means "the block's default", as in Scenario.params.
+    params = {k: v for k, v in (params or {}).items() if v is not None}
     keys = loop_param_keys(guidance, navigation, vessel=vessel)
     per_block = {name: {k: v for k, v in params.items() if k in known} for name, known in keys.items()}
     every = set().union(*keys.values())
@@ -382,7 +397,11 @@ def _loop_vessel(vessel, overrides: dict):
     if overrides:
         if hasattr(vessel, "validated_params"):  # a block of the factory: its own validator
             own.params = vessel.validated_params(overrides)
-        else:
+        else:  # a foreign block has no validator: at least finite numbers
+            for key, value in overrides.items():
+                arr = np.asarray(value)
+                if arr.dtype.kind not in "biuf" or not np.all(np.isfinite(arr)):
+                    raise ValueError(f"vessel {vessel.name!r}: parameter {key!r} must be a finite number, got {value!r}")
             own.params = {**vessel.params, **overrides}
     return own
 
@@ -427,7 +446,9 @@ def build_loop(
     params : dict, optional
         Block-parameter overrides, dispatched by key to every block of the
         loop whose ``DEFAULT_PARAMS`` has the key (the vessel's: its
-        ``params``) and checked there by the block's own validator.
+        ``params``) and checked there by the block's own validator (a
+        foreign vessel's values: finite numbers). ``None`` values mean the
+        block's default.
     vessel : str or control.InputOutputSystem, optional
         The ship. A model name of :data:`VESSEL_MODELS` (default
         ``"supply"``: the diagonal supply vessel (5); ``"supply-full"``:
@@ -556,6 +577,20 @@ def build_ft_eso_los_loop(path, params: dict | None = None, name: str = "loop_ft
 
     ``beta_hat`` (from the ESO) also feeds the reference block (35), the FGO,
     surge and heading controllers. See :func:`build_loop`.
+
+    Parameters
+    ----------
+    path : ReferencePath
+        The planned path.
+    params : dict, optional
+        Block-parameter overrides (see :func:`build_loop`).
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        The loop of :func:`build_loop`.
     """
     return build_loop("ft-eso-los", path, params, name=name)
 
@@ -574,6 +609,20 @@ def build_alos_loop(path, params: dict | None = None, name: str = "loop_alos"):
 
     Same ship, sea, path, controllers and filter as the FT loop; the ALOS
     block replaces ESO + LOS. See :func:`build_loop`.
+
+    Parameters
+    ----------
+    path : ReferencePath
+        The planned path.
+    params : dict, optional
+        Block-parameter overrides (see :func:`build_loop`).
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        The loop of :func:`build_loop`.
     """
     return build_loop("alos", path, params, name=name)
 
@@ -592,5 +641,19 @@ def build_ilos_loop(path, params: dict | None = None, name: str = "loop_ilos"):
 
     Same ship, sea, path, controllers and filter as the FT loop; the ILOS
     block replaces ESO + LOS. See :func:`build_loop`.
+
+    Parameters
+    ----------
+    path : ReferencePath
+        The planned path.
+    params : dict, optional
+        Block-parameter overrides (see :func:`build_loop`).
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        The loop of :func:`build_loop`.
     """
     return build_loop("ilos", path, params, name=name)
