@@ -17,7 +17,7 @@ def test_readme_has_two_commands_and_ci_runs_the_test_one():
     text = (ROOT / "README.md").read_text()
     commands = re.findall(r"```\n(.*?)\n```", text, flags=re.S)
     assert len(commands) == 2
-    assert "analysis.reproduce" in commands[0]
+    assert "amsv_blocks.analysis.studies.reproduce" in commands[0]
     assert "pytest" in commands[1]
     assert commands[1] in (ROOT / ".ci" / "run").read_text()
 
