@@ -261,3 +261,19 @@ def test_user_path_straight_part_gives_stable_feedback_modes():
     op = operating_point(loop, path, s, 3.0)
     ev = loop_eigenvalues(linearize_loop(loop, op), op)
     assert op["kind"] == "straight" and ev["max_real_eig"] < 0
+
+
+@pytest.mark.parametrize("opts", [{"navigation": True}, {"rate_feedforward": True}, {"vessel": "supply-full"}])
+def test_operating_point_of_other_loop_variants(opts):
+    """Any loop build_loop makes: the navigation filter's heading turns with the path, the full-matrix vessel."""
+    kappa = 1.0 / 400.0
+    path = arc_path(kappa)
+    loop = build_loop("ft-eso-los", path, PAPER_SCENARIO.block_params("ft-eso-los"), **opts)
+    op = operating_point(loop, path, 0.5 * math.pi / kappa, 3.0)
+    assert op["success"] and op["residual"] < 1e-6
+    ev = loop_eigenvalues(linearize_loop(loop, op), op)
+    assert abs(ev["symmetry_eig"]) < 1e-5 and ev["max_real_eig"] < 0
+    if opts.get("navigation"):
+        labels = list(loop.state_labels)
+        s_dot = op["dx"][labels.index("reference_s")]
+        assert op["dx"][labels.index("nav_psi_hat")] == pytest.approx(kappa * s_dot, rel=1e-8)
