@@ -38,7 +38,7 @@ from amsv_blocks.utils import sig
 
 from .inner import inner_loop, trim_inner
 from .opening import open_at, opened_op, loop_transfer
-from .smoothing import smoothing_params
+from .smoothing import op_params, smoothing_params
 from .trim import loop_block_params
 
 __all__ = [
@@ -262,7 +262,7 @@ def wave_sensitivity(sys, op: Mapping, omega: np.ndarray = OMEGA) -> dict:
         the linearised ``w[i] -> y_e`` systems (``i = 0..5``).
     """
     out = {}
-    params = dict(op.get("params") or {})
+    params = op_params(sys, op)
     for key, dest in (("sway", "vessel.tau_d[1]"), ("yaw", "vessel.tau_d[2]")):
         opened = open_at(sys, dest, scale=SCALE[dest], cut=False)
         oop = opened_op(opened, op)

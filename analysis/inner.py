@@ -15,7 +15,7 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 
-from .smoothing import smoothing_params
+from .smoothing import DEFAULT_SMOOTHING, smoothing_params
 
 __all__ = ["INNER_INPUTS", "INNER_OUTPUTS", "inner_loop", "trim_inner", "sgn_contribution"]
 
@@ -97,7 +97,7 @@ def inner_loop(params: Mapping | None = None):
 
 def trim_inner(
     sys, u_cruise: float = 3.0, psi_d: float = 0.0, beta_hat: float | None = None, drift: bool = True,
-    smoothing: float | Mapping = 1.0,
+    smoothing: float | Mapping = DEFAULT_SMOOTHING,
 ) -> dict:  # fmt: skip
     """Straight-line operating point of :func:`inner_loop` (``r = 0``).
 
@@ -154,7 +154,7 @@ def trim_inner(
             "outputs": dict(zip(sys.output_labels, y.tolist())), "params": params}  # fmt: skip
 
 
-def sgn_contribution(u_cruise: float = 3.0, eps: float = 1e-6, smoothing: float = 1.0) -> float:
+def sgn_contribution(u_cruise: float = 3.0, eps: float = 1e-6, smoothing: float = DEFAULT_SMOOTHING) -> float:
     """Jacobian change of the inner loop when the switching gains ``k3, k5`` are removed.
 
     Parameters

@@ -16,6 +16,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from .linearize import linearize_loop, loop_eigenvalues
+from .smoothing import op_params
 from .trim import operating_point
 
 __all__ = ["critical_width", "limit_cycle", "simulated_ye_std"]
@@ -131,6 +132,6 @@ def simulated_ye_std(sys, op: Mapping, t_final: float, seed: int = 3, dt: float 
     w[3:] = 0.0  # first-order waves only, as in the prediction
     for i in range(6):
         U[sys.input_labels.index(f"w[{i}]")] = w[i]
-    resp = simulate(sys, T, U, op["x"], params=dict(op.get("params") or {}))
+    resp = simulate(sys, T, U, op["x"], params=op_params(sys, op))
     ye = np.asarray(resp.outputs["y_e"])
     return float(np.std(ye[T > 0.5 * t_final]))

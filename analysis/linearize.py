@@ -31,14 +31,14 @@ from collections.abc import Mapping, Sequence
 import control as ct
 import numpy as np
 
-from .smoothing import smoothing_params
+from .smoothing import op_params, smoothing_params
 
 __all__ = ["linearize_loop", "loop_eigenvalues", "width_sweep", "eps_sweep"]
 
 
 def _resolve_params(loop, op: Mapping, smoothing) -> dict:
     if smoothing is None:
-        return dict(op.get("params") or {})
+        return op_params(loop, op)
     if isinstance(smoothing, Mapping):
         return {k: float(v) for k, v in smoothing.items()}
     params = smoothing_params(loop, smoothing)
@@ -65,8 +65,9 @@ def linearize_loop(
     smoothing : float or Mapping, optional
         Factor on the blocks' declared smoothing widths (0 = exact terms),
         or ``{width key: width}``; default: the smoothing ``op`` was trimmed
-        with (1 for :func:`~.trim.operating_point`'s default), so that the
-        Jacobian is taken at an equilibrium of the same system.
+        with (``op["params"]``; 1 for :func:`~.trim.operating_point`'s
+        default), so that the Jacobian is taken at an equilibrium of the
+        same system; factor 1 for an ``op`` without ``params``.
     eps : float
         Forward-difference step of ``control.linearize``.
     name : str, optional

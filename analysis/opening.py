@@ -15,6 +15,8 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 
+from .smoothing import op_params
+
 __all__ = ["wiring", "open_at", "opened_op", "loop_transfer"]
 
 
@@ -155,7 +157,8 @@ def opened_op(opened, op: Mapping, hold: float | None = None) -> dict:
 def loop_transfer(sys, op: Mapping, dest: str, source_output: str, scale: float) -> ct.StateSpace:
     """Linear loop transfer ``L(s)`` of ``sys`` opened at ``dest``.
 
-    Linearised with the smoothing parameters of ``op`` (``op["params"]``).
+    Linearised with the smoothing parameters of ``op`` (``op["params"]``;
+    the default widths for an ``op`` without them).
 
     Parameters
     ----------
@@ -178,7 +181,7 @@ def loop_transfer(sys, op: Mapping, dest: str, source_output: str, scale: float)
     """
     opened = open_at(sys, dest, scale=scale, cut=True)
     oop = opened_op(opened, op, op["outputs"][source_output])
-    lin = ct.linearize(opened, oop["x"], oop["u"], params=oop["params"], copy_names=True)
+    lin = ct.linearize(opened, oop["x"], oop["u"], params=op_params(sys, op), copy_names=True)
     k_in = lin.input_labels.index("brk_d")
     k_out = lin.output_labels.index("brk_src")
     G = ct.ss(lin.A, lin.B[:, [k_in]], lin.C[[k_out], :], lin.D[[k_out]][:, [k_in]],

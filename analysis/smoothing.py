@@ -31,7 +31,10 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["smoothing_widths", "smoothing_params"]
+__all__ = ["DEFAULT_SMOOTHING", "smoothing_widths", "smoothing_params", "op_params"]
+
+#: The factor on the declared widths that trims and linearisations use unless told otherwise.
+DEFAULT_SMOOTHING = 1.0
 
 
 def smoothing_widths(loop) -> dict[str, float]:
@@ -79,3 +82,24 @@ def smoothing_params(loop, smoothing: float = 1.0) -> dict[str, float]:
     if isinstance(smoothing, bool) or not isinstance(smoothing, (int, float)) or not (math.isfinite(smoothing) and smoothing >= 0):
         raise ValueError(f"smoothing must be a finite number >= 0 (0 = exact terms), got {smoothing!r}")
     return {k: float(smoothing) * w for k, w in smoothing_widths(loop).items()}
+
+
+def op_params(loop, op) -> dict[str, float]:
+    """The smoothing parameters an operating point was found with, or the default ones.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        The loop.
+    op : Mapping
+        An operating point; ``op["params"]`` when it has them
+        (``analysis.operating_point`` records them).
+
+    Returns
+    -------
+    dict
+        ``op["params"]``, else :func:`smoothing_params` at :data:`DEFAULT_SMOOTHING`.
+    """
+    if "params" in op:
+        return dict(op["params"] or {})
+    return smoothing_params(loop, DEFAULT_SMOOTHING)

@@ -43,7 +43,7 @@ import numpy as np
 from amsv_blocks.planning.path import ReferencePath
 from amsv_blocks.planning.spiral import Segment, straight_segment
 
-from .smoothing import smoothing_params
+from .smoothing import DEFAULT_SMOOTHING, smoothing_params
 
 __all__ = [
     "POSITION_STATES",
@@ -249,7 +249,7 @@ def operating_point(
     s: float,
     U: float,
     *,
-    smoothing: float = 1.0,
+    smoothing: float = DEFAULT_SMOOTHING,
     guess: np.ndarray | None = None,
     position: Sequence[str] = POSITION_STATES,
     path_state: str = PATH_STATE,

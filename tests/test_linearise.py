@@ -224,6 +224,9 @@ def test_ft_loop_trim_is_stable_for_the_default_and_nearby_widths():
     op = operating_point(loop, path, 1000.0, 3.0)
     with pytest.warns(UserWarning, match="not an equilibrium"):
         linearize_loop(loop, op, smoothing=0.5)
+    # A bare operating point (no recorded smoothing) is linearised at the default widths.
+    bare = {"x": op["x"], "u": op["u"]}
+    np.testing.assert_array_equal(linearize_loop(loop, bare).A, linearize_loop(loop, op).A)
 
 
 def test_operating_point_refuses_a_spiral_and_names_the_reason():
