@@ -386,3 +386,26 @@ def test_full_matrix_vessel_in_the_loops():
         build_loop("alos", path, {"m23": 1e12}, vessel="supply-full")  # M not positive definite
     with pytest.raises(ValueError, match="m23"):
         build_loop("alos", path, {"m23": 0.0})  # the diagonal vessel has no coupling
+
+
+def test_a_users_script_from_route_to_eigenvalues():
+    """Plan one's own poses, build, start 20 m off, simulate 120 s, trim on a straight part, linearise."""
+    from amsv_blocks.analysis import linearize_loop, loop_eigenvalues, operating_point
+    from amsv_blocks.systems import initial_state
+    from amsv_blocks.planning import plan_path
+    from amsv_blocks.waves import white_noise
+
+    poses = np.array([(0, 0, 0, 0), (1200, 0, 0, 0), (2000, 700, math.radians(90), 0)], dtype=float)
+    path = plan_path(poses)
+    loop = build_loop("ft-eso-los", path, {"Delta": 15.0, "omega_f": 1.0})
+    T = np.arange(2401) * 0.05
+    W = white_noise(T, n_channels=6, seed=3)
+    U = {"u_ref": 3.0, "u_ref_dot": 0.0, **{f"w[{i}]": W[i] for i in range(6)}}
+    ye = np.asarray(simulate(loop, T, U=U, X0=initial_state(loop, path, y_e0=20.0, u0=3.0)).outputs["y_e"])
+    assert ye[0] == pytest.approx(20.0) and np.max(np.abs(ye[T > 60.0])) < 0.5
+    op = operating_point(loop, path, 500.0, 3.0)  # on the 1.2 km straight lead-in
+    eig = loop_eigenvalues(linearize_loop(loop, op), op)
+    assert eig["max_real_eig"] < 0.0 and abs(eig["symmetry_eig"]) < 1e-6
+    for bad, name in (({"Deltaa": 15.0}, "Deltaa"), ({"Delta": -15.0}, "Delta")):
+        with pytest.raises(ValueError, match=name):
+            build_loop("ft-eso-los", path, bad)
