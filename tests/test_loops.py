@@ -174,7 +174,7 @@ def test_simulate_agrees_with_input_output_response_on_the_loop():
 def test_make_tables_quick_writes_the_contracted_json(tmp_path):
     import json
 
-    from amsv_blocks.analysis.tables import make_tables
+    from amsv_blocks.analysis.studies.tables import make_tables
 
     res = make_tables(tmp_path, quick=True)
     data = json.loads((tmp_path / "tables.json").read_text())
@@ -193,7 +193,7 @@ def test_make_tables_quick_writes_the_contracted_json(tmp_path):
 
 
 def test_step_check_comparison_rules():
-    from amsv_blocks.analysis.step_check import compare_tables
+    from amsv_blocks.analysis.studies.step_check import compare_tables
 
     coarse = {"guidance": {"g": {"settling_time_s": None, "ye_max_m": 0.50, "xe_max_m": 1.7e-4, "overshoot_pct": 2.0}},
               "mass": {"1": {"cte_rms_m": 0.2}}}  # fmt: skip
@@ -365,3 +365,47 @@ def test_run_scenario_unknown_key_lists_the_loop_keys():
     # The scenario's own law and mass scale are the defaults.
     res = run_scenario(scenario=dataclasses.replace(_scenario(STRAIGHT, 1.0), guidance="ilos", mass_scale=7 / 6))
     assert (res.guidance, res.mass_scale) == ("ilos", 7 / 6)
+
+
+def test_full_matrix_vessel_in_the_loops():
+    """vessel_model "supply-full": without its couplings it is the diagonal loop, bit for bit."""
+    from amsv_blocks.vessel_full import vessel_full_block
+
+    path = PAPER_SCENARIO.path()
+    by_name = build_loop("ft-eso-los", path, vessel="supply-full")
+    by_block = build_loop("ft-eso-los", path, vessel=vessel_full_block(name="tanker"))
+    for loop in (by_name, by_block):
+        assert _same_params({s.name: s for s in loop.syslist}["vessel"].params, vessel_full_block().params)
+    sc = dataclasses.replace(_scenario(CURVED, 60.0), vessel_model="supply-full")
+    diagonal = run_scenario("ilos", _scenario(CURVED, 60.0))
+    uncoupled = run_scenario("ilos", sc.with_params(m23=0.0, d23=0.0, d32=0.0))
+    coupled = run_scenario("ilos", sc)
+    np.testing.assert_array_equal(uncoupled["y_e"], diagonal["y_e"])
+    assert np.max(np.abs(coupled["y_e"] - diagonal["y_e"])) > 0.1  # the couplings matter
+    with pytest.raises(ValueError, match="m23"):
+        build_loop("alos", path, {"m23": 1e12}, vessel="supply-full")  # M not positive definite
+    with pytest.raises(ValueError, match="m23"):
+        build_loop("alos", path, {"m23": 0.0})  # the diagonal vessel has no coupling
+
+
+def test_a_users_script_from_route_to_eigenvalues():
+    """Plan one's own poses, build, start 20 m off, simulate 120 s, trim on a straight part, linearise."""
+    from amsv_blocks.analysis import linearize_loop, loop_eigenvalues, operating_point
+    from amsv_blocks.systems import initial_state
+    from amsv_blocks.planning import plan_path
+    from amsv_blocks.waves import white_noise
+
+    poses = np.array([(0, 0, 0, 0), (1200, 0, 0, 0), (2000, 700, math.radians(90), 0)], dtype=float)
+    path = plan_path(poses)
+    loop = build_loop("ft-eso-los", path, {"Delta": 15.0, "omega_f": 1.0})
+    T = np.arange(2401) * 0.05
+    W = white_noise(T, n_channels=6, seed=3)
+    U = {"u_ref": 3.0, "u_ref_dot": 0.0, **{f"w[{i}]": W[i] for i in range(6)}}
+    ye = np.asarray(simulate(loop, T, U=U, X0=initial_state(loop, path, y_e0=20.0, u0=3.0)).outputs["y_e"])
+    assert ye[0] == pytest.approx(20.0) and np.max(np.abs(ye[T > 60.0])) < 0.5
+    op = operating_point(loop, path, 500.0, 3.0)  # on the 1.2 km straight lead-in
+    eig = loop_eigenvalues(linearize_loop(loop, op), op)
+    assert eig["max_real_eig"] < 0.0 and abs(eig["symmetry_eig"]) < 1e-6
+    for bad, name in (({"Deltaa": 15.0}, "Deltaa"), ({"Delta": -15.0}, "Delta")):
+        with pytest.raises(ValueError, match=name):
+            build_loop("ft-eso-los", path, bad)

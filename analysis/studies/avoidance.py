@@ -17,7 +17,7 @@
 * **Figure 11** (:func:`map_runs`): each built-in map planned start to
   goal (global spiral path, then avoidance), followed by the FT-ESO-LOS loop.
 
-``python -m amsv_blocks.analysis.avoidance --out results/ [--quick]``; ``make_avoidance``
+``python -m amsv_blocks.analysis.studies.avoidance --out results/ [--quick]``; ``make_avoidance``
 is the reproduce stage and returns the report's ``avoidance`` entry.
 """
 
@@ -76,6 +76,17 @@ def _straight(length=3000.0):
 
 def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3.0, params=None) -> dict:
     """Replanning time over the 1 km window around one and five obstacles, and the grid A* ratio.
+
+    Parameters
+    ----------
+    n_runs : int
+        Replanning repetitions (median and worst).
+    n_grid_runs : int
+        Repetitions of the grid A* comparison.
+    speed : float
+        Ship speed of the replanner (m/s).
+    params : dict, optional
+        Replanner options.
 
     Returns
     -------
@@ -157,7 +168,7 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
 def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
     """Loop builder, time grid, inputs and initial state for ``path`` (starting at ``poses[0]``)."""
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=tuple(tuple(float(v) for v in p) for p in poses),
@@ -170,7 +181,7 @@ def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
 
     T = np.arange(int(round(sc.t_final() / sc.dt_s)) + 1) * sc.dt_s
     U = input_signals(sc, T, sc.seed)
-    X0 = initial_state(build(path), guidance, sc)
+    X0 = scenario_initial_state(build(path), sc)
     return build, T, U, X0, sc
 
 
@@ -186,6 +197,13 @@ def _resettle(t, ye, t_switch, band):
 
 def avoidance_scenario(quick: bool = False, replanner: LocalReplanner | None = None) -> dict:
     """The Figure 10 scenario for the three guidance laws.
+
+    Parameters
+    ----------
+    quick : bool
+        Shortened runs (CI).
+    replanner : LocalReplanner, optional
+        The replanner (default its defaults).
 
     Returns
     -------
@@ -219,7 +237,20 @@ def avoidance_scenario(quick: bool = False, replanner: LocalReplanner | None = N
 
 
 def map_runs(quick: bool = False, guidance: str = "ft-eso-los") -> dict:
-    """Plan each built-in map and follow the planned path (Figure 11)."""
+    """Plan each built-in map and follow the planned path (Figure 11).
+
+    Parameters
+    ----------
+    quick : bool
+        Shortened runs (CI).
+    guidance : str
+        The guidance law.
+
+    Returns
+    -------
+    dict
+        Map name -> its path, windows, track and clearances.
+    """
     out = {}
     for name in sorted(BUILTIN_MAPS):
         sc_map = load_map(name)
@@ -338,6 +369,18 @@ def make_avoidance(out_dir, quick: bool = False) -> dict:
     ``track_min_clearance_m``, ``plan_ms``, ``n_windows``); ``benchmark``
     (everything :func:`measure_replanning` measured); and, for the reproduce
     stage, ``files``, ``markdown``, ``timings``.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    quick : bool
+        Shortened runs (CI).
+
+    Returns
+    -------
+    dict
+        ``files``, ``data``, ``markdown`` (the report section) and, where measured, ``timings``.
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -400,6 +443,13 @@ def make_avoidance(out_dir, quick: bool = False) -> dict:
 
 
 def main(argv=None):
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
     ap = argparse.ArgumentParser(description="Obstacle avoidance study (Figures 10 and 11, replanning times).")
     ap.add_argument("--out", default="results", help="output folder")
     ap.add_argument("--quick", action="store_true", help="shortened runs")
