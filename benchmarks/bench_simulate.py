@@ -45,12 +45,12 @@ _COMPILE_SCRIPT = textwrap.dedent(
     import numpy as np
     warnings.simplefilter("ignore", UserWarning)
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state
+    from amsv_blocks.systems.run import scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
     from amsv_blocks.simulate import simulate
     from amsv_blocks._compiled import compiled_loop
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
-    X0 = initial_state(loop, "ft-eso-los", sc)
+    X0 = scenario_initial_state(loop, sc)
     t0, c0 = time.perf_counter(), time.process_time()
     simulate(loop, np.arange(0.0, 1.0, sc.dt_s), {"u_ref": sc.u_cruise}, X0, backend="numba")
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -82,11 +82,11 @@ def main(argv=None):
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore", UserWarning)
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
 
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
-    X0 = initial_state(loop, "ft-eso-los", sc)
+    X0 = scenario_initial_state(loop, sc)
     dt = sc.dt_s
     t_full = sc.t_final() if args.t_final is None else args.t_final
     T = np.arange(0.0, t_full + 0.5 * dt, dt)

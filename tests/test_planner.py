@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
+from amsv_blocks.planning._checks import check_int, check_real
 from amsv_blocks.planning import (
     PAPER_POSES,
     DEFAULT_K,
@@ -18,6 +19,7 @@ from amsv_blocks.planning import (
     plan_path,
     rejoin_path,
     replan_from_pose,
+    with_lead_in,
 )
 
 
@@ -223,6 +225,98 @@ def test_random_pose_sets_g2_or_clear_error(poses, K, method):
 
 
 # ---------------------------------------------------------------------------
+# curvature bound (kappa_max, sharpness_max)
+# ---------------------------------------------------------------------------
+
+
+def test_joint_spiral_curvature_scales_as_one_over_its_distance():
+    """The growth rule's premise: a spiral between zero-curvature states is self-similar in d."""
+    from amsv_blocks.planning import solve_spiral
+
+    peaks = []
+    for d in (300.0, 600.0, 1200.0):
+        sg = solve_spiral([0, 0, 0.9, 0], [d * math.cos(0.2), d * math.sin(0.2), 0.2, 0])
+        peaks.append((sg.peak_abs_kappa() * d, sg.peak_abs_dkappa() * d * d))
+    np.testing.assert_allclose(peaks, [peaks[0]] * 3, rtol=1e-7)
+
+
+def test_paper_poses_under_a_radius_bound(paper_path):
+    assert 1 / paper_path.peak_abs_kappa() < 300.0  # the K-rule alone breaks it
+    bounded = plan_path(PAPER_POSES, kappa_max=1 / 300.0)
+    assert bounded.peak_abs_kappa() <= 1 / 300.0
+    assert_hits_targets(bounded, PAPER_POSES)
+    assert_g2(bounded, ds=0.5)
+    assert bounded.length > paper_path.length
+    # the default path is unchanged when the bound already holds
+    loose = plan_path(PAPER_POSES, kappa_max=1 / 100.0)
+    assert [sg.a for sg in loose.segments] == [sg.a for sg in paper_path.segments]
+    with pytest.raises(ValueError, match=r"leg 0 \(pose 0 -> pose 1\).*kappa_max.*radius >= 400 m.*chord"):
+        plan_path(PAPER_POSES, kappa_max=1 / 400.0)
+    with pytest.raises(ValueError, match="leg 0.*direct spiral.*kappa_max"):
+        plan_path(PAPER_POSES, method="direct", kappa_max=1 / 800.0)
+    assert plan_path(PAPER_POSES, method="direct", kappa_max=1 / 700.0).peak_abs_kappa() <= 1 / 700.0
+
+
+def test_sharpness_bound(paper_path):
+    limit = 0.5 * paper_path.max_abs_dkappa()
+    path = plan_path(PAPER_POSES, K=400.0, sharpness_max=limit)
+    s = np.linspace(0.0, path.length, 200_001)
+    assert np.max(np.abs(path.dkappa(s))) <= limit
+    assert_hits_targets(path, PAPER_POSES)
+
+
+def test_a_curved_pose_beyond_the_bound_is_named():
+    poses = [[0, 0, 0, 0], [2000, 0, 0, 0.01], [4000, 0, 0, 0]]
+    with pytest.raises(ValueError, match="pose 1 has curvature 0.01"):
+        plan_path(poses, kappa_max=1 / 200.0)
+
+
+@st.composite
+def feasible_pose_sets(draw):
+    """Legs of 1-3 km with heading changes up to 100 deg: feasible for moderate radii."""
+    n = draw(st.integers(2, 5))
+    pts, heads = [(0.0, 0.0)], []
+    chord = draw(st.floats(-math.pi, math.pi))
+    for _ in range(n - 1):
+        r = draw(st.floats(1000.0, 3000.0))
+        chord += draw(st.floats(-1.0, 1.0))
+        pts.append((pts[-1][0] + r * math.cos(chord), pts[-1][1] + r * math.sin(chord)))
+    P = np.array(pts)
+    ch = np.arctan2(np.diff(P[:, 1]), np.diff(P[:, 0]))
+    heads = np.r_[ch[0], ch[:-1] + 0.5 * np.angle(np.exp(1j * (ch[1:] - ch[:-1]))), ch[-1]]
+    heads = heads + np.array([draw(st.floats(-0.4, 0.4)) for _ in range(n)])
+    kap = [draw(st.sampled_from([0.0, 0.0, 5e-4, -1e-3])) for _ in range(n)]
+    return np.c_[P, heads, kap]
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(poses=feasible_pose_sets(), K=st.sampled_from([200.0, DEFAULT_K, 1500.0]),
+       radius=st.floats(120.0, 500.0), sharp=st.one_of(st.none(), st.floats(2e-6, 1e-4)))
+def test_planned_paths_respect_the_curvature_bound(poses, K, radius, sharp):
+    try:
+        path = plan_path(poses, K, kappa_max=1.0 / radius, sharpness_max=sharp)
+    except ValueError as exc:
+        assert str(exc).startswith("leg ") and ("kappa_max" in str(exc) or "sharpness_max" in str(exc)), str(exc)
+        return
+    assert path.max_abs_kappa() <= path.peak_abs_kappa() <= 1.0 / radius
+    if sharp is not None:
+        assert path.max_abs_dkappa() <= sharp
+    assert_hits_targets(path, poses)
+    assert_g2(path, ds=max(0.5, path.length / 20000))
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [({"kappa_max": 0.0}, "'kappa_max'"), ({"kappa_max": "0.01"}, "'kappa_max'"), ({"kappa_max": math.nan}, "'kappa_max'"),
+     ({"sharpness_max": -1e-5}, "'sharpness_max'"), ({"K": "800"}, "'K'"), ({"method": "spline"}, "'method'"),
+     ({"min_shrink": True}, "'min_shrink'")],
+)
+def test_bad_bound_and_option_types(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        plan_path(PAPER_POSES, **kwargs)
+
+
+# ---------------------------------------------------------------------------
 # replanning
 # ---------------------------------------------------------------------------
 
@@ -287,7 +381,7 @@ def test_rejoin_path_is_g2_and_ends_like_the_original(paper_path):
 
 def test_planning_figures_are_written(tmp_path, paper_path):
     """The one-command report calls this: files exist and the numbers are the path's."""
-    from amsv_blocks.analysis.planning_figures import make_planning_figures
+    from amsv_blocks.analysis.studies.planning_figures import make_planning_figures
 
     res = make_planning_figures(tmp_path, repeats=1)
     for key in ("figure_1a", "figure_4", "figure_methods", "json"):
@@ -296,3 +390,108 @@ def test_planning_figures_are_written(tmp_path, paper_path):
     assert res["max_target_miss_m"] < 1e-6
     assert res["orders"]["4"]["cost_J_per_m"] <= res["cost_J_per_m"]
     assert res["direct"]["min_turn_radius_m"] > res["min_turn_radius_m"]
+
+
+# ---------------------------------------------------------------------------
+# the option checks shared by planning and avoidance
+# ---------------------------------------------------------------------------
+NOT_REAL = st.one_of(st.text(max_size=4), st.none(), st.booleans(), st.lists(st.floats(), max_size=2),
+                     st.sampled_from([math.nan, math.inf, -math.inf]))
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(lo=st.floats(-1e3, 1e3), width=st.floats(1e-3, 1e3), u=st.floats(0.0, 1.0),
+       lo_open=st.booleans(), hi_open=st.booleans())
+def test_check_real_accepts_exactly_the_interval(lo, width, u, lo_open, hi_open):
+    hi = lo + width
+    v = lo + u * width
+    inside = (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    if inside:
+        assert check_real("opt", v, low=lo, high=hi, low_open=lo_open, high_open=hi_open) == v
+    else:
+        with pytest.raises(ValueError, match="'opt' must lie in"):
+            check_real("opt", v, low=lo, high=hi, low_open=lo_open, high_open=hi_open)
+    # just outside either end is refused, whatever the openness
+    for out in (lo - 1e-3 * width - 1e-9, hi + 1e-3 * width + 1e-9):
+        with pytest.raises(ValueError, match="'opt'"):
+            check_real("opt", out, low=lo, high=hi, low_open=lo_open, high_open=hi_open)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(bad=NOT_REAL)
+def test_check_real_refuses_what_is_not_a_finite_number(bad):
+    with pytest.raises(ValueError, match="'opt' must be"):
+        check_real("opt", bad)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(v=st.one_of(st.integers(-50, 50), st.integers(-50, 50).map(float), st.floats(-50, 50), NOT_REAL))
+def test_check_int_accepts_integers_only(v):
+    lo = 0
+    ok = (not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+          and float(v).is_integer() and v >= lo)
+    if ok:
+        assert check_int("opt", v, low=lo) == int(v) and type(check_int("opt", v, low=lo)) is int
+    else:
+        with pytest.raises(ValueError, match="'opt' must be an integer"):
+            check_int("opt", v, low=lo)
+
+
+PLAN_OPTIONS = {
+    "K": st.one_of(NOT_REAL, st.floats(-1e4, 0.0)),
+    "min_shrink": st.one_of(NOT_REAL, st.floats(-1.0, 0.0), st.floats(1.0, 10.0, exclude_min=True)),
+    "straight_margin": st.one_of(NOT_REAL, st.floats(-1.0, 0.0, exclude_max=True), st.floats(1.0, 10.0)),
+    "kappa_max": st.one_of(NOT_REAL.filter(lambda v: v is not None), st.floats(-1.0, 0.0)),
+    "sharpness_max": st.one_of(NOT_REAL.filter(lambda v: v is not None), st.floats(-1.0, 0.0)),
+    "order": st.one_of(st.integers(-5, 2), st.just(3.5), st.just("3"), st.just(True)),
+    "method": st.one_of(st.text(max_size=5), st.none()),
+}
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(data=st.data())
+def test_every_plan_path_option_is_checked_by_name(data):
+    key = data.draw(st.sampled_from(sorted(PLAN_OPTIONS)))
+    value = data.draw(PLAN_OPTIONS[key])
+    with pytest.raises(ValueError, match=key):
+        plan_path(PAPER_POSES, **{key: value})
+
+
+def test_replanning_keeps_the_curvature_bound(paper_path):
+    bounded = plan_path(PAPER_POSES, kappa_max=1 / 300.0)
+    s = 1900.0
+    x, y, th, _ = bounded.evaluate(s)
+    new = rejoin_path([x + 40.0, y - 30.0, th + 0.2], bounded, 3500.0, kappa_max=1 / 300.0)
+    assert new.peak_abs_kappa() <= 1 / 300.0
+    remaining = PAPER_POSES[[k for k, st_ in enumerate(bounded.targets_s) if st_ > s + 500.0]]
+    rep = replan_from_pose([x + 40.0, y - 30.0, th + 0.2], remaining, kappa_max=1 / 300.0)
+    assert rep.peak_abs_kappa() <= 1 / 300.0
+    assert len(rep.targets_s) == len(remaining) + 1
+
+
+def test_reference_path_options_are_checked():
+    from amsv_blocks.planning import straight_segment
+
+    seg = straight_segment(0.0, 0.0, 0.0, 100.0)
+    for key in ("h_max", "dtheta_max", "tol_table"):
+        with pytest.raises(ValueError, match=f"'{key}'"):
+            ReferencePath([seg], **{key: 0.0})
+    with pytest.raises(ValueError, match="'length'"):
+        straight_segment(0.0, 0.0, 0.0, -1.0)
+
+
+def test_lead_in_is_a_straight_first_leg():
+    poses = with_lead_in(PAPER_POSES, 1500.0)
+    assert poses.shape == (6, 4)
+    path = plan_path(poses, kappa_max=1 / 300.0)
+    lead = path.legs[0]
+    assert lead.s_end == pytest.approx(1500.0, abs=1e-9)
+    s = np.linspace(0.0, 1500.0, 301)
+    x, y, th, ka = path.evaluate(s)
+    np.testing.assert_allclose(x, s - 1500.0, atol=1e-9)
+    np.testing.assert_allclose(np.c_[y, th, ka], 0.0, atol=1e-12)
+    assert_hits_targets(path, poses)
+    with pytest.raises(ValueError, match="'length'"):
+        with_lead_in(PAPER_POSES, 0.0)
+    with pytest.raises(ValueError, match="curvature"):
+        with_lead_in([[0, 0, 0, 0.01], [1000, 0, 0, 0]], 100.0)

@@ -321,7 +321,7 @@ def test_paper_loops_backends_agree(guidance, navigation):
     import dataclasses
 
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, navigation=navigation)
@@ -331,13 +331,13 @@ def test_paper_loops_backends_agree(guidance, navigation):
         name = reason.split("'")[1]
         assert name in [s.name for s in loop.syslist]
         with pytest.warns(BackendFallbackWarning, match=f"'{name}'"):
-            simulate(loop, [0.0, sc.dt_s], 0.0, initial_state(loop, guidance, sc))
+            simulate(loop, [0.0, sc.dt_s], 0.0, scenario_initial_state(loop, sc))
         with pytest.raises(TypeError, match=f"'{name}'"):
-            simulate(loop, [0.0, sc.dt_s], 0.0, initial_state(loop, guidance, sc), backend="numba")
+            simulate(loop, [0.0, sc.dt_s], 0.0, scenario_initial_state(loop, sc), backend="numba")
         return
     T300 = np.arange(0.0, 300.0 + 0.5 * sc.dt_s, sc.dt_s)
     U300 = input_signals(sc, T300, sc.seed)
-    X0p = initial_state(loop, guidance, sc)
+    X0p = scenario_initial_state(loop, sc)
     r_nb = simulate(loop, T300, U300, X0p, backend="numba", divergence={"y_e": sc.ye_guard_m})
     r_py = simulate(loop, T300, U300, X0p, backend="python", divergence={"y_e": sc.ye_guard_m})
     for name in loop.output_labels:

@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
+from amsv_blocks.analysis import common_lyapunov as cl
+from amsv_blocks.analysis import error_dynamics as ed
 from amsv_blocks.analysis import stability as st
+from amsv_blocks.analysis.error_dynamics import block_gains
 from amsv_blocks.utils import sig
 
 PAPER = dict(lambda1=20.0, lambda2=400.0, rho1=0.9)
@@ -38,14 +41,14 @@ def test_lyap_18_residual_and_independent_solver():
 
 def test_cqlf_test_agrees_with_numerical_search():
     l1, l2, r = PAPER.values()
-    ratio = st.max_mu1_ratio(l1, l2, r, 3.0)
+    ratio = cl.max_mu1_ratio(l1, l2, r, 3.0)
     assert 2.0 < ratio < 20.0
     inside = [st.eso_A0(l1, l2, r, m, 3.0) for m in (1.0, 0.8 * ratio)]
     outside = [st.eso_A0(l1, l2, r, m, 3.0) for m in (1.0, 1.5 * ratio)]
-    assert st.cqlf_exists(*inside) and not st.cqlf_exists(*outside)
-    E, worst = st.find_common_lyapunov(inside, n_starts=6)
+    assert cl.cqlf_exists(*inside) and not cl.cqlf_exists(*outside)
+    E, worst = cl.find_common_lyapunov(inside, n_starts=6)
     assert worst < 0 and np.all(np.linalg.eigvalsh(E) > 0)
-    _E, worst_out = st.find_common_lyapunov(outside, n_starts=6)
+    _E, worst_out = cl.find_common_lyapunov(outside, n_starts=6)
     assert worst_out > 0
 
 
@@ -66,21 +69,26 @@ def test_convergence_time_formulas_against_integration():
     while psi > 0.0 and t < 10.0:  # finite time: it crosses 0
         psi -= dt * (a * psi + b * sig(psi, 7 / 9))
         t += dt
-    assert t == pytest.approx(st.tsm_reaching_time(math.radians(10.0), a, b, 7, 9), rel=2e-3)
+    assert t == pytest.approx(ed.tsm_reaching_time(math.radians(10.0), a, b, 7, 9), rel=2e-3)
     # Surge: u' = -k2 sig^rho5(u).
     u, t = 0.5, 0.0
     while u > 0.0 and t < 10.0:
         u -= dt * 20.0 * sig(u, 0.9)
         t += dt
-    assert t == pytest.approx(st.surge_convergence_time(0.5, 20.0, 0.9), rel=2e-3)
+    assert t == pytest.approx(ed.surge_convergence_time(0.5, 20.0, 0.9), rel=2e-3)
 
 
 def test_error_dynamics_eigenvalues_stable_and_eso_matches_a0():
-    eig = st.error_dynamics_eigenvalues(speed=3.0)
+    eig = ed.error_dynamics_eigenvalues(block_gains(), speed=3.0)
     for name, ev in eig.items():
         assert all(z.real < 0 for z in ev), name
     ref = np.linalg.eigvals(st.eso_A0(20.0, 400.0, 0.9, 1.0, 3.0))
     np.testing.assert_allclose(np.sort_complex(eig["eso"]), np.sort_complex(ref))
+    # Gains come from the caller: a doubled k2 doubles the surge pole, a new omega_f moves the filter's.
+    g = block_gains({"k2": 40.0, "omega_f": 2.0, "zeta_f": 1.0})
+    eig2 = ed.error_dynamics_eigenvalues(g, speed=3.0)
+    assert eig2["surge"][0] == pytest.approx(2 * eig["surge"][0])
+    np.testing.assert_allclose(eig2["command_filter"], [-2.0, -2.0], atol=1e-6)
 
 
 def test_mu_range_rejects_all_zero_errors():
@@ -101,8 +109,9 @@ def test_decrease_profile_of_a_decaying_and_a_noisy_function():
 
 
 def test_cqlf_ratio_depends_on_kappa_only():
-    r = [st.max_mu1_ratio(l1, l2, 0.9, m2) for l1, l2, m2 in ((20, 400, 3.0), (40, 1600, 3.0), (10, 200, 1.5))]
+    r = [cl.max_mu1_ratio(l1, l2, 0.9, m2) for l1, l2, m2 in ((20, 400, 3.0), (40, 1600, 3.0), (10, 200, 1.5))]
     assert r[0] == pytest.approx(r[1], rel=1e-9) and r[0] == pytest.approx(r[2], rel=1e-9)
-    k = st.cqlf_kappa_threshold(0.9, 3.0)
-    assert math.isinf(st.max_mu1_ratio(math.sqrt(1.01 * k * 1200.0), 400.0, 0.9, 3.0))
-    assert math.isfinite(st.max_mu1_ratio(math.sqrt(0.9 * k * 1200.0), 400.0, 0.9, 3.0))
+    k = cl.cqlf_kappa_threshold(0.9, 400.0, 3.0)
+    assert cl.cqlf_kappa_threshold(0.9, 100.0, 3.0) == pytest.approx(k, rel=1e-6)  # kappa only
+    assert math.isinf(cl.max_mu1_ratio(math.sqrt(1.01 * k * 1200.0), 400.0, 0.9, 3.0))
+    assert math.isfinite(cl.max_mu1_ratio(math.sqrt(0.9 * k * 1200.0), 400.0, 0.9, 3.0))

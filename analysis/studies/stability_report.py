@@ -1,14 +1,18 @@
 """The analysis stage of the reproduction report: linearisation, stability, Lyapunov, frequency.
 
-``make_analysis(out_dir, quick=False)`` runs, in order,
+``make_analysis(out_dir, quick=False)`` runs its four sections, in order,
+through their entry functions (``run_linearise``, ``run_lyapunov``,
+``run_stability``, ``run_frequency``: the sections' public interface, the
+way ``reproduce`` runs its stages; every number comes from the library
+``amsv_blocks.analysis``):
 
-1. ``analysis.linearise``: trim and linearise the three loops (straight
-   line and steady turn), the surrogate-width and ``eps`` sweeps;
-2. ``analysis.lyapunov``: the scenario runs, ``L1``, ``L_su``, ``L_s_psi``
+1. ``analysis.studies.linearise``: trim and linearise the three loops (straight
+   line and steady turn), the smoothing-width and ``eps`` sweeps;
+2. ``analysis.studies.lyapunov``: the scenario runs, ``L1``, ``L_su``, ``L_s_psi``
    along them, step experiments against the finite-time bounds;
-3. ``analysis.stability``: ``A0`` Hurwitz over the ``mu1``, ``mu2`` range
+3. ``analysis.studies.stability``: ``A0`` Hurwitz over the ``mu1``, ``mu2`` range
    of the FT run, (18) with ``control.lyap``, the bound (27), the gain map;
-4. ``analysis.frequency``: heading and surge margins, Bode plots, the wave
+4. ``analysis.studies.frequency``: heading and surge margins, Bode plots, the wave
    sensitivity of ``y_e``, the ESO bandwidth;
 
 and returns ``{"files", "data", "markdown"}``. ``data`` holds, per loop
@@ -20,7 +24,7 @@ operating point, symmetry mode and the exogenous wave modes excluded),
 loops without the ESO), plus the sections ``linearise``, ``stability``,
 ``lyapunov``, ``frequency`` with everything else shown.
 
-``python -m amsv_blocks.analysis.stability_report --out results/ [--quick]``.
+``python -m amsv_blocks.analysis.studies.stability_report --out results/ [--quick]``.
 """
 
 from __future__ import annotations
@@ -38,6 +42,13 @@ __all__ = ["make_analysis", "main"]
 
 def make_analysis(out_dir, quick=False):
     """Run the four analyses and write their figures into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+        Output folder (created).
+    quick : bool
+        Shortened runs (CI).
 
     Returns
     -------
@@ -104,7 +115,14 @@ def make_analysis(out_dir, quick=False):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.stability_report", description=__doc__.splitlines()[0])
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.stability_report", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)

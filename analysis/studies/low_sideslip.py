@@ -1,6 +1,6 @@
 """Tables 1-2 where the ship's sideslip stays under 5 deg, as the paper states.
 
-``python -m amsv_blocks.analysis.low_sideslip --out results/ [--quick]``
+``python -m amsv_blocks.analysis.studies.low_sideslip --out results/ [--quick]``
 
 On the paper's scenario (:data:`systems.scenario.PAPER_SCENARIO`) the
 supply vessel crabs by up to ~22 deg: in a steady turn the sway balance
@@ -35,7 +35,7 @@ The true sideslip (the plant's ``beta`` output) is measured after the
 initial transient: from ``BETA_FROM_M / u_cruise`` (the approach to the
 path, set in metres by the look-ahead, and the sway's ``m22 / d22 = 45 s``
 lag; 100 s at 3 m/s, 200 s at 1.5 m/s) to the end; the Table 1-2 metrics are
-:func:`analysis.tables.loop_metrics` of each run (same code as the tables),
+:func:`amsv_blocks.systems.batch.loop_metrics` of each run (same code as the tables),
 and the main scenario's three loops are rerun beside them.
 
 Writes ``low_sideslip.json`` (the ``data`` below), ``low_sideslip.md`` and
@@ -57,9 +57,8 @@ import time
 import numpy as np
 
 from amsv_blocks import vessel, waves
-from amsv_blocks.analysis.report_io import write_stage_files
-from amsv_blocks.analysis.monte_carlo import ranking
-from amsv_blocks.analysis.tables import GUIDANCE_LABEL, TABLE12_KEYS, PAPER_TABLES, fmt, run_one, loop_metrics
+from amsv_blocks.analysis.studies.report_io import write_stage_files
+from amsv_blocks.systems.batch import GUIDANCE_LABEL, PAPER_TABLES, TABLE12_KEYS, fmt, loop_metrics, ranking, run_one
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 __all__ = [
@@ -103,6 +102,16 @@ def variant_scenarios(quick: bool = False) -> dict:
     the fields named in its description changed. In quick mode every
     scenario is cut to the time it takes to sail :data:`QUICK_DISTANCE_M`,
     with the steady window from half of it.
+
+    Parameters
+    ----------
+    quick : bool
+        Shortened runs (CI).
+
+    Returns
+    -------
+    dict
+        ``name -> (description, Scenario)``.
     """
     drift_scale = (CALM_HS_M / PAPER_SCENARIO.hs_m) ** 2
     # The ship has been sailing in that sea: the steady sway of its mean drift.
@@ -136,12 +145,38 @@ def _quick_t(sc: Scenario) -> float:
 
 
 def beta_from_s(sc: Scenario) -> float:
-    """Start of the sideslip window of a scenario (s): :data:`BETA_FROM_M` sailed at ``u_cruise``."""
+    """Start of the sideslip window of a scenario (s): :data:`BETA_FROM_M` sailed at ``u_cruise``.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    float
+        Time (s).
+    """
     return BETA_FROM_M / sc.u_cruise
 
 
 def sideslip_stats(t: np.ndarray, beta: np.ndarray, t_from: float) -> dict:
-    """``max_abs_deg``, ``max_deg``, ``min_deg``, ``rms_deg`` of ``beta`` (rad) over ``t >= t_from``."""
+    """``max_abs_deg``, ``max_deg``, ``min_deg``, ``rms_deg`` of ``beta`` (rad) over ``t >= t_from``.
+
+    Parameters
+    ----------
+    t : ndarray
+        Time (s).
+    beta : ndarray
+        Sideslip (rad).
+    t_from : float
+        Start of the window (s).
+
+    Returns
+    -------
+    dict
+        Sideslip statistics (deg) over ``t >= t_from``.
+    """
     t, beta = np.asarray(t, float), np.asarray(beta, float)
     if t.shape != beta.shape or t.size == 0:
         raise ValueError(f"t and beta must be non-empty arrays of one shape, got {t.shape} and {beta.shape}")
@@ -166,6 +201,20 @@ def untracked_sideslip(res, guidance: str, window) -> dict:
     course ``psi + beta`` equals the path tangent when the law commands
     ``psi_d = gamma_p - beta_hat - atan(y_e / Delta)`` (the quasi-static
     balance of the linear LOS part).
+
+    Parameters
+    ----------
+    res : RunResult
+        The run.
+    guidance : str
+        Its law.
+    window : (float, float)
+        Steady window (s).
+
+    Returns
+    -------
+    dict
+        ``beta - beta_hat`` max and RMS (deg); for ALOS / ILOS the quasi-static ``Delta tan(.)`` cross-track error (m).
     """
     t0, t1 = window
     sel = (res.t >= t0) & (res.t <= t1)
@@ -176,7 +225,8 @@ def untracked_sideslip(res, guidance: str, window) -> dict:
         "beta_error_max_deg": float(np.degrees(np.max(np.abs(err)))),
         "beta_error_rms_deg": float(np.degrees(np.sqrt(np.mean(err * err)))),
     }
-    delta = {"alos": res.scenario.Delta_alos, "ilos": res.scenario.Delta_ilos}.get(guidance)
+    delta = {"alos": "Delta_alos", "ilos": "Delta_ilos"}.get(guidance)
+    delta = None if delta is None else res.scenario.param_value(delta)
     if delta is not None:
         out["ye_quasi_static_max_m"] = float(delta * np.max(np.abs(np.tan(err))))
     return out
@@ -184,6 +234,15 @@ def untracked_sideslip(res, guidance: str, window) -> dict:
 
 def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = True):
     """Run the three loops on every scenario, two at a time; metrics, sideslip, y_e traces.
+
+    Parameters
+    ----------
+    scenarios : dict
+        :func:`variant_scenarios`.
+    workers : int, optional
+        Processes (default two).
+    verbose : bool
+        Print one line per run.
 
     Returns
     -------
@@ -262,7 +321,18 @@ def _min_radius(sc: Scenario) -> float:
 
 
 def low_sideslip_markdown(data: dict) -> str:
-    """The study as Markdown: sideslip per scenario, Tables 1-2 beside the paper's and the main run's."""
+    """The study as Markdown: sideslip per scenario, Tables 1-2 beside the paper's and the main run's.
+
+    Parameters
+    ----------
+    data : dict
+        The study's numbers.
+
+    Returns
+    -------
+    str
+        The report section.
+    """
     names = list(data["scenarios"])
     sc = data["scenarios"]
     lines = [
@@ -316,7 +386,22 @@ def low_sideslip_markdown(data: dict) -> str:
 
 
 def make_figure(results: dict, data: dict, out_dir) -> str:
-    """``low_sideslip_ye.png``: y_e of the three laws, one panel per scenario."""
+    """``low_sideslip_ye.png``: y_e of the three laws, one panel per scenario.
+
+    Parameters
+    ----------
+    results : dict
+        The runs' traces.
+    data : dict
+        The study's numbers.
+    out_dir : str or pathlib.Path
+        Output folder (created).
+
+    Returns
+    -------
+    str
+        The figure's path.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -359,7 +444,7 @@ def make_low_sideslip(out_dir, quick: bool = False, workers: int | None = None) 
     -------
     dict
         ``files``, ``data``, ``markdown`` and ``timings``: the stage contract
-        of ``analysis.reproduce``.
+        of ``analysis.studies.reproduce``.
     """
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -379,7 +464,14 @@ def make_low_sideslip(out_dir, quick: bool = False, workers: int | None = None) 
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.low_sideslip", description=__doc__.splitlines()[0])
+    """Command line of the study (``--help`` lists the options).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line's).
+    """
+    ap = argparse.ArgumentParser(prog="python -m amsv_blocks.analysis.studies.low_sideslip", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help=f"the first {QUICK_DISTANCE_M:g} m of each scenario (CI)")
     args = ap.parse_args(argv)
