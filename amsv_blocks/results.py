@@ -369,7 +369,9 @@ def read_table(path, *, with_metadata: bool = False):
         meta = json.loads(raw) if raw else {}
         frame = table.to_pandas()
     else:
-        frame = pd.read_csv(c, float_precision="round_trip")
+        # pandas 3 parses floats exactly by default; before, only "round_trip" does
+        exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+        frame = pd.read_csv(c, **exact)
         side = c.with_suffix(".json")
         meta = json.loads(side.read_text()) if side.exists() else {}
     return (frame, meta) if with_metadata else frame

@@ -884,10 +884,13 @@ def _make_scenario(where: _Where, fields: dict, gains: dict):
     try:
         scenario = dataclasses.replace(PAPER_SCENARIO, **kwargs)
     except ValueError as exc:
+        import re
+
         text = str(exc)
-        for field, key in _FIELD_KEYS.items():
-            if f"Scenario.{field}" in text or f"'{field}'" in text:
-                raise where.error(key, fields.get(field), text) from None
+        named = [f for f in _FIELD_KEYS if re.search(rf"\b{f}\b", text)]
+        given = [f for f in named if f in fields] or named
+        if given:
+            raise where.error(_FIELD_KEYS[given[0]], fields.get(given[0]), text) from None
         raise ScenarioFileError(f"{where.source}: {text}") from None
     return scenario, rest
 
