@@ -104,9 +104,9 @@ def vessel_models() -> tuple[str, ...]:
     tuple of str
         The library's vessel models.
     """
-    from amsv_blocks.systems import scenario as _sc
+    from amsv_blocks.systems.loops import VESSEL_MODELS
 
-    return tuple(getattr(_sc, "VESSEL_MODELS", ("supply",)))
+    return tuple(VESSEL_MODELS)
 
 
 def guidance_laws() -> tuple[str, ...]:
@@ -332,17 +332,8 @@ class ScenarioFile:
     Attributes
     ----------
     scenario : Scenario
-        The scenario (poses in radians, every run and sea setting).
-    guidance : str
-        The guidance law.
-    mass_scale : float
-        Plant inertia factor.
-    actuator_limits : bool
-        Whether the thruster limits are on.
-    vessel_model : str
-        The vessel model.
-    params : dict
-        Block-parameter overrides of ``[guidance]`` (and the actuator limits).
+        The scenario: poses in radians, ship, sea, guidance law, run settings
+        and the ``[guidance]`` gains in its ``params``.
     planner_options : dict
         ``plan_path`` options of ``[route]`` (``K``, ``order``, ...).
     avoidance : dict
@@ -360,11 +351,6 @@ class ScenarioFile:
     """
 
     scenario: Any
-    guidance: str = "ft-eso-los"
-    mass_scale: float = 1.0
-    actuator_limits: bool = False
-    vessel_model: str = "supply"
-    params: Mapping = dataclasses.field(default_factory=dict)
     planner_options: Mapping = dataclasses.field(default_factory=dict)
     avoidance: Mapping = dataclasses.field(default_factory=dict)
     obstacles: tuple = ()
@@ -373,6 +359,26 @@ class ScenarioFile:
     description: str = ""
     source: str = dataclasses.field(default="<string>", compare=False)
     base_dir: str = dataclasses.field(default=".", compare=False)
+
+    @property
+    def guidance(self) -> str:
+        """The guidance law (``scenario.guidance``)."""
+        return self.scenario.guidance
+
+    @property
+    def mass_scale(self) -> float:
+        """The plant inertia factor (``scenario.mass_scale``)."""
+        return float(self.scenario.mass_scale)
+
+    @property
+    def actuator_limits(self) -> bool:
+        """Whether the thruster limits are on (``scenario.actuator_limits``)."""
+        return bool(self.scenario.actuator_limits)
+
+    @property
+    def vessel_model(self) -> str:
+        """The vessel model (``scenario.vessel_model``)."""
+        return self.scenario.vessel_model
 
     # -- derived ---------------------------------------------------------------------
     def global_path(self):
@@ -425,22 +431,14 @@ class ScenarioFile:
         return ObstacleSet(items)
 
     def loop_params(self) -> dict:
-        """The block-parameter overrides of the run: the file's gains, limits and scenario choices.
+        """The block-parameter overrides of the run (``scenario.block_params()``).
 
         Returns
         -------
         dict
             Keys of the loop's blocks.
         """
-        sc = self.scenario
-        if hasattr(sc, "block_params"):
-            try:
-                base = sc.block_params(self.guidance)
-            except TypeError:
-                base = sc.block_params()
-        else:  # pragma: no cover - a Scenario without block_params
-            base = {}
-        return {**base, **dict(self.params)}
+        return self.scenario.block_params()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -557,7 +555,6 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     ScenarioFileError
         A route too short for its start point and end margin.
     """
-    from amsv_blocks.systems.run import run_scenario
 
     route = plan_route(sf) if route is None else route
     sc = sf.scenario
@@ -570,20 +567,11 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     else:
         t_final = sc.t_final_s
     limits = {k: v for k, v in actuator_limits(sf).items() if math.isfinite(v)}
-    params = {**dict(sf.params), **limits}
-    kwargs = {"mass_scale": sf.mass_scale, "t_final": t_final, "seed": seed, "params": params}
-    import inspect
-
-    if "path" in inspect.signature(run_scenario).parameters:
-        kwargs["path"] = route.path
-    elif route.path is not route.global_path:
-        # A runner that plans its own path: hand it the avoided one through a cached planner.
-        return _run_on_path(sf, route.path, **kwargs)
-    return run_scenario(sf.guidance, sc, **kwargs)
+    return _run_on_path(sf, route.path, t_final=t_final, seed=seed, params=limits)
 
 
-def _run_on_path(sf, path, *, mass_scale, t_final, seed, params):
-    """``run_scenario`` on a given path, for a runner without a ``path`` argument."""
+def _run_on_path(sf, path, *, t_final, seed, params):
+    """``run_scenario``'s steps on a given path (the avoided one); the same result on the route's own."""
     import time
 
     from amsv_blocks.simulate import SimulationDiverged, simulate
@@ -593,20 +581,20 @@ def _run_on_path(sf, path, *, mass_scale, t_final, seed, params):
     sc = sf.scenario
     seed = sc.seed if seed is None else int(seed)
     t0 = time.perf_counter()
-    block_params = {**sc.block_params(sf.guidance), "mass_scale": float(mass_scale), **params}
-    loop = build_loop(sf.guidance, path, block_params, **sc.loop_options())
+    block_params = {**sc.block_params(), **params}
+    loop = build_loop(sc.guidance, path, block_params, **sc.loop_options())
     T = np.arange(int(round(t_final / sc.dt_s)) + 1) * sc.dt_s
     U = _run.input_signals(sc, T, seed, {k: v for k, v in block_params.items() if k.startswith("nav_")} or None)
-    X0 = _run.initial_state(loop, sf.guidance, sc)  # the start lies before any detour: same pose
+    X0 = _run.initial_state(loop, path, s0=sc.s0_m, y_e0=sc.y_e0_m, u0=sc.u_cruise, v0=sc.initial_sway())
     try:
         resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m})
     except SimulationDiverged as exc:
-        exc.add_note(f"loop {sf.guidance!r}, mass_scale {mass_scale}, seed {seed}")
+        exc.add_note(f"{sf.source}: loop {sc.guidance!r}, seed {seed}")
         raise
     signals = {name: np.asarray(resp.outputs[name], dtype=float) for name in loop.output_labels}
     for name in loop.state_labels:
         signals.setdefault(name, np.asarray(resp.states[name], dtype=float))
-    return _run.RunResult(sf.guidance, sc, float(mass_scale), sc.dt_s, np.asarray(resp.time, dtype=float),
+    return _run.RunResult(sc.guidance, sc, sc.mass_scale, sc.dt_s, np.asarray(resp.time, dtype=float),
                           signals, time.perf_counter() - t0)
 
 
@@ -725,6 +713,8 @@ def _check_guidance(where: _Where, values: Mapping) -> tuple[str, dict]:
             if key != "law":
                 gains[key] = _check_value(where, f"[guidance] {key}", value, fixed[key])
             continue
+        if key in _SET_ELSEWHERE:
+            raise where.error(f"[guidance] {key}", value, f"is set by {_SET_ELSEWHERE[key]}, not in [guidance]")
         if key not in known:
             close = sorted(k for k in known if k.lower() == key.lower() or k.lower().startswith(key.lower()[:3]))
             hint = f" (did you mean {', '.join(close)}?)" if close else ""
@@ -734,6 +724,11 @@ def _check_guidance(where: _Where, values: Mapping) -> tuple[str, dict]:
             raise where.error(f"[guidance] {key}", value, "must be a finite number")
         gains[key] = value
     return law, gains
+
+
+#: Block keys that have their own place in the file.
+_SET_ELSEWHERE = {"hs": "[sea] hs", "current_speed": "[sea] current_speed", "current_dir": "[sea] current_dir_deg",
+                  "mass_scale": "[ship] mass_scale"}
 
 
 def _check_obstacle(where: _Where, i: int, ob: Mapping) -> dict:
@@ -831,14 +826,9 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
         fields["steady_start_s"] = min(PAPER_SCENARIO.steady_start_s, 0.5 * run["duration"])
-    scenario, rest = _make_scenario(where, {k: v for k, v in fields.items() if v is not None}, gains)
+    scenario = _make_scenario(where, {k: v for k, v in fields.items() if v is not None}, gains)
     return ScenarioFile(
         scenario=scenario,
-        guidance=guidance,
-        mass_scale=float(ship.get("mass_scale", 1.0)),
-        actuator_limits=bool(ship.get("actuator_limits", False)),
-        vessel_model=ship.get("model", vessel_models()[0]),
-        params=rest,
         planner_options=planner_options,
         avoidance=avoidance,
         obstacles=obstacles,
@@ -864,35 +854,23 @@ _FIELD_KEYS = {
 
 
 def _make_scenario(where: _Where, fields: dict, gains: dict):
-    """Build the Scenario from the fields it has; gains go to its fields or its ``params``.
+    """The Scenario of the paper with the file's fields and gains (``params``) replaced."""
+    import re
 
-    Returns the scenario and the overrides it could not hold (given to the loop as parameters).
-    """
-    from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
-    names = {f.name for f in dataclasses.fields(Scenario)}
-    kwargs = {k: v for k, v in fields.items() if k in names}
-    rest = {}
-    for k, v in gains.items():
-        if k in names and k != "params":
-            kwargs[k] = v
-        else:
-            rest[k] = v
-    if "params" in names and rest:
-        kwargs["params"] = {**dict(getattr(PAPER_SCENARIO, "params", {}) or {}), **rest}
-        rest = {}
     try:
-        scenario = dataclasses.replace(PAPER_SCENARIO, **kwargs)
+        scenario = dataclasses.replace(PAPER_SCENARIO, **fields)
+        if gains:
+            scenario = scenario.with_params(**gains)
     except ValueError as exc:
-        import re
-
         text = str(exc)
         named = [f for f in _FIELD_KEYS if re.search(rf"\b{f}\b", text)]
         given = [f for f in named if f in fields] or named
         if given:
             raise where.error(_FIELD_KEYS[given[0]], fields.get(given[0]), text) from None
-        raise ScenarioFileError(f"{where.source}: {text}") from None
-    return scenario, rest
+        raise ScenarioFileError(f"{where.source}: [guidance] {text}") from None
+    return scenario
 
 
 # ----------------------------------------------------------------------------------------------
@@ -930,8 +908,6 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
         TOML that :func:`parse_scenario` reads back to an equal ``ScenarioFile``.
     """
     sc = sf.scenario
-    names = {f.name for f in dataclasses.fields(sc)}
-    get = lambda field, default=None: getattr(sc, field, default) if field in names else default  # noqa: E731
     lines = []
     if sf.name:
         lines.append(f"name = {_toml_value(sf.name)}")
@@ -952,10 +928,12 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
                    ("actuator_limits", bool(sf.actuator_limits))])
     table("sea", [("hs", float(sc.hs_m)), ("seed", int(sc.seed)), ("current_speed", float(sc.current_speed)),
                   ("current_dir_deg", math.degrees(sc.current_dir)), ("drift_scale", float(sc.drift_scale))])
-    gains = dict(get("params", {}) or {})
-    gains.update(sf.params)
-    table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward))]
-          + sorted(gains.items()))
+    # the gains of this law's loop (another law's keys, e.g. Delta for ALOS, would be refused)
+    from amsv_blocks.systems.loops import loop_param_keys
+
+    known = set().union(*loop_param_keys(sf.guidance, True).values())
+    gains = sorted((k, v) for k, v in dict(sc.params).items() if k in known)
+    table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward))] + gains)
     table("run", [("speed", float(sc.u_cruise)), ("duration", sc.t_final_s), ("dt", float(sc.dt_s)),
                   ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", float(sc.steady_start_s)),
                   ("end_margin", float(sc.end_margin_m))])

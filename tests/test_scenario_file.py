@@ -285,3 +285,21 @@ def test_round_trip_through_toml(pts, hs, seed, cur, cur_dir, speed, law, circle
     a, b = dataclasses.asdict(again.scenario), dataclasses.asdict(sf.scenario)
     a.pop("current_dir"), b.pop("current_dir")
     assert a == b
+
+
+def test_run_case_equals_run_scenario_on_the_route_without_obstacles():
+    from amsv_blocks.scenario_file import run_case
+    from amsv_blocks.systems.run import run_scenario
+
+    sf = parse_scenario(doc(run={"duration": 10.0}, guidance={"law": "ilos", "sigma_ilos": 0.2}))
+    a = run_case(sf)
+    b = run_scenario(None, sf.scenario)
+    assert a.guidance == b.guidance == "ilos"
+    np.testing.assert_array_equal(a.t, b.t)
+    for name in ("x", "y", "psi", "y_e", "tau_r"):
+        np.testing.assert_array_equal(a[name], b[name])
+
+
+def test_guidance_refuses_keys_with_their_own_place():
+    with pytest.raises(ScenarioFileError, match=r"\[guidance\] hs = 2.0: is set by \[sea\] hs"):
+        parse_scenario(doc(guidance={"hs": 2.0}))
