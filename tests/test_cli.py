@@ -1,0 +1,144 @@
+"""The amsv command line end to end in a temporary folder, on a small case."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from amsv_blocks import results
+from amsv_blocks.cli import build_parser, main, parse_seeds
+
+SMALL = """\
+name = "small"
+[route]
+waypoints = [[0, 0], [600, 100], [1100, 500]]
+[sea]
+hs = 2.0
+current_speed = 0.3
+current_dir_deg = 90
+[run]
+speed = 2.5
+duration = 40
+y_e0 = 10
+[[obstacles]]
+circle = [300, 40, 30]
+"""
+
+
+@pytest.fixture
+def small(tmp_path):
+    f = tmp_path / "small.toml"
+    f.write_text(SMALL)
+    return f
+
+
+def test_run_writes_everything(small, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(small), "--out", str(out), "--animate", "--frames", "6", "--quiet"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert names >= {"track.png", "timeseries.png", "timeseries.parquet", "metrics.json", "path.json", "path.png",
+                     "scenario.toml", "animation.gif"}
+    with Image.open(out / "animation.gif") as im:
+        assert im.n_frames == 6
+    stored = json.loads((out / "metrics.json").read_text())
+    run = results.read_run(out)
+    assert run.t[-1] == pytest.approx(40.0) and run.description["current_speed"] == 0.3
+    # the metrics stored are those of the time series stored
+    again = results.run_metrics(run, steady_start_s=20.0)
+    assert stored["metrics"]["ye_rms_m"] == pytest.approx(again["ye_rms_m"], rel=1e-12)
+    assert stored["metrics"]["min_clearance_m"] > 0
+    path = json.loads((out / "path.json").read_text())
+    assert path["length_m"] > path["length_before_avoidance_m"]  # a detour around the rock
+    assert len(path["avoidance"]) == 1
+    # the written scenario is the case, every default spelt out
+    from amsv_blocks.scenario_file import load_scenario
+
+    assert load_scenario(out / "scenario.toml") == load_scenario(small)
+    assert "least clearance" in capsys.readouterr().out
+
+
+def test_plan_and_validate(small, tmp_path, capsys):
+    assert main(["validate", str(small)]) == 0
+    assert "ok (ft-eso-los, 3 poses" in capsys.readouterr().out
+    assert main(["plan", str(small), "--out", str(tmp_path / "plan")]) == 0
+    data = json.loads((tmp_path / "plan" / "path.json").read_text())
+    s = np.array(data["samples"]["s_m"])
+    assert s[0] == 0.0 and s[-1] == pytest.approx(data["length_m"])
+    assert [t["x_m"] for t in data["targets"]] == pytest.approx([0.0, 600.0, 1100.0])
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        (("speed = 2.5", "speed = -2.5"), "[run] speed = -2.5"),
+        (("hs = 2.0", "hz = 2.0"), "[sea] hz"),
+        (("[run]", "[runn]"), "runn"),
+        (("circle = [300, 40, 30]", "circle = [300, 40]"), "circle"),
+        (("[run]", "[guidance]\nDelta = -3\n[run]"), "Delta"),  # the block's own validator
+        (("[run]", "[guidance]\nlaw = \"pid\"\n[run]"), "[guidance] law"),
+    ],
+)
+def test_validate_refuses_a_broken_file_naming_the_key(small, capsys, change, named):
+    small.write_text(SMALL.replace(*change))
+    assert main(["validate", str(small)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert named in err and str(small) in err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_unavoidable_obstacle_and_missing_file(small, tmp_path, capsys):
+    small.write_text(SMALL.replace("circle = [300, 40, 30]", "circle = [0, 0, 30]"))
+    assert main(["plan", str(small), "--out", str(tmp_path / "p")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot be avoided" in err and "start_blocked" in err
+    assert main(["run", str(tmp_path / "none.toml"), "--out", str(tmp_path / "o")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+
+
+def test_campaign_in_process(small, tmp_path, capsys):
+    small.write_text(SMALL.replace("duration = 40", "duration = 10"))
+    out = tmp_path / "camp"
+    assert main(["campaign", str(small), "--seeds", "1-2", "5", "--out", str(out), "--quiet"]) == 0
+    table, meta = results.read_table(out / "campaign", with_metadata=True)
+    assert list(table["seed"]) == [1, 2, 5] and meta["seeds"] == [1, 2, 5]
+    assert not table["diverged"].any()
+    # different seas, different errors
+    assert table["ye_rms_m"].nunique() == 3
+
+
+def test_parse_seeds():
+    assert parse_seeds(["1", "3-5", "4", "7,8"]) == [1, 3, 4, 5, 7, 8]
+    for bad in (["x"], ["5-3"], ["-1"], []):
+        with pytest.raises(ValueError, match="--seeds"):
+            parse_seeds(bad)
+
+
+def test_help_of_every_command(capsys):
+    parser = build_parser()
+    for cmd in ("run", "plan", "validate", "report", "campaign"):
+        with pytest.raises(SystemExit) as ex:
+            parser.parse_args([cmd, "--help"])
+        assert ex.value.code == 0
+        assert "usage: amsv " + cmd in capsys.readouterr().out
+
+
+def test_console_script_exit_codes(small, tmp_path):
+    exe = shutil.which("amsv", path=os.pathsep.join([str(pathlib.Path(sys.executable).parent),
+                                                     os.environ.get("PATH", "")]))
+    cmd = [exe] if exe else [sys.executable, "-m", "amsv_blocks.cli"]
+    ok = subprocess.run(cmd + ["validate", str(small)], capture_output=True, text=True, cwd=tmp_path)
+    assert ok.returncode == 0, ok.stderr
+    small.write_text(SMALL.replace("hs = 2.0", "hs = \"high\""))
+    bad = subprocess.run(cmd + ["validate", str(small)], capture_output=True, text=True, cwd=tmp_path)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert bad.stderr.strip().endswith('[sea] hs = "high": must be a number (m)')
+    usage = subprocess.run(cmd + ["run", str(small)], capture_output=True, text=True, cwd=tmp_path)
+    assert usage.returncode == 2 and "--out" in usage.stderr
