@@ -157,7 +157,25 @@ def merge_params(defaults: Mapping, overrides: Mapping | None, block: str) -> di
 
 
 def check_finite(name: str, value) -> float:
-    """Return ``value`` as float, or raise ``ValueError`` naming it if not finite."""
+    """Return ``value`` as float, or raise ``ValueError`` naming it if not finite.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name used in the message.
+    value : float
+        The value to check.
+
+    Returns
+    -------
+    float
+        ``value`` as a finite float.
+
+    Raises
+    ------
+    ValueError
+        ``value`` is not a real number, or is NaN or infinite.
+    """
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -168,7 +186,27 @@ def check_finite(name: str, value) -> float:
 
 
 def check_positive(name: str, value, allow_zero: bool = False) -> float:
-    """Return ``value`` as float, or raise ``ValueError`` naming it if not positive."""
+    """Return ``value`` as float, or raise ``ValueError`` naming it if not positive.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name used in the message.
+    value : float
+        The value to check.
+    allow_zero : bool
+        Accept ``0`` too.
+
+    Returns
+    -------
+    float
+        ``value`` as a finite float, ``> 0`` (``>= 0`` with ``allow_zero``).
+
+    Raises
+    ------
+    ValueError
+        ``value`` is not finite, or not positive.
+    """
     v = check_finite(name, value)
     if v < 0 or (v == 0 and not allow_zero):
         bound = ">= 0" if allow_zero else "> 0"
@@ -177,7 +215,27 @@ def check_positive(name: str, value, allow_zero: bool = False) -> float:
 
 
 def check_in_interval(name: str, value, low: float, high: float) -> float:
-    """Return ``value`` as float, or raise ``ValueError`` unless ``low < value < high``."""
+    """Return ``value`` as float, or raise ``ValueError`` unless ``low < value < high``.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name used in the message.
+    value : float
+        The value to check.
+    low, high : float
+        The open interval's ends.
+
+    Returns
+    -------
+    float
+        ``value`` as a float inside ``(low, high)``.
+
+    Raises
+    ------
+    ValueError
+        ``value`` is not finite or lies outside the open interval.
+    """
     v = check_finite(name, value)
     if not (low < v < high):
         raise ValueError(f"parameter {name!r} must lie in ({low}, {high}), got {value!r}")
@@ -187,8 +245,22 @@ def check_in_interval(name: str, value, low: float, high: float) -> float:
 def check_limit(name: str, value) -> float:
     """Return a positive bound as float; ``inf`` is allowed and means "no limit".
 
-    Raises ``ValueError`` naming the parameter for NaN, zero, negative or
-    non-numeric values.
+    Parameters
+    ----------
+    name : str
+        Parameter name used in the message.
+    value : float
+        The bound; ``inf`` for none.
+
+    Returns
+    -------
+    float
+        ``value`` as a float ``> 0`` (possibly ``inf``).
+
+    Raises
+    ------
+    ValueError
+        NaN, zero, negative or non-numeric values; the message names the parameter.
     """
     try:
         v = float(value)
