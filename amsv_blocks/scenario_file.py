@@ -137,8 +137,9 @@ class Key:
         ``"float"``, ``"int"``, ``"bool"``, ``"str"``, ``"choice"``, ``"points"`` (rows of
         numbers) or ``"row"`` (one row).
     low, high : float
-        Allowed range (``None``: unbounded); ``open_low`` / ``open_high``
-        exclude the end.
+        Allowed range (``None``: unbounded).
+    open_low, open_high : bool
+        Exclude the low / high end from the range.
     choices : callable or tuple
         The valid strings of a ``"choice"`` (a callable is asked at check time).
     columns : tuple of int
