@@ -532,7 +532,8 @@ def actuator_limits(sf: ScenarioFile) -> dict:
             "tau_r_max": float(params.get("tau_r_max", SUPPLY_TAU_R_MAX if on else math.inf))}
 
 
-def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int | None = None):
+def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int | None = None, vessel=None,
+             params: Mapping | None = None):
     """Simulate a scenario file's case on its planned route.
 
     Parameters
@@ -543,6 +544,12 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
         From :func:`plan_route` (planned here if not given).
     seed : int, optional
         Noise seed instead of the file's.
+    vessel : control.InputOutputSystem, optional
+        A ship of your own instead of ``[ship] model`` (the vessel signal
+        contract of ``build_loop``, docs/own_ship.md).
+    params : dict, optional
+        Further block-parameter overrides (e.g. the controllers' nominal
+        model ``m11_nom``... of your ship), applied last.
 
     Returns
     -------
@@ -568,10 +575,11 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     else:
         t_final = sc.t_final_s
     limits = {k: v for k, v in actuator_limits(sf).items() if math.isfinite(v)}
-    return _run_on_path(sf, route.path, t_final=t_final, seed=seed, params=limits)
+    return _run_on_path(sf, route.path, t_final=t_final, seed=seed, params={**limits, **dict(params or {})},
+                        vessel=vessel)
 
 
-def _run_on_path(sf, path, *, t_final, seed, params):
+def _run_on_path(sf, path, *, t_final, seed, params, vessel=None):
     """``run_scenario``'s steps on a given path (the avoided one); the same result on the route's own."""
     import time
 
@@ -583,7 +591,10 @@ def _run_on_path(sf, path, *, t_final, seed, params):
     seed = sc.seed if seed is None else int(seed)
     t0 = time.perf_counter()
     block_params = {**sc.block_params(), **params}
-    loop = build_loop(sc.guidance, path, block_params, **sc.loop_options())
+    options = sc.loop_options()
+    if vessel is not None:
+        options["vessel"] = vessel
+    loop = build_loop(sc.guidance, path, block_params, **options)
     T = np.arange(int(round(t_final / sc.dt_s)) + 1) * sc.dt_s
     U = _run.input_signals(sc, T, seed, {k: v for k, v in block_params.items() if k.startswith("nav_")} or None)
     X0 = _run.initial_state(loop, path, s0=sc.s0_m, y_e0=sc.y_e0_m, u0=sc.u_cruise, v0=sc.initial_sway())
