@@ -20,6 +20,8 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.superfences
+  - pymdownx.snippets:
+      check_paths: true
   - pymdownx.highlight
   - pymdownx.arithmatex:
       generic: true
