@@ -5,8 +5,10 @@ Format
 Time series and tables are written as **Parquet** (through pyarrow): the
 float64 samples come back bit for bit, signal names such as ``tau_w[0]`` are
 kept as column names, the run's description (guidance law, step, seed, ...)
-travels in the file's own metadata, and a 2500 s run of 55 signals at
-0.05 s takes about a fifth of the CSV's space and reads ten times faster.
+travels in the file's own metadata, and it is compact and fast: an 874 s
+run of 55 signals at 0.05 s (17,487 rows) measured 9.4 MB against the
+CSV's 19.0 MB, written in 0.25 s against 5.4 s and read in 0.08 s against
+0.24 s.
 Where pyarrow is missing (or with ``fmt="csv"``) the same table is written
 as CSV with every float in its shortest round-tripping form (``repr``), so
 it too reads back equal, and the description goes to ``run.json``.
