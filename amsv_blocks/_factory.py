@@ -289,7 +289,7 @@ def make_block(spec: BlockSpec, params: Mapping | None = None, name: str | None 
         out,
         inputs=list(spec.inputs),
         outputs=list(spec.outputs),
-        states=list(spec.states) or None,  # None: a static block (nlsys rejects [] without an update)
+        states=list(spec.states),
         name=name or spec.name,
         params=merged,
     )
