@@ -26,6 +26,7 @@ it; a run that diverges ends with status 1. Success is 0.
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import json
 import math
@@ -36,7 +37,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["main", "build_parser", "parse_seeds", "path_summary"]
+__all__ = ["main", "build_parser", "parse_seeds", "path_summary", "campaign_run"]
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -261,46 +262,102 @@ def _cmd_report(args) -> int:
     return EXIT_OK
 
 
+@functools.lru_cache(maxsize=4)
+def _case_and_route(file: str):
+    """A scenario file and its planned route, once per process (a Dask worker plans it once)."""
+    from amsv_blocks.scenario_file import load_scenario, plan_route
+
+    sf = load_scenario(file)
+    return sf, plan_route(sf)
+
+
+def campaign_run(law: str, regime: str, seed: int, gains) -> dict:
+    """One campaign row: the scenario file ``regime`` run with noise seed ``seed``.
+
+    The run function of :func:`amsv_blocks.systems.campaign.run_campaign`
+    for ``amsv campaign``: the task's *regime* label is the scenario file's
+    path, its *law* the file's guidance law.
+
+    Parameters
+    ----------
+    law : str
+        The guidance law (must be the file's).
+    regime : str
+        Path of the scenario file.
+    seed : int
+        Noise seed.
+    gains : Mapping
+        Block-parameter overrides on top of the file's (may be empty).
+
+    Returns
+    -------
+    dict
+        The scalar metrics of :func:`amsv_blocks.results.run_metrics`
+        (``None`` as NaN) and ``diverged = False``.
+
+    Raises
+    ------
+    ValueError
+        ``law`` is not the file's guidance law.
+    """
+    from amsv_blocks import results
+    from amsv_blocks.scenario_file import actuator_limits, run_case
+
+    sf, route = _case_and_route(regime)
+    if law != sf.guidance:
+        raise ValueError(f"campaign_run: {regime} runs {sf.guidance!r}, not {law!r}")
+    res = run_case(sf, route, seed=int(seed), params=dict(gains or {}) or None)
+    metrics = results.run_metrics(res, field=route.field, **actuator_limits(sf))
+    row = {k: (math.nan if v is None else v) for k, v in metrics.items() if not isinstance(v, list)}
+    row["diverged"] = False
+    return row
+
+
 def _cmd_campaign(args) -> int:
     import pandas as pd
     from tqdm.auto import tqdm
 
     from amsv_blocks import results
-    from amsv_blocks.scenario_file import actuator_limits, load_scenario, plan_route, run_case
+    from amsv_blocks.scenario_file import load_scenario
     from amsv_blocks.simulate import SimulationDiverged
 
     sf = load_scenario(args.file)
     seeds = parse_seeds(args.seeds)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    route = plan_route(sf)
-    campaign = None
+    file = str(pathlib.Path(args.file).resolve())
+    _case_and_route(file)  # plan (and refuse an unplannable route) before any worker starts
     try:
         campaign = importlib.import_module("amsv_blocks.systems.campaign")
     except ModuleNotFoundError:
+        campaign = None
+    if campaign is None and (args.scheduler or not args.in_process):
         if args.scheduler:
             raise ValueError("--scheduler needs amsv_blocks.systems.campaign (Dask), which this install lacks")
-    runner = getattr(campaign, "run_seeds", None) if campaign is not None else None
-    if runner is not None and args.scheduler is not None:
-        frame = runner(sf, seeds, scheduler=args.scheduler, route=route)
+        args.in_process = True
+    suffix = ".parquet" if args.format == "parquet" else ".csv"
+    if not args.in_process:
+        tasks = campaign.make_tasks([sf.guidance], [file], seeds)
+        frame = campaign.run_campaign(campaign_run, tasks, out / f"campaign{suffix}", scheduler=args.scheduler,
+                                      progress=not args.quiet)
+        table = out / f"campaign{suffix}"
     else:
         rows = []
-        limits = actuator_limits(sf)
-        for seed in tqdm(seeds, desc=f"campaign {pathlib.Path(sf.source).stem}", unit="seed", disable=args.quiet):
-            row = {"seed": seed, "guidance": sf.guidance, "diverged": False}
+        for seed in tqdm(seeds, desc=f"campaign {pathlib.Path(file).stem}", unit="seed", disable=args.quiet):
+            row = {"law": sf.guidance, "regime": file, "seed": seed}
             try:
-                res = run_case(sf, route, seed=seed)
-                row.update({k: v for k, v in results.run_metrics(res, field=route.field, **limits).items()
-                            if not isinstance(v, list)})
+                row.update(campaign_run(sf.guidance, file, seed, {}))
+                row["diverged_reason"] = ""
             except SimulationDiverged as exc:
-                row.update(diverged=True, diverged_at_s=float(exc.time))
+                row.update(diverged=True, diverged_reason=str(exc))
             rows.append(row)
         frame = pd.DataFrame(rows)
-    table = results.write_table(frame, out / "campaign", fmt=args.format,
-                                metadata={"scenario": sf.source, "seeds": seeds, "guidance": sf.guidance})
-    summary = frame.drop(columns=["seed"]).describe().T if len(frame) > 1 else frame.T
-    print(summary.to_string(max_rows=30))
-    print(f"wrote {table}")
+        table = results.write_table(frame, out / "campaign", fmt=args.format,
+                                    metadata={"scenario": file, "seeds": seeds, "guidance": sf.guidance})
+    cols = [c for c in ("seed", "diverged", "settling_time_s", "ye_max_m", "ye_rms_m", "tau_r_peak_Nm",
+                        "min_clearance_m") if c in frame.columns]
+    print(frame[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print(f"wrote {table} ({len(frame)} runs, {int(frame['diverged'].sum())} diverged)")
     return EXIT_OK
 
 
@@ -361,7 +418,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="scenario file (TOML)")
     p.add_argument("--seeds", nargs="+", required=True, help="seeds: integers and ranges a-b, e.g. 1 2 10-20")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address (default: run in this process)")
+    p.add_argument("--scheduler", default=None,
+                   help="address of a running Dask scheduler (default: a local cluster of 2 worker processes)")
+    p.add_argument("--in-process", action="store_true", help="run the seeds one after the other in this process")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="table format")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_campaign)

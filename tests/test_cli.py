@@ -106,12 +106,32 @@ def test_unavoidable_obstacle_and_missing_file(small, tmp_path, capsys):
 def test_campaign_in_process(small, tmp_path, capsys):
     small.write_text(SMALL.replace("duration = 40", "duration = 10"))
     out = tmp_path / "camp"
-    assert main(["campaign", str(small), "--seeds", "1-2", "5", "--out", str(out), "--quiet"]) == 0
+    assert main(["campaign", str(small), "--seeds", "1-2", "5", "--out", str(out), "--quiet", "--in-process"]) == 0
     table, meta = results.read_table(out / "campaign", with_metadata=True)
     assert list(table["seed"]) == [1, 2, 5] and meta["seeds"] == [1, 2, 5]
     assert not table["diverged"].any()
-    # different seas, different errors
-    assert table["ye_rms_m"].nunique() == 3
+    assert table["ye_rms_m"].nunique() == 3  # different seas, different errors
+    # a row is the run of that seed
+    from amsv_blocks.scenario_file import load_scenario, plan_route, run_case
+
+    sf = load_scenario(small)
+    route = plan_route(sf)
+    again = results.run_metrics(run_case(sf, route, seed=2), field=route.field)
+    assert table.loc[table["seed"] == 2, "ye_rms_m"].item() == again["ye_rms_m"]
+    assert "3 runs, 0 diverged" in capsys.readouterr().out
+
+
+def test_campaign_on_dask_equals_in_process(small, tmp_path):
+    campaign = pytest.importorskip("amsv_blocks.systems.campaign")
+    pytest.importorskip("distributed")
+    small.write_text(SMALL.replace("duration = 40", "duration = 5"))
+    assert main(["campaign", str(small), "--seeds", "3", "4", "--out", str(tmp_path / "a"), "--quiet"]) == 0
+    dask_table = campaign.read_table(tmp_path / "a" / "campaign.parquet")
+    assert main(["campaign", str(small), "--seeds", "3", "4", "--out", str(tmp_path / "b"), "--quiet",
+                 "--in-process"]) == 0
+    local = results.read_table(tmp_path / "b" / "campaign")
+    assert list(dask_table["seed"]) == [3, 4]
+    assert list(dask_table["ye_rms_m"]) == list(local["ye_rms_m"])
 
 
 def test_parse_seeds():
@@ -142,3 +162,15 @@ def test_console_script_exit_codes(small, tmp_path):
     assert bad.stderr.strip().endswith('[sea] hs = "high": must be a number (m)')
     usage = subprocess.run(cmd + ["run", str(small)], capture_output=True, text=True, cwd=tmp_path)
     assert usage.returncode == 2 and "--out" in usage.stderr
+
+
+def test_report_calls_the_report_module(monkeypatch, tmp_path):
+    import types
+
+    seen = {}
+    fake = types.ModuleType("amsv_blocks.analysis.studies.reproduce")
+    fake.main = lambda argv: seen.setdefault("argv", argv)
+    monkeypatch.setitem(sys.modules, "amsv_blocks.analysis.studies.reproduce", fake)
+    out = str(tmp_path / "rep")
+    assert main(["report", "--quick", "--out", out, "--stage", "tables"]) == 0
+    assert seen["argv"] == ["--out", out, "--quick", "--stage", "tables"]
