@@ -1,7 +1,7 @@
 site_name: amsv-blocks
 site_description: python-control blocks for autonomous marine surface vessels - spiral path planning, obstacle avoidance, finite-time path following
 docs_dir: docs
-site_dir: site
+site_dir: build/site
 strict: true
 exclude_docs: |
   hooks/

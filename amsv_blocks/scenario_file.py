@@ -490,7 +490,10 @@ def plan_route(sf: ScenarioFile) -> PlannedRoute:
         The route cannot be planned, or not around the obstacles (the
         message names the file and the avoidance's reason).
     """
-    from amsv_blocks.avoidance.replan import LocalReplanner, check_targets, plan_around
+    try:  # the avoidance package's own names (older layouts keep them in its replan module)
+        from amsv_blocks.avoidance import LocalReplanner, check_targets, plan_around
+    except ImportError:
+        from amsv_blocks.avoidance.replan import LocalReplanner, check_targets, plan_around
 
     global_path = sf.global_path()
     field = sf.obstacle_field()

@@ -37,25 +37,26 @@ EXTRA_SECTIONS = {"States", "Inputs", "Outputs"}
 
 #: Modules whose docstrings are not yet clean; owned elsewhere (see the module docstring).
 PENDING = {
-    # blocks
-    "amsv_blocks.alos", "amsv_blocks.command_filter", "amsv_blocks.fgo", "amsv_blocks.heading",
-    "amsv_blocks.ilos", "amsv_blocks.los", "amsv_blocks.navigation", "amsv_blocks.reference",
-    "amsv_blocks.surge", "amsv_blocks.vessel", "amsv_blocks.waves", "amsv_blocks.metrics",
-    # simulation
-    "amsv_blocks.simulate",
-    # planning and avoidance
+    # blocks and simulation
+    "amsv_blocks.navigation", "amsv_blocks.waves", "amsv_blocks.metrics", "amsv_blocks.simulate",
+    # planning and avoidance (passing on the avoid branch, not merged here)
     "amsv_blocks.planning.path", "amsv_blocks.planning.planner", "amsv_blocks.planning.replan",
     "amsv_blocks.planning.spiral", "amsv_blocks.avoidance.astar", "amsv_blocks.avoidance.grid_astar",
     "amsv_blocks.avoidance.lattice", "amsv_blocks.avoidance.maps", "amsv_blocks.avoidance.obstacles",
     "amsv_blocks.avoidance.replan", "amsv_blocks.avoidance.smoother",
-    # systems and analysis
-    "amsv_blocks.systems.loops", "amsv_blocks.systems.run", "amsv_blocks.systems.scenario",
-    "amsv_blocks.analysis.avoidance", "amsv_blocks.analysis.frequency", "amsv_blocks.analysis.linearise",
-    "amsv_blocks.analysis.low_sideslip", "amsv_blocks.analysis.lyapunov",
-    "amsv_blocks.analysis.monte_carlo", "amsv_blocks.analysis.navigation", "amsv_blocks.analysis.open_loop",
-    "amsv_blocks.analysis.planning_figures", "amsv_blocks.analysis.report_io", "amsv_blocks.analysis.reproduce",
-    "amsv_blocks.analysis.stability", "amsv_blocks.analysis.stability_report", "amsv_blocks.analysis.step_check",
-    "amsv_blocks.analysis.tables", "amsv_blocks.analysis.wave_figure",
+    # systems
+    "amsv_blocks.systems.campaign", "amsv_blocks.systems.loops", "amsv_blocks.systems.run",
+    "amsv_blocks.systems.scenario",
+    # analysis and its studies
+    "amsv_blocks.analysis.tuning",
+    "amsv_blocks.analysis.studies.avoidance", "amsv_blocks.analysis.studies.frequency",
+    "amsv_blocks.analysis.studies.linearise", "amsv_blocks.analysis.studies.low_sideslip",
+    "amsv_blocks.analysis.studies.lyapunov", "amsv_blocks.analysis.studies.monte_carlo",
+    "amsv_blocks.analysis.studies.navigation", "amsv_blocks.analysis.studies.open_loop",
+    "amsv_blocks.analysis.studies.planning_figures", "amsv_blocks.analysis.studies.report_io",
+    "amsv_blocks.analysis.studies.reproduce", "amsv_blocks.analysis.studies.stability",
+    "amsv_blocks.analysis.studies.stability_report", "amsv_blocks.analysis.studies.step_check",
+    "amsv_blocks.analysis.studies.tables", "amsv_blocks.analysis.studies.wave_figure",
 }  # fmt: skip
 
 
