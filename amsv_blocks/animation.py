@@ -68,6 +68,18 @@ def frame_indices(n_samples: int, frames: int | None = None, stride: int | None 
     return np.unique(np.round(np.linspace(0, n_samples - 1, frames)).astype(int))
 
 
+def _fit_box(x0: float, x1: float, y0: float, y1: float, aspect: float):
+    """Widen the shorter side of a box about its centre to width / height = ``aspect``."""
+    w, h = x1 - x0, y1 - y0
+    if w < aspect * h:
+        c, w = 0.5 * (x0 + x1), aspect * h
+        x0, x1 = c - 0.5 * w, c + 0.5 * w
+    else:
+        c, h = 0.5 * (y0 + y1), w / aspect
+        y0, y1 = c - 0.5 * h, c + 0.5 * h
+    return (x0, x1), (y0, y1)
+
+
 def animate_run(result, path=None, field=None, *, d_safe: float | None = None, frames: int | None = None,
                 stride: int | None = None, fps: int = 20, title: str | None = None):
     """An animation of a run.
@@ -105,7 +117,7 @@ def animate_run(result, path=None, field=None, *, d_safe: float | None = None, f
     psi_d = np.asarray(result["psi_d"]) if "psi_d" in result.signals else None
     idx = frame_indices(len(t), frames, stride)
 
-    fig, (ax, ax_e) = plt.subplots(1, 2, figsize=(10, 5.2), width_ratios=(3, 1), layout="constrained")
+    fig, (ax, ax_e) = plt.subplots(1, 2, figsize=(10, 5.2), dpi=80, width_ratios=(3, 1), layout="constrained")
     plot_obstacles(ax, field, d_safe)
     if path is not None:
         _, px, py, _, _ = path.sample(2.0)
@@ -119,8 +131,9 @@ def animate_run(result, path=None, field=None, *, d_safe: float | None = None, f
         ys.append(py)
     xs, ys = np.concatenate(xs), np.concatenate(ys)
     pad = 160.0
-    ax.set_xlim(xs.min() - pad, xs.max() + pad)
-    ax.set_ylim(ys.min() - pad, ys.max() + pad)
+    (x0, x1), (y0, y1) = _fit_box(xs.min() - pad, xs.max() + pad, ys.min() - pad, ys.max() + pad, 1.25)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")

@@ -157,12 +157,24 @@ def plot_track(result, path=None, field=None, *, global_path=None, d_safe: float
     import matplotlib.patches as mpatches
     import matplotlib.pyplot as plt
 
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(10, 6.2), layout="constrained")
-    else:
-        fig = ax.figure
     t = np.asarray(result.t)
     x, y, psi = (np.asarray(result[k]) for k in ("x", "y", "psi"))
+    if ax is None:
+        # the figure's shape follows the track's (a long straight run is not drawn in a square)
+        xs, ys = [x], [y]
+        if path is not None:
+            _, px, py, _, _ = path.sample(10.0)
+            xs.append(px)
+            ys.append(py)
+        if hasattr(field, "extent"):
+            xs.append(np.array(field.extent[:2]))
+            ys.append(np.array(field.extent[2:]))
+        span_x = np.ptp(np.concatenate(xs)) + 300.0
+        span_y = np.ptp(np.concatenate(ys)) + 300.0
+        height = float(np.clip(10.0 * span_y / span_x + 1.2, 4.0, 9.0))
+        fig, ax = plt.subplots(figsize=(10, height), layout="constrained")
+    else:
+        fig = ax.figure
     plot_obstacles(ax, field, d_safe)
     if global_path is not None and path is not None and abs(global_path.length - path.length) > 1e-6:
         _, gx, gy, _, _ = global_path.sample(2.0)
