@@ -197,7 +197,7 @@ def _cmd_run(args) -> int:
 
     bar.set_postfix_str(f"simulating {sf.guidance}")
     t0 = time.perf_counter()
-    res = run_case(sf, route, seed=args.seed)
+    res = run_case(sf, route, seed=args.seed, progress=not args.quiet)
     wall = time.perf_counter() - t0
     bar.update(1)
 

@@ -303,3 +303,15 @@ def test_run_case_equals_run_scenario_on_the_route_without_obstacles():
 def test_guidance_refuses_keys_with_their_own_place():
     with pytest.raises(ScenarioFileError, match=r"\[guidance\] hs = 2.0: is set by \[sea\] hs"):
         parse_scenario(doc(guidance={"hs": 2.0}))
+
+
+def test_progress_run_in_pieces_is_the_same_run():
+    from amsv_blocks.scenario_file import run_case
+
+    sf = parse_scenario(doc(run={"duration": 12.0}, obstacles=[{"circle": [300, 340, 20]}]))
+    a = run_case(sf)
+    b = run_case(sf, progress=True)
+    np.testing.assert_array_equal(a.t, b.t)
+    assert set(a.signals) == set(b.signals)
+    for name in a.signals:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
