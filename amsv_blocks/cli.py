@@ -77,6 +77,16 @@ def parse_seeds(items: Sequence[str]) -> list[int]:
     return seeds
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
 def path_summary(route, ds: float = 5.0) -> dict:
     """The JSON content of ``path.json``: the path sampled, its targets and the avoidance windows.
 
@@ -125,16 +135,23 @@ def _title(sf) -> str:
 # ----------------------------------------------------------------------------------------------
 
 
+def _check_loop(sf, path) -> None:
+    """Build the case's loop once: the blocks' validators check the gains (a ValueError naming the key)."""
+    from amsv_blocks.systems.loops import build_loop
+
+    try:
+        build_loop(sf.guidance, path, sf.loop_params(), **sf.scenario.loop_options())
+    except ValueError as exc:
+        where = "[ship] model" if "vessel model" in str(exc) else "[guidance]"
+        raise ValueError(f"{sf.source}: {where}: the loop cannot be built: {exc}") from None
+
+
 def _cmd_validate(args) -> int:
     from amsv_blocks.scenario_file import load_scenario
-    from amsv_blocks.systems.loops import build_loop
 
     sf = load_scenario(args.file)
     path = sf.global_path()
-    try:  # the block validators check the gains
-        build_loop(sf.guidance, path, {**sf.loop_params(), "mass_scale": sf.mass_scale}, **sf.scenario.loop_options())
-    except ValueError as exc:
-        raise ValueError(f"{sf.source}: [guidance] {exc}") from None
+    _check_loop(sf, path)
     obs = f", {len(sf.obstacles)} obstacle(s)" if sf.obstacles else ""
     print(f"{sf.source}: ok ({sf.guidance}, {len(sf.scenario.poses)} poses, path {path.length:.0f} m{obs})")
     return EXIT_OK
@@ -184,6 +201,7 @@ def _cmd_run(args) -> int:
     from amsv_blocks.scenario_file import actuator_limits, dump_scenario, load_scenario, plan_route, run_case
 
     sf = load_scenario(args.file)
+    _check_loop(sf, sf.global_path())  # refuse bad gains before planning around obstacles
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stages = ["plan", "simulate", "results", "figures"] + (["animation"] if args.animate else [])
@@ -386,9 +404,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--animate", action="store_true", help="also write animation.gif")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--frames", type=int, default=None, help="animation frames, spread over the run (default 150)")
-    g.add_argument("--stride", type=int, default=None, help="animate every STRIDE-th sample instead")
-    p.add_argument("--fps", type=int, default=20, help="animation frames per second (default 20)")
+    g.add_argument("--frames", type=_positive_int, default=None,
+                   help="animation frames, spread over the run (default 150)")
+    g.add_argument("--stride", type=_positive_int, default=None, help="animate every STRIDE-th sample instead")
+    p.add_argument("--fps", type=_positive_int, default=20, help="animation frames per second (default 20)")
     p.add_argument("--mp4", action="store_true", help="write animation.mp4 (needs ffmpeg; GIF otherwise)")
     p.add_argument("--seed", type=int, default=None, help="noise seed instead of the file's [sea] seed")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="time-series table format")

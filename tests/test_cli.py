@@ -134,6 +134,15 @@ def test_campaign_on_dask_equals_in_process(small, tmp_path):
     assert list(dask_table["ye_rms_m"]) == list(local["ye_rms_m"])
 
 
+@pytest.mark.parametrize("bad", [["--frames", "0"], ["--stride", "-2"], ["--fps", "x"],
+                                 ["--frames", "3", "--stride", "2"]])
+def test_bad_options_stop_before_any_work(small, tmp_path, bad, capsys):
+    with pytest.raises(SystemExit) as ex:
+        main(["run", str(small), "--out", str(tmp_path / "o"), "--animate", *bad])
+    assert ex.value.code == 2 and not (tmp_path / "o").exists()
+    assert "error:" in capsys.readouterr().err
+
+
 def test_parse_seeds():
     assert parse_seeds(["1", "3-5", "4", "7,8"]) == [1, 3, 4, 5, 7, 8]
     for bad in (["x"], ["5-3"], ["-1"], []):
@@ -174,3 +183,15 @@ def test_report_calls_the_report_module(monkeypatch, tmp_path):
     out = str(tmp_path / "rep")
     assert main(["report", "--quick", "--out", out, "--stage", "tables"]) == 0
     assert seen["argv"] == ["--out", out, "--quick", "--stage", "tables"]
+
+
+def test_docs_example_is_a_short_valid_route(capsys):
+    example = pathlib.Path(__file__).resolve().parents[1] / "docs" / "examples" / "route.toml"
+    lines = [ln for ln in example.read_text().splitlines() if ln.strip()]
+    assert len(lines) <= 15
+    assert main(["validate", str(example)]) == 0
+    assert "1 obstacle(s)" in capsys.readouterr().out
+    from amsv_blocks.scenario_file import load_scenario
+
+    sc = load_scenario(example).scenario
+    assert sc.current_speed > 0 and len(sc.poses) == 3
