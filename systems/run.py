@@ -94,6 +94,22 @@ def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict
     With sensor noise in the scenario, also ``n_psi``, ``n_r`` (densities of
     ``nav_params``, the ``nav_*`` keys of ``amsv_blocks.navigation``; ``n_r``
     plus the scenario's constant ``gyro_bias_degps``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``u_cruise``, ``noise_dt_s``, sensor options and gyro bias.
+    T : ndarray
+        Time grid (s), starting at 0.
+    seed : int
+        Seed of the sea (the sensor noise uses a child stream of it).
+    nav_params : dict, optional
+        ``nav_*`` noise densities (default: the navigation block's).
+
+    Returns
+    -------
+    dict
+        Input name -> value (scalar) or array over ``T``.
     """
     nd = scenario.noise_dt_s
     n_noise = int(math.floor(T[-1] / nd + 1e-9)) + 2
@@ -295,9 +311,13 @@ def run_scenario(
 
     t0 = time.perf_counter()
     block_params = {**sc.block_params(guidance), **(params or {})}
-    loop = build_loop(guidance, sc.path(), block_params, **sc.loop_options())
+    # The nav_* densities shape the sensor noise even without the filter block.
+    nav_params = {k: v for k, v in {**dict(sc.params), **block_params}.items() if k.startswith("nav_")}
+    options = sc.loop_options()
+    if not options.get("navigation"):
+        block_params = {k: v for k, v in block_params.items() if not k.startswith("nav_")}
+    loop = build_loop(guidance, sc.path(), block_params, **options)
     T = _time_grid(t_end, step)
-    nav_params = {k: v for k, v in block_params.items() if k.startswith("nav_")}
     U = input_signals(sc, T, seed, nav_params or None)
     X0 = scenario_initial_state(loop, sc)
     try:

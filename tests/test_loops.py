@@ -36,11 +36,6 @@ def _connections(loop):
     return {(ins[i], outs[j]) for i, j in zip(*np.nonzero(C))}
 
 
-def _same_params(a, b):
-    """Equal parameter dicts (the path's tables are arrays)."""
-    return set(a) == set(b) and all(np.array_equal(a[k], b[k]) for k in a)
-
-
 def _rename_guidance(pairs, guidance):
     names = set(GUIDANCE_BLOCKS[guidance])
     def ren(sig):
@@ -53,6 +48,17 @@ def _rename_guidance(pairs, guidance):
 def loops():
     path = PAPER_SCENARIO.path()
     return {g: build_loop(g, path, PAPER_SCENARIO.block_params(g)) for g in GUIDANCE_LAWS}
+
+
+def _same(a, b):
+    """Equal values; arrays (the reference block's path data) element by element."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+def _same_params(p, q):
+    return p.keys() == q.keys() and all(_same(p[k], q[k]) for k in p)
 
 
 @pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
@@ -69,7 +75,7 @@ def test_interface_and_blocks(loops, guidance):
     seen = {}
     for sub in loop.syslist:
         for key, value in sub.params.items():
-            assert np.array_equal(seen.setdefault(key, value), value), key
+            assert _same(seen.setdefault(key, value), value), key
     # Every block input is driven by exactly one signal (nothing left open).
     n_external = np.asarray(loop.input_map).sum(axis=1)
     n_internal = np.asarray(loop.connect_map).sum(axis=1)
@@ -210,7 +216,7 @@ def test_mass_scale_reaches_the_plant_only():
     subs, subs_n = {s.name: s for s in loop.syslist}, {s.name: s for s in nominal.syslist}
     assert subs["vessel"].params["mass_scale"] == pytest.approx(7 / 6)
     for name in ("fgo", "surge", "heading"):
-        assert subs[name].params == subs_n[name].params  # controllers keep the nominal model
+        assert _same_params(subs[name].params, subs_n[name].params)  # controllers keep the nominal model
         assert "mass_scale" not in subs[name].params
 
 
@@ -322,6 +328,10 @@ def test_own_vessel_with_extra_outputs_and_its_parameters():
     assert subs["vessel"].params == {"ship_gain": 2.0} and ship.params == {"ship_gain": 1.0}
     assert "speed_knots" not in loop.output_labels
     assert [lab for lab in loop.state_labels if lab.startswith("vessel_")] == [f"vessel_{s}" for s in "x y psi u v r".split()]
+    with pytest.raises(ValueError, match="ship_gain"):
+        build_loop("ilos", PAPER_SCENARIO.path(), {"ship_gain": math.nan}, vessel=ship)
+    assert {s.name: s for s in build_loop("ilos", PAPER_SCENARIO.path(), {"ship_gain": None, "k4": None},
+                                          vessel=ship).syslist}["vessel"].params == {"ship_gain": 1.0}
     with pytest.raises(ValueError, match="ship_gian") as err:
         build_loop("ilos", PAPER_SCENARIO.path(), {"ship_gian": 2.0}, vessel=ship)
     assert "ship_gain" in str(err.value) and "Delta_ilos" in str(err.value)  # the loop's keys listed
@@ -355,3 +365,47 @@ def test_run_scenario_unknown_key_lists_the_loop_keys():
     # The scenario's own law and mass scale are the defaults.
     res = run_scenario(scenario=dataclasses.replace(_scenario(STRAIGHT, 1.0), guidance="ilos", mass_scale=7 / 6))
     assert (res.guidance, res.mass_scale) == ("ilos", 7 / 6)
+
+
+def test_full_matrix_vessel_in_the_loops():
+    """vessel_model "supply-full": without its couplings it is the diagonal loop, bit for bit."""
+    from amsv_blocks.vessel_full import vessel_full_block
+
+    path = PAPER_SCENARIO.path()
+    by_name = build_loop("ft-eso-los", path, vessel="supply-full")
+    by_block = build_loop("ft-eso-los", path, vessel=vessel_full_block(name="tanker"))
+    for loop in (by_name, by_block):
+        assert _same_params({s.name: s for s in loop.syslist}["vessel"].params, vessel_full_block().params)
+    sc = dataclasses.replace(_scenario(CURVED, 60.0), vessel_model="supply-full")
+    diagonal = run_scenario("ilos", _scenario(CURVED, 60.0))
+    uncoupled = run_scenario("ilos", sc.with_params(m23=0.0, d23=0.0, d32=0.0))
+    coupled = run_scenario("ilos", sc)
+    np.testing.assert_array_equal(uncoupled["y_e"], diagonal["y_e"])
+    assert np.max(np.abs(coupled["y_e"] - diagonal["y_e"])) > 0.1  # the couplings matter
+    with pytest.raises(ValueError, match="m23"):
+        build_loop("alos", path, {"m23": 1e12}, vessel="supply-full")  # M not positive definite
+    with pytest.raises(ValueError, match="m23"):
+        build_loop("alos", path, {"m23": 0.0})  # the diagonal vessel has no coupling
+
+
+def test_a_users_script_from_route_to_eigenvalues():
+    """Plan one's own poses, build, start 20 m off, simulate 120 s, trim on a straight part, linearise."""
+    from amsv_blocks.analysis import linearize_loop, loop_eigenvalues, operating_point
+    from amsv_blocks.systems import initial_state
+    from amsv_blocks.planning import plan_path
+    from amsv_blocks.waves import white_noise
+
+    poses = np.array([(0, 0, 0, 0), (1200, 0, 0, 0), (2000, 700, math.radians(90), 0)], dtype=float)
+    path = plan_path(poses)
+    loop = build_loop("ft-eso-los", path, {"Delta": 15.0, "omega_f": 1.0})
+    T = np.arange(2401) * 0.05
+    W = white_noise(T, n_channels=6, seed=3)
+    U = {"u_ref": 3.0, "u_ref_dot": 0.0, **{f"w[{i}]": W[i] for i in range(6)}}
+    ye = np.asarray(simulate(loop, T, U=U, X0=initial_state(loop, path, y_e0=20.0, u0=3.0)).outputs["y_e"])
+    assert ye[0] == pytest.approx(20.0) and np.max(np.abs(ye[T > 60.0])) < 0.5
+    op = operating_point(loop, path, 500.0, 3.0)  # on the 1.2 km straight lead-in
+    eig = loop_eigenvalues(linearize_loop(loop, op), op)
+    assert eig["max_real_eig"] < 0.0 and abs(eig["symmetry_eig"]) < 1e-6
+    for bad, name in (({"Deltaa": 15.0}, "Deltaa"), ({"Delta": -15.0}, "Delta")):
+        with pytest.raises(ValueError, match=name):
+            build_loop("ft-eso-los", path, bad)

@@ -50,9 +50,10 @@ import osqp
 import scipy.sparse as sp
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.utils import check_positive, merge_params
+from amsv_blocks.planning._checks import check_params, check_real
+from amsv_blocks.utils import merge_params
 
-__all__ = ["DEFAULT_PARAMS", "SmoothResult", "PathSmoother", "resample_polyline", "smoothing_cost"]
+__all__ = ["DEFAULT_PARAMS", "SCHEMA", "validate_params", "SmoothResult", "PathSmoother", "resample_polyline", "smoothing_cost"]
 
 DEFAULT_PARAMS = {
     "w_smooth": 200.0,  # -, weight of cost1 (second differences)
@@ -68,26 +69,81 @@ DEFAULT_PARAMS = {
 }
 
 
+#: Type and range of each option: ("real", low, high, low_open, high_open) or ("int", low, high).
+SCHEMA = {
+    "w_smooth": ("real", 0.0, None, False, False),
+    "w_dev": ("real", 0.0, None, True, False),  # > 0: it makes the QP strictly convex
+    "w_len": ("real", 0.0, None, False, False),
+    "qp_spacing": ("real", 0.0, None, True, False),
+    "qp_margin": ("real", 0.0, None, False, False),
+    "qp_halfplanes": ("int", 0, None),
+    "qp_box_max": ("real", 0.0, None, True, False),
+    "qp_fixed_ends": ("int", 1, None),
+    "osqp_eps": ("real", 0.0, None, True, False),
+    "osqp_max_iter": ("int", 1, None),
+}
+
+
 def _params(params):
-    p = merge_params(DEFAULT_PARAMS, params, "smoother")
-    for key in ("w_smooth", "w_dev", "w_len", "qp_margin"):
-        check_positive(key, p[key], allow_zero=True)
-    if p["w_dev"] <= 0.0:
-        raise ValueError(f"w_dev must be > 0 (it makes the QP strictly convex), got {p['w_dev']!r}")
-    for key in ("qp_spacing", "qp_box_max", "osqp_eps"):
-        check_positive(key, p[key])
-    if int(p["qp_halfplanes"]) < 0 or int(p["qp_fixed_ends"]) < 1 or int(p["osqp_max_iter"]) < 1:
-        raise ValueError("qp_halfplanes must be >= 0, qp_fixed_ends >= 1, osqp_max_iter >= 1")
-    return p
+    return check_params(merge_params(DEFAULT_PARAMS, params, "smoother"), SCHEMA, "smoother")
+
+
+def validate_params(params=None) -> dict:
+    """The smoother options merged with :data:`DEFAULT_PARAMS` and checked.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Overrides.
+
+    Returns
+    -------
+    dict
+        Every option, as float or int.
+
+    Raises
+    ------
+    ValueError
+        An unknown option (the known ones listed) or a bad value (the option named).
+    """
+    return _params(params)
+
+
+def _polyline(x, y, who, n_min=2):
+    try:
+        x = np.asarray(x, float).ravel()
+        y = np.asarray(y, float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"{who}: x and y must be numeric arrays") from None
+    if x.shape != y.shape or x.size < n_min:
+        raise ValueError(f"{who}: x and y must have the same length >= {n_min}, got {x.size} and {y.size}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError(f"{who}: x and y must be finite")
+    return x, y
 
 
 def resample_polyline(x, y, spacing: float):
     """Resample a polyline at (nearly) uniform arc length, keeping both ends.
 
-    Returns ``(xs, ys)`` with ``N + 1`` points, ``N = ceil(length / spacing)``.
+    Parameters
+    ----------
+    x, y : array_like
+        Polyline vertices (m), at least two, finite.
+    spacing : float
+        Target spacing (m), ``> 0``.
+
+    Returns
+    -------
+    xs, ys : ndarray
+        ``N + 1`` points, ``N = max(4, ceil(length / spacing))``.
+
+    Raises
+    ------
+    ValueError
+        Bad points or spacing.
     """
-    x = np.asarray(x, float)
-    y = np.asarray(y, float)
+    spacing = check_real("spacing", spacing, low=0.0, low_open=True, label="resample_polyline: argument")
+    x, y = _polyline(x, y, "resample_polyline")
     seg = np.hypot(np.diff(x), np.diff(y))
     s = np.r_[0.0, np.cumsum(seg)]
     n = max(4, int(math.ceil(s[-1] / spacing - 1e-9)))
@@ -103,7 +159,21 @@ def _diff_matrix(n_pts: int, order: int) -> sp.csc_matrix:
 
 
 def smoothing_cost(px, py, rx, ry, params=None) -> float:
-    """``J = w_smooth cost1 + w_dev cost2 + w_len cost3`` of points ``p`` against rough points ``r``."""
+    """``J = w_smooth cost1 + w_dev cost2 + w_len cost3`` of points ``p`` against rough points ``r``.
+
+    Parameters
+    ----------
+    px, py : array_like
+        Points (m).
+    rx, ry : array_like
+        Rough points (m), same length.
+    params : dict, optional
+        Smoother options (the weights).
+
+    Returns
+    -------
+    float
+    """
     p = _params(params)
     px, py, rx, ry = (np.asarray(a, float) for a in (px, py, rx, ry))
     c1 = np.sum((px[:-2] + px[2:] - 2 * px[1:-1]) ** 2 + (py[:-2] + py[2:] - 2 * py[1:-1]) ** 2)
@@ -209,13 +279,20 @@ class PathSmoother:
         d_safe : float
             Safe distance (m).
 
+        Returns
+        -------
+        SmoothResult
+
         Raises
         ------
         AvoidanceError
             ``smoother_failed`` if OSQP does not return ``solved``.
         """
         p = self.params
-        d_safe = check_positive("d_safe", d_safe)
+        d_safe = check_real("d_safe", d_safe, low=0.0, low_open=True, label="smooth: argument")
+        rough_x, rough_y = _polyline(rough_x, rough_y, "smooth")
+        if not callable(getattr(field, "constraint_data", None)):
+            raise ValueError(f"smooth: the obstacle field needs constraint_data(x, y, k), got {type(field).__name__}")
         rx, ry = resample_polyline(rough_x, rough_y, p["qp_spacing"])
         n = rx.size
         prob = self._problems.get(n)

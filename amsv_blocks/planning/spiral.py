@@ -46,6 +46,7 @@ from functools import cached_property
 import numpy as np
 from scipy.optimize import minimize
 
+from amsv_blocks.planning._checks import check_int, check_real
 from amsv_blocks.utils import wrap_angle
 
 __all__ = ["Segment", "SpiralError", "solve_spiral", "straight_segment", "spiral_cost"]
@@ -115,15 +116,45 @@ class Segment:
         return (0.0,) + tuple(ai / (i + 1) for i, ai in enumerate(self.a))
 
     def kappa(self, s):
-        """Curvature (1/m) at arc length ``s`` from the segment start."""
+        """Curvature (1/m) at arc length ``s`` from the segment start.
+
+        Parameters
+        ----------
+        s : float or ndarray
+            Arc length from the segment start (m).
+
+        Returns
+        -------
+        float or ndarray
+        """
         return _horner(self.a, s)
 
     def dkappa(self, s):
-        """Derivative ``d kappa / ds`` (1/m^2)."""
+        """Derivative ``d kappa / ds`` (1/m^2).
+
+        Parameters
+        ----------
+        s : float or ndarray
+            Arc length from the segment start (m).
+
+        Returns
+        -------
+        float or ndarray
+        """
         return _horner(tuple(i * ai for i, ai in enumerate(self.a))[1:] or (0.0,), s)
 
     def theta(self, s):
-        """Heading (rad, unwrapped) at arc length ``s``."""
+        """Heading (rad, unwrapped) at arc length ``s``.
+
+        Parameters
+        ----------
+        s : float or ndarray
+            Arc length from the segment start (m).
+
+        Returns
+        -------
+        float or ndarray
+        """
         return self.theta0 + _horner(self.theta_coeffs, s)
 
     def xy(self, s, panels: int | None = None):
@@ -131,6 +162,18 @@ class Segment:
 
         Accurate (about 1e-12 relative) for every ``s`` in ``[0, length]``;
         used to build tables and to check end states, not in hot loops.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Arc length(s) from the segment start (m).
+        panels : int, optional
+            Panels of the composite rule (default from length and curvature).
+
+        Returns
+        -------
+        x, y : float or ndarray
+            Position (m).
         """
         s_arr = np.atleast_1d(np.asarray(s, dtype=float))
         tq, wq = _gauss01(12)
@@ -150,7 +193,13 @@ class Segment:
         return x, y
 
     def max_abs_kappa(self) -> float:
-        """Largest ``|kappa|`` on the segment (sampled densely, computed once)."""
+        """Largest ``|kappa|`` on the segment, sampled at 65 points (computed once).
+
+        Returns
+        -------
+        float
+            At most :meth:`peak_abs_kappa` (the exact value).
+        """
         return self._kmax
 
     @cached_property
@@ -160,17 +209,56 @@ class Segment:
         s = np.linspace(0.0, self.length, 65)
         return float(np.max(np.abs(self.kappa(s))))
 
+    def peak_abs_kappa(self) -> float:
+        """Largest ``|kappa|`` on the segment, exact (ends and the roots of ``dkappa``).
+
+        :meth:`max_abs_kappa` samples 65 points and sets the position table's
+        knots; this one is for bounds that must hold (the planner's ``kappa_max``).
+
+        Returns
+        -------
+        float
+            ``max |kappa(s)|`` over ``[0, length]`` (1/m).
+        """
+        return _abs_max(self.a, self.length)
+
+    def peak_abs_dkappa(self) -> float:
+        """Largest ``|d kappa / ds|`` on the segment (1/m^2), exact.
+
+        Returns
+        -------
+        float
+            The sharpness bound the segment needs.
+        """
+        return _abs_max(tuple(i * ai for i, ai in enumerate(self.a))[1:] or (0.0,), self.length)
+
     def start_state(self) -> np.ndarray:
-        """``[x, y, theta, kappa]`` at ``s = 0``."""
+        """``[x, y, theta, kappa]`` at ``s = 0``.
+
+        Returns
+        -------
+        ndarray, shape (4,)
+        """
         return np.array([self.x0, self.y0, self.theta0, self.a[0]], dtype=float)
 
     def end_state(self) -> np.ndarray:
-        """``[x, y, theta, kappa]`` at ``s = length``."""
+        """``[x, y, theta, kappa]`` at ``s = length``.
+
+        Returns
+        -------
+        ndarray, shape (4,)
+        """
         x, y = self.xy(self.length)
         return np.array([x, y, self.theta(self.length), self.kappa(self.length)], dtype=float)
 
     def cost(self) -> float:
-        """``J = 1/2 int_0^sf kappa^2 ds`` (1/m), in closed form."""
+        """``J = 1/2 int_0^sf kappa^2 ds`` (9), in closed form.
+
+        Returns
+        -------
+        float
+            The cost (1/m).
+        """
         return spiral_cost(self.a, self.length)
 
     def shifted(self, u0: float, u1: float, x0: float, y0: float) -> "Segment":
@@ -178,6 +266,17 @@ class Segment:
 
         ``x0, y0`` is the position at ``u0`` (computed by the caller, who
         usually has it more cheaply and consistently from its own table).
+
+        Parameters
+        ----------
+        u0, u1 : float
+            The part, in arc length from this segment's start (m).
+        x0, y0 : float
+            Position at ``u0`` (m).
+
+        Returns
+        -------
+        Segment
         """
         n = len(self.a)
         # Re-expand kappa(u0 + v) in powers of v (binomial theorem).
@@ -188,8 +287,32 @@ class Segment:
         return Segment(float(x0), float(y0), float(self.theta(u0)), tuple(b), float(u1 - u0), self.kind)
 
 
+def _abs_max(coeffs, length: float) -> float:
+    """``max |sum_i c_i s^i|`` over ``[0, length]``: the ends and the real roots of the derivative."""
+    c = np.asarray(coeffs, dtype=float)
+    cand = [0.0, float(length)]
+    if c.size > 2:
+        roots = np.polynomial.polynomial.polyroots(np.polynomial.polynomial.polyder(c))
+        cand += [float(r.real) for r in np.atleast_1d(roots)
+                 if abs(r.imag) <= 1e-9 * max(1.0, abs(r.real)) and 0.0 < r.real < length]
+    return float(np.max(np.abs(np.polynomial.polynomial.polyval(np.array(cand), c))))
+
+
 def spiral_cost(a, length: float) -> float:
-    """``1/2 int_0^length (sum_i a_i s^i)^2 ds`` in closed form."""
+    """``1/2 int_0^length (sum_i a_i s^i)^2 ds`` in closed form (the cost (9)).
+
+    Parameters
+    ----------
+    a : sequence of float
+        Curvature coefficients (``a[i]`` in ``1/m^(i+1)``).
+    length : float
+        Arc length (m).
+
+    Returns
+    -------
+    float
+        The cost (1/m).
+    """
     n = len(a)
     total = 0.0
     for i in range(n):
@@ -199,8 +322,31 @@ def spiral_cost(a, length: float) -> float:
 
 
 def straight_segment(x0: float, y0: float, theta0: float, length: float) -> Segment:
-    """A straight line of ``length`` metres from ``(x0, y0)`` along ``theta0``."""
-    return Segment(float(x0), float(y0), float(theta0), (0.0,), float(length), "straight")
+    """A straight line of ``length`` metres from ``(x0, y0)`` along ``theta0``.
+
+    Parameters
+    ----------
+    x0, y0 : float
+        Start (m).
+    theta0 : float
+        Heading (rad).
+    length : float
+        Length (m), ``>= 0``.
+
+    Returns
+    -------
+    Segment
+        ``kind="straight"``.
+
+    Raises
+    ------
+    ValueError
+        A non-finite value or a negative length (named).
+    """
+    arg = "straight_segment: argument"
+    return Segment(check_real("x0", x0, label=arg), check_real("y0", y0, label=arg),
+                   check_real("theta0", theta0, label=arg), (0.0,), check_real("length", length, low=0.0, label=arg),
+                   "straight")
 
 
 # ---------------------------------------------------------------------------
@@ -411,7 +557,10 @@ def check_order(order) -> int:
 
 def as_state(name, value) -> np.ndarray:
     """``[x, y, theta, kappa]`` as 4 floats (kappa defaults to 0); ``ValueError`` naming ``name`` otherwise."""
-    arr = np.asarray(value, dtype=float).ravel()
+    try:
+        arr = np.asarray(value, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numeric [x, y, theta, kappa], got {value!r}") from None
     if arr.size == 3:
         arr = np.append(arr, 0.0)
     if arr.size != 4:
@@ -472,6 +621,15 @@ def solve_spiral(
     start = as_state("start", start)
     end = as_state("end", end)
     order = check_order(order)
+    arg = "solve_spiral: argument"
+    if not isinstance(wrap, bool):
+        raise ValueError(f"{arg} 'wrap' must be True or False, got {wrap!r}")
+    tol = check_real("tol", tol, low=0.0, low_open=True, label=arg)
+    nquad = check_int("nquad", nquad, low=4, label=arg)
+    if max_turn is not None:
+        max_turn = check_real("max_turn", max_turn, low=0.0, low_open=True, label=arg)
+    if not isinstance(label, str):
+        raise ValueError(f"{arg} 'label' must be a string, got {label!r}")
     dtheta = wrap_angle(end[2] - start[2]) if wrap else float(end[2] - start[2])
     where = f"{label}: " if label else ""
     desc = f"spiral from {_fmt_state(start)} to {_fmt_state(end)}"
