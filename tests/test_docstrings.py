@@ -37,26 +37,8 @@ EXTRA_SECTIONS = {"States", "Inputs", "Outputs"}
 
 #: Modules whose docstrings are not yet clean; owned elsewhere (see the module docstring).
 PENDING = {
-    # blocks and simulation
-    "amsv_blocks.navigation", "amsv_blocks.waves", "amsv_blocks.metrics", "amsv_blocks.simulate",
-    # planning and avoidance (passing on the avoid branch, not merged here)
-    "amsv_blocks.planning.path", "amsv_blocks.planning.planner", "amsv_blocks.planning.replan",
-    "amsv_blocks.planning.spiral", "amsv_blocks.avoidance.astar", "amsv_blocks.avoidance.grid_astar",
-    "amsv_blocks.avoidance.lattice", "amsv_blocks.avoidance.maps", "amsv_blocks.avoidance.obstacles",
-    "amsv_blocks.avoidance.replan", "amsv_blocks.avoidance.smoother",
-    # systems
-    "amsv_blocks.systems.campaign", "amsv_blocks.systems.loops", "amsv_blocks.systems.run",
-    "amsv_blocks.systems.scenario",
-    # analysis and its studies
-    "amsv_blocks.analysis.tuning",
-    "amsv_blocks.analysis.studies.avoidance", "amsv_blocks.analysis.studies.frequency",
-    "amsv_blocks.analysis.studies.linearise", "amsv_blocks.analysis.studies.low_sideslip",
-    "amsv_blocks.analysis.studies.lyapunov", "amsv_blocks.analysis.studies.monte_carlo",
-    "amsv_blocks.analysis.studies.navigation", "amsv_blocks.analysis.studies.open_loop",
-    "amsv_blocks.analysis.studies.planning_figures", "amsv_blocks.analysis.studies.report_io",
-    "amsv_blocks.analysis.studies.reproduce", "amsv_blocks.analysis.studies.stability",
-    "amsv_blocks.analysis.studies.stability_report", "amsv_blocks.analysis.studies.step_check",
-    "amsv_blocks.analysis.studies.tables", "amsv_blocks.analysis.studies.wave_figure",
+    "amsv_blocks.metrics",  # window_max_rms: PR01 (the wear branch edits this module)
+    "amsv_blocks.simulate",  # SimulationDiverged, LoopEvaluator.rhs/output/output_and_rhs: PR01, RT01
 }  # fmt: skip
 
 
