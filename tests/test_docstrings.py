@@ -128,3 +128,13 @@ def test_public_docstrings(module):
 
 def test_allow_list_names_real_modules():
     assert PENDING <= set(MODULES), sorted(PENDING - set(MODULES))
+
+
+def test_every_public_module_is_in_the_api_reference():
+    """A new module gets an API page: docs/api/*.md name every public module (the studies aside)."""
+    import pathlib
+
+    api = pathlib.Path(__file__).resolve().parents[1] / "docs" / "api"
+    listed = set(re.findall(r"^::: (\S+)", "\n".join(p.read_text() for p in api.glob("*.md")), flags=re.M))
+    missing = [m for m in MODULES if m not in listed and ".studies" not in m]
+    assert not missing, f"add to docs/api/: {missing}"
