@@ -1,0 +1,369 @@
+"""Scenario files as TOML: read and validate (:func:`load_scenario`, :func:`parse_scenario`), write back.
+
+Reading checks the whole file against :data:`~amsv_blocks.scenario_schema.SCHEMA`
+before anything is built, turns degrees into radians and bare waypoints into
+poses (step 1 of Algorithm 1), and gives a
+:class:`~amsv_blocks.scenario_schema.ScenarioFile`; :func:`scenario_to_toml`
+and :func:`dump_scenario` write one with every setting spelt out, so that a
+loaded file round-trips (``parse_scenario(scenario_to_toml(sf)) == sf``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pathlib
+import tomllib
+from collections.abc import Mapping
+
+import numpy as np
+
+from amsv_blocks.scenario_schema import (
+    SCHEMA,
+    ScenarioFile,
+    ScenarioFileError,
+    _avoidance_keys,
+    _check_guidance,
+    _check_obstacle,
+    _check_table,
+    _check_value,
+    _Where,
+)
+
+__all__ = ["load_scenario", "parse_scenario", "scenario_to_toml", "dump_scenario", "scenario_files", "builtin_scenario"]
+
+
+def load_scenario(path) -> ScenarioFile:
+    """Read and validate a scenario file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+
+    Returns
+    -------
+    ScenarioFile
+        The validated case.
+
+    Raises
+    ------
+    ScenarioFileError
+        The file is missing, is not TOML, or has a bad table, key or value
+        (the message names the file, the key and the value).
+    """
+    p = pathlib.Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioFileError(f"{p}: cannot read the scenario file ({exc.strerror or exc})") from None
+    return parse_scenario(text, source=str(p), base_dir=str(p.parent))
+
+
+def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str = ".") -> ScenarioFile:
+    """Validate a scenario given as TOML text or as the mapping ``tomllib`` gives.
+
+    Parameters
+    ----------
+    data : str or Mapping
+        TOML text, or the parsed tables.
+    source : str
+        Name used in messages (the file name).
+    base_dir : str
+        Directory relative ``image`` names are read from.
+
+    Returns
+    -------
+    ScenarioFile
+        The validated case.
+
+    Raises
+    ------
+    ScenarioFileError
+        A bad table, key or value; the message names the file, the key and the value.
+    """
+    where = _Where(source)
+    if isinstance(data, str):
+        try:
+            doc = tomllib.loads(data)
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioFileError(f"{source}: not valid TOML: {exc}") from None
+    elif isinstance(data, Mapping):
+        doc = dict(data)
+    else:
+        raise ScenarioFileError(f"{source}: a scenario is TOML text or a mapping, got {type(data).__name__}")
+
+    tables = [t for t in SCHEMA if t]
+    top = {}
+    for key, value in doc.items():
+        if key in SCHEMA[""]:
+            top[key] = _check_value(where, key, value, SCHEMA[""][key])
+        elif key not in SCHEMA:
+            raise where.error(key, value if not isinstance(value, dict) else "{...}",
+                              f"unknown table or key; tables are {', '.join(tables)}, keys name, description")
+        elif key == "obstacles":
+            if not isinstance(value, list) or not all(isinstance(o, dict) for o in value):
+                raise where.error("obstacles", value, "must be an array of tables: [[obstacles]]")
+        elif not isinstance(value, dict):
+            raise where.error(key, value, f"must be a table: [{key}]")
+
+    section = {}
+    for table in ("route", "ship", "sea", "run", "sensors"):
+        section[table] = _check_table(where, table, doc.get(table, {}), SCHEMA[table])
+    section["avoidance"] = _check_table(where, "avoidance", doc.get("avoidance", {}), _avoidance_keys())
+    guidance, gains = _check_guidance(where, doc.get("guidance", {}))
+    obstacles = tuple(_check_obstacle(where, i, ob) for i, ob in enumerate(doc.get("obstacles", [])))
+    if len(obstacles) > 1 and any("map" in o or "image" in o for o in obstacles):
+        raise where.error("obstacles", "[...]", "a map or image cannot be combined with other obstacles")
+
+    return _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
+
+
+
+def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir) -> ScenarioFile:
+    """Turn the checked tables into a :class:`ScenarioFile` (degrees -> radians here)."""
+    from amsv_blocks.planning import assign_headings
+
+    route, ship, sea, run, sensors = (section[t] for t in ("route", "ship", "sea", "run", "sensors"))
+    if ("waypoints" in route) == ("poses" in route):
+        raise where.error("[route]", "{...}", "needs exactly one of waypoints = [[x, y], ...] or "
+                          "poses = [[x, y, heading_deg], ...]")
+    waypoints = None
+    try:
+        if "waypoints" in route:
+            waypoints = tuple(tuple(p) for p in route["waypoints"])
+            P = assign_headings(np.array(route["waypoints"]))
+        else:
+            rows = [list(r) + [0.0] * (4 - len(r)) for r in route["poses"]]
+            P = np.array(rows, dtype=float)
+            P[:, 2] = np.radians(P[:, 2])
+            from amsv_blocks.planning import validate_poses
+
+            P = validate_poses(P, "poses")
+    except ValueError as exc:
+        key = "waypoints" if "waypoints" in route else "poses"
+        raise where.error(f"[route] {key}", route[key], str(exc)) from None
+    poses = tuple(tuple(float(c) for c in row) for row in P)
+    planner_options = {k: route[k] for k in ("K", "order", "min_shrink", "straight_margin") if k in route}
+    avoidance = dict(section["avoidance"])
+    if "delta_max_deg" in avoidance:
+        avoidance["delta_max"] = math.radians(avoidance.pop("delta_max_deg"))
+    if avoidance:
+        from amsv_blocks.avoidance.replan import LocalReplanner
+
+        try:
+            LocalReplanner(avoidance)
+        except (TypeError, ValueError) as exc:
+            raise where.error("[avoidance]", avoidance, str(exc)) from None
+
+    fields = {
+        "poses": poses,
+        "planner": route.get("planner", "algorithm1"),
+        "hs_m": sea.get("hs"),
+        "seed": sea.get("seed"),
+        "current_speed": sea.get("current_speed"),
+        "current_dir": None if "current_dir_deg" not in sea else math.radians(sea["current_dir_deg"]),
+        "drift_scale": sea.get("drift_scale"),
+        "u_cruise": run.get("speed"),
+        "t_final_s": run.get("duration"),
+        "dt_s": run.get("dt"),
+        "y_e0_m": run.get("y_e0"),
+        "s0_m": run.get("s0"),
+        "end_margin_m": run.get("end_margin"),
+        "steady_start_s": run.get("steady_start"),
+        "navigation": sensors.get("navigation"),
+        "sensor_noise": sensors.get("noise"),
+        "gyro_bias_degps": sensors.get("gyro_bias_degps"),
+        "rate_feedforward": gains.pop("rate_feedforward", None),
+        "guidance": guidance,
+        "mass_scale": ship.get("mass_scale"),
+        "actuator_limits": ship.get("actuator_limits"),
+        "vessel_model": ship.get("model"),
+    }
+    if "steady_start" not in run and run.get("duration") is not None:
+        from amsv_blocks.systems.scenario import PAPER_SCENARIO
+
+        fields["steady_start_s"] = min(PAPER_SCENARIO.steady_start_s, 0.5 * run["duration"])
+    scenario = _make_scenario(where, {k: v for k, v in fields.items() if v is not None}, gains)
+    return ScenarioFile(
+        scenario=scenario,
+        planner_options=planner_options,
+        avoidance=avoidance,
+        obstacles=obstacles,
+        waypoints=waypoints,
+        name=top.get("name", ""),
+        description=top.get("description", ""),
+        source=source,
+        base_dir=base_dir,
+    )
+
+
+#: Scenario field -> the file key it comes from (for messages).
+_FIELD_KEYS = {
+    "poses": "[route] poses", "planner": "[route] planner", "hs_m": "[sea] hs", "seed": "[sea] seed",
+    "current_speed": "[sea] current_speed", "current_dir": "[sea] current_dir_deg",
+    "drift_scale": "[sea] drift_scale", "u_cruise": "[run] speed", "t_final_s": "[run] duration",
+    "dt_s": "[run] dt", "y_e0_m": "[run] y_e0", "s0_m": "[run] s0", "end_margin_m": "[run] end_margin",
+    "steady_start_s": "[run] steady_start", "navigation": "[sensors] navigation",
+    "sensor_noise": "[sensors] noise", "gyro_bias_degps": "[sensors] gyro_bias_degps",
+    "rate_feedforward": "[guidance] rate_feedforward", "mass_scale": "[ship] mass_scale",
+    "actuator_limits": "[ship] actuator_limits", "vessel_model": "[ship] model", "guidance": "[guidance] law",
+}  # fmt: skip
+
+
+def _make_scenario(where: _Where, fields: dict, gains: dict):
+    """The Scenario of the paper with the file's fields and gains (``params``) replaced."""
+    import re
+
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
+
+    try:
+        scenario = dataclasses.replace(PAPER_SCENARIO, **fields)
+        if gains:
+            scenario = scenario.with_params(**gains)
+    except ValueError as exc:
+        text = str(exc)
+        named = [f for f in _FIELD_KEYS if re.search(rf"\b{f}\b", text)]
+        given = [f for f in named if f in fields] or named
+        if given:
+            raise where.error(_FIELD_KEYS[given[0]], fields.get(given[0]), text) from None
+        raise ScenarioFileError(f"{where.source}: [guidance] {text}") from None
+    return scenario
+
+# ----------------------------------------------------------------------------------------------
+# writing
+# ----------------------------------------------------------------------------------------------
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "inf" if v > 0 else ("-inf" if v < 0 else "nan")
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def scenario_to_toml(sf: ScenarioFile) -> str:
+    """The TOML text of a scenario file (every setting written out, angles in degrees).
+
+    Parameters
+    ----------
+    sf : ScenarioFile
+        The case, e.g. from :func:`load_scenario` or :meth:`ScenarioFile` built in Python.
+
+    Returns
+    -------
+    str
+        TOML that :func:`parse_scenario` reads back to an equal ``ScenarioFile``.
+    """
+    sc = sf.scenario
+    lines = []
+    if sf.name:
+        lines.append(f"name = {_toml_value(sf.name)}")
+    if sf.description:
+        lines.append(f"description = {_toml_value(sf.description)}")
+
+    def table(title, items):
+        items = [(k, v) for k, v in items if v is not None]
+        if items:
+            lines.extend(["", f"[{title}]"] + [f"{k} = {_toml_value(v)}" for k, v in items])
+
+    if sf.waypoints is not None:
+        route = [("waypoints", [list(p) for p in sf.waypoints])]
+    else:
+        route = [("poses", [[p[0], p[1], math.degrees(p[2])] + ([p[3]] if p[3] else []) for p in sc.poses])]
+    table("route", route + [("planner", sc.planner)] + list(dict(sf.planner_options).items()))
+    table("ship", [("model", sf.vessel_model), ("mass_scale", float(sf.mass_scale)),
+                   ("actuator_limits", bool(sf.actuator_limits))])
+    table("sea", [("hs", float(sc.hs_m)), ("seed", int(sc.seed)), ("current_speed", float(sc.current_speed)),
+                  ("current_dir_deg", math.degrees(sc.current_dir)), ("drift_scale", float(sc.drift_scale))])
+    # the gains of this law's loop (another law's keys, e.g. Delta for ALOS, would be refused)
+    from amsv_blocks.systems.loops import loop_param_keys
+
+    known = set().union(*loop_param_keys(sf.guidance, True).values())
+    gains = sorted((k, v) for k, v in dict(sc.params).items() if k in known)
+    table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward))] + gains)
+    table("run", [("speed", float(sc.u_cruise)), ("duration", sc.t_final_s), ("dt", float(sc.dt_s)),
+                  ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", float(sc.steady_start_s)),
+                  ("end_margin", float(sc.end_margin_m))])
+    table("sensors", [("navigation", bool(sc.navigation)), ("noise", bool(sc.sensor_noise)),
+                      ("gyro_bias_degps", float(sc.gyro_bias_degps))])
+    avoid = dict(sf.avoidance)
+    if "delta_max" in avoid:
+        avoid["delta_max_deg"] = math.degrees(avoid.pop("delta_max"))
+    table("avoidance", sorted(avoid.items()))
+    for ob in sf.obstacles:
+        lines.extend(["", "[[obstacles]]"] + [f"{k} = {_toml_value(v)}" for k, v in ob.items()])
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def dump_scenario(sf: ScenarioFile, path) -> pathlib.Path:
+    """Write a scenario file.
+
+    Parameters
+    ----------
+    sf : ScenarioFile
+        The case.
+    path : str or os.PathLike
+        The TOML file to write.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    p = pathlib.Path(path)
+    p.write_text(scenario_to_toml(sf), encoding="utf-8")
+    return p
+
+
+# ----------------------------------------------------------------------------------------------
+# the shipped files
+# ----------------------------------------------------------------------------------------------
+
+
+def scenario_files() -> dict[str, pathlib.Path]:
+    """The scenario files shipped with the package, by name (``paper``, ``avoidance``, ``coast``, ...).
+
+    Returns
+    -------
+    dict
+        Name -> path of the file inside the installed package.
+    """
+    from importlib import resources
+
+    root = resources.files("amsv_blocks") / "data" / "scenarios"
+    return {p.name[:-5]: pathlib.Path(str(p)) for p in sorted(root.iterdir(), key=lambda q: q.name)
+            if p.name.endswith(".toml")}
+
+
+def builtin_scenario(name: str) -> ScenarioFile:
+    """Load a shipped scenario file by name.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`scenario_files`.
+
+    Returns
+    -------
+    ScenarioFile
+        The validated case.
+
+    Raises
+    ------
+    ValueError
+        An unknown name (the message lists the shipped ones).
+    """
+    files = scenario_files()
+    if name not in files:
+        raise ValueError(f"unknown scenario {name!r}; shipped scenarios: {', '.join(files)}")
+    return load_scenario(files[name])
