@@ -68,6 +68,10 @@ nav:
       - Monte Carlo: monte_carlo.md
       - Low sideslip: low_sideslip.md
       - Navigation: navigation.md
+      - Wave filter: wave_filter.md
+      - Steady turn: steady_turn.md
+      - Actuators: actuators.md
+      - Actuator wear: wear.md
       - Layout: layout.md
   - API reference:
       - Overview: api/index.md
