@@ -143,9 +143,58 @@ def _none_if_nan(v):
     return None if math.isnan(v) else v
 
 
+class _Unbounded:
+    """A path without an end: ``evaluation_end`` then ends the window with the run."""
+
+    length = math.inf
+
+
+class _Windows:
+    """A run's scenario with ``run_metrics``' windows: steady from ``steady_start_s`` to the run's end.
+
+    Anything else is the run's scenario's, or the paper's for a run read back (which carries none).
+    """
+
+    def __init__(self, scenario, steady_start_s: float, settle_fraction: float):
+        if scenario is None:
+            from amsv_blocks.systems.scenario import PAPER_SCENARIO
+
+            scenario = PAPER_SCENARIO
+        self._scenario = scenario
+        self.steady_start_s = steady_start_s
+        self.settle_fraction = settle_fraction
+        self.end_margin_m = 0.0
+
+    def path(self) -> _Unbounded:
+        # the run's own path (an avoided route is not the scenario's) has its end where the run ends
+        return _Unbounded()
+
+    def __getattr__(self, name):
+        return getattr(self._scenario, name)
+
+
+class _RunView:
+    """A run (``RunResult`` or ``RunData``) as ``loop_metrics`` reads it, with :class:`_Windows`."""
+
+    def __init__(self, result, t: np.ndarray, windows: _Windows):
+        self._result = result
+        self.t = t
+        self.scenario = windows
+        self.signals = result.signals
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.signals and name in ("s", "beta_hat", "beta"):
+            return np.zeros_like(self.t)  # unread: no path end; no sideslip estimate (dropped below)
+        return np.asarray(self._result[name])
+
+
 def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: float = math.inf,
                 steady_start_s: float | None = None, settle_fraction: float = 0.05) -> dict:
     """The metrics of one run, by the definitions of :mod:`amsv_blocks.metrics`.
+
+    The Table 1-2 numbers are those of
+    :func:`amsv_blocks.systems.batch.loop_metrics` (the same code), over a
+    steady-state window that ends with the run.
 
     Parameters
     ----------
@@ -170,30 +219,32 @@ def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: f
         ``tau_u_rms_N``, ``tau_r_rms_Nm``, the fraction of time at the limits,
         the steady window and, with obstacles, ``min_clearance_m``.
     """
+    from amsv_blocks.systems.batch import loop_metrics
+
     t = np.asarray(result.t, dtype=float)
-    ye, xe = np.asarray(result["y_e"]), np.asarray(result["x_e"])
+    ye = np.asarray(result["y_e"])
     sc = getattr(result, "scenario", None)
     if steady_start_s is None:
         steady_start_s = getattr(sc, "steady_start_s", 0.5 * t[-1])
         settle_fraction = getattr(sc, "settle_fraction", settle_fraction)
     t_ss = min(float(steady_start_s), float(t[-1]))
-    band = _m.settling_band(ye[0], settle_fraction) if ye[0] != 0 else 0.0
-    ts = _m.settling_time(t, ye, band, t_end=t_ss) if band > 0 else math.nan
-    ye_max, ye_rms = _m.window_max_rms(t, ye, t_ss, t[-1])
-    xe_max, xe_rms = _m.window_max_rms(t, xe, t_ss, t[-1])
+    if ye[0] != 0:
+        m = loop_metrics(_RunView(result, t, _Windows(sc, t_ss, settle_fraction)))
+    else:  # started on the path: no transient to measure (overshoot is undefined), only the window
+        m = _on_path_metrics(result, t, t_ss)
     out = {
-        "settling_time_s": _none_if_nan(ts),
-        "overshoot_pct": float(_m.overshoot_pct(t, ye, t_end=t_ss)) if ye[0] != 0 else None,
-        "ye_max_m": float(ye_max),
-        "ye_rms_m": float(ye_rms),
-        "xe_max_m": float(xe_max),
-        "xe_rms_m": float(xe_rms),
+        "settling_time_s": None if m["settling_time_s"] is None else float(m["settling_time_s"]),
+        "overshoot_pct": None if m["overshoot_pct"] is None else float(m["overshoot_pct"]),
+        "ye_max_m": float(m["ye_max_m"]),
+        "ye_rms_m": float(m["ye_rms_m"]),
+        "xe_max_m": float(m["xe_max_m"]),
+        "xe_rms_m": float(m["xe_rms_m"]),
         "ye_max_all_m": float(np.max(np.abs(ye))),
-        "settling_band_m": float(band),
+        "settling_band_m": float(m["settling_band_m"]),
         "steady_window_s": [t_ss, float(t[-1])],
     }
     if "beta_hat" in result.signals and "beta" in result.signals:
-        out["beta_within_0p1deg_s"] = _none_if_nan(_m.sideslip_convergence_time(t, result["beta_hat"], result["beta"]))
+        out["beta_within_0p1deg_s"] = m["beta_within_0p1deg_s"]
     for sig, limit, unit in (("tau_u", tau_u_max, "N"), ("tau_r", tau_r_max, "Nm")):
         if sig in result.signals:
             y = np.asarray(result[sig])
@@ -207,6 +258,17 @@ def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: f
         out["min_clearance_m"] = float(c[k])
         out["min_clearance_t_s"] = float(t[k])
     return out
+
+
+def _on_path_metrics(result, t: np.ndarray, t_ss: float) -> dict:
+    """``loop_metrics``' keys for a run started on the path (``y_e(0) = 0``): the window's only."""
+    ye_max, ye_rms = _m.window_max_rms(t, result["y_e"], t_ss, t[-1])
+    xe_max, xe_rms = _m.window_max_rms(t, result["x_e"], t_ss, t[-1])
+    beta = None
+    if "beta_hat" in result.signals and "beta" in result.signals:
+        beta = _none_if_nan(_m.sideslip_convergence_time(t, result["beta_hat"], result["beta"]))
+    return {"settling_time_s": None, "overshoot_pct": None, "ye_max_m": ye_max, "ye_rms_m": ye_rms,
+            "xe_max_m": xe_max, "xe_rms_m": xe_rms, "beta_within_0p1deg_s": beta, "settling_band_m": 0.0}
 
 
 def _json_default(v):
