@@ -20,7 +20,9 @@ Tables and keys (units; default)
     along the first and last legs, every interior one along the bisector of
     its two legs. ``planner`` (``"algorithm1"`` or ``"direct"``; the
     paper's ``"algorithm1"``) and its options ``K`` (m/rad), ``order``,
-    ``min_shrink``, ``straight_margin`` (:func:`~amsv_blocks.planning.plan_path`).
+    ``min_shrink``, ``straight_margin``, ``kappa_max`` (1/m) and
+    ``sharpness_max`` (1/m^2), the curvature bounds the ship can hold
+    (:func:`~amsv_blocks.planning.plan_path`).
 ``[ship]``
     ``model`` (the vessels the library has), ``mass_scale`` (plant inertia
     factor, 1), ``actuator_limits`` (the supply vessel's thruster limits on

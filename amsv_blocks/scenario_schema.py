@@ -105,6 +105,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "order": Key("int", 3, 7),
         "min_shrink": _f(0.0, 1.0, open_low=True),
         "straight_margin": _f(0.0, 1.0, open_high=True),
+        "kappa_max": _f(0.0, None, open_low=True, unit="1/m"),
+        "sharpness_max": _f(0.0, None, open_low=True, unit="1/m^2"),
     },
     "ship": {
         "model": Key("choice", choices=vessel_models),

@@ -144,7 +144,8 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         key = "waypoints" if "waypoints" in route else "poses"
         raise where.error(f"[route] {key}", route[key], str(exc)) from None
     poses = tuple(tuple(float(c) for c in row) for row in P)
-    planner_options = {k: route[k] for k in ("K", "order", "min_shrink", "straight_margin") if k in route}
+    planner_options = {k: route[k] for k in ("K", "order", "min_shrink", "straight_margin", "kappa_max", "sharpness_max")
+                       if k in route}
     avoidance = dict(section["avoidance"])
     if "delta_max_deg" in avoidance:
         avoidance["delta_max"] = math.radians(avoidance.pop("delta_max_deg"))
