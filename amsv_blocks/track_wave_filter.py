@@ -47,9 +47,9 @@ from __future__ import annotations
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
-from .utils import check_in_interval, check_positive, wrap_s
+from .utils import check_positive, wrap_s
 from .wave_filter import DEFAULT_PARAMS as _WF
-from .wave_filter import peak_frequency
+from .wave_filter import peak_frequency, validate_wave_model
 
 __all__ = ["DEFAULT_PARAMS", "SPEC", "track_gains", "track_filter_update", "track_filter_output", "track_wave_filter_block", "validate_params"]
 
@@ -82,12 +82,7 @@ def validate_params(p: dict) -> dict:
         ``hs``, ``twf_omega_y``, ``twf_u_min`` not positive, ``wf_omega0``
         negative, ``wf_lambda`` outside (0, 1), ``wf_zeta <= wf_lambda``.
     """
-    p["hs"] = check_positive("hs", p["hs"])
-    p["wf_omega0"] = check_positive("wf_omega0", p["wf_omega0"], allow_zero=True)
-    p["wf_lambda"] = check_in_interval("wf_lambda", p["wf_lambda"], 0.0, 1.0)
-    p["wf_zeta"] = check_positive("wf_zeta", p["wf_zeta"])
-    if not p["wf_zeta"] > p["wf_lambda"]:
-        raise ValueError(f"parameter 'wf_zeta' must exceed wf_lambda = {p['wf_lambda']!r}, got {p['wf_zeta']!r}")
+    validate_wave_model(p)  # the heading filter's wave model and its checks
     p["twf_omega_y"] = check_positive("twf_omega_y", p["twf_omega_y"])
     p["twf_u_min"] = check_positive("twf_u_min", p["twf_u_min"])
     return p

@@ -78,6 +78,7 @@ __all__ = [
     "wave_filter_output",
     "wave_filter_block",
     "validate_params",
+    "validate_wave_model",
 ]
 
 _NOMINAL = nominal_params()
@@ -94,6 +95,40 @@ DEFAULT_PARAMS = {
     "m33_nom": _NOMINAL["m33_nom"],  # nominal yaw inertia (kg m^2)
     "d33_nom": _NOMINAL["d33_nom"],  # nominal yaw damping (kg m^2/s)
 }
+
+
+def validate_wave_model(p: dict) -> dict:
+    """Check the wave model's keys in place (``hs``, ``wf_omega0``, ``wf_lambda``, ``wf_zeta``).
+
+    The heading and the cross-track filters share this model and its checks.
+
+    Parameters
+    ----------
+    p : dict
+        At least those four keys.
+
+    Returns
+    -------
+    dict
+        ``p``, those values as floats.
+
+    Raises
+    ------
+    ValueError
+        ``hs`` or ``wf_zeta`` not positive, ``wf_omega0`` negative,
+        ``wf_lambda`` outside (0, 1), or ``wf_zeta`` not above
+        ``wf_lambda`` (the notch would amplify); the message names the key.
+    """
+    p["hs"] = check_positive("hs", p["hs"])
+    p["wf_omega0"] = check_positive("wf_omega0", p["wf_omega0"], allow_zero=True)
+    p["wf_lambda"] = check_in_interval("wf_lambda", p["wf_lambda"], 0.0, 1.0)
+    p["wf_zeta"] = check_positive("wf_zeta", p["wf_zeta"])
+    if not p["wf_zeta"] > p["wf_lambda"]:
+        raise ValueError(
+            f"parameter 'wf_zeta' must exceed wf_lambda = {p['wf_lambda']!r} (notch depth wf_lambda / wf_zeta < 1), "
+            f"got {p['wf_zeta']!r}"
+        )
+    return p
 
 
 def validate_params(p: dict) -> dict:
@@ -117,15 +152,7 @@ def validate_params(p: dict) -> dict:
         ``wf_lambda`` (the notch would amplify); a negative inertia or
         damping.
     """
-    p["hs"] = check_positive("hs", p["hs"])
-    p["wf_omega0"] = check_positive("wf_omega0", p["wf_omega0"], allow_zero=True)
-    p["wf_lambda"] = check_in_interval("wf_lambda", p["wf_lambda"], 0.0, 1.0)
-    p["wf_zeta"] = check_positive("wf_zeta", p["wf_zeta"])
-    if not p["wf_zeta"] > p["wf_lambda"]:
-        raise ValueError(
-            f"parameter 'wf_zeta' must exceed wf_lambda = {p['wf_lambda']!r} (notch depth wf_lambda / wf_zeta < 1), "
-            f"got {p['wf_zeta']!r}"
-        )
+    validate_wave_model(p)
     p["wf_omega_c"] = check_positive("wf_omega_c", p["wf_omega_c"])
     p["wf_munk"] = check_positive("wf_munk", p["wf_munk"], allow_zero=True)
     p["m33_nom"] = check_positive("m33_nom", p["m33_nom"])
