@@ -11,31 +11,10 @@ from amsv_blocks.avoidance.astar import lattice_astar
 from amsv_blocks.avoidance.grid_astar import grid_astar
 from amsv_blocks.avoidance.lattice import DEFAULT_PARAMS, build_lattice, end_station, station_spacing
 from amsv_blocks.avoidance.obstacles import AvoidanceError, ObstacleSet
+from reference_paths import Arc, Straight
 
 SETTINGS = settings(max_examples=30, deadline=None, derandomize=True)
 D_SAFE = DEFAULT_PARAMS["D_safe"]
-
-
-class Straight:
-    """A straight reference path along +x (independent of the planner)."""
-
-    length = 2000.0
-
-    def evaluate(self, s):
-        s = np.asarray(s, float)
-        return s, np.zeros_like(s), np.zeros_like(s), np.zeros_like(s)
-
-
-class Arc:
-    """A left-turning circular arc of radius R starting at the origin heading +x."""
-
-    def __init__(self, R=900.0):
-        self.R = R
-        self.length = 2000.0
-
-    def evaluate(self, s):
-        a = np.asarray(s, float) / self.R
-        return self.R * np.sin(a), self.R * (1 - np.cos(a)), a, np.full_like(a, 1 / self.R)
 
 
 def _dp_cost(lat):

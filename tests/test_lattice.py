@@ -17,31 +17,10 @@ from amsv_blocks.avoidance.lattice import (
     validate_params,
 )
 from amsv_blocks.avoidance.obstacles import ObstacleSet
+from reference_paths import Arc, Straight
 
 SETTINGS = settings(max_examples=30, deadline=None, derandomize=True)
 D_SAFE = DEFAULT_PARAMS["D_safe"]
-
-
-class Straight:
-    """A straight reference path along +x (independent of the planner)."""
-
-    length = 3000.0
-
-    def evaluate(self, s):
-        s = np.asarray(s, float)
-        return s, np.zeros_like(s), np.zeros_like(s), np.zeros_like(s)
-
-
-class Arc:
-    """A left-turning circular arc of radius R about (0, R), starting at the origin heading +x."""
-
-    def __init__(self, R=900.0):
-        self.R = R
-        self.length = 2000.0
-
-    def evaluate(self, s):
-        a = np.asarray(s, float) / self.R
-        return self.R * np.sin(a), self.R * (1 - np.cos(a)), a, np.full_like(a, 1 / self.R)
 
 
 def _segment_circle_distance(ax, ay, bx, by, cx, cy, r):
@@ -72,7 +51,7 @@ def test_vertices_on_an_arc_lie_on_concentric_circles():
 
 def test_obstacle_cost_is_the_documented_fade_plus_the_lateral_term():
     obs = ObstacleSet.circles([(1000.0, 150.0, 40.0)])
-    lat = build_lattice(Straight(), obs, 400.0, 1600.0, 3.0)
+    lat = build_lattice(Straight(3000.0), obs, 400.0, 1600.0, 3.0)
     p = DEFAULT_PARAMS
     L = lat.spacing
     i = int(np.argmin(np.abs(lat.s - 1000.0)))
@@ -87,7 +66,7 @@ def test_obstacle_cost_is_the_documented_fade_plus_the_lateral_term():
 
 
 def test_turn_limit_sets_the_largest_lateral_step():
-    lat = build_lattice(Straight(), ObstacleSet(), 0.0, 900.0, 3.0)
+    lat = build_lattice(Straight(3000.0), ObstacleSet(), 0.0, 900.0, 3.0)
     p = DEFAULT_PARAMS
     assert lat.max_step == math.floor(lat.spacing * math.tan(p["delta_max"]) / p["lateral_step"] + 1e-9)
     # every edge kept makes at most delta_max with the path
@@ -102,7 +81,7 @@ def test_turn_limit_sets_the_largest_lateral_step():
 def test_edges_are_safe_and_every_clearly_safe_edge_is_kept(seed, n, curved):
     """edge_ok against the exact segment-to-circle distance."""
     rng = np.random.default_rng(seed)
-    path = Arc() if curved else Straight()
+    path = Arc() if curved else Straight(3000.0)
     s = rng.uniform(500, 1100, n)
     x, y, th, _ = path.evaluate(s)
     off = rng.uniform(-200, 200, n)
@@ -131,14 +110,14 @@ def test_end_vertex_is_the_last_conflict_plus_the_rejoin_distance():
     """A circle of radius 60 on the path: the reference is within D_safe for |x - 1000| <= 110."""
     obs = ObstacleSet.circles([(1000.0, 0.0, 60.0)])
     step = 0.5 * DEFAULT_PARAMS["lateral_step"]
-    conf = find_conflicts(Straight(), obs, 0.0, 3000.0, D_SAFE, step)
+    conf = find_conflicts(Straight(3000.0), obs, 0.0, 3000.0, D_SAFE, step)
     assert conf.min() == pytest.approx(890.0, abs=step) and conf.max() == pytest.approx(1110.0, abs=step)
     rejoin = max(DEFAULT_PARAMS["rejoin_length"], 3.0 * DEFAULT_PARAMS["t_rejoin"])
-    s_end = end_station(Straight(), obs, 0.0, 3000.0, 3.0)
+    s_end = end_station(Straight(3000.0), obs, 0.0, 3000.0, 3.0)
     assert s_end == pytest.approx(1110.0 + rejoin, abs=step)
     # two obstacles in a row: the rejoin point of the first lies in the second's conflict, so walk on
     obs2 = ObstacleSet.circles([(1000.0, 0.0, 60.0), (1300.0, 0.0, 60.0)])
-    assert end_station(Straight(), obs2, 0.0, 3000.0, 3.0) == pytest.approx(1410.0 + rejoin, abs=step)
+    assert end_station(Straight(3000.0), obs2, 0.0, 3000.0, 3.0) == pytest.approx(1410.0 + rejoin, abs=step)
 
 
 def _bad_values(rule):
@@ -163,7 +142,7 @@ def test_every_option_is_type_and_range_checked_by_name(data):
     with pytest.raises(ValueError, match=f"'{key}'"):
         validate_params({key: value})
     with pytest.raises(ValueError, match=f"'{key}'"):
-        build_lattice(Straight(), ObstacleSet(), 0.0, 500.0, 3.0, {key: value})
+        build_lattice(Straight(3000.0), ObstacleSet(), 0.0, 500.0, 3.0, {key: value})
 
 
 @SETTINGS
@@ -182,6 +161,6 @@ def test_cross_checks_and_unknown_keys():
     with pytest.raises(ValueError, match="unknown parameter.*bogus"):
         validate_params({"bogus": 1})
     with pytest.raises(ValueError, match="'speed'"):
-        build_lattice(Straight(), ObstacleSet(), 0.0, 500.0, "3")
+        build_lattice(Straight(3000.0), ObstacleSet(), 0.0, 500.0, "3")
     with pytest.raises(ValueError, match="'s_start'"):
-        build_lattice(Straight(), ObstacleSet(), math.nan, 500.0, 3.0)
+        build_lattice(Straight(3000.0), ObstacleSet(), math.nan, 500.0, 3.0)
