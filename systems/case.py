@@ -178,12 +178,16 @@ def _run_on_path(sf, path, *, t_final, seed, params, vessel=None, progress=False
     seed = sc.seed if seed is None else int(seed)
     t0 = time.perf_counter()
     block_params = {**sc.block_params(), **params}
+    # as run_scenario: the nav_* densities shape the sensor noise even without the filter block
+    nav_params = {k: v for k, v in {**dict(sc.params), **block_params}.items() if k.startswith("nav_")}
     options = sc.loop_options()
+    if not options.get("navigation"):
+        block_params = {k: v for k, v in block_params.items() if not k.startswith("nav_")}
     if vessel is not None:
         options["vessel"] = vessel
     loop = build_loop(sc.guidance, path, block_params, **options)
     T = np.arange(int(round(t_final / sc.dt_s)) + 1) * sc.dt_s
-    U = _run.input_signals(sc, T, seed, {k: v for k, v in block_params.items() if k.startswith("nav_")} or None)
+    U = _run.input_signals(sc, T, seed, nav_params or None)
     X0 = _run.initial_state(loop, path, s0=sc.s0_m, y_e0=sc.y_e0_m, u0=sc.u_cruise, v0=sc.initial_sway())
     try:
         if progress:

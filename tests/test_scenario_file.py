@@ -287,14 +287,23 @@ def test_round_trip_through_toml(pts, hs, seed, cur, cur_dir, speed, law, circle
     assert a == b
 
 
-def test_run_case_equals_run_scenario_on_the_route_without_obstacles():
+@pytest.mark.parametrize(
+    "tables",
+    [
+        {"run": {"duration": 10.0}, "guidance": {"law": "ilos", "sigma_ilos": 0.2}},
+        # a compass noise density without the navigation filter: it shapes the noise in both
+        {"run": {"duration": 10.0}, "sensors": {"noise": True}, "guidance": {"nav_sigma_psi": 0.05}},
+    ],
+    ids=["ilos-gain", "nav-noise-density"],
+)
+def test_run_case_equals_run_scenario_on_the_route_without_obstacles(tables):
     from amsv_blocks.scenario_file import run_case
     from amsv_blocks.systems.run import run_scenario
 
-    sf = parse_scenario(doc(run={"duration": 10.0}, guidance={"law": "ilos", "sigma_ilos": 0.2}))
+    sf = parse_scenario(doc(**tables))
     a = run_case(sf)
     b = run_scenario(None, sf.scenario)
-    assert a.guidance == b.guidance == "ilos"
+    assert a.guidance == b.guidance == sf.guidance
     np.testing.assert_array_equal(a.t, b.t)
     for name in ("x", "y", "psi", "y_e", "tau_r"):
         np.testing.assert_array_equal(a[name], b[name])
