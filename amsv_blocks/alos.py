@@ -31,6 +31,22 @@ Defaults (not in the paper, which gives no ALOS gains):
   ``gamma = 1 / (2 Delta^2)`` gives ``zeta = 0.70`` (natural frequency
   ``U / (Delta sqrt(2))``, 5.6e-3 rad/s at 3 m/s). MSS's 0.001 at 3 m/s
   (``gamma = 3.3e-4``) would give ``zeta = 0.07`` with this look-ahead.
+
+Anti-windup (not in the 2015 paper). In a loop with thruster limits the
+adaptation must not integrate while the yaw moment it asks for cannot be
+given. :data:`SPEC_AW` (``alos_block(..., anti_windup=True)``, what
+``build_loop`` uses) adds the inputs ``tau_r_c`` (commanded yaw moment) and
+``tau_r`` (applied, from the actuator), read by the update only, and runs
+conditional integration (``amsv_blocks.actuator.aw_clamp_gate``)::
+
+    beta_hat' = g * gamma U Delta y_e / sqrt(Delta^2 + y_e^2),
+    g = aw_clamp_gate(tau_r_c - tau_r, -beta_hat'_raw)
+
+(``d psi_los / d beta_hat = -1`` and the heading law's moment grows with
+``psi_d``, so ``d tau_r_c / d beta_hat < 0``: the drive is ``-beta_hat'``).
+With the limits off ``tau_r_c == tau_r``, ``g = 1`` and the update is the
+plain law bit for bit. Under a thruster lag the excess is also non-zero
+while the thrust is still rising: the adaptation then waits for it.
 """
 
 from __future__ import annotations
@@ -38,9 +54,19 @@ from __future__ import annotations
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
+from .actuator import aw_clamp_gate
 from .utils import check_positive, wrap_s
 
-__all__ = ["DEFAULT_PARAMS", "SPEC", "alos_block", "alos_update", "alos_output", "validate_params"]
+__all__ = [
+    "DEFAULT_PARAMS",
+    "SPEC",
+    "SPEC_AW",
+    "alos_block",
+    "alos_update",
+    "alos_aw_update",
+    "alos_output",
+    "validate_params",
+]
 
 DEFAULT_PARAMS = {
     "Delta_alos": 381.0,  # ALOS look-ahead distance (m)
@@ -90,6 +116,33 @@ def alos_update(t, x, u, Delta_alos, gamma_alos):
 
 
 @compilable
+def alos_aw_update(t, x, u, Delta_alos, gamma_alos):
+    """Right-hand side ``(beta_hat',)`` with conditional-integration anti-windup.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[beta_hat_alos]``.
+    u : array_like
+        ``[y_e, gamma_p, U, tau_r_c, tau_r]``: the plain law's inputs, the
+        commanded and the applied yaw moment (N m).
+    Delta_alos, gamma_alos : float
+        Look-ahead (m) and adaptation gain (rad/m^2).
+
+    Returns
+    -------
+    tuple of float
+        ``(g * beta_hat'_raw,)``, ``g = aw_clamp_gate(tau_r_c - tau_r, -beta_hat'_raw)``.
+    """
+    y_e = u[0]
+    rate = gamma_alos * u[2] * Delta_alos * y_e / math.hypot(Delta_alos, y_e)
+    # a larger beta_hat lowers psi_los and tau_r_c: the drive is -rate
+    return (aw_clamp_gate(u[3] - u[4], -rate) * rate,)
+
+
+@compilable
 def alos_output(t, x, u, Delta_alos):
     """Outputs ``(psi_los, beta_hat)``.
 
@@ -124,8 +177,21 @@ SPEC = BlockSpec(
     validate=validate_params,
 )
 
+#: ALOS with anti-windup: two more inputs, read by the update only.
+SPEC_AW = BlockSpec(
+    name="alos",
+    states=("beta_hat_alos",),
+    inputs=("y_e", "gamma_p", "U", "tau_r_c", "tau_r"),
+    outputs=("psi_los", "beta_hat"),
+    defaults=DEFAULT_PARAMS,
+    update=alos_aw_update,
+    output=alos_output,
+    feedthrough={"psi_los": ("y_e", "gamma_p")},
+    validate=validate_params,
+)
 
-def alos_block(params: dict | None = None, name: str = "alos") -> Block:
+
+def alos_block(params: dict | None = None, name: str = "alos", anti_windup: bool = False) -> Block:
     """ALOS guidance as a ``control.NonlinearIOSystem``.
 
     States
@@ -137,6 +203,8 @@ def alos_block(params: dict | None = None, name: str = "alos") -> Block:
     y_e : cross-track error (m)
     gamma_p : path tangent angle (rad)
     U : speed over ground (m/s)
+    tau_r_c, tau_r : commanded and applied yaw moment (N m), with
+        ``anti_windup`` only
 
     Outputs
     -------
@@ -149,6 +217,9 @@ def alos_block(params: dict | None = None, name: str = "alos") -> Block:
         Overrides of ``DEFAULT_PARAMS`` (``Delta_alos``, ``gamma_alos``).
     name : str
         System name.
+    anti_windup : bool
+        Build :data:`SPEC_AW` (conditional integration while the actuator
+        saturates; module docstring) instead of the plain law :data:`SPEC`.
 
     Returns
     -------
@@ -159,4 +230,4 @@ def alos_block(params: dict | None = None, name: str = "alos") -> Block:
     ValueError
         A non-positive look-ahead or gain, or an unknown key.
     """
-    return make_block(SPEC, params, name)
+    return make_block(SPEC_AW if anti_windup else SPEC, params, name)

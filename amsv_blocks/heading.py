@@ -51,12 +51,17 @@ Not in the paper:
 * ``eps_heading = 0`` (exact): the smoothing width of ``sig^rho6(s_psi)``
   and ``sgn(s_psi)`` (``utils.sig_s``; rad/s); linearisation uses 1e-3.
   The surface term ``phi`` needs none: it is C1 with a bounded slope.
-* ``tau_r_max = inf`` (off, as in the paper). Yaw-moment limit of the
-  supply vessel, when wanted: the Python Vehicle Simulator's ``supply.py``
-  has two bow tunnel thrusters (2.4 N/rpm^2, 250 rpm, arms 30 m and 22 m),
-  ``2.4 * 250^2 * (30 + 22) = 7.8e6 N m``, leaving the main propellers to
-  surge (``SUPPLY_TAU_R_MAX``). With ``d33 = 3.85e8 kg m^2/s`` it sustains
-  ``r = 0.02 rad/s``, a 150 m turning radius at 3 m/s.
+
+No limit of its own: the output is the *commanded* moment ``tau_r_c`` of the
+loop, and the thrusters' limit lives in one place, the actuator block
+(``amsv_blocks.actuator``, ``build_loop(..., actuator_limits=True)``), which
+gives the vessel and the FGO the applied moment. (A clip here as well would
+hide the saturation from the anti-windup: python-control hands every
+block's parameters to every block, so a shared ``tau_r_max`` key clipped
+the command to the applied value.) ``SUPPLY_TAU_R_MAX`` is the actuator's
+constant: the supply vessel's two bow tunnel thrusters (2.4 N/rpm^2,
+250 rpm, arms 30 m and 22 m), ``2.4 * 250^2 * (30 + 22) = 7.8e6 N m``; with
+``d33 = 3.85e8 kg m^2/s`` it sustains ``r = 0.02 rad/s``.
 """
 
 from __future__ import annotations
@@ -64,7 +69,8 @@ from __future__ import annotations
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
-from .utils import check_in_interval, check_limit, check_positive, sig_s, wrap_s
+from .actuator import SUPPLY_TAU_R_MAX
+from .utils import check_in_interval, check_positive, sig_s, wrap_s
 from .vessel import nominal_params
 
 __all__ = [
@@ -78,9 +84,6 @@ __all__ = [
     "validate_params",
 ]
 
-#: Yaw moment of the supply vessel's two bow tunnel thrusters at 250 rpm (N m).
-SUPPLY_TAU_R_MAX = 2.4 * 250.0**2 * (30.0 + 22.0)
-
 _NOMINAL = nominal_params()
 
 DEFAULT_PARAMS = {
@@ -93,7 +96,6 @@ DEFAULT_PARAMS = {
     "rho6": 0.9,  # yaw exponent, 0 < rho6 < 1 (-)
     "eps_tsm": 1e-3,  # half-width of the band around psi_tilde = 0 (rad)
     "eps_heading": 0.0,  # smoothing width of sig^rho6 and sgn of s_psi (rad/s); 0 = exact (simulation)
-    "tau_r_max": math.inf,  # yaw moment limit, inf = off (N m)
     "m11_nom": _NOMINAL["m11_nom"],  # nominal surge inertia (kg)
     "m22_nom": _NOMINAL["m22_nom"],  # nominal sway inertia (kg)
     "m33_nom": _NOMINAL["m33_nom"],  # nominal yaw inertia (kg m^2)
@@ -130,7 +132,6 @@ def validate_params(p: dict) -> dict:
     p["rho6"] = check_in_interval("rho6", p["rho6"], 0.0, 1.0)
     p["eps_tsm"] = check_in_interval("eps_tsm", p["eps_tsm"], 0.0, 1.0)
     p["eps_heading"] = check_positive("eps_heading", p["eps_heading"], allow_zero=True)
-    p["tau_r_max"] = check_limit("tau_r_max", p["tau_r_max"])
     for key in ("m11_nom", "m22_nom", "m33_nom"):
         p[key] = check_positive(key, p[key])
     p["d33_nom"] = check_positive("d33_nom", p["d33_nom"], allow_zero=True)
@@ -169,9 +170,9 @@ def tsm_phi(x, alpha, eps):
 @compilable
 def heading_control(
     psi, r, speed, beta_hat, psi_d, psi_d_dot, psi_d_ddot, tau3_hat,
-    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom,
+    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, m11_nom, m22_nom, m33_nom, d33_nom,
 ):
-    """The yaw moment (50), clipped to ``+-tau_r_max``, and the surface (49).
+    """The yaw moment (50) (the command, unclipped) and the surface (49).
 
     Parameters
     ----------
@@ -181,7 +182,7 @@ def heading_control(
         Heading command and its derivatives.
     tau3_hat : float
         FGO yaw disturbance estimate (N m).
-    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom : float
+    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, m11_nom, m22_nom, m33_nom, d33_nom : float
         See :data:`DEFAULT_PARAMS` (``heading_control(..., **params)``).
 
     Returns
@@ -205,12 +206,12 @@ def heading_control(
         - k5 * sig_s(s_psi, 0.0, eps_heading)  # sgn, sgn(0) = 0
         - tau3_hat
     )
-    return min(max(tau, -tau_r_max), tau_r_max), s_psi
+    return tau, s_psi
 
 
 @compilable
 def heading_output(
-    t, x, u, a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom
+    t, x, u, a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, m11_nom, m22_nom, m33_nom, d33_nom
 ):
     """Outputs ``(tau_r, s_psi)`` of (49)-(50).
 
@@ -222,7 +223,7 @@ def heading_output(
         No states.
     u : array_like
         ``[psi, r, U, beta_hat, psi_d, psi_d_dot, psi_d_ddot, tau3_hat]``.
-    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom : float
+    a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, m11_nom, m22_nom, m33_nom, d33_nom : float
         See :data:`DEFAULT_PARAMS`.
 
     Returns
@@ -231,7 +232,7 @@ def heading_output(
     """
     return heading_control(
         u[0], u[1], u[2], u[3], u[4], u[5], u[6], u[7],
-        a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, tau_r_max, m11_nom, m22_nom, m33_nom, d33_nom,
+        a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, m11_nom, m22_nom, m33_nom, d33_nom,
     )
 
 
@@ -266,15 +267,15 @@ def heading_block(params: dict | None = None, name: str = "heading") -> Block:
 
     Outputs
     -------
-    tau_r : yaw moment command (N m)
+    tau_r : yaw moment command (N m), the loop's ``tau_r_c`` (to the actuator)
     s_psi : sliding variable (49) (rad/s)
 
     Parameters
     ----------
     params : dict, optional
         Overrides of ``DEFAULT_PARAMS``: ``a_tsm``, ``b_tsm``, ``p1``,
-        ``q1``, ``k4``, ``k5``, ``rho6``, ``eps_tsm``, ``eps_heading``,
-        ``tau_r_max`` (``inf`` = no limit) and the nominal model.
+        ``q1``, ``k4``, ``k5``, ``rho6``, ``eps_tsm``, ``eps_heading`` and the
+        nominal model.
     name : str
         System name.
 
@@ -286,7 +287,7 @@ def heading_block(params: dict | None = None, name: str = "heading") -> Block:
     ------
     ValueError
         A non-positive gain, ``p1``/``q1`` not odd positive integers with
-        ``p1 < q1``, ``rho6`` outside (0, 1), ``eps_tsm`` outside (0, 1), a
-        non-positive limit, or an unknown key; the message names it.
+        ``p1 < q1``, ``rho6`` outside (0, 1), ``eps_tsm`` outside (0, 1), or an
+        unknown key; the message names it.
     """
     return make_block(SPEC, params, name)

@@ -34,6 +34,22 @@ Defaults (not in the paper, which gives no ILOS gains):
   ``zeta = 1/sqrt(2)`` at a 3 m/s cruise speed gives 1.5 m/s. (The 2008
   paper requires ``sigma > 0`` and a look-ahead large enough against the
   current; 381 m is ample.)
+
+Anti-windup. The ``Delta / (Delta^2 + (.)^2)`` scaling limits the
+integration rate far from the path, but not while the heading loop is
+saturated near it. :data:`SPEC_AW` (``ilos_block(..., anti_windup=True)``,
+what ``build_loop`` uses) adds the inputs ``tau_r_c`` (commanded yaw
+moment) and ``tau_r`` (applied, from the actuator), read by the update
+only, and runs conditional integration
+(``amsv_blocks.actuator.aw_clamp_gate``)::
+
+    y_int' = g * Delta y_e / (Delta^2 + (y_e + sigma y_int)^2),
+    g = aw_clamp_gate(tau_r_c - tau_r, -y_int'_raw)
+
+(``d psi_los / d y_int = -(sigma / Delta) / (1 + (.)^2) < 0`` and the
+heading law's moment grows with ``psi_d``, so ``d tau_r_c / d y_int < 0``:
+the drive is ``-y_int'``). With the limits off ``tau_r_c == tau_r``,
+``g = 1`` and the update is the 2008 law bit for bit.
 """
 
 from __future__ import annotations
@@ -41,9 +57,19 @@ from __future__ import annotations
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
+from .actuator import aw_clamp_gate
 from .utils import check_positive, wrap_s
 
-__all__ = ["DEFAULT_PARAMS", "SPEC", "ilos_block", "ilos_update", "ilos_output", "validate_params"]
+__all__ = [
+    "DEFAULT_PARAMS",
+    "SPEC",
+    "SPEC_AW",
+    "ilos_block",
+    "ilos_update",
+    "ilos_aw_update",
+    "ilos_output",
+    "validate_params",
+]
 
 DEFAULT_PARAMS = {
     "Delta_ilos": 381.0,  # ILOS look-ahead distance (m)
@@ -94,6 +120,34 @@ def ilos_update(t, x, u, Delta_ilos, sigma_ilos):
 
 
 @compilable
+def ilos_aw_update(t, x, u, Delta_ilos, sigma_ilos):
+    """Right-hand side ``(y_int',)`` with conditional-integration anti-windup.
+
+    Parameters
+    ----------
+    t : float
+        Time (s), unused.
+    x : array_like
+        ``[y_int]``.
+    u : array_like
+        ``[y_e, gamma_p, U, tau_r_c, tau_r]``: the plain law's inputs, the
+        commanded and the applied yaw moment (N m).
+    Delta_ilos, sigma_ilos : float
+        Look-ahead (m) and integral gain (m/s).
+
+    Returns
+    -------
+    tuple of float
+        ``(g * y_int'_raw,)``, ``g = aw_clamp_gate(tau_r_c - tau_r, -y_int'_raw)``.
+    """
+    y_e = u[0]
+    arg = y_e + sigma_ilos * x[0]
+    rate = Delta_ilos * y_e / (Delta_ilos * Delta_ilos + arg * arg)
+    # a larger y_int lowers psi_los and tau_r_c: the drive is -rate
+    return (aw_clamp_gate(u[3] - u[4], -rate) * rate,)
+
+
+@compilable
 def ilos_output(t, x, u, Delta_ilos, sigma_ilos):
     """Outputs ``(psi_los, beta_hat)``, ``beta_hat`` the integral action's crab angle.
 
@@ -129,8 +183,21 @@ SPEC = BlockSpec(
     validate=validate_params,
 )
 
+#: ILOS with anti-windup: two more inputs, read by the update only.
+SPEC_AW = BlockSpec(
+    name="ilos",
+    states=("y_int",),
+    inputs=("y_e", "gamma_p", "U", "tau_r_c", "tau_r"),
+    outputs=("psi_los", "beta_hat"),
+    defaults=DEFAULT_PARAMS,
+    update=ilos_aw_update,
+    output=ilos_output,
+    feedthrough={"psi_los": ("y_e", "gamma_p"), "beta_hat": ("y_e",)},
+    validate=validate_params,
+)
 
-def ilos_block(params: dict | None = None, name: str = "ilos") -> Block:
+
+def ilos_block(params: dict | None = None, name: str = "ilos", anti_windup: bool = False) -> Block:
     """ILOS guidance as a ``control.NonlinearIOSystem``.
 
     States
@@ -142,6 +209,8 @@ def ilos_block(params: dict | None = None, name: str = "ilos") -> Block:
     y_e : cross-track error (m)
     gamma_p : path tangent angle (rad)
     U : speed over ground (m/s), unused by the law
+    tau_r_c, tau_r : commanded and applied yaw moment (N m), with
+        ``anti_windup`` only
 
     Outputs
     -------
@@ -154,6 +223,9 @@ def ilos_block(params: dict | None = None, name: str = "ilos") -> Block:
         Overrides of ``DEFAULT_PARAMS`` (``Delta_ilos``, ``sigma_ilos``).
     name : str
         System name.
+    anti_windup : bool
+        Build :data:`SPEC_AW` (conditional integration while the actuator
+        saturates; module docstring) instead of the plain law :data:`SPEC`.
 
     Returns
     -------
@@ -164,4 +236,4 @@ def ilos_block(params: dict | None = None, name: str = "ilos") -> Block:
     ValueError
         A non-positive look-ahead or gain, or an unknown key.
     """
-    return make_block(SPEC, params, name)
+    return make_block(SPEC_AW if anti_windup else SPEC, params, name)

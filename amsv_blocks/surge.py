@@ -24,13 +24,13 @@ inertia, 1/s); ``k3`` is a force (N). Defaults:
   ``k2 |u_tilde|^(rho5 - 1)`` moderate (4x ``k2`` at 1e-6 m/s), so the
   loop stays well-conditioned for fixed-step integration, while the
   convergence is still finite-time.
-* ``tau_u_max = inf`` (off, as in the paper). Thruster limit of the
-  supply vessel, when wanted: the Python Vehicle Simulator's ``supply.py``
-  (Fossen 2021, Ch. 11.2) has two main propellers with thrust coefficient
-  17.6 N/rpm^2 and a 160 rpm limit, ``2 * 17.6 * 160^2 = 9.0e5 N`` of
-  forward thrust; ``tau_u_max = 9.0e5`` is that value (the steady drag at
-  3 m/s is ``d11 * 3 = 2.3e5 N``). The limit is a symmetric clip of the
-  commanded force.
+* no limit of its own: the output is the *commanded* force ``tau_u_c`` of
+  the loop; the thrusters' limit lives in the actuator block
+  (``amsv_blocks.actuator``, ``build_loop(..., actuator_limits=True)``).
+  ``SUPPLY_TAU_U_MAX`` is the actuator's constant: the supply vessel's two
+  main propellers (Python Vehicle Simulator ``supply.py``, Fossen 2021,
+  Ch. 11.2), ``2 * 17.6 * 160^2 = 9.0e5 N`` (the steady drag at 3 m/s is
+  ``d11 * 3 = 2.3e5 N``).
 * ``eps_surge = 0`` (exact): the smoothing width of ``sig^rho5`` and ``sgn``
   (``utils.sig_s``, ``sgn`` as ``sig^0``); linearisation uses 1e-3 m/s.
 """
@@ -40,7 +40,8 @@ from __future__ import annotations
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
-from .utils import check_in_interval, check_limit, check_positive, sig_s
+from .actuator import SUPPLY_TAU_U_MAX
+from .utils import check_in_interval, check_positive, sig_s
 from .vessel import nominal_params
 
 __all__ = [
@@ -53,16 +54,12 @@ __all__ = [
     "validate_params",
 ]
 
-#: Forward thrust of the supply vessel's two main propellers at 160 rpm (N).
-SUPPLY_TAU_U_MAX = 2 * 17.6 * 160.0**2
-
 _NOMINAL = nominal_params()
 
 DEFAULT_PARAMS = {
     "k2": 20.0,  # surge fractional-power gain, per unit inertia (1/s * (m/s)^(1-rho5))
     "k3": 0.2,  # surge switching gain (N)
     "rho5": 0.9,  # surge exponent, 0 < rho5 < 1 (-)
-    "tau_u_max": math.inf,  # surge force limit, inf = off (N)
     "eps_surge": 0.0,  # smoothing width of sig^rho5 and sgn of u_tilde (m/s); 0 = exact (simulation)
     "m11_nom": _NOMINAL["m11_nom"],  # nominal surge inertia (kg)
     "m22_nom": _NOMINAL["m22_nom"],  # nominal sway inertia (kg)
@@ -86,7 +83,6 @@ def validate_params(p: dict) -> dict:
     p["k2"] = check_positive("k2", p["k2"])
     p["k3"] = check_positive("k3", p["k3"])
     p["rho5"] = check_in_interval("rho5", p["rho5"], 0.0, 1.0)
-    p["tau_u_max"] = check_limit("tau_u_max", p["tau_u_max"])
     p["eps_surge"] = check_positive("eps_surge", p["eps_surge"], allow_zero=True)
     p["m11_nom"] = check_positive("m11_nom", p["m11_nom"])
     p["m22_nom"] = check_positive("m22_nom", p["m22_nom"])
@@ -95,8 +91,8 @@ def validate_params(p: dict) -> dict:
 
 
 @compilable
-def surge_force(speed, beta_hat, r, u_ref, u_ref_dot, tau1_hat, k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom):
-    """The surge force (48), clipped to ``+-tau_u_max`` (N).
+def surge_force(speed, beta_hat, r, u_ref, u_ref_dot, tau1_hat, k2, k3, rho5, eps_surge, m11_nom, m22_nom, d11_nom):
+    """The surge force (48), the command (unclipped) (N).
 
     Parameters
     ----------
@@ -106,7 +102,7 @@ def surge_force(speed, beta_hat, r, u_ref, u_ref_dot, tau1_hat, k2, k3, rho5, ta
         Speed reference (m/s) and its rate (m/s^2).
     tau1_hat : float
         FGO surge disturbance estimate (N).
-    k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom : float
+    k2, k3, rho5, eps_surge, m11_nom, m22_nom, d11_nom : float
         See :data:`DEFAULT_PARAMS` (``surge_force(..., **params)``).
 
     Returns
@@ -125,11 +121,11 @@ def surge_force(speed, beta_hat, r, u_ref, u_ref_dot, tau1_hat, k2, k3, rho5, ta
         - k3 * sig_s(u_tilde, 0.0, eps_surge)  # sgn, sgn(0) = 0
         - tau1_hat
     )
-    return min(max(tau, -tau_u_max), tau_u_max)
+    return tau
 
 
 @compilable
-def surge_output(t, x, u, k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom):
+def surge_output(t, x, u, k2, k3, rho5, eps_surge, m11_nom, m22_nom, d11_nom):
     """Output ``(tau_u,)`` of (48) from ``u = [U, beta_hat, r, u_ref, u_ref_dot, tau1_hat]``.
 
     Parameters
@@ -140,14 +136,14 @@ def surge_output(t, x, u, k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, 
         No states.
     u : array_like
         ``[U, beta_hat, r, u_ref, u_ref_dot, tau1_hat]``.
-    k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom : float
+    k2, k3, rho5, eps_surge, m11_nom, m22_nom, d11_nom : float
         See :data:`DEFAULT_PARAMS`.
 
     Returns
     -------
     tuple of float
     """
-    return (surge_force(u[0], u[1], u[2], u[3], u[4], u[5], k2, k3, rho5, tau_u_max, eps_surge, m11_nom, m22_nom, d11_nom),)
+    return (surge_force(u[0], u[1], u[2], u[3], u[4], u[5], k2, k3, rho5, eps_surge, m11_nom, m22_nom, d11_nom),)
 
 
 SPEC = BlockSpec(
@@ -177,13 +173,13 @@ def surge_block(params: dict | None = None, name: str = "surge") -> Block:
 
     Outputs
     -------
-    tau_u : surge force command (N)
+    tau_u : surge force command (N), the loop's ``tau_u_c`` (to the actuator)
 
     Parameters
     ----------
     params : dict, optional
         Overrides of ``DEFAULT_PARAMS``: ``k2``, ``k3``, ``rho5``,
-        ``tau_u_max`` (``inf`` = no limit), ``eps_surge`` and the nominal model.
+        ``eps_surge`` and the nominal model.
     name : str
         System name.
 
@@ -194,7 +190,6 @@ def surge_block(params: dict | None = None, name: str = "surge") -> Block:
     Raises
     ------
     ValueError
-        A non-positive gain, ``rho5`` outside (0, 1), a non-positive limit,
-        or an unknown key; the message names the parameter.
+        A non-positive gain, ``rho5`` outside (0, 1), or an unknown key; the message names the parameter.
     """
     return make_block(SPEC, params, name)

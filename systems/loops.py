@@ -1,4 +1,4 @@
-"""Closed path-following loops: FT-ESO-LOS (the paper's), ALOS and ILOS.
+"""Closed path-following loops: FT-ESO-LOS (the paper's), ALOS, ILOS and two ablations.
 
 Each builder composes the same plant and controllers with
 ``control.interconnect``, with every connection spelled out and
@@ -14,12 +14,24 @@ Each builder composes the same plant and controllers with
     adaptive crab-angle estimate is the ``beta_hat``;
   - ``ilos``: integral LOS (Borhaug, Pavlov & Pettersen 2008), its integral
     action's equivalent crab angle is the ``beta_hat``;
+  - ``eso-los``: the ESO (14) feeding a plain linear LOS law
+    (``amsv_blocks.linear_los``, look-ahead ``Delta_lin``): the ablation that
+    separates the observer from the finite-time law (34);
+  - ``los-true-beta``: the same linear LOS fed the ship's true sideslip
+    ``vessel.beta`` (which is then the ``beta_hat`` of the whole loop): an
+    oracle, **not realisable**, the bound of what a sideslip estimate gives;
 
 * ``psi_filter`` -- second-order command filter giving ``psi_d`` and its two
   derivatives for (50);
 * ``fgo``        -- finite-time disturbance observer (45)-(46);
 * ``surge``, ``heading`` -- finite-time surge control (48) and the terminal
-  sliding-mode heading control (49)-(50);
+  sliding-mode heading control (49)-(50): the *commanded* ``tau_u_c``,
+  ``tau_r_c``;
+* ``actuator``   -- the thrusters (``amsv_blocks.actuator``), always in the
+  loop between the controllers and everything that uses the force (vessel,
+  FGO, wave filter, the baselines' anti-windup): the *applied* ``tau_u``,
+  ``tau_r``. With ``actuator_limits=False`` (default) and no actuator keys it
+  is the static identity, so the loop is the paper's bit for bit;
 * ``vessel``     -- the ship: the 3-DOF supply vessel (2), (5) by default,
   another model of :data:`VESSEL_MODELS`, or any block of the user's with
   the vessel signal contract (:data:`VESSEL_INPUTS`, :data:`VESSEL_OUTPUTS`;
@@ -28,7 +40,14 @@ Each builder composes the same plant and controllers with
 * ``nav``        -- optional (``navigation=True``): the heading / yaw-rate
   Kalman-Bucy filter of ``amsv_blocks.navigation``; the guidance and the
   controllers then see its ``psi_hat``, ``r_hat`` instead of the vessel's
-  ``psi``, ``r``.
+  ``psi``, ``r``;
+* ``wave_filter`` -- optional (``wave_filter=True``): the heading wave filter
+  of ``amsv_blocks.wave_filter`` (``docs/wave_filter.md``); every reader of
+  the vessel's ``psi`` / ``r`` reads its low-frequency ``psi_hat`` /
+  ``r_hat``;
+* ``track_wave_filter`` -- optional (``track_filter=True``): the cross-track
+  wave filter of ``amsv_blocks.track_wave_filter``; the guidance blocks read
+  its low-frequency ``ye_lf`` instead of ``y_e``.
 
 The external inputs are the surge-speed reference ``u_ref``, ``u_ref_dot`` and
 the unit white noise ``w[0..5]`` of the wave block (plus the compass and
@@ -63,6 +82,7 @@ __all__ = [
     "EXTERNAL_INPUTS",
     "SENSOR_INPUTS",
     "NAV_BLOCK",
+    "WAVE_FILTER_BLOCKS",
     "COMMON_OUTPUTS",
     "COMMON_BLOCKS",
     "GUIDANCE_BLOCKS",
@@ -72,13 +92,14 @@ __all__ = [
     "build_ilos_loop",
     "loop_param_keys",
     "library_param_keys",
+    "actuator_params",
     "VESSEL_MODELS",
     "VESSEL_INPUTS",
     "VESSEL_OUTPUTS",
     "check_vessel",
 ]
 
-GUIDANCE_LAWS = ("ft-eso-los", "alos", "ilos")
+GUIDANCE_LAWS = ("ft-eso-los", "alos", "ilos", "eso-los", "los-true-beta")
 
 #: Block name -> (module, factory) for the blocks every loop shares.
 COMMON_BLOCKS = {
@@ -87,6 +108,7 @@ COMMON_BLOCKS = {
     "fgo": ("amsv_blocks.fgo", "fgo_block"),
     "surge": ("amsv_blocks.surge", "surge_block"),
     "heading": ("amsv_blocks.heading", "heading_block"),
+    "actuator": ("amsv_blocks.actuator", "actuator_block"),
     "vessel": ("amsv_blocks.vessel", "vessel_block"),
     "waves": ("amsv_blocks.waves", "wave_block"),
 }
@@ -110,37 +132,70 @@ GUIDANCE_BLOCKS = {
     },
     "alos": {"alos": ("amsv_blocks.alos", "alos_block")},
     "ilos": {"ilos": ("amsv_blocks.ilos", "ilos_block")},
+    "eso-los": {
+        "eso": ("amsv_blocks.eso", "eso_block"),
+        "linear_los": ("amsv_blocks.linear_los", "linear_los_block"),
+    },
+    "los-true-beta": {"linear_los": ("amsv_blocks.linear_los", "linear_los_block")},
 }
+
+#: Extra factory options per block of a loop: the baselines' integrators get
+#: the anti-windup inputs (commanded and applied yaw moment).
+_FACTORY_OPTIONS = {"alos": {"anti_windup": True}, "ilos": {"anti_windup": True}}
 
 #: Where each guidance law's ``psi_los`` and ``beta_hat`` come from.
 _GUIDANCE_SOURCES = {
     "ft-eso-los": {"psi_los": "los.psi_los", "beta_hat": "eso.beta_hat"},
     "alos": {"psi_los": "alos.psi_los", "beta_hat": "alos.beta_hat"},
     "ilos": {"psi_los": "ilos.psi_los", "beta_hat": "ilos.beta_hat"},
+    "eso-los": {"psi_los": "linear_los.psi_los", "beta_hat": "eso.beta_hat"},
+    # the oracle: the true sideslip is the loop's beta_hat everywhere
+    "los-true-beta": {"psi_los": "linear_los.psi_los", "beta_hat": "vessel.beta"},
 }
+
+#: The ESO's own inputs, shared by the two laws that use it.
+_ESO_CONNECTIONS = [
+    ("eso.y_e", "reference.y_e"),
+    ("eso.x_e", "reference.x_e"),
+    ("eso.U", "vessel.U"),
+    ("eso.psi", "vessel.psi"),
+    ("eso.gamma_p", "reference.gamma_p"),
+    ("eso.gamma_p_dot", "reference.gamma_p_dot"),
+]
 
 #: The guidance blocks' own inputs (destination, source).
 _GUIDANCE_CONNECTIONS = {
-    "ft-eso-los": [
-        ("eso.y_e", "reference.y_e"),
-        ("eso.x_e", "reference.x_e"),
-        ("eso.U", "vessel.U"),
-        ("eso.psi", "vessel.psi"),
-        ("eso.gamma_p", "reference.gamma_p"),
-        ("eso.gamma_p_dot", "reference.gamma_p_dot"),
+    "ft-eso-los": _ESO_CONNECTIONS
+    + [
         ("los.y_e", "reference.y_e"),
         ("los.gamma_p", "reference.gamma_p"),
         ("los.beta_hat", "eso.beta_hat"),
     ],
+    # the anti-windup reads the commanded and the applied yaw moment
     "alos": [
         ("alos.y_e", "reference.y_e"),
         ("alos.gamma_p", "reference.gamma_p"),
         ("alos.U", "vessel.U"),
+        ("alos.tau_r_c", "heading.tau_r"),
+        ("alos.tau_r", "actuator.tau_r"),
     ],
     "ilos": [
         ("ilos.y_e", "reference.y_e"),
         ("ilos.gamma_p", "reference.gamma_p"),
         ("ilos.U", "vessel.U"),
+        ("ilos.tau_r_c", "heading.tau_r"),
+        ("ilos.tau_r", "actuator.tau_r"),
+    ],
+    "eso-los": _ESO_CONNECTIONS
+    + [
+        ("linear_los.y_e", "reference.y_e"),
+        ("linear_los.gamma_p", "reference.gamma_p"),
+        ("linear_los.beta_hat", "eso.beta_hat"),
+    ],
+    "los-true-beta": [
+        ("linear_los.y_e", "reference.y_e"),
+        ("linear_los.gamma_p", "reference.gamma_p"),
+        ("linear_los.beta_hat", "vessel.beta"),
     ],
 }
 
@@ -163,6 +218,15 @@ SENSOR_INPUTS = [("n_psi", "vessel.psi"), ("n_r", "vessel.r")]
 
 #: Measured vessel signal -> the navigation filter's input and output.
 _NAV_SIGNALS = {"vessel.psi": ("nav.psi_m", "nav.psi_hat"), "vessel.r": ("nav.r_m", "nav.r_hat")}
+
+#: The optional wave filters (``wave_filter=True``, ``track_filter=True``).
+WAVE_FILTER_BLOCKS = {
+    "wave_filter": ("amsv_blocks.wave_filter", "wave_filter_block"),
+    "track_wave_filter": ("amsv_blocks.track_wave_filter", "track_wave_filter_block"),
+}
+
+#: Vessel signal -> what its readers read with the heading wave filter.
+_WAVE_FILTER_SIGNALS = {"vessel.psi": "wave_filter.psi_hat", "vessel.r": "wave_filter.r_hat"}
 
 #: Outputs of every loop: (name, source). ``outlist`` and the output names
 #: are both built from this one list (``beta_hat``/``psi_los`` added per law).
@@ -187,8 +251,10 @@ COMMON_OUTPUTS = [
     ("psi_d", "psi_filter.psi_d"),
     ("psi_d_dot", "psi_filter.psi_d_dot"),
     ("psi_d_ddot", "psi_filter.psi_d_ddot"),
-    ("tau_u", "surge.tau_u"),
-    ("tau_r", "heading.tau_r"),
+    ("tau_u", "actuator.tau_u"),  # applied (what the ship gets)
+    ("tau_r", "actuator.tau_r"),
+    ("tau_u_c", "surge.tau_u"),  # commanded (the controllers' output)
+    ("tau_r_c", "heading.tau_r"),
     ("s_psi", "heading.s_psi"),
     ("tau1_hat", "fgo.tau1_hat"),
     ("tau3_hat", "fgo.tau3_hat"),
@@ -202,6 +268,8 @@ _GUIDANCE_OUTPUTS = {
     "ft-eso-los": [("ye_hat", "eso.ye_hat")],
     "alos": [],
     "ilos": [],
+    "eso-los": [("ye_hat", "eso.ye_hat")],
+    "los-true-beta": [],
 }
 
 
@@ -220,8 +288,8 @@ def _common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, 
         ("fgo.U", "vessel.U"),
         ("fgo.beta_hat", beta_hat_src),
         ("fgo.r", "vessel.r"),
-        ("fgo.tau_u", "surge.tau_u"),
-        ("fgo.tau_r", "heading.tau_r"),
+        ("fgo.tau_u", "actuator.tau_u"),  # the applied force: no windup (docs/actuators.md)
+        ("fgo.tau_r", "actuator.tau_r"),
         # surge control (48)
         ("surge.U", "vessel.U"),
         ("surge.beta_hat", beta_hat_src),
@@ -236,9 +304,12 @@ def _common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, 
         ("heading.psi_d_dot", "psi_filter.psi_d_dot"),
         ("heading.psi_d_ddot", "psi_filter.psi_d_ddot"),
         ("heading.tau3_hat", "fgo.tau3_hat"),
+        # thrusters: commanded -> applied
+        ("actuator.tau_u_c", "surge.tau_u"),
+        ("actuator.tau_r_c", "heading.tau_r"),
         # plant: control forces and the sea
-        ("vessel.tau_u", "surge.tau_u"),
-        ("vessel.tau_r", "heading.tau_r"),
+        ("vessel.tau_u", "actuator.tau_u"),
+        ("vessel.tau_r", "actuator.tau_r"),
         ("vessel.tau_d[0]", "waves.tau_w[0]"),
         ("vessel.tau_d[1]", "waves.tau_w[1]"),
         ("vessel.tau_d[2]", "waves.tau_w[2]"),
@@ -276,8 +347,8 @@ def library_param_keys() -> dict:
     """Every block-parameter key a loop of the library can have, with its default.
 
     Read from the blocks' ``DEFAULT_PARAMS`` (every guidance law, the shared
-    blocks, the navigation filter and every installed vessel model); a key
-    shared by several blocks has one default.
+    blocks, the navigation and wave filters and every installed vessel
+    model); a key shared by several blocks has one default.
 
     Returns
     -------
@@ -291,6 +362,7 @@ def library_param_keys() -> dict:
 def _library_keys() -> tuple:
     # Cached: every Scenario checks its overrides against these keys.
     modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
+    modules += [m for m, _f in WAVE_FILTER_BLOCKS.values()]
     modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
     modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
     keys = {}
@@ -300,24 +372,44 @@ def _library_keys() -> tuple:
     return tuple(keys.items())
 
 
-def _loop_blocks(guidance: str, navigation: bool = False) -> dict:
+def _check_options(navigation: bool, wave_filter: bool, track_filter: bool) -> None:
+    for name, value in (("navigation", navigation), ("wave_filter", wave_filter), ("track_filter", track_filter)):
+        if not isinstance(value, bool):
+            raise ValueError(f"build_loop: {name} must be True or False, got {value!r}")
+    if navigation and wave_filter:
+        raise ValueError(
+            "build_loop: navigation=True and wave_filter=True are both heading observers of the same "
+            "signals (psi_hat, r_hat); choose one: the wave filter with sensor_noise=True reads the noisy compass"
+        )
+
+
+def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False) -> dict:
     """Block name -> (module, factory) of one loop, guidance blocks first."""
-    return {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
+    blocks = {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
+    if wave_filter:
+        blocks["wave_filter"] = WAVE_FILTER_BLOCKS["wave_filter"]
+    if track_filter:
+        blocks["track_wave_filter"] = WAVE_FILTER_BLOCKS["track_wave_filter"]
+    return blocks
 
 
-def loop_param_keys(guidance: str, navigation: bool = False, *, vessel=None) -> dict[str, set]:
+def loop_param_keys(
+    guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False
+) -> dict[str, set]:
     """Block name -> the parameter keys that block of the loop has.
 
     Parameters
     ----------
-    guidance : {"ft-eso-los", "alos", "ilos"}
-        The law.
+    guidance : str
+        The law, one of :data:`GUIDANCE_LAWS`.
     navigation : bool
         With the navigation filter ``nav``.
     vessel : str or control.NonlinearIOSystem, optional
         The vessel as :func:`build_loop` takes it (default the diagonal
         supply vessel): a model of :data:`VESSEL_MODELS` or a block, whose
         ``params`` are its keys.
+    wave_filter, track_filter : bool
+        With the heading / cross-track wave filters.
 
     Returns
     -------
@@ -330,16 +422,17 @@ def loop_param_keys(guidance: str, navigation: bool = False, *, vessel=None) -> 
         Unknown guidance law or vessel model.
     """
     keys = {}
-    for name, (module, _factory) in _loop_blocks(_check_guidance(guidance), navigation).items():
+    blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter)
+    for name, (module, _factory) in blocks.items():
         keys[name] = set(_vessel_keys(vessel)) if name == "vessel" else set(_module_keys(module))
     return keys
 
 
-def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None) -> dict[str, dict]:
+def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None, **filters) -> dict[str, dict]:
     """Split ``params`` into per-block overrides by the blocks' known keys."""
     # None means "the block's default", as in Scenario.params.
     params = {k: v for k, v in (params or {}).items() if v is not None}
-    keys = loop_param_keys(guidance, navigation, vessel=vessel)
+    keys = loop_param_keys(guidance, navigation, vessel=vessel, **filters)
     per_block = {name: {k: v for k, v in params.items() if k in known} for name, known in keys.items()}
     every = set().union(*keys.values())
     unknown = sorted(set(params) - every)
@@ -349,6 +442,31 @@ def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vess
             f"The loop's keys are {sorted(every)}"
         )
     return per_block
+
+
+def actuator_params(overrides: dict | None = None, actuator_limits: bool = False) -> dict:
+    """The actuator block's parameters in a loop: the supply vessel's limits and lag, or none.
+
+    Parameters
+    ----------
+    overrides : dict, optional
+        Actuator keys given to the loop (``tau_r_max``, ``T_r_act``...);
+        they win over the limits.
+    actuator_limits : bool
+        Start from the supply vessel's thrusters: ``SUPPLY_LIMITS``
+        (9.01e5 N, 7.8e6 N m) and the thrust lag ``SUPPLY_T_THRUSTER``
+        (1 s) on both channels (``amsv_blocks.actuator``). False: from the
+        block's defaults (no limit, no lag: the static identity).
+
+    Returns
+    -------
+    dict
+        Overrides of ``amsv_blocks.actuator.DEFAULT_PARAMS``.
+    """
+    from amsv_blocks.actuator import SUPPLY_LIMITS, SUPPLY_T_THRUSTER
+
+    base = {**SUPPLY_LIMITS, "T_u_act": SUPPLY_T_THRUSTER, "T_r_act": SUPPLY_T_THRUSTER} if actuator_limits else {}
+    return {**base, **(overrides or {})}
 
 
 def check_vessel(vessel) -> None:
@@ -432,15 +550,20 @@ def build_loop(
     navigation: bool = False,
     sensor_noise: bool = False,
     rate_feedforward: bool = False,
+    actuator_limits: bool = False,
+    wave_filter: bool = False,
+    track_filter: bool = False,
     name: str | None = None,
 ):
     """Build one closed path-following loop.
 
     Parameters
     ----------
-    guidance : {"ft-eso-los", "alos", "ilos"}
-        The guidance law; everything else (ship, sea, path, controllers) is
-        the same in the three loops.
+    guidance : str
+        The guidance law, one of :data:`GUIDANCE_LAWS` (``"ft-eso-los"``,
+        ``"alos"``, ``"ilos"``, ``"eso-los"``, ``"los-true-beta"``);
+        everything else (ship, sea, path, controllers, thrusters) is the same
+        in every loop.
     path : ReferencePath
         The planned path (``amsv_blocks.planning.plan_path``), any path.
     params : dict, optional
@@ -475,16 +598,45 @@ def build_loop(
         that reads the vessel's ``psi`` or ``r`` (reference, guidance,
         FGO, surge, heading) reads ``nav.psi_hat`` / ``nav.r_hat`` instead.
         Adds the inputs ``n_psi, n_r`` and the outputs ``psi_hat, r_hat``.
-        Default off.
+        Default off. Not with ``wave_filter`` (``ValueError``).
     sensor_noise : bool
         Without ``navigation``: add the inputs ``n_psi, n_r`` to every
         reading of the vessel's ``psi`` / ``r`` (noisy sensors fed raw to
-        the guidance and the controllers). Default off.
+        the guidance and the controllers; with ``wave_filter``: the compass
+        noise to the wave filter, and no input ``n_r``, since that filter
+        reads no rate gyro). Default off.
     rate_feedforward : bool
         Build the heading command filter with its rate feed-forward input
         ``psi_rate_ff`` and feed it the path tangent rate
         ``reference.gamma_p_dot`` (the known part of ``psi_d'``; see
         ``amsv_blocks.command_filter``). Default off.
+    actuator_limits : bool
+        The thrusters of the supply vessel in the ``actuator`` block:
+        ``SUPPLY_LIMITS`` (9.01e5 N, 7.8e6 N m) and the 1 s thrust lag
+        ``SUPPLY_T_THRUSTER`` (:func:`actuator_params`); actuator keys in
+        ``params`` win over them. Default off: the actuator is the static
+        identity (no states) unless ``params`` give it limits or a lag.
+        The actuator is always in the loop: the controllers' commands are
+        the outputs ``tau_u_c``, ``tau_r_c``, and the vessel, the FGO, the
+        wave filter and the outputs ``tau_u``, ``tau_r`` see the applied
+        forces. ALOS and ILOS integrate conditionally (anti-windup) on
+        ``tau_r_c - tau_r``.
+    wave_filter : bool
+        Add the heading wave filter ``wave_filter``
+        (``amsv_blocks.wave_filter``, ``docs/wave_filter.md``), fed with
+        the compass ``vessel.psi`` (``+ n_psi`` with ``sensor_noise``), the
+        applied ``actuator.tau_r``, ``vessel.U`` and the law's ``beta_hat``;
+        every block that reads the vessel's ``psi`` / ``r`` reads its
+        ``psi_hat`` / ``r_hat``. Adds the outputs ``psi_hat, r_hat,
+        psi_w_hat, b_hat``. Default off.
+    track_filter : bool
+        Add the cross-track wave filter ``track_wave_filter``
+        (``amsv_blocks.track_wave_filter``) on ``reference.y_e``, with the
+        heading the loop's blocks read (the wave filter's ``psi_hat`` when
+        it is there); the guidance blocks read its ``ye_lf`` instead of
+        ``y_e`` (the reference block, the outputs and the metrics keep the
+        true ``y_e``). Adds the outputs ``ye_lf, ye_w_hat, crab_hat``.
+        Default off.
     name : str, optional
         System name (default ``"loop_<guidance>"``).
 
@@ -493,22 +645,27 @@ def build_loop(
     control.InterconnectedSystem
         Inputs ``u_ref, u_ref_dot, w[0..5]`` (then ``n_psi, n_r`` with
         ``navigation`` or ``sensor_noise``); outputs :data:`COMMON_OUTPUTS`
-        plus ``psi_los``, ``beta_hat`` (and ``ye_hat`` for the FT loop; and
-        ``psi_hat``, ``r_hat`` with ``navigation``).
-        State names are ``<block>_<state>``, e.g. ``vessel_x``, ``eso_z2``.
+        plus ``psi_los``, ``beta_hat`` (and ``ye_hat`` for the ESO loops;
+        and the filters' outputs above).
+        State names are ``<block>_<state>``, e.g. ``vessel_x``, ``eso_z2``
+        (``actuator_tau_u``, ``actuator_tau_r`` with a thruster lag).
 
     Raises
     ------
     ValueError
         Unknown guidance law or parameter key (the message lists the loop's
         keys), a bad value (from the block's validator, naming it), a vessel
-        that breaks the signal contract (naming the missing signal), or a
-        key two blocks hold with different values.
+        that breaks the signal contract (naming the missing signal), a key
+        two blocks hold with different values, or ``navigation`` together
+        with ``wave_filter``.
     """
     _check_guidance(guidance)
-    per_block = _dispatch(guidance, params, navigation, vessel)
+    _check_options(navigation, wave_filter, track_filter)
+    filters = {"wave_filter": wave_filter, "track_filter": track_filter}
+    per_block = _dispatch(guidance, params, navigation, vessel, **filters)
+    per_block["actuator"] = actuator_params(per_block["actuator"], bool(actuator_limits))
     syslist = []
-    for block, (module, factory) in _loop_blocks(guidance, navigation).items():
+    for block, (module, factory) in _loop_blocks(guidance, navigation, **filters).items():
         if block == "vessel":
             syslist.append(_loop_vessel(vessel, per_block[block]))
             continue
@@ -518,25 +675,42 @@ def build_loop(
         elif block == "psi_filter" and rate_feedforward:
             syslist.append(make(params=per_block[block] or None, name=block, rate_feedforward=True))
         else:
-            syslist.append(make(params=per_block[block] or None, name=block))
+            syslist.append(make(params=per_block[block] or None, name=block, **_FACTORY_OPTIONS.get(block, {})))
     _check_shared_values(syslist)
 
     src = _GUIDANCE_SOURCES[guidance]
     pairs = _GUIDANCE_CONNECTIONS[guidance] + _common_connections(src["beta_hat"], src["psi_los"])
     if rate_feedforward:
         pairs.append(("psi_filter.psi_rate_ff", "reference.gamma_p_dot"))
-    external = [(name_, [dest]) for name_, dest in EXTERNAL_INPUTS]
     extra_outputs = []
+    if track_filter:
+        # The guidance reads the low-frequency cross-track error; the filter
+        # reads the heading the other blocks read (rewired below with them).
+        guidance_blocks = set(GUIDANCE_BLOCKS[guidance])
+        pairs = [(d, "track_wave_filter.ye_lf" if s == "reference.y_e" and d.split(".")[0] in guidance_blocks else s)
+                 for d, s in pairs]  # fmt: skip
+        pairs += [(f"track_wave_filter.{n}", f"reference.{n}") for n in ("y_e", "x_e", "gamma_p", "gamma_p_dot")]
+        pairs += [("track_wave_filter.U", "vessel.U"), ("track_wave_filter.psi", "vessel.psi")]
+        extra_outputs += [(n, f"track_wave_filter.{n}") for n in ("ye_lf", "ye_w_hat", "crab_hat")]
+    external = [(name_, [dest]) for name_, dest in EXTERNAL_INPUTS]
     if navigation or sensor_noise:
         # Who measures psi and r: every block reading the vessel's psi or r.
         readers = {meas: [d for d, s in pairs if s == meas] for _n, meas in SENSOR_INPUTS}
-        if navigation:
-            pairs = [(d, _NAV_SIGNALS[s][1] if s in _NAV_SIGNALS else s) for d, s in pairs]
-            pairs += [(nav_in, meas) for meas, (nav_in, _out) in _NAV_SIGNALS.items()]
-            external += [(n, [_NAV_SIGNALS[meas][0]]) for n, meas in SENSOR_INPUTS]
-            extra_outputs = [("psi_hat", "nav.psi_hat"), ("r_hat", "nav.r_hat")]
-        else:
-            external += [(n, readers[meas]) for n, meas in SENSOR_INPUTS]
+    if wave_filter:
+        pairs = [(d, _WAVE_FILTER_SIGNALS.get(s, s)) for d, s in pairs]
+        pairs += [("wave_filter.psi_m", "vessel.psi"), ("wave_filter.tau_r", "actuator.tau_r"),
+                  ("wave_filter.U", "vessel.U"), ("wave_filter.beta_hat", src["beta_hat"])]  # fmt: skip
+        if sensor_noise:
+            # the compass noise reaches the filter; it reads no rate gyro
+            external.append(("n_psi", ["wave_filter.psi_m"]))
+        extra_outputs += [(n, f"wave_filter.{n}") for n in ("psi_hat", "r_hat", "psi_w_hat", "b_hat")]
+    elif navigation:
+        pairs = [(d, _NAV_SIGNALS[s][1] if s in _NAV_SIGNALS else s) for d, s in pairs]
+        pairs += [(nav_in, meas) for meas, (nav_in, _out) in _NAV_SIGNALS.items()]
+        external += [(n, [_NAV_SIGNALS[meas][0]]) for n, meas in SENSOR_INPUTS]
+        extra_outputs += [("psi_hat", "nav.psi_hat"), ("r_hat", "nav.r_hat")]
+    elif sensor_noise:
+        external += [(n, readers[meas]) for n, meas in SENSOR_INPUTS]
     connections = [[dest, source] for dest, source in pairs]
     outputs = COMMON_OUTPUTS + [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"])]
     outputs = outputs + _GUIDANCE_OUTPUTS[guidance] + extra_outputs

@@ -154,13 +154,28 @@ def initial_state(
     * ``reference``: ``s = s0``;
     * ``eso`` (14): ``z1 = y_e0`` (it estimates ``y_e``), ``z2 = 0``: the
       true sideslip is then the initial estimate error;
-    * ``fgo`` (45)-(46): ``uh = U cos(beta_hat) = U = hypot(u0, v0)``
-      (``beta_hat(0) = 0`` in every law), ``rh = r0``, integrals 0;
+    * ``fgo`` (45)-(46): ``uh = U cos(beta_hat(0))``, ``U = hypot(u0, v0)``,
+      with the loop's own ``beta_hat`` output at the start (0 in every
+      law with an estimate, since the estimators start at 0; the ship's
+      true sideslip ``atan2(v0, u0)`` in the oracle ``los-true-beta``, so
+      ``uh = u0``), ``rh = r0``, integrals 0;
     * ``psi_filter``: at the ship's heading, ``psi_d = psi0``,
       ``psi_d_dot = r0``;
     * ``nav``: at the measurement, ``psi_hat = psi0``, ``r_hat = r0``,
       bias 0;
-    * ``alos``, ``ilos``: 0 (no crab estimate, no integral);
+    * ``wave_filter``: at the measurement, ``psi_hat = psi0``,
+      ``r_hat = r0``, no wave motion, bias 0;
+    * ``track_wave_filter``: ``ye_lf = y_e0`` (the measured ``y_e``), no
+      wave motion, crab angle 0;
+    * ``actuator`` with a thruster lag (states ``tau_u``, ``tau_r``): at its
+      steady value, the forces that hold the ship's initial surge and yaw
+      rate against its damping, Coriolis terms and the sea's mean drift
+      load (the vessel block's own ``dynamics`` solved for ``u' = r' = 0``,
+      so any vessel of the contract), saturated at the actuator's limits;
+      without this the ship would lose speed in the first seconds while
+      the thrust builds up;
+    * ``alos``, ``ilos``: 0 (no crab estimate, no integral); the linear LOS
+      laws (``eso-los``, ``los-true-beta``) have no states of their own;
     * any other block (a user's extra states): 0.
 
     Without this the loops can diverge from a plain start: with the ESO's
@@ -223,7 +238,27 @@ def initial_state(
         "fgo": {"uh": speed, "rh": r0},
         "psi_filter": {"psi_d": psi0, "psi_d_dot": r0},
         "nav": {"psi_hat": psi0, "r_hat": r0},
+        "wave_filter": {"psi_hat": psi0, "r_hat": r0},
+        "track_wave_filter": {"ye_lf": y_e0},
     }
+    if states.get("actuator"):
+        tau_u, tau_r = _steady_thrust(loop, wanted["vessel"])
+        wanted["actuator"] = {"tau_u": tau_u, "tau_r": tau_r}
+    X0 = _set_states(wanted, states)
+    if "fgo" in states and "beta_hat" in loop.output_labels:
+        # The FGO forms u = U cos(beta_hat): start it at what it will read.
+        x = np.zeros(loop.nstates)
+        for key, value in X0.items():
+            x[list(loop.state_labels).index(key.replace(".", "_"))] = value
+        y = np.asarray(loop.output(0.0, x, np.zeros(loop.ninputs)), dtype=float)
+        beta_hat0 = float(y[list(loop.output_labels).index("beta_hat")])
+        wanted["fgo"]["uh"] = speed * math.cos(beta_hat0)
+        X0 = _set_states(wanted, states)
+    return X0
+
+
+def _set_states(wanted: dict, states: dict) -> dict:
+    """``{"block.state": value}`` for the wanted states the loop's blocks have."""
     X0 = {}
     for block, values in wanted.items():
         for state, value in values.items():
@@ -231,6 +266,36 @@ def initial_state(
             if state in states.get(block, ()):
                 X0[f"{block}.{state}"] = float(value)
     return X0
+
+
+def _steady_thrust(loop, vessel_state: dict) -> tuple[float, float]:
+    """Surge force and yaw moment that make ``u' = r' = 0`` at ``vessel_state``, saturated."""
+    subs = {sub.name: sub for sub in loop.syslist}
+    ves = subs["vessel"]
+    xv = np.array([float(vessel_state.get(n, 0.0)) for n in ves.state_labels])
+    uv = np.zeros(ves.ninputs)
+    inputs = list(ves.input_labels)
+    waves = subs.get("waves")
+    if waves is not None:  # the sea's mean load: the wave block's output at its zero state
+        yw = np.asarray(waves.output(0.0, np.zeros(waves.nstates), np.zeros(waves.ninputs)), dtype=float)
+        for i in range(3):
+            uv[inputs.index(f"tau_d[{i}]")] = yw[list(waves.output_labels).index(f"tau_w[{i}]")]
+    rows = [list(ves.state_labels).index(n) for n in ("u", "r")]
+    f0 = np.asarray(ves.dynamics(0.0, xv, uv), dtype=float)[rows]
+    # The vessel is affine in the control forces: two unit columns give B exactly.
+    unit = 1.0e6
+    B = np.empty((2, 2))
+    for j, name in enumerate(("tau_u", "tau_r")):
+        u1 = uv.copy()
+        u1[inputs.index(name)] += unit
+        B[:, j] = (np.asarray(ves.dynamics(0.0, xv, u1), dtype=float)[rows] - f0) / unit
+    try:
+        tau = np.linalg.solve(B, -f0)
+    except np.linalg.LinAlgError:
+        raise ValueError("initial_state: the vessel's surge and yaw do not respond to tau_u, tau_r") from None
+    act = subs["actuator"].params
+    lim_u, lim_r = float(act["tau_u_max"]), float(act["tau_r_max"])
+    return float(np.clip(tau[0], -lim_u, lim_u)), float(np.clip(tau[1], -lim_r, lim_r))
 
 
 def scenario_initial_state(loop, scenario: Scenario) -> dict:
@@ -266,8 +331,9 @@ def run_scenario(
 
     Parameters
     ----------
-    guidance : {"ft-eso-los", "alos", "ilos"}, optional
-        The loop; default the scenario's ``guidance``.
+    guidance : str, optional
+        The loop, one of ``GUIDANCE_LAWS``; default the scenario's
+        ``guidance``.
     scenario : Scenario, optional
         Default :data:`~amsv_blocks.systems.scenario.PAPER_SCENARIO`.
     mass_scale : float, optional
@@ -319,6 +385,8 @@ def run_scenario(
     loop = build_loop(guidance, sc.path(), block_params, **options)
     T = _time_grid(t_end, step)
     U = input_signals(sc, T, seed, nav_params or None)
+    # A loop without a rate-gyro reader (the wave filter) has no input n_r.
+    U = {k: v for k, v in U.items() if k in loop.input_labels}
     X0 = scenario_initial_state(loop, sc)
     try:
         resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m})

@@ -77,6 +77,18 @@ sensors ``navigation = False``, ``sensor_noise = False``
     noise) passes them through the Kalman-Bucy filter first
     (``docs/navigation.md``). ``gyro_bias_degps = 0`` adds a constant
     rate-gyro bias to that noise.
+thrusters ``actuator_limits = False``
+    The paper has no thruster limits. The actuator block is in every loop;
+    off, it is the identity. On, it holds the supply vessel's limits
+    (9.01e5 N, 7.8e6 N m) and its 1 s thrust lag (``docs/actuators.md``);
+    block keys in ``params`` (``tau_r_max``, ``T_r_act``...) override them.
+wave filtering ``wave_filter = False``, ``track_filter = False``
+    Beyond the paper, off here: the heading wave filter (every reader of
+    ``psi``, ``r`` reads its low-frequency estimate) and the cross-track
+    wave filter (the guidance reads the low-frequency ``y_e``);
+    ``docs/wave_filter.md``. ``wave_filter`` with ``navigation`` is refused
+    (two observers of the same heading); with ``sensor_noise`` the wave
+    filter reads the noisy compass.
 ``k5``, ``rho5``, ``rho6``
     ``None`` = the blocks' documented defaults (heading, surge).
 initial state
@@ -209,8 +221,8 @@ class Scenario:
     mass_scale : float
         Plant inertia factor (Table 3); the controllers keep the nominal model.
     actuator_limits : bool
-        Thruster limits on (stored for scenario files; the loops do not
-        have the actuator block yet).
+        The supply vessel's thruster limits and lag in the loop's actuator
+        block (``build_loop(..., actuator_limits=True)``).
     guidance : str
         The law :func:`~amsv_blocks.systems.run.run_scenario` uses when none is named.
     s0_m, y_e0_m : float
@@ -238,7 +250,7 @@ class Scenario:
         Stop this far before the path end (m).
     ye_guard_m : float
         ``|y_e|`` beyond this stops a run as diverged (m).
-    rate_feedforward, navigation, sensor_noise : bool
+    rate_feedforward, navigation, sensor_noise, wave_filter, track_filter : bool
         Loop options of ``build_loop``.
     gyro_bias_degps : float
         Constant rate-gyro bias in the sensor noise (deg/s).
@@ -264,7 +276,7 @@ class Scenario:
     # --- ship ---------------------------------------------------------------------
     vessel_model: str = "supply"  # systems.loops.VESSEL_MODELS: "supply" (diagonal (5)), "supply-full"
     mass_scale: float = 1.0  # plant inertia factor (Table 3: 5/6, 1, 7/6); controllers keep the nominal model
-    actuator_limits: bool = False  # thruster limits (stored; the actuator block is not in the loops yet)
+    actuator_limits: bool = False  # supply-vessel thruster limits and lag in the actuator block
     # --- guidance -------------------------------------------------------------------
     guidance: str = "ft-eso-los"  # the law run_scenario uses when none is named
     # --- initial state --------------------------------------------------------------
@@ -288,6 +300,8 @@ class Scenario:
     rate_feedforward: bool = False  # feed gamma_p' forward into the heading filter
     navigation: bool = False  # noisy compass and rate gyro through the navigation filter
     sensor_noise: bool = False  # noisy compass and rate gyro (fed raw unless navigation)
+    wave_filter: bool = False  # heading wave filter: psi, r readers read its low-frequency estimate
+    track_filter: bool = False  # cross-track wave filter: the guidance reads its low-frequency y_e
     gyro_bias_degps: float = 0.0  # constant rate-gyro bias in that noise (deg/s)
     # --- metrics --------------------------------------------------------------------
     settle_fraction: float = 0.05  # settling band, fraction of |y_e(0)| (-)
@@ -322,13 +336,19 @@ class Scenario:
             raise ValueError(f"Scenario.planner must be 'algorithm1' or 'direct', got {self.planner!r}")
         if not (isinstance(self.drift_scale, (int, float)) and math.isfinite(self.drift_scale) and self.drift_scale >= 0):
             raise ValueError(f"Scenario.drift_scale must be a finite number >= 0, got {self.drift_scale!r}")
-        for name in ("actuator_limits", "rate_feedforward", "navigation", "sensor_noise"):
+        for name in ("actuator_limits", "rate_feedforward", "navigation", "sensor_noise", "wave_filter",
+                     "track_filter"):  # fmt: skip
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"Scenario.{name} must be True or False, got {getattr(self, name)!r}")
         from .loops import GUIDANCE_LAWS, VESSEL_MODELS, library_param_keys
 
         if self.guidance not in GUIDANCE_LAWS:
             raise ValueError(f"Scenario.guidance must be one of {GUIDANCE_LAWS}, got {self.guidance!r}")
+        if self.navigation and self.wave_filter:
+            raise ValueError(
+                "Scenario: navigation and wave_filter are both heading observers; choose one "
+                "(the wave filter with sensor_noise=True reads the noisy compass)"
+            )
         if self.vessel_model not in VESSEL_MODELS:
             raise ValueError(f"Scenario.vessel_model must be one of {tuple(VESSEL_MODELS)}, got {self.vessel_model!r}")
         keys = dict(self.params)
@@ -430,10 +450,12 @@ class Scenario:
         from .loops import GUIDANCE_LAWS, loop_param_keys
 
         guidance = self.guidance if guidance is None else guidance
-        keys = set().union(*loop_param_keys(guidance, self.navigation, vessel=self.vessel_model).values())
+        own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter}
+        keys = set().union(*loop_param_keys(guidance, self.navigation, **own).values())
         # A key of no loop this scenario can build (e.g. m23 with the diagonal
         # vessel) would be dropped silently: refuse it instead.
-        reachable = set().union(*(set().union(*loop_param_keys(g, True, vessel=self.vessel_model).values())
+        every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True}
+        reachable = set().union(*(set().union(*loop_param_keys(g, True, **every).values())
                                   for g in GUIDANCE_LAWS))  # fmt: skip
         stray = sorted(set(dict(self.params)) - reachable)
         if stray:
@@ -501,10 +523,17 @@ class Scenario:
         Returns
         -------
         dict
-            ``rate_feedforward``, ``vessel`` and, with sensors, ``navigation``
-            and ``sensor_noise``.
+            ``rate_feedforward``, ``vessel``, ``actuator_limits``,
+            ``wave_filter``, ``track_filter`` and, with sensors,
+            ``navigation`` and ``sensor_noise``.
         """
-        opts = {"rate_feedforward": bool(self.rate_feedforward), "vessel": self.vessel_model}
+        opts = {
+            "rate_feedforward": bool(self.rate_feedforward),
+            "vessel": self.vessel_model,
+            "actuator_limits": bool(self.actuator_limits),
+            "wave_filter": bool(self.wave_filter),
+            "track_filter": bool(self.track_filter),
+        }
         if self.navigation or self.sensor_noise:
             opts.update(navigation=bool(self.navigation), sensor_noise=True)
         return opts

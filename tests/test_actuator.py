@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import functools
 import math
-import warnings
 
 import control as ct
 import numpy as np
@@ -129,59 +127,25 @@ def test_block_pickles():
     assert np.array_equal(again.dynamics(0.0, x, u), blk.dynamics(0.0, x, u))
 
 
-# --- the loop: identity when off, bit for bit --------------------------------
+# --- the loop: identity when off, bit for bit; the limits hold when on ------
 
 
-def _loop_with_actuator(guidance, path, params, actuator_params=None):
-    """build_loop's wiring with the actuator between controllers and plant + FGO.
+def test_supply_limits_are_off_by_default_and_set_by_the_option():
+    from amsv_blocks.systems.loops import actuator_params
 
-    The connection changes are those of docs/actuators.md; the rest mirrors
-    ``systems.loops.build_loop`` (no navigation, no rate feed-forward).
-    """
-    loops = pytest.importorskip("amsv_blocks.systems.loops")
-    needed = ("_loop_blocks", "_dispatch", "_GUIDANCE_CONNECTIONS", "_GUIDANCE_SOURCES", "_common_connections")
-    if not all(hasattr(loops, n) for n in needed):
-        pytest.skip("systems.loops was reorganised: the wiring helper of this test needs updating")
-    import importlib
-
-    per_block = loops._dispatch(guidance, params)
-    syslist = []
-    for block, (module, factory) in loops._loop_blocks(guidance).items():
-        make = getattr(importlib.import_module(module), factory)
-        if block == "reference":
-            syslist.append(make(path, params=per_block[block] or None, name=block))
-        else:
-            syslist.append(make(params=per_block[block] or None, name=block))
-    syslist.append(act.actuator_block(actuator_params, name="actuator"))
-    src = loops._GUIDANCE_SOURCES[guidance]
-    pairs = loops._GUIDANCE_CONNECTIONS[guidance] + loops._common_connections(src["beta_hat"], src["psi_los"])
-    moved = {
-        "vessel.tau_u": "actuator.tau_u",
-        "vessel.tau_r": "actuator.tau_r",
-        "fgo.tau_u": "actuator.tau_u",
-        "fgo.tau_r": "actuator.tau_r",
-    }
-    pairs = [(d, moved.get(d, s)) for d, s in pairs]
-    pairs += [("actuator.tau_u_c", "surge.tau_u"), ("actuator.tau_r_c", "heading.tau_r")]
-    outputs = [(n, {"tau_u": "actuator.tau_u", "tau_r": "actuator.tau_r"}.get(n, s)) for n, s in loops.COMMON_OUTPUTS]
-    outputs += [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"]), ("tau_r_c", "heading.tau_r")]
-    outputs += loops._GUIDANCE_OUTPUTS.get(guidance, [])
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", UserWarning)
-        return ct.interconnect(
-            syslist,
-            connections=[[d, s] for d, s in pairs],
-            inplist=[[dest] for _n, dest in loops.EXTERNAL_INPUTS],
-            inputs=[n for n, _d in loops.EXTERNAL_INPUTS],
-            outlist=[s for _n, s in outputs],
-            outputs=[n for n, _s in outputs],
-            check_unused=True,
-            name=f"loop_{guidance}_act",
-        )
+    assert actuator_params() == {}
+    on = actuator_params(actuator_limits=True)
+    assert on == {**act.SUPPLY_LIMITS, "T_u_act": act.SUPPLY_T_THRUSTER, "T_r_act": act.SUPPLY_T_THRUSTER}
+    # a key given to the loop wins over the option's value
+    assert actuator_params({"T_r_act": 0.2}, actuator_limits=True)["T_r_act"] == 0.2
 
 
 @pytest.mark.parametrize("guidance", ["ft-eso-los", "ilos"])
-def test_loop_with_actuator_off_reproduces_the_loop_bit_for_bit(guidance):
+def test_loop_with_actuator_off_reproduces_the_unlimited_loop_bit_for_bit(guidance):
+    """``actuator_limits=False`` (static identity) against the same loop with
+    limits no command of this run reaches (1e20): the clip is exact below its
+    limit, so every output and state agrees bit for bit; the state vector has
+    no actuator states. (The stored pre-actuator run is in test_loops.)"""
     from amsv_blocks.systems.loops import build_loop
     from amsv_blocks.systems.run import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import quick_scenario
@@ -190,48 +154,31 @@ def test_loop_with_actuator_off_reproduces_the_loop_bit_for_bit(guidance):
     params = sc.block_params(guidance)
     T = np.arange(0.0, 40.0 + 1e-9, sc.dt_s)
     U = input_signals(sc, T, seed=1)
-    ref = build_loop(guidance, sc.path(), params)
-    new = _loop_with_actuator(guidance, sc.path(), params)
-    assert new.nstates == ref.nstates
-    a = simulate(ref, T, U=U, X0=scenario_initial_state(ref, sc))
-    b = simulate(new, T, U=U, X0=scenario_initial_state(new, sc))
-    for name in ("y_e", "psi", "tau_r", "tau_u", "tau3_hat", "beta_hat"):
+    off = build_loop(guidance, sc.path(), params)
+    far = build_loop(guidance, sc.path(), {**params, "tau_u_max": 1e20, "tau_r_max": 1e20})
+    assert not any(n.startswith("actuator_") for n in off.state_labels)
+    assert off.state_labels == far.state_labels
+    a = simulate(off, T, U=U, X0=scenario_initial_state(off, sc))
+    b = simulate(far, T, U=U, X0=scenario_initial_state(far, sc))
+    for name in ("y_e", "psi", "tau_r", "tau_u", "tau_r_c", "tau3_hat", "beta_hat"):
         assert np.array_equal(a.outputs[name], b.outputs[name]), name
+    assert np.array_equal(a.outputs["tau_r"], a.outputs["tau_r_c"])  # identity: applied == commanded
     assert np.array_equal(a.states, b.states)
 
 
 # --- the TSM heading law in saturation, and why the FGO must see the applied moment
 
 
-def _heading_out(t, x, u, params, k4=None):
-    from amsv_blocks import heading
-
-    p = {**heading.DEFAULT_PARAMS, "tau_r_max": math.inf}
-    if k4 is not None:
-        p["k4"] = k4
-    return list(heading.heading_control(*u, p))
-
-
-def _unclipped_heading(k4=None):
-    """The TSM law (50) with no clip of its own: the actuator owns the limit.
-
-    (Its parameters stay out of the interconnection: python-control hands
-    the union of every block's parameters to every block, so a heading key
-    ``tau_r_max`` would clash with the actuator's.)
-    """
-    from amsv_blocks import heading
-
-    out = _heading_out if k4 is None else functools.partial(_heading_out, k4=k4)
-    return ct.nlsys(None, out, inputs=list(heading._INPUTS), outputs=list(heading._OUTPUTS), name="heading")
-
-
 def _yaw_loop(fgo_sees_applied: bool, limit: float, lag: float = 0.0, k4=None):
     """Vessel at rest + TSM heading control (50) + FGO + actuator, psi_d an input."""
     from amsv_blocks.fgo import fgo_block
+    from amsv_blocks.heading import heading_block
     from amsv_blocks.vessel import vessel_block
 
     ap = {"tau_r_max": limit} if lag == 0.0 else {"tau_r_max": limit, "T_u_act": lag, "T_r_act": lag}
-    blocks = [vessel_block(name="vessel"), _unclipped_heading(k4), fgo_block(name="fgo"), act.actuator_block(ap)]
+    # the heading law has no clip of its own: the actuator holds the one limit
+    heading = heading_block({"k4": k4} if k4 is not None else None)
+    blocks = [vessel_block(name="vessel"), heading, fgo_block(name="fgo"), act.actuator_block(ap)]
     fgo_tau_r = "actuator.tau_r" if fgo_sees_applied else "heading.tau_r"
     conns = [
         ["heading.psi", "vessel.psi"], ["heading.r", "vessel.r"], ["heading.U", "vessel.U"],

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from amsv_blocks.actuator import actuator_block
 from amsv_blocks.command_filter import command_filter_block
 from amsv_blocks.fgo import fgo_block
 from amsv_blocks.heading import (
@@ -30,18 +31,20 @@ CMD = ["psi_d", "psi_d_dot", "psi_d_ddot"]
 DIST = ["tau_d[0]", "tau_d[1]", "tau_d[2]"]
 
 
-def _loop(with_filter=False, heading_params=None):
-    """Vessel + FGO + surge (48) + heading (50); the heading command either
-    external (``psi_d, psi_d_dot, psi_d_ddot``) or from the command filter (``psi_los``)."""
-    blocks = [vessel_block(), fgo_block(), surge_block(), heading_block(heading_params)]
+def _loop(with_filter=False, heading_params=None, actuator_params=None):
+    """Vessel + FGO + surge (48) + heading (50) + actuator; the heading command either
+    external (``psi_d, psi_d_dot, psi_d_ddot``) or from the command filter (``psi_los``).
+    The vessel and the FGO get the actuator's applied forces (identity by default)."""
+    blocks = [vessel_block(), fgo_block(), surge_block(), heading_block(heading_params), actuator_block(actuator_params)]
     conn = [
         ["fgo.U", "vessel.U"], ["fgo.beta_hat", "vessel.beta"], ["fgo.r", "vessel.r"],
         ["surge.U", "vessel.U"], ["surge.beta_hat", "vessel.beta"], ["surge.r", "vessel.r"],
         ["surge.tau1_hat", "fgo.tau1_hat"],
         ["heading.psi", "vessel.psi"], ["heading.r", "vessel.r"], ["heading.U", "vessel.U"],
         ["heading.beta_hat", "vessel.beta"], ["heading.tau3_hat", "fgo.tau3_hat"],
-        ["vessel.tau_u", "surge.tau_u"], ["fgo.tau_u", "surge.tau_u"],
-        ["vessel.tau_r", "heading.tau_r"], ["fgo.tau_r", "heading.tau_r"],
+        ["actuator.tau_u_c", "surge.tau_u"], ["actuator.tau_r_c", "heading.tau_r"],
+        ["vessel.tau_u", "actuator.tau_u"], ["fgo.tau_u", "actuator.tau_u"],
+        ["vessel.tau_r", "actuator.tau_r"], ["fgo.tau_r", "actuator.tau_r"],
     ]
     if with_filter:
         blocks.append(command_filter_block())
@@ -49,8 +52,8 @@ def _loop(with_filter=False, heading_params=None):
         cmd_in, cmd_names = ["psi_filter.psi_los"], ["psi_los"]
     else:
         cmd_in, cmd_names = [f"heading.{s}" for s in CMD], list(CMD)
-    outs = ["vessel.psi", "vessel.r", "vessel.u", "heading.tau_r", "heading.s_psi", "fgo.tau3_hat"]
-    names = ["psi", "r", "u", "tau_r", "s_psi", "tau3_hat"]
+    outs = ["vessel.psi", "vessel.r", "vessel.u", "actuator.tau_r", "heading.tau_r", "heading.s_psi", "fgo.tau3_hat"]
+    names = ["psi", "r", "u", "tau_r", "tau_r_c", "s_psi", "tau3_hat"]
     if with_filter:
         outs, names = outs + ["psi_filter.psi_d"], names + ["psi_d"]
     return ct.interconnect(
@@ -78,7 +81,7 @@ def test_signals_and_sizes():
     assert sys.name == "heading" and sys.nstates == 0
     assert sys.input_labels == ["psi", "r", "U", "beta_hat", "psi_d", "psi_d_dot", "psi_d_ddot", "tau3_hat"]
     assert sys.output_labels == ["tau_r", "s_psi"]
-    assert P["tau_r_max"] == math.inf
+    assert "tau_r_max" not in P  # the limit is the actuator's, in one place
 
 
 def test_hand_calculation_outside_band():
@@ -204,11 +207,12 @@ def test_limited_moment_is_respected():
     T = np.arange(0.0, 200.0, 0.05)
     step = math.radians(20.0)
     r = simulate(
-        _loop(heading_params={"tau_r_max": SUPPLY_TAU_R_MAX}), T,
+        _loop(actuator_params={"tau_r_max": SUPPLY_TAU_R_MAX}), T,
         U=_inputs(psi_d=step, psi_d_dot=0.0, psi_d_ddot=0.0), X0=X0,
     )
     assert SUPPLY_TAU_R_MAX == pytest.approx(7.8e6)
     assert np.max(np.abs(r.outputs["tau_r"])) <= SUPPLY_TAU_R_MAX
+    assert np.max(np.abs(r.outputs["tau_r_c"])) > 10 * SUPPLY_TAU_R_MAX  # the command is not clipped
     assert np.all(np.isfinite(r.outputs["psi"]))
     # the limited moment turns the ship far more slowly, but it gets there
     assert abs(r.outputs["psi"][T.searchsorted(10.0)] - step) > math.radians(5.0)
@@ -220,7 +224,7 @@ def test_limited_moment_is_respected():
     [({"p1": 8}, "p1"), ({"q1": 10}, "q1"), ({"p1": 9, "q1": 7}, "p1"), ({"p1": 9, "q1": 9}, "p1"),
      ({"p1": 7.5}, "p1"), ({"p1": -7}, "p1"), ({"a_tsm": 0.0}, "a_tsm"), ({"b_tsm": -0.5}, "b_tsm"),
      ({"k4": 0.0}, "k4"), ({"k5": -1.0}, "k5"), ({"rho6": 1.0}, "rho6"), ({"rho6": 0.0}, "rho6"),
-     ({"eps_tsm": 0.0}, "eps_tsm"), ({"tau_r_max": -1.0}, "tau_r_max"), ({"m33_nom": 0.0}, "m33_nom")],
+     ({"eps_tsm": 0.0}, "eps_tsm"), ({"tau_r_max": 7.8e6}, "tau_r_max"), ({"m33_nom": 0.0}, "m33_nom")],
 )
 def test_bad_gains_raise(params, name):
     with pytest.raises(ValueError, match=name):

@@ -92,10 +92,11 @@ def test_observers_start_from_what_they_measure(paths, guidance, navigation):
     # No disturbance estimate from a mismatch the observer was started with.
     assert out["tau1_hat"] == pytest.approx(0.0, abs=1e-6)
     assert out["tau3_hat"] == pytest.approx(0.0, abs=1e-6)
-    assert out["beta_hat"] == 0.0
+    # the estimators start at 0; the oracle reads the ship's true sideslip
+    assert out["beta_hat"] == (math.atan2(v0, u0) if guidance == "los-true-beta" else 0.0)
     assert math.remainder(out["psi_d"] - out["psi"], 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
     assert out["psi_d_dot"] == pytest.approx(r0)
-    if guidance == "ft-eso-los":
+    if guidance in ("ft-eso-los", "eso-los"):
         assert out["ye_hat"] == pytest.approx(out["y_e"], abs=1e-12)
     if navigation:
         assert (out["psi_hat"], out["r_hat"]) == pytest.approx((out["psi"], out["r"]), abs=1e-12)

@@ -8,6 +8,7 @@ import pytest
 
 from amsv_blocks.fgo import fgo_block
 from amsv_blocks.simulate import simulate
+from amsv_blocks.actuator import actuator_block
 from amsv_blocks.surge import DEFAULT_PARAMS, SUPPLY_TAU_U_MAX, surge_block, surge_force
 from amsv_blocks.vessel import SUPPLY_VESSEL, vessel_block
 
@@ -17,21 +18,25 @@ K2, RHO5 = P["k2"], P["rho5"]
 EXT = ["u_ref", "u_ref_dot", "tau_r", "tau_d[0]", "tau_d[1]", "tau_d[2]"]
 
 
-def _surge_loop(surge_params=None):
-    """Vessel + FGO + surge controller (48); yaw moment an external input."""
+def _surge_loop(surge_params=None, actuator_params=None):
+    """Vessel + FGO + surge controller (48) + actuator; yaw moment an external input.
+
+    The surge law's command goes through the actuator (the identity by
+    default); the vessel and the FGO get the applied force, as in ``build_loop``.
+    """
     return ct.interconnect(
-        [vessel_block(), fgo_block(), surge_block(surge_params)],
+        [vessel_block(), fgo_block(), surge_block(surge_params), actuator_block(actuator_params)],
         connections=[
             ["fgo.U", "vessel.U"], ["fgo.beta_hat", "vessel.beta"], ["fgo.r", "vessel.r"],
             ["surge.U", "vessel.U"], ["surge.beta_hat", "vessel.beta"], ["surge.r", "vessel.r"],
-            ["surge.tau1_hat", "fgo.tau1_hat"],
-            ["vessel.tau_u", "surge.tau_u"], ["fgo.tau_u", "surge.tau_u"],
+            ["surge.tau1_hat", "fgo.tau1_hat"], ["actuator.tau_u_c", "surge.tau_u"],
+            ["vessel.tau_u", "actuator.tau_u"], ["fgo.tau_u", "actuator.tau_u"],
         ],
         inplist=["surge.u_ref", "surge.u_ref_dot", ["vessel.tau_r", "fgo.tau_r"],
                  "vessel.tau_d[0]", "vessel.tau_d[1]", "vessel.tau_d[2]"],
         inputs=EXT,
-        outlist=["vessel.u", "surge.tau_u", "fgo.tau1_hat"],
-        outputs=["u", "tau_u", "tau1_hat"],
+        outlist=["vessel.u", "actuator.tau_u", "surge.tau_u", "fgo.tau1_hat"],
+        outputs=["u", "tau_u", "tau_u_c", "tau1_hat"],
         check_unused=False,
     )
 
@@ -41,7 +46,7 @@ def test_signals_and_sizes():
     assert sys.name == "surge" and sys.nstates == 0
     assert sys.input_labels == ["U", "beta_hat", "r", "u_ref", "u_ref_dot", "tau1_hat"]
     assert sys.output_labels == ["tau_u"]
-    assert P["tau_u_max"] == math.inf
+    assert "tau_u_max" not in P  # the limit is the actuator's, in one place
 
 
 def test_hand_calculation():
@@ -53,10 +58,8 @@ def test_hand_calculation():
     assert got == pytest.approx(1158205.7, abs=0.2)
     # on the reference with nothing else: only the damping is compensated
     assert surge_force(2.0, 0.0, 0.0, 2.0, 0.0, 0.0, **P) == pytest.approx(D11 * 2.0)
-    # the optional limit clips symmetrically
-    lim = dict(P, tau_u_max=SUPPLY_TAU_U_MAX)
-    assert surge_force(2.0, 0.0, 0.0, 3.0, 0.0, 0.0, **lim) == SUPPLY_TAU_U_MAX
-    assert surge_force(3.0, 0.0, 0.0, 2.0, 0.0, 0.0, **lim) == -SUPPLY_TAU_U_MAX
+    # no clip of its own: a 1 m/s error asks for more than the thrusters give
+    assert surge_force(2.0, 0.0, 0.0, 3.0, 0.0, 0.0, **P) > 10 * SUPPLY_TAU_U_MAX
     assert SUPPLY_TAU_U_MAX == pytest.approx(9.0112e5)
 
 
@@ -97,8 +100,10 @@ def test_step_and_ramp_with_disturbance():
 def test_limited_thrust_is_respected_and_converges():
     T = np.arange(0.0, 120.0, 0.05)
     U = {"u_ref": 3.0, "u_ref_dot": 0.0, "tau_r": 0.0, "tau_d[0]": 0.0, "tau_d[1]": 0.0, "tau_d[2]": 0.0}
-    r = simulate(_surge_loop({"tau_u_max": SUPPLY_TAU_U_MAX}), T, U=U, X0={"vessel_u": 2.0, "fgo_uh": 2.0})
+    r = simulate(_surge_loop(actuator_params={"tau_u_max": SUPPLY_TAU_U_MAX}), T, U=U,
+                 X0={"vessel_u": 2.0, "fgo_uh": 2.0})  # fmt: skip
     assert np.max(np.abs(r.outputs["tau_u"])) <= SUPPLY_TAU_U_MAX
+    assert r.outputs["tau_u_c"].max() > 10 * SUPPLY_TAU_U_MAX  # saturated at first
     # saturated acceleration (tau_max - d11 u) / m11 ~ 0.1 m/s^2: about 10-15 s to go 1 m/s
     assert 2.5 < r.outputs["u"][T.searchsorted(5.0)] < 2.8
     assert np.all(np.abs(r.outputs["u"][T >= 60.0] - 3.0) < 0.01)
@@ -106,8 +111,7 @@ def test_limited_thrust_is_respected_and_converges():
 
 @pytest.mark.parametrize(
     "key, value",
-    [("k2", 0.0), ("k3", -0.2), ("rho5", 1.0), ("rho5", 0.0), ("tau_u_max", 0.0),
-     ("tau_u_max", float("nan")), ("m11_nom", 0.0)],
+    [("k2", 0.0), ("k3", -0.2), ("rho5", 1.0), ("rho5", 0.0), ("tau_u_max", 9.0e5), ("m11_nom", 0.0)],
 )
 def test_bad_gains_raise(key, value):
     with pytest.raises(ValueError, match=key):
