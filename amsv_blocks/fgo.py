@@ -22,6 +22,10 @@ the difference between the true and the nominal model is part of the
 estimated total disturbance. As the paper says, the sway velocity is not
 measured: ``u = U cos(beta_hat)``, ``v = U sin(beta_hat)``.
 
+``tau_u``, ``tau_r`` are the forces the thrusters *apply* (the loop's
+actuator block, ``docs/actuators.md``): then (47) does not contain the
+control at all and a saturated thruster cannot wind the integrals up.
+
 Error dynamics (47), same structure as the ESO's (15): with
 ``xi = lambda4 I1 - d1``, ``e_u' = -lambda3 sig^rho3(e_u) - xi``,
 ``xi' = lambda4 sig^rho3(e_u) - d1'``. With ``rho3 -> 1`` the error
@@ -173,8 +177,10 @@ def fgo_block(params: dict | None = None, name: str = "fgo") -> Block:
     U : speed over ground (m/s)
     beta_hat : sideslip estimate (rad); ``u = U cos(beta_hat)``, ``v = U sin(beta_hat)``
     r : yaw rate (rad/s)
-    tau_u : commanded surge force (N)
-    tau_r : commanded yaw moment (N m)
+    tau_u : applied surge force (N): the actuator's output, not the command
+    tau_r : applied yaw moment (N m): fed the command instead, a saturated
+        thruster's unapplied part would look like a disturbance and wind the
+        estimate up (``docs/actuators.md``)
 
     Outputs
     -------

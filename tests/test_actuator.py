@@ -166,6 +166,54 @@ def test_loop_with_actuator_off_reproduces_the_unlimited_loop_bit_for_bit(guidan
     assert np.array_equal(a.states, b.states)
 
 
+def _straight_step(guidance, actuator_lag, t_final=150.0, step_deg=10.0, speed=2.0):
+    """A loop on a straight line in a calm sea, started ``step_deg`` off the path
+    heading: at t = 0 the heading law asks for 25 times the thrusters' moment, then 1e3 times."""
+    from amsv_blocks.analysis.trim import straight_path
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.scenario import quick_scenario
+
+    path = straight_path(3000.0)
+    sc = quick_scenario(t_final, u_cruise=speed, hs_m=0.01)
+    T = np.arange(0.0, t_final + 1e-9, sc.dt_s)
+    params = {"hs": 0.01} if actuator_lag else {"hs": 0.01, "T_u_act": 0.0, "T_r_act": 0.0}
+    loop = build_loop(guidance, path, params, actuator_limits=True)
+    X0 = initial_state(loop, path, s0=100.0, psi_offset=math.radians(step_deg), u0=speed)
+    return T, simulate(loop, T, U=input_signals(sc, T, seed=1), X0=X0).outputs
+
+
+@pytest.mark.parametrize("guidance", ["ft-eso-los", "alos", "ilos", "eso-los", "los-true-beta"])
+def test_saturation_holds_in_every_loop_and_the_step_stays_bounded(guidance):
+    """Limits on (no lag), every law: the applied forces never pass the supply
+    vessel's limits while the commands do by far; the ship slews at the yaw rate
+    the tunnel thrusters hold (``tau_r_max / d33 = 0.020 rad/s``, a little more
+    with the Munk moment), stays near the path and leaves saturation."""
+    T, o = _straight_step(guidance, actuator_lag=False)
+    assert np.all(np.abs(o["tau_r"]) <= act.SUPPLY_TAU_R_MAX)
+    assert np.all(np.abs(o["tau_u"]) <= act.SUPPLY_TAU_U_MAX)
+    assert np.abs(o["tau_r_c"][:40]).min() > 10 * act.SUPPLY_TAU_R_MAX  # far beyond the thrusters
+    assert np.abs(o["tau_r_c"]).max() > 500 * act.SUPPLY_TAU_R_MAX
+    sat = np.abs(o["tau_r_c"]) > act.SUPPLY_TAU_R_MAX
+    assert np.array_equal(o["tau_r"][~sat], o["tau_r_c"][~sat])  # the identity inside the limits
+    assert np.array_equal(np.abs(o["tau_r"][sat]), np.full(sat.sum(), act.SUPPLY_TAU_R_MAX))
+    assert np.abs(o["r"]).max() < 0.025
+    assert np.abs(o["y_e"]).max() < 25.0
+    assert not sat[T > 100.0].any()  # out of saturation, and it stays out
+
+
+def test_with_the_supply_lag_the_loop_stays_bounded():
+    """``actuator_limits=True`` as it comes (limits and the 1 s lag): with the
+    paper's heading gains the loop chatters at the limit (docs/actuators.md),
+    bounded, and the lagged actuator starts at its steady thrust."""
+    T, o = _straight_step("ft-eso-los", actuator_lag=True)
+    assert np.all(np.abs(o["tau_r"]) <= act.SUPPLY_TAU_R_MAX)
+    assert np.all(np.abs(o["tau_u"]) <= act.SUPPLY_TAU_U_MAX)
+    assert np.all(np.isfinite(o["psi"])) and np.abs(o["r"]).max() < 0.025
+    assert np.abs(o["y_e"]).max() < 25.0
+    assert np.abs(o["u"] - 2.0).max() < 0.05  # the surge speed held throughout
+
+
 # --- the TSM heading law in saturation, and why the FGO must see the applied moment
 
 

@@ -5,10 +5,12 @@ import math
 import control as ct
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.linalg import expm
 
 from amsv_blocks._factory import bind
-from amsv_blocks.alos import DEFAULT_PARAMS, alos_block, alos_update
+from amsv_blocks.alos import DEFAULT_PARAMS, SPEC, SPEC_AW, alos_aw_update, alos_block, alos_update
 
 alos_rhs = bind(alos_update)
 from amsv_blocks.simulate import simulate
@@ -88,3 +90,36 @@ def test_adapts_to_crab_angle_and_matches_linear_model():
 def test_bad_gains_raise(key, value):
     with pytest.raises(ValueError, match=key):
         alos_block({key: value})
+
+
+# --- anti-windup (the loop's variant, SPEC_AW) -----------------------------------
+
+alos_aw_rhs = bind(alos_aw_update)
+
+
+def test_anti_windup_variant_adds_the_moment_inputs_to_the_update_only():
+    blk = alos_block(anti_windup=True)
+    assert blk.spec is SPEC_AW and alos_block().spec is SPEC
+    assert blk.input_labels == ["y_e", "gamma_p", "U", "tau_r_c", "tau_r"]
+    # the outputs read no moment: no new algebraic path through the actuator
+    dep = SPEC_AW.feedthrough_matrix()
+    assert not dep[:, 3:].any() and (dep[:, :3] == SPEC.feedthrough_matrix()).all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-300, 300), st.floats(-0.3, 0.3), st.floats(0.1, 5.0), st.floats(-1e10, 1e10))
+def test_unsaturated_the_gated_law_is_the_plain_one_bit_for_bit(y_e, bh, U, tau):
+    plain = alos_rhs(0.0, [bh], [y_e, 0.2, U], DEFAULT_PARAMS)[0]
+    assert alos_aw_rhs(0.0, [bh], [y_e, 0.2, U, tau, tau], DEFAULT_PARAMS)[0] == plain
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-300, 300).filter(lambda v: abs(v) > 1e-3), st.floats(1.0, 5.0), st.floats(1e3, 1e9))
+def test_saturated_it_stops_only_when_integrating_would_push_further(y_e, U, excess):
+    """``d tau_r_c / d beta_hat < 0``: with the command above the limit (excess > 0) an
+    increasing beta_hat (y_e > 0) would lower it, so it integrates; a decreasing one stops."""
+    rate = alos_rhs(0.0, [0.0], [y_e, 0.0, U], DEFAULT_PARAMS)[0]
+    for sign in (1.0, -1.0):  # command above +limit, below -limit
+        got = alos_aw_rhs(0.0, [0.0], [y_e, 0.0, U, sign * (7.8e6 + excess), sign * 7.8e6], DEFAULT_PARAMS)[0]
+        winds_up = sign * (-rate) > 0.0
+        assert got == (0.0 if winds_up else rate)

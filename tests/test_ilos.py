@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.linalg import expm
 
 from amsv_blocks._factory import bind
-from amsv_blocks.ilos import DEFAULT_PARAMS, ilos_block, ilos_update
+from amsv_blocks.ilos import DEFAULT_PARAMS, SPEC, SPEC_AW, ilos_aw_update, ilos_block, ilos_update
 from amsv_blocks.simulate import simulate
 from amsv_blocks.utils import wrap_angle
 from test_alos import BETA, SPEED, crabbing_ship_loop
@@ -79,3 +79,34 @@ def test_integral_action_removes_crab_and_matches_linear_model():
 def test_bad_gains_raise(key, value):
     with pytest.raises(ValueError, match=key):
         ilos_block({key: value})
+
+
+# --- anti-windup (the loop's variant, SPEC_AW) -----------------------------------
+
+ilos_aw_rhs = bind(ilos_aw_update)
+
+
+def test_anti_windup_variant_adds_the_moment_inputs_to_the_update_only():
+    blk = ilos_block(anti_windup=True)
+    assert blk.spec is SPEC_AW and ilos_block().spec is SPEC
+    assert blk.input_labels == ["y_e", "gamma_p", "U", "tau_r_c", "tau_r"]
+    dep = SPEC_AW.feedthrough_matrix()
+    assert not dep[:, 3:].any() and (dep[:, :3] == SPEC.feedthrough_matrix()).all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-300, 300), st.floats(-200, 200), st.floats(-1e10, 1e10))
+def test_unsaturated_the_gated_law_is_the_plain_one_bit_for_bit(y_e, y_int, tau):
+    plain = ilos_rhs(0.0, [y_int], [y_e, 0.2, 3.0], DEFAULT_PARAMS)[0]
+    assert ilos_aw_rhs(0.0, [y_int], [y_e, 0.2, 3.0, tau, tau], DEFAULT_PARAMS)[0] == plain
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-300, 300).filter(lambda v: abs(v) > 1e-3), st.floats(-200, 200), st.floats(1e3, 1e9))
+def test_saturated_it_stops_only_when_integrating_would_push_further(y_e, y_int, excess):
+    """``d tau_r_c / d y_int < 0``: the drive is ``-y_int'``; the gate closes when it has
+    the sign of the excess (the command beyond the limit)."""
+    rate = ilos_rhs(0.0, [y_int], [y_e, 0.0, 3.0], DEFAULT_PARAMS)[0]
+    for sign in (1.0, -1.0):
+        got = ilos_aw_rhs(0.0, [y_int], [y_e, 0.0, 3.0, sign * (7.8e6 + excess), sign * 7.8e6], DEFAULT_PARAMS)[0]
+        assert got == (0.0 if sign * (-rate) > 0.0 else rate)

@@ -131,3 +131,51 @@ def test_full_matrix_vessel_starts_and_stays_bounded(paths, guidance):
         ye = np.asarray(simulate(loop, T, U=U, X0=X0, divergence={"y_e": 300.0}).outputs["y_e"])
         margin = 10.0 if guidance == "ft-eso-los" else 60.0
         assert np.max(np.abs(ye)) < abs(y_e0) + margin, (frac, y_e0, off_deg)
+
+
+def test_a_lagged_actuator_starts_at_the_thrust_that_holds_the_start():
+    """With the supply vessel's 1 s thrust lag the applied forces are states: they
+    start at the diagonal model's steady balance of (5) at the initial velocities
+    (the sea's mean drift load included), saturated, so the ship starts without
+    surge or yaw acceleration."""
+    from amsv_blocks import actuator
+    from amsv_blocks.analysis.trim import straight_path
+    from amsv_blocks.vessel import DEFAULT_PARAMS as V
+    from amsv_blocks.waves import DEFAULT_PARAMS as W
+
+    path = straight_path(3000.0)
+    sc = quick_scenario(20.0, u_cruise=2.0, hs_m=0.01)
+    loop = build_loop("ilos", path, {"hs": 0.01}, actuator_limits=True)
+    u0, v0, r0 = 2.0, 0.05, 0.002
+    X0 = initial_state(loop, path, s0=100.0, u0=u0, v0=v0, r0=r0)
+    tau_u = V["d11"] * u0 - V["m22"] * v0 * r0 - W["drift_mean_surge"]
+    tau_r = V["d33"] * r0 - (V["m11"] - V["m22"]) * u0 * v0 - W["drift_mean_yaw"]
+    assert X0["actuator.tau_u"] == pytest.approx(tau_u, rel=1e-9)
+    assert X0["actuator.tau_r"] == pytest.approx(float(np.clip(tau_r, -actuator.SUPPLY_TAU_R_MAX, actuator.SUPPLY_TAU_R_MAX)), rel=1e-9)
+    # the loop's own right-hand side at the start: no surge or yaw acceleration
+    # (a thrust starting at 0 would decelerate the ship at d11 u0 / m11)
+    T = np.arange(0.0, 1.0, sc.dt_s)
+    U = {k: np.ravel(v)[0] if np.ndim(v) else v for k, v in input_signals(sc, T, seed=1).items()}
+    u = np.array([U[name] for name in loop.input_labels])
+    x = np.zeros(loop.nstates)
+    for key, value in X0.items():
+        x[loop.state_labels.index(key.replace(".", "_"))] = value
+    dx = dict(zip(loop.state_labels, loop.dynamics(0.0, x, u)))
+    assert abs(dx["vessel_u"]) < 1e-12 and abs(dx["vessel_r"]) < 1e-15
+    x[loop.state_labels.index("actuator_tau_u")] = 0.0
+    cold = dict(zip(loop.state_labels, loop.dynamics(0.0, x, u)))["vessel_u"]
+    assert cold == pytest.approx(-tau_u / V["m11"], rel=1e-9)
+    # the static actuator (limits off) has no states to set
+    assert not any(k.startswith("actuator.") for k in initial_state(build_loop("ilos", path), path, s0=100.0))
+
+
+@pytest.mark.parametrize("guidance", ["ft-eso-los", "alos"])
+def test_wave_filters_start_at_the_measurement(paths, guidance):
+    path = paths["user"]
+    sc, _T, U = _inputs(False)
+    loop = build_loop(guidance, path, sc.block_params(guidance), wave_filter=True, track_filter=True)
+    X0 = initial_state(loop, path, s0=900.0, y_e0=-17.0, psi_offset=math.radians(12.0), u0=2.5, r0=0.004)
+    out = _outputs_at_start(loop, X0, U)
+    assert (out["psi_hat"], out["r_hat"]) == pytest.approx((out["psi"], out["r"]), abs=1e-12)
+    assert out["ye_lf"] == pytest.approx(out["y_e"], abs=1e-9)
+    assert out["psi_w_hat"] == 0.0 and out["ye_w_hat"] == 0.0 and out["b_hat"] == 0.0

@@ -409,3 +409,115 @@ def test_a_users_script_from_route_to_eigenvalues():
     for bad, name in (({"Deltaa": 15.0}, "Deltaa"), ({"Delta": -15.0}, "Delta")):
         with pytest.raises(ValueError, match=name):
             build_loop("ft-eso-los", path, bad)
+
+
+# --- the options: off reproduces the stored runs; actuator and filters wired -------
+
+#: y_e and tau_r (every 10th sample) of quick_scenario(120) for the three laws, the
+#: navigation filter off and on, recorded before the actuator block and the filter
+#: options existed (systems.run.run_scenario, dt 0.05 s, seed 1).
+BASELINE = Path(__file__).parent / "data" / "loops_baseline_120s.npz"
+
+
+def test_options_off_reproduce_the_stored_runs_bit_for_bit():
+    from amsv_blocks.systems.scenario import quick_scenario
+
+    stored = np.load(BASELINE)
+    for nav in (False, True):
+        sc = quick_scenario(120.0, navigation=nav)
+        for guidance in ("ft-eso-los", "alos", "ilos"):
+            res = run_scenario(guidance, sc)
+            for sig in ("y_e", "tau_r"):
+                ref = stored[f"{guidance}|nav{int(nav)}|{sig}"]
+                assert np.array_equal(res[sig][::10], ref), (guidance, nav, sig)
+            assert np.array_equal(res["tau_r"], res["tau_r_c"]) and np.array_equal(res["tau_u"], res["tau_u_c"])
+
+
+def test_actuator_sits_between_the_controllers_and_everything_that_uses_the_force(loops):
+    for guidance, loop in loops.items():
+        pairs = _connections(loop)
+        for dest in ("vessel.tau_u", "fgo.tau_u"):
+            assert (dest, "actuator.tau_u") in pairs, (guidance, dest)
+        for dest in ("vessel.tau_r", "fgo.tau_r"):
+            assert (dest, "actuator.tau_r") in pairs, (guidance, dest)
+        assert ("actuator.tau_u_c", "surge.tau_u") in pairs and ("actuator.tau_r_c", "heading.tau_r") in pairs
+        assert not any(src in ("surge.tau_u", "heading.tau_r") and not d.startswith("actuator.")
+                       and not d.endswith(".tau_r_c") for d, src in pairs)  # fmt: skip
+        if guidance in ("alos", "ilos"):  # the anti-windup reads both moments
+            assert (f"{guidance}.tau_r_c", "heading.tau_r") in pairs and (f"{guidance}.tau_r", "actuator.tau_r") in pairs
+        assert {"tau_u_c", "tau_r_c"} <= set(loop.output_labels)
+
+
+def _heading_reads(loop):
+    return {d: s for d, s in _connections(loop) if s.split(".", 1)[1] in ("psi", "r", "psi_hat", "r_hat")}
+
+
+@pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
+def test_wave_filter_replaces_the_heading_and_rate_readings(guidance):
+    path = PAPER_SCENARIO.path()
+    loop = build_loop(guidance, path, PAPER_SCENARIO.block_params(guidance), wave_filter=True, track_filter=True)
+    reads = _heading_reads(loop)
+    # only the filters read the vessel's heading (the compass) ...
+    assert {d for d, s in reads.items() if s == "vessel.psi"} == {"wave_filter.psi_m"}
+    assert not any(s == "vessel.r" for s in reads.values())
+    # ... and every other block reads its low-frequency estimate
+    assert reads["heading.psi"] == "wave_filter.psi_hat" and reads["heading.r"] == "wave_filter.r_hat"
+    assert reads["track_wave_filter.psi"] == "wave_filter.psi_hat"
+    pairs = _connections(loop)
+    assert ("wave_filter.tau_r", "actuator.tau_r") in pairs
+    guidance_y_e = {d for d, s in pairs if s == "track_wave_filter.ye_lf"}
+    assert guidance_y_e == {f"{b}.y_e" for b in GUIDANCE_BLOCKS[guidance]}
+    assert ("track_wave_filter.y_e", "reference.y_e") in pairs
+    assert {"psi_hat", "r_hat", "psi_w_hat", "b_hat", "ye_lf", "ye_w_hat", "crab_hat"} <= set(loop.output_labels)
+    n_external = np.asarray(loop.input_map).sum(axis=1)
+    n_internal = np.asarray(loop.connect_map).sum(axis=1)
+    assert np.all(n_external + n_internal == 1)
+
+
+def test_filter_options_combine_with_the_sensors_or_refuse_clearly():
+    path = PAPER_SCENARIO.path()
+    with pytest.raises(ValueError, match="navigation.*wave_filter"):
+        build_loop("alos", path, navigation=True, wave_filter=True)
+    with pytest.raises(ValueError, match="wave_filter"):
+        build_loop("alos", path, wave_filter=1)
+    # the noisy compass feeds the wave filter; no block reads a rate gyro
+    noisy = build_loop("alos", path, wave_filter=True, sensor_noise=True)
+    assert list(noisy.input_labels) == [n for n, _ in EXTERNAL_INPUTS] + ["n_psi"]
+    # the cross-track filter alone reads the heading the loop's blocks read
+    nav = build_loop("ilos", path, navigation=True, track_filter=True)
+    assert ("track_wave_filter.psi", "nav.psi_hat") in _connections(nav)
+    raw = build_loop("ilos", path, sensor_noise=True, track_filter=True)
+    n_psi = list(raw.input_labels).index("n_psi")
+    ins = [f"{s.name}.{lab}" for s in raw.syslist for lab in s.input_labels]
+    assert "track_wave_filter.psi" in {ins[i] for i in np.nonzero(np.asarray(raw.input_map)[:, n_psi])[0]}
+
+
+def test_filters_in_the_loop_on_a_run():
+    """Through run_scenario (scenario fields): the law reads the filters' estimates."""
+    from amsv_blocks.linear_los import linear_los_output
+    from amsv_blocks.systems.scenario import quick_scenario
+
+    sc = quick_scenario(60.0, wave_filter=True, track_filter=True, sensor_noise=True)
+    res = run_scenario("eso-los", sc)
+    for k in range(0, res.t.size, 97):
+        (psi_los,) = linear_los_output(0.0, [], [res["ye_lf"][k], res["gamma_p"][k], res["beta_hat"][k]], 381.0)
+        assert res["psi_los"][k] == psi_los
+    assert not np.array_equal(res["ye_lf"], res["y_e"])
+    assert np.abs(res["psi_hat"] - res["psi"]).max() < math.radians(5.0)
+
+
+@pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
+@pytest.mark.parametrize("track", [False, True], ids=["heading", "heading+track"])
+def test_loops_with_the_wave_filter_keep_their_feedback_modes_stable(guidance, track):
+    from amsv_blocks.analysis import linearize_loop, loop_eigenvalues, operating_point
+    from amsv_blocks.analysis.trim import straight_path
+
+    path = straight_path(5000.0)
+    loop = build_loop(guidance, path, PAPER_SCENARIO.block_params(guidance), wave_filter=True, track_filter=track)
+    op = operating_point(loop, path, 1000.0, 3.0)
+    assert op["residual"] < 1e-8
+    eig = loop_eigenvalues(linearize_loop(loop, op), op)
+    assert eig["max_real_eig"] < 0.0, eig["max_real_mode_state"]
+    assert abs(eig["symmetry_eig"]) < 1e-6
+    # the filters' own modes are among them: the loop has its states
+    assert {"wave_filter_psi_hat", "wave_filter_b_hat"} <= set(loop.state_labels)

@@ -107,9 +107,36 @@ def test_new_fields_defaults_and_checks():
         (dict(current_speed=-0.5), "current_speed"),
         (dict(current_dir=math.inf), "current_dir"),
         (dict(actuator_limits=1), "actuator_limits"),
+        (dict(wave_filter="yes"), "wave_filter"),
+        (dict(track_filter=1), "track_filter"),
+        (dict(navigation=True, wave_filter=True), "navigation and wave_filter"),
     ]:
         with pytest.raises(ValueError, match=field):
             dataclasses.replace(sc, **changes)
+
+
+def test_loop_options_carry_the_actuator_and_filter_fields():
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import run_scenario
+
+    assert PAPER_SCENARIO.loop_options() == {
+        "rate_feedforward": False, "vessel": "supply", "actuator_limits": False,
+        "wave_filter": False, "track_filter": False,
+    }  # fmt: skip
+    sc = quick_scenario(60.0, actuator_limits=True, wave_filter=True, track_filter=True, sensor_noise=True)
+    opts = sc.loop_options()
+    assert (opts["actuator_limits"], opts["wave_filter"], opts["track_filter"], opts["sensor_noise"]) == (True,) * 4
+    loop = build_loop("alos", sc.path(), sc.block_params("alos"), **opts)
+    subs = {s.name: s for s in loop.syslist}
+    assert {"wave_filter", "track_wave_filter"} <= set(subs)
+    assert subs["actuator"].params["tau_r_max"] == pytest.approx(7.8e6) and subs["actuator"].nstates == 2
+    # a filter key reaches the loops that have the filter, and is refused by none
+    tuned = sc.with_params(wf_omega_c=0.3, twf_omega_y=0.1, T_r_act=0.2, T_u_act=0.2)
+    p = tuned.block_params("alos")
+    assert (p["wf_omega_c"], p["twf_omega_y"], p["T_r_act"]) == (0.3, 0.1, 0.2)
+    assert "wf_omega_c" not in PAPER_SCENARIO.with_params(wf_omega_c=0.3).block_params("alos")
+    res = run_scenario("alos", tuned)
+    assert np.abs(res["tau_r"]).max() <= 7.8e6 + 1e-6
 
 
 def test_fields_reach_the_plant():
