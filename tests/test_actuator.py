@@ -142,8 +142,8 @@ def test_supply_limits_are_off_by_default_and_set_by_the_option():
 
 @pytest.mark.parametrize("guidance", ["ft-eso-los", "ilos"])
 def test_loop_with_actuator_off_reproduces_the_unlimited_loop_bit_for_bit(guidance):
-    """``actuator_limits=False`` (static identity) against the same loop with
-    limits no command of this run reaches (1e20): the clip is exact below its
+    """``actuator_limits=False`` (static identity) against ``actuator_limits=True``
+    with limits no command of this run reaches (1e20, no lag): the clip is exact below its
     limit, so every output and state agrees bit for bit; the state vector has
     no actuator states. (The stored pre-actuator run is in test_loops.)"""
     from amsv_blocks.systems.loops import build_loop
@@ -154,8 +154,11 @@ def test_loop_with_actuator_off_reproduces_the_unlimited_loop_bit_for_bit(guidan
     params = sc.block_params(guidance)
     T = np.arange(0.0, 40.0 + 1e-9, sc.dt_s)
     U = input_signals(sc, T, seed=1)
-    off = build_loop(guidance, sc.path(), params)
-    far = build_loop(guidance, sc.path(), {**params, "tau_u_max": 1e20, "tau_r_max": 1e20})
+    off = build_loop(guidance, sc.path(), params, actuator_limits=False)
+    # the option on, its limits and lag overridden by keys: far limits, no lag
+    unreached = {"tau_u_max": 1e20, "tau_r_max": 1e20, "T_u_act": 0.0, "T_r_act": 0.0}
+    far = build_loop(guidance, sc.path(), {**params, **unreached}, actuator_limits=True)
+    assert {s.name: s for s in far.syslist}["actuator"].params["tau_r_max"] == 1e20
     assert not any(n.startswith("actuator_") for n in off.state_labels)
     assert off.state_labels == far.state_labels
     a = simulate(off, T, U=U, X0=scenario_initial_state(off, sc))
