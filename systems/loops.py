@@ -53,7 +53,7 @@ The external inputs are the surge-speed reference ``u_ref``, ``u_ref_dot`` and
 the unit white noise ``w[0..5]`` of the wave block (plus the compass and
 rate-gyro noise ``n_psi``, ``n_r`` when the loop has sensor noise or the
 navigation filter, :data:`SENSOR_INPUTS`). The outputs are the
-signals of :data:`COMMON_OUTPUTS` (plus ``ye_hat`` in the FT loop), read by
+signals of :data:`COMMON_OUTPUTS` (plus ``ye_hat`` in the ESO loops), read by
 name from a simulation result.
 
 Parameters are dispatched by key: every key of ``params`` goes to each block
