@@ -280,15 +280,60 @@ class LoopEvaluator:
         return np.array([sum(g * S[j] for j, g in f) for f in feed], dtype=float)
 
     def rhs(self, t, x, u):
-        """State derivative of the whole system at ``(t, x, u)``."""
+        """State derivative of the whole system at ``(t, x, u)``.
+
+        Parameters
+        ----------
+        t : float
+            Time (s).
+        x : ndarray
+            Whole state vector.
+        u : ndarray
+            External inputs.
+
+        Returns
+        -------
+        ndarray
+            ``x'``.
+        """
         return self._derivative(t, x, self._signals(t, x, u))
 
     def output(self, t, x, u):
-        """System outputs at ``(t, x, u)`` (the ``outlist`` of ``interconnect``)."""
+        """System outputs at ``(t, x, u)`` (the ``outlist`` of ``interconnect``).
+
+        Parameters
+        ----------
+        t : float
+            Time (s).
+        x : ndarray
+            Whole state vector.
+        u : ndarray
+            External inputs.
+
+        Returns
+        -------
+        ndarray
+            The system's outputs.
+        """
         return self._outputs(self._signals(t, x, u), u)
 
     def output_and_rhs(self, t, x, u):
-        """``(output, rhs)`` at ``(t, x, u)`` from one evaluation of the signals."""
+        """``(output, rhs)`` at ``(t, x, u)`` from one evaluation of the signals.
+
+        Parameters
+        ----------
+        t : float
+            Time (s).
+        x : ndarray
+            Whole state vector.
+        u : ndarray
+            External inputs.
+
+        Returns
+        -------
+        tuple of ndarray
+            The outputs and ``x'``.
+        """
         S = self._signals(t, x, u)
         return self._outputs(S, u), self._derivative(t, x, S)
 

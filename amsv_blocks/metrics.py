@@ -201,6 +201,13 @@ def overshoot_pct(t, y, t_start=None, t_end=None):
 def window_max_rms(t, y, t_start=None, t_end=None):
     """Maximum of ``|y|`` and RMS of ``y`` over ``t_start <= t <= t_end``.
 
+    Parameters
+    ----------
+    t, y : array_like
+        Sampled signal.
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
     Returns
     -------
     (float, float)

@@ -36,10 +36,7 @@ CHECKED = {"GL06", "GL07", "GL08", "SS01", "PR01", "PR02", "PR03", "PR04", "PR10
 EXTRA_SECTIONS = {"States", "Inputs", "Outputs"}
 
 #: Modules whose docstrings are not yet clean; owned elsewhere (see the module docstring).
-PENDING = {
-    "amsv_blocks.metrics",  # window_max_rms: PR01 (the wear branch edits this module)
-    "amsv_blocks.simulate",  # SimulationDiverged, LoopEvaluator.rhs/output/output_and_rhs: PR01, RT01
-}  # fmt: skip
+PENDING: set[str] = set()  # every public module passes now
 
 
 def public_modules() -> list[str]:
