@@ -176,6 +176,8 @@ def check_finite(name: str, value) -> float:
     ValueError
         ``value`` is not a real number, or is NaN or infinite.
     """
+    if isinstance(value, (str, bytes, bool)):  # "10" or True is a mistake, not a number
+        raise ValueError(f"parameter {name!r} must be a real number, got {value!r} ({type(value).__name__})")
     try:
         v = float(value)
     except (TypeError, ValueError):
