@@ -37,13 +37,17 @@ __all__ = [
     "RUNS",
     "GUIDANCE_LABEL",
     "TABLE12_KEYS",
+    "WEAR_KEYS",
     "RunDiverged",
     "run_one",
     "run_jobs",
     "run_all",
     "evaluation_end",
+    "actuator_limits",
+    "wear_metrics",
     "loop_metrics",
     "tables_from_runs",
+    "wear_markdown",
     "fmt",
     "ranking",
     "summary_stats",
@@ -84,6 +88,27 @@ TABLE12_KEYS = [
     ("ye_rms_m", "y_e RMS (m)"),
     ("xe_max_m", "x_e max (m)"),
     ("xe_rms_m", "x_e RMS (m)"),
+]
+
+
+#: Wear metrics shown in every table (keys of :func:`amsv_blocks.metrics.actuator_metrics`),
+#: their labels and whether the value is a share (a fraction of time or of variance).
+WEAR_KEYS = [
+    ("tau_r_rms", "tau_r RMS (N m)", False),
+    ("tau_r_peak", "tau_r peak (N m)", False),
+    ("tau_r_at_limit_frac", "tau_r at limit (share)", True),
+    ("tau_r_sign_changes_per_min", "tau_r reversals (1/min)", False),
+    ("tau_r_rate_mean", "tau_r mean abs rate (N m/s)", False),
+    ("tau_r_power_above_f_high_frac", "tau_r power > 2 Hz (share)", True),
+    ("tau_r_power_band_frac", "tau_r power 0.05-0.3 Hz (share)", True),
+    ("tau_u_rms", "tau_u RMS (N)", False),
+    ("tau_u_peak", "tau_u peak (N)", False),
+    ("tau_u_at_limit_frac", "tau_u at limit (share)", True),
+    ("tau_u_sign_changes_per_min", "tau_u reversals (1/min)", False),
+    ("tau_u_rate_mean", "tau_u mean abs rate (N/s)", False),
+    ("tau_u_power_above_f_high_frac", "tau_u power > 2 Hz (share)", True),
+    ("tau_u_power_band_frac", "tau_u power 0.05-0.3 Hz (share)", True),
+    ("work_J", "work (J)", False),
 ]
 
 
@@ -212,8 +237,73 @@ def _nan_to_none(v):
     return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
 
 
+def actuator_limits(scenario: Scenario) -> tuple[float, float]:
+    """The limits the time-at-the-limit share is measured against: ``(tau_u_max, tau_r_max)``.
+
+    With the scenario's thruster limits on, the limits of its actuator block
+    (its ``tau_u_max`` / ``tau_r_max``, the supply vessel's ratings where
+    those are unset); with them off (the paper's regime), the supply
+    vessel's ratings (``amsv_blocks.actuator.SUPPLY_TAU_U_MAX``,
+    ``SUPPLY_TAU_R_MAX``), so that the share is then the time the command
+    is at or beyond what the ship's thrusters can give.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+
+    Returns
+    -------
+    tuple of float
+        ``(tau_u_max N, tau_r_max N m)``, finite.
+    """
+    from amsv_blocks.actuator import SUPPLY_TAU_R_MAX, SUPPLY_TAU_U_MAX
+
+    out = []
+    for key, rating in (("tau_u_max", SUPPLY_TAU_U_MAX), ("tau_r_max", SUPPLY_TAU_R_MAX)):
+        value = math.inf
+        if scenario.actuator_limits:
+            try:
+                value = float(scenario.param_value(key))
+            except ValueError:  # no block of the library owns the key
+                value = math.inf
+        out.append(value if math.isfinite(value) else float(rating))
+    return out[0], out[1]
+
+
+def wear_metrics(res: RunResult, t_start: float | None = None, t_end: float | None = None) -> dict:
+    """Actuator effort and wear of one run (:func:`amsv_blocks.metrics.actuator_metrics`).
+
+    Over the steady-state window of :func:`loop_metrics` (default), of the
+    applied ``tau_u`` and ``tau_r``, against :func:`actuator_limits`, with
+    the metrics' defaults: 1 % limit tolerance, power above 2 Hz and in
+    0.05-0.3 Hz (the wave band), no dead band.
+
+    Parameters
+    ----------
+    res : RunResult
+        A run.
+    t_start, t_end : float, optional
+        Window (s); default ``[min(steady_start_s, t_end), evaluation_end(res)]``.
+
+    Returns
+    -------
+    dict
+        The keys of :data:`WEAR_KEYS` (floats) and ``tau_u_max_N``,
+        ``tau_r_max_Nm`` (the limits used).
+    """
+    t_e = evaluation_end(res) if t_end is None else float(t_end)
+    t_s = min(res.scenario.steady_start_s, t_e) if t_start is None else float(t_start)
+    tu_max, tr_max = actuator_limits(res.scenario)
+    m = metrics.actuator_metrics(res.t, res["tau_u"], res["tau_r"], res["u"], res["r"],
+                                 tau_u_max=tu_max, tau_r_max=tr_max, t_start=t_s, t_end=t_e)  # fmt: skip
+    out = {k: m[k] for k, _label, _share in WEAR_KEYS}
+    out["tau_u_max_N"], out["tau_r_max_Nm"] = tu_max, tr_max
+    return out
+
+
 def loop_metrics(res: RunResult) -> dict:
-    """Table 1-2 metrics of one run (plus the sideslip-estimate convergence time).
+    """Table 1-2 metrics of one run, its wear metrics and the sideslip-estimate convergence time.
 
     Parameters
     ----------
@@ -225,7 +315,10 @@ def loop_metrics(res: RunResult) -> dict:
     dict
         :data:`TABLE12_KEYS` (``settling_time_s`` is ``None`` when ``y_e``
         is still outside the band at the end of the transient window),
-        ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``.
+        ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``
+        and ``actuators`` (:func:`wear_metrics` over the steady window;
+        ``None`` for a window of fewer than 4 samples or a run without
+        the ``tau_u``, ``tau_r``, ``u``, ``r`` signals).
     """
     sc = res.scenario
     t, ye, xe = res.t, res["y_e"], res["x_e"]
@@ -245,7 +338,15 @@ def loop_metrics(res: RunResult) -> dict:
         "beta_within_0p1deg_s": _nan_to_none(metrics.sideslip_convergence_time(t, res["beta_hat"], res["beta"])),
         "settling_band_m": band,
         "steady_window_s": [t_ss, t_end],
+        "actuators": wear_metrics(res, t_ss, t_end) if _has_wear(res, t_ss, t_end) else None,
     }
+
+
+def _has_wear(res: RunResult, t_start: float, t_end: float) -> bool:
+    """A run with the thrusters' signals and at least 4 samples in the window (the spectra need a few)."""
+    if not all(k in res.signals for k in ("tau_u", "tau_r", "u", "r")):
+        return False
+    return int(np.count_nonzero((res.t >= t_start) & (res.t <= t_end))) >= 4
 
 
 def tables_from_runs(runs: Mapping) -> dict:
@@ -260,19 +361,49 @@ def tables_from_runs(runs: Mapping) -> dict:
     -------
     dict
         ``guidance`` (law -> :data:`TABLE12_KEYS`), ``mass`` (mass key ->
-        ``cte_max_m``, ``cte_rms_m``) and ``details`` (law ->
-        ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``).
+        ``cte_max_m``, ``cte_rms_m``), ``details`` (law ->
+        ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``)
+        and ``actuators`` (``guidance`` -> law and ``mass`` -> mass key ->
+        :func:`wear_metrics` over the steady window).
     """
-    guidance, extra = {}, {}
+    guidance, extra, wear = {}, {}, {"guidance": {}, "mass": {}}
     for g in ("ft-eso-los", "alos", "ilos"):
         m = loop_metrics(runs[(g, "1")])
         guidance[g] = {k: m[k] for k, _ in TABLE12_KEYS}
         extra[g] = {k: m[k] for k in ("beta_within_0p1deg_s", "settling_band_m", "steady_window_s")}
+        wear["guidance"][g] = m["actuators"]
     mass = {}
     for key in MASS_CASES:
         m = loop_metrics(runs[("ft-eso-los", key)])
         mass[key] = {"cte_max_m": m["ye_max_m"], "cte_rms_m": m["ye_rms_m"]}
-    return {"guidance": guidance, "mass": mass, "details": extra}
+        wear["mass"][key] = m["actuators"]
+    return {"guidance": guidance, "mass": mass, "details": extra, "actuators": wear}
+
+
+def wear_markdown(rows: Mapping, title: str = "case") -> str:
+    """A Markdown table of wear metrics: one row per case, one column per :data:`WEAR_KEYS` entry.
+
+    Parameters
+    ----------
+    rows : Mapping
+        Case label -> :func:`wear_metrics` (``None`` for a diverged run).
+    title : str
+        Header of the first column.
+
+    Returns
+    -------
+    str
+        The table (shares in %), ending in a newline.
+    """
+    lines = [f"| {title} | " + " | ".join(label.replace("(share)", "(%)") for _k, label, _s in WEAR_KEYS) + " |",
+             "|---|" + "---|" * len(WEAR_KEYS)]  # fmt: skip
+    for case, m in rows.items():
+        if m is None:
+            lines.append(f"| {case} | diverged |" + " |" * (len(WEAR_KEYS) - 1))
+            continue
+        cells = [f"{100 * m[k]:.3g}" if share else fmt(m[k], 3) for k, _label, share in WEAR_KEYS]
+        lines.append(f"| {case} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def fmt(v, digits: int = 4) -> str:

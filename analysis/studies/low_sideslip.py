@@ -58,7 +58,16 @@ import numpy as np
 
 from amsv_blocks import vessel, waves
 from amsv_blocks.analysis.studies.report_io import write_stage_files
-from amsv_blocks.systems.batch import GUIDANCE_LABEL, PAPER_TABLES, TABLE12_KEYS, fmt, loop_metrics, ranking, run_one
+from amsv_blocks.systems.batch import (
+    GUIDANCE_LABEL,
+    PAPER_TABLES,
+    TABLE12_KEYS,
+    fmt,
+    loop_metrics,
+    ranking,
+    run_one,
+    wear_markdown,
+)
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 __all__ = [
@@ -271,6 +280,7 @@ def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = Tr
             step = max(1, int(round(1.0 / res.dt)))  # 1 s is plenty for the figure
             results[k][g] = {
                 "metrics": {key: m[key] for key, _ in TABLE12_KEYS},
+                "actuators": m["actuators"],
                 "beta": beta,
                 "trace": (res.t[::step], res["y_e"][::step]),
             }
@@ -301,6 +311,7 @@ def _data(scenarios: dict, results: dict) -> dict:
             "within_bound": bool(beta_max < BETA_BOUND_DEG),
             "beta": {g: r["beta"] for g, r in ok.items()},
             "guidance": {g: r["metrics"] for g, r in ok.items()},
+            "actuators": {g: r["actuators"] for g, r in ok.items()},
             "rankings": {key: ranking({g: ok[g]["metrics"][key] if g in ok else None for g in GUIDANCES})
                          for key, _ in TABLE12_KEYS},  # fmt: skip
         }
@@ -378,6 +389,10 @@ def low_sideslip_markdown(data: dict) -> str:
                 cell += f"; {b['ye_quasi_static_max_m']:.3g} m vs {fmt(sc[k]['guidance'][g]['ye_max_m'])} m"
             cells.append(cell)
         lines.append(f"| {GUIDANCE_LABEL[g]} | " + " | ".join(cells) + " |")
+    lines += ["", "**Thruster wear** over the steady window (systems.batch.wear_metrics; time at the limit "
+              "against the supply vessel's ratings when the limits are off):", ""]
+    lines.append(wear_markdown({f"{k}: {GUIDANCE_LABEL[g]}": sc[k]["actuators"].get(g) for k in names
+                                for g in ("alos", "ilos", "ft-eso-los")}, "scenario: law").rstrip("\n"))  # fmt: skip
     lines += ["", "**Rankings** (best first):", "", "| quantity | paper | " + " | ".join(names) + " |",
               "|---|---|" + "---|" * len(names)]  # fmt: skip
     for key, label in TABLE12_KEYS:

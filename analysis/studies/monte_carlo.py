@@ -49,6 +49,7 @@ from amsv_blocks.systems.batch import (
     GUIDANCE_LABEL,
     PAPER_TABLES,
     TABLE12_KEYS,
+    WEAR_KEYS,
     fmt,
     loop_metrics,
     ranking,
@@ -61,6 +62,8 @@ __all__ = [
     "GUIDANCES",
     "METRICS",
     "BETA_METRIC",
+    "WEAR_METRICS",
+    "WEAR_RANKED",
     "DEFAULT_SEEDS",
     "QUICK_SEEDS",
     "QUICK_T_FINAL_S",
@@ -79,6 +82,10 @@ GUIDANCES = ("ft-eso-los", "alos", "ilos")
 METRICS = tuple(k for k, _label in TABLE12_KEYS)
 #: The FT loop's sideslip-estimate convergence time (s), aggregated but not ranked.
 BETA_METRIC = "beta_within_0p1deg_s"
+#: The wear metrics (``systems.batch.wear_metrics`` over the steady window), aggregated like the others.
+WEAR_METRICS = tuple(k for k, _label, _share in WEAR_KEYS)
+#: The wear metrics ranked across the laws (lower is better): reversals, time at the limit, travel, work.
+WEAR_RANKED = ("tau_r_sign_changes_per_min", "tau_r_at_limit_frac", "tau_r_rate_mean", "work_J")
 #: Seeds of the full study (seed 1 is the tables' sea).
 DEFAULT_SEEDS = (1, 2, 3, 4)
 #: Seeds of the quick study.
@@ -88,6 +95,7 @@ QUICK_T_FINAL_S = 150.0
 
 _LABELS = dict(TABLE12_KEYS)
 _LABELS[BETA_METRIC] = "beta_hat within 0.1 deg (s)"
+_LABELS.update({k: label for k, label, _share in WEAR_KEYS})
 
 
 def check_seeds(seeds) -> tuple:
@@ -142,7 +150,10 @@ def aggregate(per_seed: dict) -> dict:
         the input (and :data:`BETA_METRIC` for the FT loop, if present);
         ``rankings`` (``metric -> seed -> ranking string``),
         ``ranking_consistent`` (``metric -> bool``: the same ranking in every
-        seed) and ``diverged`` (``guidance -> [seeds]``).
+        seed) and ``diverged`` (``guidance -> [seeds]``). The
+        :data:`WEAR_METRICS` present are aggregated per law the same way,
+        and the :data:`WEAR_RANKED` ones ranked in ``wear_rankings`` and
+        ``wear_ranking_consistent``.
     """
     if not per_seed:
         raise ValueError("per_seed must not be empty")
@@ -153,6 +164,7 @@ def aggregate(per_seed: dict) -> dict:
             raise ValueError(f"seed {s!r} has laws {list(per_seed[s])}, seed {seeds[0]!r} has {laws}")
     present = {m for s in seeds for g in laws if per_seed[s][g] for m in per_seed[s][g]}
     metrics_here = [m for m in METRICS if m in present]
+    wear_here = [m for m in WEAR_METRICS if m in present]
 
     def value(s, g, m):
         row = per_seed[s][g]
@@ -160,11 +172,14 @@ def aggregate(per_seed: dict) -> dict:
 
     data = {"seeds": seeds}
     for g in laws:
-        keys = metrics_here + ([BETA_METRIC] if g == "ft-eso-los" and BETA_METRIC in present else [])
+        keys = metrics_here + ([BETA_METRIC] if g == "ft-eso-los" and BETA_METRIC in present else []) + wear_here
         data[g] = {m: summary_stats([value(s, g, m) for s in seeds]) for m in keys}
     rankings = {m: {s: ranking({g: value(s, g, m) for g in laws}) for s in seeds} for m in metrics_here}
     data["rankings"] = rankings
     data["ranking_consistent"] = {m: len(set(r.values())) == 1 for m, r in rankings.items()}
+    wear_rank = {m: {s: ranking({g: value(s, g, m) for g in laws}) for s in seeds} for m in WEAR_RANKED if m in wear_here}
+    data["wear_rankings"] = wear_rank
+    data["wear_ranking_consistent"] = {m: len(set(r.values())) == 1 for m, r in wear_rank.items()}
     data["diverged"] = {g: [s for s in seeds if per_seed[s][g] is None] for g in laws}
     return data
 
@@ -209,7 +224,7 @@ def run_seeds(scenarios: dict, workers: int | None = None, verbose: bool = True)
                     print(f"  {name}: diverged: {res}", flush=True)
                 continue
             m = loop_metrics(res)
-            per_seed[s][g] = {k: m[k] for k in wanted}
+            per_seed[s][g] = {k: m[k] for k in wanted} | (m["actuators"] or {})
             timings[name] = {"sim_s": float(res.t[-1]), "wall_s": res.wall_s, "rtf": res.rtf}
             if verbose:
                 ts = m["settling_time_s"]
@@ -266,11 +281,12 @@ def monte_carlo_markdown(data: dict, scenario: Scenario) -> str:
             )
     lines += ["", "Ranking of the laws (best first; 'not settled' counts as the worst) and whether it holds in every seed:",
               "", "| quantity | same in every seed | rankings (per seed) |", "|---|---|---|"]  # fmt: skip
-    for m, per in data["rankings"].items():
+    for m, per in list(data["rankings"].items()) + list(data.get("wear_rankings", {}).items()):
         distinct = list(dict.fromkeys(per.values()))
         text = "; ".join(f"{r} (seed{'s' if sum(v == r for v in per.values()) > 1 else ''} "
                          f"{', '.join(str(s) for s, v in per.items() if v == r)})" for r in distinct)  # fmt: skip
-        lines.append(f"| {_LABELS[m]} | {'yes' if data['ranking_consistent'][m] else 'no'} | {text} |")
+        same = data["ranking_consistent"][m] if m in data["ranking_consistent"] else data["wear_ranking_consistent"][m]
+        lines.append(f"| {_LABELS[m]} | {'yes' if same else 'no'} | {text} |")
     bad = {g: s for g, s in data["diverged"].items() if s}
     if bad:
         lines += ["", "Diverged runs: " + "; ".join(f"{g}: seeds {s}" for g, s in bad.items()) + "."]

@@ -19,7 +19,9 @@ tables' metric code, ``amsv_blocks.systems.batch.loop_metrics``), the yaw moment
 peak over the whole run and its peak / RMS over the steady-state window,
 the heading-tracking error ``wrap(psi - psi_d)`` RMS, and the error of the
 heading and yaw rate the controllers read (zero, the raw noise, or the
-filter's error) as RMS over the same window, and its mean. Writes ``navigation.md``,
+filter's error) as RMS over the same window, and its mean, and the wear
+metrics of both thrusters over that window (``actuators``,
+``systems.batch.wear_metrics``). Writes ``navigation.md``,
 ``navigation.json`` and ``navigation.png``.
 
 Stage contract of ``analysis.studies.reproduce``: :func:`make_navigation` returns
@@ -42,7 +44,7 @@ from amsv_blocks.systems.run import input_signals
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 from .report_io import write_stage_files
-from amsv_blocks.systems.batch import loop_metrics, run_jobs
+from amsv_blocks.systems.batch import loop_metrics, run_jobs, wear_markdown
 
 __all__ = ["GYRO_BIAS_DEGPS", "CASES", "navigation_cases", "case_metrics", "make_navigation", "main"]
 
@@ -124,6 +126,7 @@ def case_metrics(res) -> dict:
         "rate_read_err_rms_degps": math.degrees(rms(e_r)),
         "rate_read_err_mean_degps": math.degrees(float(np.mean(np.asarray(e_r)[win]))),
         "steady_window_s": [t0, t1],
+        "actuators": m["actuators"],
         "wall_s": res.wall_s,
         "rtf": res.rtf,
     }
@@ -148,7 +151,9 @@ def _markdown(rows: dict, scenario: Scenario, wall: float) -> str:
     span = f"[{win[0]:.0f}, {win[1]:.0f}] s" if win else "n/a"
     return (
         f"FT-ESO-LOS loop, same sea (seed {scenario.seed}); steady-state window {span}; "
-        f"five runs in {wall:.1f} s wall.\n\n" + "\n".join(lines) + "\n"
+        f"five runs in {wall:.1f} s wall.\n\n" + "\n".join(lines) + "\n\n"
+        "Thruster wear over the steady window (systems.batch.wear_metrics):\n\n"
+        + wear_markdown({_LABELS[n]: r.get("actuators") for n, r in rows.items()})
     )
 
 

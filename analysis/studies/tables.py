@@ -16,7 +16,9 @@ real-time factor. Writes ``tables.md`` (our values beside the paper's),
 ``tables.json`` (keys ``guidance -> {settling_time_s, overshoot_pct,
 ye_max_m, ye_rms_m, xe_max_m, xe_rms_m}`` for ``"ft-eso-los", "alos",
 "ilos"`` and ``mass -> {"5/6", "1", "7/6"} -> {cte_max_m, cte_rms_m}``; a
-settling time that does not exist inside the transient window is ``null``)
+settling time that does not exist inside the transient window is ``null``;
+``actuators -> {guidance -> law, mass -> key} -> wear metrics`` of
+``systems.batch.wear_metrics`` over the steady-state window)
 and the figures ``fig5_disturbance.png`` ... ``fig9_mass.png``.
 
 ``--quick`` runs the first 150 s only (CI); ``--sensitivity`` adds the FT-LOS
@@ -55,6 +57,7 @@ from amsv_blocks.systems.batch import (
     run_all,
     run_jobs,
     tables_from_runs,
+    wear_markdown,
 )
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
@@ -130,6 +133,16 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
         label = "m" if key == "1" else f"{key} m"
         lines.append(f"| {label} | {fmt(o['cte_max_m'])} | {fmt(p['cte_max_m'])} | "
                      f"{fmt(o['cte_rms_m'])} | {fmt(p['cte_rms_m'])} |")  # fmt: skip
+    if "actuators" in tables:
+        wear = tables["actuators"]
+        lines += ["", "**Thruster wear** over the steady-state window (`systems.batch.wear_metrics`; applied "
+                      "`tau_r`, `tau_u`; time at the limit against "
+                      f"{fmt(wear['guidance']['ft-eso-los']['tau_r_max_Nm'], 3)} N m / "
+                      f"{fmt(wear['guidance']['ft-eso-los']['tau_u_max_N'], 3)} N, the supply vessel's ratings "
+                      "unless the scenario's limits are on; shares in %):", ""]  # fmt: skip
+        rows = {GUIDANCE_LABEL[g]: wear["guidance"][g] for g in ("alos", "ilos", "ft-eso-los")}
+        rows.update({f"FT-ESO-LOS, plant mass {key} m": wear["mass"][key] for key in MASS_CASES if key != "1"})
+        lines.append(wear_markdown(rows, "run").rstrip("\n"))
     if timings:
         lines += ["", "| run | simulated (s) | wall (s) | real-time factor |", "|---|---|---|---|"]
         for name, tm in timings.items():
@@ -393,7 +406,8 @@ def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
             print(f"  {label}: diverged: {res}", flush=True)
             continue
         m = loop_metrics(res)
-        row = {"case": label, **{k: m[k] for k, _ in TABLE12_KEYS}, "tau_r_peak_Nm": float(np.max(np.abs(res["tau_r"])))}
+        row = {"case": label, **{k: m[k] for k, _ in TABLE12_KEYS}, "tau_r_peak_Nm": float(np.max(np.abs(res["tau_r"]))),
+               "actuators": m["actuators"]}  # fmt: skip
         rows.append(row)
         print(f"  {label}: y_e max {row['ye_max_m']:.3f} m, RMS {row['ye_rms_m']:.3f} m, "
               f"wall {res.wall_s:.1f} s", flush=True)  # fmt: skip
@@ -482,7 +496,8 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
     timings["five_runs_wall_s"] = wall_total
     print(f"  five runs: {wall_total:.1f} s wall", flush=True)
     md = tables_markdown(tables, scenario, timings)
-    data = {"guidance": tables["guidance"], "mass": tables["mass"], "details": tables["details"]}
+    data = {"guidance": tables["guidance"], "mass": tables["mass"], "details": tables["details"],
+            "actuators": tables["actuators"]}  # fmt: skip
     if sensitivity:
         rows = lookahead_sensitivity(scenario=scenario, workers=workers)
         path_rows = path_sensitivity(scenario=scenario, workers=workers)
