@@ -96,9 +96,10 @@ def test_tables_carry_the_wear_metrics_of_every_run():
     assert "**Thruster wear**" in md
     for _k, label, _s in WEAR_KEYS:
         assert label.replace("(share)", "(%)") in md
-    # 120 F_R = 12 reversals a minute in every row of the wear table.
-    rows = [line for line in md.splitlines() if line.startswith("| ALOS |") or line.startswith("| FT-ESO-LOS")]
-    assert len(rows) == 3 and all("| 12 |" in r for r in rows)
+    # 120 F_R = 12 reversals a minute in every row of the wear table: three laws, two more masses.
+    wear_table = md.split("**Thruster wear**")[1]
+    rows = [line for line in wear_table.splitlines() if line.startswith(("| ALOS |", "| ILOS |", "| FT-ESO-LOS"))]
+    assert len(rows) == 5 and all("| 12 |" in r for r in rows)
 
 
 def test_wear_markdown_marks_a_diverged_run():

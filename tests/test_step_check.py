@@ -1,0 +1,103 @@
+"""The step check: its rules (relative, shares in absolute points, resolution floors) and its json."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from amsv_blocks.analysis.studies import step_check as sc_mod
+from amsv_blocks.systems.batch import RUNS, TABLE12_KEYS, WEAR_KEYS
+from amsv_blocks.systems.run import RunResult
+from amsv_blocks.systems.scenario import quick_scenario
+
+T_FINAL = 150.0  # the quick step check's length; steady window [75, 150] s
+
+
+def _tables(wear_ft=None, ye_max=0.5):
+    """Hand-made tables: Table 1-3 entries and the wear metrics of the five runs."""
+    row = {k: 1.0 for k, _ in TABLE12_KEYS}
+    row["ye_max_m"] = ye_max
+    wear = {k: 10.0 for k, _l, _s in WEAR_KEYS}
+    wear.update({k: 0.4 for k, _l, share in WEAR_KEYS if share})
+    ft = dict(wear, **(wear_ft or {}))
+    return {
+        "guidance": {"ft-eso-los": dict(row), "alos": dict(row), "ilos": dict(row)},
+        "mass": {m: {"cte_max_m": 1.0, "cte_rms_m": 1.0} for m in ("5/6", "1", "7/6")},
+        "actuators": {"guidance": {"ft-eso-los": ft, "alos": dict(wear), "ilos": dict(wear)},
+                      "mass": {"5/6": dict(wear), "1": ft, "7/6": dict(wear)}},
+    }  # fmt: skip
+
+
+def test_shares_are_checked_in_absolute_points_and_values_relative():
+    coarse = _tables({"tau_r_power_band_frac": 0.40, "tau_u_power_band_frac": 0.10, "tau_r_rms": 10.0})
+    fine = _tables({"tau_r_power_band_frac": 0.44, "tau_u_power_band_frac": 0.16, "tau_r_rms": 10.6})
+    rows = {r["label"]: r for r in sc_mod.compare_entries([coarse, fine])}
+    band_r = rows["ft-eso-los mass 1.tau_r_power_band_frac"]
+    # 0.40 -> 0.44: 9 % relative, 4 points absolute: passes as a share.
+    assert band_r["kind"] == "share" and band_r["changes"][0] == pytest.approx(0.04) and band_r["ok"]
+    assert not rows["ft-eso-los mass 1.tau_u_power_band_frac"]["ok"]  # 6 points
+    rms = rows["ft-eso-los mass 1.tau_r_rms"]
+    assert rms["kind"] == "relative" and rms["changes"][0] == pytest.approx(0.6 / 10.6) and not rms["ok"]
+    assert rows["alos mass 1.tau_r_rms"]["ok"] and rows["alos mass 1.tau_r_rms"]["changes"] == [0.0]
+
+
+def test_resolution_floors_are_labelled_not_failed():
+    coarse = _tables({"tau_u_sign_changes_per_min": 0.8, "tau_r_sign_changes_per_min": 3.0}, ye_max=4e-4)
+    fine = _tables({"tau_u_sign_changes_per_min": 0.2, "tau_r_sign_changes_per_min": 1.5}, ye_max=1e-4)
+    rows = {r["label"]: r for r in sc_mod.compare_entries([coarse, fine])}
+    under = rows["ft-eso-los mass 1.tau_u_sign_changes_per_min"]
+    assert under["below_floor"] and under["ok"] and not under["pair_ok"][0]  # 0.8 -> 0.2 per minute
+    assert not rows["ft-eso-los mass 1.tau_r_sign_changes_per_min"]["ok"]  # above the floor: fails
+    assert rows["alos.ye_max_m"]["below_floor"] and rows["alos.ye_max_m"]["ok"]  # under 1 mm
+
+
+def test_the_finest_pair_decides_and_missing_values_fail():
+    a = _tables({"tau_r_rms": 20.0})
+    b = _tables({"tau_r_rms": 11.0})
+    c = _tables({"tau_r_rms": 10.9})
+    row = {r["label"]: r for r in sc_mod.compare_entries([a, b, c])}["ft-eso-los mass 1.tau_r_rms"]
+    assert row["pair_ok"] == [False, True] and row["ok"]
+    b["guidance"]["ilos"]["settling_time_s"] = None
+    rows = {r["label"]: r for r in sc_mod.compare_entries([a, b])}
+    assert not rows["ilos.settling_time_s"]["ok"] and math.isinf(rows["ilos.settling_time_s"]["changes"][0])
+    with pytest.raises(ValueError, match="at least two steps"):
+        sc_mod.compare_entries([a])
+
+
+def _fake_run_all(scenario, dt=None, workers=None, progress=None, jobs=None):
+    """The five runs as closed-form signals; ILOS's cross-track error scales with the step (a failure)."""
+    t = np.arange(int(round(T_FINAL / dt)) + 1) * dt
+    out = {}
+    for g, m in RUNS:
+        ye = 30.0 * np.exp(-t / 10.0) + (0.2 * dt / 0.05 if g == "ilos" else 0.1)
+        signals = {
+            "y_e": ye, "x_e": 0.01 * np.sin(0.3 * t), "s": 3.0 * t,
+            "beta": np.full_like(t, 0.04), "beta_hat": np.full_like(t, 0.04),
+            "tau_r": 2e6 * np.sin(2 * math.pi * 0.1 * t + 0.1), "tau_u": 1e5 * np.sin(2 * math.pi * 0.05 * t + 0.1),
+            "u": np.full_like(t, 3.0), "r": np.full_like(t, 0.01),
+        }  # fmt: skip
+        out[(g, m)] = RunResult(g, scenario, 1.0, dt, t, signals, 1.0)
+    return out
+
+
+def test_json_has_every_entry_and_metric_with_its_verdict(tmp_path, monkeypatch):
+    monkeypatch.setattr(sc_mod, "run_all", _fake_run_all)
+    status = sc_mod.main(["--quick", "--dt", "0.05", "--out", str(tmp_path)])
+    data = json.loads((tmp_path / "step_check.json").read_text())
+    assert data["steps"] == [0.05, 0.025]
+    assert data["scenario"]["t_final_s"] == pytest.approx(quick_scenario(T_FINAL).t_final())
+    labels = {r["label"] for r in data["rows"]}
+    want = {f"{g}.{k}" for g in ("ft-eso-los", "alos", "ilos") for k, _ in TABLE12_KEYS}
+    want |= {f"mass {m}.{k}" for m in ("5/6", "1", "7/6") for k in ("cte_max_m", "cte_rms_m")}
+    want |= {f"{g} mass {m}.{k}" for g, m in RUNS for k, _l, _s in WEAR_KEYS}
+    assert labels == want
+    for r in data["rows"]:
+        assert len(r["values"]) == 2 and len(r["changes"]) == 1 and isinstance(r["ok"], bool)
+        assert r["tolerance"] == (0.05 if r["kind"] == "share" else sc_mod.TOLERANCE)
+    failed = {r["label"] for r in data["rows"] if not r["ok"]}
+    # ILOS's steady y_e: 0.2 m at 0.05 s, 0.1 m at 0.025 s; every other number is step-free.
+    assert failed == {"ilos.ye_max_m", "ilos.ye_rms_m"}
+    assert data["passed"] is False and status == 1
+    md = (tmp_path / "step_check.md").read_text()
+    assert "FAIL" in md and "**Wear metrics**" in md and "ILOS: tau_r_sign_changes_per_min" in md
