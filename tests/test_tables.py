@@ -41,7 +41,7 @@ def quick_tables():
 
 def test_quick_tables_match_the_stored_numbers(quick_tables):
     stored = dict(_leaves({k: STORED[k] for k in ("guidance", "mass", "details")}))
-    now = dict(_leaves(quick_tables))
+    now = dict(_leaves({k: quick_tables[k] for k in ("guidance", "mass", "details")}))  # the wear metrics: test_wear_tables
     assert set(now) == set(stored)
     for key, ref in stored.items():
         val = now[key]
