@@ -100,9 +100,16 @@ planner ``planner = "algorithm1"``, drift loads ``drift_scale = 1``
     plans one spiral per pose pair (``plan_path(..., method="direct")``,
     gentler turns), and ``drift_scale`` multiplies the wave block's mean and
     slowly varying drift loads (the block does not tie them to ``hs``).
-time step ``dt_s = 0.05 s``
+time step ``dt_s = 0.025 s``
     RK4 over the whole loop state (``amsv_blocks.simulate``); the ESO pole
     pair (lambda1 = 20, U lambda2 = 1200 1/s^2) is the fastest dynamics.
+    0.025 s, not 0.05 s: at 0.05 s the tables hold (under 0.02 % change
+    at 0.025 s) but the thrusters chatter at the step's scale (the FT
+    loop's yaw moment reverses 194 times a minute, 12 % of its power above
+    2 Hz), so the wear metrics measured the integrator; at 0.025 s every
+    reported number, the wear metrics included, changes by under 5 % (5
+    points for shares) when the step halves (``analysis.studies.step_check``,
+    ``docs/wear.md``).
 metrics windows
     Settling band 5 % of the initial error (1.5 m), evaluated over the
     transient window ``[0, steady_start_s]``; steady-state max/RMS over
@@ -280,7 +287,7 @@ class Scenario:
     current_dir: float = 0.0  # direction the current flows towards (rad)
     drift_scale: float = 1.0  # factor on the wave block's drift loads, mean and varying (-)
     # --- simulation -----------------------------------------------------------------
-    dt_s: float = 0.05  # RK4 step (s)
+    dt_s: float = 0.025  # RK4 step (s): the step check passes on the wear metrics (docs/wear.md)
     t_final_s: float | None = None  # None: until end_margin_m before the path end at u_cruise
     end_margin_m: float = 250.0  # stop this far before the path end at u_cruise (m)
     ye_guard_m: float = 300.0  # |y_e| beyond this stops the run as diverged (m)
