@@ -36,7 +36,8 @@ def _leaves(d, prefix=""):
 
 @pytest.fixture(scope="module")
 def quick_tables():
-    return tables_from_runs(run_all(quick_scenario(150.0)))
+    # The stored numbers were computed at the scenario's former step, 0.05 s.
+    return tables_from_runs(run_all(quick_scenario(150.0, dt_s=0.05)))
 
 
 def test_quick_tables_match_the_stored_numbers(quick_tables):
