@@ -301,8 +301,9 @@ def step_check_markdown(result: dict) -> str:
     n_fail = sum(not r["ok"] for r in result["rows"])
     floored = [r["label"] for r in result["rows"] if r["below_floor"] and not r["pair_ok"][-1]]
     w = result["worst"]
-    lines.append(f"{len(result['rows'])} entries; {n_fail} fail{'s' if n_fail == 1 else ''}; "
-                 f"largest held change {_change_cell(w, w['change'])} ({w['label']}).")  # fmt: skip
+    worst = "every entry resolution-limited" if w is None else (
+        f"largest held change {_change_cell(w, w['change'])} ({w['label']})")
+    lines.append(f"{len(result['rows'])} entries; {n_fail} fail{'s' if n_fail == 1 else ''}; {worst}.")
     if floored:
         lines.append(f"Resolution-limited (beyond the tolerance but under the floor): {', '.join(floored)}.")
     lines.append(f"Verdict: {'PASS' if result['passed'] else 'FAIL'}.")
