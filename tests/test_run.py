@@ -22,7 +22,8 @@ STORED = {
 
 @pytest.fixture(scope="module")
 def quick_runs():
-    return {g: run_scenario(g, quick_scenario(120.0)) for g in STORED}
+    # Stored at the scenario's former step, 0.05 s (now 0.025 s: docs/wear.md).
+    return {g: run_scenario(g, quick_scenario(120.0, dt_s=0.05)) for g in STORED}
 
 
 @pytest.mark.parametrize("guidance", list(STORED))
