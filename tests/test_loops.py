@@ -424,7 +424,7 @@ def test_options_off_reproduce_the_stored_runs_bit_for_bit():
 
     stored = np.load(BASELINE)
     for nav in (False, True):
-        sc = quick_scenario(120.0, navigation=nav)
+        sc = quick_scenario(120.0, navigation=nav, dt_s=0.05)  # stored at the former step
         for guidance in ("ft-eso-los", "alos", "ilos"):
             res = run_scenario(guidance, sc)
             for sig in ("y_e", "tau_r"):
