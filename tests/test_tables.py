@@ -36,12 +36,13 @@ def _leaves(d, prefix=""):
 
 @pytest.fixture(scope="module")
 def quick_tables():
-    return tables_from_runs(run_all(quick_scenario(150.0)))
+    # The stored numbers were computed at the scenario's former step, 0.05 s.
+    return tables_from_runs(run_all(quick_scenario(150.0, dt_s=0.05)))
 
 
 def test_quick_tables_match_the_stored_numbers(quick_tables):
     stored = dict(_leaves({k: STORED[k] for k in ("guidance", "mass", "details")}))
-    now = dict(_leaves(quick_tables))
+    now = dict(_leaves({k: quick_tables[k] for k in ("guidance", "mass", "details")}))  # the wear metrics: test_wear_tables
     assert set(now) == set(stored)
     for key, ref in stored.items():
         val = now[key]
