@@ -20,23 +20,54 @@ terms. This module simulates the *same* system object with
 
 The result is a ``control.TimeResponseData``, read by signal name just as
 the result of ``input_output_response``.
+
+Two backends run this scheme: ``"python"`` (:class:`LoopEvaluator` of
+``amsv_blocks._evaluator``, the reference) and ``"numba"`` (the same step
+generated as source for the loop's structure and compiled,
+``amsv_blocks._compiled``), for systems whose blocks are all factory blocks
+(:mod:`amsv_blocks._factory`). :func:`simulate_batch`
+runs many cases of one loop (gains, masses, seeds, starts) in compiled code
+over several threads.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
+import warnings
 from collections.abc import Mapping, Sequence
 
 import control as ct
 import numpy as np
 
-__all__ = ["SimulationDiverged", "LoopEvaluator", "simulate"]
+from ._evaluator import (
+    LoopEvaluator,
+    _as_input_array,
+    _as_state_vector,
+    _subsystems,
+    resolve_params,
+    system_param_keys,
+)
+
+__all__ = [
+    "SimulationDiverged",
+    "BackendFallbackWarning",
+    "LoopEvaluator",
+    "BatchResult",
+    "simulate",
+    "simulate_batch",
+    "system_param_keys",
+    "resolve_params",
+]
+
+BACKENDS = ("auto", "python", "numba")
 
 
 class SimulationDiverged(RuntimeError):
     """A simulation stopped because a signal became non-finite or ran away.
 
-    Attributes
+    Parameters
     ----------
     time : float
         Simulation time (s) at which the problem was seen.
@@ -44,6 +75,8 @@ class SimulationDiverged(RuntimeError):
         Name of the offending state or output.
     value : float
         Its value there.
+    reason : str
+        What was seen ("non-finite state", "|y_e| exceeded 500", ...).
     """
 
     def __init__(self, time: float, signal: str, value: float, reason: str):
@@ -55,308 +88,12 @@ class SimulationDiverged(RuntimeError):
         return (type(self), (self.time, self.signal, self.value, self.reason), {"__notes__": getattr(self, "__notes__", [])})
 
 
-def _subsystems(sys):
-    """The blocks of ``sys`` (itself when it is a single block)."""
-    return list(sys.syslist) if isinstance(sys, ct.InterconnectedSystem) else [sys]
+class BackendFallbackWarning(UserWarning):
+    """``backend="auto"`` ran the Python backend: a block cannot be compiled."""
 
 
-def _block_functions(sub):
-    """Plain ``(t, x, u, params)`` update and output functions of a block."""
-    if isinstance(sub, ct.NonlinearIOSystem):
-        upd = sub.updfcn
-        out = sub.outfcn if sub.outfcn is not None else (lambda t, x, u, p: x)
-        return upd, out
-    if isinstance(sub, ct.StateSpace):
-        A, B, C, D = (np.asarray(m, dtype=float) for m in (sub.A, sub.B, sub.C, sub.D))
-        return (lambda t, x, u, p: A @ x + B @ u), (lambda t, x, u, p: C @ x + D @ u)
-    raise TypeError(f"block {sub.name!r} of type {type(sub).__name__} cannot be simulated")
-
-
-def _probe_dependence(out, nstates, ninputs, noutputs, params, seed=12345):
-    """Boolean matrix ``dep[j, i]``: does output j depend on input i?
-
-    Probed numerically from two random base points; a block whose output
-    function fails on the probe is taken as depending on every input.
-    """
-    dep = np.zeros((noutputs, ninputs), dtype=bool)
-    if ninputs == 0 or noutputs == 0:
-        return dep
-    rng = np.random.default_rng(seed)
-    try:
-        for _ in range(2):
-            x0 = 0.3 + rng.random(nstates)
-            u0 = 0.3 + rng.random(ninputs)
-            y0 = np.asarray(out(0.0, x0, u0, params), dtype=float).reshape(-1)
-            for i in range(ninputs):
-                u1 = u0.copy()
-                u1[i] += 0.37 * (1.0 + abs(u0[i]))
-                y1 = np.asarray(out(0.0, x0, u1, params), dtype=float).reshape(-1)
-                dep[:, i] |= ~np.isclose(y1, y0, rtol=1e-12, atol=1e-300) | ~np.isfinite(y1)
-    except Exception:  # noqa: BLE001 - a probe failure only costs speed
-        dep[:] = True
-    return dep
-
-
-class LoopEvaluator:
-    """One-pass right-hand side and output of a (possibly interconnected) system.
-
-    Parameters
-    ----------
-    sys : control.NonlinearIOSystem
-        A single block or the result of ``control.interconnect``.
-    params : dict, optional
-        Parameter overrides, merged as ``input_output_response`` does: each
-        block's own parameters, then the interconnected system's, then these.
-
-    Notes
-    -----
-    The evaluation order is found once: a block's outputs are computed as
-    soon as the inputs they depend on are known, so a block may be called
-    twice per evaluation (once for its state-only outputs, once more for the
-    rest). A true algebraic loop raises ``ValueError``.
-    """
-
-    def __init__(self, sys, params: Mapping | None = None):
-        self.sys = sys
-        self.subs = _subsystems(sys)
-        self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
-        nsub = len(self.subs)
-        self._fns = [_block_functions(s) for s in self.subs]
-        if params:
-            known = set(sys.params).union(*(s.params for s in self.subs))
-            unknown = sorted(set(params) - known)
-            if unknown:
-                raise ValueError(f"{sys.name}: unknown parameter(s) {unknown}; known: {sorted(known)}")
-        self._params = []
-        for s in self.subs:
-            local = dict(s.params)
-            if s is not sys:
-                local.update(sys.params)
-            if params:
-                local.update(params)
-            if hasattr(s, "validated_params"):  # a factory block checks its values (and derives any)
-                local = s.validated_params(local)
-            self._params.append(local)
-
-        self._xsl, self._usl, self._ysl = [], [], []
-        xo = uo = yo = 0
-        for s in self.subs:
-            self._xsl.append(slice(xo, xo + s.nstates))
-            self._usl.append(slice(uo, uo + s.ninputs))
-            self._ysl.append(slice(yo, yo + s.noutputs))
-            xo, uo, yo = xo + s.nstates, uo + s.ninputs, yo + s.noutputs
-        self._ntot_in, self._ntot_out = uo, yo
-
-        if isinstance(sys, ct.InterconnectedSystem):
-            C = np.asarray(sys.connect_map, dtype=float)
-            B = np.asarray(sys.input_map, dtype=float)
-            self._out_map = np.asarray(sys.output_map, dtype=float)
-        else:
-            C = np.zeros((uo, yo))
-            B = np.eye(uo, self.ninputs)
-            self._out_map = np.eye(self.noutputs, yo + uo)
-        self._C, self._B = C, B
-        # Signal vector S = [all block outputs, external inputs]; each block
-        # input is one entry of S (unit gain) or a linear combination.
-        self._feeds = [self._make_feed(np.hstack((C[sl], B[sl]))) for sl in self._usl]
-        self._aslist = [self._accepts_lists(k) for k in range(nsub)]
-        self._schedule = self._make_schedule(nsub)
-        self._with_states = [k for k, s in enumerate(self.subs) if s.nstates]
-
-    # -- building -------------------------------------------------------
-    @staticmethod
-    def _make_feed(rows):
-        """Index list (unit-gain single sources) or ``(index, gain)`` lists."""
-        single = [np.flatnonzero(r) for r in rows]
-        if all(len(nz) == 1 and r[nz[0]] == 1.0 for nz, r in zip(single, rows)):
-            return ("index", [int(nz[0]) for nz in single])
-        return ("combo", [[(int(j), float(r[j])) for j in nz] for nz, r in zip(single, rows)])
-
-    def _accepts_lists(self, k):
-        """Whether block k gives the same numbers for list and array arguments.
-
-        Lists are cheaper to build and index than arrays; a block doing
-        array arithmetic on its arguments is given arrays instead.
-        """
-        s, (upd, out), p = self.subs[k], self._fns[k], self._params[k]
-        rng = np.random.default_rng(7)
-        x, u = 0.3 + rng.random(s.nstates), 0.3 + rng.random(s.ninputs)
-        try:
-            pairs = [(out(0.0, x, u, p), out(0.0, x, list(u), p))]
-            if s.nstates:
-                pairs.append((upd(0.0, x, u, p), upd(0.0, x, list(u), p)))
-            return all(np.array_equal(np.asarray(a, float).ravel(), np.asarray(b, float).ravel()) for a, b in pairs)
-        except Exception:  # noqa: BLE001 - arrays are always safe
-            return False
-
-    def _make_schedule(self, nsub):
-        """Order of output-function calls: whole blocks first, partial calls only when stuck."""
-        deps = []
-        for k, s in enumerate(self.subs):
-            spec = getattr(s, "spec", None)  # a factory block declares its feedthrough
-            if spec is not None:
-                deps.append(spec.feedthrough_matrix())
-            else:  # a user's foreign block: probe it
-                deps.append(_probe_dependence(self._fns[k][1], s.nstates, s.ninputs, s.noutputs, self._params[k]))
-        nout = self._ntot_out
-        known = np.zeros(nout + self.ninputs, dtype=bool)
-        known[nout:] = True  # external inputs
-
-        def computable(k):
-            kind, feed = self._feeds[k]
-            srcs = [[i] for i in feed] if kind == "index" else [[j for j, _ in f] for f in feed]
-            in_known = np.array([known[idx].all() for idx in srcs], dtype=bool)
-            return np.array([in_known[deps[k][j]].all() for j in range(self.subs[k].noutputs)], dtype=bool)
-
-        schedule = []
-        while not known[:nout].all():
-            todo = [k for k in range(nsub) if not known[self._ysl[k]].all()]
-            full = [k for k in todo if computable(k).all()]
-            if full:
-                for k in full:
-                    schedule.append(k)
-                    known[self._ysl[k]] = True
-                continue
-            partial = [(int((computable(k) & ~known[self._ysl[k]]).sum()), k) for k in todo]
-            gain, k = max(partial)
-            if gain == 0:
-                stuck = [self.subs[k].name for k in todo]
-                raise ValueError(f"algebraic loop through block(s) {stuck}: no evaluation order exists")
-            schedule.append(k)
-            known[self._ysl[k]] |= computable(k)
-        return schedule
-
-    # -- evaluation -----------------------------------------------------
-    def _gather(self, k, S):
-        kind, feed = self._feeds[k]
-        if kind == "index":
-            uk = [S[i] for i in feed]
-        else:
-            uk = [sum(g * S[j] for j, g in f) for f in feed]
-        return uk if self._aslist[k] else np.array(uk, dtype=float)
-
-    def _signals(self, t, x, u):
-        """Signal list ``S``: every block output, then the external inputs."""
-        S = [0.0] * self._ntot_out + [float(v) for v in u]
-        for k in self._schedule:
-            ysl = self._ysl[k]
-            S[ysl] = self._fns[k][1](t, x[self._xsl[k]], self._gather(k, S), self._params[k])
-        return S
-
-    def _derivative(self, t, x, S):
-        parts = []
-        for k in self._with_states:
-            parts.extend(self._fns[k][0](t, x[self._xsl[k]], self._gather(k, S), self._params[k]))
-        return np.array(parts, dtype=float)
-
-    def _outputs(self, S, u):
-        S = np.asarray(S, dtype=float)
-        Y = S[: self._ntot_out]
-        Uin = self._C @ Y + self._B @ np.asarray(u, dtype=float)
-        return self._out_map @ np.concatenate((Y, Uin))
-
-    def rhs(self, t, x, u):
-        """State derivative of the whole system at ``(t, x, u)``."""
-        return self._derivative(t, x, self._signals(t, x, u))
-
-    def output(self, t, x, u):
-        """System outputs at ``(t, x, u)`` (the ``outlist`` of ``interconnect``)."""
-        return self._outputs(self._signals(t, x, u), u)
-
-    def output_and_rhs(self, t, x, u):
-        """``(output, rhs)`` at ``(t, x, u)`` from one evaluation of the signals."""
-        S = self._signals(t, x, u)
-        return self._outputs(S, u), self._derivative(t, x, S)
-
-
-def _as_state_vector(sys, X0):
-    if isinstance(X0, Mapping):
-        x = np.zeros(sys.nstates)
-        for key, val in X0.items():
-            name = key.replace(".", "_")
-            if name not in sys.state_labels:
-                raise ValueError(f"X0: unknown state {key!r}; states are {sys.state_labels}")
-            x[sys.state_labels.index(name)] = val
-        return x
-    if np.isscalar(X0):
-        return np.full(sys.nstates, float(X0))
-    parts = [np.atleast_1d(np.asarray(p, dtype=float)).ravel() for p in X0] if isinstance(X0, Sequence) else [np.asarray(X0, dtype=float).ravel()]
-    x = np.concatenate(parts) if parts else np.zeros(0)
-    if x.size != sys.nstates:
-        raise ValueError(f"X0 has {x.size} entries, the system has {sys.nstates} states")
-    return x
-
-
-def _as_input_array(sys, U, n):
-    m = sys.ninputs
-    if isinstance(U, Mapping):
-        arr = np.zeros((m, n))
-        for key, val in U.items():
-            if key not in sys.input_labels:
-                raise ValueError(f"U: unknown input {key!r}; inputs are {sys.input_labels}")
-            arr[sys.input_labels.index(key)] = np.broadcast_to(np.asarray(val, dtype=float), (n,))
-        return arr
-    U = np.asarray(U, dtype=float)
-    if U.ndim == 0:
-        return np.full((m, n), float(U))
-    if U.ndim == 1 and U.size == m and (n != m or m == 1 and n == 1):
-        return np.repeat(U[:, None], n, axis=1)
-    if U.ndim == 1 and m == 1 and U.size == n:
-        return U[None, :]
-    if U.ndim == 2 and U.shape == (m, n):
-        return U
-    raise ValueError(f"U has shape {U.shape}; expected a scalar, ({m},) or ({m}, {n})")
-
-
-def simulate(
-    sys,
-    T,
-    U=0.0,
-    X0=0.0,
-    params: Mapping | None = None,
-    *,
-    dt: float | None = None,
-    divergence: Mapping[str, float] | None = None,
-) -> ct.TimeResponseData:
-    """Simulate ``sys`` on the time grid ``T`` with fixed-step RK4.
-
-    Parameters
-    ----------
-    sys : control.NonlinearIOSystem
-        A block or an ``interconnect``-ed system (continuous time).
-    T : array_like
-        Uniform, increasing time grid (s); outputs are returned there.
-    U : float, array_like or dict, optional
-        Inputs: a scalar, one value per input, an ``(ninputs, len(T))``
-        array, or a mapping from input name to a scalar or a time series.
-        Inputs are held constant over each interval of ``T``.
-    X0 : float, array_like or dict, optional
-        Initial state: a scalar, a full vector, a list of per-block pieces,
-        or a mapping from state name (``"vessel.x"`` or ``"vessel_x"``) to
-        value, the rest zero.
-    params : dict, optional
-        Parameter overrides for every block.
-    dt : float, optional
-        Inner RK4 step (s); each interval of ``T`` is split into
-        ``ceil(dT / dt)`` equal steps. Default: the grid step.
-    divergence : dict, optional
-        ``{output_name: bound}``: stop when ``|output| > bound``.
-
-    Returns
-    -------
-    control.TimeResponseData
-        With ``outputs``, ``states`` and ``inputs`` addressable by name.
-
-    Raises
-    ------
-    SimulationDiverged
-        A state became NaN/inf or a guarded output passed its bound; the
-        message names the time and the signal.
-    ValueError
-        A bad time grid, input or initial state.
-    """
-    if not sys.isctime():
-        raise ValueError("simulate: the system must be continuous-time")
+def _time_grid(T, dt):
+    """``(T, hs, nsub)``: the checked grid, the inner step and steps per interval."""
     T = np.asarray(T, dtype=float).ravel()
     if T.size < 2 or not np.all(np.isfinite(T)):
         raise ValueError("simulate: T needs at least two finite times")
@@ -364,25 +101,93 @@ def simulate(
     h = steps[0]
     if h <= 0 or not np.allclose(steps, h, rtol=1e-9, atol=1e-12 * max(1.0, abs(T[-1]))):
         raise ValueError("simulate: T must be uniform and increasing")
+    if dt is not None and not (math.isfinite(float(dt)) and float(dt) > 0):
+        raise ValueError(f"simulate: dt must be a positive number, got {dt!r}")
     nsub = 1 if dt is None else max(1, math.ceil(h / float(dt) - 1e-9))
-    hs = h / nsub
+    return T, h / nsub, nsub
 
-    n = T.size
-    Uarr = _as_input_array(sys, U, n)
+
+def _checked_inputs(sys, U, n):
+    Uarr = _as_input_array(sys, 0.0 if U is None else U, n)
     if not np.all(np.isfinite(Uarr)):
         bad = int(np.argwhere(~np.isfinite(Uarr))[0][0])
         raise ValueError(f"simulate: input {sys.input_labels[bad]!r} has non-finite values")
-    x = _as_state_vector(sys, X0)
-    ev = LoopEvaluator(sys, params)
+    return np.ascontiguousarray(Uarr, dtype=float)
+
+
+def _guards(sys, divergence):
+    """``[(output index, name, bound)]`` of the guarded outputs."""
     guards = []
     for name, bound in (divergence or {}).items():
         if name not in sys.output_labels:
             raise ValueError(f"divergence: unknown output {name!r}; outputs are {sys.output_labels}")
-        guards.append((sys.output_labels.index(name), name, float(bound)))
+        b = float(bound)
+        if math.isnan(b) or b <= 0:
+            raise ValueError(f"divergence: bound of {name!r} must be > 0, got {bound!r}")
+        guards.append((sys.output_labels.index(name), name, b))
+    return guards
 
-    X = np.empty((sys.nstates, n))
-    Y = np.empty((sys.noutputs, n))
+
+def _not_compilable(sys):
+    """Name of the first block the numba backend cannot take, or None."""
+    for sub in _subsystems(sys):
+        if getattr(sub, "spec", None) is None:
+            return f"block {sub.name!r} ({type(sub).__name__}) is not a factory block"
+    return None
+
+
+def _choose_backend(sys, backend):
+    """``"python"`` or ``"numba"`` for ``backend``, warning or raising as documented."""
+    if backend not in BACKENDS:
+        raise ValueError(f"simulate: backend must be one of {BACKENDS}, got {backend!r}")
+    if backend == "python":
+        return "python"
+    reason = _not_compilable(sys)
+    if reason is None:
+        try:
+            import numba  # noqa: F401
+        except ImportError:  # pragma: no cover - numba is a dependency
+            reason = "numba is not installed"
+    if reason is None:
+        return "numba"
+    if backend == "numba":
+        raise TypeError(f"simulate: the numba backend cannot run {sys.name!r}: {reason}")
+    warnings.warn(f"simulate: running {sys.name!r} on the python backend: {reason}", BackendFallbackWarning, stacklevel=3)
+    return "python"
+
+
+def _progress_bar(progress, total, desc):
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="step", leave=False)
+
+
+def _bad_value(status, k, j, Y, x, guards):
+    """The offending value of a stop (1 output, 2 guard, 3 state)."""
+    if status == 3:
+        return x[j]
+    return Y[j if status == 1 else guards[j][0], k]
+
+
+def _diverged(sys, T, status, k, j, value, guards):
+    """The :class:`SimulationDiverged` of a kernel status (1 output, 2 guard, 3 state)."""
+    if status == 1:
+        return SimulationDiverged(T[k], sys.output_labels[j], value, "non-finite output")
+    if status == 2:
+        _idx, name, bound = guards[j]
+        return SimulationDiverged(T[k], name, value, f"|{name}| exceeded {bound:g}")
+    return SimulationDiverged(T[k], sys.state_labels[j], value, "non-finite state")
+
+
+def _run_python(ev, T, Uarr, x, hs, nsub, guards, bar):
+    """The reference RK4 loop; returns ``(X, Y, None)`` or ``(X, Y, (status, k, j, x))``."""
+    n = T.size
+    X = np.empty((ev.nstates, n))
+    Y = np.empty((ev.noutputs, n))
     f = ev.rhs
+    tick = max(1, (n - 1) // 100)
     for k in range(n):
         t = T[k]
         u = Uarr[:, k]
@@ -391,11 +196,10 @@ def simulate(
         y, k1 = ev.output_and_rhs(t, x, u)
         Y[:, k] = y
         if not np.all(np.isfinite(y)):
-            j = int(np.argwhere(~np.isfinite(y))[0][0])
-            raise SimulationDiverged(t, sys.output_labels[j], y[j], "non-finite output")
-        for j, name, bound in guards:
+            return X, Y, (1, k, int(np.argwhere(~np.isfinite(y))[0][0]), x)
+        for g, (j, _name, bound) in enumerate(guards):
             if abs(y[j]) > bound:
-                raise SimulationDiverged(t, name, y[j], f"|{name}| exceeded {bound:g}")
+                return X, Y, (2, k, g, x)
         if k == n - 1:
             break
         for i in range(nsub):
@@ -407,9 +211,32 @@ def simulate(
             k4 = f(ti + hs, x + hs * k3, u)
             x = x + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not np.all(np.isfinite(x)):
-            j = int(np.argwhere(~np.isfinite(x))[0][0])
-            raise SimulationDiverged(T[k + 1], sys.state_labels[j], x[j], "non-finite state")
+            return X, Y, (3, k + 1, int(np.argwhere(~np.isfinite(x))[0][0]), x)
+        if bar is not None and (k + 1) % tick == 0:
+            bar.update(tick)
+    return X, Y, None
 
+
+class _CompileFailure(Exception):
+    """The numba backend could not compile a block (wraps the reason)."""
+
+
+def _run_numba(sys, T, Uarr, x, block_params, hs, nsub, guards, bar):
+    """The compiled run; a block it cannot compile raises :class:`_CompileFailure`."""
+    from numba.core.errors import NumbaError
+
+    from ._compiled import NotCompilable, compiled_loop
+
+    try:
+        return compiled_loop(sys).run(T, Uarr, x, block_params, hs, nsub, guards, bar)
+    except NotCompilable as exc:
+        raise _CompileFailure(str(exc)) from exc
+    except NumbaError as exc:  # a block function numba cannot type
+        first = next((ln.strip() for ln in str(exc).splitlines() if ln.strip()), type(exc).__name__)
+        raise _CompileFailure(f"numba could not compile it ({first})") from exc
+
+
+def _response(sys, T, Y, X, Uarr, params):
     return ct.TimeResponseData(
         T,
         Y,
@@ -424,4 +251,296 @@ def simulate(
         transpose=False,
         issiso=False,
         squeeze=False,
+    )
+
+
+def simulate(
+    sys,
+    T,
+    U=None,
+    X0=None,
+    params: Mapping | None = None,
+    dt: float | None = None,
+    backend: str = "auto",
+    divergence: Mapping[str, float] | None = None,
+    progress: bool = False,
+) -> ct.TimeResponseData:
+    """Simulate ``sys`` on the time grid ``T`` with fixed-step RK4.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        A block or an ``interconnect``-ed system (continuous time).
+    T : array_like
+        Uniform, increasing time grid (s); outputs are returned there.
+    U : float, array_like or dict, optional
+        Inputs: a scalar, one value per input, an ``(ninputs, len(T))``
+        array, or a mapping from input name to a scalar or a time series.
+        Inputs are held constant over each interval of ``T``. Default 0.
+    X0 : float, array_like or dict, optional
+        Initial state: a scalar, a full vector, a list of per-block pieces,
+        or a mapping from state name (``"vessel.x"`` or ``"vessel_x"``) to
+        value, the rest zero. Default 0.
+    params : dict, optional
+        Parameter overrides for any block, checked by the blocks' own
+        validators.
+    dt : float, optional
+        Inner RK4 step (s); each interval of ``T`` is split into
+        ``ceil(dT / dt)`` equal steps. Default: the grid step.
+    backend : {"auto", "python", "numba"}
+        ``"python"``: the reference evaluator (:class:`LoopEvaluator`).
+        ``"numba"``: the same scheme compiled for the loop's structure
+        (every block must be a factory block; parameters, inputs and
+        initial states are data, so changing them never recompiles; the
+        compiled code is cached on disk). ``"auto"``: numba when every block
+        is a factory block, otherwise python with a
+        :class:`BackendFallbackWarning` naming the first block that is not.
+    divergence : dict, optional
+        ``{output_name: bound}``: stop when ``|output| > bound``.
+    progress : bool
+        Show a progress bar (tqdm) over the time grid.
+
+    Returns
+    -------
+    control.TimeResponseData
+        With ``outputs``, ``states`` and ``inputs`` addressable by name.
+
+    Raises
+    ------
+    SimulationDiverged
+        A state or output became NaN/inf or a guarded output passed its
+        bound; the message names the time and the signal.
+    ValueError
+        A bad time grid, input, initial state, backend, unknown parameter
+        key (the message lists the system's keys) or parameter value (the
+        message names it).
+    TypeError
+        ``backend="numba"`` with a block that is not a factory block (the
+        message names it).
+    """
+    if not sys.isctime():
+        raise ValueError("simulate: the system must be continuous-time")
+    T, hs, nsub = _time_grid(T, dt)
+    n = T.size
+    Uarr = _checked_inputs(sys, U, n)
+    x = _as_state_vector(sys, 0.0 if X0 is None else X0)
+    guards = _guards(sys, divergence)
+    chosen = _choose_backend(sys, backend)
+    bar = _progress_bar(progress, n - 1, sys.name)
+    try:
+        if chosen == "numba":
+            try:
+                X, Y, bad = _run_numba(sys, T, Uarr, x, resolve_params(sys, params), hs, nsub, guards, bar)
+            except _CompileFailure as exc:
+                if backend == "numba":
+                    raise TypeError(f"simulate: the numba backend cannot run {sys.name!r}: {exc}") from exc
+                warnings.warn(f"simulate: running {sys.name!r} on the python backend: {exc}", BackendFallbackWarning, stacklevel=2)
+                chosen = "python"
+        if chosen == "python":
+            X, Y, bad = _run_python(LoopEvaluator(sys, params), T, Uarr, x, hs, nsub, guards, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    if bad is not None:
+        status, k, j, xbad = bad
+        raise _diverged(sys, T, status, k, j, _bad_value(status, k, j, Y, xbad, guards), guards)
+    return _response(sys, T, Y, X, Uarr, params)
+
+
+@dataclasses.dataclass
+class BatchResult:
+    """The cases of :func:`simulate_batch`, by case and by signal name.
+
+    Parameters
+    ----------
+    time : ndarray
+        The time grid (s), shared by every case.
+    outputs, states : dict of str to ndarray
+        ``(ncases, len(time))`` arrays by output / state name; after a
+        case's divergence its entries are NaN.
+    inputs : dict of str to ndarray
+        ``(ncases, len(time))`` arrays by input name.
+    errors : list of SimulationDiverged or None
+        Per case: what stopped it (its own time and signal), or None.
+    """
+
+    time: np.ndarray
+    outputs: dict
+    states: dict
+    inputs: dict
+    errors: list
+
+    def __len__(self) -> int:
+        """Number of cases."""
+        return len(self.errors)
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Boolean ``(ncases,)``: the cases that ran to the end."""
+        return np.array([e is None for e in self.errors], dtype=bool)
+
+    def case(self, i: int) -> ct.TimeResponseData:
+        """Case ``i`` as a ``control.TimeResponseData`` (up to its divergence, if any).
+
+        Parameters
+        ----------
+        i : int
+            Case index.
+
+        Returns
+        -------
+        control.TimeResponseData
+        """
+        names_y, names_x, names_u = list(self.outputs), list(self.states), list(self.inputs)
+        Y = np.array([self.outputs[s][i] for s in names_y]).reshape(len(names_y), -1)
+        X = np.array([self.states[s][i] for s in names_x]).reshape(len(names_x), -1)
+        Uc = np.array([self.inputs[s][i] for s in names_u]).reshape(len(names_u), -1)
+        m = self.time.size
+        err = self.errors[i]
+        if err is not None:  # the samples recorded before the stop
+            m = int(np.searchsorted(self.time, err.time, side="left"))
+        return ct.TimeResponseData(
+            self.time[:m], Y[:, :m], X[:, :m], Uc[:, :m],
+            output_labels=names_y, state_labels=names_x, input_labels=names_u,
+            return_x=True, transpose=False, issiso=False, squeeze=False,
+        )
+
+
+_CASE_NDIM = {"U": 3, "X0": 2}  # an array with one more axis than one case's is per case
+
+
+def _per_case(value, n_cases, what):
+    """``value`` as a list of ``n_cases`` items (a list/tuple or a stacked array, else repeated)."""
+    if isinstance(value, (list, tuple)):
+        return list(value)
+    if isinstance(value, np.ndarray) and value.ndim == _CASE_NDIM.get(what, -1):
+        return list(value)
+    return [value] * n_cases
+
+
+def simulate_batch(
+    sys,
+    T,
+    U=None,
+    X0=None,
+    params=None,
+    dt: float | None = None,
+    divergence: Mapping[str, float] | None = None,
+    threads: int | None = None,
+    progress: bool = False,
+    keep: Sequence[str] | None = None,
+) -> BatchResult:
+    """Run many cases of one system in compiled code, over several threads.
+
+    A case is a choice of inputs (e.g. a noise seed), initial state and
+    parameters (gains, masses); each argument is either one value for every
+    case or a list with one value per case. All cases run the numba backend
+    of :func:`simulate` with the same grid and inner step; a case that
+    diverges stops alone and is reported in ``errors`` with its own time
+    and signal.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem
+        Every block a factory block.
+    T : array_like
+        Uniform time grid (s), shared.
+    U : list or single value, optional
+        Inputs as :func:`simulate` takes them, per case (a list, or an
+        array of shape ``(ncases, ninputs, len(T))``) or shared (anything
+        else: a scalar, a dict, an ``(ninputs,)`` or ``(ninputs, len(T))``
+        array). A list is always per case.
+    X0 : list or single value, optional
+        Initial states as :func:`simulate` takes them, per case (a list, or
+        an ``(ncases, nstates)`` array) or shared (a scalar, a dict, an
+        ``(nstates,)`` array).
+    params : list of dict or dict, optional
+        Parameter overrides per case (list) or shared. Data keys (path
+        tables) must be the same in every case.
+    dt : float, optional
+        Inner RK4 step (s).
+    divergence : dict, optional
+        ``{output_name: bound}``, shared.
+    threads : int, optional
+        Worker threads (default: the machine's cores).
+    progress : bool
+        A progress bar over the cases.
+    keep : sequence of str, optional
+        Names of the outputs and states to return (default: all). A long
+        batch keeps only what it needs: the rest lives in one scratch
+        array per thread.
+
+    Returns
+    -------
+    BatchResult
+
+    Raises
+    ------
+    ValueError
+        Bad grid, inputs, states or parameters (naming the case), cases
+        that disagree on a data key, or lists of different lengths.
+    TypeError
+        A block that is not a factory block.
+    """
+    if not sys.isctime():
+        raise ValueError("simulate_batch: the system must be continuous-time")
+    lengths = {len(v) for v in (U, X0, params) if isinstance(v, (list, tuple))}
+    for v, what in ((U, "U"), (X0, "X0")):
+        if isinstance(v, np.ndarray) and v.ndim == _CASE_NDIM[what]:
+            lengths.add(v.shape[0])
+    if len(lengths) > 1:
+        raise ValueError(f"simulate_batch: per-case lists have different lengths {sorted(lengths)}")
+    n_cases = lengths.pop() if lengths else 1
+    T, hs, nsub = _time_grid(T, dt)
+    n = T.size
+    _choose_backend(sys, "numba")
+    guards = _guards(sys, divergence)
+    Us, Xs, Ps = _per_case(U, n_cases, "U"), _per_case(X0, n_cases, "X0"), _per_case(params, n_cases, "params")
+    Uall = np.empty((n_cases, sys.ninputs, n))
+    X0all = np.empty((n_cases, sys.nstates))
+    resolved = []
+    for c in range(n_cases):
+        try:
+            Uall[c] = _checked_inputs(sys, Us[c], n)
+            X0all[c] = _as_state_vector(sys, 0.0 if Xs[c] is None else Xs[c])
+            resolved.append(resolve_params(sys, Ps[c]))
+        except ValueError as exc:
+            raise ValueError(f"simulate_batch: case {c}: {exc}") from None
+    from ._compiled import compiled_loop
+
+    y_names, x_names = list(sys.output_labels), list(sys.state_labels)
+    keep_x = keep_y = None
+    if keep is not None:
+        keep = [str(k).replace(".", "_") if str(k) not in y_names else str(k) for k in keep]
+        unknown = [k for k in keep if k not in y_names and k not in x_names]
+        if unknown:
+            raise ValueError(f"simulate_batch: keep names unknown signal(s) {unknown}; outputs {y_names}, states {x_names}")
+        y_names = [k for k in y_names if k in keep]
+        x_names = [k for k in x_names if k in keep and k not in y_names]
+        keep_y = [sys.output_labels.index(k) for k in y_names]
+        keep_x = [sys.state_labels.index(k) for k in x_names]
+    kern = compiled_loop(sys)
+    threads = int(threads or os.cpu_count() or 1)
+    bar = _progress_bar(progress, n_cases, f"{sys.name} batch")
+    try:
+        X, Y, bads = kern.run_batch(T, Uall, X0all, resolved, hs, nsub, guards, threads, bar, keep_x, keep_y)
+    finally:
+        if bar is not None:
+            bar.close()
+    errors = []
+    for c, bad in enumerate(bads):
+        if bad is None:
+            errors.append(None)
+            continue
+        status, k, j, value = bad
+        errors.append(_diverged(sys, T, status, k, j, value, guards))
+        # From the sample where the problem was seen on, the case has no data.
+        X[c, :, k:] = np.nan
+        Y[c, :, k:] = np.nan
+    return BatchResult(
+        time=T,
+        outputs={s: Y[:, i, :] for i, s in enumerate(y_names)},
+        states={s: X[:, i, :] for i, s in enumerate(x_names)},
+        inputs={s: Uall[:, i, :] for i, s in enumerate(sys.input_labels)},
+        errors=errors,
     )
