@@ -45,7 +45,7 @@ _COMPILE_SCRIPT = textwrap.dedent(
     import numpy as np
     warnings.simplefilter("ignore", UserWarning)
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state
+    from amsv_blocks.systems.run import scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
     from amsv_blocks.simulate import simulate
     from amsv_blocks._compiled import compiled_loop
