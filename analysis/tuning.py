@@ -15,10 +15,15 @@ diverges raises (``amsv_blocks.simulate.SimulationDiverged``, or any
 
 The cost of one run (:func:`cost_terms`)::
 
-    J = RMS(y_e) + w RMS(tau_r) / tau_r_scale + penalty_10 * f_10
+    J = RMS(y_e) + w RMS(tau_r) / tau_r_scale + w_rate rate_r + w_sat f_sat + penalty_10 * f_10
 
 over the whole run (``t >= t_start``, default 0), where ``f_10`` is the
-fraction of samples breaking constraint (10) of the paper,
+fraction of samples breaking constraint (10) of the paper, ``rate_r`` the
+mean absolute rate of ``tau_r`` over ``tau_r_scale`` (1/s: the thrusters'
+travel, the wear proxy of ``amsv_blocks.metrics.mean_abs_rate``), ``f_sat``
+the share of time with ``|tau_r|`` within 1 % of ``tau_r_scale`` or above
+(``metrics.time_at_limit_fraction``; issue 13: ``RMS(tau_r) / tau_r_max``
+alone saturates at 1 and cannot see a loop that sits at the limit),
 ``|psi - gamma_p| <= delta < pi/2`` (EQUATIONS.md: the heading must stay
 within ``delta`` of the path tangent, else the path is replanned), and
 a diverged run costs ``penalty_diverged`` (above any finite cost a law can
@@ -89,6 +94,12 @@ class CostSpec:
         Cost of a diverged run (m).
     t_start : float
         Start of the scored window (s); 0 = the whole run.
+    w_rate : float
+        Weight of the travel term ``mean |d tau_r / dt| / tau_r_scale`` (m s);
+        0 (default) leaves it out.
+    w_sat : float
+        Weight of the share of time at the yaw-moment limit (m); 0 (default)
+        leaves it out.
     """
 
     w: float = 1.0
@@ -97,6 +108,8 @@ class CostSpec:
     penalty_10: float = 100.0
     penalty_diverged: float = 1.0e4
     t_start: float = 0.0
+    w_rate: float = 0.0
+    w_sat: float = 0.0
 
     def __post_init__(self):
         check_positive("w", self.w, allow_zero=True)
@@ -106,6 +119,8 @@ class CostSpec:
         check_positive("penalty_10", self.penalty_10, allow_zero=True)
         check_positive("penalty_diverged", self.penalty_diverged)
         check_positive("t_start", self.t_start, allow_zero=True)
+        check_positive("w_rate", self.w_rate, allow_zero=True)
+        check_positive("w_sat", self.w_sat, allow_zero=True)
 
 
 def _rms(x: np.ndarray) -> float:
@@ -126,7 +141,8 @@ def cost_terms(signals: Mapping, spec: CostSpec = CostSpec()) -> dict:
     Returns
     -------
     dict
-        ``ye_rms_m``, ``effort`` (``RMS(tau_r) / tau_r_scale``), ``f_10``,
+        ``ye_rms_m``, ``effort`` (``RMS(tau_r) / tau_r_scale``), ``rate_r``
+        (``mean |d tau_r / dt| / tau_r_scale``, 1/s), ``f_sat``, ``f_10``,
         ``diverged`` (bool) and ``cost``. Non-finite signals count as diverged.
 
     Raises
@@ -153,8 +169,12 @@ def cost_terms(signals: Mapping, spec: CostSpec = CostSpec()) -> dict:
     if "psi" in arrs and "gamma_p" in arrs:
         gap = np.angle(np.exp(1j * (arrs["psi"][keep] - arrs["gamma_p"][keep])))  # wrapped psi - gamma_p
         f10 = float(np.mean(np.abs(gap) > spec.delta_10))
-    cost = ye + spec.w * effort + spec.penalty_10 * f10
-    return {"ye_rms_m": ye, "effort": effort, "f_10": f10, "diverged": False, "cost": cost}
+    tr, tt = arrs["tau_r"][keep], t[keep]
+    rate = float(np.sum(np.abs(np.diff(tr))) / (tt[-1] - tt[0])) / spec.tau_r_scale if tt.size > 1 else 0.0
+    f_sat = float(np.mean(np.abs(tr) >= (1.0 - 0.01) * spec.tau_r_scale))
+    cost = ye + spec.w * effort + spec.w_rate * rate + spec.w_sat * f_sat + spec.penalty_10 * f10
+    return {"ye_rms_m": ye, "effort": effort, "rate_r": rate, "f_sat": f_sat, "f_10": f10, "diverged": False,
+            "cost": cost}
 
 
 def diverged_terms(spec: CostSpec = CostSpec()) -> dict:
@@ -170,7 +190,8 @@ def diverged_terms(spec: CostSpec = CostSpec()) -> dict:
     dict
     """
     nan = float("nan")
-    return {"ye_rms_m": nan, "effort": nan, "f_10": nan, "diverged": True, "cost": spec.penalty_diverged}
+    return {"ye_rms_m": nan, "effort": nan, "rate_r": nan, "f_sat": nan, "f_10": nan, "diverged": True,
+            "cost": spec.penalty_diverged}
 
 
 def run_cost(run_fn: Callable, gains: Mapping, seed: int, spec: CostSpec = CostSpec()) -> dict:
@@ -295,6 +316,10 @@ class TuningResult:
         Every evaluated gain set and its cost, in order.
     terms : list of dict
         Per-seed cost terms of the best gains.
+    history_terms : list of dict
+        Per evaluation (in the order of ``history``), the mean over the
+        seeds of each numeric cost term (NaN where a seed diverged) and
+        ``n_diverged``: the points of the Pareto fronts.
     """
 
     gains: dict
@@ -304,6 +329,7 @@ class TuningResult:
     optimizer: str
     history: list
     terms: list
+    history_terms: list = dataclasses.field(default_factory=list)
 
 
 class _BudgetSpent(Exception):
@@ -357,6 +383,7 @@ def tune(
         raise ValueError(f"tune: budget must be >= {n + 2} evaluations (a simplex and one step), got {budget}")
     check_positive("initial_step", initial_step)
     history: list = []
+    history_terms: list = []
     cache: dict = {}
     best = {"cost": math.inf, "gains": None, "terms": None}
 
@@ -369,6 +396,7 @@ def tune(
             raise _BudgetSpent
         cost, terms = mean_cost(run_fn, gains, seeds, spec, map_fn)
         history.append((gains, cost))
+        history_terms.append(_mean_terms(terms))
         cache[key] = cost
         if cost < best["cost"]:
             best.update(cost=cost, gains=gains, terms=terms)
@@ -390,7 +418,16 @@ def tune(
         pass
     desc = (f"scipy.optimize.minimize Nelder-Mead in log-gains, box bounds, initial step "
             f"{initial_step:.3f} (log), budget {budget} evaluations x {len(seeds)} seeds")
-    return TuningResult(best["gains"], best["cost"], len(history), budget, desc, history, best["terms"])
+    return TuningResult(best["gains"], best["cost"], len(history), budget, desc, history, best["terms"], history_terms)
+
+
+def _mean_terms(terms: list) -> dict:
+    """Mean over seeds of every numeric cost term (NaN if any seed diverged), and the divergences."""
+    out = {"n_diverged": int(sum(bool(t["diverged"]) for t in terms))}
+    for key in terms[0]:
+        if key != "diverged":
+            out[key] = float(np.mean([float(t[key]) for t in terms]))
+    return out
 
 
 def _law_run(run_fn, law, gains, seed):
