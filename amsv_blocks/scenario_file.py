@@ -20,7 +20,9 @@ Tables and keys (units; default)
     along the first and last legs, every interior one along the bisector of
     its two legs. ``planner`` (``"algorithm1"`` or ``"direct"``; the
     paper's ``"algorithm1"``) and its options ``K`` (m/rad), ``order``,
-    ``min_shrink``, ``straight_margin`` (:func:`~amsv_blocks.planning.plan_path`).
+    ``min_shrink``, ``straight_margin``, ``kappa_max`` (1/m) and
+    ``sharpness_max`` (1/m^2), the curvature bounds the ship can hold
+    (:func:`~amsv_blocks.planning.plan_path`).
 ``[ship]``
     ``model`` (the vessels the library has), ``mass_scale`` (plant inertia
     factor, 1), ``actuator_limits`` (the supply vessel's thruster limits on
@@ -177,6 +179,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "order": Key("int", 3, 7),
         "min_shrink": _f(0.0, 1.0, open_low=True),
         "straight_margin": _f(0.0, 1.0, open_high=True),
+        "kappa_max": _f(0.0, None, open_low=True, unit="1/m"),
+        "sharpness_max": _f(0.0, None, open_low=True, unit="1/m^2"),
     },
     "ship": {
         "model": Key("choice", choices=vessel_models),
@@ -846,7 +850,8 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         key = "waypoints" if "waypoints" in route else "poses"
         raise where.error(f"[route] {key}", route[key], str(exc)) from None
     poses = tuple(tuple(float(c) for c in row) for row in P)
-    planner_options = {k: route[k] for k in ("K", "order", "min_shrink", "straight_margin") if k in route}
+    planner_options = {k: route[k] for k in ("K", "order", "min_shrink", "straight_margin", "kappa_max", "sharpness_max")
+                       if k in route}
     avoidance = dict(section["avoidance"])
     if "delta_max_deg" in avoidance:
         avoidance["delta_max"] = math.radians(avoidance.pop("delta_max_deg"))
