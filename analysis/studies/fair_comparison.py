@@ -518,8 +518,19 @@ def write_gains(data: Mapping, path=GAINS_FILE) -> pathlib.Path:
 
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(jsonable(data), indent=1, sort_keys=True, allow_nan=False) + "\n")
+    path.write_text(json.dumps(_nan_to_none(jsonable(data)), indent=1, sort_keys=True, allow_nan=False) + "\n")
     return path
+
+
+def _nan_to_none(obj):
+    """NaN (a diverged seed's terms) as JSON null."""
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_nan_to_none(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def load_gains(path=GAINS_FILE) -> dict:
