@@ -114,13 +114,21 @@ FAIR_COST = tuning.CostSpec(w=1.0, tau_r_scale=SUPPLY_TAU_R_MAX, w_rate=1.0, w_s
 DEFAULT_BUDGET = 24
 
 #: Free parameters per law: look-ahead and the law's own gain (bounds, start).
+#: Every look-ahead starts where its law asks the same approach angle at the
+#: 30 m offset as a linear LOS at the paper's 381 m: ``atan(30 / 381)``; the
+#: finite-time law (34) divides ``sig^0.45(30) = 4.63`` by its ``Delta``, so
+#: its start is ``381 * 30^0.45 / 30 = 58.8`` (in m^0.45). The bounds span the
+#: same factor of about 100 on each side of the start's order, down to 10 m
+#: (an eighth of the ship) for the linear laws. The estimators' gains start at
+#: the blocks' defaults.
+_DELTA_FT_START = 381.0 * 30.0**0.45 / 30.0
 GAIN_SPACES = {
     # Delta in m^rho2 (sig^0.45 law), lambda2 the ESO's sideslip gain
-    "ft-eso-los": tuning.GainSpace(("Delta", "lambda2"), (2.0, 40.0), (400.0, 4000.0), (15.0, 400.0)),
-    "eso-los": tuning.GainSpace(("Delta_los", "lambda2"), (20.0, 40.0), (2000.0, 4000.0), (381.0, 400.0)),
-    "alos": tuning.GainSpace(("Delta_alos", "gamma_alos"), (20.0, 1e-7), (2000.0, 1e-4), (381.0, 3.5e-6)),
-    "ilos": tuning.GainSpace(("Delta_ilos", "sigma_ilos"), (20.0, 0.05), (2000.0, 20.0), (381.0, 1.5)),
-    "los-true-beta": tuning.GainSpace(("Delta_los",), (20.0,), (2000.0,), (381.0,)),
+    "ft-eso-los": tuning.GainSpace(("Delta", "lambda2"), (1.0, 40.0), (400.0, 4000.0), (_DELTA_FT_START, 400.0)),
+    "eso-los": tuning.GainSpace(("Delta_lin", "lambda2"), (10.0, 40.0), (2000.0, 4000.0), (381.0, 400.0)),
+    "alos": tuning.GainSpace(("Delta_alos", "gamma_alos"), (10.0, 1e-7), (2000.0, 1e-4), (381.0, 3.5e-6)),
+    "ilos": tuning.GainSpace(("Delta_ilos", "sigma_ilos"), (10.0, 0.05), (2000.0, 20.0), (381.0, 1.5)),
+    "los-true-beta": tuning.GainSpace(("Delta_lin",), (10.0,), (2000.0,), (381.0,)),
 }
 
 #: Held-out metrics (per run) summarised in the report.
@@ -876,6 +884,9 @@ def make_fair_comparison(out_dir, quick: bool = False, *, gains_path=GAINS_FILE,
                          f"`python -m amsv_blocks.analysis.studies.fair_comparison --tune` from the same seeds"),
         "quick": bool(quick),
         "t_final_s": t_final,
+        "gains_actuator_model": gains.get("actuator_model"),
+        # gains tuned with another actuator model than the loops now have: re-run --tune
+        "gains_stale": gains.get("actuator_model") != actuator_model(),
         "n_runs": int(len(df)),
         "campaign_wall_s": wall,
         "regimes": regimes,
@@ -929,6 +940,8 @@ def main(argv=None) -> None:
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--tune", action="store_true", help="tune every law in both regimes; write the gains file")
     ap.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="evaluations per law (default %(default)s)")
+    ap.add_argument("--law", action="append", dest="laws", choices=LAWS,
+                    help="with --tune: tune only this law (repeatable), merged into the existing gains file")
     ap.add_argument("--gains", default=str(GAINS_FILE), help="gains file (default: the stored one)")
     ap.add_argument("--campaign", action="store_true", help="the full held-out campaign on Dask")
     ap.add_argument("--out", default="results", help="output folder of the campaign")
@@ -939,7 +952,14 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     if args.tune:
         t0 = time.perf_counter()
-        data = tune_regimes(args.budget, t_final=args.t_final)
+        data = tune_regimes(args.budget, t_final=args.t_final, laws=args.laws or LAWS)
+        if args.laws and pathlib.Path(args.gains).exists():
+            old = load_gains(args.gains)
+            if old["protocol"] != json.loads(json.dumps(data["protocol"])) or old["actuator_model"] != data["actuator_model"]:
+                raise SystemExit("--law: the gains file was tuned under another protocol or actuator model; tune all laws")
+            for regime, laws in data["regimes"].items():
+                old["regimes"].setdefault(regime, {}).update(laws)
+            data = old
         path = write_gains(data, args.gains)
         print(f"tuned in {time.perf_counter() - t0:.0f} s; wrote {path}")
         for regime, laws in data["regimes"].items():
@@ -953,7 +973,7 @@ def main(argv=None) -> None:
         (out / "fair_comparison.md").write_text(res["markdown"])
         print(res["markdown"])
         if args.throughput:
-            tasks = heldout_tasks(load_gains(args.gains), HELDOUT_SEEDS[:4], ["feasible"])
+            tasks = heldout_tasks(load_gains(args.gains), HELDOUT_SEEDS[:8], ["feasible"])
             tp = throughput(tasks, out, args.t_final)
             print(f"throughput: {tp['runs']} runs, 1 worker {tp['wall_1_s']:.1f} s, 2 workers {tp['wall_2_s']:.1f} s, "
                   f"ratio {tp['ratio']:.2f}")
