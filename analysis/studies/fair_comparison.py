@@ -676,7 +676,10 @@ def summarise_table(df, gains: Mapping) -> dict:
         for law in LAWS:
             g = gains["regimes"].get(regime, {}).get(law, {"available": False, "reason": "not tuned"})
             if not g.get("available"):
-                entry["laws"][law] = {"available": False, "reason": g.get("reason", ""), "oracle": law == ORACLE}
+                reason = g.get("reason", "")
+                if not law_available(law):  # the loops have it now; the stored gains do not
+                    reason = f"not tuned yet (stored: {reason}): run --tune --law {law}"
+                entry["laws"][law] = {"available": False, "reason": reason, "oracle": law == ORACLE}
                 continue
             rows = sub[sub["law"] == law] if len(sub) else sub
             div = rows[rows["diverged"]] if len(rows) else rows
