@@ -117,8 +117,8 @@ def test_command_line_tune_writes_the_same_file(tiny_gains, tmp_path):
     _data, path = tiny_gains
     target = tmp_path / "cli.json"
     warnings.simplefilter("ignore", UserWarning)
-    # the command tunes every law; compare the laws both tuned
-    fc.main(["--tune", "--budget", str(TINY_BUDGET), "--t-final", str(TINY_T), "--gains", str(target)])
+    laws = [a for law in TINY_LAWS for a in ("--law", law)]
+    fc.main(["--tune", "--budget", str(TINY_BUDGET), "--t-final", str(TINY_T), "--gains", str(target), *laws])
     cli, lib = json.loads(target.read_text()), json.loads(path.read_text())
     for regime in fc.REGIMES:
         for law in TINY_LAWS:
