@@ -68,6 +68,7 @@ nav:
       - Monte Carlo: monte_carlo.md
       - Low sideslip: low_sideslip.md
       - Navigation: navigation.md
+      - Fair comparison: fair_comparison.md
       - Layout: layout.md
   - API reference:
       - Overview: api/index.md
