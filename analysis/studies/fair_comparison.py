@@ -69,6 +69,7 @@ from amsv_blocks.analysis import stats, tuning
 from amsv_blocks.simulate import SimulationDiverged
 
 __all__ = [
+    "FAIR_DT_S",
     "LAWS",
     "ORACLE",
     "REGIMES",
@@ -201,6 +202,10 @@ def regime_path(regime: str):
     raise ValueError(f"regime must be one of {REGIMES}, got {regime!r}")
 
 
+#: Step (s) of the comparison's runs: the one its gains were tuned at.
+FAIR_DT_S = 0.05
+
+
 @functools.lru_cache(maxsize=4)
 def regime_scenario(regime: str):
     """The :class:`~amsv_blocks.systems.scenario.Scenario` of a regime and its windows.
@@ -231,7 +236,11 @@ def regime_scenario(regime: str):
         sc = dataclasses.replace(PAPER_SCENARIO, poses=poses, u_cruise=FEASIBLE.u_cruise, actuator_limits=True,
                                  steady_start_s=FEASIBLE.lead_in_m / FEASIBLE.u_cruise)
     t_final = math.floor((path.length - sc.s0_m - sc.end_margin_m) / sc.u_cruise / sc.noise_dt_s) * sc.noise_dt_s
-    return dataclasses.replace(sc, t_final_s=round(t_final, 9))
+    # The stored gains (amsv_blocks/data/fair_gains.json) and the held-out
+    # numbers of docs/fair_comparison.md were made at this step; the paper
+    # scenario has since moved to 0.025 s (docs/wear.md). Re-tune before
+    # changing it here.
+    return dataclasses.replace(sc, t_final_s=round(t_final, 9), dt_s=FAIR_DT_S)
 
 
 def law_available(law: str) -> str:
