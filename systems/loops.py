@@ -65,17 +65,44 @@ only (:func:`loop_param_keys`, :func:`library_param_keys`). A key that no
 block of the loop knows is a ``ValueError`` listing the loop's keys; a key
 two blocks hold with different values is refused too (``interconnect``
 merges the blocks' parameters into one dict).
+
+The module has the builders, the options' rewiring and the parameter
+dispatch; the tables they read are in ``amsv_blocks.systems.wiring`` (which
+blocks, which connections, inputs and outputs, which block owns which key)
+and the vessel signal contract in ``amsv_blocks.systems.vessel_contract``.
+Every public name of the two is importable from here too.
 """
 
 from __future__ import annotations
 
-import functools
 import importlib
-import importlib.util
 import warnings
 
 import control as ct
 import numpy as np
+
+from .vessel_contract import VESSEL_INPUTS, VESSEL_MODELS, VESSEL_OUTPUTS, _loop_vessel, check_vessel
+from .wiring import (
+    _FACTORY_OPTIONS,
+    _GUIDANCE_CONNECTIONS,
+    _GUIDANCE_OUTPUTS,
+    _GUIDANCE_SOURCES,
+    _NAV_SIGNALS,
+    _WAVE_FILTER_SIGNALS,
+    COMMON_BLOCKS,
+    COMMON_OUTPUTS,
+    EXTERNAL_INPUTS,
+    GUIDANCE_BLOCKS,
+    GUIDANCE_LAWS,
+    NAV_BLOCK,
+    SENSOR_INPUTS,
+    WAVE_FILTER_BLOCKS,
+    _check_guidance,
+    _common_connections,
+    _loop_blocks,
+    library_param_keys,
+    loop_param_keys,
+)
 
 __all__ = [
     "GUIDANCE_LAWS",
@@ -99,278 +126,6 @@ __all__ = [
     "check_vessel",
 ]
 
-GUIDANCE_LAWS = ("ft-eso-los", "alos", "ilos", "eso-los", "los-true-beta")
-
-#: Block name -> (module, factory) for the blocks every loop shares.
-COMMON_BLOCKS = {
-    "reference": ("amsv_blocks.reference", "reference_block"),
-    "psi_filter": ("amsv_blocks.command_filter", "command_filter_block"),
-    "fgo": ("amsv_blocks.fgo", "fgo_block"),
-    "surge": ("amsv_blocks.surge", "surge_block"),
-    "heading": ("amsv_blocks.heading", "heading_block"),
-    "actuator": ("amsv_blocks.actuator", "actuator_block"),
-    "vessel": ("amsv_blocks.vessel", "vessel_block"),
-    "waves": ("amsv_blocks.waves", "wave_block"),
-}
-
-#: Vessel model name -> (module, factory): the ships the library has.
-VESSEL_MODELS = {
-    "supply": ("amsv_blocks.vessel", "vessel_block"),  # diagonal model (5)
-    "supply-full": ("amsv_blocks.vessel_full", "vessel_full_block"),  # MSS supply.m full matrices
-}
-
-#: The vessel signal contract (``build_loop(vessel=...)``): its inputs, in
-#: the units of ``amsv_blocks.vessel``, and the outputs the loop reads.
-VESSEL_INPUTS = ("tau_u", "tau_r", "tau_d[0]", "tau_d[1]", "tau_d[2]")
-VESSEL_OUTPUTS = ("x", "y", "psi", "u", "v", "r", "U", "beta")
-
-#: Guidance law -> its blocks, in the same (module, factory) form.
-GUIDANCE_BLOCKS = {
-    "ft-eso-los": {
-        "eso": ("amsv_blocks.eso", "eso_block"),
-        "los": ("amsv_blocks.los", "los_block"),
-    },
-    "alos": {"alos": ("amsv_blocks.alos", "alos_block")},
-    "ilos": {"ilos": ("amsv_blocks.ilos", "ilos_block")},
-    "eso-los": {
-        "eso": ("amsv_blocks.eso", "eso_block"),
-        "linear_los": ("amsv_blocks.linear_los", "linear_los_block"),
-    },
-    "los-true-beta": {"linear_los": ("amsv_blocks.linear_los", "linear_los_block")},
-}
-
-#: Extra factory options per block of a loop: the baselines' integrators get
-#: the anti-windup inputs (commanded and applied yaw moment).
-_FACTORY_OPTIONS = {"alos": {"anti_windup": True}, "ilos": {"anti_windup": True}}
-
-#: Where each guidance law's ``psi_los`` and ``beta_hat`` come from.
-_GUIDANCE_SOURCES = {
-    "ft-eso-los": {"psi_los": "los.psi_los", "beta_hat": "eso.beta_hat"},
-    "alos": {"psi_los": "alos.psi_los", "beta_hat": "alos.beta_hat"},
-    "ilos": {"psi_los": "ilos.psi_los", "beta_hat": "ilos.beta_hat"},
-    "eso-los": {"psi_los": "linear_los.psi_los", "beta_hat": "eso.beta_hat"},
-    # the oracle: the true sideslip is the loop's beta_hat everywhere
-    "los-true-beta": {"psi_los": "linear_los.psi_los", "beta_hat": "vessel.beta"},
-}
-
-#: The ESO's own inputs, shared by the two laws that use it.
-_ESO_CONNECTIONS = [
-    ("eso.y_e", "reference.y_e"),
-    ("eso.x_e", "reference.x_e"),
-    ("eso.U", "vessel.U"),
-    ("eso.psi", "vessel.psi"),
-    ("eso.gamma_p", "reference.gamma_p"),
-    ("eso.gamma_p_dot", "reference.gamma_p_dot"),
-]
-
-#: The guidance blocks' own inputs (destination, source).
-_GUIDANCE_CONNECTIONS = {
-    "ft-eso-los": _ESO_CONNECTIONS
-    + [
-        ("los.y_e", "reference.y_e"),
-        ("los.gamma_p", "reference.gamma_p"),
-        ("los.beta_hat", "eso.beta_hat"),
-    ],
-    # the anti-windup reads the commanded and the applied yaw moment
-    "alos": [
-        ("alos.y_e", "reference.y_e"),
-        ("alos.gamma_p", "reference.gamma_p"),
-        ("alos.U", "vessel.U"),
-        ("alos.tau_r_c", "heading.tau_r"),
-        ("alos.tau_r", "actuator.tau_r"),
-    ],
-    "ilos": [
-        ("ilos.y_e", "reference.y_e"),
-        ("ilos.gamma_p", "reference.gamma_p"),
-        ("ilos.U", "vessel.U"),
-        ("ilos.tau_r_c", "heading.tau_r"),
-        ("ilos.tau_r", "actuator.tau_r"),
-    ],
-    "eso-los": _ESO_CONNECTIONS
-    + [
-        ("linear_los.y_e", "reference.y_e"),
-        ("linear_los.gamma_p", "reference.gamma_p"),
-        ("linear_los.beta_hat", "eso.beta_hat"),
-    ],
-    "los-true-beta": [
-        ("linear_los.y_e", "reference.y_e"),
-        ("linear_los.gamma_p", "reference.gamma_p"),
-        ("linear_los.beta_hat", "vessel.beta"),
-    ],
-}
-
-_N_NOISE = 6
-
-#: External inputs of every loop: (name, destination). ``inplist`` and the
-#: input names are both built from this one list.
-EXTERNAL_INPUTS = [
-    ("u_ref", "surge.u_ref"),
-    ("u_ref_dot", "surge.u_ref_dot"),
-] + [(f"w[{i}]", f"waves.w[{i}]") for i in range(_N_NOISE)]
-
-#: The optional navigation filter block, in the (module, factory) form.
-NAV_BLOCK = {"nav": ("amsv_blocks.navigation", "nav_filter_block")}
-
-#: Sensor-noise inputs (name, measured vessel signal) of a loop with
-#: ``sensor_noise`` or ``navigation``: compass and rate-gyro noise, added to
-#: the vessel's ``psi`` and ``r`` where they are measured.
-SENSOR_INPUTS = [("n_psi", "vessel.psi"), ("n_r", "vessel.r")]
-
-#: Measured vessel signal -> the navigation filter's input and output.
-_NAV_SIGNALS = {"vessel.psi": ("nav.psi_m", "nav.psi_hat"), "vessel.r": ("nav.r_m", "nav.r_hat")}
-
-#: The optional wave filters (``wave_filter=True``, ``track_filter=True``).
-WAVE_FILTER_BLOCKS = {
-    "wave_filter": ("amsv_blocks.wave_filter", "wave_filter_block"),
-    "track_wave_filter": ("amsv_blocks.track_wave_filter", "track_wave_filter_block"),
-}
-
-#: Vessel signal -> what its readers read with the heading wave filter.
-_WAVE_FILTER_SIGNALS = {"vessel.psi": "wave_filter.psi_hat", "vessel.r": "wave_filter.r_hat"}
-
-#: Outputs of every loop: (name, source). ``outlist`` and the output names
-#: are both built from this one list (``beta_hat``/``psi_los`` added per law).
-COMMON_OUTPUTS = [
-    ("x", "vessel.x"),
-    ("y", "vessel.y"),
-    ("psi", "vessel.psi"),
-    ("u", "vessel.u"),
-    ("v", "vessel.v"),
-    ("r", "vessel.r"),
-    ("U", "vessel.U"),
-    ("beta", "vessel.beta"),
-    ("s", "reference.s"),
-    ("x_p", "reference.x_p"),
-    ("y_p", "reference.y_p"),
-    ("gamma_p", "reference.gamma_p"),
-    ("kappa_p", "reference.kappa_p"),
-    ("gamma_p_dot", "reference.gamma_p_dot"),
-    ("s_dot", "reference.s_dot"),
-    ("x_e", "reference.x_e"),
-    ("y_e", "reference.y_e"),
-    ("psi_d", "psi_filter.psi_d"),
-    ("psi_d_dot", "psi_filter.psi_d_dot"),
-    ("psi_d_ddot", "psi_filter.psi_d_ddot"),
-    ("tau_u", "actuator.tau_u"),  # applied (what the ship gets)
-    ("tau_r", "actuator.tau_r"),
-    ("tau_u_c", "surge.tau_u"),  # commanded (the controllers' output)
-    ("tau_r_c", "heading.tau_r"),
-    ("s_psi", "heading.s_psi"),
-    ("tau1_hat", "fgo.tau1_hat"),
-    ("tau3_hat", "fgo.tau3_hat"),
-    ("tau_w[0]", "waves.tau_w[0]"),
-    ("tau_w[1]", "waves.tau_w[1]"),
-    ("tau_w[2]", "waves.tau_w[2]"),
-]
-
-#: Extra outputs of a guidance law beyond ``psi_los`` / ``beta_hat``.
-_GUIDANCE_OUTPUTS = {
-    "ft-eso-los": [("ye_hat", "eso.ye_hat")],
-    "alos": [],
-    "ilos": [],
-    "eso-los": [("ye_hat", "eso.ye_hat")],
-    "los-true-beta": [],
-}
-
-
-def _common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, str]]:
-    """(destination, source) pairs of the blocks every loop shares."""
-    return [
-        # reference: vessel pose and speed, the sideslip estimate for (35)
-        ("reference.x", "vessel.x"),
-        ("reference.y", "vessel.y"),
-        ("reference.psi", "vessel.psi"),
-        ("reference.U", "vessel.U"),
-        ("reference.beta_hat", beta_hat_src),
-        # heading command filter
-        ("psi_filter.psi_los", psi_los_src),
-        # FGO (45)-(46): u = U cos(beta_hat), v = U sin(beta_hat) inside
-        ("fgo.U", "vessel.U"),
-        ("fgo.beta_hat", beta_hat_src),
-        ("fgo.r", "vessel.r"),
-        ("fgo.tau_u", "actuator.tau_u"),  # the applied force: no windup (docs/actuators.md)
-        ("fgo.tau_r", "actuator.tau_r"),
-        # surge control (48)
-        ("surge.U", "vessel.U"),
-        ("surge.beta_hat", beta_hat_src),
-        ("surge.r", "vessel.r"),
-        ("surge.tau1_hat", "fgo.tau1_hat"),
-        # heading control (49)-(50)
-        ("heading.psi", "vessel.psi"),
-        ("heading.r", "vessel.r"),
-        ("heading.U", "vessel.U"),
-        ("heading.beta_hat", beta_hat_src),
-        ("heading.psi_d", "psi_filter.psi_d"),
-        ("heading.psi_d_dot", "psi_filter.psi_d_dot"),
-        ("heading.psi_d_ddot", "psi_filter.psi_d_ddot"),
-        ("heading.tau3_hat", "fgo.tau3_hat"),
-        # thrusters: commanded -> applied
-        ("actuator.tau_u_c", "surge.tau_u"),
-        ("actuator.tau_r_c", "heading.tau_r"),
-        # plant: control forces and the sea
-        ("vessel.tau_u", "actuator.tau_u"),
-        ("vessel.tau_r", "actuator.tau_r"),
-        ("vessel.tau_d[0]", "waves.tau_w[0]"),
-        ("vessel.tau_d[1]", "waves.tau_w[1]"),
-        ("vessel.tau_d[2]", "waves.tau_w[2]"),
-    ]
-
-
-def _check_guidance(guidance: str) -> str:
-    if guidance not in GUIDANCE_LAWS:
-        raise ValueError(f"guidance must be one of {GUIDANCE_LAWS}, got {guidance!r}")
-    return guidance
-
-
-def _module_keys(module: str) -> dict:
-    """``DEFAULT_PARAMS`` of a block module (the one place of its defaults)."""
-    return dict(importlib.import_module(module).DEFAULT_PARAMS)
-
-
-def _vessel_model(model: str) -> tuple[str, str]:
-    if model not in VESSEL_MODELS:
-        raise ValueError(f"vessel model must be one of {tuple(VESSEL_MODELS)} or a block, got {model!r}")
-    module, factory = VESSEL_MODELS[model]
-    if importlib.util.find_spec(module) is None:
-        raise ValueError(f"vessel model {model!r} needs the module {module}, which this installation lacks")
-    return module, factory
-
-
-def _vessel_keys(vessel) -> dict:
-    """Parameter keys (with their values) of the loop's vessel: a model name or a block."""
-    if vessel is None or isinstance(vessel, str):
-        return _module_keys(_vessel_model(vessel or "supply")[0])
-    return dict(getattr(vessel, "params", None) or {})
-
-
-def library_param_keys() -> dict:
-    """Every block-parameter key a loop of the library can have, with its default.
-
-    Read from the blocks' ``DEFAULT_PARAMS`` (every guidance law, the shared
-    blocks, the navigation and wave filters and every installed vessel
-    model); a key shared by several blocks has one default.
-
-    Returns
-    -------
-    dict
-        ``key -> default value``.
-    """
-    return dict(_library_keys())
-
-
-@functools.lru_cache(maxsize=1)
-def _library_keys() -> tuple:
-    # Cached: every Scenario checks its overrides against these keys.
-    modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
-    modules += [m for m, _f in WAVE_FILTER_BLOCKS.values()]
-    modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
-    modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
-    keys = {}
-    for module in modules:
-        for key, value in _module_keys(module).items():
-            keys.setdefault(key, value)
-    return tuple(keys.items())
-
 
 def _check_options(navigation: bool, wave_filter: bool, track_filter: bool) -> None:
     for name, value in (("navigation", navigation), ("wave_filter", wave_filter), ("track_filter", track_filter)):
@@ -381,51 +136,6 @@ def _check_options(navigation: bool, wave_filter: bool, track_filter: bool) -> N
             "build_loop: navigation=True and wave_filter=True are both heading observers of the same "
             "signals (psi_hat, r_hat); choose one: the wave filter with sensor_noise=True reads the noisy compass"
         )
-
-
-def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False) -> dict:
-    """Block name -> (module, factory) of one loop, guidance blocks first."""
-    blocks = {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
-    if wave_filter:
-        blocks["wave_filter"] = WAVE_FILTER_BLOCKS["wave_filter"]
-    if track_filter:
-        blocks["track_wave_filter"] = WAVE_FILTER_BLOCKS["track_wave_filter"]
-    return blocks
-
-
-def loop_param_keys(
-    guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False
-) -> dict[str, set]:
-    """Block name -> the parameter keys that block of the loop has.
-
-    Parameters
-    ----------
-    guidance : str
-        The law, one of :data:`GUIDANCE_LAWS`.
-    navigation : bool
-        With the navigation filter ``nav``.
-    vessel : str or control.NonlinearIOSystem, optional
-        The vessel as :func:`build_loop` takes it (default the diagonal
-        supply vessel): a model of :data:`VESSEL_MODELS` or a block, whose
-        ``params`` are its keys.
-    wave_filter, track_filter : bool
-        With the heading / cross-track wave filters.
-
-    Returns
-    -------
-    dict
-        ``block name -> set of keys``, read from the blocks' ``DEFAULT_PARAMS``.
-
-    Raises
-    ------
-    ValueError
-        Unknown guidance law or vessel model.
-    """
-    keys = {}
-    blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter)
-    for name, (module, _factory) in blocks.items():
-        keys[name] = set(_vessel_keys(vessel)) if name == "vessel" else set(_module_keys(module))
-    return keys
 
 
 def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None, **filters) -> dict[str, dict]:
@@ -467,61 +177,6 @@ def actuator_params(overrides: dict | None = None, actuator_limits: bool = False
 
     base = {**SUPPLY_LIMITS, "T_u_act": SUPPLY_T_THRUSTER, "T_r_act": SUPPLY_T_THRUSTER} if actuator_limits else {}
     return {**base, **(overrides or {})}
-
-
-def check_vessel(vessel) -> None:
-    """Check that a block honours the vessel's signal contract.
-
-    Parameters
-    ----------
-    vessel : control.InputOutputSystem
-        A continuous-time system with the inputs :data:`VESSEL_INPUTS`
-        (exactly those, any order) and at least the outputs
-        :data:`VESSEL_OUTPUTS`.
-
-    Raises
-    ------
-    ValueError
-        Not a continuous-time input/output system, a missing input or
-        output (named), or an input the loop would leave unconnected.
-    """
-    if not isinstance(vessel, ct.InputOutputSystem):
-        raise ValueError(f"vessel must be a control.InputOutputSystem or a model name, got {type(vessel).__name__}")
-    if not vessel.isctime():
-        raise ValueError(f"vessel {vessel.name!r} must be a continuous-time system (dt = 0), got dt = {vessel.dt}")
-    inputs, outputs = list(vessel.input_labels), list(vessel.output_labels)
-    missing_in = [s for s in VESSEL_INPUTS if s not in inputs]
-    missing_out = [s for s in VESSEL_OUTPUTS if s not in outputs]
-    extra_in = [s for s in inputs if s not in VESSEL_INPUTS]
-    if missing_in or missing_out:
-        raise ValueError(
-            f"vessel {vessel.name!r} lacks the signal(s) inputs {missing_in}, outputs {missing_out} of the "
-            f"vessel contract (inputs {list(VESSEL_INPUTS)}, outputs {list(VESSEL_OUTPUTS)})"
-        )
-    if extra_in:
-        raise ValueError(
-            f"vessel {vessel.name!r} has input(s) {extra_in} that the loop would leave unconnected; "
-            f"the contract's inputs are {list(VESSEL_INPUTS)}"
-        )
-
-
-def _loop_vessel(vessel, overrides: dict):
-    """The loop's vessel, named ``vessel``, with its parameter overrides."""
-    if vessel is None or isinstance(vessel, str):
-        module, factory = _vessel_model(vessel or "supply")
-        return getattr(importlib.import_module(module), factory)(params=overrides or None, name="vessel")
-    check_vessel(vessel)
-    own = vessel.copy(name="vessel")
-    if overrides:
-        if hasattr(vessel, "validated_params"):  # a block of the factory: its own validator
-            own.params = vessel.validated_params(overrides)
-        else:  # a foreign block has no validator: at least finite numbers
-            for key, value in overrides.items():
-                arr = np.asarray(value)
-                if arr.dtype.kind not in "biuf" or not np.all(np.isfinite(arr)):
-                    raise ValueError(f"vessel {vessel.name!r}: parameter {key!r} must be a finite number, got {value!r}")
-            own.params = {**vessel.params, **overrides}
-    return own
 
 
 def _check_shared_values(syslist) -> None:

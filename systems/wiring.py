@@ -1,0 +1,344 @@
+"""The loops' wiring: which blocks make each loop, how they connect, and which block owns which key.
+
+The tables below are the one description of a loop's structure that
+``build_loop`` (``amsv_blocks.systems.loops``) composes with
+``control.interconnect``:
+
+* the block registry, ``block name -> (module, factory)``:
+  :data:`COMMON_BLOCKS` (every loop), :data:`GUIDANCE_BLOCKS` (per guidance
+  law of :data:`GUIDANCE_LAWS`), the optional :data:`NAV_BLOCK` and
+  :data:`WAVE_FILTER_BLOCKS`; the block ``vessel`` is the one the loop is
+  given (``amsv_blocks.systems.vessel_contract``);
+* the connections, ``(destination, source)`` pairs: the guidance blocks'
+  own inputs per law, then those of the shared blocks
+  (``_common_connections``), with each law's ``psi_los`` and ``beta_hat``
+  source;
+* the loop's external inputs (:data:`EXTERNAL_INPUTS`, plus
+  :data:`SENSOR_INPUTS` with sensor noise or the navigation filter) and
+  outputs (:data:`COMMON_OUTPUTS`, plus ``psi_los``, ``beta_hat`` and a
+  law's extra outputs), ``(name, signal)`` pairs from which both the
+  ``interconnect`` lists and the signal names are built;
+* the signal maps the options rewire with: what the navigation filter and
+  the heading wave filter give in place of the vessel's ``psi`` and ``r``.
+
+Which block owns a parameter key is read from the registered blocks'
+``DEFAULT_PARAMS`` only (:func:`loop_param_keys`, :func:`library_param_keys`).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import importlib.util
+
+from .vessel_contract import VESSEL_MODELS, _vessel_model
+
+__all__ = [
+    "GUIDANCE_LAWS",
+    "COMMON_BLOCKS",
+    "GUIDANCE_BLOCKS",
+    "NAV_BLOCK",
+    "WAVE_FILTER_BLOCKS",
+    "EXTERNAL_INPUTS",
+    "SENSOR_INPUTS",
+    "COMMON_OUTPUTS",
+    "loop_param_keys",
+    "library_param_keys",
+]
+
+GUIDANCE_LAWS = ("ft-eso-los", "alos", "ilos", "eso-los", "los-true-beta")
+
+#: Block name -> (module, factory) for the blocks every loop shares.
+COMMON_BLOCKS = {
+    "reference": ("amsv_blocks.reference", "reference_block"),
+    "psi_filter": ("amsv_blocks.command_filter", "command_filter_block"),
+    "fgo": ("amsv_blocks.fgo", "fgo_block"),
+    "surge": ("amsv_blocks.surge", "surge_block"),
+    "heading": ("amsv_blocks.heading", "heading_block"),
+    "actuator": ("amsv_blocks.actuator", "actuator_block"),
+    "vessel": ("amsv_blocks.vessel", "vessel_block"),
+    "waves": ("amsv_blocks.waves", "wave_block"),
+}
+
+#: Guidance law -> its blocks, in the same (module, factory) form.
+GUIDANCE_BLOCKS = {
+    "ft-eso-los": {
+        "eso": ("amsv_blocks.eso", "eso_block"),
+        "los": ("amsv_blocks.los", "los_block"),
+    },
+    "alos": {"alos": ("amsv_blocks.alos", "alos_block")},
+    "ilos": {"ilos": ("amsv_blocks.ilos", "ilos_block")},
+    "eso-los": {
+        "eso": ("amsv_blocks.eso", "eso_block"),
+        "linear_los": ("amsv_blocks.linear_los", "linear_los_block"),
+    },
+    "los-true-beta": {"linear_los": ("amsv_blocks.linear_los", "linear_los_block")},
+}
+
+#: Extra factory options per block of a loop: the baselines' integrators get
+#: the anti-windup inputs (commanded and applied yaw moment).
+_FACTORY_OPTIONS = {"alos": {"anti_windup": True}, "ilos": {"anti_windup": True}}
+
+#: Where each guidance law's ``psi_los`` and ``beta_hat`` come from.
+_GUIDANCE_SOURCES = {
+    "ft-eso-los": {"psi_los": "los.psi_los", "beta_hat": "eso.beta_hat"},
+    "alos": {"psi_los": "alos.psi_los", "beta_hat": "alos.beta_hat"},
+    "ilos": {"psi_los": "ilos.psi_los", "beta_hat": "ilos.beta_hat"},
+    "eso-los": {"psi_los": "linear_los.psi_los", "beta_hat": "eso.beta_hat"},
+    # the oracle: the true sideslip is the loop's beta_hat everywhere
+    "los-true-beta": {"psi_los": "linear_los.psi_los", "beta_hat": "vessel.beta"},
+}
+
+#: The ESO's own inputs, shared by the two laws that use it.
+_ESO_CONNECTIONS = [
+    ("eso.y_e", "reference.y_e"),
+    ("eso.x_e", "reference.x_e"),
+    ("eso.U", "vessel.U"),
+    ("eso.psi", "vessel.psi"),
+    ("eso.gamma_p", "reference.gamma_p"),
+    ("eso.gamma_p_dot", "reference.gamma_p_dot"),
+]
+
+#: The guidance blocks' own inputs (destination, source).
+_GUIDANCE_CONNECTIONS = {
+    "ft-eso-los": _ESO_CONNECTIONS
+    + [
+        ("los.y_e", "reference.y_e"),
+        ("los.gamma_p", "reference.gamma_p"),
+        ("los.beta_hat", "eso.beta_hat"),
+    ],
+    # the anti-windup reads the commanded and the applied yaw moment
+    "alos": [
+        ("alos.y_e", "reference.y_e"),
+        ("alos.gamma_p", "reference.gamma_p"),
+        ("alos.U", "vessel.U"),
+        ("alos.tau_r_c", "heading.tau_r"),
+        ("alos.tau_r", "actuator.tau_r"),
+    ],
+    "ilos": [
+        ("ilos.y_e", "reference.y_e"),
+        ("ilos.gamma_p", "reference.gamma_p"),
+        ("ilos.U", "vessel.U"),
+        ("ilos.tau_r_c", "heading.tau_r"),
+        ("ilos.tau_r", "actuator.tau_r"),
+    ],
+    "eso-los": _ESO_CONNECTIONS
+    + [
+        ("linear_los.y_e", "reference.y_e"),
+        ("linear_los.gamma_p", "reference.gamma_p"),
+        ("linear_los.beta_hat", "eso.beta_hat"),
+    ],
+    "los-true-beta": [
+        ("linear_los.y_e", "reference.y_e"),
+        ("linear_los.gamma_p", "reference.gamma_p"),
+        ("linear_los.beta_hat", "vessel.beta"),
+    ],
+}
+
+_N_NOISE = 6
+
+#: External inputs of every loop: (name, destination). ``inplist`` and the
+#: input names are both built from this one list.
+EXTERNAL_INPUTS = [
+    ("u_ref", "surge.u_ref"),
+    ("u_ref_dot", "surge.u_ref_dot"),
+] + [(f"w[{i}]", f"waves.w[{i}]") for i in range(_N_NOISE)]
+
+#: The optional navigation filter block, in the (module, factory) form.
+NAV_BLOCK = {"nav": ("amsv_blocks.navigation", "nav_filter_block")}
+
+#: Sensor-noise inputs (name, measured vessel signal) of a loop with
+#: ``sensor_noise`` or ``navigation``: compass and rate-gyro noise, added to
+#: the vessel's ``psi`` and ``r`` where they are measured.
+SENSOR_INPUTS = [("n_psi", "vessel.psi"), ("n_r", "vessel.r")]
+
+#: Measured vessel signal -> the navigation filter's input and output.
+_NAV_SIGNALS = {"vessel.psi": ("nav.psi_m", "nav.psi_hat"), "vessel.r": ("nav.r_m", "nav.r_hat")}
+
+#: The optional wave filters (``wave_filter=True``, ``track_filter=True``).
+WAVE_FILTER_BLOCKS = {
+    "wave_filter": ("amsv_blocks.wave_filter", "wave_filter_block"),
+    "track_wave_filter": ("amsv_blocks.track_wave_filter", "track_wave_filter_block"),
+}
+
+#: Vessel signal -> what its readers read with the heading wave filter.
+_WAVE_FILTER_SIGNALS = {"vessel.psi": "wave_filter.psi_hat", "vessel.r": "wave_filter.r_hat"}
+
+#: Outputs of every loop: (name, source). ``outlist`` and the output names
+#: are both built from this one list (``beta_hat``/``psi_los`` added per law).
+COMMON_OUTPUTS = [
+    ("x", "vessel.x"),
+    ("y", "vessel.y"),
+    ("psi", "vessel.psi"),
+    ("u", "vessel.u"),
+    ("v", "vessel.v"),
+    ("r", "vessel.r"),
+    ("U", "vessel.U"),
+    ("beta", "vessel.beta"),
+    ("s", "reference.s"),
+    ("x_p", "reference.x_p"),
+    ("y_p", "reference.y_p"),
+    ("gamma_p", "reference.gamma_p"),
+    ("kappa_p", "reference.kappa_p"),
+    ("gamma_p_dot", "reference.gamma_p_dot"),
+    ("s_dot", "reference.s_dot"),
+    ("x_e", "reference.x_e"),
+    ("y_e", "reference.y_e"),
+    ("psi_d", "psi_filter.psi_d"),
+    ("psi_d_dot", "psi_filter.psi_d_dot"),
+    ("psi_d_ddot", "psi_filter.psi_d_ddot"),
+    ("tau_u", "actuator.tau_u"),  # applied (what the ship gets)
+    ("tau_r", "actuator.tau_r"),
+    ("tau_u_c", "surge.tau_u"),  # commanded (the controllers' output)
+    ("tau_r_c", "heading.tau_r"),
+    ("s_psi", "heading.s_psi"),
+    ("tau1_hat", "fgo.tau1_hat"),
+    ("tau3_hat", "fgo.tau3_hat"),
+    ("tau_w[0]", "waves.tau_w[0]"),
+    ("tau_w[1]", "waves.tau_w[1]"),
+    ("tau_w[2]", "waves.tau_w[2]"),
+]
+
+#: Extra outputs of a guidance law beyond ``psi_los`` / ``beta_hat``.
+_GUIDANCE_OUTPUTS = {
+    "ft-eso-los": [("ye_hat", "eso.ye_hat")],
+    "alos": [],
+    "ilos": [],
+    "eso-los": [("ye_hat", "eso.ye_hat")],
+    "los-true-beta": [],
+}
+
+
+def _common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, str]]:
+    """(destination, source) pairs of the blocks every loop shares."""
+    return [
+        # reference: vessel pose and speed, the sideslip estimate for (35)
+        ("reference.x", "vessel.x"),
+        ("reference.y", "vessel.y"),
+        ("reference.psi", "vessel.psi"),
+        ("reference.U", "vessel.U"),
+        ("reference.beta_hat", beta_hat_src),
+        # heading command filter
+        ("psi_filter.psi_los", psi_los_src),
+        # FGO (45)-(46): u = U cos(beta_hat), v = U sin(beta_hat) inside
+        ("fgo.U", "vessel.U"),
+        ("fgo.beta_hat", beta_hat_src),
+        ("fgo.r", "vessel.r"),
+        ("fgo.tau_u", "actuator.tau_u"),  # the applied force: no windup (docs/actuators.md)
+        ("fgo.tau_r", "actuator.tau_r"),
+        # surge control (48)
+        ("surge.U", "vessel.U"),
+        ("surge.beta_hat", beta_hat_src),
+        ("surge.r", "vessel.r"),
+        ("surge.tau1_hat", "fgo.tau1_hat"),
+        # heading control (49)-(50)
+        ("heading.psi", "vessel.psi"),
+        ("heading.r", "vessel.r"),
+        ("heading.U", "vessel.U"),
+        ("heading.beta_hat", beta_hat_src),
+        ("heading.psi_d", "psi_filter.psi_d"),
+        ("heading.psi_d_dot", "psi_filter.psi_d_dot"),
+        ("heading.psi_d_ddot", "psi_filter.psi_d_ddot"),
+        ("heading.tau3_hat", "fgo.tau3_hat"),
+        # thrusters: commanded -> applied
+        ("actuator.tau_u_c", "surge.tau_u"),
+        ("actuator.tau_r_c", "heading.tau_r"),
+        # plant: control forces and the sea
+        ("vessel.tau_u", "actuator.tau_u"),
+        ("vessel.tau_r", "actuator.tau_r"),
+        ("vessel.tau_d[0]", "waves.tau_w[0]"),
+        ("vessel.tau_d[1]", "waves.tau_w[1]"),
+        ("vessel.tau_d[2]", "waves.tau_w[2]"),
+    ]
+
+
+def _check_guidance(guidance: str) -> str:
+    if guidance not in GUIDANCE_LAWS:
+        raise ValueError(f"guidance must be one of {GUIDANCE_LAWS}, got {guidance!r}")
+    return guidance
+
+
+def _module_keys(module: str) -> dict:
+    """``DEFAULT_PARAMS`` of a block module (the one place of its defaults)."""
+    return dict(importlib.import_module(module).DEFAULT_PARAMS)
+
+
+def _vessel_keys(vessel) -> dict:
+    """Parameter keys (with their values) of the loop's vessel: a model name or a block."""
+    if vessel is None or isinstance(vessel, str):
+        return _module_keys(_vessel_model(vessel or "supply")[0])
+    return dict(getattr(vessel, "params", None) or {})
+
+
+def library_param_keys() -> dict:
+    """Every block-parameter key a loop of the library can have, with its default.
+
+    Read from the blocks' ``DEFAULT_PARAMS`` (every guidance law, the shared
+    blocks, the navigation and wave filters and every installed vessel
+    model); a key shared by several blocks has one default.
+
+    Returns
+    -------
+    dict
+        ``key -> default value``.
+    """
+    return dict(_library_keys())
+
+
+@functools.lru_cache(maxsize=1)
+def _library_keys() -> tuple:
+    # Cached: every Scenario checks its overrides against these keys.
+    modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
+    modules += [m for m, _f in WAVE_FILTER_BLOCKS.values()]
+    modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
+    modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
+    keys = {}
+    for module in modules:
+        for key, value in _module_keys(module).items():
+            keys.setdefault(key, value)
+    return tuple(keys.items())
+
+
+def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False) -> dict:
+    """Block name -> (module, factory) of one loop, guidance blocks first."""
+    blocks = {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
+    if wave_filter:
+        blocks["wave_filter"] = WAVE_FILTER_BLOCKS["wave_filter"]
+    if track_filter:
+        blocks["track_wave_filter"] = WAVE_FILTER_BLOCKS["track_wave_filter"]
+    return blocks
+
+
+def loop_param_keys(
+    guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False
+) -> dict[str, set]:
+    """Block name -> the parameter keys that block of the loop has.
+
+    Parameters
+    ----------
+    guidance : str
+        The law, one of :data:`GUIDANCE_LAWS`.
+    navigation : bool
+        With the navigation filter ``nav``.
+    vessel : str or control.NonlinearIOSystem, optional
+        The vessel as ``build_loop`` takes it (default the diagonal
+        supply vessel): a model of :data:`VESSEL_MODELS` or a block, whose
+        ``params`` are its keys.
+    wave_filter, track_filter : bool
+        With the heading / cross-track wave filters.
+
+    Returns
+    -------
+    dict
+        ``block name -> set of keys``, read from the blocks' ``DEFAULT_PARAMS``.
+
+    Raises
+    ------
+    ValueError
+        Unknown guidance law or vessel model.
+    """
+    keys = {}
+    blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter)
+    for name, (module, _factory) in blocks.items():
+        keys[name] = set(_vessel_keys(vessel)) if name == "vessel" else set(_module_keys(module))
+    return keys
