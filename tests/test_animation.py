@@ -37,7 +37,7 @@ def test_gif_of_a_short_run_has_the_expected_frames(tmp_path):
     from amsv_blocks.systems.run import run_scenario
     from amsv_blocks.systems.scenario import quick_scenario
 
-    sc = quick_scenario(6.0)
+    sc = quick_scenario(6.0, dt_s=0.05)
     res = run_scenario("ft-eso-los", sc)  # 121 samples
     field = ObstacleSet([CircleObstacle(20.0, -60.0, 10.0)])
     anim = animate_run(res, sc.path(), field, d_safe=10.0, stride=20, fps=10)
