@@ -138,11 +138,15 @@ def main(argv=None):
     Tb = T[T <= tb + 1e-9]
     seeds = list(range(1, n + 1))
     Ub = [input_signals(sc, Tb, s) for s in seeds]
+    # Warm both paths first: the first batch call pays page faults on its result arrays.
+    simulate_batch(loop, Tb, Ub[:2], X0, threads=args.threads)
     w_single, _c, singles = _wall(lambda: [simulate(loop, Tb, u, X0, backend="numba") for u in Ub])
+    w_one, _c, _b = _wall(lambda: simulate_batch(loop, Tb, Ub, X0, threads=1))
     w_batch, _c, batch = _wall(lambda: simulate_batch(loop, Tb, Ub, X0, threads=args.threads))
     same = all(np.array_equal(batch.outputs["y_e"][i], np.asarray(singles[i].outputs["y_e"])) for i in range(n))
-    print(f"batch of {n} seeds x {tb:.0f} s: {n} single runs {w_single:.2f} s, simulate_batch on {args.threads} threads "
-          f"{w_batch:.2f} s: {w_single / w_batch:.2f}x the throughput ({n * tb / w_batch:.0f} simulated s per s); "
+    print(f"batch of {n} seeds x {tb:.0f} s: {n} single runs {w_single:.2f} s, simulate_batch on 1 thread {w_one:.2f} s, "
+          f"on {args.threads} threads {w_batch:.2f} s: {w_single / w_batch:.2f}x the single runs' throughput, "
+          f"{w_one / w_batch:.2f}x one thread's ({n * tb / w_batch:.0f} simulated s per s); "
           f"cases equal to single runs: {same}")
 
 
