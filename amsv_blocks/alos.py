@@ -51,6 +51,8 @@ while the thrust is still rising: the adaptation then waits for it.
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
@@ -178,17 +180,7 @@ SPEC = BlockSpec(
 )
 
 #: ALOS with anti-windup: two more inputs, read by the update only.
-SPEC_AW = BlockSpec(
-    name="alos",
-    states=("beta_hat_alos",),
-    inputs=("y_e", "gamma_p", "U", "tau_r_c", "tau_r"),
-    outputs=("psi_los", "beta_hat"),
-    defaults=DEFAULT_PARAMS,
-    update=alos_aw_update,
-    output=alos_output,
-    feedthrough={"psi_los": ("y_e", "gamma_p")},
-    validate=validate_params,
-)
+SPEC_AW = dataclasses.replace(SPEC, inputs=SPEC.inputs + ("tau_r_c", "tau_r"), update=alos_aw_update)
 
 
 def alos_block(params: dict | None = None, name: str = "alos", anti_windup: bool = False) -> Block:

@@ -54,6 +54,8 @@ the drive is ``-y_int'``). With the limits off ``tau_r_c == tau_r``,
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
@@ -184,17 +186,7 @@ SPEC = BlockSpec(
 )
 
 #: ILOS with anti-windup: two more inputs, read by the update only.
-SPEC_AW = BlockSpec(
-    name="ilos",
-    states=("y_int",),
-    inputs=("y_e", "gamma_p", "U", "tau_r_c", "tau_r"),
-    outputs=("psi_los", "beta_hat"),
-    defaults=DEFAULT_PARAMS,
-    update=ilos_aw_update,
-    output=ilos_output,
-    feedthrough={"psi_los": ("y_e", "gamma_p"), "beta_hat": ("y_e",)},
-    validate=validate_params,
-)
+SPEC_AW = dataclasses.replace(SPEC, inputs=SPEC.inputs + ("tau_r_c", "tau_r"), update=ilos_aw_update)
 
 
 def ilos_block(params: dict | None = None, name: str = "ilos", anti_windup: bool = False) -> Block:
