@@ -112,16 +112,17 @@ planner ``planner = "algorithm1"``, drift loads ``drift_scale = 1``
     plans one spiral per pose pair (``plan_path(..., method="direct")``,
     gentler turns), and ``drift_scale`` multiplies the wave block's mean and
     slowly varying drift loads (the block does not tie them to ``hs``).
-time step ``dt_s = 0.025 s``
+time step ``dt_s = 0.0125 s``
     RK4 over the whole loop state (``amsv_blocks.simulate``); the ESO pole
-    pair (lambda1 = 20, U lambda2 = 1200 1/s^2) is the fastest dynamics.
-    0.025 s, not 0.05 s: at 0.05 s the tables hold (under 0.02 % change
-    at 0.025 s) but the thrusters chatter at the step's scale (the FT
-    loop's yaw moment reverses 194 times a minute, 12 % of its power above
-    2 Hz), so the wear metrics measured the integrator; at 0.025 s every
-    reported number, the wear metrics included, changes by under 5 % (5
-    points for shares) when the step halves (``analysis.studies.step_check``,
-    ``docs/wear.md``).
+    pair (lambda1 = 20, U lambda2 = 1200 1/s^2) and the surge law's
+    ``k2 = 20 1/s`` (local gain ``k2 |u_tilde|^(rho5 - 1)``, larger still
+    near 0) are the fastest dynamics. 0.0125 s, the largest step at which
+    every reported number, the wear metrics included, changes by under 5 %
+    (5 points for shares) when the step halves
+    (``analysis.studies.step_check``, ``docs/wear.md``): at 0.05 s the
+    thrusters chatter at the step's scale (the FT loop's yaw moment reverses
+    194 times a minute), at 0.025 s the FT surge force's wave-band share
+    still moves 6.4 points at plant mass 5/6 m (0.4 at 0.0125 s).
 metrics windows
     Settling band 5 % of the initial error (1.5 m), evaluated over the
     transient window ``[0, steady_start_s]``; steady-state max/RMS over
@@ -299,7 +300,7 @@ class Scenario:
     current_dir: float = 0.0  # direction the current flows towards (rad)
     drift_scale: float = 1.0  # factor on the wave block's drift loads, mean and varying (-)
     # --- simulation -----------------------------------------------------------------
-    dt_s: float = 0.025  # RK4 step (s): the step check passes on the wear metrics (docs/wear.md)
+    dt_s: float = 0.0125  # RK4 step (s): the largest that passes the step check (docs/wear.md)
     t_final_s: float | None = None  # None: until end_margin_m before the path end at u_cruise
     end_margin_m: float = 250.0  # stop this far before the path end at u_cruise (m)
     ye_guard_m: float = 300.0  # |y_e| beyond this stops the run as diverged (m)
