@@ -72,6 +72,7 @@ nav:
       - Steady turn: steady_turn.md
       - Actuators: actuators.md
       - Actuator wear: wear.md
+      - Step check: step_check.md
       - Fair comparison: fair_comparison.md
       - Layout: layout.md
   - API reference:

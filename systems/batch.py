@@ -4,7 +4,8 @@ What the studies share: a picklable worker (:func:`run_one`) that runs one
 loop over a scenario and returns a divergence as its message, the pools
 that run many of them (:func:`run_jobs`, :func:`run_all`), the Table 1-2
 metrics of a run (:func:`loop_metrics`, with the scenario's windows), the
-Tables 1-3 from the five runs (:func:`tables_from_runs`), the paper's own
+Tables 1-3 from the five runs (:func:`tables_from_runs`, with the wave
+filters on and off where the filter runs :data:`FILTER_RUNS` are given), the paper's own
 numbers (:data:`PAPER_TABLES`) and the labels and number format of the
 tables. No file is written here.
 
@@ -19,6 +20,7 @@ before the path's end, whichever is first.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import math
 import os
 from collections.abc import Callable, Iterable, Mapping
@@ -35,6 +37,9 @@ __all__ = [
     "PAPER_TABLES",
     "MASS_CASES",
     "RUNS",
+    "FILTER_CASES",
+    "FILTER_RUNS",
+    "FILTER_KEYS",
     "GUIDANCE_LABEL",
     "TABLE12_KEYS",
     "WEAR_KEYS",
@@ -47,6 +52,7 @@ __all__ = [
     "wear_metrics",
     "loop_metrics",
     "tables_from_runs",
+    "filter_tables",
     "wear_markdown",
     "fmt",
     "ranking",
@@ -77,6 +83,18 @@ MASS_CASES = {"5/6": 5.0 / 6.0, "1": 1.0, "7/6": 7.0 / 6.0}
 
 #: The five table runs: (guidance, mass key). The FT run at m serves Tables 1-3.
 RUNS = [("ft-eso-los", "1"), ("alos", "1"), ("ilos", "1"), ("ft-eso-los", "5/6"), ("ft-eso-los", "7/6")]
+
+#: Wave-filter cases of the tables: loop options (``docs/wave_filter.md``; the filters' default bandwidths).
+FILTER_CASES = {
+    "off": {},
+    "heading": {"wave_filter": True},
+    "heading+track": {"wave_filter": True, "track_filter": True},
+}
+#: The filter runs: ``(guidance, mass_key, case)``, each Table 1-2 law with each filter on
+#: (the plain runs of :data:`RUNS` are the case ``"off"``).
+FILTER_RUNS = [(g, "1", case) for case in ("heading", "heading+track") for g in ("ft-eso-los", "alos", "ilos")]
+#: Tracking metrics of a filter run (with the wear metrics :data:`WEAR_KEYS`).
+FILTER_KEYS = ("settling_time_s", "ye_max_m", "ye_rms_m")
 
 #: Display names of the laws.
 GUIDANCE_LABEL = {"ft-eso-los": "FT-ESO-LOS (proposed)", "alos": "ALOS", "ilos": "ILOS"}
@@ -123,8 +141,8 @@ def run_one(job: tuple) -> tuple:
     ----------
     job : tuple
         ``(guidance, mass_key, scenario, dt)``: the law, a key of
-        :data:`MASS_CASES`, the :class:`Scenario` and the RK4 step (``None``
-        = the scenario's).
+        :data:`MASS_CASES`, the :class:`Scenario` (filters included) and
+        the RK4 step (``None`` = the scenario's).
 
     Returns
     -------
@@ -165,7 +183,7 @@ def run_all(
     scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs: Iterable[tuple] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict:  # fmt: skip
-    """Run ``(guidance, mass_key)`` jobs (default :data:`RUNS`) on one scenario, in parallel.
+    """Run ``(guidance, mass_key[, filter_case])`` jobs (default :data:`RUNS`) on one scenario, in parallel.
 
     Parameters
     ----------
@@ -175,39 +193,47 @@ def run_all(
         RK4 step (default the scenario's).
     workers : int, optional
         Processes (default 2).
-    jobs : iterable of (str, str), optional
-        ``(guidance, mass_key)`` pairs.
+    jobs : iterable of tuple, optional
+        ``(guidance, mass_key)`` pairs, or triples with a key of
+        :data:`FILTER_CASES` (the scenario with those filters on).
     progress : callable, optional
         Called with one line per finished run (wall time, real-time factor).
 
     Returns
     -------
     dict
-        ``{(guidance, mass_key): RunResult}`` in the jobs' order.
+        ``{job: RunResult}`` in the jobs' order.
 
     Raises
     ------
     RunDiverged
         A run diverged (the message names it).
+    ValueError
+        An unknown filter case.
     """
-    jobs = list(RUNS if jobs is None else jobs)
+    jobs = [tuple(j) for j in (RUNS if jobs is None else jobs)]
+    for j in jobs:
+        if len(j) == 3 and j[2] not in FILTER_CASES:
+            raise ValueError(f"run_all: unknown filter case {j[2]!r} in job {j}; cases: {list(FILTER_CASES)}")
     workers = workers or min(2, os.cpu_count() or 1, len(jobs))
-    todo = [(g, m, scenario, dt) for g, m in jobs]
+    todo = [(j[0], j[1], dataclasses.replace(scenario, **FILTER_CASES[j[2]]) if len(j) == 3 else scenario, dt)
+            for j in jobs]  # fmt: skip
     out = {}
     if workers <= 1:
-        done = map(run_one, todo)
+        done = ((k, run_one(t)) for k, t in enumerate(todo))
     else:
         pool = cf.ProcessPoolExecutor(max_workers=workers)
-        futures = [pool.submit(run_one, j) for j in todo]
-        done = (f.result() for f in cf.as_completed(futures))
+        futures = {pool.submit(run_one, t): k for k, t in enumerate(todo)}
+        done = ((futures[f], f.result()) for f in cf.as_completed(futures))
     try:
-        for guidance, mass_key, res in done:
+        for k, (guidance, mass_key, res) in done:
+            case = f", filters {jobs[k][2]}" if len(jobs[k]) == 3 else ""
             if isinstance(res, str):
-                raise RunDiverged(f"{guidance} (mass {mass_key}): {res}")
-            out[(guidance, mass_key)] = res
+                raise RunDiverged(f"{guidance} (mass {mass_key}{case}): {res}")
+            out[jobs[k]] = res
             if progress is not None:
                 sim = res.t[-1] - res.t[0]
-                progress(f"  {guidance:>10s}  mass {mass_key:>3s} m: {sim:7.0f} s simulated in "
+                progress(f"  {guidance:>10s}  mass {mass_key:>3s} m{case}: {sim:7.0f} s simulated in "
                          f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)")  # fmt: skip
     finally:
         if workers > 1:
@@ -364,7 +390,8 @@ def tables_from_runs(runs: Mapping) -> dict:
         ``cte_max_m``, ``cte_rms_m``), ``details`` (law ->
         ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``)
         and ``actuators`` (``guidance`` -> law and ``mass`` -> mass key ->
-        :func:`wear_metrics` over the steady window).
+        :func:`wear_metrics` over the steady window); with filter runs
+        among ``runs``, ``filters`` (:func:`filter_tables`).
     """
     guidance, extra, wear = {}, {}, {"guidance": {}, "mass": {}}
     for g in ("ft-eso-los", "alos", "ilos"):
@@ -377,7 +404,36 @@ def tables_from_runs(runs: Mapping) -> dict:
         m = loop_metrics(runs[("ft-eso-los", key)])
         mass[key] = {"cte_max_m": m["ye_max_m"], "cte_rms_m": m["ye_rms_m"]}
         wear["mass"][key] = m["actuators"]
-    return {"guidance": guidance, "mass": mass, "details": extra, "actuators": wear}
+    out = {"guidance": guidance, "mass": mass, "details": extra, "actuators": wear}
+    if any(len(job) == 3 for job in runs):
+        out["filters"] = filter_tables(runs)
+    return out
+
+
+def filter_tables(runs: Mapping) -> dict:
+    """The Table 1-2 laws with the wave filters on and off: tracking and wear per case.
+
+    Parameters
+    ----------
+    runs : Mapping
+        ``{job: RunResult}`` with the plain runs ``(g, "1")`` (the case
+        ``"off"``) and filter runs ``(g, "1", case)``.
+
+    Returns
+    -------
+    dict
+        ``case -> law -> {FILTER_KEYS..., WEAR_KEYS...}`` for every case of
+        :data:`FILTER_CASES` with runs, in that order (``settling_time_s``
+        ``None`` when not settled).
+    """
+    found = {}
+    for job, res in runs.items():
+        case = job[2] if len(job) == 3 else "off"
+        if job[1] != "1" or (len(job) == 2 and not any(len(j) == 3 and j[0] == job[0] for j in runs)):
+            continue
+        m = loop_metrics(res)
+        found.setdefault(case, {})[job[0]] = {**{k: m[k] for k in FILTER_KEYS}, **(m["actuators"] or {})}
+    return {case: found[case] for case in FILTER_CASES if case in found}
 
 
 def wear_markdown(rows: Mapping, title: str = "case") -> str:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from amsv_blocks.analysis.studies import step_check as sc_mod
-from amsv_blocks.systems.batch import RUNS, TABLE12_KEYS, WEAR_KEYS
+from amsv_blocks.systems.batch import FILTER_KEYS, FILTER_RUNS, RUNS, TABLE12_KEYS, WEAR_KEYS
 from amsv_blocks.systems.run import RunResult
 from amsv_blocks.systems.scenario import quick_scenario
 
@@ -66,18 +66,22 @@ def test_the_finest_pair_decides_and_missing_values_fail():
 
 
 def _fake_run_all(scenario, dt=None, workers=None, progress=None, jobs=None):
-    """The five runs as closed-form signals; ILOS's cross-track error scales with the step (a failure)."""
+    """The jobs as closed-form signals; ILOS's cross-track error scales with the step (a failure), and
+    so does the filtered ALOS yaw moment's reversal rate."""
     t = np.arange(int(round(T_FINAL / dt)) + 1) * dt
     out = {}
-    for g, m in RUNS:
-        ye = 30.0 * np.exp(-t / 10.0) + (0.2 * dt / 0.05 if g == "ilos" else 0.1)
+    for job in RUNS if jobs is None else jobs:
+        g = job[0]
+        filtered_alos = g == "alos" and len(job) == 3
+        ye = 30.0 * np.exp(-t / 10.0) + (0.2 * dt / 0.05 if g == "ilos" and len(job) == 2 else 0.1)
+        f_r = 0.1 * (1.0 + dt / 0.05) if filtered_alos else 0.1
         signals = {
             "y_e": ye, "x_e": 0.01 * np.sin(0.3 * t), "s": 3.0 * t,
             "beta": np.full_like(t, 0.04), "beta_hat": np.full_like(t, 0.04),
-            "tau_r": 2e6 * np.sin(2 * math.pi * 0.1 * t + 0.1), "tau_u": 1e5 * np.sin(2 * math.pi * 0.05 * t + 0.1),
+            "tau_r": 2e6 * np.sin(2 * math.pi * f_r * t + 0.1), "tau_u": 1e5 * np.sin(2 * math.pi * 0.05 * t + 0.1),
             "u": np.full_like(t, 3.0), "r": np.full_like(t, 0.01),
         }  # fmt: skip
-        out[(g, m)] = RunResult(g, scenario, 1.0, dt, t, signals, 1.0)
+        out[tuple(job)] = RunResult(g, scenario, 1.0, dt, t, signals, 1.0)
     return out
 
 
@@ -91,13 +95,39 @@ def test_json_has_every_entry_and_metric_with_its_verdict(tmp_path, monkeypatch)
     want = {f"{g}.{k}" for g in ("ft-eso-los", "alos", "ilos") for k, _ in TABLE12_KEYS}
     want |= {f"mass {m}.{k}" for m in ("5/6", "1", "7/6") for k in ("cte_max_m", "cte_rms_m")}
     want |= {f"{g} mass {m}.{k}" for g, m in RUNS for k, _l, _s in WEAR_KEYS}
+    want |= {f"{g} filters {c}.{k}" for g, _m, c in FILTER_RUNS for k in FILTER_KEYS + tuple(k for k, _l, _s in WEAR_KEYS)}
     assert labels == want
     for r in data["rows"]:
         assert len(r["values"]) == 2 and len(r["changes"]) == 1 and isinstance(r["ok"], bool)
         assert r["tolerance"] == (0.05 if r["kind"] == "share" else sc_mod.TOLERANCE)
     failed = {r["label"] for r in data["rows"] if not r["ok"]}
-    # ILOS's steady y_e: 0.2 m at 0.05 s, 0.1 m at 0.025 s; every other number is step-free.
-    assert failed == {"ilos.ye_max_m", "ilos.ye_rms_m"}
+    # ILOS's steady y_e: 0.2 m at 0.05 s, 0.1 m at 0.025 s; the filtered ALOS yaw moment reverses at
+    # 0.2 Hz against 0.15 Hz (its reversals and its travel change); every other number is step-free.
+    assert failed == {"ilos.ye_max_m", "ilos.ye_rms_m"} | {
+        f"alos filters {c}.tau_r_{k}" for c in ("heading", "heading+track") for k in ("sign_changes_per_min", "rate_mean")}
     assert data["passed"] is False and status == 1
     md = (tmp_path / "step_check.md").read_text()
     assert "FAIL" in md and "**Wear metrics**" in md and "ILOS: tau_r_sign_changes_per_min" in md
+    assert "**Wave-filter runs**" in md and "ALOS, heading+track: tau_r_sign_changes_per_min" in md
+    assert "**Fair comparison**" not in md
+
+
+def test_fair_rows_enter_with_not_finite_values_as_missing(tmp_path, monkeypatch):
+    def fake_fair(step, quick=False, seeds=sc_mod.FAIR_SEEDS, workers=None):
+        row = {k: 1.0 for k in sc_mod.FAIR_KEYS}
+        row.update(settling_time_s=math.nan, tau_r_at_limit_frac=0.10 + step, cost=2.0 + 20.0 * step)
+        return {"ilos feasible seed 2001": row}
+
+    monkeypatch.setattr(sc_mod, "run_all", _fake_run_all)
+    monkeypatch.setattr(sc_mod, "fair_rows", fake_fair)
+    sc_mod.main(["--quick", "--dt", "0.05", "--fair", "--out", str(tmp_path)])
+    rows = {r["label"]: r for r in json.loads((tmp_path / "step_check.json").read_text())["rows"]}
+    fair = {k: r for k, r in rows.items() if r["group"] == "fair"}
+    assert set(fair) == {f"ilos feasible seed 2001.{k}" for k in sc_mod.FAIR_KEYS}
+    settle = fair["ilos feasible seed 2001.settling_time_s"]
+    assert settle["values"] == [None, None] and settle["ok"]  # not settled at both steps: unchanged
+    lim = fair["ilos feasible seed 2001.tau_r_at_limit_frac"]
+    assert lim["kind"] == "share" and lim["changes"][0] == pytest.approx(0.025) and lim["ok"]
+    cost = fair["ilos feasible seed 2001.cost"]  # 3.0 -> 2.5: 20 % relative
+    assert cost["changes"][0] == pytest.approx(0.2) and not cost["ok"]
+    assert "**Fair comparison**" in (tmp_path / "step_check.md").read_text()

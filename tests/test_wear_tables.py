@@ -9,10 +9,15 @@ from amsv_blocks.actuator import SUPPLY_TAU_R_MAX, SUPPLY_TAU_U_MAX
 from amsv_blocks.analysis.studies import monte_carlo as mc
 from amsv_blocks.analysis.studies.tables import tables_markdown
 from amsv_blocks.systems.batch import (
+    FILTER_CASES,
+    FILTER_KEYS,
+    FILTER_RUNS,
     RUNS,
     WEAR_KEYS,
     actuator_limits,
+    filter_tables,
     loop_metrics,
+    run_all,
     tables_from_runs,
     wear_markdown,
     wear_metrics,
@@ -119,3 +124,33 @@ def test_monte_carlo_aggregates_and_ranks_the_wear_metrics():
                                                                    2: "alos < ilos < ft-eso-los"}  # fmt: skip
     assert data["wear_ranking_consistent"] == {"tau_r_sign_changes_per_min": True, "work_J": True}
     assert set(data["ranking_consistent"]) == {"ye_rms_m"}  # the Table 1-2 rankings stay apart
+
+
+def test_filter_runs_enter_the_tables_beside_the_plain_runs():
+    runs = {(g, m): _run(guidance=g) for g, m in RUNS}
+    assert "filters" not in tables_from_runs(runs)  # no filter runs, no filter table
+    runs.update({job: _run(guidance=job[0]) for job in FILTER_RUNS})
+    tables = tables_from_runs(runs)
+    assert list(tables["filters"]) == list(FILTER_CASES)  # off, heading, heading+track
+    for case, by_law in tables["filters"].items():
+        assert set(by_law) == {"ft-eso-los", "alos", "ilos"}
+        for g, row in by_law.items():
+            job = (g, "1") if case == "off" else (g, "1", case)
+            m = loop_metrics(runs[job])
+            assert row == {**{k: m[k] for k in FILTER_KEYS}, **m["actuators"]}
+    assert filter_tables(runs) == tables["filters"]
+    md = tables_markdown(tables, quick_scenario(T_FINAL))
+    section = md.split("**Wave filters on and off**")[1]
+    assert sum(line.startswith("| ALOS | ") for line in section.splitlines()) == 3
+    assert "| ILOS | heading+track |" in section
+
+
+def test_run_all_puts_the_filters_in_the_loop_and_refuses_an_unknown_case():
+    sc = quick_scenario(30.0)
+    runs = run_all(sc, jobs=[("alos", "1"), ("alos", "1", "heading")], workers=1)
+    plain, filt = runs[("alos", "1")], runs[("alos", "1", "heading")]
+    assert not plain.scenario.wave_filter and filt.scenario.wave_filter
+    # the same sea: the filter changes the yaw moment, not the time grid
+    assert np.array_equal(plain.t, filt.t) and not np.allclose(plain["tau_r"], filt["tau_r"])
+    with pytest.raises(ValueError, match="unknown filter case 'notch'"):
+        run_all(sc, jobs=[("alos", "1", "notch")], workers=1)

@@ -1,8 +1,10 @@
 """Numerical honesty: halving the RK4 step changes no reported number by 5 % or more.
 
-``python -m amsv_blocks.analysis.studies.step_check --out results/ [--quick] [--dt 0.025] [--quarter]``
+``python -m amsv_blocks.analysis.studies.step_check --out results/ [--quick] [--dt 0.025] [--quarter] [--fair]``
 
-Runs the five table runs (``amsv_blocks.systems.batch.RUNS``) at the step ``dt``
+Runs the five table runs (``amsv_blocks.systems.batch.RUNS``) and the
+wave-filter runs (``FILTER_RUNS``: the three laws with the heading filter,
+and with the heading and cross-track filters) at the step ``dt``
 (default the scenario's ``dt_s``) and at ``dt / 2`` (``--quarter``: and at
 ``dt / 4``) with the *same* sea: the white noise is drawn on the scenario's
 own grid (``noise_dt_s``) and held, so every run integrates the same
@@ -13,7 +15,13 @@ consecutive steps:
 * every wear metric of every run (``actuators``: both thrusters' RMS, peak,
   time at the limit, reversals per minute, mean absolute rate, power above
   2 Hz and in the wave band, and the mechanical work;
-  :func:`amsv_blocks.systems.batch.wear_metrics` over the steady window).
+  :func:`amsv_blocks.systems.batch.wear_metrics` over the steady window);
+* every filter run's settling time, ``y_e`` max and RMS and wear metrics
+  (``filters``);
+* with ``--fair``: every held-out number of the fair comparison
+  (``fair_comparison.score_run``: tracking, ``tau_r`` wear, the cost and the
+  surge force's) for every law and regime with the stored tuned gains, on
+  held-out seed 2001 (``fair``).
 
 The rule (:func:`compare_entries`):
 
@@ -37,7 +45,7 @@ A settling time that does not exist at either step ("not settled") counts as
 unchanged when it is missing at both steps, and as a failure otherwise.
 
 Writes ``step_check.json`` (``steps``, ``rows``: per entry ``label``,
-``group`` (``table`` / ``wear``), ``run``, ``key``, ``kind`` (``relative`` /
+``group`` (``table`` / ``wear`` / ``filters`` / ``fair``), ``run``, ``key``, ``kind`` (``relative`` /
 ``share``), ``values`` (one per step), per consecutive pair ``change`` and
 ``ok``, ``below_floor``, ``tolerance``, ``ok``; ``passed``) and
 ``step_check.md``; the command exits with status 1 if an entry fails.
@@ -52,11 +60,20 @@ import pathlib
 import sys
 import time
 
-from amsv_blocks.systems.batch import GUIDANCE_LABEL, MASS_CASES, WEAR_KEYS, fmt, run_all, tables_from_runs
+from amsv_blocks.systems.batch import (
+    FILTER_KEYS,
+    FILTER_RUNS,
+    GUIDANCE_LABEL,
+    RUNS,
+    WEAR_KEYS,
+    fmt,
+    run_all,
+    tables_from_runs,
+)
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 
-__all__ = ["TOLERANCE", "SHARE_TOLERANCE", "FLOOR_M", "FLOOR_PER_MIN", "entries", "compare_entries", "compare_tables",
-           "step_check", "step_check_markdown", "main"]  # fmt: skip
+__all__ = ["TOLERANCE", "SHARE_TOLERANCE", "FLOOR_M", "FLOOR_PER_MIN", "FAIR_SEEDS", "FAIR_KEYS", "entries",
+           "compare_entries", "compare_tables", "fair_rows", "step_check", "step_check_markdown", "main"]  # fmt: skip
 
 #: Largest relative change allowed by the issue.
 TOLERANCE = 0.05
@@ -66,6 +83,14 @@ SHARE_TOLERANCE = 0.05
 FLOOR_M = 1e-3
 #: Reversal rates below this at both steps are resolution-limited (1/min).
 FLOOR_PER_MIN = 1.0
+
+#: Held-out seeds of the fair comparison's step check.
+FAIR_SEEDS = (2001,)
+#: The fair comparison's per-run numbers checked (``fair_comparison.score_run`` keys).
+FAIR_KEYS = ("ye_rms_m", "ye_max_m", "settling_time_s", "overshoot_pct", "tau_r_rms_Nm", "tau_r_rate_mean_Nmps",
+             "tau_r_at_limit_frac", "tau_r_sign_changes_per_min", "tau_r_power_band_frac",
+             "tau_r_power_above_f_high_frac", "tau_u_rms_N", "tau_u_rate_mean_Nps", "tau_u_at_limit_frac", "work_J",
+             "cost")  # fmt: skip
 
 _SHARE = {k for k, _label, share in WEAR_KEYS if share}
 
@@ -83,7 +108,10 @@ def entries(tables: dict) -> list[tuple]:
     list of tuple
         ``(label, group, run, key, value)``: the Table 1-3 entries
         (``group = "table"``), then the wear metrics of every run
-        (``"wear"``; ``run`` is ``"<law> mass <key>"``).
+        (``"wear"``; ``run`` is ``"<law> mass <key>"``), the filter runs
+        (``"filters"``, ``run`` ``"<law> filters <case>"``) and the fair
+        comparison's runs (``"fair"``, ``run`` ``"<law> <regime> seed <s>"``)
+        where ``tables`` has them.
     """
     out = []
     for g, row in tables["guidance"].items():
@@ -98,6 +126,17 @@ def entries(tables: dict) -> list[tuple]:
     for run, w in runs:
         for key, _label, _share in WEAR_KEYS:
             out.append((f"{run}.{key}", "wear", run, key, None if w is None else w[key]))
+    for case, by_law in tables.get("filters", {}).items():
+        if case == "off":  # the plain runs, checked above
+            continue
+        for g, m in by_law.items():
+            run = f"{g} filters {case}"
+            for key in FILTER_KEYS + tuple(k for k, _label, _share in WEAR_KEYS):
+                out.append((f"{run}.{key}", "filters", run, key, m[key]))
+    for run, row in tables.get("fair", {}).items():
+        for key in FAIR_KEYS:
+            v = row.get(key)
+            out.append((f"{run}.{key}", "fair", run, key, None if v is None or not math.isfinite(v) else float(v)))
     return out
 
 
@@ -199,8 +238,42 @@ def compare_tables(coarse: dict, fine: dict) -> list[dict]:
     return rows
 
 
-def step_check(dt: float | None = None, quick: bool = False, levels: int = 2, workers: int | None = None) -> dict:
-    """Run the five runs at ``dt``, ``dt / 2`` (... ``dt / 2^(levels-1)``) and compare.
+def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int | None = None) -> dict:
+    """The fair comparison's held-out rows at one step, with the stored tuned gains.
+
+    Parameters
+    ----------
+    step : float
+        RK4 step (s).
+    quick : bool
+        150 s runs.
+    seeds : sequence of int
+        Held-out seeds.
+    workers : int, optional
+        Processes (default two).
+
+    Returns
+    -------
+    dict
+        ``"<law> <regime> seed <s>" -> fair_comparison.score_run`` row, for
+        every available law and regime of the gains file.
+    """
+    import concurrent.futures as cf
+
+    from . import fair_comparison as fc
+
+    gains = fc.load_gains()
+    jobs = [(law, regime, int(seed), entry["gains"], 150.0 if quick else None, step)
+            for regime in fc.REGIMES for law, entry in gains["regimes"].get(regime, {}).items()
+            if entry.get("available") for seed in seeds]  # fmt: skip
+    with cf.ProcessPoolExecutor(max_workers=workers or 2) as pool:
+        rows = list(pool.map(fc.score_run, *zip(*jobs)))
+    return {f"{law} {regime} seed {seed}": row for (law, regime, seed, *_r), row in zip(jobs, rows)}
+
+
+def step_check(dt: float | None = None, quick: bool = False, levels: int = 2, workers: int | None = None,
+               fair: bool = False) -> dict:
+    """Run the five runs and the filter runs at ``dt``, ``dt / 2`` (... ``dt / 2^(levels-1)``) and compare.
 
     Parameters
     ----------
@@ -212,6 +285,8 @@ def step_check(dt: float | None = None, quick: bool = False, levels: int = 2, wo
         Number of steps, ``>= 2`` (3 adds ``dt / 4``).
     workers : int, optional
         Processes (default two).
+    fair : bool
+        Also the fair comparison's runs (:func:`fair_rows`).
 
     Returns
     -------
@@ -236,8 +311,13 @@ def step_check(dt: float | None = None, quick: bool = False, levels: int = 2, wo
     per_step, walls = [], []
     for step in steps:
         t0 = time.perf_counter()
-        print(f"five runs at dt = {step} s", flush=True)
-        per_step.append(tables_from_runs(run_all(scenario, dt=step, workers=workers, progress=print)))
+        print(f"table and filter runs at dt = {step} s", flush=True)
+        tables = tables_from_runs(run_all(scenario, dt=step, workers=workers, jobs=RUNS + FILTER_RUNS,
+                                          progress=print))  # fmt: skip
+        if fair:
+            print(f"fair comparison runs at dt = {step} s", flush=True)
+            tables["fair"] = fair_rows(step, quick, workers=workers)
+        per_step.append(tables)
         walls.append(time.perf_counter() - t0)
         print(f"  {walls[-1]:.1f} s wall", flush=True)
     rows = compare_entries(per_step)
@@ -285,13 +365,23 @@ def step_check_markdown(result: dict) -> str:
              f"for shares; tolerance {100 * result['tolerance']:.0f} % / {100 * result['share_tolerance']:.0f} pt "
              "on the finest pair. Resolution-limited: lengths under 1 mm and reversal rates under 1/min at "
              "both finest steps.", ""]  # fmt: skip
-    for group, title in (("table", "**Tables 1-3**"), ("wear", "**Wear metrics** (steady window)")):
+    groups = (("table", "**Tables 1-3**"), ("wear", "**Wear metrics** (steady window)"),
+              ("filters", "**Wave-filter runs** (steady window)"),
+              ("fair", "**Fair comparison** (stored tuned gains, held-out seed)"))  # fmt: skip
+    for group, title in groups:
+        if not any(r["group"] == group for r in result["rows"]):
+            continue
         lines += [title, "", head, rule]
         for r in (r for r in result["rows"] if r["group"] == group):
             label = r["label"]
             if group == "wear":
                 g, _, rest = r["run"].partition(" mass ")
                 label = f"{GUIDANCE_LABEL[g]}{'' if rest == '1' else f', mass {rest} m'}: {r['key']}"
+            elif group == "filters":
+                g, _, case = r["run"].partition(" filters ")
+                label = f"{GUIDANCE_LABEL[g]}, {case}: {r['key']}"
+            elif group == "fair":
+                label = f"{r['run']}: {r['key']}"
             vals = [fmt(v, 5) for v in r["values"]]
             ch = [_change_cell(r, c) for c in r["changes"]]
             verdict = "resolution-limited" if r["below_floor"] and not r["pair_ok"][-1] else (
@@ -328,8 +418,9 @@ def main(argv=None) -> int:
     ap.add_argument("--dt", type=float, default=None, help="coarsest RK4 step (s), default the scenario's")
     ap.add_argument("--quick", action="store_true", help="the first 150 s only")
     ap.add_argument("--quarter", action="store_true", help="also run dt / 4")
+    ap.add_argument("--fair", action="store_true", help="also the fair comparison's runs (stored tuned gains)")
     args = ap.parse_args(argv)
-    result = step_check(args.dt, args.quick, levels=3 if args.quarter else 2)
+    result = step_check(args.dt, args.quick, levels=3 if args.quarter else 2, fair=args.fair)
     md = step_check_markdown(result)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

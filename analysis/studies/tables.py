@@ -9,7 +9,11 @@ the same sea for all):
 2. ALOS, mass m;
 3. ILOS, mass m;
 4. FT-ESO-LOS, plant mass 5/6 m (controllers nominal);
-5. FT-ESO-LOS, plant mass 7/6 m (controllers nominal).
+5. FT-ESO-LOS, plant mass 7/6 m (controllers nominal);
+
+and the wave-filter runs (``systems.batch.FILTER_RUNS``): FT-ESO-LOS, ALOS
+and ILOS at mass m with the heading wave filter, and with the heading and
+cross-track filters (``docs/wave_filter.md``), beside runs 1-3 as "off".
 
 Two runs at a time in separate processes; each prints its wall time and
 real-time factor. Writes ``tables.md`` (our values beside the paper's),
@@ -18,7 +22,9 @@ ye_max_m, ye_rms_m, xe_max_m, xe_rms_m}`` for ``"ft-eso-los", "alos",
 "ilos"`` and ``mass -> {"5/6", "1", "7/6"} -> {cte_max_m, cte_rms_m}``; a
 settling time that does not exist inside the transient window is ``null``;
 ``actuators -> {guidance -> law, mass -> key} -> wear metrics`` of
-``systems.batch.wear_metrics`` over the steady-state window)
+``systems.batch.wear_metrics`` over the steady-state window;
+``filters -> {"off", "heading", "heading+track"} -> law -> {settling_time_s,
+ye_max_m, ye_rms_m, wear metrics}``)
 and the figures ``fig5_disturbance.png`` ... ``fig9_mass.png``.
 
 ``--quick`` runs the first 150 s only (CI); ``--sensitivity`` adds the FT-LOS
@@ -48,7 +54,10 @@ import numpy as np
 
 from amsv_blocks import metrics
 from amsv_blocks.systems.batch import (
+    FILTER_RUNS,
     GUIDANCE_LABEL,
+    RUNS,
+    WEAR_KEYS,
     MASS_CASES,
     PAPER_TABLES,
     TABLE12_KEYS,
@@ -143,6 +152,22 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
         rows = {GUIDANCE_LABEL[g]: wear["guidance"][g] for g in ("alos", "ilos", "ft-eso-los")}
         rows.update({f"FT-ESO-LOS, plant mass {key} m": wear["mass"][key] for key in MASS_CASES if key != "1"})
         lines.append(wear_markdown(rows, "run").rstrip("\n"))
+    if "filters" in tables:
+        lines += ["", "**Wave filters on and off** (mass m; heading: the heading wave filter, `wave_filter=True`; "
+                      "+ track: also the cross-track filter, `track_filter=True`; tracking and `tau_r` wear "
+                      "over the steady-state window, shares in %):", "",
+                  "| law | filters | y_e max (m) | y_e RMS (m) | settling (s) | "
+                  + " | ".join(label.replace("(share)", "(%)") for k, label, _ in WEAR_KEYS if k.startswith("tau_r"))
+                  + " |", "|---|---|---|---|---|" + "---|" * sum(k.startswith("tau_r") for k, _l, _s in WEAR_KEYS)]
+        for g in ("ft-eso-los", "alos", "ilos"):
+            for case, by_law in tables["filters"].items():
+                m = by_law.get(g)
+                if m is None:
+                    continue
+                cells = [f"{100 * m[k]:.3g}" if share else fmt(m[k], 3)
+                         for k, _label, share in WEAR_KEYS if k.startswith("tau_r")]  # fmt: skip
+                lines.append(f"| {GUIDANCE_LABEL[g]} | {case} | {fmt(m['ye_max_m'], 3)} | {fmt(m['ye_rms_m'], 3)} | "
+                             f"{fmt(m['settling_time_s'], 3)} | " + " | ".join(cells) + " |")
     if timings:
         lines += ["", "| run | simulated (s) | wall (s) | real-time factor |", "|---|---|---|---|"]
         for name, tm in timings.items():
@@ -487,17 +512,18 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
     scenario = quick_scenario(150.0) if quick else PAPER_SCENARIO
     t0 = time.perf_counter()
     print(f"Tables 1-3: five runs{' (quick)' if quick else ''}", flush=True)
-    runs = run_all(scenario, dt=dt, workers=workers, progress=_print)
+    runs = run_all(scenario, dt=dt, workers=workers, jobs=RUNS + FILTER_RUNS, progress=_print)
     wall_total = time.perf_counter() - t0
     tables = tables_from_runs(runs)
     timings = {
-        f"{g} mass {m}": {"sim_s": float(r.t[-1]), "wall_s": r.wall_s, "rtf": r.rtf} for (g, m), r in runs.items()
+        f"{job[0]} mass {job[1]}" + (f" filters {job[2]}" if len(job) == 3 else ""):
+            {"sim_s": float(r.t[-1]), "wall_s": r.wall_s, "rtf": r.rtf} for job, r in runs.items()
     }
-    timings["five_runs_wall_s"] = wall_total
-    print(f"  five runs: {wall_total:.1f} s wall", flush=True)
+    timings["all_runs_wall_s"] = wall_total
+    print(f"  {len(runs)} runs: {wall_total:.1f} s wall", flush=True)
     md = tables_markdown(tables, scenario, timings)
     data = {"guidance": tables["guidance"], "mass": tables["mass"], "details": tables["details"],
-            "actuators": tables["actuators"]}  # fmt: skip
+            "actuators": tables["actuators"], "filters": tables["filters"]}  # fmt: skip
     if sensitivity:
         rows = lookahead_sensitivity(scenario=scenario, workers=workers)
         path_rows = path_sensitivity(scenario=scenario, workers=workers)
