@@ -3,7 +3,7 @@
 :func:`plan_route` plans the route of a
 :class:`~amsv_blocks.scenario_schema.ScenarioFile` through its poses and,
 with obstacles, around them; :func:`run_case` builds the file's loop on that
-path and simulates it (``run_scenario``'s steps on the avoided path), with a
+path and simulates it (``run_scenario`` on the avoided path), with a
 progress bar on request.
 """
 
@@ -11,13 +11,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import pathlib
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from amsv_blocks.scenario_schema import ScenarioFile, ScenarioFileError
+from amsv_blocks.simulate import SimulationDiverged
+
+from .run import run_scenario
 
 __all__ = ["PlannedRoute", "plan_route", "actuator_limits", "run_case"]
 
@@ -134,9 +136,8 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
         Further block-parameter overrides (e.g. the controllers' nominal
         model ``m11_nom``... of your ship), applied last.
     progress : bool
-        Show a progress bar over the simulated time (the run is then made in
-        pieces, each starting from the last one's state: the same run, bit
-        for bit).
+        Show a progress bar over the simulated time (``simulate``'s own:
+        the same run, bit for bit).
 
     Returns
     -------
@@ -162,81 +163,9 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     else:
         t_final = sc.t_final_s
     limits = {k: v for k, v in actuator_limits(sf).items() if math.isfinite(v)}
-    return _run_on_path(sf, route.path, t_final=t_final, seed=seed, params={**limits, **dict(params or {})},
-                        vessel=vessel, progress=progress)
-
-
-def _run_on_path(sf, path, *, t_final, seed, params, vessel=None, progress=False):
-    """``run_scenario``'s steps on a given path (the avoided one); the same result on the route's own."""
-    import time
-
-    from amsv_blocks.simulate import SimulationDiverged, simulate
-    from amsv_blocks.systems import run as _run
-    from amsv_blocks.systems.loops import build_loop
-
-    sc = sf.scenario
-    seed = sc.seed if seed is None else int(seed)
-    t0 = time.perf_counter()
-    block_params = {**sc.block_params(), **params}
-    # as run_scenario: the nav_* densities shape the sensor noise even without the filter block
-    nav_params = {k: v for k, v in {**dict(sc.params), **block_params}.items() if k.startswith("nav_")}
-    options = sc.loop_options()
-    if not options.get("navigation"):
-        block_params = {k: v for k, v in block_params.items() if not k.startswith("nav_")}
-    if vessel is not None:
-        options["vessel"] = vessel
-    loop = build_loop(sc.guidance, path, block_params, **options)
-    T = np.arange(int(round(t_final / sc.dt_s)) + 1) * sc.dt_s
-    U = _run.input_signals(sc, T, seed, nav_params or None)
-    X0 = _run.initial_state(loop, path, s0=sc.s0_m, y_e0=sc.y_e0_m, u0=sc.u_cruise, v0=sc.initial_sway())
     try:
-        if progress:
-            time_s, outputs, states = _simulate_in_pieces(simulate, loop, T, U, X0, sc.ye_guard_m, sf.source)
-        else:
-            resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m})
-            time_s = np.asarray(resp.time, dtype=float)
-            outputs = {n: np.asarray(resp.outputs[n], dtype=float) for n in loop.output_labels}
-            states = {n: np.asarray(resp.states[n], dtype=float) for n in loop.state_labels}
+        return run_scenario(sc.guidance, sc, t_final=t_final, seed=seed, params={**limits, **dict(params or {})},
+                            path=route.path, vessel=vessel, progress=progress)
     except SimulationDiverged as exc:
-        exc.add_note(f"{sf.source}: loop {sc.guidance!r}, seed {seed}")
+        exc.add_note(f"{sf.source}")
         raise
-    signals = dict(outputs)
-    for name, values in states.items():
-        signals.setdefault(name, values)
-    return _run.RunResult(sc.guidance, sc, sc.mass_scale, sc.dt_s, time_s, signals, time.perf_counter() - t0)
-
-
-def _simulate_in_pieces(simulate, loop, T, U, X0, guard, label, pieces: int = 40):
-    """The same fixed-step run as one ``simulate`` call, in pieces under a progress bar.
-
-    Each piece starts from the state the last one ended in, with the inputs
-    of its own samples, at a sample where the grid's step is bitwise its
-    first: the RK4 steps are those of one call, and the result is the same
-    bit for bit (tested).
-    """
-    from tqdm.auto import tqdm
-
-    n = len(T)
-    # a piece may start only where the grid's step is bitwise the first one: simulate takes
-    # a piece's step from its first interval, and k * 0.05 has steps that differ in the last bit
-    exact = np.flatnonzero(np.diff(T) == T[1] - T[0])
-    wanted = np.linspace(0, n - 1, min(pieces, n - 1) + 1).round().astype(int)[1:-1]
-    inner = exact[np.minimum(np.searchsorted(exact, wanted), len(exact) - 1)] if len(exact) else []
-    edges = np.unique(np.concatenate([[0], inner, [n - 1]])).astype(int)
-    out = {name: [] for name in loop.output_labels}
-    st = {name: [] for name in loop.state_labels}
-    x = X0
-    with tqdm(total=float(T[-1]), desc=f"simulating {pathlib.Path(label).stem}", unit="s",
-              bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]") as bar:
-        for i, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
-            Ui = {k: (v[a:b + 1] if np.ndim(v) else v) for k, v in U.items()}
-            resp = simulate(loop, T[a:b + 1], U=Ui, X0=x, divergence={"y_e": guard})
-            keep = slice(0 if i == 0 else 1, None)  # the first sample repeats the last piece's
-            for name in out:
-                out[name].append(np.asarray(resp.outputs[name], dtype=float)[keep])
-            for name in st:
-                st[name].append(np.asarray(resp.states[name], dtype=float)[keep])
-            x = np.asarray(resp.states)[:, -1]
-            bar.update(float(T[b] - T[a]))
-    cat = {k: np.concatenate(v) for k, v in {**out, **st}.items()}
-    return np.asarray(T, dtype=float), {k: cat[k] for k in out}, {k: cat[k] for k in st}

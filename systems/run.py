@@ -298,22 +298,25 @@ def _steady_thrust(loop, vessel_state: dict) -> tuple[float, float]:
     return float(np.clip(tau[0], -lim_u, lim_u)), float(np.clip(tau[1], -lim_r, lim_r))
 
 
-def scenario_initial_state(loop, scenario: Scenario) -> dict:
+def scenario_initial_state(loop, scenario: Scenario, path=None) -> dict:
     """:func:`initial_state` of a loop with the scenario's start.
 
     Parameters
     ----------
     loop : control.InterconnectedSystem
-        A loop of ``build_loop`` on ``scenario.path()``.
+        A loop of ``build_loop`` on ``path``.
     scenario : Scenario
         Its ``s0_m``, ``y_e0_m``, ``u_cruise`` and initial sway.
+    path : ReferencePath, optional
+        The loop's path; default ``scenario.path()``.
 
     Returns
     -------
     dict
         ``{"<block>.<state>": value}``.
     """
-    return initial_state(loop, scenario.path(), s0=scenario.s0_m, y_e0=scenario.y_e0_m,
+    path = scenario.path() if path is None else path
+    return initial_state(loop, path, s0=scenario.s0_m, y_e0=scenario.y_e0_m,
                          u0=scenario.u_cruise, v0=scenario.initial_sway())  # fmt: skip
 
 
@@ -326,6 +329,10 @@ def run_scenario(
     t_final: float | None = None,
     seed: int | None = None,
     params: dict | None = None,
+    path=None,
+    vessel=None,
+    backend: str = "auto",
+    progress: bool = False,
 ) -> RunResult:
     """Simulate one loop over a scenario.
 
@@ -349,6 +356,16 @@ def run_scenario(
     params : dict, optional
         Extra block-parameter overrides, applied after the scenario's; every
         key must belong to a block of this loop.
+    path : ReferencePath, optional
+        The path to follow instead of ``scenario.path()`` (an avoided
+        route); the start is placed on it the same way.
+    vessel : control.InputOutputSystem, optional
+        A ship of your own instead of the scenario's ``vessel_model`` (the
+        vessel signal contract of ``build_loop``, docs/own_ship.md).
+    backend : {"auto", "numba", "python"}
+        ``simulate``'s backend.
+    progress : bool
+        A progress bar over the simulated time.
 
     Returns
     -------
@@ -382,14 +399,17 @@ def run_scenario(
     options = sc.loop_options()
     if not options.get("navigation"):
         block_params = {k: v for k, v in block_params.items() if not k.startswith("nav_")}
-    loop = build_loop(guidance, sc.path(), block_params, **options)
+    if vessel is not None:
+        options["vessel"] = vessel
+    path = sc.path() if path is None else path
+    loop = build_loop(guidance, path, block_params, **options)
     T = _time_grid(t_end, step)
     U = input_signals(sc, T, seed, nav_params or None)
     # A loop without a rate-gyro reader (the wave filter) has no input n_r.
     U = {k: v for k, v in U.items() if k in loop.input_labels}
-    X0 = scenario_initial_state(loop, sc)
+    X0 = scenario_initial_state(loop, sc, path)
     try:
-        resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m})
+        resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m}, backend=backend, progress=progress)
     except SimulationDiverged as exc:
         exc.add_note(f"loop {guidance!r}, mass_scale {sc.mass_scale}, dt {step} s, seed {seed}")
         raise

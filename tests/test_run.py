@@ -22,7 +22,7 @@ STORED = {
 
 @pytest.fixture(scope="module")
 def quick_runs():
-    # Stored at the scenario's former step, 0.05 s (now 0.025 s: docs/wear.md).
+    # Stored at the scenario's former step, 0.05 s (now 0.0125 s: docs/wear.md).
     return {g: run_scenario(g, quick_scenario(120.0, dt_s=0.05)) for g in STORED}
 
 
@@ -84,3 +84,25 @@ def test_bad_run_arguments_raise(kw, match):
 def test_default_scenario_is_the_paper_one():
     res = run_scenario("ft-eso-los", t_final=1.0)
     assert res.scenario is PAPER_SCENARIO and res["y_e"][0] == pytest.approx(PAPER_SCENARIO.y_e0_m)
+
+
+def test_a_path_of_your_own_is_followed_as_the_scenario_path_would_be():
+    """``path=`` runs the same steps on another path: a hand-built loop on that path gives the same run."""
+    from amsv_blocks.planning import plan_path
+    from amsv_blocks.simulate import simulate
+    from amsv_blocks.systems import build_loop, initial_state
+
+    sc = quick_scenario(20.0)
+    path = plan_path([(0.0, 0.0, 0.3, 0.0), (1500.0, 600.0, 0.5, 0.0)])
+    res = run_scenario("alos", sc, path=path, backend="python")
+    loop = build_loop("alos", path, sc.block_params("alos"), **sc.loop_options())
+    T = np.arange(int(round(20.0 / sc.dt_s)) + 1) * sc.dt_s
+    U = {k: v for k, v in input_signals(sc, T, sc.seed).items() if k in loop.input_labels}
+    X0 = initial_state(loop, path, s0=sc.s0_m, y_e0=sc.y_e0_m, u0=sc.u_cruise, v0=sc.initial_sway())
+    ref = simulate(loop, T, U=U, X0=X0, backend="python")
+    np.testing.assert_array_equal(res["y_e"], np.asarray(ref.outputs["y_e"]))
+    np.testing.assert_array_equal(res["x"], np.asarray(ref.outputs["x"]))
+    # the default path is the scenario's: passing it changes nothing, and the compiled backend agrees
+    same = run_scenario("alos", sc, path=sc.path())
+    np.testing.assert_allclose(same["y_e"], run_scenario("alos", sc)["y_e"], rtol=0, atol=1e-9)
+    assert not np.allclose(same["x"], res["x"])
