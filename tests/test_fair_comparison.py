@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from amsv_blocks.analysis.steady_turn import feasible
 from amsv_blocks.analysis.studies import fair_comparison as fc
 from amsv_blocks.planning import plan_path, with_lead_in
-from amsv_blocks.systems.scenario import PAPER_POSES
+from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO
 
 TINY_T = 20.0  # s of simulated time per tiny run
 TINY_BUDGET = 4  # the smallest Nelder-Mead budget for two gains
@@ -40,11 +40,14 @@ def tiny_stage(tiny_gains, tmp_path_factory):
 def test_stage_writes_the_contracted_keys(tiny_stage):
     out, res = tiny_stage
     rep = json.loads(json.dumps(res["data"], default=float))  # JSON-ready
-    for key in ("train_seeds", "heldout_seeds", "optimizer", "evaluations_per_law", "cost"):
+    for key in ("train_seeds", "heldout_seeds", "optimizer", "evaluations_per_law", "cost", "step_s", "filters"):
         assert key in rep["protocol"]
+    assert rep["protocol"]["step_s"] == PAPER_SCENARIO.dt_s  # every run at the scenario's step
     assert rep["protocol"]["evaluations_per_law"] == TINY_BUDGET
     assert not set(rep["protocol"]["train_seeds"]) & set(rep["protocol"]["heldout_seeds"])
-    assert set(rep["regimes"]) == {"paper", "feasible"}
+    assert set(rep["regimes"]) == {"paper", "feasible", "feasible-filtered"}
+    assert rep["regimes"]["feasible-filtered"]["filters"] == fc.FILTERS and rep["regimes"]["feasible"]["filters"] == {}
+    assert rep["regimes"]["feasible-filtered"]["kappa_max_1pm"] == fc.FEASIBLE.kappa_max
     assert rep["regimes"]["paper"]["actuator_limits"] is False
     assert rep["regimes"]["feasible"]["actuator_limits"] is True
     assert rep["regimes"]["feasible"]["u_cruise_mps"] == fc.FEASIBLE.u_cruise
@@ -69,7 +72,7 @@ def test_stage_writes_the_contracted_keys(tiny_stage):
     import pandas as pd
 
     df = pd.read_parquet(out / "fair_comparison_runs.parquet")
-    assert len(df) == 2 * len(TINY_LAWS) * 3
+    assert len(df) == len(fc.REGIMES) * len(TINY_LAWS) * 3
     for col in ("law", "regime", "seed", "gains", "cost", "cost_ye_rms_m", "ye_rms_m", "diverged", "wall_time_s"):
         assert col in df.columns
     for f in res["files"]:
@@ -203,3 +206,23 @@ def test_unknown_regime_and_overlapping_seeds_are_refused():
         fc.regime_path("nowhere")
     with pytest.raises(ValueError, match="overlap"):
         fc.protocol((1, 2), (2, 3))
+
+
+def test_filtered_regime_runs_the_filters_at_the_scenario_step():
+    """The filtered regime is the feasible one with both wave filters; a ``dt`` halves the step."""
+    from amsv_blocks.systems.loops import build_loop
+
+    plain, filt = fc.regime_scenario("feasible"), fc.regime_scenario("feasible-filtered")
+    assert filt.wave_filter and filt.track_filter and not (plain.wave_filter or plain.track_filter)
+    assert filt.dt_s == plain.dt_s == PAPER_SCENARIO.dt_s and filt.actuator_limits
+    assert fc.regime_path("feasible-filtered") is fc.regime_path("feasible")
+    loop = build_loop("ft-eso-los", fc.regime_path("feasible"), filt.block_params("ft-eso-los"), **filt.loop_options())
+    assert {"wave_filter", "track_wave_filter"} <= {s.name for s in loop.syslist}
+    gains = {"Delta": 58.8, "lambda2": 400.0}
+    coarse = fc.run_signals("ft-eso-los", "feasible-filtered", 2001, gains, t_final=2.0)
+    fine = fc.run_signals("ft-eso-los", "feasible-filtered", 2001, gains, t_final=2.0, dt=filt.dt_s / 2)
+    assert np.diff(coarse["t"]) == pytest.approx(filt.dt_s) and np.diff(fine["t"]) == pytest.approx(filt.dt_s / 2)
+    # the same sea and start: the two steps agree at the shared instants
+    assert fine["y_e"][::2] == pytest.approx(coarse["y_e"], abs=1e-6)
+    with pytest.raises(ValueError, match="dt"):
+        fc.run_signals("ft-eso-los", "feasible", 2001, gains, t_final=2.0, dt=0.03)

@@ -21,6 +21,16 @@ Regimes (:data:`REGIMES`):
     planned with ``plan_path(..., kappa_max=...)`` after a straight lead-in
     (``with_lead_in``) on which the 30 m offset converges before the first
     turn; transient on the lead-in, turn tracking on the rest.
+``feasible-filtered``
+    The feasible regime with wave filtering in every loop (:data:`FILTERS`:
+    the heading wave filter, ``wave_filter=True``, and the cross-track
+    filter the ESO and the LOS read, ``track_filter=True``; their default
+    bandwidths, ``docs/wave_filter.md``), each law tuned again with the
+    filters on: the filter on/off comparison under one protocol.
+
+Every run integrates at the scenario's step (``Scenario.dt_s``, the step
+the step check passes at); ``step_check --fair`` re-scores the tuned gains at
+half the step.
 
 The protocol (:data:`FAIR_COST`, :data:`GAIN_SPACES`, :data:`TRAIN_SEEDS`,
 :data:`HELDOUT_SEEDS`): every law tunes its look-ahead and its own gain (the
@@ -69,7 +79,7 @@ from amsv_blocks.analysis import stats, tuning
 from amsv_blocks.simulate import SimulationDiverged
 
 __all__ = [
-    "FAIR_DT_S",
+    "FILTERS",
     "LAWS",
     "ORACLE",
     "REGIMES",
@@ -100,7 +110,9 @@ __all__ = [
 LAWS = ("ft-eso-los", "eso-los", "alos", "ilos", "los-true-beta")
 #: Fed the true sideslip: an upper bound, not a realisable law.
 ORACLE = "los-true-beta"
-REGIMES = ("paper", "feasible")
+REGIMES = ("paper", "feasible", "feasible-filtered")
+#: Loop options of the filtered regime (the filters' own defaults).
+FILTERS = {"wave_filter": True, "track_filter": True}
 #: Wave seeds of the tuning (the same for every law and regime).
 TRAIN_SEEDS = (1001, 1002)
 #: Held-out wave seeds, never used in tuning.
@@ -134,7 +146,8 @@ GAIN_SPACES = {
 
 #: Held-out metrics (per run) summarised in the report.
 HELDOUT_METRICS = ("ye_rms_m", "ye_max_m", "tau_r_rms_Nm", "settling_time_s", "overshoot_pct",
-                   "tau_r_rate_mean_Nmps", "tau_r_at_limit_frac", "tau_r_sign_changes_per_min", "cost")
+                   "tau_r_rate_mean_Nmps", "tau_r_at_limit_frac", "tau_r_sign_changes_per_min",
+                   "tau_r_power_band_frac", "cost")
 
 #: The stored tuned gains (written by ``--tune``).
 GAINS_FILE = pathlib.Path(__file__).resolve().parents[2] / "amsv_blocks" / "data" / "fair_gains.json"
@@ -180,7 +193,7 @@ def regime_path(regime: str):
 
     Parameters
     ----------
-    regime : {"paper", "feasible"}
+    regime : {"paper", "feasible", "feasible-filtered"}
         The regime.
 
     Returns
@@ -197,13 +210,11 @@ def regime_path(regime: str):
 
     if regime == "paper":
         return PAPER_SCENARIO.path()
+    if regime == "feasible-filtered":  # the same path (and the same object)
+        return regime_path("feasible")
     if regime == "feasible":
         return plan_path(with_lead_in(np.asarray(PAPER_POSES), FEASIBLE.lead_in_m), kappa_max=FEASIBLE.kappa_max)
     raise ValueError(f"regime must be one of {REGIMES}, got {regime!r}")
-
-
-#: Step (s) of the comparison's runs: the one its gains were tuned at.
-FAIR_DT_S = 0.05
 
 
 @functools.lru_cache(maxsize=4)
@@ -213,11 +224,11 @@ def regime_scenario(regime: str):
     ``Scenario`` has no curvature bound yet: the path is :func:`regime_path`,
     and the scenario carries the rest (speed, limits flag, sea, start,
     step). ``steady_start_s`` is where turn tracking starts: 600 s in the
-    paper regime, the end of the lead-in in the feasible one.
+    paper regime, the end of the lead-in in the feasible ones.
 
     Parameters
     ----------
-    regime : {"paper", "feasible"}
+    regime : {"paper", "feasible", "feasible-filtered"}
         The regime.
 
     Returns
@@ -235,12 +246,10 @@ def regime_scenario(regime: str):
         poses = tuple(tuple(float(c) for c in p) for p in with_lead_in(np.asarray(PAPER_POSES), FEASIBLE.lead_in_m))
         sc = dataclasses.replace(PAPER_SCENARIO, poses=poses, u_cruise=FEASIBLE.u_cruise, actuator_limits=True,
                                  steady_start_s=FEASIBLE.lead_in_m / FEASIBLE.u_cruise)
+        if regime == "feasible-filtered":
+            sc = dataclasses.replace(sc, **FILTERS)
     t_final = math.floor((path.length - sc.s0_m - sc.end_margin_m) / sc.u_cruise / sc.noise_dt_s) * sc.noise_dt_s
-    # The stored gains (amsv_blocks/data/fair_gains.json) and the held-out
-    # numbers of docs/fair_comparison.md were made at this step; the paper
-    # scenario has since moved to 0.025 s (docs/wear.md). Re-tune before
-    # changing it here.
-    return dataclasses.replace(sc, t_final_s=round(t_final, 9), dt_s=FAIR_DT_S)
+    return dataclasses.replace(sc, t_final_s=round(t_final, 9))
 
 
 def law_available(law: str) -> str:
@@ -288,7 +297,8 @@ def actuator_model() -> str:
     return "controller clipping: surge tau_u_max = 9.0e5 N, heading tau_r_max = 7.8e6 N m (static, no lag)"
 
 
-def run_signals(law: str, regime: str, seed: int, gains: Mapping, t_final: float | None = None) -> dict:
+def run_signals(law: str, regime: str, seed: int, gains: Mapping, t_final: float | None = None,
+                dt: float | None = None) -> dict:
     """Simulate one law in one regime on one sea; its signals on the time grid.
 
     Parameters
@@ -303,6 +313,8 @@ def run_signals(law: str, regime: str, seed: int, gains: Mapping, t_final: float
         The law's free parameters (block-parameter overrides).
     t_final : float, optional
         Simulated time (s); default the regime's whole path.
+    dt : float, optional
+        RK4 step (s); default the scenario's (the step check halves it).
 
     Returns
     -------
@@ -324,6 +336,8 @@ def run_signals(law: str, regime: str, seed: int, gains: Mapping, t_final: float
     if reason:
         raise ValueError(f"run_signals: law {law!r} unavailable: {reason}")
     sc = regime_scenario(regime)
+    if dt is not None:
+        sc = dataclasses.replace(sc, dt_s=float(dt))  # validated: a positive divisor of noise_dt_s
     path = regime_path(regime)
     params = {**sc.block_params(law), **{k: float(v) for k, v in gains.items()}}
     options = sc.loop_options()
@@ -358,10 +372,12 @@ def _train_signals(law, gains, seed, regime, t_final):
 # ----------------------------------------------------------------------------------------------
 
 _NAN_ROW_KEYS = HELDOUT_METRICS + ("cost_ye_rms_m", "cost_effort", "cost_rate_r", "cost_f_sat", "cost_f_10",
-                                   "tau_u_rms_N", "tau_u_rate_mean_Nps", "tau_u_at_limit_frac", "work_J")
+                                   "tau_r_power_above_f_high_frac", "tau_u_rms_N", "tau_u_rate_mean_Nps",
+                                   "tau_u_at_limit_frac", "work_J")
 
 
-def score_run(law: str, regime: str, seed: int, gains: Mapping, t_final: float | None = None) -> dict:
+def score_run(law: str, regime: str, seed: int, gains: Mapping, t_final: float | None = None,
+              dt: float | None = None) -> dict:
     """One held-out run as a row of the campaign table (a divergence is a row).
 
     Turn tracking (``ye_rms_m``, ``ye_max_m``, ``tau_r_rms_Nm`` and the wear
@@ -379,6 +395,8 @@ def score_run(law: str, regime: str, seed: int, gains: Mapping, t_final: float |
         The law's tuned parameters.
     t_final : float, optional
         Simulated time (s); default the whole path.
+    dt : float, optional
+        RK4 step (s); default the scenario's.
 
     Returns
     -------
@@ -388,7 +406,7 @@ def score_run(law: str, regime: str, seed: int, gains: Mapping, t_final: float |
     """
     sc = regime_scenario(regime)
     try:
-        sig = run_signals(law, regime, seed, gains, t_final)
+        sig = run_signals(law, regime, seed, gains, t_final, dt)
     except SimulationDiverged as exc:
         row = {k: math.nan for k in _NAN_ROW_KEYS}
         row["cost"] = FAIR_COST.penalty_diverged
@@ -410,7 +428,9 @@ def score_run(law: str, regime: str, seed: int, gains: Mapping, t_final: float |
         "tau_r_rate_mean_Nmps": act["tau_r_rate_mean"],
         "tau_r_at_limit_frac": act["tau_r_at_limit_frac"],
         "tau_r_sign_changes_per_min": act["tau_r_sign_changes_per_min"],
+        "tau_r_power_band_frac": act["tau_r_power_band_frac"],
         "cost": terms["cost"],
+        "tau_r_power_above_f_high_frac": act["tau_r_power_above_f_high_frac"],
         "tau_u_rms_N": act["tau_u_rms"],
         "tau_u_rate_mean_Nps": act["tau_u_rate_mean"],
         "tau_u_at_limit_frac": act["tau_u_at_limit_frac"],
@@ -444,8 +464,11 @@ def protocol(train_seeds=TRAIN_SEEDS, heldout_seeds=HELDOUT_SEEDS, budget: int =
     Returns
     -------
     dict
-        ``train_seeds``, ``heldout_seeds``, ``optimizer``, ``evaluations_per_law``, ``cost``, ``gain_spaces``.
+        ``train_seeds``, ``heldout_seeds``, ``optimizer``, ``evaluations_per_law``, ``step_s`` (the
+        RK4 step of every run), ``filters`` (the filtered regime's loop options), ``cost``, ``gain_spaces``.
     """
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
+
     if not tuning.seeds_disjoint(train_seeds, heldout_seeds):
         raise ValueError(f"held-out seeds {list(heldout_seeds)} overlap the training seeds {list(train_seeds)}")
     c = FAIR_COST
@@ -455,6 +478,8 @@ def protocol(train_seeds=TRAIN_SEEDS, heldout_seeds=HELDOUT_SEEDS, budget: int =
         "optimizer": (f"scipy.optimize.minimize Nelder-Mead in log-gains, box bounds, initial step log 2, "
                       f"hard budget of {int(budget)} cost evaluations x {len(train_seeds)} training seeds"),
         "evaluations_per_law": int(budget),
+        "step_s": float(PAPER_SCENARIO.dt_s),
+        "filters": dict(FILTERS),
         "cost": {
             "formula": "RMS(y_e) + w RMS(tau_r)/tau_r_scale + w_rate mean|dtau_r/dt|/tau_r_scale + w_sat f_sat "
                        "+ penalty_10 f_10 (whole run); diverged: penalty_diverged",
@@ -673,11 +698,12 @@ def summarise_table(df, gains: Mapping) -> dict:
             "actuator_limits": bool(sc.actuator_limits),
             "actuator_model": actuator_model() if sc.actuator_limits else "none",
             "u_cruise_mps": float(sc.u_cruise),
-            "kappa_max_1pm": FEASIBLE.kappa_max if regime == "feasible" else None,
+            "kappa_max_1pm": None if regime == "paper" else FEASIBLE.kappa_max,
+            "filters": dict(FILTERS) if regime == "feasible-filtered" else {},
             "path_peak_kappa_1pm": kappa_peak,
             "path_length_m": float(path.length),
             "transient_window_s": [0.0, float(sc.steady_start_s)],
-            "lead_in_m": FEASIBLE.lead_in_m if regime == "feasible" else 0.0,
+            "lead_in_m": 0.0 if regime == "paper" else FEASIBLE.lead_in_m,
             "laws": {},
         }
         sub = df[df["regime"] == regime] if len(df) else df
@@ -760,8 +786,8 @@ def _figure_boxes(out: pathlib.Path, df, regime: str) -> pathlib.Path:
     import matplotlib.pyplot as plt
 
     sub = df[(df["regime"] == regime) & (~df["diverged"])] if len(df) else df
-    shown = HELDOUT_METRICS[:8]
-    fig, axes = plt.subplots(2, 4, figsize=(14, 6.5))
+    shown = HELDOUT_METRICS
+    fig, axes = plt.subplots(2, 5, figsize=(17, 6.5))
     for ax, m in zip(axes.ravel(), shown):
         laws = [law for law in LAWS if len(sub) and (sub["law"] == law).any()]
         data = [sub[sub["law"] == law][m].dropna().to_numpy(dtype=float) for law in laws]
@@ -816,14 +842,15 @@ def _markdown(report: Mapping) -> str:
     lines = [f"Protocol: {report['protocol']['optimizer']}; training seeds {report['protocol']['train_seeds']}, "
              f"{len(report['protocol']['heldout_seeds'])} held-out seeds. Gains: {report['gains_source']}.", ""]
     for regime, entry in report["regimes"].items():
+        filters = ", ".join(k for k, v in entry.get("filters", {}).items() if v) or "none"
         lines += [f"### Regime `{regime}` (limits {'on' if entry['actuator_limits'] else 'off'}, "
-                  f"U = {entry['u_cruise_mps']} m/s, kappa_max = {entry['kappa_max_1pm']})", "",
+                  f"U = {entry['u_cruise_mps']} m/s, kappa_max = {entry['kappa_max_1pm']}, filters: {filters})", "",
                   "| law | gains | diverged | y_e RMS (m) | y_e max (m) | tau_r RMS (N m) | settling (s) | "
-                  "overshoot (%) | tau_r rate (N m/s) | at limit | cost |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "overshoot (%) | tau_r rate (N m/s) | at limit | reversals (1/min) | wave band | cost |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for law, le in entry["laws"].items():
             if not le.get("available"):
-                lines.append(f"| {law} | unavailable: {le['reason']} |||||||||")
+                lines.append(f"| {law} | unavailable: {le['reason']} |||||||||||")
                 continue
             h = le["heldout"]
 
@@ -834,7 +861,8 @@ def _markdown(report: Mapping) -> str:
             g = ", ".join(f"{k} = {v:.4g}" for k, v in le["gains"].items())
             lines.append(f"| {le['label']} | {g} | {le['diverged']}/{le['n_heldout']} | {f('ye_rms_m')} | "
                          f"{f('ye_max_m')} | {f('tau_r_rms_Nm')} | {f('settling_time_s')} | {f('overshoot_pct')} | "
-                         f"{f('tau_r_rate_mean_Nmps')} | {f('tau_r_at_limit_frac')} | {f('cost')} |")
+                         f"{f('tau_r_rate_mean_Nmps')} | {f('tau_r_at_limit_frac')} | "
+                         f"{f('tau_r_sign_changes_per_min')} | {f('tau_r_power_band_frac')} | {f('cost')} |")
         lines.append("")
     return "\n".join(lines)
 
@@ -954,6 +982,8 @@ def main(argv=None) -> None:
     ap.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="evaluations per law (default %(default)s)")
     ap.add_argument("--law", action="append", dest="laws", choices=LAWS,
                     help="with --tune: tune only this law (repeatable), merged into the existing gains file")
+    ap.add_argument("--regime", action="append", dest="regimes", choices=REGIMES,
+                    help="with --tune: tune only this regime (repeatable), merged into the existing gains file")
     ap.add_argument("--gains", default=str(GAINS_FILE), help="gains file (default: the stored one)")
     ap.add_argument("--campaign", action="store_true", help="the full held-out campaign on Dask")
     ap.add_argument("--out", default="results", help="output folder of the campaign")
@@ -964,11 +994,13 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     if args.tune:
         t0 = time.perf_counter()
-        data = tune_regimes(args.budget, t_final=args.t_final, laws=args.laws or LAWS)
-        if args.laws and pathlib.Path(args.gains).exists():
+        data = tune_regimes(args.budget, t_final=args.t_final, laws=args.laws or LAWS,
+                            regimes=args.regimes or REGIMES)
+        if (args.laws or args.regimes) and pathlib.Path(args.gains).exists():
             old = load_gains(args.gains)
             if old["protocol"] != json.loads(json.dumps(data["protocol"])) or old["actuator_model"] != data["actuator_model"]:
-                raise SystemExit("--law: the gains file was tuned under another protocol or actuator model; tune all laws")
+                raise SystemExit("--law/--regime: the gains file was tuned under another protocol or actuator "
+                                 "model; tune all laws and regimes")
             for regime, laws in data["regimes"].items():
                 old["regimes"].setdefault(regime, {}).update(laws)
             data = old
