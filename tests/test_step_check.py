@@ -131,3 +131,22 @@ def test_fair_rows_enter_with_not_finite_values_as_missing(tmp_path, monkeypatch
     cost = fair["ilos feasible seed 2001.cost"]  # 3.0 -> 2.5: 20 % relative
     assert cost["changes"][0] == pytest.approx(0.2) and not cost["ok"]
     assert "**Fair comparison**" in (tmp_path / "step_check.md").read_text()
+
+
+def test_fair_rows_are_the_comparisons_own_scores_at_the_step(tmp_path):
+    """One tuned law from a gains file: its row at a step is ``score_run`` at that step."""
+    from amsv_blocks.analysis.studies import fair_comparison as fc
+
+    gains = {"alos": {"available": True, "gains": {"Delta_alos": 381.0, "gamma_alos": 3.5e-6}},
+             "ilos": {"available": False, "reason": "not tuned"}}  # fmt: skip
+    path = tmp_path / "gains.json"
+    path.write_text(json.dumps({"regimes": {"paper": gains}}))
+    step = quick_scenario(10.0).dt_s * 2
+    rows = sc_mod.fair_rows(step, quick=True, workers=1, gains_path=path)
+    assert list(rows) == ["alos paper seed 2001"]  # the unavailable law is left out
+    ref = fc.score_run("alos", "paper", 2001, gains["alos"]["gains"], 150.0, step)
+    row = rows["alos paper seed 2001"]
+    assert set(row) == set(ref)
+    for k, v in ref.items():  # NaN (not settled) equals NaN here
+        assert row[k] == v or (isinstance(v, float) and math.isnan(v) and math.isnan(row[k])), k
+    assert set(sc_mod.FAIR_KEYS) <= set(ref)

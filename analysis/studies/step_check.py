@@ -238,7 +238,8 @@ def compare_tables(coarse: dict, fine: dict) -> list[dict]:
     return rows
 
 
-def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int | None = None) -> dict:
+def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int | None = None,
+              gains_path=None) -> dict:
     """The fair comparison's held-out rows at one step, with the stored tuned gains.
 
     Parameters
@@ -251,6 +252,8 @@ def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int |
         Held-out seeds.
     workers : int, optional
         Processes (default two).
+    gains_path : str or Path, optional
+        The tuned gains (default the stored ``fair_gains.json``).
 
     Returns
     -------
@@ -262,7 +265,7 @@ def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int |
 
     from . import fair_comparison as fc
 
-    gains = fc.load_gains()
+    gains = fc.load_gains(fc.GAINS_FILE if gains_path is None else gains_path)
     jobs = [(law, regime, int(seed), entry["gains"], 150.0 if quick else None, step)
             for regime in fc.REGIMES for law, entry in gains["regimes"].get(regime, {}).items()
             if entry.get("available") for seed in seeds]  # fmt: skip
