@@ -37,8 +37,10 @@ static (:data:`SPEC`, no states, direct feedthrough) and with the limits at
 ``inf`` it returns its input unchanged, bit for bit, so a loop with the
 actuator reproduces the loop without it exactly, with the same state vector
 (same ``X0`` layout, same linearisation, no spurious zero eigenvalue). With a
-lag (:data:`SPEC_LAG`) the applied forces are states and the block has no
-feedthrough (it breaks the algebraic path controller -> plant).
+lag (:data:`SPEC_LAG`) the applied forces are states and have no
+feedthrough (the lag breaks the algebraic path controller -> plant); only
+the saturated command ``tau_r_sat``, which the baselines' anti-windup
+reads, passes straight through.
 :func:`actuator_block` chooses the spec from the parameters; a parameter set
 that needs the other spec raises ``ValueError`` naming the key (rebuild the
 block instead).
@@ -218,7 +220,7 @@ def saturate(x, lim):
 
 @compilable
 def actuator_output(t, x, u, tau_u_max, tau_r_max):
-    """Static actuator: ``(sat(tau_u_c), sat(tau_r_c))``.
+    """Static actuator: ``(sat(tau_u_c), sat(tau_r_c), sat(tau_r_c))``.
 
     Parameters
     ----------
@@ -234,9 +236,11 @@ def actuator_output(t, x, u, tau_u_max, tau_r_max):
     Returns
     -------
     tuple of float
-        ``(tau_u, tau_r)``.
+        ``(tau_u, tau_r, tau_r_sat)``: without a lag the applied moment is
+        the saturated command.
     """
-    return (saturate(u[0], tau_u_max), saturate(u[1], tau_r_max))
+    tau_r = saturate(u[1], tau_r_max)
+    return (saturate(u[0], tau_u_max), tau_r, tau_r)
 
 
 @compilable
@@ -270,7 +274,7 @@ def actuator_lag_update(t, x, u, tau_u_max, tau_r_max, T_u_act, T_r_act, rate_u_
 
 @compilable
 def actuator_lag_output(t, x, u, tau_u_max, tau_r_max):
-    """Lagged actuator outputs: the states, saturated (a guard; the lag keeps them inside).
+    """Lagged actuator outputs: the states, saturated (a guard; the lag keeps them inside), and the saturated command.
 
     Parameters
     ----------
@@ -279,16 +283,19 @@ def actuator_lag_output(t, x, u, tau_u_max, tau_r_max):
     x : array_like
         ``[tau_u, tau_r]``.
     u : array_like
-        Unused (no feedthrough).
+        ``[tau_u_c, tau_r_c]``: only ``tau_r_sat`` reads it.
     tau_u_max, tau_r_max : float
         Limits (N, N m).
 
     Returns
     -------
     tuple of float
-        ``(tau_u, tau_r)``.
+        ``(tau_u, tau_r, tau_r_sat)``; ``tau_r_sat = sat(tau_r_c)`` is what
+        the lag is heading for, so ``tau_r_c - tau_r_sat`` is the excess of
+        the saturation alone, not the lag's tracking error (the
+        anti-windup of ALOS and ILOS reads it).
     """
-    return (saturate(x[0], tau_u_max), saturate(x[1], tau_r_max))
+    return (saturate(x[0], tau_u_max), saturate(x[1], tau_r_max), saturate(u[1], tau_r_max))
 
 
 @compilable
@@ -350,10 +357,10 @@ SPEC = BlockSpec(
     name="actuator",
     states=(),
     inputs=("tau_u_c", "tau_r_c"),
-    outputs=("tau_u", "tau_r"),
+    outputs=("tau_u", "tau_r", "tau_r_sat"),
     defaults=DEFAULT_PARAMS,
     output=actuator_output,
-    feedthrough={"tau_u": ("tau_u_c",), "tau_r": ("tau_r_c",)},
+    feedthrough={"tau_u": ("tau_u_c",), "tau_r": ("tau_r_c",), "tau_r_sat": ("tau_r_c",)},
     validate=validate_params,
 )
 
@@ -361,11 +368,11 @@ SPEC_LAG = BlockSpec(
     name="actuator",
     states=("tau_u", "tau_r"),
     inputs=("tau_u_c", "tau_r_c"),
-    outputs=("tau_u", "tau_r"),
+    outputs=("tau_u", "tau_r", "tau_r_sat"),
     defaults=DEFAULT_PARAMS,
     output=actuator_lag_output,
     update=actuator_lag_update,
-    feedthrough={},
+    feedthrough={"tau_r_sat": ("tau_r_c",)},
     validate=validate_lag_params,
 )
 
@@ -391,6 +398,8 @@ def actuator_block(params: dict | None = None, name: str = "actuator") -> Block:
     -------
     tau_u : applied surge force (N): to the vessel and the FGO
     tau_r : applied yaw moment (N m): to the vessel and the FGO
+    tau_r_sat : saturated command ``sat(tau_r_c)`` (N m): to the baselines'
+        anti-windup (equal to ``tau_r`` without a lag)
 
     Parameters
     ----------

@@ -372,6 +372,9 @@ def build_loop(
     # A user's vessel may have outputs beyond the contract: declared unused.
     vessel_sys = next(s for s in syslist if s.name == "vessel")
     spare = [f"vessel.{o}" for o in vessel_sys.output_labels if o not in VESSEL_OUTPUTS]
+    # The saturated command is read by the baselines' anti-windup only.
+    if not any(source == "actuator.tau_r_sat" for _dest, source in pairs):
+        spare.append("actuator.tau_r_sat")
 
     with warnings.catch_warnings():
         # An unused signal is a wiring mistake here, not a warning to skim past.

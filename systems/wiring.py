@@ -107,20 +107,21 @@ _GUIDANCE_CONNECTIONS = {
         ("los.gamma_p", "reference.gamma_p"),
         ("los.beta_hat", "eso.beta_hat"),
     ],
-    # the anti-windup reads the commanded and the applied yaw moment
+    # the anti-windup reads the commanded yaw moment and its saturation (not the
+    # lagged applied moment: the lag's tracking error is no saturation)
     "alos": [
         ("alos.y_e", "reference.y_e"),
         ("alos.gamma_p", "reference.gamma_p"),
         ("alos.U", "vessel.U"),
         ("alos.tau_r_c", "heading.tau_r"),
-        ("alos.tau_r", "actuator.tau_r"),
+        ("alos.tau_r", "actuator.tau_r_sat"),
     ],
     "ilos": [
         ("ilos.y_e", "reference.y_e"),
         ("ilos.gamma_p", "reference.gamma_p"),
         ("ilos.U", "vessel.U"),
         ("ilos.tau_r_c", "heading.tau_r"),
-        ("ilos.tau_r", "actuator.tau_r"),
+        ("ilos.tau_r", "actuator.tau_r_sat"),
     ],
     "eso-los": _ESO_CONNECTIONS
     + [

@@ -23,7 +23,8 @@ limits = st.floats(min_value=1e-3, max_value=1e9, allow_nan=False)
 def test_defaults_give_the_static_identity_without_states():
     blk = act.actuator_block()
     assert blk.nstates == 0 and blk.spec is act.SPEC
-    assert blk.spec.feedthrough_matrix().tolist() == [[True, False], [False, True]]
+    # rows: tau_u, tau_r, tau_r_sat; columns: tau_u_c, tau_r_c
+    assert blk.spec.feedthrough_matrix().tolist() == [[True, False], [False, True], [False, True]]
 
 
 @settings(max_examples=200, deadline=None)
@@ -31,7 +32,7 @@ def test_defaults_give_the_static_identity_without_states():
 def test_identity_when_off_is_exact(a, b):
     blk = act.actuator_block()
     y = blk.output(0.0, np.zeros(0), np.array([a, b]))
-    assert y[0] == a and y[1] == b  # bit for bit, not approximately
+    assert y[0] == a and y[1] == b and y[2] == b  # bit for bit, not approximately
 
 
 @settings(max_examples=200, deadline=None)
@@ -65,6 +66,23 @@ def test_lag_step_response_is_one_minus_exp():
     resp = _step(blk, T, (3.0e5, -2.0e6))
     np.testing.assert_allclose(resp.outputs["tau_u"], 3.0e5 * (1 - np.exp(-T / T_u)), rtol=1e-8, atol=1e-3)
     np.testing.assert_allclose(resp.outputs["tau_r"], -2.0e6 * (1 - np.exp(-T / T_r)), rtol=1e-8, atol=1e-2)
+
+
+def test_the_saturated_command_passes_straight_through_the_lag():
+    """``tau_r_sat = sat(tau_r_c)`` at once, while ``tau_r`` lags: the anti-windup sees saturation only."""
+    lim = 7.8e6
+    blk = act.actuator_block({"T_u_act": 1.0, "T_r_act": 1.0, "tau_r_max": lim})
+    assert blk.spec.feedthrough_matrix().tolist() == [[False, False], [False, False], [False, True]]
+    T = np.arange(0.0, 5.0 + 1e-9, 0.01)
+    below, above = _step(blk, T, (0.0, 0.5 * lim)), _step(blk, T, (0.0, 3.0 * lim))
+    np.testing.assert_array_equal(below.outputs["tau_r_sat"], 0.5 * lim)  # no saturation: no excess
+    np.testing.assert_array_equal(above.outputs["tau_r_sat"], lim)
+    assert below.outputs["tau_r"][1] < 0.01 * lim  # the applied moment is still lagging
+    from amsv_blocks.ilos import ilos_aw_update, ilos_update
+
+    # unsaturated, lagging: the ILOS integrator runs as the plain law (gate 1)
+    u = np.array([12.0, 0.0, 2.25, 0.5 * lim, 0.5 * lim])
+    assert ilos_aw_update(0.0, np.array([0.3]), u, 80.0, 4.0) == ilos_update(0.0, np.array([0.3]), u[:3], 80.0, 4.0)
 
 
 def test_lag_saturates_the_command_before_lagging():

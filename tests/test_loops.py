@@ -443,8 +443,9 @@ def test_actuator_sits_between_the_controllers_and_everything_that_uses_the_forc
         assert ("actuator.tau_u_c", "surge.tau_u") in pairs and ("actuator.tau_r_c", "heading.tau_r") in pairs
         assert not any(src in ("surge.tau_u", "heading.tau_r") and not d.startswith("actuator.")
                        and not d.endswith(".tau_r_c") for d, src in pairs)  # fmt: skip
-        if guidance in ("alos", "ilos"):  # the anti-windup reads both moments
-            assert (f"{guidance}.tau_r_c", "heading.tau_r") in pairs and (f"{guidance}.tau_r", "actuator.tau_r") in pairs
+        if guidance in ("alos", "ilos"):  # the anti-windup reads the command and its saturation, not the lag
+            assert (f"{guidance}.tau_r_c", "heading.tau_r") in pairs
+            assert (f"{guidance}.tau_r", "actuator.tau_r_sat") in pairs
         assert {"tau_u_c", "tau_r_c"} <= set(loop.output_labels)
 
 
