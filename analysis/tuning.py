@@ -293,7 +293,9 @@ class GainSpace:
             Gain name -> value.
         """
         lo, hi = np.log(self.lower), np.log(self.upper)
-        return {n: float(math.exp(v)) for n, v in zip(self.names, np.clip(z, lo, hi))}
+        # clipped again after exp: exp(log(b)) can miss the bound b by an ulp
+        return {n: float(min(max(math.exp(v), a), b))
+                for n, v, a, b in zip(self.names, np.clip(z, lo, hi), self.lower, self.upper)}  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True)

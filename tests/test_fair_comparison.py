@@ -226,3 +226,22 @@ def test_filtered_regime_runs_the_filters_at_the_scenario_step():
     assert fine["y_e"][::2] == pytest.approx(coarse["y_e"], abs=1e-6)
     with pytest.raises(ValueError, match="dt"):
         fc.run_signals("ft-eso-los", "feasible", 2001, gains, t_final=2.0, dt=0.03)
+
+
+def test_rows_of_earlier_gains_in_a_resumed_table_do_not_count(tiny_gains, tmp_path):
+    """Re-tuned gains on the same table: the old rows stay in the file, the summary counts the new ones."""
+    import pandas as pd
+
+    data, path = tiny_gains
+    out = tmp_path / "stage"
+    fc.make_fair_comparison(out, gains_path=path, seeds=(2001, 2002), t_final=TINY_T, workers=0)
+    moved = json.loads(path.read_text())
+    entry = moved["regimes"]["paper"]["alos"]
+    entry["gains"] = {k: v * 1.1 for k, v in entry["gains"].items()}
+    other = fc.write_gains(moved, tmp_path / "moved.json")
+    res = fc.make_fair_comparison(out, gains_path=other, seeds=(2001, 2002), t_final=TINY_T, workers=0)
+    table = pd.read_parquet(out / "fair_comparison_runs.parquet")
+    assert len(table[(table.law == "alos") & (table.regime == "paper")]) == 4  # old and new rows kept
+    summary = res["data"]["regimes"]["paper"]["laws"]["alos"]
+    assert summary["n_heldout"] == 2 and summary["gains"] == entry["gains"]
+    assert res["data"]["n_runs"] == len(fc.REGIMES) * len(TINY_LAWS) * 2

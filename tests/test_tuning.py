@@ -141,3 +141,13 @@ def test_pareto_front_against_brute_force():
         assert (i in front) == (not dominated)
     idx = tuning.pareto_front(e, f)
     assert np.all(np.diff(f[idx]) >= 0) and np.all(np.diff(e[idx]) < 0)
+
+
+def test_gains_at_a_bound_stay_inside_it():
+    """exp(log(b)) misses some bounds by an ulp (1e-4 -> 1.0000000000000009e-4): the gains stay inside."""
+    space = tuning.GainSpace(("gamma", "Delta"), (1e-7, 10.0), (1e-4, 2000.0), (3.5e-6, 381.0))
+    for z in (np.log([1e-4, 10.0]), np.array([5.0, -5.0]), np.array([-40.0, 40.0])):
+        g = space.to_gains(z)
+        for name, lo, hi in zip(space.names, space.lower, space.upper):
+            assert lo <= g[name] <= hi, (name, g[name])
+    assert space.to_gains(np.log([1e-4, 10.0]))["gamma"] == 1e-4  # the upper bound itself, not an ulp above

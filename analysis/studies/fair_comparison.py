@@ -913,6 +913,9 @@ def make_fair_comparison(out_dir, quick: bool = False, *, gains_path=GAINS_FILE,
     t0 = time.perf_counter()
     df = run_heldout(tasks, table, workers=workers, scheduler=scheduler, t_final=t_final, progress=progress)
     wall = time.perf_counter() - t0
+    # The table keeps rows of earlier gains (resumable campaigns); only this gains file's rows count.
+    keys = {t.key for t in tasks}
+    df = df[df["key"].isin(keys)].reset_index(drop=True) if len(df) else df
     regimes = summarise_table(df, gains)
     files = [str(table), str(_figure_region(out))]
     for regime in REGIMES:
