@@ -150,3 +150,42 @@ def test_fair_rows_are_the_comparisons_own_scores_at_the_step(tmp_path):
     for k, v in ref.items():  # NaN (not settled) equals NaN here
         assert row[k] == v or (isinstance(v, float) and math.isnan(v) and math.isnan(row[k])), k
     assert set(sc_mod.FAIR_KEYS) <= set(ref)
+
+
+def test_study_runs_are_the_studies_own_loops_and_enter_the_check(tmp_path, monkeypatch):
+    from amsv_blocks.analysis.studies.low_sideslip import variant_scenarios
+    from amsv_blocks.analysis.studies.navigation import navigation_cases
+
+    jobs = sc_mod.study_jobs(quick=True)
+    nav = navigation_cases(quick_scenario())
+    assert jobs["navigation filtered_bias"] == ("ft-eso-los", nav["filtered_bias"])
+    assert "navigation perfect" not in jobs  # the table run itself
+    direct = variant_scenarios(quick=True)["direct-1p5mps-calm"][1]
+    assert {jobs[f"low-sideslip direct-1p5mps-calm {g}"] for g in ("ft-eso-los", "alos", "ilos")} == {
+        (g, direct) for g in ("ft-eso-los", "alos", "ilos")}
+    assert len(jobs) == 4 + 2 * 3
+
+    def fake_run_jobs(todo, workers=None):
+        """Closed-form runs; the calm FT run's yaw moment reverses faster at the coarser step."""
+        out = []
+        for g, _m, sc, dt in todo:
+            t = np.arange(int(round(T_FINAL / dt)) + 1) * dt
+            f_r = 0.1 * (1.0 + dt / 0.05) if (g == "ft-eso-los" and sc.u_cruise < 2.0) else 0.1
+            signals = {
+                "y_e": 30.0 * np.exp(-t / 10.0) + 0.1, "x_e": 0.01 * np.sin(0.3 * t), "s": 3.0 * t,
+                "beta": np.full_like(t, 0.04), "beta_hat": np.full_like(t, 0.04),
+                "tau_r": 2e6 * np.sin(2 * math.pi * f_r * t + 0.1), "tau_u": 1e5 * np.sin(0.3 * t + 0.1),
+                "u": np.full_like(t, 3.0), "r": np.full_like(t, 0.01),
+            }  # fmt: skip
+            out.append(RunResult(g, quick_scenario(T_FINAL), 1.0, dt, t, signals, 1.0))
+        return out
+
+    monkeypatch.setattr(sc_mod, "run_all", _fake_run_all)
+    monkeypatch.setattr(sc_mod, "run_jobs", fake_run_jobs)
+    sc_mod.main(["--quick", "--dt", "0.05", "--studies", "--out", str(tmp_path)])
+    rows = [r for r in json.loads((tmp_path / "step_check.json").read_text())["rows"] if r["group"] == "studies"]
+    assert {r["run"] for r in rows} == set(jobs)
+    assert {r["key"] for r in rows} == {k for k, _ in TABLE12_KEYS} | {k for k, _l, _s in WEAR_KEYS}
+    failed = {r["label"] for r in rows if not r["ok"]}
+    assert failed == {f"low-sideslip direct-1p5mps-calm ft-eso-los.tau_r_{k}" for k in ("sign_changes_per_min", "rate_mean")}
+    assert "**Study runs**" in (tmp_path / "step_check.md").read_text()

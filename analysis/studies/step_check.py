@@ -1,6 +1,6 @@
 """Numerical honesty: halving the RK4 step changes no reported number by 5 % or more.
 
-``python -m amsv_blocks.analysis.studies.step_check --out results/ [--quick] [--dt 0.025] [--quarter] [--fair]``
+``python -m amsv_blocks.analysis.studies.step_check --out results/ [--quick] [--dt 0.025] [--quarter] [--fair] [--studies]``
 
 Runs the five table runs (``amsv_blocks.systems.batch.RUNS``) and the
 wave-filter runs (``FILTER_RUNS``: the three laws with the heading filter,
@@ -21,7 +21,13 @@ consecutive steps:
 * with ``--fair``: every held-out number of the fair comparison
   (``fair_comparison.score_run``: tracking, ``tau_r`` wear, the cost and the
   surge force's) for every law and regime with the stored tuned gains, on
-  held-out seed 2001 (``fair``).
+  held-out seed 2001 (``fair``);
+* with ``--studies``: the other studies' own loops (``studies``): the
+  navigation study's four noisy-sensor cases (FT-ESO-LOS, raw and filtered,
+  with and without gyro bias) and the low-sideslip study's two variants
+  (direct path at 3 m/s and at 1.5 m/s in a calm sea) for the three laws;
+  their Table 1-2 metrics and wear metrics. (The Monte Carlo study runs the
+  table loops on other seas.)
 
 The rule (:func:`compare_entries`):
 
@@ -45,7 +51,7 @@ A settling time that does not exist at either step ("not settled") counts as
 unchanged when it is missing at both steps, and as a failure otherwise.
 
 Writes ``step_check.json`` (``steps``, ``rows``: per entry ``label``,
-``group`` (``table`` / ``wear`` / ``filters`` / ``fair``), ``run``, ``key``, ``kind`` (``relative`` /
+``group`` (``table`` / ``wear`` / ``filters`` / ``fair`` / ``studies``), ``run``, ``key``, ``kind`` (``relative`` /
 ``share``), ``values`` (one per step), per consecutive pair ``change`` and
 ``ok``, ``below_floor``, ``tolerance``, ``ok``; ``passed``) and
 ``step_check.md``; the command exits with status 1 if an entry fails.
@@ -65,15 +71,18 @@ from amsv_blocks.systems.batch import (
     FILTER_RUNS,
     GUIDANCE_LABEL,
     RUNS,
+    TABLE12_KEYS,
     WEAR_KEYS,
     fmt,
+    loop_metrics,
     run_all,
+    run_jobs,
     tables_from_runs,
 )
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 
 __all__ = ["TOLERANCE", "SHARE_TOLERANCE", "FLOOR_M", "FLOOR_PER_MIN", "FAIR_SEEDS", "FAIR_KEYS", "entries",
-           "compare_entries", "compare_tables", "fair_rows", "step_check", "step_check_markdown", "main"]  # fmt: skip
+           "compare_entries", "compare_tables", "fair_rows", "study_jobs", "study_rows", "step_check", "step_check_markdown", "main"]  # fmt: skip
 
 #: Largest relative change allowed by the issue.
 TOLERANCE = 0.05
@@ -133,6 +142,9 @@ def entries(tables: dict) -> list[tuple]:
             run = f"{g} filters {case}"
             for key in FILTER_KEYS + tuple(k for k, _label, _share in WEAR_KEYS):
                 out.append((f"{run}.{key}", "filters", run, key, m[key]))
+    for run, row in tables.get("studies", {}).items():
+        for key in tuple(k for k, _ in TABLE12_KEYS) + tuple(k for k, _label, _share in WEAR_KEYS):
+            out.append((f"{run}.{key}", "studies", run, key, None if row is None else row[key]))
     for run, row in tables.get("fair", {}).items():
         for key in FAIR_KEYS:
             v = row.get(key)
@@ -274,8 +286,64 @@ def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int |
     return {f"{law} {regime} seed {seed}": row for (law, regime, seed, *_r), row in zip(jobs, rows)}
 
 
+def study_jobs(quick: bool = False) -> dict:
+    """The other studies' loops: ``label -> (guidance, Scenario)``.
+
+    Parameters
+    ----------
+    quick : bool
+        The studies' quick scenarios.
+
+    Returns
+    -------
+    dict
+        The navigation study's cases but ``perfect`` (the table run) and the
+        low-sideslip study's variants but the tables' scenario, for each of
+        its laws.
+    """
+    from .low_sideslip import GUIDANCES, variant_scenarios
+    from .navigation import navigation_cases
+
+    base = quick_scenario() if quick else PAPER_SCENARIO
+    out = {f"navigation {name}": ("ft-eso-los", sc) for name, sc in navigation_cases(base).items() if name != "perfect"}
+    for name, (_desc, sc) in variant_scenarios(quick).items():
+        if sc.planner == PAPER_SCENARIO.planner and sc.u_cruise == PAPER_SCENARIO.u_cruise:
+            continue  # the tables' own scenario
+        out.update({f"low-sideslip {name} {g}": (g, sc) for g in GUIDANCES})
+    return out
+
+
+def study_rows(step: float, quick: bool = False, workers: int | None = None) -> dict:
+    """:func:`study_jobs` at one step: ``label -> loop_metrics`` (Table 1-2 keys and wear), ``None`` if diverged.
+
+    Parameters
+    ----------
+    step : float
+        RK4 step (s).
+    quick : bool
+        The studies' quick scenarios.
+    workers : int, optional
+        Processes (default two).
+
+    Returns
+    -------
+    dict
+        ``label -> {TABLE12_KEYS..., WEAR_KEYS...}`` or ``None``.
+    """
+    jobs = study_jobs(quick)
+    results = run_jobs([(g, "1", sc, step) for g, sc in jobs.values()], workers=workers)
+    out = {}
+    for label, res in zip(jobs, results):
+        if isinstance(res, str):
+            out[label] = None
+            continue
+        m = loop_metrics(res)
+        out[label] = {**{k: m[k] for k, _ in TABLE12_KEYS}, **(m["actuators"] or {})}
+    return out
+
+
 def step_check(dt: float | None = None, quick: bool = False, levels: int = 2, workers: int | None = None,
-               fair: bool = False) -> dict:
+               fair: bool = False, studies: bool = False) -> dict:
     """Run the five runs and the filter runs at ``dt``, ``dt / 2`` (... ``dt / 2^(levels-1)``) and compare.
 
     Parameters
@@ -290,6 +358,8 @@ def step_check(dt: float | None = None, quick: bool = False, levels: int = 2, wo
         Processes (default two).
     fair : bool
         Also the fair comparison's runs (:func:`fair_rows`).
+    studies : bool
+        Also the other studies' loops (:func:`study_rows`).
 
     Returns
     -------
@@ -320,6 +390,9 @@ def step_check(dt: float | None = None, quick: bool = False, levels: int = 2, wo
         if fair:
             print(f"fair comparison runs at dt = {step} s", flush=True)
             tables["fair"] = fair_rows(step, quick, workers=workers)
+        if studies:
+            print(f"study runs at dt = {step} s", flush=True)
+            tables["studies"] = study_rows(step, quick, workers=workers)
         per_step.append(tables)
         walls.append(time.perf_counter() - t0)
         print(f"  {walls[-1]:.1f} s wall", flush=True)
@@ -370,7 +443,8 @@ def step_check_markdown(result: dict) -> str:
              "both finest steps.", ""]  # fmt: skip
     groups = (("table", "**Tables 1-3**"), ("wear", "**Wear metrics** (steady window)"),
               ("filters", "**Wave-filter runs** (steady window)"),
-              ("fair", "**Fair comparison** (stored tuned gains, held-out seed)"))  # fmt: skip
+              ("fair", "**Fair comparison** (stored tuned gains, held-out seed)"),
+              ("studies", "**Study runs** (navigation and low-sideslip loops, steady window)"))  # fmt: skip
     for group, title in groups:
         if not any(r["group"] == group for r in result["rows"]):
             continue
@@ -383,7 +457,7 @@ def step_check_markdown(result: dict) -> str:
             elif group == "filters":
                 g, _, case = r["run"].partition(" filters ")
                 label = f"{GUIDANCE_LABEL[g]}, {case}: {r['key']}"
-            elif group == "fair":
+            elif group in ("fair", "studies"):
                 label = f"{r['run']}: {r['key']}"
             vals = [fmt(v, 5) for v in r["values"]]
             ch = [_change_cell(r, c) for c in r["changes"]]
@@ -422,8 +496,9 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="the first 150 s only")
     ap.add_argument("--quarter", action="store_true", help="also run dt / 4")
     ap.add_argument("--fair", action="store_true", help="also the fair comparison's runs (stored tuned gains)")
+    ap.add_argument("--studies", action="store_true", help="also the navigation and low-sideslip studies' loops")
     args = ap.parse_args(argv)
-    result = step_check(args.dt, args.quick, levels=3 if args.quarter else 2, fair=args.fair)
+    result = step_check(args.dt, args.quick, levels=3 if args.quarter else 2, fair=args.fair, studies=args.studies)
     md = step_check_markdown(result)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
