@@ -30,6 +30,7 @@ the run function's keys, ``diverged``, ``diverged_reason``, ``wall_time_s``.
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import math
 import os
@@ -219,7 +220,9 @@ def read_table(path) -> "pandas.DataFrame":
     if not path.exists():
         return pd.DataFrame()
     if fmt == "parquet":
-        return pd.read_parquet(path)
+        # One read of the bytes: a writer may replace the file between two opens of it (a
+        # resumed campaign's reader beside a running one), which pyarrow's reader would see torn.
+        return pd.read_parquet(io.BytesIO(path.read_bytes()))
     return pd.read_csv(path, keep_default_na=True, dtype={"diverged_reason": str}).fillna({"diverged_reason": ""})
 
 
