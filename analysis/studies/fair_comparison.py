@@ -64,7 +64,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
-import inspect
 import json
 import math
 import pathlib
@@ -276,36 +275,26 @@ def law_available(law: str) -> str:
     return ""
 
 
-def _limits_on_loop() -> bool:
-    from amsv_blocks.systems.loops import build_loop
-
-    return "actuator_limits" in inspect.signature(build_loop).parameters
-
-
 def actuator_model() -> str:
-    """How the limits enter the loops of this build.
+    """How the limits enter the loops (recorded in the gains file: other limits make its gains stale).
 
     Returns
     -------
     str
-        The actuator block (``build_loop(..., actuator_limits=True)``) when
-        the loops have it, else the controllers' own clipping
-        (``tau_u_max``, ``tau_r_max`` of the surge and heading blocks).
+        The actuator block of ``build_loop(..., actuator_limits=True)``.
     """
-    if _limits_on_loop():
-        return "build_loop(actuator_limits=True): saturation 9.0e5 N / 7.8e6 N m and 1 s thruster lag"
-    return "controller clipping: surge tau_u_max = 9.0e5 N, heading tau_r_max = 7.8e6 N m (static, no lag)"
+    return "build_loop(actuator_limits=True): saturation 9.0e5 N / 7.8e6 N m and 1 s thruster lag"
 
 
 def run_signals(law: str, regime: str, seed: int, gains: Mapping, t_final: float | None = None,
                 dt: float | None = None) -> dict:
-    """Simulate one law in one regime on one sea; its signals on the time grid.
+    """Simulate one law in one regime on one sea (``run_scenario`` on the regime's path); its signals.
 
     Parameters
     ----------
     law : str
         A law of :data:`LAWS`.
-    regime : {"paper", "feasible"}
+    regime : {"paper", "feasible", "feasible-filtered"}
         The regime.
     seed : int
         Wave seed.
@@ -328,37 +317,22 @@ def run_signals(law: str, regime: str, seed: int, gains: Mapping, t_final: float
     ValueError
         An unavailable law (the reason), a bad gain.
     """
-    from amsv_blocks.simulate import simulate
-    from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.run import run_scenario
 
     reason = law_available(law)
     if reason:
         raise ValueError(f"run_signals: law {law!r} unavailable: {reason}")
     sc = regime_scenario(regime)
-    if dt is not None:
-        sc = dataclasses.replace(sc, dt_s=float(dt))  # validated: a positive divisor of noise_dt_s
-    path = regime_path(regime)
-    params = {**sc.block_params(law), **{k: float(v) for k, v in gains.items()}}
-    options = sc.loop_options()
-    if sc.actuator_limits:
-        if _limits_on_loop():
-            options["actuator_limits"] = True
-        else:
-            params.update(tau_u_max=SUPPLY_TAU_U_MAX, tau_r_max=SUPPLY_TAU_R_MAX)
-    loop = build_loop(law, path, params, **options)
-    t_end = sc.t_final_s if t_final is None else float(t_final)
-    T = np.arange(int(round(t_end / sc.dt_s)) + 1) * sc.dt_s
-    U = input_signals(sc, T, int(seed))
-    X0 = initial_state(loop, path, s0=sc.s0_m, y_e0=sc.y_e0_m, u0=sc.u_cruise, v0=sc.initial_sway())
     try:
-        resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m})
+        res = run_scenario(law, sc, dt=dt, t_final=t_final, seed=int(seed),
+                           params={k: float(v) for k, v in gains.items()},
+                           path=regime_path(regime))
     except SimulationDiverged as exc:
         exc.add_note(f"law {law!r}, regime {regime!r}, seed {seed}, gains {dict(gains)}")
         raise
-    out = {"t": np.asarray(resp.time, dtype=float)}
+    out = {"t": res.t}
     for name in ("y_e", "tau_r", "tau_u", "psi", "gamma_p", "u", "r"):
-        out[name] = np.asarray(resp.outputs[name], dtype=float)
+        out[name] = res[name]
     return out
 
 
