@@ -51,6 +51,8 @@ __all__ = [
     "actuator_limits",
     "wear_metrics",
     "loop_metrics",
+    "metrics_row",
+    "wear_cells",
     "tables_from_runs",
     "filter_tables",
     "wear_markdown",
@@ -368,6 +370,25 @@ def loop_metrics(res: RunResult) -> dict:
     }
 
 
+def metrics_row(res: RunResult, keys: Iterable[str]) -> dict:
+    """One flat row of a run: the :func:`loop_metrics` ``keys`` and its wear metrics (none without them).
+
+    Parameters
+    ----------
+    res : RunResult
+        A run.
+    keys : iterable of str
+        Keys of :func:`loop_metrics`.
+
+    Returns
+    -------
+    dict
+        ``{key: value}`` then the :data:`WEAR_KEYS` of :func:`wear_metrics` and the limits used.
+    """
+    m = loop_metrics(res)
+    return {k: m[k] for k in keys} | (m["actuators"] or {})
+
+
 def _has_wear(res: RunResult, t_start: float, t_end: float) -> bool:
     """A run with the thrusters' signals and at least 4 samples in the window (the spectra need a few)."""
     if not all(k in res.signals for k in ("tau_u", "tau_r", "u", "r")):
@@ -426,13 +447,11 @@ def filter_tables(runs: Mapping) -> dict:
         :data:`FILTER_CASES` with runs, in that order (``settling_time_s``
         ``None`` when not settled).
     """
+    filtered = {job[0] for job in runs if len(job) == 3}  # laws with filter runs: their plain run is "off"
     found = {}
     for job, res in runs.items():
-        case = job[2] if len(job) == 3 else "off"
-        if job[1] != "1" or (len(job) == 2 and not any(len(j) == 3 and j[0] == job[0] for j in runs)):
-            continue
-        m = loop_metrics(res)
-        found.setdefault(case, {})[job[0]] = {**{k: m[k] for k in FILTER_KEYS}, **(m["actuators"] or {})}
+        if job[1] == "1" and job[0] in filtered:
+            found.setdefault(job[2] if len(job) == 3 else "off", {})[job[0]] = metrics_row(res, FILTER_KEYS)
     return {case: found[case] for case in FILTER_CASES if case in found}
 
 
@@ -457,9 +476,25 @@ def wear_markdown(rows: Mapping, title: str = "case") -> str:
         if m is None:
             lines.append(f"| {case} | diverged |" + " |" * (len(WEAR_KEYS) - 1))
             continue
-        cells = [f"{100 * m[k]:.3g}" if share else fmt(m[k], 3) for k, _label, share in WEAR_KEYS]
-        lines.append(f"| {case} | " + " | ".join(cells) + " |")
+        lines.append(f"| {case} | " + " | ".join(wear_cells(m)) + " |")
     return "\n".join(lines) + "\n"
+
+
+def wear_cells(m: Mapping, keys: Iterable[tuple] = WEAR_KEYS) -> list[str]:
+    """Table cells of wear metrics: shares in %, the rest with three digits.
+
+    Parameters
+    ----------
+    m : Mapping
+        :func:`wear_metrics`.
+    keys : iterable of tuple
+        ``(key, label, share)`` entries of :data:`WEAR_KEYS`.
+
+    Returns
+    -------
+    list of str
+    """
+    return [f"{100 * m[k]:.3g}" if share else fmt(m[k], 3) for k, _label, share in keys]
 
 
 def fmt(v, digits: int = 4) -> str:

@@ -51,7 +51,7 @@ from amsv_blocks.systems.batch import (
     TABLE12_KEYS,
     WEAR_KEYS,
     fmt,
-    loop_metrics,
+    metrics_row,
     ranking,
     run_one,
     summary_stats,
@@ -223,8 +223,7 @@ def run_seeds(scenarios: dict, workers: int | None = None, verbose: bool = True)
                 if verbose:
                     print(f"  {name}: diverged: {res}", flush=True)
                 continue
-            m = loop_metrics(res)
-            per_seed[s][g] = {k: m[k] for k in wanted} | (m["actuators"] or {})
+            per_seed[s][g] = m = metrics_row(res, wanted)
             timings[name] = {"sim_s": float(res.t[-1]), "wall_s": res.wall_s, "rtf": res.rtf}
             if verbose:
                 ts = m["settling_time_s"]

@@ -74,7 +74,7 @@ from amsv_blocks.systems.batch import (
     TABLE12_KEYS,
     WEAR_KEYS,
     fmt,
-    loop_metrics,
+    metrics_row,
     run_all,
     run_jobs,
     tables_from_runs,
@@ -337,8 +337,7 @@ def study_rows(step: float, quick: bool = False, workers: int | None = None) -> 
         if isinstance(res, str):
             out[label] = None
             continue
-        m = loop_metrics(res)
-        out[label] = {**{k: m[k] for k, _ in TABLE12_KEYS}, **(m["actuators"] or {})}
+        out[label] = metrics_row(res, (k for k, _ in TABLE12_KEYS))
     return out
 
 

@@ -66,6 +66,7 @@ from amsv_blocks.systems.batch import (
     run_all,
     run_jobs,
     tables_from_runs,
+    wear_cells,
     wear_markdown,
 )
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
@@ -164,8 +165,7 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
                 m = by_law.get(g)
                 if m is None:
                     continue
-                cells = [f"{100 * m[k]:.3g}" if share else fmt(m[k], 3)
-                         for k, _label, share in WEAR_KEYS if k.startswith("tau_r")]  # fmt: skip
+                cells = wear_cells(m, [w for w in WEAR_KEYS if w[0].startswith("tau_r")])
                 lines.append(f"| {GUIDANCE_LABEL[g]} | {case} | {fmt(m['ye_max_m'], 3)} | {fmt(m['ye_rms_m'], 3)} | "
                              f"{fmt(m['settling_time_s'], 3)} | " + " | ".join(cells) + " |")
     if timings:
