@@ -76,6 +76,7 @@ from amsv_blocks import metrics
 from amsv_blocks.actuator import SUPPLY_TAU_R_MAX, SUPPLY_TAU_U_MAX
 from amsv_blocks.analysis import stats, tuning
 from amsv_blocks.simulate import SimulationDiverged
+from amsv_blocks.systems.batch import FILTER_CASES
 
 __all__ = [
     "FILTERS",
@@ -110,8 +111,8 @@ LAWS = ("ft-eso-los", "eso-los", "alos", "ilos", "los-true-beta")
 #: Fed the true sideslip: an upper bound, not a realisable law.
 ORACLE = "los-true-beta"
 REGIMES = ("paper", "feasible", "feasible-filtered")
-#: Loop options of the filtered regime (the filters' own defaults).
-FILTERS = {"wave_filter": True, "track_filter": True}
+#: Loop options of the filtered regime: the tables' heading + cross-track case (the filters' own defaults).
+FILTERS = dict(FILTER_CASES["heading+track"])
 #: Wave seeds of the tuning (the same for every law and regime).
 TRAIN_SEEDS = (1001, 1002)
 #: Held-out wave seeds, never used in tuning.
