@@ -1,7 +1,7 @@
-"""The numba backend of :func:`amsv_blocks.simulate.simulate`.
+"""The numba backend of ``amsv_blocks.simulate.simulate``.
 
 For a system whose blocks are all factory blocks, the one-pass evaluation of
-:class:`~amsv_blocks._evaluator.LoopEvaluator` (the same call order, from the
+``LoopEvaluator`` (the same call order, from the
 declared feedthrough) and the RK4 loop of the Python backend are written out
 as the source of one module, specialised to the loop's *structure*: which
 block function is called when, with which state and input entries, which
@@ -427,7 +427,7 @@ def _load(key: str, source: str, functions: dict) -> types.ModuleType:
 
 
 class CompiledLoop:
-    """The compiled RK4 of one system (built by :func:`compiled_loop`).
+    """The compiled RK4 of one system (built by ``compiled_loop``).
 
     Parameters
     ----------
@@ -542,7 +542,7 @@ class CompiledLoop:
         block_params : list of list of dict
             Resolved parameters per case and block.
         hs, nsub, guards :
-            As :meth:`run`.
+            As ``run``.
         threads : int
             Worker threads.
         bar : tqdm or None
@@ -609,7 +609,7 @@ class CompiledLoop:
 
 
 def compiled_loop(sys) -> CompiledLoop:
-    """The :class:`CompiledLoop` of ``sys``, built once per system object.
+    """The ``CompiledLoop`` of ``sys``, built once per system object.
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
-"""The Python backend of :func:`amsv_blocks.simulate.simulate`: a one-pass evaluator.
+"""The Python backend of ``amsv_blocks.simulate.simulate``: a one-pass evaluator.
 
-:class:`LoopEvaluator` evaluates an ``interconnect``-ed system's right-hand
+``LoopEvaluator`` evaluates an ``interconnect``-ed system's right-hand
 side and outputs with one call per block (twice for a block whose
 state-only outputs are needed before its inputs are known), in an order
 found once from the signal-level dependency graph: a factory block declares
@@ -8,8 +8,8 @@ which outputs read which inputs (``BlockSpec.feedthrough``), a user's
 foreign block is probed numerically. It is the reference the compiled
 backend (``amsv_blocks._compiled``) is generated from and tested against.
 
-:func:`resolve_params` merges and validates each block's parameters for a
-run; :func:`system_param_keys` lists the keys a system knows.
+``resolve_params`` merges and validates each block's parameters for a
+run; ``system_param_keys`` lists the keys a system knows.
 """
 
 from __future__ import annotations

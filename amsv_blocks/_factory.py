@@ -1,7 +1,7 @@
 """The one way to make a block.
 
-Every block of amsv-blocks is a :class:`Block` (a ``control.NonlinearIOSystem``)
-made by :func:`make_block` from a :class:`BlockSpec`:
+Every block of amsv-blocks is a ``Block`` (a ``control.NonlinearIOSystem``)
+made by ``make_block`` from a ``BlockSpec``:
 
 * the update and output functions are **module-level pure functions** with
   the signature ``f(t, x, u, key1, key2, ...)``: the state and input arrays
@@ -9,7 +9,7 @@ made by :func:`make_block` from a :class:`BlockSpec`:
   arguments, named exactly as the keys of the block's ``DEFAULT_PARAMS``.
   Their argument names *are* the parameter binding: nothing can drift apart.
   They return a tuple of floats, use ``math`` on scalars only and call only
-  helpers marked :func:`compilable` (``utils.sig_s``, ``utils.wrap_s``,
+  helpers marked ``compilable`` (``utils.sig_s``, ``utils.wrap_s``,
   ``planning.path.evaluate_flat``), so the compiled backend can compile them
   unchanged and the Python backend calls them as they are;
 * parameters are scalars, or float arrays for a block's data (the path's
@@ -84,8 +84,8 @@ def bind(fn: Callable) -> Callable:
     """A block function in python-control's ``(t, x, u, params)`` form (picklable).
 
     ``bind(f)(t, x, u, params)`` calls ``f(t, x, u, params[key1], ...)``
-    with the keys of :func:`param_keys`; extra keys of ``params`` are
-    ignored. This is what :func:`make_block` gives python-control.
+    with the keys of ``param_keys``; extra keys of ``params`` are
+    ignored. This is what ``make_block`` gives python-control.
 
     Parameters
     ----------
@@ -196,9 +196,9 @@ class BlockSpec:
 
 
 class Block(ct.NonlinearIOSystem):
-    """A ``control.NonlinearIOSystem`` that carries its :class:`BlockSpec`.
+    """A ``control.NonlinearIOSystem`` that carries its ``BlockSpec``.
 
-    Made by :func:`make_block`; ``spec`` is what the simulators and the
+    Made by ``make_block``; ``spec`` is what the simulators and the
     parameter validation read.
     """
 

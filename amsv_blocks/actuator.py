@@ -17,14 +17,14 @@ after Fossen 2021, *Handbook of Marine Craft Hydrodynamics and Motion Control*,
 250 rpm, yaw arms 30 m and 22 m) and two main propellers (17.6 N/rpm^2,
 160 rpm), thrust ``K n |n|``:
 
-* :data:`SUPPLY_TAU_U_MAX` ``= 2 * 17.6 * 160^2 = 9.01e5 N`` of surge thrust;
-* :data:`SUPPLY_TAU_R_MAX` ``= 2.4 * 250^2 * (30 + 22) = 7.8e6 N m`` of yaw
+* ``SUPPLY_TAU_U_MAX`` ``= 2 * 17.6 * 160^2 = 9.01e5 N`` of surge thrust;
+* ``SUPPLY_TAU_R_MAX`` ``= 2.4 * 250^2 * (30 + 22) = 7.8e6 N m`` of yaw
   moment from the tunnel thrusters alone. The main propellers could add a
   differential yaw moment (arms +-L/2) only by giving up surge thrust, so yaw
   is left to the tunnel thrusters (a conservative allocation). The tunnel
   thrusters' sway force (up to 3.0e5 N) is not modelled: the paper's model
   (5) is underactuated in sway.
-* :data:`SUPPLY_T_THRUSTER` ``= 1.0 s``: the same source's propeller-revolution
+* ``SUPPLY_T_THRUSTER`` ``= 1.0 s``: the same source's propeller-revolution
   time constant ``T_n`` (``n' = (n_c - n) / T_n``). For small changes about
   a running thruster, thrust ``K n |n|`` follows ``n`` with the same time
   constant, so a first-order thrust lag of 1 s is its linearisation; from
@@ -33,20 +33,20 @@ after Fossen 2021, *Handbook of Marine Craft Hydrodynamics and Motion Control*,
   there for studies (e.g. a thruster slew of ``tau_max / T`` per second).
 
 Two specs, not one spec with an unused state. With every lag 0 the block is
-static (:data:`SPEC`, no states, direct feedthrough) and with the limits at
+static (``SPEC``, no states, direct feedthrough) and with the limits at
 ``inf`` it returns its input unchanged, bit for bit, so a loop with the
 actuator reproduces the loop without it exactly, with the same state vector
 (same ``X0`` layout, same linearisation, no spurious zero eigenvalue). With a
-lag (:data:`SPEC_LAG`) the applied forces are states and have no
+lag (``SPEC_LAG``) the applied forces are states and have no
 feedthrough (the lag breaks the algebraic path controller -> plant); only
 the saturated command ``tau_r_sat``, which the baselines' anti-windup
 reads, passes straight through.
-:func:`actuator_block` chooses the spec from the parameters; a parameter set
+``actuator_block`` chooses the spec from the parameters; a parameter set
 that needs the other spec raises ``ValueError`` naming the key (rebuild the
 block instead).
 
-Anti-windup helpers for the integrators of the loop (:func:`aw_clamp_gate`,
-:func:`aw_back_calculation`) are documented in ``docs/actuators.md``.
+Anti-windup helpers for the integrators of the loop (``aw_clamp_gate``,
+``aw_back_calculation``) are documented in ``docs/actuators.md``.
 """
 
 from __future__ import annotations
@@ -115,7 +115,7 @@ def is_lagged(params: dict | None = None) -> bool:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -137,7 +137,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -148,7 +148,7 @@ def validate_params(p: dict) -> dict:
     ------
     ValueError
         A non-positive limit, or a lag / rate limit set on the static block
-        (it has no states: rebuild with :func:`actuator_block`).
+        (it has no states: rebuild with ``actuator_block``).
     """
     p = _check_common(p)
     for key in _LAG_KEYS:
@@ -172,7 +172,7 @@ def validate_lag_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -380,8 +380,8 @@ SPEC_LAG = BlockSpec(
 def actuator_block(params: dict | None = None, name: str = "actuator") -> Block:
     """Thruster actuator (saturation, lag, rate limit) as a ``control.NonlinearIOSystem``.
 
-    Static (:data:`SPEC`) when both lags are 0 and no rate limit is set,
-    lagged (:data:`SPEC_LAG`) otherwise. With the defaults (limits ``inf``,
+    Static (``SPEC``) when both lags are 0 and no rate limit is set,
+    lagged (``SPEC_LAG``) otherwise. With the defaults (limits ``inf``,
     lags 0) it is the identity, exactly.
 
     States
@@ -404,9 +404,9 @@ def actuator_block(params: dict | None = None, name: str = "actuator") -> Block:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`: ``tau_u_max``, ``tau_r_max``
-        (``inf`` = off; :data:`SUPPLY_LIMITS` for the supply vessel),
-        ``T_u_act``, ``T_r_act`` (0 = no lag; :data:`SUPPLY_T_THRUSTER`),
+        Overrides of ``DEFAULT_PARAMS``: ``tau_u_max``, ``tau_r_max``
+        (``inf`` = off; ``SUPPLY_LIMITS`` for the supply vessel),
+        ``T_u_act``, ``T_r_act`` (0 = no lag; ``SUPPLY_T_THRUSTER``),
         ``rate_u_max``, ``rate_r_max`` (``inf`` = off).
     name : str
         System name.

@@ -34,7 +34,7 @@ Defaults (not in the paper, which gives no ALOS gains):
 
 Anti-windup (not in the 2015 paper). In a loop with thruster limits the
 adaptation must not integrate while the yaw moment it asks for cannot be
-given. :data:`SPEC_AW` (``alos_block(..., anti_windup=True)``, what
+given. ``SPEC_AW`` (``alos_block(..., anti_windup=True)``, what
 ``build_loop`` uses) adds the inputs ``tau_r_c`` (commanded yaw moment) and
 ``tau_r`` (applied, from the actuator), read by the update only, and runs
 conditional integration (``amsv_blocks.actuator.aw_clamp_gate``)::
@@ -82,7 +82,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -210,8 +210,8 @@ def alos_block(params: dict | None = None, name: str = "alos", anti_windup: bool
     name : str
         System name.
     anti_windup : bool
-        Build :data:`SPEC_AW` (conditional integration while the actuator
-        saturates; module docstring) instead of the plain law :data:`SPEC`.
+        Build ``SPEC_AW`` (conditional integration while the actuator
+        saturates; module docstring) instead of the plain law ``SPEC``.
 
     Returns
     -------

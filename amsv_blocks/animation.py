@@ -1,16 +1,16 @@
 """Play a run back: the ship moving along its track over the map or obstacles.
 
-:func:`animate_run` builds a ``matplotlib.animation.FuncAnimation``: the
-static picture of :func:`~amsv_blocks.plotting.plot_track` without the hull
+``animate_run`` builds a ``matplotlib.animation.FuncAnimation``: the
+static picture of ``plot_track`` without the hull
 outlines (obstacles, clearance zone, planned path), then per frame the
 track so far, the hull at its pose (to scale), a short heading-command
 arrow, and the time, cross-track error and speed in a corner; a small
-panel beside it follows the cross-track error. :func:`save_animation`
+panel beside it follows the cross-track error. ``save_animation``
 writes it as GIF through Pillow, or as MP4 when ffmpeg is present (asked for
 with an ``.mp4`` name; without ffmpeg the GIF is written instead and its
 name returned).
 
-Frames: the samples shown are :func:`frame_indices` of the run, either
+Frames: the samples shown are ``frame_indices`` of the run, either
 ``frames`` of them spread evenly over the run (first and last included) or
 every ``stride``-th sample; the animation has exactly that many frames.
 """
@@ -95,7 +95,7 @@ def animate_run(result, path=None, field=None, *, d_safe: float | None = None, f
     d_safe : float, optional
         Safe distance drawn around the obstacles (m).
     frames, stride : int, optional
-        Which samples become frames (:func:`frame_indices`).
+        Which samples become frames (``frame_indices``).
     fps : int
         Frames per second of playback.
     title : str, optional
@@ -104,7 +104,7 @@ def animate_run(result, path=None, field=None, *, d_safe: float | None = None, f
     Returns
     -------
     matplotlib.animation.FuncAnimation
-        With ``.indices`` (the samples shown) and ``.fps``; save with :func:`save_animation`.
+        With ``.indices`` (the samples shown) and ``.fps``; save with ``save_animation``.
     """
     import matplotlib.pyplot as plt
     from matplotlib import animation
@@ -182,7 +182,7 @@ def save_animation(anim, filename, *, progress: bool = False) -> pathlib.Path:
     Parameters
     ----------
     anim : matplotlib.animation.FuncAnimation
-        From :func:`animate_run`.
+        From ``animate_run``.
     filename : str or os.PathLike
         Target; an ``.mp4`` name without ffmpeg on the machine writes the GIF
         beside it instead.

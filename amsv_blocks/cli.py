@@ -8,12 +8,12 @@
     amsv report [--quick] --out DIR [--stage NAME ...]
     amsv campaign FILE --seeds 1 2 3 | 1-20 --out DIR [--scheduler ADDRESS]
 
-``run`` plans the route (:func:`~amsv_blocks.scenario_file.plan_route`:
+``run`` plans the route (``plan_route``:
 Algorithm 1, then around the obstacles), simulates the case
-(:func:`~amsv_blocks.scenario_file.run_case`), and writes into ``DIR``:
+(``run_case``), and writes into ``DIR``:
 ``track.png`` (the track over the obstacles, the planned path, the ship's
 outline), ``timeseries.png`` (errors and actuator use against the limits),
-``timeseries.parquet`` (every signal by name; :mod:`amsv_blocks.results`),
+``timeseries.parquet`` (every signal by name; ``amsv_blocks.results``),
 ``metrics.json``, ``path.json``, ``scenario.toml`` (the case as validated,
 every default written out) and, with ``--animate``, ``animation.gif``
 (``.mp4`` with ``--mp4`` when ffmpeg is present).
@@ -93,7 +93,7 @@ def path_summary(route, ds: float = 5.0) -> dict:
     Parameters
     ----------
     route : PlannedRoute
-        From :func:`~amsv_blocks.scenario_file.plan_route`.
+        From ``plan_route``.
     ds : float
         Sampling step (m).
 
@@ -292,7 +292,7 @@ def _case_and_route(file: str):
 def campaign_run(law: str, regime: str, seed: int, gains) -> dict:
     """One campaign row: the scenario file ``regime`` run with noise seed ``seed``.
 
-    The run function of :func:`amsv_blocks.systems.campaign.run_campaign`
+    The run function of ``amsv_blocks.systems.campaign.run_campaign``
     for ``amsv campaign``: the task's *regime* label is the scenario file's
     path, its *law* the file's guidance law.
 
@@ -310,7 +310,7 @@ def campaign_run(law: str, regime: str, seed: int, gains) -> dict:
     Returns
     -------
     dict
-        The scalar metrics of :func:`amsv_blocks.results.run_metrics`
+        The scalar metrics of ``amsv_blocks.results.run_metrics``
         (``None`` as NaN) and ``diverged = False``.
 
     Raises

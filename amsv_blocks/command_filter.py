@@ -83,7 +83,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -147,7 +147,7 @@ def command_filter_output(t, x, u, omega_f, zeta_f):
 
 @compilable
 def command_filter_ff_update(t, x, u, omega_f, zeta_f):
-    """As :func:`command_filter_update`, inputs ``[psi_los, psi_rate_ff]``.
+    """As ``command_filter_update``, inputs ``[psi_los, psi_rate_ff]``.
 
     Parameters
     ----------
@@ -169,7 +169,7 @@ def command_filter_ff_update(t, x, u, omega_f, zeta_f):
 
 @compilable
 def command_filter_ff_output(t, x, u, omega_f, zeta_f):
-    """As :func:`command_filter_output`, inputs ``[psi_los, psi_rate_ff]``.
+    """As ``command_filter_output``, inputs ``[psi_los, psi_rate_ff]``.
 
     Parameters
     ----------
@@ -243,8 +243,8 @@ def command_filter_block(
     name : str
         System name.
     rate_feedforward : bool
-        Add the ``psi_rate_ff`` input (:data:`SPEC_FF`; default off: the
-        contract's single input ``psi_los``, :data:`SPEC`).
+        Add the ``psi_rate_ff`` input (``SPEC_FF``; default off: the
+        contract's single input ``psi_los``, ``SPEC``).
 
     Returns
     -------

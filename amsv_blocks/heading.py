@@ -116,7 +116,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -183,7 +183,7 @@ def heading_control(
     tau3_hat : float
         FGO yaw disturbance estimate (N m).
     a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, m11_nom, m22_nom, m33_nom, d33_nom : float
-        See :data:`DEFAULT_PARAMS` (``heading_control(..., **params)``).
+        See ``DEFAULT_PARAMS`` (``heading_control(..., **params)``).
 
     Returns
     -------
@@ -224,7 +224,7 @@ def heading_output(
     u : array_like
         ``[psi, r, U, beta_hat, psi_d, psi_d_dot, psi_d_ddot, tau3_hat]``.
     a_tsm, b_tsm, p1, q1, k4, k5, rho6, eps_tsm, eps_heading, m11_nom, m22_nom, m33_nom, d33_nom : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------

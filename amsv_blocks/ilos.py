@@ -37,7 +37,7 @@ Defaults (not in the paper, which gives no ILOS gains):
 
 Anti-windup. The ``Delta / (Delta^2 + (.)^2)`` scaling limits the
 integration rate far from the path, but not while the heading loop is
-saturated near it. :data:`SPEC_AW` (``ilos_block(..., anti_windup=True)``,
+saturated near it. ``SPEC_AW`` (``ilos_block(..., anti_windup=True)``,
 what ``build_loop`` uses) adds the inputs ``tau_r_c`` (commanded yaw
 moment) and ``tau_r`` (applied, from the actuator), read by the update
 only, and runs conditional integration
@@ -85,7 +85,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -216,8 +216,8 @@ def ilos_block(params: dict | None = None, name: str = "ilos", anti_windup: bool
     name : str
         System name.
     anti_windup : bool
-        Build :data:`SPEC_AW` (conditional integration while the actuator
-        saturates; module docstring) instead of the plain law :data:`SPEC`.
+        Build ``SPEC_AW`` (conditional integration while the actuator
+        saturates; module docstring) instead of the plain law ``SPEC``.
 
     Returns
     -------

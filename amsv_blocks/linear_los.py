@@ -1,6 +1,6 @@
 """Plain (linear) line-of-sight guidance with a sideslip correction: the ablation laws.
 
-Not a law of the paper: the comparison's ablation (issue 11). The paper's
+Not a law of the paper: the fair comparison's ablation. The paper's
 FT-ESO-LOS has two parts, the finite-time sideslip ESO (14) and the
 finite-time LOS law (34). This block is the classical proportional LOS law
 (lookahead-based steering, Fossen 2011, *Handbook*, Ch. 10; the law (34) with
@@ -46,7 +46,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------

@@ -45,7 +45,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -94,7 +94,7 @@ def los_output(t, x, u, Delta, rho2, eps_los):
     u : array_like
         ``[y_e, gamma_p, beta_hat]``.
     Delta, rho2, eps_los : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------

@@ -6,53 +6,53 @@ tests and the docs share one definition.
 
 Definitions
 -----------
-settling time (:func:`settling_time`)
+settling time (``settling_time``)
     The time ``t_s`` after which ``|y|`` stays inside the band ``|y| <= band``
     up to the end of the evaluation window: ``t_s`` is the instant at which
     ``|y|`` last crosses the band on its way in (linearly interpolated between
     the two samples around the crossing). ``0`` if ``y`` is inside the band
     over the whole window, ``nan`` if the last sample of the window is outside
     (the signal has not settled). The band used for Table 1 is a fraction of
-    the initial error (:func:`settling_band`).
-overshoot (:func:`overshoot_pct`)
+    the initial error (``settling_band``).
+overshoot (``overshoot_pct``)
     The largest excursion of ``y`` past zero (the path) on the side opposite
     to the initial error, as a percentage of the initial error ``|y(t0)|``:
     ``100 * max(0, max(-sign(y0) * y)) / |y0|``. A signal that never crosses
     the path has 0 % overshoot.
-steady-state maximum and RMS (:func:`window_max_rms`)
+steady-state maximum and RMS (``window_max_rms``)
     ``max |y|`` and ``sqrt(mean(y^2))`` over the samples with
     ``t_start <= t <= t_end`` (uniform sampling assumed, as produced by the
     fixed-step simulator).
-first-entry time (:func:`first_entry_time`)
+first-entry time (``first_entry_time``)
     The first time at which ``|error| <= tol``; used for the time the sideslip
     estimate needs to come within 0.1 deg of the true sideslip
-    (:func:`sideslip_convergence_time`).
+    (``sideslip_convergence_time``).
 
-Actuator effort and wear (:func:`actuator_metrics`; ``tau`` is ``tau_u`` in
+Actuator effort and wear (``actuator_metrics``; ``tau`` is ``tau_u`` in
 N or ``tau_r`` in N m, over the window's samples, uniform sampling)
 ---------------------------------------------------------------------------
 RMS and peak
     ``sqrt(mean(tau^2))`` and ``max |tau|``.
-time at the limit (:func:`time_at_limit_fraction`)
+time at the limit (``time_at_limit_fraction``)
     Share of the samples with ``|tau| >= (1 - rtol) tau_max`` (``rtol``
     stated, default 1 %); 0 without a limit (``tau_max = inf``).
-sign changes per minute (:func:`sign_changes_per_minute`)
+sign changes per minute (``sign_changes_per_minute``)
     Reversals of ``tau`` per minute of the window: changes of sign between
     consecutive samples outside ``|tau| <= deadband`` (samples inside the
     dead band are skipped, so a signal must cross from ``> deadband`` to
     ``< -deadband`` to count; default ``deadband = 0``, every reversal).
-mean absolute rate (:func:`mean_abs_rate`)
+mean absolute rate (``mean_abs_rate``)
     Total variation per second, ``sum |tau[k+1] - tau[k]| / (t_end - t_start)``
     (N/s, N m/s): the wear proxy (actuator travel), the mean of ``|tau'|``
     for a smooth signal.
-power shares (:func:`power_fraction`)
+power shares (``power_fraction``)
     Share of the variance of ``tau`` (mean removed) in a frequency band,
     from the periodogram (``scipy.signal.periodogram``, boxcar window,
     one-sided): ``sum P(f_k), f_low <= f_k < f_high`` over the sum for all
     ``f_k > 0`` (by Parseval the denominator is the variance). Reported
     above ``f_high`` (default 2 Hz: numerical chattering at a 0.05 s step)
     and in the wave band (default 0.05-0.3 Hz).
-mechanical work (:func:`mechanical_work`)
+mechanical work (``mechanical_work``)
     ``int |tau_u u| + |tau_r r| dt`` (J), trapezoidal: the energy the
     thrusters put in without credit for braking.
 """
@@ -452,7 +452,7 @@ def mechanical_work(t, tau_u, tau_r, u, r, t_start=None, t_end=None):
     return float(np.trapezoid(pu + pr, tw))
 
 
-#: Keys of :func:`actuator_metrics` and their units (``{a}`` is ``tau_u`` / ``tau_r``).
+#: Keys of ``actuator_metrics`` and their units (``{a}`` is ``tau_u`` / ``tau_r``).
 ACTUATOR_METRIC_KEYS = {
     "{a}_rms": "N (tau_u), N m (tau_r)",
     "{a}_peak": "N, N m",
@@ -510,7 +510,7 @@ def actuator_metrics(
     -------
     dict
         ``tau_u_*`` and ``tau_r_*`` for each key of
-        :data:`ACTUATOR_METRIC_KEYS`, and ``work_J``; floats.
+        ``ACTUATOR_METRIC_KEYS``, and ``work_J``; floats.
 
     Raises
     ------

@@ -20,7 +20,7 @@ dynamics or the controller's moment: it stays a pure sensor block), the
 bias a random walk. The pair ``(A, C)`` is observable: ``psi`` is measured,
 ``r = psi'`` and then ``b = r_m - r``.
 
-* :func:`nav_filter_block`: the continuous-time steady-state Kalman-Bucy
+* ``nav_filter_block``: the continuous-time steady-state Kalman-Bucy
   filter ``x_hat' = A x_hat + L (z - C x_hat)``, ``L = P C^T R_c^-1`` with
   ``P`` from the continuous algebraic Riccati equation
   ``A P + P A^T - P C^T R_c^-1 C P + G Q_c G^T = 0``. The gain entries
@@ -29,12 +29,12 @@ bias a random walk. The pair ``(A, C)`` is observable: ``psi`` is measured,
   (the factory, ``simulate(..., params=...)``), so an intensity changed at
   simulation time changes the gain. The heading innovation is wrapped (``wrap_angle``) so a
   compass reading crossing +-pi is followed the short way round.
-* :func:`discrete_nav_filter`: the sampled-data reference, a
+* ``discrete_nav_filter``: the sampled-data reference, a
   ``filterpy.kalman.KalmanFilter`` with ``F = expm(A dt)``, ``Q`` by van
   Loan's method and ``R = R_c / dt``; as ``dt -> 0`` its steady-state gain
   ``K / dt`` tends to ``L`` (first order in ``dt``).
-* :func:`sensor_noise`: seeded measurement-noise sequences for a time grid,
-  variance ``nav_sigma^2 / dt`` as :func:`amsv_blocks.waves.white_noise`,
+* ``sensor_noise``: seeded measurement-noise sequences for a time grid,
+  variance ``nav_sigma^2 / dt`` as ``amsv_blocks.waves.white_noise``,
   so that a held sequence has the spectral density ``R_c``.
 
 Defaults (``DEFAULT_PARAMS``; see ``docs/navigation.md``): the noise
@@ -101,7 +101,7 @@ DEFAULT_PARAMS = {
 _NOISE_KEYS = tuple(DEFAULT_PARAMS)
 
 #: The block's derived parameters: the steady-state gain ``L`` (3x2) by entry,
-#: recomputed by :func:`validate_params` from the intensities (never set them).
+#: recomputed by ``validate_params`` from the intensities (never set them).
 GAIN_KEYS = ("nav_L00", "nav_L01", "nav_L10", "nav_L11", "nav_L20", "nav_L21")
 
 
@@ -118,7 +118,7 @@ def nav_model(params: dict | None = None):
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -153,7 +153,7 @@ def continuous_gain(params: dict | None = None):
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -178,13 +178,13 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS` (the gain keys, if present, are
+        Every key of ``DEFAULT_PARAMS`` (the gain keys, if present, are
         overwritten).
 
     Returns
     -------
     dict
-        ``p`` with float intensities and the :data:`GAIN_KEYS` of their
+        ``p`` with float intensities and the ``GAIN_KEYS`` of their
         steady-state gain.
 
     Raises
@@ -235,9 +235,9 @@ def van_loan(A, GQGt, dt):
 
 
 def discrete_nav_filter(dt: float, params: dict | None = None):
-    """The sampled-data twin of :func:`nav_filter_block` as a filterpy ``KalmanFilter``.
+    """The sampled-data twin of ``nav_filter_block`` as a filterpy ``KalmanFilter``.
 
-    ``F = expm(A dt)``, ``Q`` by :func:`van_loan`, ``H = C``, ``R = R_c / dt``
+    ``F = expm(A dt)``, ``Q`` by ``van_loan``, ``H = C``, ``R = R_c / dt``
     (a measurement averaged over ``dt`` of noise with density ``R_c``); the
     initial ``x`` is zero and ``P`` the continuous steady-state covariance.
     Its innovation is the plain ``z - H x`` of filterpy: pass headings
@@ -248,7 +248,7 @@ def discrete_nav_filter(dt: float, params: dict | None = None):
     dt : float
         Sample time (s), ``> 0``.
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -340,7 +340,7 @@ def nav_filter_block(params: dict | None = None, name: str = "nav") -> Block:
         r_hat'   =         L10 e_psi + L11 e_r
         b_hat'   =         L20 e_psi + L21 e_r
 
-    with ``L`` from :func:`continuous_gain` (module docstring for the model).
+    with ``L`` from ``continuous_gain`` (module docstring for the model).
 
     States
     ------
@@ -360,9 +360,9 @@ def nav_filter_block(params: dict | None = None, name: str = "nav") -> Block:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS` (``nav_sigma_psi``,
+        Overrides of ``DEFAULT_PARAMS`` (``nav_sigma_psi``,
         ``nav_sigma_r``, ``nav_q_r``, ``nav_q_b``). The gain keys
-        :data:`GAIN_KEYS` are derived from them by the validator, here and
+        ``GAIN_KEYS`` are derived from them by the validator, here and
         at simulation time (``simulate(..., params=...)``).
     name : str
         System name.
@@ -389,7 +389,7 @@ def sensor_noise(T, seed, params: dict | None = None) -> dict:
     Independent samples ``N(0, nav_sigma_psi^2 / dt)`` and
     ``N(0, nav_sigma_r^2 / dt)`` per time point (held over each step by the
     simulator, a spectral density ``R_c`` well below ``1/dt``), as
-    :func:`amsv_blocks.waves.white_noise` does for the sea.
+    ``amsv_blocks.waves.white_noise`` does for the sea.
 
     Parameters
     ----------
@@ -398,7 +398,7 @@ def sensor_noise(T, seed, params: dict | None = None) -> dict:
     seed : int or numpy.random.SeedSequence
         Seed of ``numpy.random.default_rng``; required.
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------

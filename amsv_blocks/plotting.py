@@ -1,15 +1,15 @@
 """Pictures of a run: the track over the map or obstacles, errors and actuator use over time.
 
-* :func:`plot_track`: the obstacles (land of a map in grey, circles and
+* ``plot_track``: the obstacles (land of a map in grey, circles and
   polygons filled, the ``D_safe`` clearance zone dashed around them), the
   planned path (the route's global path thin and grey where the avoidance
   left it, the followed path green), the waypoints, the ship's track, its
   hull outline at regular intervals (to scale) and, with obstacles, the
   closest approach: the ship there and the circle of that least clearance.
-* :func:`plot_time_series`: cross-track and along-track errors, heading
+* ``plot_time_series``: cross-track and along-track errors, heading
   error, surge force and yaw moment against their limits (dashed).
-* :func:`hull_polygon`: the outline of the hull, ``length`` by ``beam``,
-  at a pose (bow pointed), used by both and by :mod:`amsv_blocks.animation`.
+* ``hull_polygon``: the outline of the hull, ``length`` by ``beam``,
+  at a pose (bow pointed), used by both and by ``amsv_blocks.animation``.
 
 The supply vessel of the model is 76.2 m long (MSS ``supply.m``); the model
 gives no beam, so the outline uses 18.8 m (a length-beam ratio of about 4,

@@ -13,7 +13,7 @@ and it outputs the path-following errors (3)::
 The path is data
 ----------------
 The path enters as parameters: the arrays of ``ReferencePath.as_arrays()``
-under the keys :data:`PATH_KEYS` (``path_length``, ``path_seg_s0``, ...),
+under the keys ``PATH_KEYS`` (``path_length``, ``path_seg_s0``, ...),
 evaluated by the compilable ``planning.path.evaluate_flat``. A new path is
 new data, not a new block: ``simulate(loop, T, params=path_params(path))``.
 
@@ -83,7 +83,7 @@ STATES = ["s"]
 
 
 def path_params(path: ReferencePath) -> dict:
-    """The parameters that put ``path`` into a reference block (:data:`PATH_KEYS`).
+    """The parameters that put ``path`` into a reference block (``PATH_KEYS``).
 
     Parameters
     ----------
@@ -111,7 +111,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS` and :data:`PATH_KEYS`.
+        Every key of ``DEFAULT_PARAMS`` and ``PATH_KEYS``.
 
     Returns
     -------
@@ -162,7 +162,7 @@ def reference_point(
     k1, rho2, eps_reference : float
         Gain, exponent and smoothing width of (35).
     path_length, path_seg_s0, path_theta0, path_h, path_nint, path_koff, path_theta_coef, path_kappa_coef, path_knot_x, path_knot_y : float or ndarray
-        The path (:data:`PATH_KEYS`).
+        The path (``PATH_KEYS``).
 
     Returns
     -------
@@ -209,7 +209,7 @@ def reference_update(
     k1, rho2, eps_reference : float
         Gain, exponent and smoothing width of (35).
     path_length, path_seg_s0, path_theta0, path_h, path_nint, path_koff, path_theta_coef, path_kappa_coef, path_knot_x, path_knot_y : float or ndarray
-        The path (:data:`PATH_KEYS`).
+        The path (``PATH_KEYS``).
 
     Returns
     -------
@@ -229,7 +229,7 @@ def reference_output(
     path_length, path_seg_s0, path_theta0, path_h, path_nint, path_koff,
     path_theta_coef, path_kappa_coef, path_knot_x, path_knot_y,
 ):
-    """The outputs, in the order of :data:`OUTPUTS`.
+    """The outputs, in the order of ``OUTPUTS``.
 
     Parameters
     ----------
@@ -242,7 +242,7 @@ def reference_output(
     k1, rho2, eps_reference : float
         Gain, exponent and smoothing width of (35).
     path_length, path_seg_s0, path_theta0, path_h, path_nint, path_koff, path_theta_coef, path_kappa_coef, path_knot_x, path_knot_y : float or ndarray
-        The path (:data:`PATH_KEYS`).
+        The path (``PATH_KEYS``).
 
     Returns
     -------
@@ -283,7 +283,7 @@ def reference_signals(path: ReferencePath, s, x, y, psi, U, beta_hat, k1, rho2):
     path : ReferencePath
         The path.
     s, x, y, psi, U, beta_hat : float
-        Path parameter and vessel signals (see :func:`reference_point`).
+        Path parameter and vessel signals (see ``reference_point``).
     k1, rho2 : float
         Gain and exponent of (35).
 
@@ -302,9 +302,9 @@ def reference_signals(path: ReferencePath, s, x, y, psi, U, beta_hat, k1, rho2):
 def reference_block(path: ReferencePath, params: dict | None = None, name: str = "reference") -> Block:
     """The planned path as a ``control.NonlinearIOSystem`` (update law (35)).
 
-    The path becomes the block's data parameters (:func:`path_params`);
+    The path becomes the block's data parameters (``path_params``);
     everything that changes between runs is a parameter (a new path
-    included), an input or the initial state (use :func:`initial_s` for
+    included), an input or the initial state (use ``initial_s`` for
     the latter).
 
     States

@@ -16,11 +16,11 @@ it too reads back equal, and the description goes to ``run.json``.
 One run's folder holds::
 
     timeseries.parquet   t (s) and every output and state by name
-    metrics.json         the run's metrics (:func:`run_metrics`) and its description
+    metrics.json         the run's metrics (``run_metrics``) and its description
 
-:func:`write_run` writes them, :func:`read_run` reads them back as a
-:class:`RunData` whose ``t`` and ``signals`` equal the run's;
-:func:`write_table` / :func:`read_table` do the same for a tidy table (one
+``write_run`` writes them, ``read_run`` reads them back as a
+``RunData`` whose ``t`` and ``signals`` equal the run's;
+``write_table`` / ``read_table`` do the same for a tidy table (one
 row per run, as the Monte Carlo and campaign tables are).
 """
 
@@ -174,7 +174,7 @@ class _Windows:
 
 
 class _RunView:
-    """A run (``RunResult`` or ``RunData``) as ``loop_metrics`` reads it, with :class:`_Windows`."""
+    """A run (``RunResult`` or ``RunData``) as ``loop_metrics`` reads it, with ``_Windows``."""
 
     def __init__(self, result, t: np.ndarray, windows: _Windows):
         self._result = result
@@ -190,10 +190,10 @@ class _RunView:
 
 def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: float = math.inf,
                 steady_start_s: float | None = None, settle_fraction: float = 0.05) -> dict:
-    """The metrics of one run, by the definitions of :mod:`amsv_blocks.metrics`.
+    """The metrics of one run, by the definitions of ``amsv_blocks.metrics``.
 
     The Table 1-2 numbers are those of
-    :func:`amsv_blocks.systems.batch.loop_metrics` (the same code), over a
+    ``amsv_blocks.systems.batch.loop_metrics`` (the same code), over a
     steady-state window that ends with the run.
 
     Parameters
@@ -302,7 +302,7 @@ def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "pa
     out_dir : str or os.PathLike
         Folder (created if missing).
     metrics : dict, optional
-        The metrics to store (default :func:`run_metrics` of the run).
+        The metrics to store (default ``run_metrics`` of the run).
     fmt : {"parquet", "csv"}
         Table format; ``"parquet"`` falls back to CSV without pyarrow.
 
@@ -331,7 +331,7 @@ def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "pa
 
 
 def read_run(out_dir) -> RunData:
-    """Read a run written by :func:`write_run`.
+    """Read a run written by ``write_run``.
 
     Parameters
     ----------
@@ -396,7 +396,7 @@ def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None =
 
 
 def read_table(path, *, with_metadata: bool = False):
-    """Read a table written by :func:`write_table` (the suffix may be left out).
+    """Read a table written by ``write_table`` (the suffix may be left out).
 
     Parameters
     ----------

@@ -1,9 +1,9 @@
 """Scenario files: a whole case (route, ship, sea, guidance, run, obstacles) in one TOML file.
 
-A scenario file is read with the standard library's :mod:`tomllib` and
+A scenario file is read with the standard library's ``tomllib`` and
 validated **as a whole** before anything is planned or simulated: an unknown
 table or key, a value of the wrong type or out of range is a
-:class:`ScenarioFileError` (a ``ValueError``) naming the file, the key and
+``ScenarioFileError`` (a ``ValueError``) naming the file, the key and
 the value, and the valid choices where there are some. Angles are in
 degrees in the file (keys ending in ``_deg``, and the headings of
 ``route.poses``) and in radians everywhere inside.
@@ -16,13 +16,13 @@ Tables and keys (units; default)
     ``waypoints = [[x, y], ...]`` (m) **or** ``poses = [[x, y, heading_deg], ...]``
     (optionally a fourth column, the curvature in 1/m); at least two.
     Bare waypoints get headings by step 1 of Algorithm 1
-    (:func:`~amsv_blocks.planning.assign_headings`): the first and last
+    (``assign_headings``): the first and last
     along the first and last legs, every interior one along the bisector of
     its two legs. ``planner`` (``"algorithm1"`` or ``"direct"``; the
     paper's ``"algorithm1"``) and its options ``K`` (m/rad), ``order``,
     ``min_shrink``, ``straight_margin``, ``kappa_max`` (1/m) and
     ``sharpness_max`` (1/m^2), the curvature bounds the ship can hold
-    (:func:`~amsv_blocks.planning.plan_path`).
+    (``plan_path``).
 ``[ship]``
     ``model`` (the vessels the library has), ``mass_scale`` (plant inertia
     factor, 1), ``actuator_limits`` (the supply vessel's thruster limits on
@@ -48,7 +48,7 @@ Tables and keys (units; default)
     ``navigation`` (bool), ``noise`` (bool), ``gyro_bias_degps`` (deg/s).
 ``[avoidance]``
     The replanner's options (``D_safe`` in m, ... ``delta_max_deg`` in deg;
-    :data:`amsv_blocks.avoidance.replan.DEFAULT_PARAMS`).
+    ``amsv_blocks.avoidance.replan.DEFAULT_PARAMS``).
 ``[[obstacles]]``
     One table per obstacle, with exactly one of ``circle = [x, y, r]`` (m),
     ``polygon = [[x, y], ...]`` (m, at least three vertices), ``map =
@@ -57,15 +57,15 @@ Tables and keys (units; default)
     ``resolution`` (m per pixel) and ``origin = [x, y]`` (m); and an optional
     ``name``. A map cannot be combined with other obstacles.
 
-The schema is the dictionary :data:`SCHEMA`; :func:`load_scenario` reads a
-file, :func:`parse_scenario` a TOML string or a mapping, and
-:func:`dump_scenario` / :func:`scenario_to_toml` write one back (a loaded
+The schema is the dictionary ``SCHEMA``; ``load_scenario`` reads a
+file, ``parse_scenario`` a TOML string or a mapping, and
+``dump_scenario`` / ``scenario_to_toml`` write one back (a loaded
 file round-trips: ``parse_scenario(scenario_to_toml(sf)) == sf``).
 
 This module gathers the names of three, each of one job:
-:mod:`amsv_blocks.scenario_schema` (the schema, its checks and the
-:class:`ScenarioFile`), :mod:`amsv_blocks.scenario_toml` (reading and writing
-TOML, the shipped files) and :mod:`amsv_blocks.systems.case` (planning a
+``amsv_blocks.scenario_schema`` (the schema, its checks and the
+``ScenarioFile``), ``amsv_blocks.scenario_toml`` (reading and writing
+TOML, the shipped files) and ``amsv_blocks.systems.case`` (planning a
 file's route and running its case).
 """
 

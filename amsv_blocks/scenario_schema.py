@@ -1,11 +1,11 @@
 """The scenario file's schema and its validation: tables, keys, types, ranges, and the parsed case.
 
-:data:`SCHEMA` lists every table and key of the format
-(:mod:`amsv_blocks.scenario_file` describes them with their units and
+``SCHEMA`` lists every table and key of the format
+(``amsv_blocks.scenario_file`` describes them with their units and
 defaults); the ``_check_*`` functions type- and range-check a value against
-its :class:`Key` and raise a :class:`ScenarioFileError` naming the file, the
-key and the value. :class:`ScenarioFile` is the validated case that
-:mod:`amsv_blocks.scenario_toml` reads and writes.
+its ``Key`` and raise a ``ScenarioFileError`` naming the file, the
+key and the value. ``ScenarioFile`` is the validated case that
+``amsv_blocks.scenario_toml`` reads and writes.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ def _f(low=None, high=None, open_low=False, open_high=False, unit=""):
     return Key("float", low, high, open_low, open_high, unit=unit)
 
 
-#: Table -> key -> :class:`Key`. ``guidance`` also takes any block parameter of its loop;
+#: Table -> key -> ``Key``. ``guidance`` also takes any block parameter of its loop;
 #: ``obstacles`` is an array of tables.
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {"name": Key("str"), "description": Key("str")},
@@ -332,7 +332,7 @@ def _check_obstacle(where: _Where, i: int, ob: Mapping) -> dict:
 
 @dataclasses.dataclass(frozen=True)
 class ScenarioFile:
-    """A validated scenario file: the :class:`~amsv_blocks.systems.scenario.Scenario` and the rest.
+    """A validated scenario file: the ``Scenario`` and the rest.
 
     Attributes
     ----------

@@ -1,10 +1,10 @@
-"""Scenario files as TOML: read and validate (:func:`load_scenario`, :func:`parse_scenario`), write back.
+"""Scenario files as TOML: read and validate (``load_scenario``, ``parse_scenario``), write back.
 
-Reading checks the whole file against :data:`~amsv_blocks.scenario_schema.SCHEMA`
+Reading checks the whole file against ``SCHEMA``
 before anything is built, turns degrees into radians and bare waypoints into
 poses (step 1 of Algorithm 1), and gives a
-:class:`~amsv_blocks.scenario_schema.ScenarioFile`; :func:`scenario_to_toml`
-and :func:`dump_scenario` write one with every setting spelt out, so that a
+``ScenarioFile``; ``scenario_to_toml``
+and ``dump_scenario`` write one with every setting spelt out, so that a
 loaded file round-trips (``parse_scenario(scenario_to_toml(sf)) == sf``).
 """
 
@@ -121,7 +121,7 @@ def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str 
 
 
 def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir) -> ScenarioFile:
-    """Turn the checked tables into a :class:`ScenarioFile` (degrees -> radians here)."""
+    """Turn the checked tables into a ``ScenarioFile`` (degrees -> radians here)."""
     from amsv_blocks.planning import assign_headings
 
     route, ship, sea, run, sensors = (section[t] for t in ("route", "ship", "sea", "run", "sensors"))
@@ -258,12 +258,12 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     Parameters
     ----------
     sf : ScenarioFile
-        The case, e.g. from :func:`load_scenario` or :meth:`ScenarioFile` built in Python.
+        The case, e.g. from ``load_scenario`` or ``ScenarioFile`` built in Python.
 
     Returns
     -------
     str
-        TOML that :func:`parse_scenario` reads back to an equal ``ScenarioFile``.
+        TOML that ``parse_scenario`` reads back to an equal ``ScenarioFile``.
     """
     sc = sf.scenario
     lines = []
@@ -352,7 +352,7 @@ def builtin_scenario(name: str) -> ScenarioFile:
     Parameters
     ----------
     name : str
-        One of :func:`scenario_files`.
+        One of ``scenario_files``.
 
     Returns
     -------

@@ -15,17 +15,17 @@ terms. This module simulates the *same* system object with
   constant over each interval of the time grid and an optional finer inner
   step;
 * divergence detection: a non-finite state or a guarded output beyond its
-  bound stops the run with :class:`SimulationDiverged`, naming the time and
+  bound stops the run with ``SimulationDiverged``, naming the time and
   the signal.
 
 The result is a ``control.TimeResponseData``, read by signal name just as
 the result of ``input_output_response``.
 
-Two backends run this scheme: ``"python"`` (:class:`LoopEvaluator` of
+Two backends run this scheme: ``"python"`` (``LoopEvaluator`` of
 ``amsv_blocks._evaluator``, the reference) and ``"numba"`` (the same step
 generated as source for the loop's structure and compiled,
 ``amsv_blocks._compiled``), for systems whose blocks are all factory blocks
-(:mod:`amsv_blocks._factory`). :func:`simulate_batch`
+(``amsv_blocks._factory``). ``simulate_batch``
 runs many cases of one loop (gains, masses, seeds, starts) in compiled code
 over several threads.
 """
@@ -172,7 +172,7 @@ def _bad_value(status, k, j, Y, x, guards):
 
 
 def _diverged(sys, T, status, k, j, value, guards):
-    """The :class:`SimulationDiverged` of a kernel status (1 output, 2 guard, 3 state)."""
+    """The ``SimulationDiverged`` of a kernel status (1 output, 2 guard, 3 state)."""
     if status == 1:
         return SimulationDiverged(T[k], sys.output_labels[j], value, "non-finite output")
     if status == 2:
@@ -222,7 +222,7 @@ class _CompileFailure(Exception):
 
 
 def _run_numba(sys, T, Uarr, x, block_params, hs, nsub, guards, bar):
-    """The compiled run; a block it cannot compile raises :class:`_CompileFailure`."""
+    """The compiled run; a block it cannot compile raises ``_CompileFailure``."""
     from numba.core.errors import NumbaError
 
     from ._compiled import NotCompilable, compiled_loop
@@ -288,13 +288,13 @@ def simulate(
         Inner RK4 step (s); each interval of ``T`` is split into
         ``ceil(dT / dt)`` equal steps. Default: the grid step.
     backend : {"auto", "python", "numba"}
-        ``"python"``: the reference evaluator (:class:`LoopEvaluator`).
+        ``"python"``: the reference evaluator (``LoopEvaluator``).
         ``"numba"``: the same scheme compiled for the loop's structure
         (every block must be a factory block; parameters, inputs and
         initial states are data, so changing them never recompiles; the
         compiled code is cached on disk). ``"auto"``: numba when every block
         is a factory block, otherwise python with a
-        :class:`BackendFallbackWarning` naming the first block that is not.
+        ``BackendFallbackWarning`` naming the first block that is not.
     divergence : dict, optional
         ``{output_name: bound}``: stop when ``|output| > bound``.
     progress : bool
@@ -349,7 +349,7 @@ def simulate(
 
 @dataclasses.dataclass
 class BatchResult:
-    """The cases of :func:`simulate_batch`, by case and by signal name.
+    """The cases of ``simulate_batch``, by case and by signal name.
 
     Parameters
     ----------
@@ -435,7 +435,7 @@ def simulate_batch(
     A case is a choice of inputs (e.g. a noise seed), initial state and
     parameters (gains, masses); each argument is either one value for every
     case or a list with one value per case. All cases run the numba backend
-    of :func:`simulate` with the same grid and inner step; a case that
+    of ``simulate`` with the same grid and inner step; a case that
     diverges stops alone and is reported in ``errors`` with its own time
     and signal.
 
@@ -446,12 +446,12 @@ def simulate_batch(
     T : array_like
         Uniform time grid (s), shared.
     U : list or single value, optional
-        Inputs as :func:`simulate` takes them, per case (a list, or an
+        Inputs as ``simulate`` takes them, per case (a list, or an
         array of shape ``(ncases, ninputs, len(T))``) or shared (anything
         else: a scalar, a dict, an ``(ninputs,)`` or ``(ninputs, len(T))``
         array). A list is always per case.
     X0 : list or single value, optional
-        Initial states as :func:`simulate` takes them, per case (a list, or
+        Initial states as ``simulate`` takes them, per case (a list, or
         an ``(ncases, nstates)`` array) or shared (a scalar, a dict, an
         ``(nstates,)`` array).
     params : list of dict or dict, optional

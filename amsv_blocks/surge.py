@@ -73,7 +73,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -103,7 +103,7 @@ def surge_force(speed, beta_hat, r, u_ref, u_ref_dot, tau1_hat, k2, k3, rho5, ep
     tau1_hat : float
         FGO surge disturbance estimate (N).
     k2, k3, rho5, eps_surge, m11_nom, m22_nom, d11_nom : float
-        See :data:`DEFAULT_PARAMS` (``surge_force(..., **params)``).
+        See ``DEFAULT_PARAMS`` (``surge_force(..., **params)``).
 
     Returns
     -------
@@ -137,7 +137,7 @@ def surge_output(t, x, u, k2, k3, rho5, eps_surge, m11_nom, m22_nom, d11_nom):
     u : array_like
         ``[U, beta_hat, r, u_ref, u_ref_dot, tau1_hat]``.
     k2, k3, rho5, eps_surge, m11_nom, m22_nom, d11_nom : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------

@@ -7,7 +7,7 @@ look-ahead turn it into wave-frequency heading commands, and the heading
 controller then works the thrusters at the wave frequency for nothing
 (``docs/wave_filter.md``: in the linearised FT-ESO-LOS loop this path, not
 the heading measurement, carries most of the wave band of ``tau_r``).
-The heading wave filter (:mod:`amsv_blocks.wave_filter`) alone cannot
+The heading wave filter (``amsv_blocks.wave_filter``) alone cannot
 remove it; this block does the same for ``y_e``, with the cross-track
 kinematics (4) as its low-frequency model (Fossen 2011, Sections 8.2.5 and
 11.4)::
@@ -20,7 +20,7 @@ kinematics (4) as its low-frequency model (Fossen 2011, Sections 8.2.5 and
 
 Observer: the model plus ``K e``, ``e = y_e - y_lf_hat - y_w_hat``; the gain
 places ``det(sI - A + K C)`` at ``(s^2 + 2 zeta_n omega0 s + omega0^2)
-(s + omega_y)^2`` with ``g = U cos(N)`` (:func:`track_gains`, closed form)::
+(s + omega_y)^2`` with ``g = U cos(N)`` (``track_gains``, closed form)::
 
     k1 = (omega0^4 + d0 (1 - 4 lambda^2) + 2 d1 lambda omega0 - d2 omega0^2) / omega0^4
     k2 = (2 d0 lambda - d1 omega0 + d3 omega0^3 - 2 lambda omega0^4) / omega0^3
@@ -34,7 +34,7 @@ heading's contribution to ``y_e`` is then part of the wave motion the
 notch removes.
 
 Shares ``hs``, ``wf_omega0``, ``wf_lambda``, ``wf_zeta`` with
-:mod:`amsv_blocks.wave_filter` (one sea, one wave model); its own poles are
+``amsv_blocks.wave_filter`` (one sea, one wave model); its own poles are
 ``twf_omega_y``. Default 0.3 rad/s: the gain ``ye_lf / y_e`` is then 0.27
 at ``omega0`` and 1 at DC; in the paper's FT-ESO-LOS loop (seed 1, dt
 0.025 s, window 600-900 s) 0.1 rad/s let the cross-track RMS grow from
@@ -69,7 +69,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -139,7 +139,7 @@ def track_filter_update(t, x, u, hs, wf_omega0, wf_lambda, wf_zeta, twf_omega_y,
     u : array_like
         ``[y_e, x_e, U, psi, gamma_p, gamma_p_dot]``.
     hs, wf_omega0, wf_lambda, wf_zeta, twf_omega_y, twf_u_min : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -220,7 +220,7 @@ def track_wave_filter_block(params: dict | None = None, name: str = "track_wave_
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`; all may be overridden at
+        Overrides of ``DEFAULT_PARAMS``; all may be overridden at
         simulation time.
     name : str
         System name.

@@ -61,7 +61,7 @@ def sig_s(x, a, w):
 
 @compilable
 def wrap_s(angle):
-    """Scalar angle wrap to ``(-pi, pi]`` (compilable; see :func:`wrap_angle`).
+    """Scalar angle wrap to ``(-pi, pi]`` (compilable; see ``wrap_angle``).
 
     Parameters
     ----------
@@ -84,7 +84,7 @@ def sig(x, a, w=0.0):
     """Fractional power ``sig^a(x) = |x|^a sign(x)``, vectorised.
 
     Safe at 0 for any ``a > 0`` (returns 0, never NaN). Scalars go through
-    :func:`sig_s` (the blocks' form), arrays through numpy.
+    ``sig_s`` (the blocks' form), arrays through numpy.
 
     Parameters
     ----------
@@ -93,7 +93,7 @@ def sig(x, a, w=0.0):
     a : float
         Exponent, ``a > 0``.
     w : float, optional
-        Smoothing width (0 = exact); see :func:`sig_s`.
+        Smoothing width (0 = exact); see ``sig_s``.
 
     Returns
     -------

@@ -15,7 +15,7 @@ with ``Mbis_diag = (1.1274, 1.8902, 0.1278)`` and
 ``Dbis_diag = (0.0358, 0.1183, 0.0308)``, ``g = 9.8 m/s^2`` as in the source.
 The off-diagonal sway-yaw couplings (-0.0744 in Mbis; -0.0124, -0.0041 in
 Dbis) are dropped, as the paper's diagonal model (5) requires;
-:mod:`amsv_blocks.vessel_full` keeps them (same signals, a drop-in plant).
+``amsv_blocks.vessel_full`` keeps them (same signals, a drop-in plant).
 
 The source model is a *linear low-speed* (dynamic positioning) model, stated
 valid below about 3 m/s; the paper uses it at transit speed, and so does this
@@ -130,7 +130,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -163,7 +163,7 @@ def vessel_update(t, x, u, m11, m22, m33, d11, d22, d33, mass_scale, current_spe
     u : array_like
         ``[tau_u, tau_r, tau_d0, tau_d1, tau_d2]``.
     m11, m22, m33, d11, d22, d33, mass_scale, current_speed, current_dir : float
-        Plant parameters (:data:`DEFAULT_PARAMS`).
+        Plant parameters (``DEFAULT_PARAMS``).
 
     Returns
     -------
@@ -226,7 +226,7 @@ _vessel_rhs = bind(vessel_update)
 
 
 def vessel_rhs(t, x, u, params: dict):
-    """:func:`vessel_update` with its parameters from a dict (python-control's form).
+    """``vessel_update`` with its parameters from a dict (python-control's form).
 
     Parameters
     ----------
@@ -235,7 +235,7 @@ def vessel_rhs(t, x, u, params: dict):
     x, u : array_like
         State and input.
     params : dict
-        At least the keys of :data:`DEFAULT_PARAMS`.
+        At least the keys of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -302,7 +302,7 @@ def kinetic_energy(u, v, r, params: dict | None = None):
     u, v, r : float or array_like
         Velocities relative to the water (m/s, m/s, rad/s).
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------

@@ -1,6 +1,6 @@
 """The 3-DOF surface vessel with full mass and damping matrices (sway-yaw coupling).
 
-Same ship, signals and conventions as :mod:`amsv_blocks.vessel`, without
+Same ship, signals and conventions as ``amsv_blocks.vessel``, without
 dropping the off-diagonal terms of the source model. The matrices are those
 of MSS ``VESSELS/supply.m`` (Fossen, Sagatun & Sorensen 1996, "Identification
 of dynamically positioned ships", Control Engineering Practice 4(3),
@@ -30,10 +30,10 @@ mass that belongs to a symmetric ``M`` of this structure (Fossen 2011,
 
 ``C`` is skew-symmetric, so it does no work: with no forces and no damping
 the kinetic energy ``1/2 nu^T M nu`` is conserved (tested). With
-``m23 = d23 = d32 = 0`` the block is :mod:`amsv_blocks.vessel` exactly (the
+``m23 = d23 = d32 = 0`` the block is ``amsv_blocks.vessel`` exactly (the
 same floating-point operations; tested).
 
-Conventions as :mod:`amsv_blocks.vessel`: ``u, v`` are velocities relative
+Conventions as ``amsv_blocks.vessel``: ``u, v`` are velocities relative
 to the water and a constant current enters the kinematics only;
 ``mass_scale`` multiplies the whole of ``M`` (the plant's inertia, Table 3);
 the controllers keep their own nominal (diagonal) model,
@@ -90,7 +90,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -122,7 +122,7 @@ def vessel_full_update(
     u : array_like
         ``[tau_u, tau_r, tau_d0, tau_d1, tau_d2]``.
     m11, m22, m33, m23, d11, d22, d33, d23, d32, mass_scale, current_speed, current_dir : float
-        Plant parameters (:data:`DEFAULT_PARAMS`).
+        Plant parameters (``DEFAULT_PARAMS``).
 
     Returns
     -------
@@ -188,7 +188,7 @@ def vessel_full_block(params: dict | None = None, name: str = "vessel") -> Block
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`: the diagonal ``m11..d33`` and
+        Overrides of ``DEFAULT_PARAMS``: the diagonal ``m11..d33`` and
         ``mass_scale``, ``current_speed``, ``current_dir`` as
         ``vessel.vessel_block``, and the couplings ``m23``, ``d23``, ``d32``.
     name : str
@@ -214,7 +214,7 @@ def mass_matrix(params: dict | None = None) -> np.ndarray:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -231,7 +231,7 @@ def damping_matrix(params: dict | None = None) -> np.ndarray:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -249,7 +249,7 @@ def kinetic_energy(u, v, r, params: dict | None = None):
     u, v, r : float or array_like
         Velocities relative to the water (m/s, m/s, rad/s).
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------

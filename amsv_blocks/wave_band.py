@@ -4,7 +4,7 @@ Functions of a *linearised* closed loop (a ``control.StateSpace`` with
 named inputs and outputs, e.g. ``ct.linearize(loop, x0, u0,
 copy_names=True)``); no simulation, no I/O.
 
-The first-order wave loads of :func:`amsv_blocks.waves.wave_block` enter
+The first-order wave loads of ``amsv_blocks.waves.wave_block`` enter
 the ship as ``tau_w[1]`` (sway force, N) and ``tau_w[2]`` (yaw moment,
 N m). The transfer ``T(s) = tau_r / tau_w[i]`` says how much of the sea's
 moment the controller answers: ``|T| ~ 1`` in the wave band means the
@@ -18,10 +18,10 @@ block's unit noises ``w[i]``, and ``w[i]`` reaches the ship only through
     T(j omega) = G_{tau_r <- w[i]}(j omega) / G_{tau_w[i] <- w[i]}(j omega),
 
 exact wherever the shaping filter's gain is not zero (every ``omega > 0``).
-:func:`disturbance_response` uses the direct input when the system has one
+``disturbance_response`` uses the direct input when the system has one
 (e.g. a loop opened at ``vessel.tau_d[2]``), the ratio otherwise.
 
-:func:`wave_band_gains` reports, per channel, the gain at the
+``wave_band_gains`` reports, per channel, the gain at the
 Pierson-Moskowitz peak ``omega0`` of the sea's ``hs``, the largest gain over
 the wave band and where it is, and the gain weighted by the spectrum over
 the band, ``sqrt(int |T|^2 S domega / int S domega)``: the RMS
@@ -139,7 +139,7 @@ def wave_band_gains(
         The wave band (Hz), ``0 < low < high``.
     channels : Mapping, optional
         Channel name -> ``(disturbance, source)`` as in
-        :func:`disturbance_response` (default :data:`WAVE_CHANNELS`).
+        ``disturbance_response`` (default ``WAVE_CHANNELS``).
     n_points : int
         Grid points over the band (uniform in ``omega``), ``>= 10``.
 
@@ -187,7 +187,7 @@ def noise_output_variance(lin: ct.StateSpace, output: str, sources, band=None, o
     """Variance of ``output`` the linear loop predicts for unit-intensity white noise inputs.
 
     ``var = (1/pi) int sum_i |G_i(j omega)|^2 d omega`` over ``omega > 0``
-    (two-sided PSD 1 per source, :func:`amsv_blocks.waves.white_noise`),
+    (two-sided PSD 1 per source, ``amsv_blocks.waves.white_noise``),
     restricted to ``band`` (rad/s) when given: the share of the output's
     variance in the wave band is ``noise_output_variance(..., band=b) /
     noise_output_variance(...)``.

@@ -29,7 +29,7 @@ innovation ``e = wrap(psi_m - psi_hat - psi_w_hat)``; the gain
 the notch polynomial of Fossen's passive observer (damping ``zeta_n >
 lambda``, the depth of the notch is ``lambda / zeta_n``) times a triple
 low-frequency pole at ``omega_c``. The gains are computed in closed form
-(:func:`observer_gains`, from matching the coefficients, a linear system in
+(``observer_gains``, from matching the coefficients, a linear system in
 ``K``) inside the update function, so every parameter can be overridden at
 simulation time. ``(A, C)`` is observable whenever ``omega0 > 0``,
 ``0 < lambda < 1`` and ``m33 > 0``.
@@ -48,9 +48,9 @@ error does not see ``tau_r``: when the compass reads the ship's response
 action; it removes only what its model attributes to the waves.
 
 Defaults (``DEFAULT_PARAMS``): ``omega0`` is the Pierson-Moskowitz peak of
-the sea's ``hs`` (:func:`amsv_blocks.waves.pm_peak_frequency`, 0.644 rad/s
+the sea's ``hs`` (``amsv_blocks.waves.pm_peak_frequency``, 0.644 rad/s
 at 3.8 m) unless ``wf_omega0 > 0`` is given; ``lambda = 0.2582`` is the
-damping :func:`amsv_blocks.waves.fit_wave_filter` fits to the spectrum (the
+damping ``amsv_blocks.waves.fit_wave_filter`` fits to the spectrum (the
 same for every ``hs``); ``zeta_n = 1`` (Fossen's choice); ``omega_c =
 0.1 rad/s``: with these the compass-to-heading gain is 0.094 at ``omega0``
 (-20.5 dB), at most 0.118 from ``omega0`` to ``3 omega0``, 0.45 at the wave
@@ -137,7 +137,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -176,7 +176,7 @@ def peak_frequency(hs, wf_omega0):
     -------
     float
         ``omega0`` (rad/s): ``(4 B / 5)^(1/4)``, ``B = 3.11 / hs^2`` (as
-        :func:`amsv_blocks.waves.pm_peak_frequency`).
+        ``amsv_blocks.waves.pm_peak_frequency``).
     """
     if wf_omega0 > 0.0:
         return wf_omega0
@@ -262,7 +262,7 @@ def wave_filter_update(
     u : array_like
         ``[psi_m, tau_r, U, beta_hat]`` (rad, N m, m/s, rad).
     hs, wf_omega0, wf_lambda, wf_zeta, wf_omega_c : float
-        Wave model and observer poles (see :data:`DEFAULT_PARAMS`).
+        Wave model and observer poles (see ``DEFAULT_PARAMS``).
     wf_munk : float
         Factor on the modelled Munk moment (1 = the model, 0 = none).
     m11_nom, m22_nom, m33_nom, d33_nom : float
@@ -349,7 +349,7 @@ def wave_filter_block(params: dict | None = None, name: str = "wave_filter") -> 
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS` (``hs``, ``wf_omega0``,
+        Overrides of ``DEFAULT_PARAMS`` (``hs``, ``wf_omega0``,
         ``wf_lambda``, ``wf_zeta``, ``wf_omega_c``, ``wf_munk``, ``m11_nom``,
         ``m22_nom``, ``m33_nom``, ``d33_nom``); all may also be overridden
         at simulation time (the gains are computed from them in the update
@@ -364,7 +364,7 @@ def wave_filter_block(params: dict | None = None, name: str = "wave_filter") -> 
     Raises
     ------
     ValueError
-        A bad value (see :func:`validate_params`) or an unknown key; the
+        A bad value (see ``validate_params``) or an unknown key; the
         message names it.
     """
     return make_block(SPEC, params, name)

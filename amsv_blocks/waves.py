@@ -5,15 +5,15 @@ spectrum at significant wave height ``H_1/3 = 3.8 m`` (its Figure 3) and
 states that the drift forces give a sideslip angle under 5 deg (Section 2).
 This module provides
 
-- :func:`pierson_moskowitz_spectrum` and :func:`pm_peak_frequency`: the
+- ``pierson_moskowitz_spectrum`` and ``pm_peak_frequency``: the
   modified Pierson-Moskowitz (ITTC) spectrum written with ``H_1/3`` only;
-- :func:`fit_wave_filter`: Fossen's linear second-order wave model
+- ``fit_wave_filter``: Fossen's linear second-order wave model
   ``H(s) = K_w s / (s^2 + 2 lam omega0 s + omega0^2)`` fitted to it;
-- :func:`wave_block`: a ``control.NonlinearIOSystem`` with one shaping filter
+- ``wave_block``: a ``control.NonlinearIOSystem`` with one shaping filter
   per axis (surge, sway, yaw) driven by unit-intensity white noise, times a
   force/moment gain per axis, plus a slowly varying mean drift load per axis
   (a first-order Gauss-Markov bias around a nonzero mean);
-- :func:`white_noise`: the seeded noise input array for a simulation grid.
+- ``white_noise``: the seeded noise input array for a simulation grid.
 
 See ``docs/waves.md`` for the derivations, the gains and measured numbers.
 
@@ -95,12 +95,12 @@ DEFAULT_PARAMS = {
 FIT_BAND = (0.0, 3.0)
 
 PM_FILTER_LAMBDA = 0.2582138786498536
-"""Relative damping ``lam`` of the fitted wave filter over :data:`FIT_BAND` (-).
+"""Relative damping ``lam`` of the fitted wave filter over ``FIT_BAND`` (-).
 
-The value :func:`fit_wave_filter` returns; it does not depend on ``H_1/3``
+The value ``fit_wave_filter`` returns; it does not depend on ``H_1/3``
 (the spectrum's shape scales with ``omega0``: fits at 1 to 8 m agree to
 1e-9), so the block takes it as a constant and computes ``omega0`` and
-``K_w`` from ``hs`` in closed form (:func:`wave_filter_coefficients`).
+``K_w`` from ``hs`` in closed form (``wave_filter_coefficients``).
 """
 
 
@@ -150,7 +150,7 @@ def pierson_moskowitz_spectrum(omega, hs):
 
 
 def pm_peak_frequency(hs) -> float:
-    """Peak (modal) frequency of :func:`pierson_moskowitz_spectrum`.
+    """Peak (modal) frequency of ``pierson_moskowitz_spectrum``.
 
     ``dS/domega = 0`` gives ``omega0 = (4 B / 5)^(1/4) = 1.2558 / sqrt(H_1/3)``
     (rad/s), which is Fossen's ``0.4 sqrt(g / H_1/3)`` within 0.25 % (the
@@ -196,7 +196,7 @@ def wave_filter_response(omega, omega0, lam, K_w):
         Frequency (rad/s).
     omega0, lam, K_w : float
         Peak frequency (rad/s), relative damping (-), gain (m s^-1/2);
-        see :func:`fit_wave_filter`.
+        see ``fit_wave_filter``.
 
     Returns
     -------
@@ -269,7 +269,7 @@ def wave_elevation(t, hs, n_components=200, seed=0, band=(0.5, 3.0)):
     ``zeta(t) = sum_k sqrt(2 S(omega_k) d_omega) cos(omega_k t + phi_k)``
     with random phases (seeded) on a grid over ``band * omega0``; its
     variance is ``int S domega ~ m0``. For plots (the paper's Figure 3);
-    the simulation loop uses :func:`wave_block` instead.
+    the simulation loop uses ``wave_block`` instead.
 
     Parameters
     ----------
@@ -304,9 +304,9 @@ def wave_elevation(t, hs, n_components=200, seed=0, band=(0.5, 3.0)):
 def wave_filter_coefficients(hs):
     """``(omega0, K_w)`` of the fitted filter at ``hs``, in closed form (compilable).
 
-    ``omega0 = (4 B / 5)^(1/4)`` (:func:`pm_peak_frequency`),
+    ``omega0 = (4 B / 5)^(1/4)`` (``pm_peak_frequency``),
     ``sigma = sqrt(S(omega0))`` and ``K_w = 2 lam omega0 sigma`` with
-    ``lam = PM_FILTER_LAMBDA``: what :func:`fit_wave_filter` returns, computed
+    ``lam = PM_FILTER_LAMBDA``: what ``fit_wave_filter`` returns, computed
     inside the block's functions so that ``hs`` may change at simulation time.
 
     Parameters
@@ -331,7 +331,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -360,7 +360,7 @@ def wave_update(t, x, u, hs, drift_T, drift_sigma_surge, drift_sigma_sway, drift
     u : array_like
         ``w[0..5]``.
     hs, drift_T, drift_sigma_surge, drift_sigma_sway, drift_sigma_yaw : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -441,7 +441,7 @@ def wave_block(params: dict | None = None, name: str = "waves") -> Block:
     ``tau_w[i] = wave_gain_i xw2[i] + drift_mean_i + b[i]``.
 
     ``omega0`` and ``K_w`` are computed from ``hs`` inside the update
-    function (:func:`wave_filter_coefficients`), so every parameter, ``hs``
+    function (``wave_filter_coefficients``), so every parameter, ``hs``
     included, may be changed at simulation time. The loads are in body axes
     and do not depend on the heading (the paper's ship keeps a sideslip of a
     few degrees along the whole path); the three noise inputs are independent.
@@ -465,7 +465,7 @@ def wave_block(params: dict | None = None, name: str = "waves") -> Block:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS` (``hs``, ``wave_gain_{surge,sway,yaw}``,
+        Overrides of ``DEFAULT_PARAMS`` (``hs``, ``wave_gain_{surge,sway,yaw}``,
         ``drift_mean_{...}``, ``drift_T``, ``drift_sigma_{...}``).
     name : str
         System name.
@@ -497,7 +497,7 @@ def white_noise(T, n_channels=6, seed=0):
     T : array_like
         Uniform, strictly increasing time grid (s), at least 2 points.
     n_channels : int
-        Number of channels (6 for :func:`wave_block`).
+        Number of channels (6 for ``wave_block``).
     seed : int or numpy.random.SeedSequence
         Seed of ``numpy.random.default_rng``; the same seed gives the same array.
 

@@ -2,11 +2,11 @@
 
 The proof of Theorem 1 uses one ``E0`` while ``mu1 = |e1|^(rho1 - 1)``
 changes with the error. These functions check whether a given ``E0`` is
-common to the whole box (:func:`common_lyapunov_check`), whether *any*
+common to the whole box (``common_lyapunov_check``), whether *any*
 common quadratic Lyapunov function exists (the Shorten-Narendra test for
-2 x 2 pairs, :func:`cqlf_exists`, :func:`max_mu1_ratio`,
-:func:`cqlf_kappa_threshold`) and search one numerically
-(:func:`find_common_lyapunov`).
+2 x 2 pairs, ``cqlf_exists``, ``max_mu1_ratio``,
+``cqlf_kappa_threshold``) and search one numerically
+(``find_common_lyapunov``).
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def max_mu1_ratio(lambda1: float, lambda2: float, rho1: float, mu2: float, hi: f
 
     ``A0`` is affine in ``mu1`` (for fixed ``mu2``), so a common Lyapunov
     matrix of the two end points is one of the whole segment. Bisection on
-    the ratio with :func:`cqlf_exists`; the answer does not depend on
+    the ratio with ``cqlf_exists``; the answer does not depend on
     ``mu1_min`` (``A0(c mu1)`` is ``A0(mu1)`` rescaled in time and state).
 
     Parameters
@@ -122,7 +122,7 @@ def max_mu1_ratio(lambda1: float, lambda2: float, rho1: float, mu2: float, hi: f
 def cqlf_kappa_threshold(rho1: float, lambda2: float, mu2: float = 3.0, hi: float = 1e4) -> float:
     """Smallest ``kappa = lambda1^2 / (lambda2 mu2)`` for which a CQLF exists over ``mu1_max / mu1_min = hi``.
 
-    :func:`max_mu1_ratio` depends on the gains only through ``kappa``
+    ``max_mu1_ratio`` depends on the gains only through ``kappa``
     (``A0`` scales with ``lambda1`` in time and with ``lambda2 / lambda1``
     in its second state); above this ``kappa`` the quadratic function (16)
     serves any range of ``|e1|``.

@@ -1,7 +1,7 @@
 """Each subsystem's error dynamics, linearised, and the laws' convergence times.
 
 The gains are read from the blocks' ``DEFAULT_PARAMS`` with the caller's
-overrides (:func:`block_gains`): nothing here restates a gain.
+overrides (``block_gains``): nothing here restates a gain.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ GAIN_MODULES = (
 
 
 def block_gains(overrides: Mapping | None = None) -> dict:
-    """Every block default of :data:`GAIN_MODULES`, with ``overrides`` applied.
+    """Every block default of ``GAIN_MODULES``, with ``overrides`` applied.
 
     Parameters
     ----------
@@ -114,7 +114,7 @@ def error_dynamics_eigenvalues(gains: Mapping, speed: float = 3.0, slope: Mappin
     Parameters
     ----------
     gains : Mapping
-        Every gain named above (:func:`block_gains`).
+        Every gain named above (``block_gains``).
     speed : float
         ``U`` (m/s).
     slope : Mapping, optional

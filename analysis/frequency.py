@@ -2,13 +2,13 @@
 
 * Heading and surge loops: each closed loop is opened at the yaw moment
   (``vessel.tau_r``) or the surge force (``vessel.tau_u``) with
-  :func:`analysis.opening.open_at`; the FGO keeps seeing the commanded
+  ``analysis.opening.open_at``; the FGO keeps seeing the commanded
   force (it belongs to the controller side). ``L(s) = -G_{d -> tau_c}`` in
   the negative-feedback convention. The inner loop alone (vessel + FGO +
   surge + heading, ``psi_d`` held) gives the controller's own margins; the
   full loops add the guidance around it.
 * A hand-built ``control.ss`` of the inner yaw and surge loops
-  (:func:`hand_built_yaw_loop`, :func:`hand_built_surge_loop`), from the
+  (``hand_built_yaw_loop``, ``hand_built_surge_loop``), from the
   equations of (5), (45)-(46), (48)-(50) with the local slopes of the
   smoothed terms, cross-checks the margins of the linearised interconnection.
 * Sensitivity of the cross-track error to the wave loads: the loops with a
@@ -117,7 +117,7 @@ def inner_margins(drift: bool = True, params: Mapping | None = None, smoothing: 
     Returns
     -------
     dict
-        ``heading``, ``surge`` (:func:`margins`), ``L_heading``, ``L_surge``, ``op``.
+        ``heading``, ``surge`` (``margins``), ``L_heading``, ``L_surge``, ``op``.
     """
     sys = inner_loop(params)
     op = trim_inner(sys, drift=drift, smoothing=smoothing)
@@ -134,12 +134,12 @@ def loop_margins(sys, op: Mapping) -> dict:
     sys : control.InterconnectedSystem
         The loop.
     op : Mapping
-        Its :func:`~.trim.operating_point`.
+        Its ``operating_point``.
 
     Returns
     -------
     dict
-        ``heading``, ``surge`` (:func:`margins`), ``L_heading``, ``L_surge``.
+        ``heading``, ``surge`` (``margins``), ``L_heading``, ``L_surge``.
     """
     Lr = loop_transfer(sys, op, "vessel.tau_r", "tau_r", SCALE["vessel.tau_r"])
     Lu = loop_transfer(sys, op, "vessel.tau_u", "tau_u", SCALE["vessel.tau_u"])
@@ -287,7 +287,7 @@ def predicted_ye_rms(noise_systems, channels=(0, 1, 2), omega: np.ndarray | None
     Parameters
     ----------
     noise_systems : sequence of control.StateSpace
-        ``w[i] -> y_e`` (:func:`wave_sensitivity`).
+        ``w[i] -> y_e`` (``wave_sensitivity``).
     channels : sequence of int
         Channels summed.
     omega : ndarray, optional

@@ -57,7 +57,7 @@ def inner_loop(params: Mapping | None = None):
     Returns
     -------
     control.InterconnectedSystem
-        Inputs :data:`INNER_INPUTS`, outputs :data:`INNER_OUTPUTS`.
+        Inputs ``INNER_INPUTS``, outputs ``INNER_OUTPUTS``.
 
     Raises
     ------
@@ -99,7 +99,7 @@ def trim_inner(
     sys, u_cruise: float = 3.0, psi_d: float = 0.0, beta_hat: float | None = None, drift: bool = True,
     smoothing: float | Mapping = DEFAULT_SMOOTHING,
 ) -> dict:  # fmt: skip
-    """Straight-line operating point of :func:`inner_loop` (``r = 0``).
+    """Straight-line operating point of ``inner_loop`` (``r = 0``).
 
     With ``drift`` the wave block's mean drift loads are applied
     (``tau_d``) and ``beta_hat`` defaults to the resulting crab angle;
@@ -109,7 +109,7 @@ def trim_inner(
     Parameters
     ----------
     sys : control.InterconnectedSystem
-        :func:`inner_loop`.
+        ``inner_loop``.
     u_cruise, psi_d : float
         Surge speed reference (m/s) and heading command (rad).
     beta_hat : float, optional

@@ -2,9 +2,9 @@
 
 Near ``y_e = 0`` the FT-LOS gain ``U rho2 |y_e|^(rho2 - 1) / Delta`` grows
 without bound: the smoothed loop is linearly stable only above a critical
-smoothing factor (:func:`critical_width`), and the exact loop settles into
+smoothing factor (``critical_width``), and the exact loop settles into
 a limit cycle whose size the describing function predicts
-(:func:`limit_cycle`). :func:`simulated_ye_std` checks the linear wave
+(``limit_cycle``). ``simulated_ye_std`` checks the linear wave
 prediction of ``analysis.frequency`` against a run of the same smoothed loop.
 """
 

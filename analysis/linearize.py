@@ -1,12 +1,12 @@
 """Linearisation of a closed loop at an operating point, and its eigenvalues.
 
-:func:`linearize_loop` is ``control.linearize`` of the loop at an
-:func:`~.trim.operating_point` with the non-smooth terms smoothed by the
+``linearize_loop`` is ``control.linearize`` of the loop at an
+``operating_point`` with the non-smooth terms smoothed by the
 blocks' own width parameters (``analysis.smoothing``: a forward-difference
 Jacobian at the kink of ``sig^a`` is a property of the step, not of the
 loop); the states keep their names (``vessel_psi``, ``eso_z2``, ...).
 
-:func:`loop_eigenvalues` reads the modes. On a straight line the loop is
+``loop_eigenvalues`` reads the modes. On a straight line the loop is
 invariant under a shift along the path, in a turn under a rotation about
 its centre: the linearisation then has one eigenvalue at 0 whose
 eigenvector is that symmetry's direction (``op["generator"]``); it is
@@ -61,11 +61,11 @@ def linearize_loop(
     loop : control.InterconnectedSystem
         The loop.
     op : Mapping
-        Its operating point (``x``, ``u``; from :func:`~.trim.operating_point`).
+        Its operating point (``x``, ``u``; from ``operating_point``).
     smoothing : float or Mapping, optional
         Factor on the blocks' declared smoothing widths (0 = exact terms),
         or ``{width key: width}``; default: the smoothing ``op`` was trimmed
-        with (``op["params"]``; 1 for :func:`~.trim.operating_point`'s
+        with (``op["params"]``; 1 for ``operating_point``'s
         default), so that the Jacobian is taken at an equilibrium of the
         same system; factor 1 for an ``op`` without ``params``.
     eps : float
@@ -94,9 +94,9 @@ def loop_eigenvalues(lin: ct.StateSpace, op: Mapping, exogenous: Sequence[str] =
     Parameters
     ----------
     lin : control.StateSpace
-        :func:`linearize_loop` of the loop at ``op``.
+        ``linearize_loop`` of the loop at ``op``.
     op : Mapping
-        The operating point (:func:`~.trim.operating_point`): its ``kind``,
+        The operating point (``operating_point``): its ``kind``,
         ``omega``, ``position`` and ``generator`` say how the loop moves.
     exogenous : sequence of str
         State-name prefixes of exogenous signal generators (the wave
@@ -161,7 +161,7 @@ def width_sweep(loop, path, s: float, U: float, factors: Sequence[float] = (1e-3
     path : ReferencePath
         Its path.
     s, U : float
-        Path point (m) and speed reference (m/s) of :func:`~.trim.operating_point`.
+        Path point (m) and speed reference (m/s) of ``operating_point``.
     factors : sequence of float
         Smoothing factors (each trims and linearises anew).
 

@@ -7,13 +7,13 @@
   ``u_tilde = u - u_ref``;
 * ``L_s_psi = s_psi^2 / 2`` (52).
 
-Along a run of the closed loop in waves, :func:`decrease_profile` reports
+Along a run of the closed loop in waves, ``decrease_profile`` reports
 the fraction of time each function decreases, overall and per decade of its
 value, and the level below which it stops decreasing reliably (the bounded
 region the theorems leave: waves keep exciting the errors there).
 
 Convergence times against the theorems' bounds, on the inner loop (vessel +
-FGO + controllers, no waves) after a step (:func:`step_convergence`):
+FGO + controllers, no waves) after a step (``step_convergence``):
 
 * surge (Theorem 4, (51)): ``u_tilde' = -k2 sig^rho5(u_tilde)`` reaches 0
   at ``|u_tilde0|^(1 - rho5) / (k2 (1 - rho5))``;

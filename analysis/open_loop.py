@@ -66,7 +66,7 @@ def run_open_loop(t_final=600.0, dt=0.1, u_cruise=2.5, seed=0, wave_params=None)
     Returns
     -------
     control.TimeResponseData
-        The response of :func:`open_loop_system`.
+        The response of ``open_loop_system``.
     """
     sys = open_loop_system(wave_params)
     T = np.arange(0.0, t_final + 0.5 * dt, dt)

@@ -1,10 +1,10 @@
 """Opening a closed loop at a signal: injection points and loop transfer functions.
 
-:func:`open_at` rebuilds an interconnected system with a static block
+``open_at`` rebuilds an interconnected system with a static block
 ``brk`` in front of one block input, so a loop can be cut there (the loop
 transfer function) or a disturbance added (a sensitivity). The wiring is
 read back from the system's ``connect_map``, ``input_map`` and
-``output_map`` (:func:`wiring`), so any loop made with
+``output_map`` (``wiring``), so any loop made with
 ``control.interconnect`` from unit-gain connections can be opened.
 """
 
@@ -130,12 +130,12 @@ def open_at(sys, dest: str, scale: float = 1.0, cut: bool = True, name: str | No
 
 
 def opened_op(opened, op: Mapping, hold: float | None = None) -> dict:
-    """Operating point of an :func:`open_at` system from that of the closed one.
+    """Operating point of an ``open_at`` system from that of the closed one.
 
     Parameters
     ----------
     opened : control.InterconnectedSystem
-        :func:`open_at` of the loop.
+        ``open_at`` of the loop.
     op : Mapping
         The closed loop's operating point (``x``, ``u``).
     hold : float, optional
@@ -172,7 +172,7 @@ def loop_transfer(sys, op: Mapping, dest: str, source_output: str, scale: float)
         The output of ``sys`` that carries the signal feeding ``dest`` (its
         value at ``op`` is held).
     scale : float
-        Gain of the injection (see :func:`open_at`).
+        Gain of the injection (see ``open_at``).
 
     Returns
     -------

@@ -98,7 +98,7 @@ def op_params(loop, op) -> dict[str, float]:
     Returns
     -------
     dict
-        ``op["params"]``, else :func:`smoothing_params` at :data:`DEFAULT_SMOOTHING`.
+        ``op["params"]``, else ``smoothing_params`` at ``DEFAULT_SMOOTHING``.
     """
     if "params" in op:
         return dict(op["params"] or {})

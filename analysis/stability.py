@@ -5,19 +5,19 @@ What this module checks, with the paper's numbering (EQUATIONS.md):
 * the ESO matrix ``A0`` of (17),
   ``A0 = [[-rho1 mu1 lambda1, rho1 mu1 mu2], [-lambda2, 0]]`` with
   ``mu1 = |e1|^(rho1 - 1)`` and ``mu2 = U cos(N)``, is Hurwitz over the range
-  of ``mu1``, ``mu2`` that occurs (:func:`a0_hurwitz_check`). Its
+  of ``mu1``, ``mu2`` that occurs (``a0_hurwitz_check``). Its
   characteristic polynomial is ``s^2 + rho1 mu1 lambda1 s + rho1 mu1 mu2 lambda2``,
   so it is Hurwitz exactly when ``lambda1 mu1 > 0`` and ``lambda2 mu2 > 0``:
   for positive gains, whenever the ship moves forward along the path
-  (``|N| < 90 deg``). The gain map (:func:`gain_map`) shows the region;
+  (``|N| < 90 deg``). The gain map (``gain_map``) shows the region;
 * the Lyapunov equation (18) ``A0^T E0 + E0 A0 = -P_d`` solved with
-  ``control.lyap`` and its residual (:func:`solve_lyapunov_18`), and whether
+  ``control.lyap`` and its residual (``solve_lyapunov_18``), and whether
   the one ``E0`` the proof uses is a *common* Lyapunov matrix for the whole
   family ``A0(mu1, mu2)`` (``analysis.common_lyapunov``): the proof needs
   it, the paper does not show it;
 * the finite-time bound (27) on the time ``t1`` to leave Case 1
-  (:func:`finite_time_bound_27`), and the ultimate bound (32);
-* the ``A0`` gain map (:func:`gain_map`).
+  (``finite_time_bound_27``), and the ultimate bound (32);
+* the ``A0`` gain map (``gain_map``).
 
 Reconstruction of (19)-(27) (the extracted text lost its symbols): with
 ``theta = [sig^rho1(e1), e2]`` and ``|beta'| <= beta2``,

@@ -6,15 +6,15 @@ differences. The Wilcoxon signed-rank test assumes no distribution of the
 differences (only symmetry about the median under the null), which suits
 metrics such as RMS errors whose distributions over seas are skewed.
 
-* :func:`summarize`: mean, standard deviation (``ddof = 1``) and the 95 %
+* ``summarize``: mean, standard deviation (``ddof = 1``) and the 95 %
   confidence interval of the mean, ``mean +- t_{0.975, n-1} std / sqrt(n)``.
-* :func:`wilcoxon_signed_rank`: the two-sided paired test, written out so
+* ``wilcoxon_signed_rank``: the two-sided paired test, written out so
   that it can be checked against ``scipy.stats.wilcoxon``: zeros dropped
   (Wilcoxon's convention), average ranks for ties; the exact null
   distribution (all ``2^n`` sign patterns, counted by dynamic programming)
   when ``n <= 50`` and no ranks are tied, else the normal approximation
   with the tie correction of the variance.
-* :func:`pairwise_wilcoxon`: every pair of laws, with Holm's step-down
+* ``pairwise_wilcoxon``: every pair of laws, with Holm's step-down
   adjustment of the p-values for the number of pairs.
 """
 

@@ -24,15 +24,15 @@ is directionally unstable and the thrusters must hold it *out* of the turn
 (``tau_r`` opposes ``r``). ``docs/steady_turn.md`` has the numbers.
 
 For a general 3-DOF model (a sway-yaw coupled ``M``, a full linear ``D``)
-:func:`steady_turn` solves the sway equation for ``beta`` by a bracketed
+``steady_turn`` solves the sway equation for ``beta`` by a bracketed
 root search (it has one root in ``(-pi/2, pi/2)`` for the models here) and
 reads ``tau_u``, ``tau_r`` off the other two rows.
 
 The feasible region: turns whose ``tau_u``, ``tau_r`` fit within the thruster
-limits less a margin for the sea (:func:`sea_load`: the mean drift plus
+limits less a margin for the sea (``sea_load``: the mean drift plus
 ``n_sigma`` standard deviations of the wave block's load, from its filter
-in closed form), optionally with a sideslip bound. :func:`feasible_boundary`
-returns the largest feasible curvature per speed, :func:`plot_feasible_region`
+in closed form), optionally with a sideslip bound. ``feasible_boundary``
+returns the largest feasible curvature per speed, ``plot_feasible_region``
 draws it. Library code: nothing is written to disk.
 """
 
@@ -391,9 +391,9 @@ def turn_margins(
     tau_u_max, tau_r_max : float
         Thruster limits (N, N m); default the supply vessel's.
     n_sigma : float
-        Standard deviations of the sea's load kept free (:meth:`SeaLoad.margin`).
+        Standard deviations of the sea's load kept free (``SeaLoad.margin``).
     wave_params : Mapping, optional
-        Wave-block parameters for :func:`sea_load`.
+        Wave-block parameters for ``sea_load``.
     params : Mapping, optional
         Vessel parameters (diagonal model).
     sea : bool
@@ -402,7 +402,7 @@ def turn_margins(
     Returns
     -------
     dict
-        The steady turn's arrays (:func:`steady_turn_diagonal`) plus
+        The steady turn's arrays (``steady_turn_diagonal``) plus
         ``slack_u = tau_u_max - margin_u - |tau_u|``,
         ``slack_r = tau_r_max - margin_r - |tau_r|`` and the margins used.
     """
@@ -431,7 +431,7 @@ def feasible(U, kappa, *, beta_max: float | None = None, **limits) -> np.ndarray
         Largest admissible steady sideslip (rad), e.g. ``radians(5)`` for the
         paper's small-sideslip claim; None: no bound.
     **limits
-        Keywords of :func:`turn_margins`.
+        Keywords of ``turn_margins``.
 
     Returns
     -------
@@ -474,11 +474,11 @@ def feasible_boundary(
     kappa_cap : float
         Largest curvature searched (1/m).
     beta_max : float, optional
-        Sideslip bound (rad), see :func:`feasible`.
+        Sideslip bound (rad), see ``feasible``.
     n_scan : int
         Scan points.
     **limits
-        Keywords of :func:`turn_margins`.
+        Keywords of ``turn_margins``.
 
     Returns
     -------
@@ -535,7 +535,7 @@ def plot_feasible_region(
     ax : matplotlib.axes.Axes, optional
         Axes to draw on (default: a new figure).
     **limits
-        Keywords of :func:`turn_margins`.
+        Keywords of ``turn_margins``.
 
     Returns
     -------

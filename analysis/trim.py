@@ -1,7 +1,7 @@
 """Operating points of a closed loop on the user's own path.
 
 A ship on a path has no equilibrium: its position and the path parameter
-``s`` keep moving. :func:`operating_point` trims a loop *on the path*
+``s`` keep moving. ``operating_point`` trims a loop *on the path*
 (DESIGN.md): at the path point ``s`` the ship sits on the path normal (the
 along-track error ``x_e`` is 0), and
 
@@ -23,9 +23,9 @@ constant sideslip.
 
 A point where the curvature changes (a spiral, or within ``junction_m`` of
 a junction between parts) has no such operating point:
-:func:`operating_point` raises a ``ValueError`` that says so.
+``operating_point`` raises a ``ValueError`` that says so.
 
-The non-smooth terms are smoothed the same way :func:`~.linearize.linearize_loop`
+The non-smooth terms are smoothed the same way ``linearize_loop``
 does (``smoothing``, block parameters; see that module): the loop is
 trimmed and linearised with the same parameters.
 """
@@ -198,7 +198,7 @@ def state_guess(loop, point: Mapping, U: float) -> np.ndarray:
     loop : control.InterconnectedSystem
         The loop.
     point : Mapping
-        :func:`path_point`.
+        ``path_point``.
     U : float
         Surge speed reference (m/s).
 
@@ -271,9 +271,9 @@ def operating_point(
         Surge speed reference ``u_ref`` (m/s), > 0.
     smoothing : float
         Factor on the blocks' declared smoothing widths (0 = exact terms),
-        as in :func:`~.linearize.linearize_loop` (default 1).
+        as in ``linearize_loop`` (default 1).
     guess : ndarray, optional
-        First guess of the state (default :func:`state_guess`).
+        First guess of the state (default ``state_guess``).
     position, path_state, rotating : names
         The ship's position states, the path-parameter state and the
         heading-like states (those of another loop's blocks).
@@ -286,7 +286,7 @@ def operating_point(
         ``x`` (state), ``u`` (input), ``dx`` (derivative there), ``residual``
         (largest constrained residual), ``outputs`` (by name), ``kind``
         (``"straight"``/``"turn"``), ``kappa``, ``s``, ``point``
-        (:func:`path_point`), ``omega`` (turn rate ``kappa s'``, rad/s),
+        (``path_point``), ``omega`` (turn rate ``kappa s'``, rad/s),
         ``generator`` (the direction of the loop's symmetry at the point:
         the motion along the line, or the rotation about the turn's
         centre), ``smoothing`` and ``params`` (the smoothing widths used),

@@ -1,6 +1,6 @@
 """One tuning protocol for every guidance law: the cost, the optimiser, the budget.
 
-The fair comparison (issue 11) tunes each law's free parameters (its
+The fair comparison tunes each law's free parameters (its
 look-ahead and its own gain) by the same procedure, on the same training
 wave seeds, and scores them on held-out seeds. This module is that
 procedure, generic over a *run function*, so the Python loop, the compiled
@@ -13,7 +13,7 @@ returning the signals of one run on a uniform time grid: ``t``, ``y_e``,
 diverges raises (``amsv_blocks.simulate.SimulationDiverged``, or any
 ``ArithmeticError``) or returns non-finite signals.
 
-The cost of one run (:func:`cost_terms`)::
+The cost of one run (``cost_terms``)::
 
     J = RMS(y_e) + w RMS(tau_r) / tau_r_scale + w_rate rate_r + w_sat f_sat + penalty_10 * f_10
 
@@ -22,7 +22,7 @@ fraction of samples breaking constraint (10) of the paper, ``rate_r`` the
 mean absolute rate of ``tau_r`` over ``tau_r_scale`` (1/s: the thrusters'
 travel, the wear proxy of ``amsv_blocks.metrics.mean_abs_rate``), ``f_sat``
 the share of time with ``|tau_r|`` within 1 % of ``tau_r_scale`` or above
-(``metrics.time_at_limit_fraction``; issue 13: ``RMS(tau_r) / tau_r_max``
+(``metrics.time_at_limit_fraction``; ``RMS(tau_r) / tau_r_max``
 alone saturates at 1 and cannot see a loop that sits at the limit),
 ``|psi - gamma_p| <= delta < pi/2`` (EQUATIONS.md: the heading must stay
 within ``delta`` of the path tangent, else the path is replanned), and
@@ -32,7 +32,7 @@ vessel's yaw-moment limit 7.8e6 N m in both regimes, so a cost means the
 same with the limits on and off. A gain set's cost is the mean over the
 training seeds.
 
-The optimiser (:func:`tune`): ``scipy.optimize.minimize(method="Nelder-Mead")``
+The optimiser (``tune``): ``scipy.optimize.minimize(method="Nelder-Mead")``
 in the logarithms of the gains (all positive; a factor of 2 is the same
 step at 15 m as at 381 m), inside box bounds, from a stated start, with a
 hard budget of ``budget`` cost evaluations (each one run per training seed)
@@ -211,7 +211,7 @@ def run_cost(run_fn: Callable, gains: Mapping, seed: int, spec: CostSpec = CostS
     Returns
     -------
     dict
-        :func:`cost_terms` of the run.
+        ``cost_terms`` of the run.
     """
     try:
         signals = run_fn(dict(gains), int(seed))
@@ -300,7 +300,7 @@ class GainSpace:
 
 @dataclasses.dataclass(frozen=True)
 class TuningResult:
-    """The outcome of :func:`tune`.
+    """The outcome of ``tune``.
 
     Parameters
     ----------
@@ -452,7 +452,7 @@ def tune_laws(
     run_fn : callable
         ``run_fn(law, gains, seed) -> signals``.
     spaces : Mapping
-        Law -> its :class:`GainSpace`.
+        Law -> its ``GainSpace``.
     seeds : sequence of int
         Training seeds.
     spec : CostSpec
@@ -465,7 +465,7 @@ def tune_laws(
     Returns
     -------
     dict
-        Law -> :class:`TuningResult`.
+        Law -> ``TuningResult``.
     """
     return {law: tune(functools.partial(_law_run, run_fn, law), space, seeds, spec, budget, map_fn=map_fn)
             for law, space in spaces.items()}

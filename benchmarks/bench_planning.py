@@ -11,7 +11,7 @@ Measured in one process, every time a median over repeats:
    right-hand side of the closed loop), on 10,000 points at once,
    ``project`` without and with a guess, and one reference-block update.
 
-Targets (issue 3): the paper's path under 20 ms, one cubic solve under 1 ms.
+Targets: the paper's path under 20 ms, one cubic solve under 1 ms.
 Run ``python -m benchmarks.bench_planning``; it prints medians and ratios to
 the baseline, it asserts nothing about time.
 """

@@ -1,4 +1,4 @@
-"""A user's own script against the installed package (issue 9's "done when").
+"""A user's own script against the installed package (plan, build, simulate, trim, linearise).
 
 Plans a path through its own poses, builds the paper's FT-ESO-LOS loop,
 starts it 20 m off the path, simulates 120 s, trims it on a straight part

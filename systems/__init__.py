@@ -3,8 +3,8 @@
 ``systems.loops`` builds the path-following loops (FT-ESO-LOS, ALOS, ILOS)
 around any vessel with the vessel signal contract, ``systems.scenario``
 holds a test case (the paper's in one place) and ``systems.run`` starts a
-loop consistently (:func:`initial_state`) and simulates it over a scenario
-(:func:`run_scenario`). Installed as ``amsv_blocks.systems``::
+loop consistently (``initial_state``) and simulates it over a scenario
+(``run_scenario``). Installed as ``amsv_blocks.systems``::
 
     from amsv_blocks.systems import build_loop, initial_state, run_scenario, PAPER_SCENARIO
 """

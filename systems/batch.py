@@ -1,15 +1,15 @@
 """Many runs and their metrics: the paper's table runs, workers, Table 1-3 numbers.
 
-What the studies share: a picklable worker (:func:`run_one`) that runs one
+What the studies share: a picklable worker (``run_one``) that runs one
 loop over a scenario and returns a divergence as its message, the pools
-that run many of them (:func:`run_jobs`, :func:`run_all`), the Table 1-2
-metrics of a run (:func:`loop_metrics`, with the scenario's windows), the
-Tables 1-3 from the five runs (:func:`tables_from_runs`, with the wave
-filters on and off where the filter runs :data:`FILTER_RUNS` are given), the paper's own
-numbers (:data:`PAPER_TABLES`) and the labels and number format of the
+that run many of them (``run_jobs``, ``run_all``), the Table 1-2
+metrics of a run (``loop_metrics``, with the scenario's windows), the
+Tables 1-3 from the five runs (``tables_from_runs``, with the wave
+filters on and off where the filter runs ``FILTER_RUNS`` are given), the paper's own
+numbers (``PAPER_TABLES``) and the labels and number format of the
 tables. No file is written here.
 
-The metrics are those of :mod:`amsv_blocks.metrics` with the scenario's
+The metrics are those of ``amsv_blocks.metrics`` with the scenario's
 windows: settling band ``settle_fraction * |y_e(0)|`` over the transient
 window ``[0, steady_start_s]``; overshoot over the same window; max / RMS
 over the steady-state window ``[steady_start_s, t_end]``, where ``t_end`` is
@@ -63,7 +63,7 @@ __all__ = [
     "run_gains",
 ]
 
-#: The paper's Tables 1-3 (Han & Sun 2025), in the keys of :func:`tables_from_runs`.
+#: The paper's Tables 1-3 (Han & Sun 2025), in the keys of ``tables_from_runs``.
 PAPER_TABLES = {
     "guidance": {
         "alos": {"settling_time_s": 381.0, "overshoot_pct": 15.8, "ye_max_m": 4.7684, "ye_rms_m": 0.6520,
@@ -93,9 +93,9 @@ FILTER_CASES = {
     "heading+track": {"wave_filter": True, "track_filter": True},
 }
 #: The filter runs: ``(guidance, mass_key, case)``, each Table 1-2 law with each filter on
-#: (the plain runs of :data:`RUNS` are the case ``"off"``).
+#: (the plain runs of ``RUNS`` are the case ``"off"``).
 FILTER_RUNS = [(g, "1", case) for case in ("heading", "heading+track") for g in ("ft-eso-los", "alos", "ilos")]
-#: Tracking metrics of a filter run (with the wear metrics :data:`WEAR_KEYS`).
+#: Tracking metrics of a filter run (with the wear metrics ``WEAR_KEYS``).
 FILTER_KEYS = ("settling_time_s", "ye_max_m", "ye_rms_m")
 
 #: Display names of the laws.
@@ -111,7 +111,7 @@ TABLE12_KEYS = [
 ]
 
 
-#: Wear metrics shown in every table (keys of :func:`amsv_blocks.metrics.actuator_metrics`),
+#: Wear metrics shown in every table (keys of ``amsv_blocks.metrics.actuator_metrics``),
 #: their labels and whether the value is a share (a fraction of time or of variance).
 WEAR_KEYS = [
     ("tau_r_rms", "tau_r RMS (N m)", False),
@@ -143,7 +143,7 @@ def run_one(job: tuple) -> tuple:
     ----------
     job : tuple
         ``(guidance, mass_key, scenario, dt)``: the law, a key of
-        :data:`MASS_CASES`, the :class:`Scenario` (filters included) and
+        ``MASS_CASES``, the ``Scenario`` (filters included) and
         the RK4 step (``None`` = the scenario's).
 
     Returns
@@ -162,12 +162,12 @@ def run_one(job: tuple) -> tuple:
 
 
 def run_jobs(jobs: Iterable[tuple], workers: int | None = None) -> list:
-    """Run :func:`run_one` jobs in a process pool; results in the jobs' order.
+    """Run ``run_one`` jobs in a process pool; results in the jobs' order.
 
     Parameters
     ----------
     jobs : iterable of tuple
-        :func:`run_one` jobs.
+        ``run_one`` jobs.
     workers : int, optional
         Processes (default 2, at most the cores).
 
@@ -185,7 +185,7 @@ def run_all(
     scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs: Iterable[tuple] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict:  # fmt: skip
-    """Run ``(guidance, mass_key[, filter_case])`` jobs (default :data:`RUNS`) on one scenario, in parallel.
+    """Run ``(guidance, mass_key[, filter_case])`` jobs (default ``RUNS``) on one scenario, in parallel.
 
     Parameters
     ----------
@@ -197,7 +197,7 @@ def run_all(
         Processes (default 2).
     jobs : iterable of tuple, optional
         ``(guidance, mass_key)`` pairs, or triples with a key of
-        :data:`FILTER_CASES` (the scenario with those filters on).
+        ``FILTER_CASES`` (the scenario with those filters on).
     progress : callable, optional
         Called with one line per finished run (wall time, real-time factor).
 
@@ -300,10 +300,10 @@ def actuator_limits(scenario: Scenario) -> tuple[float, float]:
 
 
 def wear_metrics(res: RunResult, t_start: float | None = None, t_end: float | None = None) -> dict:
-    """Actuator effort and wear of one run (:func:`amsv_blocks.metrics.actuator_metrics`).
+    """Actuator effort and wear of one run (``amsv_blocks.metrics.actuator_metrics``).
 
-    Over the steady-state window of :func:`loop_metrics` (default), of the
-    applied ``tau_u`` and ``tau_r``, against :func:`actuator_limits`, with
+    Over the steady-state window of ``loop_metrics`` (default), of the
+    applied ``tau_u`` and ``tau_r``, against ``actuator_limits``, with
     the metrics' defaults: 1 % limit tolerance, power above 2 Hz and in
     0.05-0.3 Hz (the wave band), no dead band.
 
@@ -317,7 +317,7 @@ def wear_metrics(res: RunResult, t_start: float | None = None, t_end: float | No
     Returns
     -------
     dict
-        The keys of :data:`WEAR_KEYS` (floats) and ``tau_u_max_N``,
+        The keys of ``WEAR_KEYS`` (floats) and ``tau_u_max_N``,
         ``tau_r_max_Nm`` (the limits used).
     """
     t_e = evaluation_end(res) if t_end is None else float(t_end)
@@ -341,10 +341,10 @@ def loop_metrics(res: RunResult) -> dict:
     Returns
     -------
     dict
-        :data:`TABLE12_KEYS` (``settling_time_s`` is ``None`` when ``y_e``
+        ``TABLE12_KEYS`` (``settling_time_s`` is ``None`` when ``y_e``
         is still outside the band at the end of the transient window),
         ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``
-        and ``actuators`` (:func:`wear_metrics` over the steady window;
+        and ``actuators`` (``wear_metrics`` over the steady window;
         ``None`` for a window of fewer than 4 samples or a run without
         the ``tau_u``, ``tau_r``, ``u``, ``r`` signals).
     """
@@ -371,19 +371,19 @@ def loop_metrics(res: RunResult) -> dict:
 
 
 def metrics_row(res: RunResult, keys: Iterable[str]) -> dict:
-    """One flat row of a run: the :func:`loop_metrics` ``keys`` and its wear metrics (none without them).
+    """One flat row of a run: the ``loop_metrics`` ``keys`` and its wear metrics (none without them).
 
     Parameters
     ----------
     res : RunResult
         A run.
     keys : iterable of str
-        Keys of :func:`loop_metrics`.
+        Keys of ``loop_metrics``.
 
     Returns
     -------
     dict
-        ``{key: value}`` then the :data:`WEAR_KEYS` of :func:`wear_metrics` and the limits used.
+        ``{key: value}`` then the ``WEAR_KEYS`` of ``wear_metrics`` and the limits used.
     """
     m = loop_metrics(res)
     return {k: m[k] for k in keys} | (m["actuators"] or {})
@@ -402,17 +402,17 @@ def tables_from_runs(runs: Mapping) -> dict:
     Parameters
     ----------
     runs : Mapping
-        ``{(guidance, mass_key): RunResult}`` for :data:`RUNS`.
+        ``{(guidance, mass_key): RunResult}`` for ``RUNS``.
 
     Returns
     -------
     dict
-        ``guidance`` (law -> :data:`TABLE12_KEYS`), ``mass`` (mass key ->
+        ``guidance`` (law -> ``TABLE12_KEYS``), ``mass`` (mass key ->
         ``cte_max_m``, ``cte_rms_m``), ``details`` (law ->
         ``beta_within_0p1deg_s``, ``settling_band_m``, ``steady_window_s``)
         and ``actuators`` (``guidance`` -> law and ``mass`` -> mass key ->
-        :func:`wear_metrics` over the steady window); with filter runs
-        among ``runs``, ``filters`` (:func:`filter_tables`).
+        ``wear_metrics`` over the steady window); with filter runs
+        among ``runs``, ``filters`` (``filter_tables``).
     """
     guidance, extra, wear = {}, {}, {"guidance": {}, "mass": {}}
     for g in ("ft-eso-los", "alos", "ilos"):
@@ -444,7 +444,7 @@ def filter_tables(runs: Mapping) -> dict:
     -------
     dict
         ``case -> law -> {FILTER_KEYS..., WEAR_KEYS...}`` for every case of
-        :data:`FILTER_CASES` with runs, in that order (``settling_time_s``
+        ``FILTER_CASES`` with runs, in that order (``settling_time_s``
         ``None`` when not settled).
     """
     filtered = {job[0] for job in runs if len(job) == 3}  # laws with filter runs: their plain run is "off"
@@ -456,12 +456,12 @@ def filter_tables(runs: Mapping) -> dict:
 
 
 def wear_markdown(rows: Mapping, title: str = "case") -> str:
-    """A Markdown table of wear metrics: one row per case, one column per :data:`WEAR_KEYS` entry.
+    """A Markdown table of wear metrics: one row per case, one column per ``WEAR_KEYS`` entry.
 
     Parameters
     ----------
     rows : Mapping
-        Case label -> :func:`wear_metrics` (``None`` for a diverged run).
+        Case label -> ``wear_metrics`` (``None`` for a diverged run).
     title : str
         Header of the first column.
 
@@ -486,9 +486,9 @@ def wear_cells(m: Mapping, keys: Iterable[tuple] = WEAR_KEYS) -> list[str]:
     Parameters
     ----------
     m : Mapping
-        :func:`wear_metrics`.
+        ``wear_metrics``.
     keys : iterable of tuple
-        ``(key, label, share)`` entries of :data:`WEAR_KEYS`.
+        ``(key, label, share)`` entries of ``WEAR_KEYS``.
 
     Returns
     -------
@@ -585,7 +585,7 @@ def scenario_gains(scenario: Scenario) -> dict:
 
 
 def run_gains(res: RunResult) -> dict:
-    """The block parameters a run used: :func:`scenario_gains` of its scenario, its mass scale.
+    """The block parameters a run used: ``scenario_gains`` of its scenario, its mass scale.
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """The comparison campaign on Dask: one run per row of a tidy table, resumable.
 
-A campaign is a list of :class:`Task` (law, regime, seed, gains); every task
+A campaign is a list of ``Task`` (law, regime, seed, gains); every task
 is one call of a *run function*
 
     run_fn(law: str, regime: str, seed: int, gains: Mapping[str, float]) -> Mapping[str, scalar]
@@ -11,7 +11,7 @@ loop, the compiled backend or a toy plug in alike. A run that raises
 any other exception is a bug and stops the campaign (the rows done so far
 are kept).
 
-:func:`run_campaign` runs the pending tasks on a Dask cluster
+``run_campaign`` runs the pending tasks on a Dask cluster
 (``distributed.LocalCluster`` of worker *processes* by default, or the
 running scheduler at ``scheduler=ADDRESS``), with a progress bar, and writes
 the table after every ``checkpoint_every`` finished rows, atomically (a
@@ -70,7 +70,7 @@ class Task:
     seed : int
         Wave seed.
     gains : tuple of (str, float)
-        The law's parameters, sorted by name (hashable; see :meth:`gains_dict`).
+        The law's parameters, sorted by name (hashable; see ``gains_dict``).
     """
 
     law: str
@@ -277,7 +277,7 @@ def run_campaign(
         ``run_fn(law, regime, seed, gains) -> Mapping`` of scalars; a
         module-level function (it is pickled to the workers).
     tasks : sequence of Task
-        The campaign (:func:`make_tasks`); keys must be unique.
+        The campaign (``make_tasks``); keys must be unique.
     path : str or Path
         The table, ``*.parquet`` or ``*.csv``; read first, rewritten as rows finish.
     scheduler : str, optional

@@ -1,8 +1,8 @@
 """A scenario file's case: its route planned (and avoided), its loop built and simulated.
 
-:func:`plan_route` plans the route of a
-:class:`~amsv_blocks.scenario_schema.ScenarioFile` through its poses and,
-with obstacles, around them; :func:`run_case` builds the file's loop on that
+``plan_route`` plans the route of a
+``ScenarioFile`` through its poses and,
+with obstacles, around them; ``run_case`` builds the file's loop on that
 path and simulates it (``run_scenario`` on the avoided path), with a
 progress bar on request.
 """
@@ -53,7 +53,7 @@ def plan_route(sf: ScenarioFile) -> PlannedRoute:
     """Plan a scenario file's route and, with obstacles, plan around them before any run.
 
     The route's poses are first checked to keep ``D_safe`` from every
-    obstacle, then :func:`~amsv_blocks.avoidance.replan.plan_around` replans
+    obstacle, then ``plan_around`` replans
     each conflict window by window (never across a pose).
 
     Parameters
@@ -104,8 +104,8 @@ def actuator_limits(sf: ScenarioFile) -> dict:
     -------
     dict
         ``{"tau_u_max": N, "tau_r_max": N m}``: the supply vessel's thrusters
-        (:data:`amsv_blocks.surge.SUPPLY_TAU_U_MAX`,
-        :data:`amsv_blocks.heading.SUPPLY_TAU_R_MAX`) with ``actuator_limits``,
+        (``amsv_blocks.surge.SUPPLY_TAU_U_MAX``,
+        ``amsv_blocks.heading.SUPPLY_TAU_R_MAX``) with ``actuator_limits``,
         else the file's own values or ``inf``.
     """
     from amsv_blocks.heading import SUPPLY_TAU_R_MAX
@@ -126,7 +126,7 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     sf : ScenarioFile
         The case.
     route : PlannedRoute, optional
-        From :func:`plan_route` (planned here if not given).
+        From ``plan_route`` (planned here if not given).
     seed : int, optional
         Noise seed instead of the file's.
     vessel : control.InputOutputSystem, optional

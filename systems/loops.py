@@ -33,8 +33,8 @@ Each builder composes the same plant and controllers with
   ``tau_r``. With ``actuator_limits=False`` (default) and no actuator keys it
   is the static identity, so the loop is the paper's bit for bit;
 * ``vessel``     -- the ship: the 3-DOF supply vessel (2), (5) by default,
-  another model of :data:`VESSEL_MODELS`, or any block of the user's with
-  the vessel signal contract (:data:`VESSEL_INPUTS`, :data:`VESSEL_OUTPUTS`;
+  another model of ``VESSEL_MODELS``, or any block of the user's with
+  the vessel signal contract (``VESSEL_INPUTS``, ``VESSEL_OUTPUTS``;
   ``build_loop(..., vessel=block)``, ``docs/own_ship.md``);
 * ``waves``      -- Pierson-Moskowitz wave forces plus drift loads;
 * ``nav``        -- optional (``navigation=True``): the heading / yaw-rate
@@ -52,8 +52,8 @@ Each builder composes the same plant and controllers with
 The external inputs are the surge-speed reference ``u_ref``, ``u_ref_dot`` and
 the unit white noise ``w[0..5]`` of the wave block (plus the compass and
 rate-gyro noise ``n_psi``, ``n_r`` when the loop has sensor noise or the
-navigation filter, :data:`SENSOR_INPUTS`). The outputs are the
-signals of :data:`COMMON_OUTPUTS` (plus ``ye_hat`` in the ESO loops), read by
+navigation filter, ``SENSOR_INPUTS``). The outputs are the
+signals of ``COMMON_OUTPUTS`` (plus ``ye_hat`` in the ESO loops), read by
 name from a simulation result.
 
 Parameters are dispatched by key: every key of ``params`` goes to each block
@@ -61,7 +61,7 @@ whose module's ``DEFAULT_PARAMS`` has it (a user's vessel: its ``params``),
 so ``rho2`` reaches both the reference block (35) and the LOS law (34), and
 the nominal model ``m11_nom``... reaches FGO, surge and heading; the block
 factories validate them. Which block owns a key is read from the blocks
-only (:func:`loop_param_keys`, :func:`library_param_keys`). A key that no
+only (``loop_param_keys``, ``library_param_keys``). A key that no
 block of the loop knows is a ``ValueError`` listing the loop's keys; a key
 two blocks hold with different values is refused too (``interconnect``
 merges the blocks' parameters into one dict).
@@ -215,7 +215,7 @@ def build_loop(
     Parameters
     ----------
     guidance : str
-        The guidance law, one of :data:`GUIDANCE_LAWS` (``"ft-eso-los"``,
+        The guidance law, one of ``GUIDANCE_LAWS`` (``"ft-eso-los"``,
         ``"alos"``, ``"ilos"``, ``"eso-los"``, ``"los-true-beta"``);
         everything else (ship, sea, path, controllers, thrusters) is the same
         in every loop.
@@ -228,7 +228,7 @@ def build_loop(
         foreign vessel's values: finite numbers). ``None`` values mean the
         block's default.
     vessel : str or control.InputOutputSystem, optional
-        The ship. A model name of :data:`VESSEL_MODELS` (default
+        The ship. A model name of ``VESSEL_MODELS`` (default
         ``"supply"``: the diagonal supply vessel (5); ``"supply-full"``:
         the full-matrix one), or any continuous-time block with the
         **vessel signal contract**:
@@ -268,7 +268,7 @@ def build_loop(
     actuator_limits : bool
         The thrusters of the supply vessel in the ``actuator`` block:
         ``SUPPLY_LIMITS`` (9.01e5 N, 7.8e6 N m) and the 1 s thrust lag
-        ``SUPPLY_T_THRUSTER`` (:func:`actuator_params`); actuator keys in
+        ``SUPPLY_T_THRUSTER`` (``actuator_params``); actuator keys in
         ``params`` win over them. Default off: the actuator is the static
         identity (no states) unless ``params`` give it limits or a lag.
         The actuator is always in the loop: the controllers' commands are
@@ -299,7 +299,7 @@ def build_loop(
     -------
     control.InterconnectedSystem
         Inputs ``u_ref, u_ref_dot, w[0..5]`` (then ``n_psi, n_r`` with
-        ``navigation`` or ``sensor_noise``); outputs :data:`COMMON_OUTPUTS`
+        ``navigation`` or ``sensor_noise``); outputs ``COMMON_OUTPUTS``
         plus ``psi_los``, ``beta_hat`` (and ``ye_hat`` for the ESO loops;
         and the filters' outputs above).
         State names are ``<block>_<state>``, e.g. ``vessel_x``, ``eso_z2``
@@ -408,21 +408,21 @@ def build_ft_eso_los_loop(path, params: dict | None = None, name: str = "loop_ft
                    +------ beta_hat ----------- eso (14) <-+------ U, psi ----+
 
     ``beta_hat`` (from the ESO) also feeds the reference block (35), the FGO,
-    surge and heading controllers. See :func:`build_loop`.
+    surge and heading controllers. See ``build_loop``.
 
     Parameters
     ----------
     path : ReferencePath
         The planned path.
     params : dict, optional
-        Block-parameter overrides (see :func:`build_loop`).
+        Block-parameter overrides (see ``build_loop``).
     name : str
         System name.
 
     Returns
     -------
     control.InterconnectedSystem
-        The loop of :func:`build_loop`.
+        The loop of ``build_loop``.
     """
     return build_loop("ft-eso-los", path, params, name=name)
 
@@ -440,21 +440,21 @@ def build_alos_loop(path, params: dict | None = None, name: str = "loop_alos"):
                   +--+----+------------- beta_hat -------------+
 
     Same ship, sea, path, controllers and filter as the FT loop; the ALOS
-    block replaces ESO + LOS. See :func:`build_loop`.
+    block replaces ESO + LOS. See ``build_loop``.
 
     Parameters
     ----------
     path : ReferencePath
         The planned path.
     params : dict, optional
-        Block-parameter overrides (see :func:`build_loop`).
+        Block-parameter overrides (see ``build_loop``).
     name : str
         System name.
 
     Returns
     -------
     control.InterconnectedSystem
-        The loop of :func:`build_loop`.
+        The loop of ``build_loop``.
     """
     return build_loop("alos", path, params, name=name)
 
@@ -472,20 +472,20 @@ def build_ilos_loop(path, params: dict | None = None, name: str = "loop_ilos"):
                   +--+----+---- beta_hat (equivalent crab) ----+
 
     Same ship, sea, path, controllers and filter as the FT loop; the ILOS
-    block replaces ESO + LOS. See :func:`build_loop`.
+    block replaces ESO + LOS. See ``build_loop``.
 
     Parameters
     ----------
     path : ReferencePath
         The planned path.
     params : dict, optional
-        Block-parameter overrides (see :func:`build_loop`).
+        Block-parameter overrides (see ``build_loop``).
     name : str
         System name.
 
     Returns
     -------
     control.InterconnectedSystem
-        The loop of :func:`build_loop`.
+        The loop of ``build_loop``.
     """
     return build_loop("ilos", path, params, name=name)

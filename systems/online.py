@@ -1,12 +1,12 @@
 """The closed loop with online replanning: obstacles revealed by a sensor, the path spliced on the way.
 
-:func:`run_online` simulates a loop built by the caller (e.g. with
-:func:`amsv_blocks.systems.loops.build_loop`) in segments; at each cut it
+``run_online`` simulates a loop built by the caller (e.g. with
+``amsv_blocks.systems.loops.build_loop``) in segments; at each cut it
 reveals the obstacles within sensor range and, when one is new, replans
-with :class:`~amsv_blocks.avoidance.replan.LocalReplanner`, rebuilds the
+with ``LocalReplanner``, rebuilds the
 loop on the spliced path and continues from the final state. It builds and
 simulates loops, so it lives here with the other loops rather than in
-:mod:`amsv_blocks.avoidance` (which plans only).
+``amsv_blocks.avoidance`` (which plans only).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ class OnlineResult:
         The reference at the end of the run (every splice applied).
     events : list of dict
         One per replan: ``t`` (s), ``s_ship`` (m), ``revealed`` (obstacle
-        names), ``result`` (:class:`~amsv_blocks.avoidance.replan.ReplanResult`), ``gamma_p_jump`` (rad,
+        names), ``result`` (``ReplanResult``), ``gamma_p_jump`` (rad,
         the change of ``gamma_p`` at the ship's ``s`` across the switch).
     known : ObstacleSet
         Obstacles revealed by the end.
@@ -76,7 +76,7 @@ def run_online(build, path, obstacles, T, U, X0, *, speed: float, sensor_range: 
         ``build(path) -> control.InterconnectedSystem``, a closed loop with
         outputs ``x``, ``y``, ``s``, ``gamma_p`` (e.g. ``lambda p:
         build_loop("ft-eso-los", p, params)`` with
-        :func:`amsv_blocks.systems.loops.build_loop`).
+        ``amsv_blocks.systems.loops.build_loop``).
     path : ReferencePath
         The global reference at the start.
     obstacles : ObstacleSet
@@ -98,7 +98,7 @@ def run_online(build, path, obstacles, T, U, X0, *, speed: float, sensor_range: 
     replanner : LocalReplanner, optional
         Default ``LocalReplanner()``.
     divergence : dict, optional
-        Passed to :func:`amsv_blocks.simulate.simulate`.
+        Passed to ``amsv_blocks.simulate.simulate``.
 
     Returns
     -------

@@ -1,10 +1,10 @@
-"""Simulate a closed path-following loop over a :class:`~systems.scenario.Scenario`.
+"""Simulate a closed path-following loop over a ``Scenario``.
 
-:func:`run_scenario` builds the loop (``systems.loops.build_loop``), sets
+``run_scenario`` builds the loop (``systems.loops.build_loop``), sets
 its initial state from the scenario, builds the inputs (the cruise-speed
 reference and the seeded white noise of the wave block), simulates with the
 fixed-step RK4 engine ``amsv_blocks.simulate.simulate`` and returns a
-:class:`RunResult` whose signals are read by name (``res["y_e"]``).
+``RunResult`` whose signals are read by name (``res["y_e"]``).
 
 Divergence: a non-finite state or output, or ``|y_e|`` beyond the scenario's
 ``ye_guard_m``, stops the run with ``amsv_blocks.simulate.SimulationDiverged``
@@ -186,7 +186,7 @@ def initial_state(
     Parameters
     ----------
     loop : control.InterconnectedSystem
-        A loop of :func:`~amsv_blocks.systems.loops.build_loop` (any law,
+        A loop of ``build_loop`` (any law,
         vessel, navigation on or off).
     path : ReferencePath
         The path the loop was built on.
@@ -299,7 +299,7 @@ def _steady_thrust(loop, vessel_state: dict) -> tuple[float, float]:
 
 
 def scenario_initial_state(loop, scenario: Scenario, path=None) -> dict:
-    """:func:`initial_state` of a loop with the scenario's start.
+    """``initial_state`` of a loop with the scenario's start.
 
     Parameters
     ----------
@@ -342,7 +342,7 @@ def run_scenario(
         The loop, one of ``GUIDANCE_LAWS``; default the scenario's
         ``guidance``.
     scenario : Scenario, optional
-        Default :data:`~amsv_blocks.systems.scenario.PAPER_SCENARIO`.
+        Default ``PAPER_SCENARIO``.
     mass_scale : float, optional
         Plant inertia factor (Table 3: 5/6, 1, 7/6); the controllers keep
         the nominal model. Default the scenario's ``mass_scale``.

@@ -1,15 +1,15 @@
 """The paper's path-following scenario (Section 6), documented in one place.
 
-:class:`Scenario` is a frozen dataclass: every number of the test case is a
+``Scenario`` is a frozen dataclass: every number of the test case is a
 field with its unit, its source (the paper, EQUATIONS.md) or the reason it
 was chosen where the paper is silent.
 
 A scenario holds only its own choices (route, planner, ship, speed, sea,
 seed, step, durations, metric windows, loop options) and one mapping
-:attr:`Scenario.params` of **block-parameter overrides**: the paper's values
+``Scenario.params`` of **block-parameter overrides**: the paper's values
 that differ from the blocks' defaults (``Delta = 15``, ``omega_f = 1.0``).
 Every other gain is the default of the block that owns it, read from that
-block's ``DEFAULT_PARAMS`` (:meth:`Scenario.param_value`); there is no second
+block's ``DEFAULT_PARAMS`` (``Scenario.param_value``); there is no second
 table of gains here. Change a gain with
 ``PAPER_SCENARIO.with_params(Delta=20.0)`` (``None`` restores the block
 default) and a scenario choice with ``dataclasses.replace(PAPER_SCENARIO,
@@ -209,13 +209,13 @@ def _frozen_params(params) -> tuple:
 class Scenario:
     """A path-following case; see the module docstring for each choice.
 
-    The dataclass is frozen and hashable: :attr:`params`, the block-parameter
+    The dataclass is frozen and hashable: ``params``, the block-parameter
     overrides, is stored as a sorted tuple of ``(key, value)`` pairs (a
     mapping given to the constructor is converted; ``None`` values are
     dropped, meaning "the block's default"). Read it as a dict with
-    ``dict(scenario.params)``; change it with :meth:`with_params`. A
+    ``dict(scenario.params)``; change it with ``with_params``. A
     ``params`` given to the constructor replaces the paper's overrides;
-    :meth:`with_params` merges into them.
+    ``with_params`` merges into them.
 
     Attributes
     ----------
@@ -232,7 +232,7 @@ class Scenario:
         The supply vessel's thruster limits and lag in the loop's actuator
         block (``build_loop(..., actuator_limits=True)``).
     guidance : str
-        The law :func:`~amsv_blocks.systems.run.run_scenario` uses when none is named.
+        The law ``run_scenario`` uses when none is named.
     s0_m, y_e0_m : float
         Start point on the path and the initial cross-track offset, left
         positive (m).
@@ -431,7 +431,7 @@ class Scenario:
     def block_params(self, guidance: str | None = None) -> dict:
         """Block-parameter overrides of one loop, as ``build_loop`` takes them.
 
-        The overrides of :attr:`params` that a block of that loop has (a key
+        The overrides of ``params`` that a block of that loop has (a key
         of another law's guidance block, e.g. ``Delta`` for ALOS, is left
         out), plus the keys set by fields: ``hs`` always, ``mass_scale``,
         ``current_speed``, ``current_dir`` when they differ from the plant's
@@ -441,7 +441,7 @@ class Scenario:
         Parameters
         ----------
         guidance : str, optional
-            The law (default :attr:`guidance`).
+            The law (default ``guidance``).
 
         Returns
         -------
@@ -484,7 +484,7 @@ class Scenario:
 
     # -- derived quantities ---------------------------------------------------------
     def path(self):
-        """The :class:`ReferencePath` through :attr:`poses`, planned with :attr:`planner`.
+        """The ``ReferencePath`` through ``poses``, planned with ``planner``.
 
         Returns
         -------
@@ -581,7 +581,7 @@ def quick_scenario(t_final_s: float = 300.0, **changes) -> Scenario:
     t_final_s : float
         Simulated time (s).
     **changes
-        Other fields of :class:`Scenario`.
+        Other fields of ``Scenario``.
 
     Returns
     -------

@@ -1,9 +1,9 @@
 """The vessel signal contract: which ships a loop can have, and the check a user's ship passes.
 
-A loop's ``vessel`` is a model of :data:`VESSEL_MODELS` (the library's
+A loop's ``vessel`` is a model of ``VESSEL_MODELS`` (the library's
 ships, by name) or any continuous-time block of the user's whose inputs are
-exactly :data:`VESSEL_INPUTS` and whose outputs include
-:data:`VESSEL_OUTPUTS` (:func:`check_vessel`; ``build_loop(...,
+exactly ``VESSEL_INPUTS`` and whose outputs include
+``VESSEL_OUTPUTS`` (``check_vessel``; ``build_loop(...,
 vessel=block)``, ``docs/own_ship.md``). The loop builder
 (``amsv_blocks.systems.loops``) takes its vessel from here, copied under the
 name ``vessel`` with its parameter overrides.
@@ -46,9 +46,9 @@ def check_vessel(vessel) -> None:
     Parameters
     ----------
     vessel : control.InputOutputSystem
-        A continuous-time system with the inputs :data:`VESSEL_INPUTS`
+        A continuous-time system with the inputs ``VESSEL_INPUTS``
         (exactly those, any order) and at least the outputs
-        :data:`VESSEL_OUTPUTS`.
+        ``VESSEL_OUTPUTS``.
 
     Raises
     ------

@@ -5,24 +5,24 @@ The tables below are the one description of a loop's structure that
 ``control.interconnect``:
 
 * the block registry, ``block name -> (module, factory)``:
-  :data:`COMMON_BLOCKS` (every loop), :data:`GUIDANCE_BLOCKS` (per guidance
-  law of :data:`GUIDANCE_LAWS`), the optional :data:`NAV_BLOCK` and
-  :data:`WAVE_FILTER_BLOCKS`; the block ``vessel`` is the one the loop is
+  ``COMMON_BLOCKS`` (every loop), ``GUIDANCE_BLOCKS`` (per guidance
+  law of ``GUIDANCE_LAWS``), the optional ``NAV_BLOCK`` and
+  ``WAVE_FILTER_BLOCKS``; the block ``vessel`` is the one the loop is
   given (``amsv_blocks.systems.vessel_contract``);
 * the connections, ``(destination, source)`` pairs: the guidance blocks'
   own inputs per law, then those of the shared blocks
   (``_common_connections``), with each law's ``psi_los`` and ``beta_hat``
   source;
-* the loop's external inputs (:data:`EXTERNAL_INPUTS`, plus
-  :data:`SENSOR_INPUTS` with sensor noise or the navigation filter) and
-  outputs (:data:`COMMON_OUTPUTS`, plus ``psi_los``, ``beta_hat`` and a
+* the loop's external inputs (``EXTERNAL_INPUTS``, plus
+  ``SENSOR_INPUTS`` with sensor noise or the navigation filter) and
+  outputs (``COMMON_OUTPUTS``, plus ``psi_los``, ``beta_hat`` and a
   law's extra outputs), ``(name, signal)`` pairs from which both the
   ``interconnect`` lists and the signal names are built;
 * the signal maps the options rewire with: what the navigation filter and
   the heading wave filter give in place of the vessel's ``psi`` and ``r``.
 
 Which block owns a parameter key is read from the registered blocks'
-``DEFAULT_PARAMS`` only (:func:`loop_param_keys`, :func:`library_param_keys`).
+``DEFAULT_PARAMS`` only (``loop_param_keys``, ``library_param_keys``).
 """
 
 from __future__ import annotations
@@ -318,12 +318,12 @@ def loop_param_keys(
     Parameters
     ----------
     guidance : str
-        The law, one of :data:`GUIDANCE_LAWS`.
+        The law, one of ``GUIDANCE_LAWS``.
     navigation : bool
         With the navigation filter ``nav``.
     vessel : str or control.NonlinearIOSystem, optional
         The vessel as ``build_loop`` takes it (default the diagonal
-        supply vessel): a model of :data:`VESSEL_MODELS` or a block, whose
+        supply vessel): a model of ``VESSEL_MODELS`` or a block, whose
         ``params`` are its keys.
     wave_filter, track_filter : bool
         With the heading / cross-track wave filters.

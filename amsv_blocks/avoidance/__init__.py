@@ -3,7 +3,7 @@
 Modules
 -------
 obstacles
-    Circles, polygons, :class:`ObstacleSet` clearance queries, :class:`AvoidanceError`.
+    Circles, polygons, ``ObstacleSet`` clearance queries, ``AvoidanceError``.
 maps
     Occupancy maps from images (white water, black land) and the built-in
     ``coast``, ``island``, ``reef`` scenarios.
@@ -22,7 +22,7 @@ route
 clearance
     Clearance of a planned path, of a simulated track, and of the target poses.
 
-The closed loop with online replanning is :func:`amsv_blocks.systems.online.run_online`
+The closed loop with online replanning is ``amsv_blocks.systems.online.run_online``
 (it builds and simulates loops); ``run_online`` and ``OnlineResult`` are also
 reachable here, imported on first use.
 """

@@ -1,7 +1,7 @@
 """Improved A* on the path-sampled lattice (Algorithm 2, steps 4-13).
 
 Search state: a vertex ``(i, j)`` (station, offset) of a
-:class:`~amsv_blocks.avoidance.lattice.Lattice`. From ``(i, j)`` the
+``Lattice``. From ``(i, j)`` the
 neighbours (GetNeighborVertexs) are the usable vertices ``(i + 1, k)`` with
 ``|k - j| <= max_step`` whose edge keeps ``D_safe``. Costs::
 
@@ -60,7 +60,7 @@ def lattice_astar(lat: Lattice) -> AStarResult:
     Parameters
     ----------
     lat : Lattice
-        From :func:`~amsv_blocks.avoidance.lattice.build_lattice`.
+        From ``build_lattice``.
 
     Returns
     -------

@@ -1,18 +1,18 @@
 """Clearance of paths and of simulated tracks from obstacles, and the target check.
 
-:func:`path_clearance`
-    A planned :class:`~amsv_blocks.planning.ReferencePath` sampled along its
+``path_clearance``
+    A planned ``ReferencePath`` sampled along its
     arc length (what the replanner checks against ``D_safe``).
-:func:`track_clearance`
+``track_clearance``
     A simulated track (the ship's ``x``, ``y`` over time): the smallest
     distance of its points *and of the straight segments between them* to
     the obstacles, and where it occurs. For circles and polygons of an
-    :class:`~amsv_blocks.avoidance.obstacles.ObstacleSet` the segment
+    ``ObstacleSet`` the segment
     distance is exact; for any other field (an occupancy map) each segment
     is sampled at a spacing ``step``, and the result is the smallest sampled
     clearance (a distance field is 1-Lipschitz, so the true minimum lies
     within ``step / 2`` below it).
-:func:`check_targets`
+``check_targets``
     Every pose at least ``D_safe`` from every obstacle.
 """
 
@@ -159,7 +159,7 @@ def track_clearance(x, y, obstacles, *, step: float | None = None) -> TrackClear
         Track positions (m), same length ``n >= 1``, finite (e.g. the
         ``x``, ``y`` outputs of a run).
     obstacles : ObstacleSet or OccupancyMap
-        An :class:`~amsv_blocks.avoidance.obstacles.ObstacleSet` (exact
+        An ``ObstacleSet`` (exact
         segment distances) or any field with ``clearance(x, y)`` (segments
         sampled).
     step : float, optional

@@ -3,7 +3,7 @@
 A local occupancy grid is built over a rectangle (cells of side
 ``resolution``): every cell centre's clearance is evaluated, cells closer
 than ``D_safe`` are blocked, the others get the same obstacle cost as the
-lattice (:mod:`~amsv_blocks.avoidance.lattice`), then an 8-connected A* with
+lattice (``lattice``), then an 8-connected A* with
 the straight-line heuristic runs from the start cell to the goal cell. Same
 clearance, same resolution, same cost shape as the lattice search, so the
 comparison measures only the search space.

@@ -89,7 +89,7 @@ def _params(params):
 
 
 def validate_params(params=None) -> dict:
-    """The lattice options merged with :data:`DEFAULT_PARAMS` and checked.
+    """The lattice options merged with ``DEFAULT_PARAMS`` and checked.
 
     Parameters
     ----------
@@ -236,7 +236,7 @@ def end_station(path, field, s_start: float, s_search_end: float, speed: float, 
         Ship speed (m/s); the rejoin distance is ``max(rejoin_length, U t_rejoin)``.
 
     params : dict, optional
-        Lattice options (:data:`DEFAULT_PARAMS`).
+        Lattice options (``DEFAULT_PARAMS``).
 
     Returns
     -------
@@ -275,14 +275,14 @@ def build_lattice(path, field, s_start: float, s_end: float, speed: float, param
     path : reference path
         Any object with ``length`` and vectorised ``evaluate(s) -> (x, y, theta, kappa)``.
     field : obstacle field
-        :class:`~amsv_blocks.avoidance.obstacles.ObstacleSet` or
-        :class:`~amsv_blocks.avoidance.maps.OccupancyMap`.
+        ``ObstacleSet`` or
+        ``OccupancyMap``.
     s_start, s_end : float
         Window on the path (m), ``0 <= s_start < s_end <= path.length``.
     speed : float
         Ship speed (m/s), sets the station spacing.
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------

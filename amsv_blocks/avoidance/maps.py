@@ -13,7 +13,7 @@ array operations whatever the map size. The field is exact to about half a
 pixel: the land boundary is placed half-way between a water pixel's centre
 and its land neighbour's.
 
-The built-in maps (:data:`BUILTIN_MAPS`) are small PNG files in
+The built-in maps (``BUILTIN_MAPS``) are small PNG files in
 ``amsv_blocks/data/maps/`` written by ``analysis/make_maps.py`` from the
 land polygons given there; each comes with a start pose, intermediate target
 poses and a goal pose ``[x, y, theta, kappa]`` (m, m, rad, 1/m).
@@ -191,8 +191,7 @@ class OccupancyMap:
         Returns
         -------
         normals, anchors, residual : ndarray
-            Same layout as :meth:`ObstacleSet.constraint_data
-            <amsv_blocks.avoidance.obstacles.ObstacleSet.constraint_data>`.
+            Same layout as ``ObstacleSet.constraint_data``.
         """
         x = np.asarray(x, float).ravel()
         n = x.size
@@ -301,7 +300,7 @@ def map_image_path(name: str):
     Parameters
     ----------
     name : str
-        A key of :data:`BUILTIN_MAPS`.
+        A key of ``BUILTIN_MAPS``.
 
     Returns
     -------
@@ -324,7 +323,7 @@ def load_map(name: str) -> MapScenario:
     Parameters
     ----------
     name : str
-        A key of :data:`BUILTIN_MAPS`.
+        A key of ``BUILTIN_MAPS``.
 
     Returns
     -------

@@ -1,14 +1,14 @@
 """Obstacles (circles and polygons) and the clearance queries the planners use.
 
-Every obstacle field in :mod:`amsv_blocks.avoidance` (an :class:`ObstacleSet`
-here, an :class:`~amsv_blocks.avoidance.maps.OccupancyMap` from an image)
+Every obstacle field in ``amsv_blocks.avoidance`` (an ``ObstacleSet``
+here, an ``OccupancyMap`` from an image)
 offers the same two vectorised queries:
 
 ``clearance(x, y)``
     Signed distance (m) from each point to the nearest non-navigable point:
     positive in free water, negative inside an obstacle.
 ``constraint_data(x, y, k)``
-    What the QP smoother (:mod:`~amsv_blocks.avoidance.smoother`) needs to
+    What the QP smoother (``smoother``) needs to
     keep a point away from the obstacles: up to ``k`` half-planes
     ``n . p >= a + D_safe`` per point (one per nearby *convex* obstacle,
     ``n`` the unit normal from the obstacle's nearest point towards the

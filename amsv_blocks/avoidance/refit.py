@@ -1,19 +1,19 @@
 """The G2 refit of a smoothed detour (step 5 of the local replanner).
 
-The QP smoother (:mod:`~amsv_blocks.avoidance.smoother`) returns points; the
+The QP smoother (``smoother``) returns points; the
 ship needs a path with continuous heading and curvature. Two refits turn the
-points into a :class:`~amsv_blocks.planning.ReferencePath` whose first and
+points into a ``ReferencePath`` whose first and
 last states are the reference path's own states where the detour leaves and
 rejoins it, so the splice is G2 at both junctions:
 
-:func:`refit_direct`
+``refit_direct``
     A quartic heading spline ``theta(sigma)`` fitted in least squares with
     the end states as exact constraints and the end position as a
     Gauss-Newton constraint; each knot interval is one cubic spiral of the
     form (8). One linear solve per Gauss-Newton step, no boundary-value
     problem per piece: the default.
-:func:`refit_g2`
-    Cubic spirals (:func:`~amsv_blocks.planning.solve_spiral`, the
+``refit_g2``
+    Cubic spirals (``solve_spiral``, the
     boundary-value problem (9)) between knots every few smoothed points,
     with heading and curvature estimated from the points: slower, used when
     the spline's constraints cannot be met.
@@ -124,7 +124,7 @@ def refit_direct(x, y, start_state, end_state, knot_spacing: float, tol: float =
     nonlinear constraints, enforced by Gauss-Newton on their linearisation
     with Gauss-Legendre quadrature, to ``tol`` metres). Between knots the
     curvature ``theta'`` is a cubic polynomial: each knot interval is one
-    cubic spiral :class:`~amsv_blocks.planning.Segment` (``kappa(s) = a0 +
+    cubic spiral ``Segment`` (``kappa(s) = a0 +
     a1 s + a2 s^2 + a3 s^3``, the form (8) of the planner)
     chained from the previous segment's end, so positions, headings and
     curvatures are continuous by construction, and the chain ends at the

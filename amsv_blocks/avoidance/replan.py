@@ -1,26 +1,26 @@
 """The local replanner: lattice + A* + QP + G2 refit, spliced into the reference path.
 
-One replan (:meth:`LocalReplanner.replan`) of a window ``[s_start, s_end]``
+One replan (``LocalReplanner.replan``) of a window ``[s_start, s_end]``
 of the current reference path:
 
-1. GetEndPoint (:func:`~amsv_blocks.avoidance.lattice.end_station`): the end
+1. GetEndPoint (``end_station``): the end
    vertex on the path beyond the obstacles;
 2. the lattice and its obstacle costs
-   (:func:`~amsv_blocks.avoidance.lattice.build_lattice`);
-3. A* (:func:`~amsv_blocks.avoidance.astar.lattice_astar`): the rough path;
-4. the QP smoother (:class:`~amsv_blocks.avoidance.smoother.PathSmoother`);
-5. the refit (:func:`~amsv_blocks.avoidance.refit.refit_direct`): a heading spline ``theta(sigma)``
+   (``build_lattice``);
+3. A* (``lattice_astar``): the rough path;
+4. the QP smoother (``PathSmoother``);
+5. the refit (``refit_direct``): a heading spline ``theta(sigma)``
    fitted to the smoothed points with the start and end states as exact
    constraints, cut into polynomial-curvature segments, so the detour is
    G2 by construction; if that fit fails,
-   :func:`~amsv_blocks.avoidance.refit.refit_g2` joins knots
+   ``refit_g2`` joins knots
    every ``refit_spacing`` metres (position, heading and curvature estimated
    from the smoothed points) by cubic spirals
-   (:func:`~amsv_blocks.planning.solve_spiral`). Either way the first and
+   (``solve_spiral``). Either way the first and
    last states are the reference path's own states where the detour
    leaves and rejoins it, so
 6. the splice ``path[0, s_start] + detour + path[s_end, L]`` is G2 at both
-   junctions (checked by :func:`~amsv_blocks.planning.concatenate`) and is
+   junctions (checked by ``concatenate``) and is
    *identical* to the old path up to ``s_start``: a ship at ``s < s_start``
    keeps its path parameter, and ``gamma_p`` does not jump at the switch.
 7. the spliced detour is checked densely against ``D_safe``; if the refit
@@ -28,10 +28,10 @@ of the current reference path:
    ``refit_failed`` is raised.
 
 The whole-route planners (``plan_around``, ``plan_on_map``) live in
-:mod:`~amsv_blocks.avoidance.route`, the refit in
-:mod:`~amsv_blocks.avoidance.refit`, the clearance checks in
-:mod:`~amsv_blocks.avoidance.clearance`, and the closed loop with online
-replanning (``run_online``) in :mod:`amsv_blocks.systems.online`.
+``route``, the refit in
+``refit``, the clearance checks in
+``clearance``, and the closed loop with online
+replanning (``run_online``) in ``amsv_blocks.systems.online``.
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ def validate_params(params=None) -> dict:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -166,7 +166,7 @@ def splice(path, detour, s_start: float, s_end: float):
     """``path[0, s_start] + detour + path[s_end, L]`` as one ReferencePath (G2 checked).
 
     The targets and legs stay those of ``path``: the junctions are plain
-    joints (see :func:`~amsv_blocks.planning.concatenate`), and the leg the
+    joints (see ``concatenate``), and the leg the
     detour lies on runs on through it.
 
     Parameters
@@ -209,7 +209,7 @@ class LocalReplanner:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
     """
 
     def __init__(self, params=None):

@@ -1,13 +1,13 @@
 """Whole routes around obstacles: every conflict of a planned path, window by window.
 
-:func:`plan_around` runs the local replanner
-(:class:`~amsv_blocks.avoidance.replan.LocalReplanner`) on each conflict of
+``plan_around`` runs the local replanner
+(``LocalReplanner``) on each conflict of
 a path in turn. A window starts ``max(approach_length, U t_approach)``
 before its first conflict (never before the last target pose) and may not
 pass the next target pose, so the route still goes through every pose, and
 its ``targets_s`` and ``legs`` stay one per pose and one per pair of poses.
-:func:`plan_on_map` plans a built-in map: the global spiral path through
-its poses (Algorithm 1), then :func:`plan_around`.
+``plan_on_map`` plans a built-in map: the global spiral path through
+its poses (Algorithm 1), then ``plan_around``.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def plan_around(path, field, speed: float, params=None, targets_s=None, replanne
     Parameters
     ----------
     path : ReferencePath
-        The global path (e.g. from :func:`~amsv_blocks.planning.plan_path`).
+        The global path (e.g. from ``plan_path``).
     field : ObstacleSet or OccupancyMap
         The obstacles.
     speed : float
@@ -56,7 +56,7 @@ def plan_around(path, field, speed: float, params=None, targets_s=None, replanne
     ------
     AvoidanceError
         ``channel_blocked`` naming the window, the leg and what to change;
-        the other reasons of :meth:`LocalReplanner.replan`.
+        the other reasons of ``LocalReplanner.replan``.
     ValueError
         Bad arguments or options (named).
     """
@@ -115,15 +115,15 @@ def plan_on_map(scenario, speed: float = 3.0, params=None, K: float | None = Non
     Parameters
     ----------
     scenario : MapScenario
-        A map with its poses (e.g. :func:`~amsv_blocks.avoidance.maps.load_map`).
+        A map with its poses (e.g. ``load_map``).
     speed : float
         Ship speed (m/s), ``>= 0``.
     params : dict, optional
-        Replanner options (:data:`DEFAULT_PARAMS`).
+        Replanner options (``DEFAULT_PARAMS``).
     K : float, optional
         Joint distance of the global path (m/rad); default the planner's.
     **plan_options
-        Further options of :func:`~amsv_blocks.planning.plan_path` (e.g.
+        Further options of ``plan_path`` (e.g.
         ``kappa_max``).
 
     Returns
@@ -136,7 +136,7 @@ def plan_on_map(scenario, speed: float = 3.0, params=None, K: float | None = Non
     ------
     AvoidanceError
         ``start_blocked``, ``target_blocked``, ``start_enclosed`` or a
-        reason of :func:`plan_around`.
+        reason of ``plan_around``.
     ValueError
         Bad arguments or options (named).
     """

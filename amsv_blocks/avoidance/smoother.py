@@ -36,7 +36,7 @@ Clearance constraints, per point, with ``D' = D_safe + qp_margin``:
 fixed sparsity pattern, so one OSQP problem is set up per ``N`` and later
 solves only update ``q``, ``A``'s values, ``l`` and ``u``; OSQP then warm
 starts from the previous solution. A status other than ``solved`` raises
-:class:`~amsv_blocks.avoidance.obstacles.AvoidanceError`.
+``AvoidanceError``.
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def _params(params):
 
 
 def validate_params(params=None) -> dict:
-    """The smoother options merged with :data:`DEFAULT_PARAMS` and checked.
+    """The smoother options merged with ``DEFAULT_PARAMS`` and checked.
 
     Parameters
     ----------
@@ -260,7 +260,7 @@ class PathSmoother:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
     """
 
     def __init__(self, params=None):

@@ -47,7 +47,7 @@ class Joint(NamedTuple):
 
     ``kind`` is ``"target"`` (a pose given to the planner, or an end of a
     path built from bare segments), ``"joint"`` (a junction of two segments)
-    or ``"end"`` (an end made by :meth:`ReferencePath.truncated` that is not a
+    or ``"end"`` (an end made by ``ReferencePath.truncated`` that is not a
     target).
 
     Attributes
@@ -98,8 +98,8 @@ def _poly(coeffs, u):
 class ReferencePath:
     """A path parameterised by arc length ``s`` in ``[0, length]``.
 
-    Build one with :func:`amsv_blocks.planning.plan_path`,
-    :meth:`from_segments` or :func:`concatenate`.
+    Build one with ``amsv_blocks.planning.plan_path``,
+    ``from_segments`` or ``concatenate``.
 
     Parameters
     ----------
@@ -408,7 +408,7 @@ class ReferencePath:
         Returns
         -------
         float
-            At most :meth:`peak_abs_kappa` (the exact value).
+            At most ``peak_abs_kappa`` (the exact value).
         """
         return max(sg.max_abs_kappa() for sg in self.segments)
 
@@ -418,7 +418,7 @@ class ReferencePath:
         Returns
         -------
         float
-            At least :meth:`max_abs_kappa` (which samples each segment).
+            At least ``max_abs_kappa`` (which samples each segment).
         """
         return max(sg.peak_abs_kappa() for sg in self.segments)
 
@@ -603,7 +603,7 @@ class ReferencePath:
     # flat form (for compiled or fused right-hand sides)
     # ------------------------------------------------------------------
     def as_arrays(self) -> tuple:
-        """The path as plain arrays, the arguments of :func:`evaluate_flat` after ``s``.
+        """The path as plain arrays, the arguments of ``evaluate_flat`` after ``s``.
 
         Returns
         -------
@@ -612,7 +612,7 @@ class ReferencePath:
             knot_x, knot_y)``: floats, 1-D float/int arrays and two 2-D
             coefficient arrays (row = segment, column = power of the local
             arc length). Nothing but numbers, so a compiler (e.g. numba) can
-            take :func:`evaluate_flat` as it is.
+            take ``evaluate_flat`` as it is.
         """
         return (
             self.length,
@@ -721,7 +721,7 @@ def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_co
         Per segment (row): coefficients of ``theta - theta0`` and of ``kappa``
         in powers of the local arc length.
     knot_x, knot_y : ndarray
-        Knot positions (m). All as returned by :meth:`ReferencePath.as_arrays`.
+        Knot positions (m). All as returned by ``ReferencePath.as_arrays``.
 
     Returns
     -------
@@ -845,7 +845,7 @@ def concatenate(
 
     Targets and legs stay the user's: a junction is a target only when
     *both* sides have a target there (two planned paths sharing a pose); a
-    cut made by :meth:`ReferencePath.truncated`, or the end of a detour
+    cut made by ``ReferencePath.truncated``, or the end of a detour
     built from bare segments, is a plain ``"joint"``, and the two legs that
     meet at such a junction are merged into one. So splicing a detour into
     a planned path keeps one target per pose and one leg per pair of

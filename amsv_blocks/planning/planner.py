@@ -9,7 +9,7 @@ with the chord heading ``theta_k = atan2(y_{k+1} - y_k, x_{k+1} - x_k)``
 (step 3), ``joint1_k = p_k + K |p_k[theta] - theta_k| [cos theta_k, sin theta_k]``
 (step 7) and ``joint2_k = p_{k+1} - K |theta_k - p_{k+1}[theta]| [cos theta_k, sin theta_k]``
 (step 9), both with heading ``theta_k`` and curvature 0. The spirals are the
-boundary-value solutions of :func:`~amsv_blocks.planning.spiral.solve_spiral`
+boundary-value solutions of ``solve_spiral``
 (steps 8 and 10), so the path is G2 and passes exactly through every pose.
 
 Joint distance
@@ -174,7 +174,7 @@ def with_lead_in(poses, length: float) -> np.ndarray:
     Parameters
     ----------
     poses : array_like, shape (n, 4) or (n, 3)
-        Target poses, as for :func:`plan_path`.
+        Target poses, as for ``plan_path``.
     length : float
         Lead-in length (m), ``> 0``.
 
@@ -334,7 +334,7 @@ def plan_path(
 
 
 class _Bound:
-    """The curvature / sharpness bound of :func:`plan_path` and how a spiral is grown to meet it."""
+    """The curvature / sharpness bound of ``plan_path`` and how a spiral is grown to meet it."""
 
     def __init__(self, kappa_max, sharpness_max):
         self.kappa_max = math.inf if kappa_max is None else check_real("kappa_max", kappa_max, low=0.0, low_open=True)

@@ -3,9 +3,9 @@
 When the cross-track error exceeds its bound ``y_e_max`` or the heading
 condition (10) ``|psi - gamma_p| <= delta < pi/2`` fails, the paper replans a
 smooth path that starts at the vessel's current position and heading, with
-the same generator (Algorithm 1). :func:`needs_replan` is that trigger test,
-:func:`replan_from_pose` the new plan through the remaining targets, and
-:func:`rejoin_path` a variant that steers back onto an existing path at a
+the same generator (Algorithm 1). ``needs_replan`` is that trigger test,
+``replan_from_pose`` the new plan through the remaining targets, and
+``rejoin_path`` a variant that steers back onto an existing path at a
 chosen arc length and then follows the rest of it.
 """
 
@@ -75,13 +75,13 @@ def replan_from_pose(
     targets : array_like, shape (m, 4) or (m, 3)
         The targets still to visit, in order.
     K : float
-        Joint distance per radian (m/rad), as in :func:`plan_path`.
+        Joint distance per radian (m/rad), as in ``plan_path``.
     skip_infeasible : bool
         If true, a first target that cannot be reached from the pose (too
         close for the turn, or at the pose) is dropped and the next one tried,
         as long as one target remains. If false such a target raises.
     **options
-        Passed to :func:`plan_path` (``order``, ``min_shrink``, ...).
+        Passed to ``plan_path`` (``order``, ``min_shrink``, ...).
 
     Returns
     -------
@@ -145,7 +145,7 @@ def rejoin_path(pose, path: ReferencePath, s_join: float, K: float = DEFAULT_K, 
     K : float
         Joint distance per radian (m/rad).
     **options
-        Passed to :func:`plan_path`.
+        Passed to ``plan_path``.
 
     Returns
     -------

@@ -198,7 +198,7 @@ class Segment:
         Returns
         -------
         float
-            At most :meth:`peak_abs_kappa` (the exact value).
+            At most ``peak_abs_kappa`` (the exact value).
         """
         return self._kmax
 
@@ -212,7 +212,7 @@ class Segment:
     def peak_abs_kappa(self) -> float:
         """Largest ``|kappa|`` on the segment, exact (ends and the roots of ``dkappa``).
 
-        :meth:`max_abs_kappa` samples 65 points and sets the position table's
+        ``max_abs_kappa`` samples 65 points and sets the position table's
         knots; this one is for bounds that must hold (the planner's ``kappa_max``).
 
         Returns
@@ -766,7 +766,7 @@ def _kkt_newton(prob, z0, max_iter: int = 40, tol_kkt: float = 1e-10):
 
 
 def _slsqp(prob, p_init, sf_init, L):
-    """SLSQP on ``z = [p, sf / L]`` with objective ``J L``: the fallback of :func:`_kkt_newton`."""
+    """SLSQP on ``z = [p, sf / L]`` with objective ``J L``: the fallback of ``_kkt_newton``."""
 
     def fun(z):
         J, g = prob.cost_grad(z[:-1], z[-1] * L)

@@ -1,12 +1,12 @@
 """Obstacle avoidance study: replanning times, the Figure 10 scenario, the three maps (Figure 11).
 
-* **Replanning time** (:func:`measure_replanning`): lattice + A* + QP + G2
+* **Replanning time** (``measure_replanning``): lattice + A* + QP + G2
   refit for a 1 km window of a straight reference around one obstacle and
   around five, median and worst of ``n_runs`` warm runs (the first, cold run
   is reported apart), and the grid A* baseline at the same clearance,
   resolution and cost over the same window: vertices expanded and time as
   ratios grid / lattice, measured in the same run.
-* **Figure 10** (:func:`avoidance_scenario`): a straight reference crossed
+* **Figure 10** (``avoidance_scenario``): a straight reference crossed
   by a circular obstacle; the sensor (range 500 m) reveals it at about
   70 s; the three guidance laws follow the reference, the replanner splices
   the detour in ahead of the ship, the loop continues on the new path.
@@ -14,7 +14,7 @@
   ``|y_e|`` after the switch and the resettling time (the time after the
   switch until ``|y_e|`` stays below ``RESETTLE_BAND_M``; NaN if it never
   does before the end of the run).
-* **Figure 11** (:func:`map_runs`): each built-in map planned start to
+* **Figure 11** (``map_runs``): each built-in map planned start to
   goal (global spiral path, then avoidance), followed by the FT-ESO-LOS loop.
 
 ``python -m amsv_blocks.analysis.studies.avoidance --out results/ [--quick]``; ``make_avoidance``
@@ -367,7 +367,7 @@ def make_avoidance(out_dir, quick: bool = False) -> dict:
     ``gamma_p_jump_rad``, ``replan_ms``) and per map (``"coast"``,
     ``"island"``, ``"reef"``: ``min_clearance_m``, ``path_length_m``,
     ``track_min_clearance_m``, ``plan_ms``, ``n_windows``); ``benchmark``
-    (everything :func:`measure_replanning` measured); and, for the reproduce
+    (everything ``measure_replanning`` measured); and, for the reproduce
     stage, ``files``, ``markdown``, ``timings``.
 
     Parameters

@@ -1,14 +1,14 @@
-"""The fair, physically feasible comparison of the guidance laws (issue 11).
+"""The fair, physically feasible comparison of the guidance laws.
 
 One protocol for every law, two regimes, held-out seas, on Dask.
 
-Laws (:data:`LAWS`): ``ft-eso-los`` (the paper's), ``alos``, ``ilos`` (its
+Laws (``LAWS``): ``ft-eso-los`` (the paper's), ``alos``, ``ilos`` (its
 baselines), the ablation ``eso-los`` (the ESO feeding a plain linear LOS) and
 the oracle ``los-true-beta`` (a linear LOS fed the *true* sideslip: an upper
 bound, not realisable). A law the loops of this build do not have is
 reported as unavailable, with the reason, and left out of the tests.
 
-Regimes (:data:`REGIMES`):
+Regimes (``REGIMES``):
 
 ``paper``
     The paper's path (Algorithm 1 through the five poses), 3 m/s, no
@@ -17,12 +17,12 @@ Regimes (:data:`REGIMES`):
 ``feasible``
     The thrusters' limits on (7.8e6 N m, 9.0e5 N), a cruise speed and a
     curvature bound the ship can hold with a margin for the sea's yaw
-    moment (:data:`FEASIBLE`, from ``analysis.steady_turn``), the five poses
+    moment (``FEASIBLE``, from ``analysis.steady_turn``), the five poses
     planned with ``plan_path(..., kappa_max=...)`` after a straight lead-in
     (``with_lead_in``) on which the 30 m offset converges before the first
     turn; transient on the lead-in, turn tracking on the rest.
 ``feasible-filtered``
-    The feasible regime with wave filtering in every loop (:data:`FILTERS`:
+    The feasible regime with wave filtering in every loop (``FILTERS``:
     the heading wave filter, ``wave_filter=True``, and the cross-track
     filter the ESO and the LOS read, ``track_filter=True``; their default
     bandwidths, ``docs/wave_filter.md``), each law tuned again with the
@@ -32,8 +32,8 @@ Every run integrates at the scenario's step (``Scenario.dt_s``, the step
 the step check passes at); ``step_check --fair`` re-scores the tuned gains at
 half the step.
 
-The protocol (:data:`FAIR_COST`, :data:`GAIN_SPACES`, :data:`TRAIN_SEEDS`,
-:data:`HELDOUT_SEEDS`): every law tunes its look-ahead and its own gain (the
+The protocol (``FAIR_COST``, ``GAIN_SPACES``, ``TRAIN_SEEDS``,
+``HELDOUT_SEEDS``): every law tunes its look-ahead and its own gain (the
 crab-angle estimator's: ESO ``lambda2``, ALOS ``gamma_alos``, ILOS
 ``sigma_ilos``; the oracle has none) with ``analysis.tuning.tune`` (Nelder-Mead
 in log-gains, the same budget of evaluations), on the same training seeds,
@@ -219,9 +219,9 @@ def regime_path(regime: str):
 
 @functools.lru_cache(maxsize=4)
 def regime_scenario(regime: str):
-    """The :class:`~amsv_blocks.systems.scenario.Scenario` of a regime and its windows.
+    """The ``Scenario`` of a regime and its windows.
 
-    ``Scenario`` has no curvature bound yet: the path is :func:`regime_path`,
+    ``Scenario`` has no curvature bound yet: the path is ``regime_path``,
     and the scenario carries the rest (speed, limits flag, sea, start,
     step). ``steady_start_s`` is where turn tracking starts: 600 s in the
     paper regime, the end of the lead-in in the feasible ones.
@@ -258,7 +258,7 @@ def law_available(law: str) -> str:
     Parameters
     ----------
     law : str
-        A law of :data:`LAWS`.
+        A law of ``LAWS``.
 
     Returns
     -------
@@ -294,7 +294,7 @@ def run_signals(law: str, regime: str, seed: int, gains: Mapping, t_final: float
     Parameters
     ----------
     law : str
-        A law of :data:`LAWS`.
+        A law of ``LAWS``.
     regime : {"paper", "feasible", "feasible-filtered"}
         The regime.
     seed : int
@@ -376,7 +376,7 @@ def score_run(law: str, regime: str, seed: int, gains: Mapping, t_final: float |
     Returns
     -------
     dict
-        Flat scalars: :data:`HELDOUT_METRICS`, the cost terms (``cost_*``),
+        Flat scalars: ``HELDOUT_METRICS``, the cost terms (``cost_*``),
         the surge-force metrics, ``work_J``, ``diverged`` and ``diverged_reason``.
     """
     sc = regime_scenario(regime)
@@ -487,7 +487,7 @@ def tune_regimes(budget: int = DEFAULT_BUDGET, train_seeds: Sequence[int] = TRAI
     Returns
     -------
     dict
-        The content of the gains file (:func:`write_gains`).
+        The content of the gains file (``write_gains``).
     """
     out = {"protocol": protocol(train_seeds, HELDOUT_SEEDS, budget), "t_final_s": t_final,
            "actuator_model": actuator_model(), "regimes": {}}
@@ -523,7 +523,7 @@ def write_gains(data: Mapping, path=GAINS_FILE) -> pathlib.Path:
     Parameters
     ----------
     data : Mapping
-        From :func:`tune_regimes`.
+        From ``tune_regimes``.
     path : str or Path
         Target file.
 
@@ -611,7 +611,7 @@ def run_heldout(tasks: Sequence, path, *, workers: int = 2, scheduler: str | Non
     Parameters
     ----------
     tasks : sequence of Task
-        From :func:`heldout_tasks`.
+        From ``heldout_tasks``.
     path : str or Path
         ``*.parquet`` or ``*.csv``.
     workers : int
@@ -860,7 +860,7 @@ def make_fair_comparison(out_dir, quick: bool = False, *, gains_path=GAINS_FILE,
     gains_path : str or Path
         The tuned gains.
     seeds : sequence of int, optional
-        Held-out seeds (default :data:`HELDOUT_SEEDS`, quick :data:`QUICK_SEEDS`).
+        Held-out seeds (default ``HELDOUT_SEEDS``, quick ``QUICK_SEEDS``).
     t_final : float, optional
         Run length (s; default the whole path, quick 400 s).
     workers : int

@@ -1,11 +1,11 @@
 """Report section: operating points and linearisations of the three loops.
 
 The loops (FT-ESO-LOS, ALOS, ILOS with the scenario's parameters) are
-trimmed with :func:`amsv_blocks.analysis.operating_point` on a straight line
+trimmed with ``amsv_blocks.analysis.operating_point`` on a straight line
 (path point 1000 m) and in a steady turn of the planned path's largest
 curvature (the arc point where the tangent points along +y), linearised
-with :func:`amsv_blocks.analysis.linearize_loop` (the blocks' smoothing
-widths, factor 1) and read with :func:`amsv_blocks.analysis.loop_eigenvalues`.
+with ``amsv_blocks.analysis.linearize_loop`` (the blocks' smoothing
+widths, factor 1) and read with ``amsv_blocks.analysis.loop_eigenvalues``.
 Then the consequences of the smoothing: the eigenvalues against the factor
 on the widths, the exact loop against the forward-difference step, and the
 switching terms' share of the Jacobian.

@@ -2,7 +2,7 @@
 
 ``python -m amsv_blocks.analysis.studies.low_sideslip --out results/ [--quick]``
 
-On the paper's scenario (:data:`systems.scenario.PAPER_SCENARIO`) the
+On the paper's scenario (``systems.scenario.PAPER_SCENARIO``) the
 supply vessel crabs by up to ~22 deg: in a steady turn the sway balance
 ``m11 u r + d22 v = 0`` with ``r = u kappa`` gives ``beta = -m11 u kappa /
 d22``, 21 deg at 3 m/s in the 213 m-radius S-bends of the Algorithm-1 path,
@@ -35,7 +35,7 @@ The true sideslip (the plant's ``beta`` output) is measured after the
 initial transient: from ``BETA_FROM_M / u_cruise`` (the approach to the
 path, set in metres by the look-ahead, and the sway's ``m22 / d22 = 45 s``
 lag; 100 s at 3 m/s, 200 s at 1.5 m/s) to the end; the Table 1-2 metrics are
-:func:`amsv_blocks.systems.batch.loop_metrics` of each run (same code as the tables),
+``amsv_blocks.systems.batch.loop_metrics`` of each run (same code as the tables),
 and the main scenario's three loops are rerun beside them.
 
 Writes ``low_sideslip.json`` (the ``data`` below), ``low_sideslip.md`` and
@@ -109,7 +109,7 @@ def variant_scenarios(quick: bool = False) -> dict:
 
     Each variant is ``dataclasses.replace(PAPER_SCENARIO, ...)`` with only
     the fields named in its description changed. In quick mode every
-    scenario is cut to the time it takes to sail :data:`QUICK_DISTANCE_M`,
+    scenario is cut to the time it takes to sail ``QUICK_DISTANCE_M``,
     with the steady window from half of it.
 
     Parameters
@@ -154,7 +154,7 @@ def _quick_t(sc: Scenario) -> float:
 
 
 def beta_from_s(sc: Scenario) -> float:
-    """Start of the sideslip window of a scenario (s): :data:`BETA_FROM_M` sailed at ``u_cruise``.
+    """Start of the sideslip window of a scenario (s): ``BETA_FROM_M`` sailed at ``u_cruise``.
 
     Parameters
     ----------
@@ -247,7 +247,7 @@ def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = Tr
     Parameters
     ----------
     scenarios : dict
-        :func:`variant_scenarios`.
+        ``variant_scenarios``.
     workers : int, optional
         Processes (default two).
     verbose : bool
@@ -451,7 +451,7 @@ def make_low_sideslip(out_dir, quick: bool = False, workers: int | None = None) 
     out_dir : str or pathlib.Path
         Output folder (created).
     quick : bool
-        The first :data:`QUICK_DISTANCE_M` metres of each scenario (CI).
+        The first ``QUICK_DISTANCE_M`` metres of each scenario (CI).
     workers : int, optional
         Parallel processes (default 2).
 

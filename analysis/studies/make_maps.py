@@ -1,7 +1,7 @@
 """Draw the built-in occupancy maps (coast, island, reef) into PNG files.
 
 White pixels are navigable water, black pixels land. Image size, metres per
-pixel and origin come from :data:`amsv_blocks.avoidance.maps.BUILTIN_MAPS`;
+pixel and origin come from ``amsv_blocks.avoidance.maps.BUILTIN_MAPS``;
 the land shapes are defined here as shapely geometries in metres and
 rasterised at the pixel centres. Run from the repository root::
 

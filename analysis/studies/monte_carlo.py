@@ -2,9 +2,9 @@
 
 ``python -m amsv_blocks.analysis.studies.monte_carlo --out results/ [--quick] [--seeds 1 2 3 4]``
 
-The paper (and :mod:`analysis.studies.tables`) reports Tables 1-2 from one sea. This
+The paper (and ``analysis.studies.tables``) reports Tables 1-2 from one sea. This
 study reruns the three loops ``"ft-eso-los", "alos", "ilos"`` of
-:data:`systems.scenario.PAPER_SCENARIO` with the white-noise seed changed
+``systems.scenario.PAPER_SCENARIO`` with the white-noise seed changed
 (``dataclasses.replace(PAPER_SCENARIO, seed=k)``; everything else, the path,
 the initial state, the gains and the windows, stays), two runs at a time in
 separate processes, and reports per law and per Table 1-2 metric the mean,
@@ -14,8 +14,8 @@ The FT loop's sideslip-estimate convergence time (within 0.1 deg) is
 aggregated the same way.
 
 The metrics are those of the tables, computed by the same function
-(:func:`amsv_blocks.systems.batch.loop_metrics`, same windows); the runs go through
-the same worker (:func:`amsv_blocks.systems.batch.run_one`).
+(``amsv_blocks.systems.batch.loop_metrics``, same windows); the runs go through
+the same worker (``amsv_blocks.systems.batch.run_one``).
 
 Writes ``monte_carlo.json`` (the ``data`` below), ``monte_carlo.md`` and
 ``monte_carlo_seeds.png`` (y_e RMS and settling time per law, one dot per
@@ -146,13 +146,13 @@ def aggregate(per_seed: dict) -> dict:
     -------
     dict
         ``seeds`` (in the input's order); per law ``guidance -> metric ->
-        {mean, std, min, max, n, values}`` for the :data:`METRICS` present in
-        the input (and :data:`BETA_METRIC` for the FT loop, if present);
+        {mean, std, min, max, n, values}`` for the ``METRICS`` present in
+        the input (and ``BETA_METRIC`` for the FT loop, if present);
         ``rankings`` (``metric -> seed -> ranking string``),
         ``ranking_consistent`` (``metric -> bool``: the same ranking in every
         seed) and ``diverged`` (``guidance -> [seeds]``). The
-        :data:`WEAR_METRICS` present are aggregated per law the same way,
-        and the :data:`WEAR_RANKED` ones ranked in ``wear_rankings`` and
+        ``WEAR_METRICS`` present are aggregated per law the same way,
+        and the ``WEAR_RANKED`` ones ranked in ``wear_rankings`` and
         ``wear_ranking_consistent``.
     """
     if not per_seed:
@@ -359,16 +359,16 @@ def make_monte_carlo(out_dir, quick: bool = False, seeds=None, workers: int | No
     out_dir : str or pathlib.Path
         Output folder (created).
     quick : bool
-        The first 150 s of the scenario, seeds :data:`QUICK_SEEDS` by default (CI).
+        The first 150 s of the scenario, seeds ``QUICK_SEEDS`` by default (CI).
     seeds : sequence of int, optional
-        Wave seeds (default :data:`DEFAULT_SEEDS`, or :data:`QUICK_SEEDS` in quick mode).
+        Wave seeds (default ``DEFAULT_SEEDS``, or ``QUICK_SEEDS`` in quick mode).
     workers : int, optional
         Parallel processes (default 2).
 
     Returns
     -------
     dict
-        ``files``, ``data`` (:func:`aggregate`'s result), ``markdown`` and
+        ``files``, ``data`` (``aggregate``'s result), ``markdown`` and
         ``timings`` (per run and ``total_wall_s``): the stage contract of
         ``analysis.studies.reproduce``.
     """

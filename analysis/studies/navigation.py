@@ -3,7 +3,7 @@
 ``python -m amsv_blocks.analysis.studies.navigation --out results/ [--quick]``
 
 Five runs of the paper's loop over the paper scenario (``--quick``: the
-first 300 s, :func:`systems.scenario.quick_scenario`), the same sea:
+first 300 s, ``systems.scenario.quick_scenario``), the same sea:
 
 1. ``perfect``: the guidance and controllers read the vessel's true ``psi``
    and ``r`` (the paper's assumption, the tables' loop);
@@ -12,7 +12,7 @@ first 300 s, :func:`systems.scenario.quick_scenario`), the same sea:
 3. ``filtered``: the same readings through the Kalman-Bucy filter
    ``nav_filter_block`` (``Scenario.navigation``);
 4. ``raw_bias``, ``filtered_bias``: as 2 and 3 with a constant rate-gyro
-   bias of :data:`GYRO_BIAS_DEGPS` (``Scenario.gyro_bias_degps``).
+   bias of ``GYRO_BIAS_DEGPS`` (``Scenario.gyro_bias_degps``).
 
 Reported per run: ``y_e`` max / RMS over the steady-state window (the
 tables' metric code, ``amsv_blocks.systems.batch.loop_metrics``), the yaw moment's
@@ -24,7 +24,7 @@ metrics of both thrusters over that window (``actuators``,
 ``systems.batch.wear_metrics``). Writes ``navigation.md``,
 ``navigation.json`` and ``navigation.png``.
 
-Stage contract of ``analysis.studies.reproduce``: :func:`make_navigation` returns
+Stage contract of ``analysis.studies.reproduce``: ``make_navigation`` returns
 ``{"files", "data", "markdown", "timings"}``.
 """
 

@@ -1,7 +1,7 @@
 """The paper's planned path (Figure 1a) and its heading and curvature (Figure 4).
 
 The five target poses of Section 6.1 are planned with Algorithm 1
-(:func:`amsv_blocks.planning.plan_path`, default joint distance ``K``) and
+(``amsv_blocks.planning.plan_path``, default joint distance ``K``) and
 drawn like the paper: the path in green, the targets as red circles with
 blue heading arrows; the joint points of steps 7 and 9 as grey dots. The
 second figure shows the heading (deg) and the curvature (1/m) along the arc

@@ -11,11 +11,11 @@ own grid (``noise_dt_s``) and held, so every run integrates the same
 differential equation with the same inputs. Checked, per pair of
 consecutive steps:
 
-* every Table 1-3 entry (:func:`amsv_blocks.systems.batch.tables_from_runs`);
+* every Table 1-3 entry (``amsv_blocks.systems.batch.tables_from_runs``);
 * every wear metric of every run (``actuators``: both thrusters' RMS, peak,
   time at the limit, reversals per minute, mean absolute rate, power above
   2 Hz and in the wave band, and the mechanical work;
-  :func:`amsv_blocks.systems.batch.wear_metrics` over the steady window);
+  ``amsv_blocks.systems.batch.wear_metrics`` over the steady window);
 * every filter run's settling time, ``y_e`` max and RMS and wear metrics
   (``filters``);
 * with ``--fair``: every held-out number of the fair comparison
@@ -29,7 +29,7 @@ consecutive steps:
   their Table 1-2 metrics and wear metrics. (The Monte Carlo study runs the
   table loops on other seas.)
 
-The rule (:func:`compare_entries`):
+The rule (``compare_entries``):
 
 relative entries
     ``|a(dt/2) - a(dt)| / |a(dt/2)| < 5 %``.
@@ -38,8 +38,8 @@ shares (a fraction of time or of variance, ``*_frac``)
     since a relative change of a share near 0 says nothing (0.16 % against
     0.15 % of the power above 2 Hz is a 5 % ratio and no difference).
 resolution-limited (labelled, not hidden)
-    a length below :data:`FLOOR_M` = 1 mm at both steps, and a reversal
-    rate below :data:`FLOOR_PER_MIN` = 1 per minute at both steps (a handful
+    a length below ``FLOOR_M`` = 1 mm at both steps, and a reversal
+    rate below ``FLOOR_PER_MIN`` = 1 per minute at both steps (a handful
     of sign changes in the window: a count, not a rate). The FT loop's
     along-track error ``x_e`` is the length case: the path-point law (35)
     drives it with ``k1 sig^rho2(x_e)``, whose slope is infinite at 0, so a
@@ -105,12 +105,12 @@ _SHARE = {k for k, _label, share in WEAR_KEYS if share}
 
 
 def entries(tables: dict) -> list[tuple]:
-    """Every checked number of :func:`tables_from_runs`'s result.
+    """Every checked number of ``tables_from_runs``'s result.
 
     Parameters
     ----------
     tables : dict
-        :func:`amsv_blocks.systems.batch.tables_from_runs`.
+        ``amsv_blocks.systems.batch.tables_from_runs``.
 
     Returns
     -------
@@ -179,7 +179,7 @@ def compare_entries(per_step: list[dict]) -> list[dict]:
     Parameters
     ----------
     per_step : list of dict
-        :func:`tables_from_runs` results, coarsest step first (each next step
+        ``tables_from_runs`` results, coarsest step first (each next step
         half the previous).
 
     Returns
@@ -222,13 +222,13 @@ def compare_tables(coarse: dict, fine: dict) -> list[dict]:
     Parameters
     ----------
     coarse, fine : dict
-        ``guidance`` and ``mass`` sections of :func:`tables_from_runs` at
+        ``guidance`` and ``mass`` sections of ``tables_from_runs`` at
         ``dt`` and ``dt / 2``.
 
     Returns
     -------
     list of dict
-        Per entry, the rule of :func:`compare_entries` (these entries are
+        Per entry, the rule of ``compare_entries`` (these entries are
         not shares).
     """
     def table_entries(tables):
@@ -314,7 +314,7 @@ def study_jobs(quick: bool = False) -> dict:
 
 
 def study_rows(step: float, quick: bool = False, workers: int | None = None) -> dict:
-    """:func:`study_jobs` at one step: ``label -> loop_metrics`` (Table 1-2 keys and wear), ``None`` if diverged.
+    """``study_jobs`` at one step: ``label -> loop_metrics`` (Table 1-2 keys and wear), ``None`` if diverged.
 
     Parameters
     ----------
@@ -356,15 +356,15 @@ def step_check(dt: float | None = None, quick: bool = False, levels: int = 2, wo
     workers : int, optional
         Processes (default two).
     fair : bool
-        Also the fair comparison's runs (:func:`fair_rows`).
+        Also the fair comparison's runs (``fair_rows``).
     studies : bool
-        Also the other studies' loops (:func:`study_rows`).
+        Also the other studies' loops (``study_rows``).
 
     Returns
     -------
     dict
         ``steps`` (s), ``scenario`` (``dt_s``, ``noise_dt_s``, windows),
-        ``rows`` (:func:`compare_entries`), ``passed``, ``worst`` (the held
+        ``rows`` (``compare_entries``), ``passed``, ``worst`` (the held
         entry with the largest change relative to its tolerance) and
         ``wall_s`` per step.
 
@@ -424,7 +424,7 @@ def step_check_markdown(result: dict) -> str:
     Parameters
     ----------
     result : dict
-        :func:`step_check`.
+        ``step_check``.
 
     Returns
     -------

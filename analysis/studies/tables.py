@@ -2,7 +2,7 @@
 
 ``python -m amsv_blocks.analysis.studies.tables --out results/ [--quick] [--sensitivity]``
 
-Runs (each over the whole planned path of :data:`systems.scenario.PAPER_SCENARIO`,
+Runs (each over the whole planned path of ``systems.scenario.PAPER_SCENARIO``,
 the same sea for all):
 
 1. FT-ESO-LOS, plant mass m (shared by Tables 1-2 and Table 3);
@@ -28,12 +28,12 @@ ye_max_m, ye_rms_m, wear metrics}``)
 and the figures ``fig5_disturbance.png`` ... ``fig9_mass.png``.
 
 ``--quick`` runs the first 150 s only (CI); ``--sensitivity`` adds the FT-LOS
-look-ahead study on a straight path (:func:`lookahead_sensitivity`), the
+look-ahead study on a straight path (``lookahead_sensitivity``), the
 whole-path runs with other baseline look-aheads and heading-filter
-bandwidths (:func:`path_sensitivity`) and the baselines' transient on a
-straight path (:func:`baseline_straight`).
+bandwidths (``path_sensitivity``) and the baselines' transient on a
+straight path (``baseline_straight``).
 
-The metrics are those of :mod:`amsv_blocks.metrics` with the scenario's
+The metrics are those of ``amsv_blocks.metrics`` with the scenario's
 windows: settling band ``settle_fraction * |y_e(0)|`` over the transient
 window ``[0, steady_start_s]``; overshoot over the same window; max / RMS
 over the steady-state window ``[steady_start_s, t_end]``, where ``t_end`` is
@@ -391,9 +391,9 @@ def baseline_straight(scenario: Scenario = PAPER_SCENARIO, t_final_s: float = 15
 def path_sensitivity(scenario: Scenario = PAPER_SCENARIO, workers=None):
     """Whole-path Table 1-2 metrics for other baseline look-aheads and filter settings.
 
-    ALOS and ILOS with ``Delta`` in :data:`BASELINE_DELTAS` (ALOS gain scaled
+    ALOS and ILOS with ``Delta`` in ``BASELINE_DELTAS`` (ALOS gain scaled
     as ``1 / (2 Delta^2)``, the block default's damping rule), the FT loop
-    with ``omega_f`` in :data:`FILTER_OMEGAS`, and the FT and ALOS loops with
+    with ``omega_f`` in ``FILTER_OMEGAS``, and the FT and ALOS loops with
     the heading filter's rate feed-forward switched (``rate_feedforward``);
     the scenario's own values are the Table 1-2 runs and are not repeated.
 
@@ -495,8 +495,8 @@ def make_tables(out_dir, quick: bool = False, dt: float | None = None, sensitivi
     dt : float, optional
         RK4 step (default the scenario's).
     sensitivity : bool
-        Also run :func:`lookahead_sensitivity`, :func:`path_sensitivity` and
-        :func:`baseline_straight`.
+        Also run ``lookahead_sensitivity``, ``path_sensitivity`` and
+        ``baseline_straight``.
     workers : int, optional
         Parallel processes (default 2).
 
