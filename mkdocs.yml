@@ -7,6 +7,7 @@ exclude_docs: |
   hooks/
 hooks:
   - docs/hooks/package_tree.py
+  - docs/hooks/api_pages.py
 theme:
   name: material
   features:
@@ -38,7 +39,7 @@ plugins:
             show_root_heading: true
             heading_level: 2
             members_order: source
-            filters: ["!^_"]
+            filters: public
             show_if_no_docstring: false
             merge_init_into_class: true
             separate_signature: true
@@ -77,12 +78,3 @@ nav:
       - Layout: layout.md
   - API reference:
       - Overview: api/index.md
-      - Blocks: api/blocks.md
-      - Planning: api/planning.md
-      - Avoidance: api/avoidance.md
-      - Simulation and metrics: api/simulation.md
-      - Systems: api/systems.md
-      - Analysis: api/analysis.md
-      - Scenario files and results: api/files.md
-      - Pictures: api/pictures.md
-      - Command line: api/cli.md
