@@ -8,6 +8,7 @@ exclude_docs: |
 hooks:
   - docs/hooks/package_tree.py
   - docs/hooks/api_pages.py
+  - docs/hooks/figures.py
 theme:
   name: material
   features:
@@ -17,6 +18,8 @@ theme:
     primary: indigo
 markdown_extensions:
   - admonition
+  - attr_list
+  - md_in_html
   - tables
   - toc:
       permalink: true
