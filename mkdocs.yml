@@ -31,6 +31,15 @@ markdown_extensions:
       generic: true
 plugins:
   - search
+  - mkdocs-jupyter:
+      # executed at every build (outputs are not stored in git), in a fresh kernel each;
+      # a cell that raises fails the build
+      include: ["notebooks/*.ipynb"]
+      execute: true
+      allow_errors: false
+      kernel_name: python3
+      include_source: true
+      ignore_h1_titles: false
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -55,6 +64,13 @@ validation:
     anchors: warn
 nav:
   - Home: index.md
+  - Notebooks:
+      - Quick start: notebooks/quick_start.ipynb
+      - Your own ship: notebooks/own_ship.ipynb
+      - Your own guidance law: notebooks/own_guidance.ipynb
+      - Avoidance and replanning: notebooks/avoidance.ipynb
+      - Linearise and Bode: notebooks/linearise_bode.ipynb
+      - A campaign's table: notebooks/campaign_table.ipynb
   - Your own route:
       - Tutorial: tutorial.md
       - Command line: cli.md

@@ -4,9 +4,12 @@ Each function of ``FIGURES`` returns ``(figure, caption)``: a
 matplotlib figure made by the library's own functions (short runs on the
 compiled backend, the shipped tuning data, closed-form results) and a
 caption that says what to see, with its numbers taken from the same
-computation. The mkdocs hook ``docs/hooks/figures.py`` renders them to
-PNG and puts each where a page asks for it with ``<!-- figure: NAME -->``.
-Nothing here writes files; ``render`` returns the PNG bytes.
+computation. The mkdocs hook ``docs/hooks/figures.py`` runs ``main`` in a
+process of its own while the site builds (``python -m
+amsv_blocks.analysis.studies.docs_figures --out DIR [NAME ...]`` writes
+``NAME.png`` and ``captions.json``) and puts each figure where a page asks
+for it with ``<!-- figure: NAME -->``. ``render`` returns one figure's PNG
+bytes without writing anything.
 
 Runs are short (minutes of simulated time at most) and share a handful of
 loop structures, so the whole set takes about a minute with an empty
@@ -15,14 +18,19 @@ kernel cache on a 2-core machine and a few seconds after.
 
 from __future__ import annotations
 
+import argparse
 import functools
 import io
+import json
 import math
+import pathlib
+import sys
+import time
 from typing import Callable
 
 import numpy as np
 
-__all__ = ["FIGURES", "figure_names", "make_figure", "render"]
+__all__ = ["FIGURES", "figure_names", "make_figure", "render", "main"]
 
 LAW_COLOURS = {"ft-eso-los": "C0", "alos": "C1", "ilos": "C2", "eso-los": "C3", "los-true-beta": "C7"}
 
@@ -108,11 +116,11 @@ def avoidance():
 
 
 def path_following():
-    """The three laws from a 30 m start on the paper's path: cross-track error."""
+    """FT-ESO-LOS and ALOS from a 30 m start on the paper's path: cross-track error."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 3.8))
     rms = {}
-    for law in ("ft-eso-los", "alos", "ilos"):
+    for law in ("alos", "ft-eso-los"):
         res = _run(law)
         ax.plot(res.t, res["y_e"], color=LAW_COLOURS[law], lw=1.2, label=law)
         tail = res.t >= 0.5 * res.t[-1]
@@ -123,8 +131,9 @@ def path_following():
     ax.legend(fontsize=8)
     fig.tight_layout()
     caption = ("The first 300 s of the paper's scenario (H1/3 = 3.8 m, seed 1, 30 m start, the paper's gains, "
-               "ideal thrusters): FT-ESO-LOS captures the path within a minute, ALOS and ILOS take longer. "
-               "RMS y_e over the second half: " + ", ".join(f"{k} {v:.1f} m" for k, v in rms.items()) + ".")
+               "ideal thrusters): FT-ESO-LOS captures the path within a minute, ALOS with its 381 m look-ahead "
+               "much more slowly. RMS y_e over the second half: " + ", ".join(f"{k} {v:.1f} m" for k, v in rms.items())
+               + ". ILOS, in the tables, is left out of the figure to keep the build short.")
     return fig, caption
 
 
@@ -132,9 +141,9 @@ def monte_carlo():
     """Steady-state RMS cross-track error over several wave seeds, per law."""
     plt = _plt()
     seeds = (1, 2, 3, 4, 5)
-    laws = ("ft-eso-los", "alos", "ilos")
+    laws = ("ft-eso-los", "alos")
     data = {law: [] for law in laws}
-    for law in laws:
+    for law in laws[::-1]:
         for seed in seeds:
             res = _run(law, 240.0, seed, y_e0_m=1.0)
             tail = res.t >= 120.0
@@ -153,7 +162,7 @@ def monte_carlo():
                "path (tracking, not capture), the paper's gains: the spread over seas is small against the gap "
                "between the laws (log scale). Medians: "
                + ", ".join(f"{k} {v:.2f} m" for k, v in med.items())
-               + ". The full study (`amsv report`) runs the whole path on more seeds.")
+               + ". The full study (`amsv report`) runs the whole path, ILOS too, on more seeds.")
     return fig, caption
 
 
@@ -455,23 +464,26 @@ def fair_comparison():
     return fig, caption
 
 
-#: Name -> figure function, in the order of the pages.
+#: Name -> figure function, in the order they are made (see the comments).
 FIGURES: dict[str, Callable] = {
+    # closed-form, shipped data, planning: no simulation
     "planning": planning,
     "avoidance": avoidance,
-    "path_following": path_following,
-    "monte_carlo": monte_carlo,
     "low_sideslip": low_sideslip,
     "steady_turn": steady_turn,
-    "actuators": actuators,
-    "wear": wear,
-    "step_check": step_check,
     "waves": waves,
     "wave_filter": wave_filter,
-    "navigation": navigation,
     "analysis": analysis,
-    "simulation": simulation,
     "fair_comparison": fair_comparison,
+    # loop structures of their own (thruster limits, navigation filter, ALOS)
+    "actuators": actuators,
+    "navigation": navigation,
+    "path_following": path_following,
+    "monte_carlo": monte_carlo,
+    # the FT loop the notebooks compile too
+    "wear": wear,
+    "step_check": step_check,
+    "simulation": simulation,
 }
 
 
@@ -525,3 +537,43 @@ def render(name: str, dpi: int = 90) -> tuple[bytes, str]:
     plt.close(fig)
     return buf.getvalue(), caption
 
+
+
+def main(argv=None) -> int:
+    """Write ``NAME.png`` for each figure named (default: all) and ``captions.json`` to ``--out``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``--out DIR [NAME ...]``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0 on success.
+    """
+    parser = argparse.ArgumentParser(prog="docs_figures", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, help="folder for the PNG files and captions.json")
+    parser.add_argument("names", nargs="*", help="figures to make (default: all)")
+    args = parser.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = args.names or figure_names()
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        parser.error(f"unknown figure(s) {unknown}; known: {', '.join(FIGURES)}")
+    captions, seconds = {}, {}
+    for name in names:
+        t0 = time.perf_counter()
+        png, captions[name] = render(name)
+        tmp = out / f".{name}.png.tmp"
+        tmp.write_bytes(png)
+        tmp.replace(out / f"{name}.png")
+        seconds[name] = round(time.perf_counter() - t0, 2)
+        print(f"figure {name}: {seconds[name]:.1f} s", file=sys.stderr, flush=True)
+    (out / "captions.json").write_text(json.dumps({"captions": captions, "seconds": seconds}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
