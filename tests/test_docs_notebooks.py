@@ -14,7 +14,7 @@ TOPICS = {"quick_start", "own_ship", "own_guidance", "avoidance", "linearise_bod
 
 
 def _read(path):
-    import nbformat
+    nbformat = pytest.importorskip("nbformat", reason="the docs extra (pip install -e '.[docs]') runs notebooks")
 
     return nbformat.read(path, as_version=4)
 
@@ -27,9 +27,9 @@ def test_the_notebooks_are_there():
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_is_valid_with_code_and_no_stored_output(path):
     """Valid nbformat, a title, code cells, and nothing executed in git (the build executes them)."""
+    nb = _read(path)
     import nbformat
 
-    nb = _read(path)
     nbformat.validate(nb)
     assert nb.cells[0].cell_type == "markdown" and nb.cells[0].source.startswith("# ")
     code = [c for c in nb.cells if c.cell_type == "code"]
@@ -40,7 +40,7 @@ def test_notebook_is_valid_with_code_and_no_stored_output(path):
 
 
 def test_every_notebook_is_in_the_navigation_and_executed_by_the_build():
-    import yaml
+    yaml = pytest.importorskip("yaml")
 
     config = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
     text = (ROOT / "mkdocs.yml").read_text()
@@ -54,9 +54,9 @@ def test_every_notebook_is_in_the_navigation_and_executed_by_the_build():
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_runs(path, tmp_path):
     """Executed as the site build does (nbclient, a fresh kernel): no cell raises, in well under a minute."""
+    nb = _read(path)
     from nbclient import NotebookClient
 
-    nb = _read(path)
     t0 = time.perf_counter()
     NotebookClient(nb, timeout=240, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
     wall = time.perf_counter() - t0

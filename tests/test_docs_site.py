@@ -30,6 +30,7 @@ RESULT_PAGES = ["actuators", "analysis", "avoidance", "fair_comparison", "low_si
 
 
 def _hook(name: str):
+    pytest.importorskip("mkdocs", reason="the docs extra (pip install -e '.[docs]') builds the site")
     spec = importlib.util.spec_from_file_location(f"docs_hook_{name}", DOCS / "hooks" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -148,7 +149,8 @@ def test_api_pages_cover_every_public_module():
 @pytest.fixture(scope="module")
 def api_site(tmp_path_factory):
     """The API reference alone, built with the site's own settings and hooks (about 20 s)."""
-    import yaml
+    pytest.importorskip("mkdocstrings", reason="the docs extra (pip install -e '.[docs]') builds the site")
+    yaml = pytest.importorskip("yaml")
 
     tmp = tmp_path_factory.mktemp("api_site")
     config = yaml.safe_load((ROOT / "mkdocs.yml").read_text())
