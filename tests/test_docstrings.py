@@ -128,10 +128,14 @@ def test_allow_list_names_real_modules():
 
 
 def test_every_public_module_is_in_the_api_reference():
-    """A new module gets an API page: docs/api/*.md name every public module (the studies aside)."""
+    """A new module gets an API page: the site's hook makes one for every public module."""
+    import importlib.util
     import pathlib
 
-    api = pathlib.Path(__file__).resolve().parents[1] / "docs" / "api"
-    listed = set(re.findall(r"^::: (\S+)", "\n".join(p.read_text() for p in api.glob("*.md")), flags=re.M))
-    missing = [m for m in MODULES if m not in listed and ".studies" not in m]
-    assert not missing, f"add to docs/api/: {missing}"
+    hook = pathlib.Path(__file__).resolve().parents[1] / "docs" / "hooks" / "api_pages.py"
+    spec = importlib.util.spec_from_file_location("docs_hook_api_pages", hook)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    listed = set(module.public_modules())
+    missing = [m for m in MODULES if m not in listed]
+    assert not missing, f"no API page for: {missing}"

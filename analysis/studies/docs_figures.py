@@ -488,7 +488,12 @@ FIGURES: dict[str, Callable] = {
 
 
 def figure_names() -> list[str]:
-    """The names of ``FIGURES``."""
+    """The names of ``FIGURES``, in the order they are made.
+
+    Returns
+    -------
+    list of str
+    """
     return list(FIGURES)
 
 

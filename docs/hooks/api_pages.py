@@ -18,8 +18,6 @@ import ast
 import os
 import pathlib
 
-from mkdocs.structure.files import File
-
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SOURCES = {"amsv_blocks": ROOT / "amsv_blocks", "amsv_blocks.systems": ROOT / "systems",
            "amsv_blocks.analysis": ROOT / "analysis"}
@@ -140,6 +138,8 @@ def on_config(config):
 
 def on_files(files, config):
     """Add the generated area and module pages."""
+    from mkdocs.structure.files import File
+
     groups = _grouped()
     for stem, title, text in AREAS:
         modules = groups[stem]
