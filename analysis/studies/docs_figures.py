@@ -44,6 +44,15 @@ def _plt():
     return plt
 
 
+def _finish(fig, ax, xlabel: str, ylabel: str, which: str = "major"):
+    """Label, grid and legend one axes, and lay the figure out."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which=which)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+
+
 @functools.lru_cache(maxsize=None)
 def _run(law: str = "ft-eso-los", t_final: float = 300.0, seed: int = 1, dt: float | None = None, **changes):
     """One run of the quick scenario (cached within the process: several figures share it)."""
@@ -125,11 +134,7 @@ def path_following():
         ax.plot(res.t, res["y_e"], color=LAW_COLOURS[law], lw=1.2, label=law)
         tail = res.t >= 0.5 * res.t[-1]
         rms[law] = float(np.sqrt(np.mean(res["y_e"][tail] ** 2)))
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("cross-track error y_e (m)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    _finish(fig, ax, "t (s)", "cross-track error y_e (m)")
     caption = ("The first 300 s of the paper's scenario (H1/3 = 3.8 m, seed 1, 30 m start, the paper's gains, "
                "ideal thrusters): FT-ESO-LOS captures the path within a minute, ALOS with its 381 m look-ahead "
                "much more slowly. RMS y_e over the second half: " + ", ".join(f"{k} {v:.1f} m" for k, v in rms.items())
@@ -178,6 +183,7 @@ def actuators():
     a1.plot(res.t, res["tau_r"] / 1e6, "C0-", lw=1.0, label="applied tau_r")
     for sign in (1, -1):
         a1.axhline(sign * tau_max / 1e6, color="k", ls="--", lw=0.8)
+    a1.set_ylim(-3.0 * tau_max / 1e6, 3.0 * tau_max / 1e6)  # the command runs far off this scale
     a1.set_ylabel("yaw moment (MN m)")
     a1.legend(fontsize=8, loc="upper right")
     a2.plot(res.t, res["y_e"], "C0-")
@@ -190,7 +196,8 @@ def actuators():
     peak_c = float(np.max(np.abs(res["tau_r_c"])))
     caption = (f"The FT loop with the paper's gains at 2.25 m/s, 30 m off the path, with the supply vessel's "
                f"tunnel thrusters (|tau_r| <= {tau_max / 1e6:.1f} MN m, dashed, and the 1 s lag): the "
-               f"commanded moment (grey) peaks at {peak_c:.1e} N m, the applied one (blue) is at the "
+               f"commanded moment (grey, off the scale most of the time) peaks at {peak_c:.1e} N m, the "
+               "applied one (blue) is at the "
                f"limit {100 * share:.0f} % of the time; below, the cross-track error: "
                + (f"the loop loses the path ({res['y_e'][-1]:.0f} m at {res.t[-1]:.0f} s). A heading law "
                   "designed for an ideal actuator does not survive the real one."
@@ -218,11 +225,7 @@ def wear():
         keep = res.t >= 60.0
         ax.plot(res.t[keep], res["tau_r"][keep] / 1e6, color=colour, lw=0.8, label=f"dt = {dt} s")
         rev[dt] = _reversals_per_min(res.t[keep], res["tau_r"][keep])
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("tau_r (MN m)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    _finish(fig, ax, "t (s)", "tau_r (MN m)")
     caption = (f"The FT loop's yaw moment over 60-120 s of the paper's scenario at two RK4 steps: at 0.05 s "
                f"it reverses about {rev[dts[0]]:.0f} times a minute (numerical chattering of the sign terms), "
                f"at the default {dts[1]} s about {rev[dts[1]]:.0f} times: what wears a thruster depends on the "
@@ -272,11 +275,7 @@ def waves():
         ax.plot(w, pierson_moskowitz_spectrum(w, hs), color=colour, lw=1.5, label=f"PM, H1/3 = {hs} m")
         ax.plot(w, wave_filter_response(w, omega0, lam, K_w), color=colour, ls="--", lw=1.2,
                 label=f"filter, omega0 = {omega0:.2f} rad/s, lambda = {lam:.3f}")
-    ax.set_xlabel("omega (rad/s)")
-    ax.set_ylabel("S(omega) (m^2 s)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    _finish(fig, ax, "omega (rad/s)", "S(omega) (m^2 s)")
     _, lam, _, _ = fit_wave_filter(3.8)
     caption = (f"The Pierson-Moskowitz spectrum (solid) and the second-order shaping filter fitted to it "
                f"(dashed): the filter matches the peak exactly and its damping lambda = {lam:.4f} is the same "
@@ -304,11 +303,7 @@ def wave_filter():
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
     ax.loglog(w, mag, "C0-")
     ax.axvline(w0, color="C3", ls="--", lw=1, label=f"PM peak, {w0:.2f} rad/s")
-    ax.set_xlabel("omega (rad/s)")
-    ax.set_ylabel("|psi_hat / psi_m|")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    _finish(fig, ax, "omega (rad/s)", "|psi_hat / psi_m|", which="both")
     notch = float(np.interp(w0, w, mag))
     caption = (f"The heading wave filter's gain from the compass `psi_m` to the low-frequency heading "
                f"`psi_hat` (linearised at 3 m/s): 1 at low frequency, a notch of {notch:.2g} at the wave "
@@ -372,11 +367,7 @@ def low_sideslip():
             at_paper = math.degrees(abs(steady_turn_diagonal(U, 1.0 / 213.0)["beta"]))
     ax.axhline(5.0, color="k", ls="--", lw=0.8, label="5 deg")
     ax.axvline(213.0, color="C3", ls=":", lw=1, label="paper's turns, 213 m")
-    ax.set_xlabel("turn radius (m)")
-    ax.set_ylabel("steady sideslip |beta| (deg)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    _finish(fig, ax, "turn radius (m)", "steady sideslip |beta| (deg)")
     caption = (f"The sideslip a steady turn takes on the diagonal low-speed model: {at_paper:.0f} deg in the "
                "paper's 213 m turns at 3 m/s, against the paper's claim of under 5 deg (dashed). Slower or "
                "wider turns bring it under 5 deg; that is the low-sideslip variant of Tables 1-2.")
@@ -392,11 +383,7 @@ def navigation():
 
     fig, ax = plt.subplots(figsize=(9, 3.6))
     ax.plot(res.t, err, "C0-", lw=0.8, label="psi_hat - psi (filter)")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("heading error (deg)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    _finish(fig, ax, "t (s)", "heading error (deg)")
     rms = float(np.sqrt(np.mean(err[res.t >= 20.0] ** 2)))
     caption = (f"The FT loop with a noisy compass and rate gyro through the navigation filter (first 120 s "
                f"of the paper's scenario): the filter's heading error stays at {rms:.2f} deg RMS, the "
@@ -418,11 +405,7 @@ def simulation():
     fig, ax = plt.subplots(figsize=(8, 3.4))
     ax.plot(slow.t, slow["y_e"], "C1-", lw=3, alpha=0.6, label=f"python backend ({slow.rtf:.0f}x real time)")
     ax.plot(fast.t, fast["y_e"], "C0--", lw=1.2, label=f"numba backend ({fast.rtf:.0f}x real time)")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("y_e (m)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    _finish(fig, ax, "t (s)", "y_e (m)")
     caption = (f"The first 30 s of the paper's scenario on both backends, the same loop object: the curves "
                f"coincide (largest difference {diff:.1e} m). Speeds measured during this build, on whatever "
                "machine built the site.")
