@@ -9,6 +9,7 @@ hooks:
   - docs/hooks/package_tree.py
   - docs/hooks/api_pages.py
   - docs/hooks/figures.py
+  - docs/hooks/checks.py
 theme:
   name: material
   features:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ast
-import html
 import importlib
 import importlib.util
 import json
@@ -18,9 +17,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 SOURCES = [ROOT / "amsv_blocks", ROOT / "systems", ROOT / "analysis"]
 
-#: A Sphinx role as it would appear, unrendered, on a page.
+#: A Sphinx role as it would appear, unrendered, on a page, and a tracker's numbers
+#: (the same patterns as the build's check, docs/hooks/checks.py).
 ROLE = re.compile(r":(?:py:)?(?:func|data|class|mod|meth|attr|obj|exc|const):`")
-#: Words about how the project is run, not about the software: a tracker's numbers.
 PROCESS = re.compile(r"\b(?:issues?|tickets?|PR|pull request)\s*#?\d+\b|\bissue\s+#", re.I)
 
 #: Pages that discuss a result: each shows at least one figure.
@@ -90,6 +89,21 @@ def test_process_and_role_patterns_catch_what_they_should():
     assert PROCESS.search("as issue 13 showed") and PROCESS.search("(issue #4)") and PROCESS.search("PR 12")
     assert not PROCESS.search("the tissue 3 layer") and not PROCESS.search("an issue of scale")
     assert ROLE.search("see :func:`plan_path`") and ROLE.search(":data:`X`") and not ROLE.search("``plan_path``")
+
+
+def test_the_build_check_uses_the_same_patterns_and_fails_a_bad_page():
+    checks = _hook("checks")
+    assert checks.ROLE.pattern == ROLE.pattern and checks.PROCESS.pattern == PROCESS.pattern
+    good = "<p>see <code>plan_path</code></p><script>var x = ':func:`y`';</script>"
+    assert checks.problems(good) == []
+    assert len(checks.problems("<p>see :func:`plan_path`, as issue 11 said</p>")) == 2
+
+    class Page:
+        class file:
+            src_uri = "x.md"
+
+    with pytest.raises(Exception, match="x.md: an unrendered Sphinx role"):
+        checks.on_post_page("<p>:data:`X`</p>", Page(), {})
 
 
 def test_every_results_page_asks_for_a_known_figure():
@@ -171,9 +185,7 @@ def api_site(tmp_path_factory):
 
 
 def _text(page: pathlib.Path) -> str:
-    body = page.read_text()
-    body = re.sub(r"<(script|style)\b.*?</\1>", " ", body, flags=re.S)
-    return html.unescape(re.sub(r"<[^>]+>", " ", body))
+    return _hook("checks").visible_text(page.read_text())
 
 
 def test_built_api_pages_show_no_role_and_no_tracker_words(api_site):
