@@ -478,6 +478,18 @@ class CompiledLoop:
         """
         return int(sum(self.module.run.stats.cache_misses.values()))
 
+    def ready(self) -> bool:
+        """Whether a run needs no compiling: compiled in this process, or in numba's disk cache.
+
+        Returns
+        -------
+        bool
+        """
+        if self.module.run.signatures:
+            return True
+        cached = Path(self.module.__file__).parent / "__pycache__"
+        return any(cached.glob(f"amsv_kernel_{self.key}.run-*.nbi"))
+
     def _guard_arrays(self, guards):
         gidx = np.array([j for j, _n, _b in guards], dtype=np.int64)
         gbound = np.array([b for _j, _n, b in guards], dtype=float)

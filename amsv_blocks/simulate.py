@@ -52,6 +52,7 @@ from ._evaluator import (
 
 __all__ = [
     "SimulationDiverged",
+    "AUTO_COMPILE_STEPS",
     "BackendFallbackWarning",
     "LoopEvaluator",
     "BatchResult",
@@ -62,6 +63,11 @@ __all__ = [
 ]
 
 BACKENDS = ("auto", "python", "numba")
+#: ``backend="auto"`` compiles a loop only where compiling pays. A new loop structure takes
+#: 5-15 s to compile on a 2-core machine; the Python backend runs the paper's loop at about
+#: 0.15 ms per RK4 step, so a run of fewer steps than this (about 3 s in Python) finishes
+#: sooner there, unless the loop's kernel is already compiled or in the disk cache.
+AUTO_COMPILE_STEPS = 20_000
 
 
 class SimulationDiverged(RuntimeError):
@@ -136,8 +142,11 @@ def _not_compilable(sys):
     return None
 
 
-def _choose_backend(sys, backend):
-    """``"python"`` or ``"numba"`` for ``backend``, warning or raising as documented."""
+def _choose_backend(sys, backend, steps=None):
+    """``"python"`` or ``"numba"`` for ``backend``, warning or raising as documented.
+
+    ``steps`` (the run's RK4 steps) lets ``"auto"`` skip compiling a short run.
+    """
     if backend not in BACKENDS:
         raise ValueError(f"simulate: backend must be one of {BACKENDS}, got {backend!r}")
     if backend == "python":
@@ -149,6 +158,13 @@ def _choose_backend(sys, backend):
         except ImportError:  # pragma: no cover - numba is a dependency
             reason = "numba is not installed"
     if reason is None:
+        if backend == "auto" and steps is not None and steps < AUTO_COMPILE_STEPS:
+            from ._compiled import compiled_loop
+
+            try:
+                return "numba" if compiled_loop(sys).ready() else "python"
+            except Exception:  # the numba path reports (or falls back) as usual
+                return "numba"
         return "numba"
     if backend == "numba":
         raise TypeError(f"simulate: the numba backend cannot run {sys.name!r}: {reason}")
@@ -293,8 +309,12 @@ def simulate(
         (every block must be a factory block; parameters, inputs and
         initial states are data, so changing them never recompiles; the
         compiled code is cached on disk). ``"auto"``: numba when every block
-        is a factory block, otherwise python with a
-        :class:`BackendFallbackWarning` naming the first block that is not.
+        is a factory block and compiling pays (the run has at least
+        ``AUTO_COMPILE_STEPS`` RK4 steps, or the loop's kernel is already
+        compiled in this process or in the disk cache), python for a short
+        run of a loop not yet compiled (the same numbers: the backends agree
+        bit for bit), and python with a ``BackendFallbackWarning`` naming
+        the first block that is not a factory block.
     divergence : dict, optional
         ``{output_name: bound}``: stop when ``|output| > bound``.
     progress : bool
@@ -325,7 +345,7 @@ def simulate(
     Uarr = _checked_inputs(sys, U, n)
     x = _as_state_vector(sys, 0.0 if X0 is None else X0)
     guards = _guards(sys, divergence)
-    chosen = _choose_backend(sys, backend)
+    chosen = _choose_backend(sys, backend, steps=(n - 1) * nsub)
     bar = _progress_bar(progress, n - 1, sys.name)
     try:
         if chosen == "numba":

@@ -80,7 +80,7 @@ def test_hand_calculation():
     assert eso_rhs(0.0, [1.0, 0.0], [1.0, 0.0, 2.0, 0.0, 0.0, 0.0]) == (0.0, 0.0)
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(
     e1=st.floats(-50, 50),
     e2=st.floats(-0.2, 0.2),
@@ -190,7 +190,7 @@ def test_fixed_step_agrees_with_input_output_response():
     assert np.max(np.abs(ref.outputs["y_e"] - r.outputs["y_e"])) < 1e-9
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(rho1=st.floats(-5.0, 5.0, allow_nan=False))
 def test_rho1_interval(rho1):
     if 0.5 < rho1 < 1.0:

@@ -12,7 +12,7 @@ from scipy.sparse.csgraph import dijkstra
 from amsv_blocks.avoidance.grid_astar import grid_astar
 from amsv_blocks.avoidance.obstacles import AvoidanceError, ObstacleSet
 
-SETTINGS = settings(max_examples=15, deadline=None, derandomize=True)
+SETTINGS = settings(max_examples=15, deadline=None)
 BOUNDS = (0.0, 400.0, -200.0, 200.0)
 RES = 10.0
 

@@ -121,7 +121,7 @@ def test_tau_r_finite_at_zero_heading_error():
     assert lo == pytest.approx(hi, rel=1e-6)
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(x=st.floats(-3.0, 3.0), eps=st.floats(1e-4, 0.1))
 def test_bounded_surface_properties(x, eps):
     phi, dphi = tsm_phi(x, ALPHA, eps)
@@ -231,7 +231,7 @@ def test_bad_gains_raise(params, name):
         heading_block(params)
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(p1=st.integers(-3, 25), q1=st.integers(-3, 25))
 def test_p1_q1_odd_and_ordered(p1, q1):
     ok = p1 > 0 and q1 > 0 and p1 % 2 == 1 and q1 % 2 == 1 and p1 < q1

@@ -41,7 +41,7 @@ def test_hand_calculation():
     assert sys.output(0, [10.0], [30.0, 0.5, 7.0]) == pytest.approx([psi_los, beta_hat])
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(y_e=st.floats(-500, 500), y_int=st.floats(-500, 500), gamma_p=st.floats(-7, 7))
 def test_equivalent_crab_angle_identity(y_e, y_int, gamma_p):
     """psi_los = gamma_p - atan(y_e / Delta) - beta_hat, the form of (34) and ALOS."""

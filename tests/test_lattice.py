@@ -19,7 +19,7 @@ from amsv_blocks.avoidance.lattice import (
 from amsv_blocks.avoidance.obstacles import ObstacleSet
 from reference_paths import Arc, Straight
 
-SETTINGS = settings(max_examples=30, deadline=None, derandomize=True)
+SETTINGS = settings(max_examples=30, deadline=None)
 D_SAFE = DEFAULT_PARAMS["D_safe"]
 
 

@@ -419,7 +419,14 @@ def test_a_users_script_from_route_to_eigenvalues():
 BASELINE = Path(__file__).parent / "data" / "loops_baseline_120s.npz"
 
 
-def test_options_off_reproduce_the_stored_runs_bit_for_bit():
+# Stored runs are compared to a tolerance, not bit for bit: numba compiles for the host CPU
+# and its libm, so another machine rounds differently. Measured on these 120 s runs: a
+# 1-ulp change of m33_nom moves y_e by <= 2e-14 and tau_r by <= 7e-11 of their peak (the
+# sliding-mode terms amplify it); the bounds are 50x those.
+STORED_RTOL = {"y_e": 1e-12, "tau_r": 5e-9}
+
+
+def test_options_off_reproduce_the_stored_runs():
     from amsv_blocks.systems.scenario import quick_scenario
 
     stored = np.load(BASELINE)
@@ -429,7 +436,8 @@ def test_options_off_reproduce_the_stored_runs_bit_for_bit():
             res = run_scenario(guidance, sc)
             for sig in ("y_e", "tau_r"):
                 ref = stored[f"{guidance}|nav{int(nav)}|{sig}"]
-                assert np.array_equal(res[sig][::10], ref), (guidance, nav, sig)
+                err = np.max(np.abs(res[sig][::10] - ref)) / np.max(np.abs(ref))
+                assert err <= STORED_RTOL[sig], (guidance, nav, sig, err)
             assert np.array_equal(res["tau_r"], res["tau_r_c"]) and np.array_equal(res["tau_u"], res["tau_u_c"])
 
 

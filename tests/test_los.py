@@ -39,7 +39,7 @@ def test_output_wrapped():
     assert out == pytest.approx(math.pi - 0.001 + 0.0121271 + 0.02 - 2 * math.pi, abs=1e-7)
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(y_e=st.floats(-500, 500), gamma_p=st.floats(-10, 10), beta_hat=st.floats(-0.3, 0.3))
 def test_bounded_and_odd(y_e, gamma_p, beta_hat):
     a = los_heading(y_e, gamma_p, beta_hat, DELTA, RHO2)
@@ -147,7 +147,7 @@ def test_bad_gains_raise(key, value):
         los_block({key: value})
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(rho2=st.floats(-2.0, 2.0, allow_nan=False))
 def test_rho2_interval(rho2):
     if 0.0 < rho2 < 0.5:

@@ -99,7 +99,7 @@ def test_bad_input_raises(call):
         call()
 
 
-@settings(max_examples=40, deadline=None, derandomize=True)
+@settings(max_examples=40, deadline=None)
 @given(
     y0=st.floats(1.0, 100.0) | st.floats(-100.0, -1.0),
     tau=st.floats(1.0, 50.0),

@@ -117,7 +117,7 @@ def test_make_monte_carlo_checks_seeds_before_running(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(st.lists(st.integers(min_value=-(2**40), max_value=2**40), min_size=1, max_size=8))
 def test_check_seeds_accepts_exactly_distinct_non_negative(seeds):
     ok = all(s >= 0 for s in seeds) and len(set(seeds)) == len(seeds)

@@ -210,7 +210,7 @@ def test_sensor_noise_variance_scales_with_sample_time():
         sensor_noise(np.arange(5.0), seed=None)
 
 
-@settings(max_examples=30, deadline=None, derandomize=True)
+@settings(max_examples=30, deadline=None)
 @given(
     key=st.sampled_from(sorted(DEFAULT_PARAMS)),
     value=st.sampled_from([0.0, -1.0, math.nan, math.inf, "x"]),

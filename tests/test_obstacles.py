@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError, CircleObstacle, ObstacleSet, PolygonObstacle
 
-SETTINGS = settings(max_examples=40, deadline=None, derandomize=True)
+SETTINGS = settings(max_examples=40, deadline=None)
 
 
 def test_circle_signed_distance_is_analytic():

@@ -211,7 +211,7 @@ def pose_sets(draw):
     return np.array([[x, y, h, k] for (x, y), h, k in zip(pts, heads, kap)])
 
 
-@settings(max_examples=40, deadline=None, derandomize=True)
+@settings(max_examples=40, deadline=None)
 @given(poses=pose_sets(), K=st.sampled_from([100.0, 400.0, DEFAULT_K]), method=st.sampled_from(["algorithm1", "direct"]))
 def test_random_pose_sets_g2_or_clear_error(poses, K, method):
     try:
@@ -289,7 +289,7 @@ def feasible_pose_sets(draw):
     return np.c_[P, heads, kap]
 
 
-@settings(max_examples=40, deadline=None, derandomize=True)
+@settings(max_examples=40, deadline=None)
 @given(poses=feasible_pose_sets(), K=st.sampled_from([200.0, DEFAULT_K, 1500.0]),
        radius=st.floats(120.0, 500.0), sharp=st.one_of(st.none(), st.floats(2e-6, 1e-4)))
 def test_planned_paths_respect_the_curvature_bound(poses, K, radius, sharp):
@@ -342,7 +342,7 @@ def test_replan_from_pose_starts_at_the_vessel(paper_path):
     assert_g2(path, ds=0.5)
 
 
-@settings(max_examples=20, deadline=None, derandomize=True)
+@settings(max_examples=20, deadline=None)
 @given(u=st.floats(0.02, 0.9), offset=st.floats(-120.0, 120.0), dpsi=st.floats(-1.5, 1.5))
 def test_replan_from_random_poses_near_the_path(paper_path, u, offset, dpsi):
     """A vessel off the path (the Section 3.2 situation): a G2 path from its pose, or a clear error."""
@@ -399,7 +399,7 @@ NOT_REAL = st.one_of(st.text(max_size=4), st.none(), st.booleans(), st.lists(st.
                      st.sampled_from([math.nan, math.inf, -math.inf]))
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
+@settings(max_examples=60, deadline=None)
 @given(lo=st.floats(-1e3, 1e3), width=st.floats(1e-3, 1e3), u=st.floats(0.0, 1.0),
        lo_open=st.booleans(), hi_open=st.booleans())
 def test_check_real_accepts_exactly_the_interval(lo, width, u, lo_open, hi_open):
@@ -417,14 +417,14 @@ def test_check_real_accepts_exactly_the_interval(lo, width, u, lo_open, hi_open)
             check_real("opt", out, low=lo, high=hi, low_open=lo_open, high_open=hi_open)
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
+@settings(max_examples=60, deadline=None)
 @given(bad=NOT_REAL)
 def test_check_real_refuses_what_is_not_a_finite_number(bad):
     with pytest.raises(ValueError, match="'opt' must be"):
         check_real("opt", bad)
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
+@settings(max_examples=60, deadline=None)
 @given(v=st.one_of(st.integers(-50, 50), st.integers(-50, 50).map(float), st.floats(-50, 50), NOT_REAL))
 def test_check_int_accepts_integers_only(v):
     lo = 0
@@ -448,7 +448,7 @@ PLAN_OPTIONS = {
 }
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
+@settings(max_examples=60, deadline=None)
 @given(data=st.data())
 def test_every_plan_path_option_is_checked_by_name(data):
     key = data.draw(st.sampled_from(sorted(PLAN_OPTIONS)))

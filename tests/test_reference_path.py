@@ -93,7 +93,7 @@ def test_project_matches_brute_force(path, q):
     assert path.project(*q, s_guess=s + 15.0) == pytest.approx(s, abs=1e-6)
 
 
-@settings(max_examples=30, deadline=None, derandomize=True)
+@settings(max_examples=30, deadline=None)
 @given(u=st.floats(0.0, 1.0), offset=st.floats(-150.0, 150.0))
 def test_project_random_points_near_the_path(path, u, offset):
     s_true = u * path.length
@@ -104,7 +104,7 @@ def test_project_random_points_near_the_path(path, u, offset):
     assert math.hypot(px - qx, py - qy) <= abs(offset) + 1e-6
 
 
-@settings(max_examples=40, deadline=None, derandomize=True)
+@settings(max_examples=40, deadline=None)
 @given(qx=st.floats(-600.0, 5600.0), qy=st.floats(-600.0, 3100.0))
 def test_project_is_global_for_any_point(path, qx, qy):
     """No point of a 0.5 m grid along the path is nearer than the projection."""
@@ -132,7 +132,7 @@ def test_truncated_is_the_same_curve(path):
             path.truncated(*bad)
 
 
-@settings(max_examples=25, deadline=None, derandomize=True)
+@settings(max_examples=25, deadline=None)
 @given(cuts=st.lists(st.floats(0.01, 0.99), min_size=1, max_size=4, unique=True))
 def test_truncate_and_concatenate_restore_the_path(path, cuts):
     """Cutting the path anywhere and joining the pieces gives the same curve."""
@@ -264,7 +264,7 @@ def test_concatenated_plans_share_their_common_pose(path):
     np.testing.assert_allclose(np.array(whole.legs, dtype=float), np.array(path.legs, dtype=float), atol=1e-6)
 
 
-@settings(max_examples=20, deadline=None, derandomize=True)
+@settings(max_examples=20, deadline=None)
 @given(cuts=st.lists(st.floats(0.01, 0.99), min_size=1, max_size=4, unique=True))
 def test_cuts_do_not_add_targets_or_legs(path, cuts):
     s_cut = [0.0] + sorted(c * path.length for c in cuts) + [path.length]
@@ -274,6 +274,20 @@ def test_cuts_do_not_add_targets_or_legs(path, cuts):
     assert len(whole.targets_s) == len(path.targets_s)
     np.testing.assert_allclose(np.array(whole.legs, dtype=float), np.array(path.legs, dtype=float), atol=1e-9)
     assert all(j.kind in ("target", "joint") for j in whole.joints)
+
+
+def test_a_cut_at_a_leg_junction_adds_no_leg(path):
+    """Regression: half the paper path's length is 1 ulp past the middle target's arc length;
+    the cut there once left an empty leg [3823.3, 3823.3] and concatenate returned 5 legs."""
+    half = 0.5 * path.length
+    assert half != path.targets_s[2] and abs(half - path.targets_s[2]) < 1e-9
+    parts = [path.truncated(0.0, half), path.truncated(half, path.length)]
+    assert [len(p.legs) for p in parts] == [2, 2]
+    whole = concatenate(parts)
+    assert len(whole.legs) == 4 and len(whole.targets_s) == 5
+    np.testing.assert_allclose(np.array(whole.legs, dtype=float), np.array(path.legs, dtype=float), atol=1e-9)
+    for s in np.linspace(0.0, path.length, 41):  # the spliced path is the same curve
+        np.testing.assert_allclose(whole.evaluate(s), path.evaluate(s), atol=1e-6)
 
 
 def test_concatenate_checks_its_tolerances(path):

@@ -13,7 +13,7 @@ from amsv_blocks.avoidance.obstacles import AvoidanceError, ObstacleSet
 from amsv_blocks.avoidance import LocalReplanner, check_targets, path_clearance, plan_on_map
 from amsv_blocks.planning import plan_path
 
-SETTINGS = settings(max_examples=15, deadline=None, derandomize=True)
+SETTINGS = settings(max_examples=15, deadline=None)
 
 
 @pytest.fixture(scope="module")

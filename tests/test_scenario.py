@@ -158,7 +158,7 @@ def test_initial_state_is_30_m_left_of_the_path_on_its_heading():
     assert sc.u_cruise <= 3.0  # the supply-vessel model's validity
 
 
-@settings(max_examples=30, deadline=None, derandomize=True)
+@settings(max_examples=30, deadline=None)
 @given(s0=st.floats(0.0, 7000.0), offset=st.floats(-50.0, 50.0).filter(lambda v: abs(v) > 1e-3))
 def test_initial_pose_offset_along_the_normal_anywhere(s0, offset):
     sc = dataclasses.replace(PAPER_SCENARIO, s0_m=s0, y_e0_m=offset)
@@ -237,7 +237,7 @@ def test_initial_sway_balances_the_mean_drift_load():
 _KNOWN = sorted(library_param_keys())
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
+@settings(max_examples=60, deadline=None)
 @given(
     chosen=st.dictionaries(st.sampled_from([k for k in _KNOWN if k not in ("hs", "mass_scale", "current_speed",
                                                                                  "current_dir")]),

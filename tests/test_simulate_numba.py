@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 from amsv_blocks._compiled import cache_dir, compiled_loop
 from amsv_blocks._factory import BlockSpec, compilable, make_block
 from amsv_blocks.simulate import (
+    AUTO_COMPILE_STEPS,
     BackendFallbackWarning,
     SimulationDiverged,
     _not_compilable,
@@ -357,8 +358,8 @@ ODD = BlockSpec("odd", (), ("a",), ("y",), {"g_odd": 2.0}, odd_output, feedthrou
 
 def test_block_numba_cannot_compile_falls_back_under_auto():
     blk = make_block(ODD)
-    with pytest.warns(BackendFallbackWarning, match="numba could not compile"):
-        r = simulate(blk, [0.0, 1.0], U=1.5)
+    with pytest.warns(BackendFallbackWarning, match="numba could not compile"):  # long enough to compile
+        r = simulate(blk, [0.0, 1.0], U=1.5, dt=1.0 / AUTO_COMPILE_STEPS)
     assert r.outputs["y"][0] == 2.0 * len((1.5).hex())
     with pytest.raises(TypeError, match="numba backend cannot run"):
         simulate(blk, [0.0, 1.0], U=1.5, backend="numba")

@@ -190,7 +190,7 @@ def test_bad_input(kwargs, match):
         solve_spiral(**kwargs)
 
 
-@settings(max_examples=50, deadline=None, derandomize=True)
+@settings(max_examples=50, deadline=None)
 @given(
     chord=st.floats(5.0, 3000.0),
     phi=st.floats(-math.pi, math.pi),

@@ -12,7 +12,7 @@ from amsv_blocks.utils import check_finite, check_in_interval, check_limit, chec
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 
 
-@settings(max_examples=200, deadline=None, derandomize=True)
+@settings(max_examples=200, deadline=None)
 @given(x=finite, a=st.floats(0.0, 2.0))
 def test_sig_is_the_signed_power(x, a):
     expected = 0.0 if x == 0.0 else math.copysign(abs(x) ** a, x)
@@ -20,7 +20,7 @@ def test_sig_is_the_signed_power(x, a):
     assert sig(np.array([x]), a)[0] == pytest.approx(expected, rel=1e-15, abs=0.0)
 
 
-@settings(max_examples=200, deadline=None, derandomize=True)
+@settings(max_examples=200, deadline=None)
 @given(x=st.floats(-100.0, 100.0), a=st.floats(0.0, 1.0), w=st.floats(1e-3, 1.0))
 def test_smoothed_sig_is_odd_bounded_by_the_exact_one_and_converges(x, a, w):
     s = sig_s(x, a, w)
@@ -35,7 +35,7 @@ def test_smoothed_sig_slope_at_zero_is_w_to_a_minus_one():
     assert (sig_s(h, a, w) - sig_s(-h, a, w)) / (2 * h) == pytest.approx(w ** (a - 1.0), rel=1e-6)
 
 
-@settings(max_examples=300, deadline=None, derandomize=True)
+@settings(max_examples=300, deadline=None)
 @given(angle=st.floats(-1e4, 1e4, allow_nan=False))
 def test_wrap_equals_the_ieee_remainder_in_the_half_open_interval(angle):
     w = wrap_s(angle)

@@ -34,7 +34,7 @@ from amsv_blocks.waves import (
 )
 
 G = 9.81
-SETTINGS = settings(max_examples=30, deadline=None, derandomize=True)
+SETTINGS = settings(max_examples=30, deadline=None)
 
 
 def simulate_filter(omega0, lam, K_w, w, dt, method="zoh"):

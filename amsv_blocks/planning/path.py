@@ -572,26 +572,29 @@ class ReferencePath:
             raise ValueError(
                 f"truncated: need 0 <= s0 < s1 <= length={self.length:.6g}, got s0={s0!r}, s1={s1!r}"
             )
+        # A joint within rounding of a cut is that joint (arc lengths are sums of segment
+        # lengths): the cut moves onto it, so no sliver of a segment or leg is left beside it.
+        eps = 1e-9 * max(1.0, self.length)
+        first = [j for j in self.joints if abs(j.s - s0) <= eps]
+        last = [j for j in self.joints if abs(j.s - s1) <= eps]
+        s0 = first[0].s if first else s0
+        s1 = last[0].s if last else s1
         segs = []
         for i, sg in enumerate(self.segments):
             a_ = self._s0[i]
             b_ = a_ + sg.length
             lo, hi = max(s0, a_), min(s1, b_)
-            if hi - lo <= 0.0:
-                continue
+            if hi - lo <= 0.0 or (hi - lo <= eps and (lo > a_ or hi < b_)):
+                continue  # outside the range, or a sliver of a segment that a cut grazes
             px, py, _, _ = self._evaluate_scalar(lo) if lo > a_ else (sg.x0, sg.y0, 0, 0)
             segs.append(sg.shifted(lo - a_, hi - a_, px, py) if (lo > a_ or hi < b_) else sg)
-        # a joint within rounding of a cut is that joint (arc lengths are sums of segment lengths)
-        eps = 1e-9 * max(1.0, self.length)
-        first = [j for j in self.joints if abs(j.s - s0) <= eps]
-        last = [j for j in self.joints if abs(j.s - s1) <= eps]
         joints = [(first[0] if first else self._joint_at(s0, "end"))._replace(s=0.0)]
         joints += [j._replace(s=j.s - s0) for j in self.joints if s0 + eps < j.s < s1 - eps]
         joints.append((last[0] if last else self._joint_at(s1, "end"))._replace(s=s1 - s0))
         legs = []
         for lg in self.legs:
             lo, hi = max(s0, lg.s_start), min(s1, lg.s_end)
-            if hi > lo:
+            if hi - lo > eps:
                 legs.append(Leg(len(legs), lo - s0, hi - s0))
         return ReferencePath(segs, joints, legs)
 
