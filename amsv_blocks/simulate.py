@@ -65,9 +65,11 @@ __all__ = [
 BACKENDS = ("auto", "python", "numba")
 #: ``backend="auto"`` compiles a loop only where compiling pays. A new loop structure takes
 #: 5-15 s to compile on a 2-core machine; the Python backend runs the paper's loop at about
-#: 0.15 ms per RK4 step, so a run of fewer steps than this (about 3 s in Python) finishes
-#: sooner there, unless the loop's kernel is already compiled or in the disk cache.
+#: 0.15 ms per RK4 step, so runs of a structure that add up to fewer steps than this (about
+#: 3 s in Python) finish sooner there, unless its kernel is already compiled or on disk.
+#: (Paying for the compile once the Python steps reach it costs at most twice the best choice.)
 AUTO_COMPILE_STEPS = 20_000
+_PYTHON_STEPS: dict = {}  # kernel key -> RK4 steps this process ran on the Python backend
 
 
 class SimulationDiverged(RuntimeError):
@@ -162,9 +164,13 @@ def _choose_backend(sys, backend, steps=None):
             from ._compiled import compiled_loop
 
             try:
-                return "numba" if compiled_loop(sys).ready() else "python"
+                kern = compiled_loop(sys)
             except Exception:  # the numba path reports (or falls back) as usual
                 return "numba"
+            done = _PYTHON_STEPS.get(kern.key, 0)
+            if not kern.ready() and done + steps < AUTO_COMPILE_STEPS:
+                _PYTHON_STEPS[kern.key] = done + steps
+                return "python"
         return "numba"
     if backend == "numba":
         raise TypeError(f"simulate: the numba backend cannot run {sys.name!r}: {reason}")
@@ -309,11 +315,11 @@ def simulate(
         (every block must be a factory block; parameters, inputs and
         initial states are data, so changing them never recompiles; the
         compiled code is cached on disk). ``"auto"``: numba when every block
-        is a factory block and compiling pays (the run has at least
-        ``AUTO_COMPILE_STEPS`` RK4 steps, or the loop's kernel is already
-        compiled in this process or in the disk cache), python for a short
-        run of a loop not yet compiled (the same numbers: the backends agree
-        bit for bit), and python with a ``BackendFallbackWarning`` naming
+        is a factory block and compiling pays (the runs of this loop structure in
+        this process reach ``AUTO_COMPILE_STEPS`` RK4 steps, or its kernel
+        is already compiled or in the disk cache), python for short runs of
+        a loop not yet compiled (the same numbers: the backends agree bit
+        for bit), and python with a ``BackendFallbackWarning`` naming
         the first block that is not a factory block.
     divergence : dict, optional
         ``{output_name: bound}``: stop when ``|output| > bound``.

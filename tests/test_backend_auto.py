@@ -20,6 +20,12 @@ def lag_output(t, x, u):
     return (x[0],)
 
 
+@compilable
+def lag2_update(t, x, u, tau_lag_auto):
+    return ((u[0] - x[0]) / tau_lag_auto, (x[0] - x[1]) / tau_lag_auto)  # two lags in series
+
+
+LAG2 = BlockSpec("lag_auto2", ("y1", "y2"), ("u",), ("y",), LAG_PARAMS, lag_output, lag2_update, feedthrough={})
 LAG = BlockSpec("lag_auto", ("y",), ("u",), ("y",), LAG_PARAMS, lag_output, lag_update, feedthrough={})
 
 
@@ -38,6 +44,14 @@ def test_short_run_skips_the_compile_and_a_long_one_pays_it(tmp_path, monkeypatc
     long_T = np.linspace(0.0, 10.0, AUTO_COMPILE_STEPS + 1)
     simulate(blk, long_T, U=1.0)
     assert _compiled(blk)
+    # many short runs of one structure pay for the compile once their steps reach the bound
+    other = make_block(LAG2, None, name="lag_auto2")
+    n_runs = AUTO_COMPILE_STEPS // 100
+    for _ in range(n_runs - 1):
+        simulate(other, short, U=1.0)
+    assert not _compiled(other)
+    simulate(other, short, U=1.0)
+    assert _compiled(other)
     # once compiled, short runs use the kernel, with the Python backend's numbers bit for bit
     again = simulate(blk, short, U=1.0)
     python = simulate(blk, short, U=1.0, backend="python")

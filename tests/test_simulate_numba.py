@@ -292,6 +292,7 @@ def test_bad_backend_name():
         simulate(_loop(), T, U, X0, backend="jax")
 
 
+@pytest.mark.slow
 def test_kernel_cache_loads_in_a_new_process(tmp_path):
     script = textwrap.dedent(
         """
@@ -314,6 +315,7 @@ def test_kernel_cache_loads_in_a_new_process(tmp_path):
     assert any(tmp_path.glob("amsv_kernel_*.py")) and cache_dir() != tmp_path  # the variable moved it
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::UserWarning")
 @pytest.mark.parametrize("navigation", [False, True])
 @pytest.mark.parametrize("guidance", ["ft-eso-los", "alos", "ilos"])

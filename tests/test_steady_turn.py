@@ -136,6 +136,7 @@ def test_sea_load_matches_a_simulated_wave_block():
     assert tau.std() == pytest.approx(load.std, rel=0.05)
 
 
+@pytest.mark.slow
 def test_feasible_region_and_boundary():
     # the paper's 213 m turns at 3 m/s need more than the tunnel thrusters give
     assert not stt.feasible(3.0, 1 / 213.0, sea=False)

@@ -1,12 +1,15 @@
-"""A user's own script, run from outside the clone, does what issue 9 asks."""
+"""A user's own script, run from outside the clone, plans, builds, starts, simulates, trims and linearises."""
 
 import pathlib
 import subprocess
 import sys
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_user_script_runs_from_outside_the_clone(tmp_path):
     out = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "user_script.py")],
