@@ -49,7 +49,7 @@ from ._factory import param_keys
 __all__ = ["CACHE_ENV", "cache_dir", "NotCompilable", "CompiledLoop", "compiled_loop"]
 
 CACHE_ENV = "AMSV_BLOCKS_CACHE_DIR"
-_GENERATOR_VERSION = "1"
+_GENERATOR_VERSION = "2"
 _LOCK = threading.RLock()
 _MODULES: dict[str, types.ModuleType] = {}
 _BY_SYSTEM: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -213,23 +213,6 @@ def _python_math(fn):
 # ---------------------------------------------------------------------------
 # source generation
 # ---------------------------------------------------------------------------
-def _tuple(items) -> str:
-    if not items:
-        return "()"
-    if len(items) == 1:
-        return f"({items[0]},)"
-    return "(" + ", ".join(items) + ")"
-
-
-def _feed_exprs(feed) -> list[str]:
-    """Expressions of a block's inputs in the signal array ``S``."""
-    kind, entries = feed
-    if kind == "index":
-        return [f"S[{i}]" for i in entries]
-    # Python's sum(g * S[j] ...) starts from 0: the same order of additions.
-    return ["(0.0" + "".join(f" + {g!r} * S[{j}]" for j, g in combo) + ")" for combo in entries]
-
-
 def _kind(value) -> str:
     if isinstance(value, (bool, np.bool_)):
         return "b"
@@ -239,7 +222,12 @@ def _kind(value) -> str:
 
 
 class _Layout:
-    """Parameter slots and data arguments of every block function of a loop."""
+    """Parameter slots and data arguments of every block function of a loop.
+
+    A scalar key is one slot of the flat vector ``p`` (read once per run
+    into a local ``P<i>``); a data key is an array argument ``d<i>``;
+    ``prepared`` keys (``BlockSpec.prepare``) are slots like parameters.
+    """
 
     def __init__(self, subs):
         self.slots: list[tuple[int, str]] = []  # (block, key) -> index in p
@@ -260,10 +248,8 @@ class _Layout:
                         continue
                     if (k, key) not in self.slots:
                         self.slots.append((k, key))
-                        self.kinds.append(_kind(spec.defaults[key]))
-                    i = self.slots.index((k, key))
-                    kind = self.kinds[i]
-                    exprs.append(f"p[{i}]" if kind == "f" else (f"np.int64(p[{i}])" if kind == "i" else f"(p[{i}] != 0.0)"))
+                        self.kinds.append(_kind(spec.defaults[key]) if key in spec.defaults else "f")
+                    exprs.append(f"P{self.slots.index((k, key))}")
                 self.args[(k, role)] = exprs
 
     def pack(self, subs, block_params):
@@ -286,10 +272,108 @@ class _Layout:
         return p, tuple(data)
 
 
+def _sources(feed) -> list[int]:
+    """Indices of ``S`` a block's inputs read."""
+    kind, entries = feed
+    if kind == "index":
+        return list(entries)
+    return [j for combo in entries for j, _g in combo]
+
+
+class _Plan:
+    """What one evaluation of the loop computes, in order (from a LoopEvaluator).
+
+    ``calls``: ``(block, complete)`` in the evaluator's schedule, complete
+    when every input the block reads already has its final value of the
+    evaluation (then its outputs there are the ones its update sees).
+    ``rates``: per block with states, per state the signal index of the
+    output that is its derivative (``BlockSpec.state_rates``) or None.
+    """
+
+    def __init__(self, ev):
+        ny = ev._ntot_out
+        last = {k: c for c, k in enumerate(ev._schedule)}  # a block's last call
+        owner = {}
+        for k, sl in enumerate(ev._ysl):
+            for j in range(sl.start, sl.stop):
+                owner[j] = k
+        self.calls = []
+        for c, k in enumerate(ev._schedule):
+            done = all(j >= ny or last[owner[j]] < c for j in _sources(ev._feeds[k]))
+            self.calls.append((k, done))
+        self.rates = {}
+        for k in ev._with_states:
+            sub = ev.subs[k]
+            rates = dict(sub.spec.state_rates)
+            complete = self.calls[last[k]][1]
+            self.rates[k] = [
+                (ev._ysl[k].start + sub.spec.outputs.index(rates[name])) if complete and name in rates else None
+                for name in sub.spec.states
+            ]
+
+
+def _tuple(items) -> str:
+    if not items:
+        return "()"
+    if len(items) == 1:
+        return f"({items[0]},)"
+    return "(" + ", ".join(items) + ")"
+
+
 def _generate(ev, layout) -> str:
-    """Source of the kernel module of the loop ``ev`` (a LoopEvaluator)."""
+    """Source of the kernel module of the loop ``ev`` (a LoopEvaluator).
+
+    One function ``run``: the parameters read once into locals, the data
+    arrays passed once, every signal, state and stage derivative a local
+    (so the compiler keeps them in registers, and computes an expression
+    that several blocks or the output and update of one block share only
+    once), the update of a state with a declared rate replaced by the
+    output it equals; records row-major, decimated and only the kept rows.
+    """
     ny, nu, nx, nout = ev._ntot_out, ev.ninputs, ev.nstates, ev.noutputs
+    plan = _Plan(ev)
     dargs = "".join(f", d{i}" for i in range(len(layout.data)))
+    I = " " * 4
+
+    def feed(fd, assigned):
+        kind, entries = fd
+
+        def sig(j):
+            if j >= ny:
+                return f"u{j - ny}"
+            return f"s{j}" if j in assigned else "0.0"
+
+        if kind == "index":
+            return [sig(j) for j in entries]
+        # Python's sum(g * S[j] ...) starts from 0: the same order of additions.
+        return ["(0.0" + "".join(f" + {g!r} * {sig(j)}" for j, g in combo) + ")" for combo in entries]
+
+    def stage(ind, tv, xv, dv):
+        """Lines of one evaluation at time ``tv``, states ``xv[i]``; derivatives into ``dv[i]`` (None: none)."""
+        out, assigned = [], set()
+        for c, (k, _done) in enumerate(plan.calls):
+            xs = _tuple([xv[i] for i in range(ev._xsl[k].start, ev._xsl[k].stop)])
+            us = _tuple(feed(ev._feeds[k], assigned))
+            extra = "".join(", " + a for a in layout.args[(k, "o")])
+            y0, m = ev._ysl[k].start, ev.subs[k].noutputs
+            names = [f"s{y0 + j}" for j in range(m)]
+            out.append(f"{ind}{_tuple(names)[1:-1] if m > 1 else names[0] + ','} = _o{k}({tv}, {xs}, {us}{extra})")
+            assigned.update(range(y0, y0 + m))
+        if dv is not None:
+            for k in ev._with_states:
+                x0, m = ev._xsl[k].start, ev.subs[k].nstates
+                rates = plan.rates[k]
+                if any(r is None for r in rates):
+                    xs = _tuple([xv[i] for i in range(x0, x0 + m)])
+                    us = _tuple(feed(ev._feeds[k], assigned))
+                    extra = "".join(", " + a for a in layout.args[(k, "u")])
+                    names = [f"q{x0 + j}" for j in range(m)]
+                    out.append(f"{ind}{_tuple(names)[1:-1] if m > 1 else names[0] + ','} = _u{k}({tv}, {xs}, {us}{extra})")
+                for j in range(m):
+                    out.append(f"{ind}{dv[x0 + j]} = " + (f"s{rates[j]}" if rates[j] is not None else f"q{x0 + j}"))
+        return out, assigned
+
+    xa = [f"x{i}" for i in range(nx)]
     L = [
         f'"""RK4 kernel of one loop structure (amsv_blocks._compiled, generator {_GENERATOR_VERSION}); generated, do not edit."""',
         "import numpy as np",
@@ -297,104 +381,87 @@ def _generate(ev, layout) -> str:
         "",
         "",
         "@njit(cache=True, nogil=True)",
-        f"def _signals(t, x, u, p, S{dargs}):",
-        f"    for i in range({ny}):",
-        "        S[i] = 0.0",
-        f"    for i in range({nu}):",
-        f"        S[{ny} + i] = u[i]",
-    ]
-
-    def call(k, role):
-        xs = _tuple([f"x[{i}]" for i in range(ev._xsl[k].start, ev._xsl[k].stop)])
-        us = _tuple(_feed_exprs(ev._feeds[k]))
-        extra = "".join(", " + a for a in layout.args[(k, role)])
-        return f"_{role}{k}(t, {xs}, {us}{extra})"
-
-    for c, k in enumerate(ev._schedule):
-        L.append(f"    r{c} = {call(k, 'o')}")
-        y0 = ev._ysl[k].start
-        for j in range(ev.subs[k].noutputs):
-            L.append(f"    S[{y0 + j}] = r{c}[{j}]")
-    L.append("    return 0")
-    L += ["", "", "@njit(cache=True, nogil=True)", f"def _deriv(t, x, p, S, dx{dargs}):"]
-    for k in ev._with_states:
-        L.append(f"    q{k} = {call(k, 'u')}")
-        x0 = ev._xsl[k].start
-        for j in range(ev.subs[k].nstates):
-            L.append(f"    dx[{x0 + j}] = q{k}[{j}]")
-    L.append("    return 0")
-    L += ["", "", "@njit(cache=True, nogil=True)", "def _outputs(S, y):"]
-    for j, e in enumerate(_feed_exprs(ev._out_feed)):
-        L.append(f"    y[{j}] = {e}")
-    L.append("    return 0")
-    L += [
-        "",
-        "",
-        "@njit(cache=True, nogil=True)",
-        f"def run(T, U, kstart, kstop, x, p, hs, nsub, gidx, gbound, X, Y, info{dargs}):",
+        f"def run(T, U, kstart, kstop, x, p, hs, nsub, gidx, gbound, every, kx, ky, X, Y, yv, info{dargs}):",
+        "    # T (n,), U (n, ninputs) row-major; X, Y (records, kept rows): sample k is record k // every when k % every == 0;",
+        "    # yv <- the outputs of the last sample evaluated (a stop's value)",
         "    # info <- (status, sample, index): 0 ran, 1 non-finite output, 2 guard, 3 non-finite state",
         "    n = T.shape[0]",
-        f"    S = np.zeros({ny + nu})",
-        f"    y = np.empty({nout})",
-        f"    u = np.empty({nu})",
-        f"    k1 = np.empty({nx})",
-        f"    k2 = np.empty({nx})",
-        f"    k3 = np.empty({nx})",
-        f"    k4 = np.empty({nx})",
-        f"    xs = np.empty({nx})",
+    ]
+    for i, kind in enumerate(layout.kinds):
+        L.append(f"    P{i} = " + ("p[%d]" % i if kind == "f" else (f"np.int64(p[{i}])" if kind == "i" else f"(p[{i}] != 0.0)")))
+    for i in range(nx):
+        L.append(f"    x{i} = x[{i}]")
+    L += [
+        f"    xv = np.empty({max(nx, 1)})",
+        "    nkx = kx.shape[0]",
+        "    nky = ky.shape[0]",
         "    info[0] = 0",
         "    for k in range(kstart, kstop):",
         "        t = T[k]",
-        f"        for i in range({nu}):",
-        "            u[i] = U[i, k]",
-        f"        for i in range({nx}):",
-        "            X[i, k] = x[i]",
-        f"        _signals(t, x, u, p, S{dargs})",
-        "        _outputs(S, y)",
-        f"        for j in range({nout}):",
-        "            Y[j, k] = y[j]",
-        f"        for j in range({nout}):",
-        "            if not np.isfinite(y[j]):",
-        "                info[0] = 1",
-        "                info[1] = k",
-        "                info[2] = j",
-        "                return",
-        "        for g in range(gidx.shape[0]):",
-        "            if abs(y[gidx[g]]) > gbound[g]:",
-        "                info[0] = 2",
-        "                info[1] = k",
-        "                info[2] = g",
-        "                return",
-        "        if k == n - 1:",
-        "            return",
-        f"        _deriv(t, x, p, S, k1{dargs})",
-        "        for i in range(nsub):",
-        "            ti = t + i * hs",
-        "            if i > 0:",
-        f"                _signals(ti, x, u, p, S{dargs})",
-        f"                _deriv(ti, x, p, S, k1{dargs})",
-        f"            for m in range({nx}):",
-        "                xs[m] = x[m] + 0.5 * hs * k1[m]",
-        f"            _signals(ti + 0.5 * hs, xs, u, p, S{dargs})",
-        f"            _deriv(ti + 0.5 * hs, xs, p, S, k2{dargs})",
-        f"            for m in range({nx}):",
-        "                xs[m] = x[m] + 0.5 * hs * k2[m]",
-        f"            _signals(ti + 0.5 * hs, xs, u, p, S{dargs})",
-        f"            _deriv(ti + 0.5 * hs, xs, p, S, k3{dargs})",
-        f"            for m in range({nx}):",
-        "                xs[m] = x[m] + hs * k3[m]",
-        f"            _signals(ti + hs, xs, u, p, S{dargs})",
-        f"            _deriv(ti + hs, xs, p, S, k4{dargs})",
-        f"            for m in range({nx}):",
-        "                x[m] = x[m] + (hs / 6.0) * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])",
-        f"        for m in range({nx}):",
-        "            if not np.isfinite(x[m]):",
-        "                info[0] = 3",
-        "                info[1] = k + 1",
-        "                info[2] = m",
-        "                return",
-        "",
     ]
+    for i in range(nu):
+        L.append(f"        u{i} = U[k, {i}]")
+    L += ["        for i in range(nsub):", "            ti = t + i * hs"]
+    body, assigned = stage(" " * 12, "ti", xa, [f"a{i}" for i in range(nx)])
+    # the recorded outputs and checks come from the first stage's signals (before its derivatives)
+    nsig = sum(1 for ln in body if " = _o" in ln)
+    L += body[:nsig]
+    L.append("            if i == 0:")
+    J = " " * 16
+    for j, e in enumerate(feed(ev._out_feed, assigned)):
+        L.append(f"{J}yv[{j}] = {e}")
+    L += [
+        f"{J}for j in range({nout}):",
+        f"{J}    if not np.isfinite(yv[j]):",
+        f"{J}        info[0] = 1",
+        f"{J}        info[1] = k",
+        f"{J}        info[2] = j",
+    ]
+    L += [f"{J}        x[{m}] = x{m}" for m in range(nx)]
+    L += [
+        f"{J}        return",
+        f"{J}for g in range(gidx.shape[0]):",
+        f"{J}    if abs(yv[gidx[g]]) > gbound[g]:",
+        f"{J}        info[0] = 2",
+        f"{J}        info[1] = k",
+        f"{J}        info[2] = g",
+    ]
+    L += [f"{J}        x[{m}] = x{m}" for m in range(nx)]
+    L += [
+        f"{J}        return",
+        f"{J}if k % every == 0:",
+        f"{J}    kk = k // every",
+        f"{J}    for j in range(nky):",
+        f"{J}        Y[kk, j] = yv[ky[j]]",
+    ]
+    L += [f"{J}    xv[{m}] = x{m}" for m in range(nx)]
+    L += [
+        f"{J}    for j in range(nkx):",
+        f"{J}        X[kk, j] = xv[kx[j]]",
+        f"{J}if k == n - 1:",
+    ]
+    L += [f"{J}    x[{m}] = x{m}" for m in range(nx)]
+    L.append(f"{J}    return")
+    L += body[nsig:]
+    for stg, (tv, w, dv) in enumerate((("ti + 0.5 * hs", "0.5 * hs", "b"), ("ti + 0.5 * hs", "0.5 * hs", "c"), ("ti + hs", "hs", "e"))):
+        src = "abc"[stg]
+        for m in range(nx):
+            L.append(f"            z{m} = x{m} + {w} * {src}{m}")
+        body, _ = stage(" " * 12, tv, [f"z{m}" for m in range(nx)], [f"{dv}{m}" for m in range(nx)])
+        L += body
+    for m in range(nx):
+        L.append(f"            x{m} = x{m} + (hs / 6.0) * (a{m} + 2.0 * b{m} + 2.0 * c{m} + e{m})")
+    for m in range(nx):
+        L += [
+            f"        if not np.isfinite(x{m}):",
+            "            info[0] = 3",
+            "            info[1] = k + 1",
+            f"            info[2] = {m}",
+        ]
+        L += [f"            x[{q}] = x{q}" for q in range(nx)]
+        L.append("            return")
+    L += [f"    x[{m}] = x{m}" for m in range(nx)]
+    L.append("")
     return "\n".join(L)
 
 
@@ -419,7 +486,7 @@ def _load(key: str, source: str, functions: dict) -> types.ModuleType:
         spec = importlib.util.spec_from_file_location(name, path)
         mod = importlib.util.module_from_spec(spec)
         for fname, fn in functions.items():
-            setattr(mod, fname, numba.njit(_python_math(fn), nogil=True))
+            setattr(mod, fname, numba.njit(_python_math(fn), nogil=True, _nrt=False))
         _sys.modules[name] = mod
         spec.loader.exec_module(mod)
         _MODULES[key] = mod
@@ -483,7 +550,12 @@ class CompiledLoop:
         gbound = np.array([b for _j, _n, b in guards], dtype=float)
         return gidx, gbound
 
-    def run(self, T, U, x0, block_params, hs, nsub, guards, bar=None):
+    def _rows(self, keep_x, keep_y):
+        kx = np.arange(self.nstates, dtype=np.int64) if keep_x is None else np.asarray(keep_x, dtype=np.int64).reshape(-1)
+        ky = np.arange(self.noutputs, dtype=np.int64) if keep_y is None else np.asarray(keep_y, dtype=np.int64).reshape(-1)
+        return kx, ky
+
+    def run(self, T, U, x0, block_params, hs, nsub, guards, bar=None, keep_x=None, keep_y=None, every=1):
         """One run; returns ``(X, Y, None)`` or ``(X, Y, (status, k, j, x))`` as the Python backend.
 
         Parameters
@@ -504,31 +576,41 @@ class CompiledLoop:
             ``(output index, name, bound)``.
         bar : tqdm or None
             Progress bar (the run goes in chunks when given).
+        keep_x, keep_y : sequence of int, optional
+            State and output rows to record (default all).
+        every : int
+            Record every ``every``-th sample of ``T`` (from the first).
 
         Returns
         -------
         tuple
+            ``X`` ``(records, len(keep_x))`` and ``Y`` ``(records, len(keep_y))``,
+            row-major (one record a row), and None or the stop
+            ``(status, k, j, x, y)`` with the state and the outputs there.
         """
         p, data = self.layout.pack(self.subs, block_params)
         gidx, gbound = self._guard_arrays(guards)
+        kx, ky = self._rows(keep_x, keep_y)
         n = T.size
-        X = np.empty((self.nstates, n))
-        Y = np.empty((self.noutputs, n))
+        nrec = (n - 1) // every + 1
+        X = np.empty((nrec, kx.size))
+        Y = np.empty((nrec, ky.size))
         x = np.array(x0, dtype=float)
         info = np.zeros(3, dtype=np.int64)
-        U = np.ascontiguousarray(U, dtype=float)
+        yv = np.zeros(max(self.noutputs, 1))
+        U = np.ascontiguousarray(np.asarray(U, dtype=float).T)
         T = np.ascontiguousarray(T, dtype=float)
         chunk = n if bar is None else max(1, n // 100)
         for k0 in range(0, n, chunk):
             k1 = min(n, k0 + chunk)
-            self.module.run(T, U, k0, k1, x, p, float(hs), int(nsub), gidx, gbound, X, Y, info, *data)
+            self.module.run(T, U, k0, k1, x, p, float(hs), int(nsub), gidx, gbound, int(every), kx, ky, X, Y, yv, info, *data)
             if info[0]:
-                return X, Y, (int(info[0]), int(info[1]), int(info[2]), x)
+                return X, Y, (int(info[0]), int(info[1]), int(info[2]), x, yv)
             if bar is not None:
                 bar.update(min(k1, n - 1) - min(k0, n - 1))
         return X, Y, None
 
-    def run_batch(self, T, U, X0, block_params, hs, nsub, guards, threads, bar=None, keep_x=None, keep_y=None):
+    def run_batch(self, T, U, X0, block_params, hs, nsub, guards, threads, bar=None, keep_x=None, keep_y=None, every=1):
         """Many cases over ``threads`` threads (the kernel releases the GIL).
 
         Parameters
@@ -548,53 +630,45 @@ class CompiledLoop:
         bar : tqdm or None
             Progress bar over the cases.
         keep_x, keep_y : sequence of int, optional
-            State and output rows to return (default all); the others live
-            only in one scratch array per thread.
+            State and output rows to record (default all): memory follows
+            what is kept.
+        every : int
+            Record every ``every``-th sample.
 
         Returns
         -------
         tuple
-            ``(X, Y, bads)``: ``(ncases, len(keep_x), n)``,
-            ``(ncases, len(keep_y), n)`` and per case None or
+            ``(X, Y, bads)``: ``(ncases, records, len(keep_x))``,
+            ``(ncases, records, len(keep_y))`` and per case None or
             ``(status, k, j, value)``.
         """
         n_cases, n = U.shape[0], T.size
         packed = [self.layout.pack(self.subs, bp) for bp in block_params]
-        data0 = packed[0][1]
+        data0 = packed[0][1] if packed else ()
         for c, (_p, data) in enumerate(packed):
             if any(a.shape != b.shape or not np.array_equal(a, b) for a, b in zip(data, data0)):
                 names = [key for _k, key in self.layout.data]
                 raise ValueError(f"simulate_batch: case {c} changes a data key {names}; run it in its own batch")
         gidx, gbound = self._guard_arrays(guards)
+        kx, ky = self._rows(keep_x, keep_y)
         T = np.ascontiguousarray(T, dtype=float)
-        U = np.ascontiguousarray(U, dtype=float)
-        full = keep_x is None and keep_y is None
-        kx = np.arange(self.nstates) if keep_x is None else np.asarray(keep_x, dtype=np.int64)
-        ky = np.arange(self.noutputs) if keep_y is None else np.asarray(keep_y, dtype=np.int64)
-        X = np.empty((n_cases, kx.size, n))
-        Y = np.empty((n_cases, ky.size, n))
+        nrec = (n - 1) // every + 1
+        X = np.empty((n_cases, nrec, kx.size))
+        Y = np.empty((n_cases, nrec, ky.size))
         xs = np.array(X0, dtype=float)
         infos = np.zeros((n_cases, 3), dtype=np.int64)
+        yvs = np.zeros((n_cases, max(self.noutputs, 1)))  # each case's outputs at its last sample (a stop's value)
         bads = [None] * n_cases
         run = self.module.run
-        local = threading.local()
 
         def one(c):
-            if full:
-                Xc, Yc = X[c], Y[c]
-            else:  # one scratch pair per thread; only the kept rows are stored
-                if not hasattr(local, "X"):
-                    local.X, local.Y = np.empty((self.nstates, n)), np.empty((self.noutputs, n))
-                Xc, Yc = local.X, local.Y
             info = infos[c]
-            run(T, U[c], 0, n, xs[c], packed[c][0], float(hs), int(nsub), gidx, gbound, Xc, Yc, info, *data0)
+            Uc = np.ascontiguousarray(np.asarray(U[c], dtype=float).T)
+            run(T, Uc, 0, n, xs[c], packed[c][0], float(hs), int(nsub), gidx, gbound, int(every), kx, ky, X[c], Y[c], yvs[c], info, *data0)
             status, k, j = int(info[0]), int(info[1]), int(info[2])
             if status:
-                value = xs[c, j] if status == 3 else Yc[j if status == 1 else gidx[j], k]
+                value = xs[c, j] if status == 3 else yvs[c, j if status == 1 else gidx[j]]
                 bads[c] = (status, k, j, float(value))
-            if not full:
-                X[c] = Xc[kx]
-                Y[c] = Yc[ky]
             return c
 
         if n_cases:
@@ -606,7 +680,6 @@ class CompiledLoop:
                 if bar is not None:
                     bar.update(1)
         return X, Y, bads
-
 
 def compiled_loop(sys) -> CompiledLoop:
     """The :class:`CompiledLoop` of ``sys``, built once per system object.

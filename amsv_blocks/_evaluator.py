@@ -19,6 +19,8 @@ from collections.abc import Mapping, Sequence
 import control as ct
 import numpy as np
 
+from ._factory import prepared_params
+
 __all__ = ["LoopEvaluator", "resolve_params", "system_param_keys"]
 
 
@@ -91,7 +93,9 @@ def resolve_params(sys, params: Mapping | None = None) -> list[dict]:
 
     Merged as ``input_output_response`` does (each block's own parameters,
     then the interconnected system's, then ``params``); a factory block's
-    values then go through its own validator (``Block.validated_params``).
+    values then go through its own validator (``Block.validated_params``)
+    and its ``prepare`` (``_factory.prepared_params``: the parameter-only
+    quantities of its functions, computed here once per run).
 
     Parameters
     ----------
@@ -122,7 +126,7 @@ def resolve_params(sys, params: Mapping | None = None) -> list[dict]:
         over = {} if sub is sys else dict(sys.params)
         over.update(params)
         if getattr(sub, "spec", None) is not None:
-            out.append(sub.validated_params(over))
+            out.append(prepared_params(sub.spec, sub.validated_params(over)))
         else:
             local = dict(sub.params)
             local.update(over)

@@ -18,6 +18,11 @@ made by :func:`make_block` from a :class:`BlockSpec`:
   and checked by the spec's validator wherever they enter;
 * each output **declares** the inputs it reads directly (``feedthrough``); the
   simulators order the evaluation from the declarations instead of probing;
+* a block may declare what the compiled backend can share: ``prepare``
+  (the parameter-only part of its functions, computed once per run from
+  the validated parameters into ``prepared`` keys that the functions read
+  like parameters) and ``state_rates`` (a state whose derivative *is* one of
+  the block's outputs, so the update need not be evaluated again);
 * the block pickles (process pools, Dask): the bound functions are
   module-level objects.
 """
@@ -31,7 +36,7 @@ from collections.abc import Callable, Mapping
 import control as ct
 import numpy as np
 
-__all__ = ["compilable", "BlockSpec", "Block", "make_block", "param_keys", "bind", "validate_block_params"]
+__all__ = ["compilable", "BlockSpec", "Block", "make_block", "param_keys", "bind", "validate_block_params", "prepared_params"]
 
 try:  # numba compiles these helpers when they are called from compiled code
     from numba.extending import register_jitable as _register_jitable
@@ -57,7 +62,7 @@ def compilable(fn: Callable) -> Callable:
         ``fn``, unchanged.
     """
     if _register_jitable is not None:
-        return _register_jitable(fn)
+        return _register_jitable(_nrt=False)(fn)
     return fn
 
 
@@ -80,7 +85,7 @@ def param_keys(fn: Callable) -> tuple[str, ...]:
     return tuple(names[3:])
 
 
-def bind(fn: Callable) -> Callable:
+def bind(fn: Callable, prepare: Callable | None = None) -> Callable:
     """A block function in python-control's ``(t, x, u, params)`` form (picklable).
 
     ``bind(f)(t, x, u, params)`` calls ``f(t, x, u, params[key1], ...)``
@@ -91,28 +96,35 @@ def bind(fn: Callable) -> Callable:
     ----------
     fn : callable
         An update or output function ``f(t, x, u, key1, ...)``.
+    prepare : callable, optional
+        The block's ``BlockSpec.prepare``: when ``params`` lacks a key that
+        ``fn`` reads, ``prepare(params)`` supplies it (so python-control's
+        own simulators, which pass the raw parameters, see the values
+        derived from *those* parameters, never stale ones).
 
     Returns
     -------
     callable
         ``g(t, x, u, params)``.
     """
-    return _Bound(fn, param_keys(fn))
+    return _Bound(fn, param_keys(fn), prepare)
 
 
 class _Bound:
     """``(t, x, u, params)`` adapter of a block function (picklable)."""
 
-    __slots__ = ("fn", "keys")
+    __slots__ = ("fn", "keys", "prepare")
 
-    def __init__(self, fn, keys):
-        self.fn, self.keys = fn, keys
+    def __init__(self, fn, keys, prepare=None):
+        self.fn, self.keys, self.prepare = fn, keys, prepare
 
     def __call__(self, t, x, u, params):
+        if self.prepare is not None and any(k not in params for k in self.keys):
+            params = {**params, **self.prepare(params)}
         return self.fn(t, x, u, *[params[k] for k in self.keys])
 
     def __reduce__(self):
-        return (_Bound, (self.fn, self.keys))
+        return (_Bound, (self.fn, self.keys, self.prepare))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,6 +160,21 @@ class BlockSpec:
         (``utils.sig_s``). Their defaults in ``defaults`` are 0 (exact, for
         simulation); ``analysis.linearize_loop`` sets them to
         ``smoothing * width``.
+    prepare : callable or None
+        ``prepare(p) -> dict``: the parameter-only quantities of the block's
+        functions (say, filter coefficients from a wave height), computed
+        once per run from the validated parameters ``p`` under the keys
+        ``prepared``; the update and output functions read them as
+        arguments like parameters. Not user keys: they are always derived.
+    prepared : tuple of str
+        The keys ``prepare`` returns (scalars).
+    state_rates : Mapping
+        State name -> output name: the state's derivative equals that
+        output, bit for bit, whenever the output is evaluated with the
+        block's complete inputs (e.g. the path parameter's ``s'`` is the
+        output ``s_dot``). The compiled backend then reads the output
+        instead of calling the update again (``tests/test_factory.py``
+        checks every declaration against the update function).
     """
 
     name: str
@@ -161,13 +188,24 @@ class BlockSpec:
     validate: Callable | None = None
     data: tuple = ()
     smoothing: Mapping = dataclasses.field(default_factory=dict)
+    prepare: Callable | None = None
+    prepared: tuple = ()
+    state_rates: Mapping = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
+        if bool(self.prepared) != (self.prepare is not None):
+            raise TypeError(f"{self.name}: a block has a prepare function exactly when it names prepared keys")
+        clash = sorted(set(self.prepared) & set(self.defaults))
+        if clash:
+            raise TypeError(f"{self.name}: prepared keys {clash} are also parameters")
         for fn in (self.output, self.update):
             if fn is not None:
-                missing = sorted(set(param_keys(fn)) - set(self.defaults))
+                missing = sorted(set(param_keys(fn)) - set(self.defaults) - set(self.prepared))
                 if missing:
                     raise TypeError(f"{self.name}: {fn.__qualname__} reads keys {missing} not in DEFAULT_PARAMS")
+        bad = sorted(set(self.state_rates) - set(self.states)) + sorted(set(self.state_rates.values()) - set(self.outputs))
+        if bad:
+            raise TypeError(f"{self.name}: state_rates names unknown signals {bad}")
         if self.feedthrough is not None:
             bad = sorted(set(self.feedthrough) - set(self.outputs))
             bad += sorted({i for ins in self.feedthrough.values() for i in ins} - set(self.inputs))
@@ -246,6 +284,35 @@ def validate_block_params(spec: BlockSpec, p: dict) -> dict:
     return spec.validate(p) if spec.validate is not None else p
 
 
+def prepared_params(spec: BlockSpec, p: dict) -> dict:
+    """A block's validated parameters with its ``prepare`` keys added (once per run).
+
+    Parameters
+    ----------
+    spec : BlockSpec
+        The block.
+    p : dict
+        Its validated parameters (:meth:`Block.validated_params`).
+
+    Returns
+    -------
+    dict
+        ``p`` itself when the block prepares nothing, else a new dict with
+        the keys of ``spec.prepared`` as well.
+
+    Raises
+    ------
+    TypeError
+        ``prepare`` did not return exactly the declared keys.
+    """
+    if spec.prepare is None:
+        return p
+    extra = dict(spec.prepare(p))
+    if set(extra) != set(spec.prepared):
+        raise TypeError(f"{spec.name}: prepare returned keys {sorted(extra)}, declared {sorted(spec.prepared)}")
+    return {**p, **extra}
+
+
 def _no_update(t, x, u, params):
     """State derivative of a block without states (picklable)."""
     return np.zeros(0)
@@ -282,8 +349,8 @@ def make_block(spec: BlockSpec, params: Mapping | None = None, name: str | None 
     merged = validate_block_params(spec, merged)
     # A static block gets a module-level no-op update (python-control would
     # store a lambda, which does not pickle).
-    upd = _Bound(spec.update, param_keys(spec.update)) if spec.update is not None else _no_update
-    out = _Bound(spec.output, param_keys(spec.output))
+    upd = _Bound(spec.update, param_keys(spec.update), spec.prepare) if spec.update is not None else _no_update
+    out = _Bound(spec.output, param_keys(spec.output), spec.prepare)
     block = Block(
         upd,
         out,

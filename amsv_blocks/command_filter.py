@@ -199,6 +199,7 @@ SPEC = BlockSpec(
     output=command_filter_output,
     feedthrough={"psi_d_ddot": ("psi_los",)},
     validate=validate_params,
+    state_rates={"psi_d": "psi_d_dot", "psi_d_dot": "psi_d_ddot"},  # the update is (x[1], psi_d_ddot)
 )
 
 #: The structural variant with the rate feed-forward input ``psi_rate_ff``.

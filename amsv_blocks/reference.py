@@ -272,6 +272,7 @@ SPEC = BlockSpec(
     validate=validate_params,
     data=_ARRAY_KEYS,
     smoothing={"eps_reference": 0.05},  # m: x_e is smooth beyond a few cm
+    state_rates={"s": "s_dot"},  # the update is the output s_dot: one path lookup per evaluation
 )
 
 

@@ -52,6 +52,7 @@ __all__ = [
     "wave_block",
     "wave_filter_coefficients",
     "wave_update",
+    "wave_prepare",
     "wave_output",
     "validate_params",
     "white_noise",
@@ -307,7 +308,7 @@ def wave_filter_coefficients(hs):
     ``omega0 = (4 B / 5)^(1/4)`` (:func:`pm_peak_frequency`),
     ``sigma = sqrt(S(omega0))`` and ``K_w = 2 lam omega0 sigma`` with
     ``lam = PM_FILTER_LAMBDA``: what :func:`fit_wave_filter` returns, computed
-    inside the block's functions so that ``hs`` may change at simulation time.
+    once per run (:func:`wave_prepare`) so that ``hs`` may change at simulation time.
 
     Parameters
     ----------
@@ -348,7 +349,25 @@ def validate_params(p: dict) -> dict:
 
 
 @compilable
-def wave_update(t, x, u, hs, drift_T, drift_sigma_surge, drift_sigma_sway, drift_sigma_yaw):
+def wave_prepare(p: dict) -> dict:
+    """The filter coefficients of ``p["hs"]``, once per run (``BlockSpec.prepare``).
+
+    Parameters
+    ----------
+    p : dict
+        The block's validated parameters.
+
+    Returns
+    -------
+    dict
+        ``{"wave_omega0": omega0, "wave_K_w": K_w}`` (:func:`wave_filter_coefficients`).
+    """
+    omega0, K_w = wave_filter_coefficients(p["hs"])
+    return {"wave_omega0": omega0, "wave_K_w": K_w}
+
+
+@compilable
+def wave_update(t, x, u, wave_omega0, wave_K_w, drift_T, drift_sigma_surge, drift_sigma_sway, drift_sigma_yaw):
     """Right-hand side of the three shaping filters and drift biases.
 
     Parameters
@@ -359,14 +378,16 @@ def wave_update(t, x, u, hs, drift_T, drift_sigma_surge, drift_sigma_sway, drift
         ``[xw1[0..2], xw2[0..2], b[0..2]]``.
     u : array_like
         ``w[0..5]``.
-    hs, drift_T, drift_sigma_surge, drift_sigma_sway, drift_sigma_yaw : float
+    wave_omega0, wave_K_w : float
+        ``omega0``, ``K_w`` of ``hs`` (:func:`wave_prepare`).
+    drift_T, drift_sigma_surge, drift_sigma_sway, drift_sigma_yaw : float
         See :data:`DEFAULT_PARAMS`.
 
     Returns
     -------
     tuple of float
     """
-    omega0, K_w = wave_filter_coefficients(hs)
+    omega0, K_w = wave_omega0, wave_K_w
     w0sq = omega0 * omega0
     two_lam_w0 = 2.0 * PM_FILTER_LAMBDA * omega0
     inv_T = 1.0 / drift_T
@@ -423,6 +444,8 @@ SPEC = BlockSpec(
     output=wave_output,
     feedthrough={},
     validate=validate_params,
+    prepare=wave_prepare,
+    prepared=("wave_omega0", "wave_K_w"),
 )
 
 
@@ -440,9 +463,9 @@ def wave_block(params: dict | None = None, name: str = "waves") -> Block:
 
     ``tau_w[i] = wave_gain_i xw2[i] + drift_mean_i + b[i]``.
 
-    ``omega0`` and ``K_w`` are computed from ``hs`` inside the update
-    function (:func:`wave_filter_coefficients`), so every parameter, ``hs``
-    included, may be changed at simulation time. The loads are in body axes
+    ``omega0`` and ``K_w`` are computed from ``hs`` once per run
+    (:func:`wave_prepare`, the block's ``prepare``), so every parameter,
+    ``hs`` included, may be changed at simulation time. The loads are in body axes
     and do not depend on the heading (the paper's ship keeps a sideslip of a
     few degrees along the whole path); the three noise inputs are independent.
 
