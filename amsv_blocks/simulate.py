@@ -164,11 +164,34 @@ def _progress_bar(progress, total, desc):
     return tqdm(total=total, desc=desc, unit="step", leave=False)
 
 
-def _bad_value(status, k, j, Y, x, guards):
-    """The offending value of a stop (1 output, 2 guard, 3 state)."""
+def _bad_value(status, j, x, y, guards):
+    """The offending value of a stop (1 output, 2 guard, 3 state) from the state and outputs there."""
     if status == 3:
         return x[j]
-    return Y[j if status == 1 else guards[j][0], k]
+    return y[j if status == 1 else guards[j][0]]
+
+
+def _keep_rows(sys, keep, who):
+    """``(output names, state names, output rows, state rows)`` that ``keep`` names (None: all)."""
+    y_names, x_names = list(sys.output_labels), list(sys.state_labels)
+    if keep is None:
+        return y_names, x_names, list(range(len(y_names))), list(range(len(x_names)))
+    if isinstance(keep, str):
+        raise ValueError(f"{who}: keep must be a list of signal names, got the string {keep!r}")
+    keep = [str(k) if str(k) in y_names else str(k).replace(".", "_") for k in keep]
+    unknown = [k for k in keep if k not in y_names and k not in x_names]
+    if unknown:
+        raise ValueError(f"{who}: keep names unknown signal(s) {unknown}; outputs {y_names}, states {x_names}")
+    ys = [k for k in y_names if k in keep]
+    xs = [k for k in x_names if k in keep and k not in ys]
+    return ys, xs, [sys.output_labels.index(k) for k in ys], [sys.state_labels.index(k) for k in xs]
+
+
+def _check_every(every, who):
+    """``every`` as a positive int (a record every ``every`` samples of ``T``)."""
+    if isinstance(every, (bool, np.bool_)) or not isinstance(every, (int, np.integer)) or every < 1:
+        raise ValueError(f"{who}: every must be a positive integer, got {every!r}")
+    return int(every)
 
 
 def _diverged(sys, T, status, k, j, value, guards):
@@ -181,25 +204,33 @@ def _diverged(sys, T, status, k, j, value, guards):
     return SimulationDiverged(T[k], sys.state_labels[j], value, "non-finite state")
 
 
-def _run_python(ev, T, Uarr, x, hs, nsub, guards, bar):
-    """The reference RK4 loop; returns ``(X, Y, None)`` or ``(X, Y, (status, k, j, x))``."""
+def _run_python(ev, T, Uarr, x, hs, nsub, guards, bar, keep_x=None, keep_y=None, every=1):
+    """The reference RK4 loop; returns ``(X, Y, None)`` or ``(X, Y, (status, k, j, x, y))``.
+
+    ``X``, ``Y`` are ``(records, kept rows)``: sample ``k`` of ``T`` is record
+    ``k // every`` when ``k % every == 0``; ``y`` the outputs at the stop.
+    """
     n = T.size
-    X = np.empty((ev.nstates, n))
-    Y = np.empty((ev.noutputs, n))
+    kx = list(range(ev.nstates)) if keep_x is None else list(keep_x)
+    ky = list(range(ev.noutputs)) if keep_y is None else list(keep_y)
+    nrec = (n - 1) // every + 1
+    X = np.empty((nrec, len(kx)))
+    Y = np.empty((nrec, len(ky)))
     f = ev.rhs
     tick = max(1, (n - 1) // 100)
     for k in range(n):
         t = T[k]
         u = Uarr[:, k]
-        X[:, k] = x
         # The recorded output and the first RK4 stage share one signal evaluation.
         y, k1 = ev.output_and_rhs(t, x, u)
-        Y[:, k] = y
         if not np.all(np.isfinite(y)):
-            return X, Y, (1, k, int(np.argwhere(~np.isfinite(y))[0][0]), x)
+            return X, Y, (1, k, int(np.argwhere(~np.isfinite(y))[0][0]), x, y)
         for g, (j, _name, bound) in enumerate(guards):
             if abs(y[j]) > bound:
-                return X, Y, (2, k, g, x)
+                return X, Y, (2, k, g, x, y)
+        if k % every == 0:
+            X[k // every] = x[kx]
+            Y[k // every] = y[ky]
         if k == n - 1:
             break
         for i in range(nsub):
@@ -211,7 +242,7 @@ def _run_python(ev, T, Uarr, x, hs, nsub, guards, bar):
             k4 = f(ti + hs, x + hs * k3, u)
             x = x + (hs / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if not np.all(np.isfinite(x)):
-            return X, Y, (3, k + 1, int(np.argwhere(~np.isfinite(x))[0][0]), x)
+            return X, Y, (3, k + 1, int(np.argwhere(~np.isfinite(x))[0][0]), x, y)
         if bar is not None and (k + 1) % tick == 0:
             bar.update(tick)
     return X, Y, None
@@ -221,14 +252,14 @@ class _CompileFailure(Exception):
     """The numba backend could not compile a block (wraps the reason)."""
 
 
-def _run_numba(sys, T, Uarr, x, block_params, hs, nsub, guards, bar):
+def _run_numba(sys, T, Uarr, x, block_params, hs, nsub, guards, bar, keep_x=None, keep_y=None, every=1):
     """The compiled run; a block it cannot compile raises :class:`_CompileFailure`."""
     from numba.core.errors import NumbaError
 
     from ._compiled import NotCompilable, compiled_loop
 
     try:
-        return compiled_loop(sys).run(T, Uarr, x, block_params, hs, nsub, guards, bar)
+        return compiled_loop(sys).run(T, Uarr, x, block_params, hs, nsub, guards, bar, keep_x, keep_y, every)
     except NotCompilable as exc:
         raise _CompileFailure(str(exc)) from exc
     except NumbaError as exc:  # a block function numba cannot type
@@ -236,14 +267,22 @@ def _run_numba(sys, T, Uarr, x, block_params, hs, nsub, guards, bar):
         raise _CompileFailure(f"numba could not compile it ({first})") from exc
 
 
-def _response(sys, T, Y, X, Uarr, params):
-    return ct.TimeResponseData(
-        T,
-        Y,
-        X,
-        Uarr,
-        output_labels=list(sys.output_labels),
-        state_labels=list(sys.state_labels),
+def _response(sys, T, Y, X, Uarr, params, y_names, x_names):
+    """The ``TimeResponseData`` of row-major records, without copying them.
+
+    ``TimeResponseData`` copies every array it is given (``np.array``): on the
+    paper's full run that is 90 MB, a third of the compiled run's time. It is
+    built on the first sample (so its checks of shapes and labels run) and
+    then given the whole records: ``t``, ``y``, ``x``, ``u`` (its public
+    attributes) become ``T`` and transposed views of ``Y``, ``X``.
+    """
+    resp = ct.TimeResponseData(
+        T[:1],
+        Y.T[:, :1],
+        X.T[:, :1],
+        Uarr[:, :1],
+        output_labels=list(y_names),
+        state_labels=list(x_names),
         input_labels=list(sys.input_labels),
         sysname=sys.name,
         params=dict(params or {}),
@@ -252,6 +291,8 @@ def _response(sys, T, Y, X, Uarr, params):
         issiso=False,
         squeeze=False,
     )
+    resp.t, resp.y, resp.x, resp.u = np.asarray(T), Y.T, X.T, np.asarray(Uarr)
+    return resp
 
 
 def simulate(
@@ -264,6 +305,8 @@ def simulate(
     backend: str = "auto",
     divergence: Mapping[str, float] | None = None,
     progress: bool = False,
+    keep: Sequence[str] | None = None,
+    every: int = 1,
 ) -> ct.TimeResponseData:
     """Simulate ``sys`` on the time grid ``T`` with fixed-step RK4.
 
@@ -299,11 +342,24 @@ def simulate(
         ``{output_name: bound}``: stop when ``|output| > bound``.
     progress : bool
         Show a progress bar (tqdm) over the time grid.
+    keep : sequence of str, optional
+        Names of the outputs and states to record (an output's name, or a
+        state's, ``"vessel.x"`` or ``"vessel_x"``; a name that is both is
+        the output). Default: every output and state. Only these are
+        stored, so memory follows what is kept; divergence checks still
+        see every output.
+    every : int
+        Record every ``every``-th sample of ``T`` (``T[::every]``, the
+        first included; the last only when ``every`` divides
+        ``len(T) - 1``). The integration and the checks run on the whole
+        grid: the records equal the full run's ``[::every]`` bit for bit.
+        Default 1.
 
     Returns
     -------
     control.TimeResponseData
-        With ``outputs``, ``states`` and ``inputs`` addressable by name.
+        With ``outputs``, ``states`` and ``inputs`` addressable by name
+        (the kept ones, at the recorded times).
 
     Raises
     ------
@@ -313,13 +369,16 @@ def simulate(
     ValueError
         A bad time grid, input, initial state, backend, unknown parameter
         key (the message lists the system's keys) or parameter value (the
-        message names it).
+        message names it), a ``keep`` name the system lacks, an ``every``
+        that is not a positive integer.
     TypeError
         ``backend="numba"`` with a block that is not a factory block (the
         message names it).
     """
     if not sys.isctime():
         raise ValueError("simulate: the system must be continuous-time")
+    every = _check_every(every, "simulate")
+    y_names, x_names, keep_y, keep_x = _keep_rows(sys, keep, "simulate")
     T, hs, nsub = _time_grid(T, dt)
     n = T.size
     Uarr = _checked_inputs(sys, U, n)
@@ -330,21 +389,21 @@ def simulate(
     try:
         if chosen == "numba":
             try:
-                X, Y, bad = _run_numba(sys, T, Uarr, x, resolve_params(sys, params), hs, nsub, guards, bar)
+                X, Y, bad = _run_numba(sys, T, Uarr, x, resolve_params(sys, params), hs, nsub, guards, bar, keep_x, keep_y, every)
             except _CompileFailure as exc:
                 if backend == "numba":
                     raise TypeError(f"simulate: the numba backend cannot run {sys.name!r}: {exc}") from exc
                 warnings.warn(f"simulate: running {sys.name!r} on the python backend: {exc}", BackendFallbackWarning, stacklevel=2)
                 chosen = "python"
         if chosen == "python":
-            X, Y, bad = _run_python(LoopEvaluator(sys, params), T, Uarr, x, hs, nsub, guards, bar)
+            X, Y, bad = _run_python(LoopEvaluator(sys, params), T, Uarr, x, hs, nsub, guards, bar, keep_x, keep_y, every)
     finally:
         if bar is not None:
             bar.close()
     if bad is not None:
-        status, k, j, xbad = bad
-        raise _diverged(sys, T, status, k, j, _bad_value(status, k, j, Y, xbad, guards), guards)
-    return _response(sys, T, Y, X, Uarr, params)
+        status, k, j, xbad, ybad = bad
+        raise _diverged(sys, T, status, k, j, _bad_value(status, j, xbad, ybad, guards), guards)
+    return _response(sys, T[::every], Y, X, Uarr[:, ::every], params, y_names, x_names)
 
 
 @dataclasses.dataclass
@@ -429,6 +488,7 @@ def simulate_batch(
     threads: int | None = None,
     progress: bool = False,
     keep: Sequence[str] | None = None,
+    every: int = 1,
 ) -> BatchResult:
     """Run many cases of one system in compiled code, over several threads.
 
@@ -466,24 +526,30 @@ def simulate_batch(
     progress : bool
         A progress bar over the cases.
     keep : sequence of str, optional
-        Names of the outputs and states to return (default: all). A long
-        batch keeps only what it needs: the rest lives in one scratch
-        array per thread.
+        Names of the outputs and states to record, as :func:`simulate`
+        takes them (default: all). Only these are stored: a long batch
+        keeps what it reads.
+    every : int
+        Record every ``every``-th sample of ``T``, as :func:`simulate`.
 
     Returns
     -------
     BatchResult
+        At the recorded times (``T[::every]``).
 
     Raises
     ------
     ValueError
         Bad grid, inputs, states or parameters (naming the case), cases
-        that disagree on a data key, or lists of different lengths.
+        that disagree on a data key, lists of different lengths, a ``keep``
+        name the system lacks or an ``every`` that is not a positive integer.
     TypeError
         A block that is not a factory block.
     """
     if not sys.isctime():
         raise ValueError("simulate_batch: the system must be continuous-time")
+    every = _check_every(every, "simulate_batch")
+    y_names, x_names, keep_y, keep_x = _keep_rows(sys, keep, "simulate_batch")
     lengths = {len(v) for v in (U, X0, params) if isinstance(v, (list, tuple))}
     for v, what in ((U, "U"), (X0, "X0")):
         if isinstance(v, np.ndarray) and v.ndim == _CASE_NDIM[what]:
@@ -508,22 +574,11 @@ def simulate_batch(
             raise ValueError(f"simulate_batch: case {c}: {exc}") from None
     from ._compiled import compiled_loop
 
-    y_names, x_names = list(sys.output_labels), list(sys.state_labels)
-    keep_x = keep_y = None
-    if keep is not None:
-        keep = [str(k).replace(".", "_") if str(k) not in y_names else str(k) for k in keep]
-        unknown = [k for k in keep if k not in y_names and k not in x_names]
-        if unknown:
-            raise ValueError(f"simulate_batch: keep names unknown signal(s) {unknown}; outputs {y_names}, states {x_names}")
-        y_names = [k for k in y_names if k in keep]
-        x_names = [k for k in x_names if k in keep and k not in y_names]
-        keep_y = [sys.output_labels.index(k) for k in y_names]
-        keep_x = [sys.state_labels.index(k) for k in x_names]
     kern = compiled_loop(sys)
     threads = int(threads or os.cpu_count() or 1)
     bar = _progress_bar(progress, n_cases, f"{sys.name} batch")
     try:
-        X, Y, bads = kern.run_batch(T, Uall, X0all, resolved, hs, nsub, guards, threads, bar, keep_x, keep_y)
+        X, Y, bads = kern.run_batch(T, Uall, X0all, resolved, hs, nsub, guards, threads, bar, keep_x, keep_y, every)
     finally:
         if bar is not None:
             bar.close()
@@ -535,12 +590,13 @@ def simulate_batch(
         status, k, j, value = bad
         errors.append(_diverged(sys, T, status, k, j, value, guards))
         # From the sample where the problem was seen on, the case has no data.
-        X[c, :, k:] = np.nan
-        Y[c, :, k:] = np.nan
+        kr = -(-k // every)  # the first record at or after sample k
+        X[c, kr:, :] = np.nan
+        Y[c, kr:, :] = np.nan
     return BatchResult(
-        time=T,
-        outputs={s: Y[:, i, :] for i, s in enumerate(y_names)},
-        states={s: X[:, i, :] for i, s in enumerate(x_names)},
-        inputs={s: Uall[:, i, :] for i, s in enumerate(sys.input_labels)},
+        time=T[::every],
+        outputs={s: Y[:, :, i] for i, s in enumerate(y_names)},
+        states={s: X[:, :, i] for i, s in enumerate(x_names)},
+        inputs={s: Uall[:, i, ::every] for i, s in enumerate(sys.input_labels)},
         errors=errors,
     )

@@ -2,8 +2,17 @@
 
 Measured in one process (plus two short subprocesses for the compile times)
 on ``amsv_blocks.systems.scenario.PAPER_SCENARIO`` over the full path at its
-``dt_s = 0.05 s``:
+``dt_s`` (0.0125 s):
 
+0. the generated kernel (``simulate(..., backend="numba")``) against the
+   hand-fused kernel of the same loop (``benchmarks/hand_fused.py``: the same
+   parameters and operation order, every quantity computed once per stage),
+   first checked to give the same trajectory bit for bit, then timed in
+   turns (generated, hand-fused, generated, ...; ``--pairs``, default 7),
+   medians of the wall and the thread's CPU time per step and their ratio,
+   on a line naming 'hand-fused' (the machine is shared: the CPU time is
+   what a quiet core would take, the pairs in turns cancel slow drifts);
+   ``--kernel-only`` stops there;
 1. one right-hand side: ``LoopEvaluator.rhs`` against the interconnected
    system's ``dynamics`` (python-control's sweeps);
 2. the full run: the python backend's wall time, the numba backend's warm
@@ -72,6 +81,65 @@ def _wall(fn):
     return time.perf_counter() - t0, time.process_time() - c0, out
 
 
+def _per_step(fn, steps):
+    """``(wall, thread cpu)`` seconds per step of ``fn()``."""
+    t0, c0 = time.perf_counter(), time.thread_time()
+    fn()
+    return (time.perf_counter() - t0) / steps, (time.thread_time() - c0) / steps
+
+
+def hand_fused_comparison(loop, T, U, X0, pairs=7):
+    """Generated against hand-fused on one run: the check and the timing, printed; returns the ratios.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        The FT-ESO-LOS loop with the scenario's options.
+    T, U, X0 :
+        The run (one RK4 step per interval of ``T``).
+    pairs : int
+        Timed pairs, in turns.
+
+    Returns
+    -------
+    dict
+        Medians per step (s) and their ratios.
+    """
+    from amsv_blocks._compiled import compiled_loop
+    from amsv_blocks.simulate import resolve_params
+    from benchmarks.hand_fused import hand_fused
+
+    x0 = _as_state_vector(loop, X0)
+    steps = T.size - 1
+    kern = compiled_loop(loop)
+    h = float(T[1] - T[0])
+
+    def generated():
+        # what hand_fused does too: resolve and pack the parameters, allocate the records, run
+        return kern.run(T, U, x0, resolve_params(loop), h, 1, [])
+
+    r = simulate(loop, T, U, X0, backend="numba")  # compiles or loads both first
+    Xh, Yh, stop = hand_fused(loop, T, U, x0)
+    same = stop == -1 and np.array_equal(Yh.T, np.asarray(r.outputs)) and np.array_equal(Xh.T, np.asarray(r.states))
+    gen, hand, full = [], [], []
+    for _ in range(pairs):
+        gen.append(_per_step(generated, steps))
+        hand.append(_per_step(lambda: hand_fused(loop, T, U, x0), steps))
+    for _ in range(3):
+        full.append(_per_step(lambda: simulate(loop, T, U, X0, backend="numba"), steps))
+    g_wall, g_cpu = (statistics.median(v) for v in zip(*gen))
+    h_wall, h_cpu = (statistics.median(v) for v in zip(*hand))
+    s_wall, s_cpu = (statistics.median(v) for v in zip(*full))
+    print(f"generated vs hand-fused kernel, {steps} RK4 steps, {pairs} pairs in turns, medians: "
+          f"generated {g_wall * 1e6:.2f} us/step wall ({g_cpu * 1e6:.2f} cpu), hand-fused {h_wall * 1e6:.2f} us/step wall "
+          f"({h_cpu * 1e6:.2f} cpu); ratio {g_wall / h_wall:.2f} wall, {g_cpu / h_cpu:.2f} cpu; "
+          f"same trajectory bit for bit: {same}")
+    print(f"simulate(backend='numba') with its result object (median of 3): {s_wall * 1e6:.2f} us/step wall "
+          f"({s_cpu * 1e6:.2f} cpu), real-time factor {h / s_wall:.0f}")
+    return {"generated_wall": g_wall, "generated_cpu": g_cpu, "hand_wall": h_wall, "hand_cpu": h_cpu,
+            "ratio_wall": g_wall / h_wall, "ratio_cpu": g_cpu / h_cpu, "same": same, "simulate_wall": s_wall}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-final", type=float, default=None, help="simulated time of the full run (s); default the whole path")
@@ -79,6 +147,8 @@ def main(argv=None):
     ap.add_argument("--batch", type=int, default=64, help="seeds in the batch comparison")
     ap.add_argument("--batch-t-final", type=float, default=300.0, help="simulated time of each batch case (s)")
     ap.add_argument("--threads", type=int, default=2, help="threads of the batch")
+    ap.add_argument("--pairs", type=int, default=7, help="timed pairs of the generated / hand-fused comparison")
+    ap.add_argument("--kernel-only", action="store_true", help="only the generated / hand-fused comparison")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore", UserWarning)
     from amsv_blocks.systems.loops import build_loop
@@ -92,6 +162,10 @@ def main(argv=None):
     T = np.arange(0.0, t_full + 0.5 * dt, dt)
     U = _as_input_array(loop, input_signals(sc, T, sc.seed), T.size)
     print(f"loop ft-eso-los: {loop.nstates} states, {len(loop.syslist)} blocks; {t_full:.0f} s at dt = {dt} s ({T.size - 1} steps)")
+    if _not_compilable(loop) is None:
+        hand_fused_comparison(loop, T, U, X0, args.pairs)
+    if args.kernel_only:
+        return
 
     ev = LoopEvaluator(loop)
     x = _as_state_vector(loop, X0)

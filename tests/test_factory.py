@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from amsv_blocks import alos, command_filter, eso, fgo, heading, ilos, los, navigation, reference, surge, vessel, vessel_full, waves
-from amsv_blocks._factory import Block, BlockSpec, bind, compilable, make_block, param_keys
+from amsv_blocks._factory import Block, BlockSpec, bind, compilable, make_block, param_keys, prepared_params
 from amsv_blocks.planning import PAPER_POSES, plan_path
 from amsv_blocks.simulate import simulate
 
@@ -76,7 +76,8 @@ def test_every_block_is_a_factory_block(blocks):
         # the binding is read from the signature: every key read is a parameter of the block
         for fn in (spec.output, spec.update):
             if fn is not None:
-                assert set(param_keys(fn)) <= set(blk.params), (label, fn.__name__)
+                assert set(param_keys(fn)) <= set(blk.params) | set(spec.prepared), (label, fn.__name__)
+        assert not set(spec.prepared) & set(blk.params), label  # derived, never stored as parameters
         assert set(spec.smoothing) <= set(blk.params) and all(blk.params[k] == 0.0 for k in spec.smoothing), label
 
 
@@ -252,8 +253,85 @@ def test_block_functions_compile_with_numba(blocks, path):
         for fn in (spec.output, spec.update):
             if fn is None:
                 continue
-            args = [blk.params[k] for k in param_keys(fn)]
+            full = prepared_params(spec, dict(blk.params))
+            args = [full[k] for k in param_keys(fn)]
             args = [v if isinstance(v, np.ndarray) else float(v) for v in args]
             got = numba.njit(fn)(0.0, x, u, *args)
             np.testing.assert_allclose(np.asarray(got, float), np.asarray(fn(0.0, x, u, *args), float), rtol=1e-13, atol=0,
                                        err_msg=f"{label}.{fn.__name__}")  # fmt: skip
+
+
+@pytest.mark.parametrize("label", [lb for lb in LABELS if lb in ("reference", "psi_filter", "psi_filter_ff")])
+def test_declared_state_rates_are_the_update(blocks, path, label):
+    # A state whose rate is declared to be an output: the update returns that
+    # output bit for bit (the compiled backend reads the output instead).
+    blk = blocks[label]
+    spec = blk.spec
+    assert spec.state_rates, label
+    rng = np.random.default_rng(5)
+    x, u = _point(spec, path)
+    full = prepared_params(spec, dict(blk.params))
+    for trial in range(200):
+        xt = x * (1.0 + 0.5 * rng.standard_normal(x.size)) if trial else x
+        ut = u + (rng.standard_normal(u.size) * np.maximum(1.0, np.abs(u)) * 0.2 if trial else 0.0)
+        if label == "reference":
+            xt = np.array([rng.uniform(-50.0, path.length + 50.0) if trial else x[0]])  # both ends included
+        y = spec.output(0.0, xt, ut, *[full[k] for k in param_keys(spec.output)])
+        dx = spec.update(0.0, xt, ut, *[full[k] for k in param_keys(spec.update)])
+        for i, name in enumerate(spec.states):
+            if name in spec.state_rates:
+                assert dx[i] == y[spec.outputs.index(spec.state_rates[name])], (label, name, trial)
+
+
+def test_prepare_is_computed_from_the_run_parameters():
+    # The wave filter's coefficients, derived once per run: from the value of hs
+    # the run uses, on the package's simulators and on python-control's own path.
+    blk = waves.wave_block()
+    spec = blk.spec
+    assert spec.prepared == ("wave_omega0", "wave_K_w")
+    w0, kw = waves.wave_filter_coefficients(2.0)
+    assert w0 == pytest.approx(waves.pm_peak_frequency(2.0), rel=1e-12)
+    full = prepared_params(spec, blk.validated_params({"hs": 2.0}))
+    assert (full["wave_omega0"], full["wave_K_w"]) == (w0, kw)
+    x = np.linspace(0.1, 0.9, 9)
+    u = [1.0, -1.0, 0.5, 0.2, 0.1, -0.3]
+    got = blk.dynamics(0.0, x, u, params={"hs": 2.0})  # python-control's path: prepare from these params
+    assert got[3] == -w0 * w0 * x[0] - 2.0 * waves.PM_FILTER_LAMBDA * w0 * x[3] + kw * u[0]
+    assert not np.array_equal(got, blk.dynamics(0.0, x, u))  # the default hs gives other coefficients
+    T = np.linspace(0.0, 5.0, 51)
+    for backend in ("python", "numba"):
+        a = simulate(blk, T, U=u, params={"hs": 2.0}, backend=backend)
+        b = simulate(waves.wave_block({"hs": 2.0}), T, U=u, backend=backend)
+        np.testing.assert_array_equal(a.outputs, b.outputs)
+
+
+def _prep(p):
+    return {"g2": 2.0 * p["lambda1"]}
+
+
+@compilable
+def _reads_prepared(t, x, u, g2):
+    return (g2 * u[0],)
+
+
+def test_spec_checks_prepare_and_state_rates():
+    with pytest.raises(TypeError, match="prepare function"):
+        BlockSpec("bad", (), ("a",), ("y",), {"lambda1": 1.0}, output=_reads_prepared, prepared=("g2",))
+    with pytest.raises(TypeError, match="g2"):
+        BlockSpec("bad", (), ("a",), ("y",), {"lambda1": 1.0}, output=_reads_prepared)
+    with pytest.raises(TypeError, match="also parameters"):
+        BlockSpec("bad", (), ("a",), ("y",), {"lambda1": 1.0, "g2": 1.0}, output=_reads_prepared, prepare=_prep, prepared=("g2",))
+    with pytest.raises(TypeError, match="state_rates"):
+        BlockSpec("bad", (), ("a",), ("y",), {"lambda1": 1.0}, output=_reads_gain, state_rates={"z": "y"})
+    spec = BlockSpec("prep", (), ("a",), ("y",), {"lambda1": 1.5}, output=_reads_prepared, prepare=_prep, prepared=("g2",),
+                     feedthrough={"y": ("a",)})
+    blk = make_block(spec)
+    assert "g2" not in blk.params and blk.output(0.0, [], [2.0])[0] == 6.0
+    assert blk.output(0.0, [], [2.0], params={"lambda1": 4.0})[0] == 16.0
+    assert pickle.loads(pickle.dumps(blk)).output(0.0, [], [2.0])[0] == 6.0
+    for backend in ("python", "numba"):
+        r = simulate(blk, [0.0, 1.0], U=2.0, params={"lambda1": 4.0}, backend=backend)
+        assert r.outputs["y"][0] == 16.0
+    liar = BlockSpec("liar", (), ("a",), ("y",), {"lambda1": 1.5}, output=_reads_gain, prepare=_prep, prepared=("g3",))
+    with pytest.raises(TypeError, match="declared"):
+        prepared_params(liar, {"lambda1": 1.0})

@@ -166,8 +166,8 @@ def test_auto_picks_numba_for_factory_blocks_silently():
 
 def test_partial_call_and_combination_feed_in_the_kernel():
     src = compiled_loop(_loop()).source
-    assert src.count("_o3(") == 2  # the filter: state-only output first, then all
-    assert " + 1.0 * S[" in src  # plant.f = ctrl.f + filt.zf
+    assert src.count("_o3(") == 2 * 4  # the filter: state-only output first, then all; in each RK4 stage
+    assert " + 1.0 * s" in src  # plant.f = ctrl.f + filt.zf
 
 
 def test_user_lambda_block_falls_back_with_a_warning():
@@ -436,3 +436,88 @@ def test_any_bad_mass_refused_by_name_in_both_backends(m_pl):
     for backend in ("python", "numba"):
         with pytest.raises(ValueError, match="'m_pl'"):
             simulate(loop, T[:3], U[:3], X0, {"m_pl": m_pl}, backend=backend)
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_keep_and_every_record_the_full_runs_samples(backend):
+    loop = _loop()
+    full = simulate(loop, T, U, X0, backend=backend, dt=0.01)
+    part = simulate(loop, T, U, X0, backend=backend, dt=0.01, keep=["f", "plant.v", "filt_z"], every=3)
+    np.testing.assert_array_equal(part.time, T[::3])
+    assert list(part.output_labels) == ["f"] and list(part.state_labels) == ["plant_v", "filt_z"]
+    np.testing.assert_array_equal(part.outputs["f"], full.outputs["f"][::3])
+    np.testing.assert_array_equal(part.states["plant_v"], full.states["plant_v"][::3])
+    np.testing.assert_array_equal(part.inputs, np.asarray(full.inputs)[..., ::3])
+    only_outputs = simulate(loop, T, U, X0, backend=backend, dt=0.01, keep=["p"], every=400)  # T[0], T[400]: both ends
+    assert only_outputs.states.shape == (0, 2)
+    np.testing.assert_array_equal(only_outputs.outputs["p"], full.outputs["p"][[0, 400]])
+    # a stop between two records is reported at its own sample, as in the full run
+    bad = {"kd": -6.0}
+    errs = []
+    for ev in (1, 7):
+        with pytest.raises(SimulationDiverged) as info:
+            simulate(loop, T, U, X0, params=bad, backend=backend, divergence={"v": 50.0}, every=ev, keep=["p"])
+        errs.append((info.value.time, info.value.signal, info.value.value))
+    assert errs[0] == errs[1]
+
+
+def test_keep_and_every_refuse_bad_values():
+    loop = _loop()
+    for every in (0, -2, 1.5, True, "3"):
+        for run in (simulate, simulate_batch):
+            with pytest.raises(ValueError, match="every must be a positive integer"):
+                run(loop, T, U, X0, every=every)
+    with pytest.raises(ValueError, match="keep names unknown signal.*'q'"):
+        simulate(loop, T, U, X0, keep=["p", "q"])
+    with pytest.raises(ValueError, match="list of signal names"):
+        simulate(loop, T, U, X0, keep="p")
+
+
+def test_batch_every_equals_the_full_batch_decimated():
+    loop = _loop()
+    params = [{"kd": 2.0}, {"kd": -6.0}, {"kp": 5.0}]
+    full = simulate_batch(loop, T, U, X0, params, divergence={"v": 50.0}, threads=2)
+    part = simulate_batch(loop, T, U, X0, params, divergence={"v": 50.0}, threads=2, keep=["p", "plant.v"], every=4)
+    np.testing.assert_array_equal(part.time, T[::4])
+    np.testing.assert_array_equal(part.outputs["p"], full.outputs["p"][:, ::4])
+    np.testing.assert_array_equal(part.states["plant_v"], full.states["plant_v"][:, ::4])
+    assert [(e.time, e.signal, e.value) if e else None for e in part.errors] == \
+        [(e.time, e.signal, e.value) if e else None for e in full.errors]
+    assert part.case(1).time[-1] < part.errors[1].time
+
+
+def test_kernel_records_row_major_and_shares_the_path_lookup():
+    # One kernel function; the reference block's update is its output s_dot (one path
+    # lookup per stage), the wave filter's coefficients prepared once per run.
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
+
+    loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
+    kern = compiled_loop(loop)
+    src = kern.source
+    ref = [s.name for s in loop.syslist].index("reference")
+    wav = [s.name for s in loop.syslist].index("waves")
+    assert src.count(f"_o{ref}(") == 4 and f"_u{ref}(" not in src  # no second lookup
+    assert src.count("def ") == 1 and "Y[kk, j]" in src
+    assert "wave_omega0" in [key for _k, key in kern.layout.slots] and f"_u{wav}(" in src
+
+
+def test_hand_fused_reference_kernel_gives_the_same_trajectory():
+    # benchmarks/hand_fused.py is the yardstick of the generated kernel: the same loop
+    # written by hand (each quantity once per stage). Same numbers bit for bit.
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import input_signals, scenario_initial_state
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
+    from amsv_blocks.simulate import _as_input_array, _as_state_vector
+    from benchmarks.hand_fused import hand_fused
+
+    loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
+    Ts = np.arange(0.0, 30.0 + 0.5 * sc.dt_s, sc.dt_s)
+    Us = _as_input_array(loop, input_signals(sc, Ts, sc.seed), Ts.size)
+    X0p = scenario_initial_state(loop, sc)
+    r = simulate(loop, Ts, Us, X0p, backend="numba")
+    Xh, Yh, stop = hand_fused(loop, Ts, Us, _as_state_vector(loop, X0p))
+    assert stop == -1
+    np.testing.assert_array_equal(Yh.T, r.outputs)
+    np.testing.assert_array_equal(Xh.T, r.states)
+    assert abs(r.outputs["y_e"][-1]) < abs(r.outputs["y_e"][0])  # the 30 m start is being captured
