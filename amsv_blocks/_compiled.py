@@ -7,21 +7,36 @@ as the source of one module, specialised to the loop's *structure*: which
 block function is called when, with which state and input entries, which
 parameter slots and data arrays. Nothing that changes between runs is in the
 source: parameters are a flat float64 vector, data keys (path tables) are
-array arguments, inputs, initial states and guards are arrays. So new gains,
-masses, seeds or starts reuse the compiled code.
+array arguments, inputs, initial states, guards, the kept rows and the
+decimation are arrays and integers. So new gains, masses, seeds or starts
+reuse the compiled code.
+
+The module holds one function, ``run``: the parameters are read once into
+locals, the data arrays are passed once, and every signal, state and stage
+derivative is a local, so the compiler keeps them in registers and computes
+an expression that several blocks (or a block's output and update) share
+only once; a state whose derivative a block declares to be one of its
+outputs (``BlockSpec.state_rates``) reads that output instead of calling the
+update again, and a block's parameter-only quantities
+(``BlockSpec.prepare``) arrive computed, once per run. The block functions
+and the helpers they call are compiled without reference counting
+(``_nrt=False``: they only read arrays), so passing the path's tables costs
+nothing. Records are row-major (one sample a row), of the kept rows only,
+every ``every``-th sample.
 
 The module is written to a cache directory (``$AMSV_BLOCKS_CACHE_DIR``,
 else ``$XDG_CACHE_HOME/amsv_blocks/kernels``, else
-``~/.cache/amsv_blocks/kernels``) under a hash of its source, of the source
+``~/.cache/amsv_blocks/kernels``) under a hash of its source, of this
+generator and of ``_factory`` (how helpers are compiled), of the source
 files of every block function and of the helpers they call, and of the
-Python, numpy and numba versions, then imported; its functions are
+Python, numpy and numba versions, then imported; ``run`` is
 ``numba.njit(cache=True, nogil=True)``, so a new process loads the machine
 code from that directory instead of compiling (numba's own cache does not
 see changes in called functions: the hash does).
 
 The arithmetic is written in the Python backend's order (RK4 stages, the
 sums of held inputs), so both backends give the same numbers up to the
-rounding of the compiled block functions.
+rounding of the compiled block functions (bit for bit on the paper's loops).
 """
 
 from __future__ import annotations
@@ -44,6 +59,7 @@ import numpy as np
 
 from numba.extending import register_jitable
 
+from . import _factory
 from ._factory import param_keys
 
 __all__ = ["CACHE_ENV", "cache_dir", "NotCompilable", "CompiledLoop", "compiled_loop"]
@@ -530,6 +546,7 @@ class CompiledLoop:
 
         h = hashlib.sha256()
         own = Path(__file__).read_text()  # the generator and py_hypot are part of the kernel
+        own += Path(_factory.__file__).read_text()  # and how the helpers are compiled (compilable)
         for part in (source, own, _fingerprint(functions.values()), _sys.version, np.__version__, numba.__version__, platform.machine()):
             h.update(part.encode())
         self.key = h.hexdigest()[:24]
