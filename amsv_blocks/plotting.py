@@ -34,12 +34,7 @@ __all__ = [
     "plot_obstacles",
     "plot_track",
     "plot_time_series",
-    "thin_for_plot",
 ]
-
-#: Samples drawn per curve at most (about 2 per pixel of a 10 in figure at 130 dpi, twice over):
-#: a longer series is thinned to each bucket's extremes (:func:`thin_for_plot`).
-PLOT_POINTS = 5000
 
 SHIP_LENGTH_M = 76.2  # supply vessel length (m), MSS supply.m
 SHIP_BEAM_M = 18.8  # outline beam (m), length-beam ratio ~4 (pictures only)
@@ -48,49 +43,6 @@ SHIP_BEAM_M = 18.8  # outline beam (m), length-beam ratio ~4 (pictures only)
 _HULL = np.array([
     [0.5, 0.0], [0.32, 0.5], [-0.5, 0.5], [-0.5, -0.5], [0.32, -0.5],
 ])  # fmt: skip
-
-
-def thin_for_plot(values, max_points: int = PLOT_POINTS) -> np.ndarray:
-    """Indices of the samples of a series worth drawing: every one, or each bucket's extremes.
-
-    A series longer than ``max_points`` is cut into ``max_points // 2``
-    buckets of consecutive samples and keeps, in time order, the smallest and
-    the largest sample of each (and the last sample): a peak or a spike
-    between two pixels stays in the picture, and the figure draws a few
-    thousand points instead of every step of a long run.
-
-    Parameters
-    ----------
-    values : array_like
-        The series (1-D).
-    max_points : int
-        Samples to keep at most (about).
-
-    Returns
-    -------
-    ndarray of int
-        Increasing indices into ``values``.
-    """
-    v = np.asarray(values, dtype=float).ravel()
-    m = v.size
-    if m <= max_points:
-        return np.arange(m)
-    nb = max(1, max_points // 2)
-    b = -(-m // nb)  # samples per bucket
-    full = (m // b) * b
-    blocks = v[:full].reshape(-1, b)
-    base = np.arange(blocks.shape[0]) * b
-    gap = np.isnan(blocks)  # a bucket of NaNs keeps one: the curve shows its gap
-    lo = base + np.argmin(np.where(gap, np.inf, blocks), axis=1)
-    hi = base + np.argmax(np.where(gap, -np.inf, blocks), axis=1)
-    return np.unique(np.concatenate((lo, hi, np.arange(full, m), [0, m - 1])).astype(int))
-
-
-def _curve(ax, t, v, **kw):
-    """``ax.plot`` of ``v`` over ``t``, thinned by :func:`thin_for_plot`."""
-    v = np.asarray(v, dtype=float)
-    k = thin_for_plot(v)
-    return ax.plot(np.asarray(t)[k], v[k], **kw)
 
 
 def hull_polygon(x: float, y: float, psi: float, length: float = SHIP_LENGTH_M,
@@ -233,8 +185,7 @@ def plot_track(result, path=None, field=None, *, global_path=None, d_safe: float
     if waypoints is not None:
         W = np.asarray(waypoints, dtype=float)
         ax.plot(W[:, 0], W[:, 1], "o", mfc="white", mec="tab:blue", ms=7, mew=1.5, label="waypoints", zorder=5)
-    stride = max(1, x.size // PLOT_POINTS)  # the track is smooth at the step's scale: a stride keeps its shape
-    ax.plot(np.append(x[::stride], x[-1]), np.append(y[::stride], y[-1]), color="tab:red", lw=1.1, label="track", zorder=4)
+    ax.plot(x, y, color="tab:red", lw=1.1, label="track", zorder=4)
     n_out = 12
     every = ship_every_s if ship_every_s else max((t[-1] - t[0]) / n_out, 1e-9)
     dt = t[1] - t[0] if len(t) > 1 else 1.0
@@ -280,20 +231,20 @@ def plot_time_series(result, *, tau_u_max: float = math.inf, tau_r_max: float = 
 
     t = np.asarray(result.t)
     fig, axs = plt.subplots(4, 1, figsize=(10, 8.5), sharex=True, layout="constrained")
-    _curve(axs[0], t, result["y_e"], color="tab:red", lw=1, label="cross-track y_e")
-    _curve(axs[0], t, result["x_e"], color="tab:blue", lw=1, label="along-track x_e")
+    axs[0].plot(t, result["y_e"], color="tab:red", lw=1, label="cross-track y_e")
+    axs[0].plot(t, result["x_e"], color="tab:blue", lw=1, label="along-track x_e")
     axs[0].set_ylabel("error (m)")
     head = np.degrees(wrap_angle(np.asarray(result["psi"]) - np.asarray(result["psi_d"])))
-    _curve(axs[1], t, head, color="tab:purple", lw=1, label="psi - psi_d")
+    axs[1].plot(t, head, color="tab:purple", lw=1, label="psi - psi_d")
     if "beta" in result.signals:
-        _curve(axs[1], t, np.degrees(result["beta"]), color="0.4", lw=0.8, label="sideslip beta")
+        axs[1].plot(t, np.degrees(result["beta"]), color="0.4", lw=0.8, label="sideslip beta")
     if "beta_hat" in result.signals:
-        _curve(axs[1], t, np.degrees(result["beta_hat"]), color="tab:green", lw=0.8, ls="--", label="estimate beta_hat")
+        axs[1].plot(t, np.degrees(result["beta_hat"]), color="tab:green", lw=0.8, ls="--", label="estimate beta_hat")
     axs[1].set_ylabel("angle (deg)")
     for ax, sig, limit, scale, unit in ((axs[2], "tau_u", tau_u_max, 1e3, "kN"),
                                         (axs[3], "tau_r", tau_r_max, 1e6, "MN m")):
         val = np.asarray(result[sig]) / scale
-        _curve(ax, t, val, color="tab:brown", lw=0.8, label=sig)
+        ax.plot(t, val, color="tab:brown", lw=0.8, label=sig)
         if math.isfinite(limit):
             for sgn in (1, -1):
                 ax.axhline(sgn * limit / scale, color="k", ls="--", lw=0.9,

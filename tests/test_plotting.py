@@ -74,20 +74,3 @@ def test_time_series_limits_and_off_scale_peak():
     top = ax_r.get_ylim()[1]
     assert top == pytest.approx(1.25 * 7.8) and any("off scale" in t.get_text() for t in ax_r.texts)
     plt.close(fig)
-
-
-def test_thin_for_plot_keeps_every_extreme_of_a_long_series():
-    from amsv_blocks.plotting import thin_for_plot
-
-    rng = np.random.default_rng(3)
-    v = np.cumsum(rng.standard_normal(80_307))
-    v[12_345] = 1e3  # a one-sample spike
-    k = thin_for_plot(v, 5000)
-    assert k.size <= 5000 + 40 and np.all(np.diff(k) > 0) and k[0] == 0 and k[-1] == v.size - 1
-    assert 12_345 in k and v[k].max() == v.max() and v[k].min() == v.min()
-    # each bucket's extremes: the thinned curve spans what the full one spans in every window of 1000 samples
-    for a in range(0, v.size - 1000, 1000):
-        inside = k[(k >= a) & (k < a + 1000)]
-        assert v[inside].max() >= np.sort(v[a:a + 1000])[-40] and v[inside].min() <= np.sort(v[a:a + 1000])[39]
-    short = np.arange(10.0)
-    np.testing.assert_array_equal(thin_for_plot(short, 5000), np.arange(10))
