@@ -386,8 +386,8 @@ def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None =
         p = p.with_suffix(".parquet")
         table = pa.Table.from_pandas(frame, preserve_index=False)
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"amsv": meta.encode()})
-        # no dictionary pages: float signals never repeat, and trying costs 6x the write (1.2 s against 0.19 s
-        # for a 80,000-sample run) for a larger file
+        # no dictionary pages: float signals seldom repeat, and trying costs 7x the write (0.28 s against
+        # 0.04 s of CPU for an 80,307 x 58 run table) for a larger file (45 MB against 36 MB)
         pq.write_table(table, p, use_dictionary=False)
         return p
     p = p.with_suffix(".csv")
