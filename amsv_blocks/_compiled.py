@@ -424,27 +424,18 @@ def _generate(ev, layout) -> str:
     L += body[:nsig]
     L.append("            if i == 0:")
     J = " " * 16
+
+    def stop(ind, status, sample, index):
+        """Lines that record a stop in ``info``, write the state back and return."""
+        return [f"{ind}info[0] = {status}", f"{ind}info[1] = {sample}", f"{ind}info[2] = {index}"] + [
+            f"{ind}x[{m}] = x{m}" for m in range(nx)
+        ] + [f"{ind}return"]
+
     for j, e in enumerate(feed(ev._out_feed, assigned)):
         L.append(f"{J}yv[{j}] = {e}")
+    L += [f"{J}for j in range({nout}):", f"{J}    if not np.isfinite(yv[j]):"] + stop(J + " " * 8, 1, "k", "j")
+    L += [f"{J}for g in range(gidx.shape[0]):", f"{J}    if abs(yv[gidx[g]]) > gbound[g]:"] + stop(J + " " * 8, 2, "k", "g")
     L += [
-        f"{J}for j in range({nout}):",
-        f"{J}    if not np.isfinite(yv[j]):",
-        f"{J}        info[0] = 1",
-        f"{J}        info[1] = k",
-        f"{J}        info[2] = j",
-    ]
-    L += [f"{J}        x[{m}] = x{m}" for m in range(nx)]
-    L += [
-        f"{J}        return",
-        f"{J}for g in range(gidx.shape[0]):",
-        f"{J}    if abs(yv[gidx[g]]) > gbound[g]:",
-        f"{J}        info[0] = 2",
-        f"{J}        info[1] = k",
-        f"{J}        info[2] = g",
-    ]
-    L += [f"{J}        x[{m}] = x{m}" for m in range(nx)]
-    L += [
-        f"{J}        return",
         f"{J}if k % every == 0:",
         f"{J}    kk = k // every",
         f"{J}    for j in range(nky):",
@@ -468,14 +459,7 @@ def _generate(ev, layout) -> str:
     for m in range(nx):
         L.append(f"            x{m} = x{m} + (hs / 6.0) * (a{m} + 2.0 * b{m} + 2.0 * c{m} + e{m})")
     for m in range(nx):
-        L += [
-            f"        if not np.isfinite(x{m}):",
-            "            info[0] = 3",
-            "            info[1] = k + 1",
-            f"            info[2] = {m}",
-        ]
-        L += [f"            x[{q}] = x{q}" for q in range(nx)]
-        L.append("            return")
+        L += [f"        if not np.isfinite(x{m}):"] + stop(" " * 12, 3, "k + 1", m)
     L += [f"    x[{m}] = x{m}" for m in range(nx)]
     L.append("")
     return "\n".join(L)
