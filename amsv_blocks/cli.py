@@ -18,28 +18,47 @@ outline), ``timeseries.png`` (errors and actuator use against the limits),
 every default written out) and, with ``--animate``, ``animation.gif``
 (``.mp4`` with ``--mp4`` when ffmpeg is present).
 
-A user's mistake (a bad file, key or value, an unknown option, an
-unplannable route) ends with exit status 2 and one line on stderr naming
-it; a run that diverges ends with status 1. Success is 0.
+The folder is written as one unit (:func:`amsv_blocks.results.run_folder`):
+a temporary folder beside ``DIR``, moved into place when complete, with a
+``manifest.json`` (files and checksums, the scenario's content hash, the
+package version, the status ``ok``, ``diverged`` or ``invalid`` and its
+reason). An existing ``DIR`` that holds a run is replaced whole; one that
+holds anything else is refused, and nothing in it is deleted.
+
+Every command keeps one error contract (:data:`EXIT_CODES`): 0 success; 1 a
+run that diverged, lost the path or is invalid (its reason on one line of
+stderr; ``campaign``: any seed that did, with the count); 2 bad input (a
+bad file, key or value, an unknown option, a bad ``--out``, an unplannable
+route), one line on stderr naming it; 130 interrupted (Ctrl-C, SIGTERM).
+No traceback unless ``--debug``.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import importlib
 import json
 import math
 import pathlib
+import signal
 import sys
+import threading
 import time
+import traceback
 from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["main", "build_parser", "parse_seeds", "path_summary", "campaign_run"]
+__all__ = ["main", "build_parser", "parse_seeds", "path_summary", "campaign_run", "EXIT_CODES", "RunFailed"]
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+#: The exit statuses of every command.
+EXIT_CODES = {EXIT_OK: "success", EXIT_FAILED: "a run diverged, lost the path or is invalid (reason on stderr)",
+              EXIT_USAGE: "bad input: the file, key, value or option is named", EXIT_INTERNAL: "internal error",
+              EXIT_INTERRUPTED: "interrupted (Ctrl-C, SIGTERM)"}
 
 
 def parse_seeds(items: Sequence[str]) -> list[int]:
@@ -135,25 +154,23 @@ def _title(sf) -> str:
 # ----------------------------------------------------------------------------------------------
 
 
-def _check_loop(sf, path) -> None:
-    """Build the case's loop once: the blocks' validators check the gains (a ValueError naming the key)."""
-    from amsv_blocks.systems.loops import build_loop
+class RunFailed(Exception):
+    """A run that finished writing its folder but diverged or is invalid (exit status 1)."""
 
-    try:
-        build_loop(sf.guidance, path, sf.loop_params(), **sf.scenario.loop_options())
-    except ValueError as exc:
-        where = "[ship] model" if "vessel model" in str(exc) else "[guidance]"
-        raise ValueError(f"{sf.source}: {where}: the loop cannot be built: {exc}") from None
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
 
 
 def _cmd_validate(args) -> int:
-    from amsv_blocks.scenario_file import load_scenario
+    from amsv_blocks.scenario_file import check_case, load_scenario
 
     sf = load_scenario(args.file)
-    path = sf.global_path()
-    _check_loop(sf, path)
+    chk = check_case(sf)
     obs = f", {len(sf.obstacles)} obstacle(s)" if sf.obstacles else ""
-    print(f"{sf.source}: ok ({sf.guidance}, {len(sf.scenario.poses)} poses, path {path.length:.0f} m{obs})")
+    print(f"{sf.source}: ok ({sf.guidance}, {len(sf.scenario.poses)} poses, path {chk.route.path.length:.0f} m{obs}; "
+          f"{chk.t_final_s:.0f} s, steady window from {chk.steady_start_s:.0f} s; {chk.n_signals} signals x "
+          f"{chk.n_samples:,} samples, about {chk.memory_bytes / 1e6:.0f} MB in memory)")
     return EXIT_OK
 
 
@@ -182,13 +199,18 @@ def _write_plan(sf, route, out: pathlib.Path) -> list[pathlib.Path]:
 
 
 def _cmd_plan(args) -> int:
-    from amsv_blocks.scenario_file import load_scenario, plan_route
+    from amsv_blocks import results
+    from amsv_blocks.scenario_file import load_scenario, plan_route, scenario_hash
 
     sf = load_scenario(args.file)
+    out = pathlib.Path(args.out)
+    results._check_target(out)  # refuse a bad --out before planning
     route = plan_route(sf)
-    files = _write_plan(sf, route, pathlib.Path(args.out))
+    with results.run_folder(out) as stage:
+        files = _write_plan(sf, route, stage.path)
+        stage.finish("ok", scenario_hash=scenario_hash(sf), extra={"command": "plan", "source": sf.source})
     print(f"planned {route.path.length:.0f} m ({len(route.replans)} avoidance window(s)); wrote "
-          + ", ".join(str(f) for f in files))
+          + ", ".join(str(out / f.name) for f in files))
     return EXIT_OK
 
 
@@ -198,71 +220,113 @@ def _cmd_run(args) -> int:
 
     from amsv_blocks import results
     from amsv_blocks.plotting import plot_time_series, plot_track
-    from amsv_blocks.scenario_file import actuator_limits, dump_scenario, load_scenario, plan_route, run_case
+    from amsv_blocks.scenario_file import (
+        actuator_limits,
+        check_case,
+        dump_scenario,
+        load_scenario,
+        run_case,
+        scenario_hash,
+    )
+    from amsv_blocks.simulate import SimulationDiverged
+    from amsv_blocks.systems.case import route_end_time
 
     sf = load_scenario(args.file)
-    _check_loop(sf, sf.global_path())  # refuse bad gains before planning around obstacles
+    if args.seed is not None:
+        sf = dataclasses.replace(sf, scenario=dataclasses.replace(sf.scenario, seed=args.seed))
     out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    results._check_target(out)  # refuse a bad --out before any work
+    chk = check_case(sf)  # everything validate checks, before anything is written
+    route = chk.route
+    digest = scenario_hash(sf)
     stages = ["plan", "simulate", "results", "figures"] + (["animation"] if args.animate else [])
     bar = tqdm(total=len(stages), desc="amsv run", unit="stage", disable=args.quiet)
-    files = []
-
-    bar.set_postfix_str("planning")
-    route = plan_route(sf)
-    files += _write_plan(sf, route, out)
-    bar.update(1)
-
-    bar.set_postfix_str(f"simulating {sf.guidance}")
-    t0 = time.perf_counter()
-    res = run_case(sf, route, seed=args.seed, progress=not args.quiet)
-    wall = time.perf_counter() - t0
-    bar.update(1)
-
-    bar.set_postfix_str("metrics, results")
-    limits = actuator_limits(sf)
-    metrics = results.run_metrics(res, field=route.field, **limits)
-    metrics["path_length_m"] = float(route.path.length)
-    metrics["real_time_factor"] = float(res.t[-1] / wall) if wall > 0 else None
-    files += results.write_run(res, out, metrics=metrics, fmt=args.format).values()
-    files.append(dump_scenario(sf, out / "scenario.toml"))
-    bar.update(1)
-
-    bar.set_postfix_str("figures")
-    waypoints = [p[:2] for p in sf.scenario.poses]
-    fig = plot_track(res, route.path, route.field, global_path=route.global_path, d_safe=route.d_safe,
-                     waypoints=waypoints, title=_title(sf))
-    files.append(out / "track.png")
-    fig.savefig(files[-1], dpi=130)
-    plt.close(fig)
-    fig = plot_time_series(res, title=_title(sf), **limits)
-    files.append(out / "timeseries.png")
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
-    bar.update(1)
-
-    if args.animate:
-        from amsv_blocks.animation import animate_run, save_animation
-
-        bar.set_postfix_str("animation")
-        frames = args.frames if (args.frames or args.stride) else 150
-        anim = animate_run(res, route.path, route.field, d_safe=route.d_safe, frames=frames,
-                           stride=args.stride, fps=args.fps, title=_title(sf))
-        files.append(save_animation(anim, out / ("animation.mp4" if args.mp4 else "animation.gif"),
-                                    progress=not args.quiet))
+    info = {"command": "run", "source": sf.source, "seed": int(sf.scenario.seed), "guidance": sf.guidance}
+    with results.run_folder(out) as stage:
+        folder = stage.path
+        files = _write_plan(sf, route, folder)
+        files.append(dump_scenario(sf, folder / "scenario.toml"))
         bar.update(1)
-    bar.close()
 
+        bar.set_postfix_str(f"simulating {sf.guidance}")
+        t0 = time.perf_counter()
+        try:
+            res = run_case(sf, route, progress=not args.quiet)
+        except SimulationDiverged as exc:
+            bar.close()
+            reason = _one_line(f"{exc} {' '.join(getattr(exc, '__notes__', []))}")
+            stage.finish("diverged", reason, scenario_hash=digest, extra=info)
+            status, failure = "diverged", f"the run diverged: {reason}"
+        else:
+            status, failure = "ok", None
+        if failure is None:
+            wall = time.perf_counter() - t0
+            bar.update(1)
+
+            bar.set_postfix_str("metrics, results")
+            limits = actuator_limits(sf)
+            metrics = results.run_metrics(res, field=route.field, steady_start_s=chk.steady_start_s, **limits)
+            metrics["path_length_m"] = float(route.path.length)
+            metrics["real_time_factor"] = float(res.t[-1] / wall) if wall > 0 else None
+            end = route_end_time(res, route.path)
+            files += results._write_run_files(res, folder, metrics, args.format).values()
+            bar.update(1)
+
+            bar.set_postfix_str("figures")
+            waypoints = [p[:2] for p in sf.scenario.poses]
+            fig = plot_track(res, route.path, route.field, global_path=route.global_path, d_safe=route.d_safe,
+                             waypoints=waypoints, title=_title(sf))
+            files.append(folder / "track.png")
+            fig.savefig(files[-1], dpi=130)
+            plt.close(fig)
+            fig = plot_time_series(res, title=_title(sf), **limits)
+            files.append(folder / "timeseries.png")
+            fig.savefig(files[-1], dpi=110)
+            plt.close(fig)
+            bar.update(1)
+
+            if args.animate:
+                from amsv_blocks.animation import animate_run, save_animation
+
+                bar.set_postfix_str("animation")
+                frames = args.frames if (args.frames or args.stride) else 150
+                anim = animate_run(res, route.path, route.field, d_safe=route.d_safe, frames=frames,
+                                   stride=args.stride, fps=args.fps, title=_title(sf))
+                files.append(save_animation(anim, folder / ("animation.mp4" if args.mp4 else "animation.gif"),
+                                            progress=not args.quiet))
+                bar.update(1)
+            bar.close()
+            if end is not None:
+                reason = (f"the ship reached the route's end at t = {end:.1f} s of {res.t[-1]:.0f} s (the path "
+                          f"parameter stops there; x_e max {metrics['xe_max_m']:.0f} m): the metrics are not "
+                          "those of path following; shorten [run] duration")
+                stage.finish("invalid", reason, scenario_hash=digest, extra=info)
+                status, failure = "invalid", f"the run is invalid: {reason}"
+            else:
+                stage.finish("ok", scenario_hash=digest, extra=info)
+    names = sorted({pathlib.Path(f).name for f in files} | {results.MANIFEST_FILE})
+    if failure is not None:
+        print(f"wrote {len(names)} files to {out}/ (status {status}): " + ", ".join(names))
+        raise RunFailed(failure)
     settle = metrics.get("settling_time_s")
     clear = f", least clearance {metrics['min_clearance_m']:.1f} m" if "min_clearance_m" in metrics else ""
     print(f"{sf.source}: {res.t[-1]:.0f} s simulated ({metrics['real_time_factor']:.0f}x real time); "
           f"settling {'not settled' if settle is None else f'{settle:.1f} s'}, steady |y_e| max "
           f"{metrics['ye_max_m']:.2f} m / RMS {metrics['ye_rms_m']:.2f} m{clear}")
-    print(f"wrote {len(files)} files to {out}/: " + ", ".join(sorted(p.name for p in map(pathlib.Path, files))))
+    print(f"wrote {len(names)} files to {out}/: " + ", ".join(names))
     return EXIT_OK
 
 
+def _check_out_dir(out: pathlib.Path) -> None:
+    """``--out`` must be a folder or a path a folder can be made at (a ValueError naming it)."""
+    for parent in [out, *out.parents]:
+        if parent.exists() and not parent.is_dir():
+            where = "is a file" if parent == out else f"lies under a file ({parent})"
+            raise ValueError(f"--out {out} {where}, not a folder")
+
+
 def _cmd_report(args) -> int:
+    _check_out_dir(pathlib.Path(args.out))
     module = None
     for name in ("amsv_blocks.analysis.studies.reproduce", "amsv_blocks.analysis.reproduce"):
         try:
@@ -289,7 +353,7 @@ def _case_and_route(file: str):
     return sf, plan_route(sf)
 
 
-def campaign_run(law: str, regime: str, seed: int, gains) -> dict:
+def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | None = None) -> dict:
     """One campaign row: the scenario file ``regime`` run with noise seed ``seed``.
 
     The run function of :func:`amsv_blocks.systems.campaign.run_campaign`
@@ -306,76 +370,85 @@ def campaign_run(law: str, regime: str, seed: int, gains) -> dict:
         Noise seed.
     gains : Mapping
         Block-parameter overrides on top of the file's (may be empty).
+    scenario_hash : str, optional
+        The content hash the file must have (``scenario_hash(sf, ignore_seed=True)``):
+        a file edited while the campaign runs is refused, not run.
 
     Returns
     -------
     dict
         The scalar metrics of :func:`amsv_blocks.results.run_metrics`
-        (``None`` as NaN) and ``diverged = False``.
+        (``None`` as NaN), ``diverged = False`` and ``status`` (``ok``, or
+        ``invalid`` with its ``diverged_reason`` when the ship reached the
+        route's end).
 
     Raises
     ------
     ValueError
-        ``law`` is not the file's guidance law.
+        ``law`` is not the file's guidance law, or the file's content changed.
     """
     from amsv_blocks import results
     from amsv_blocks.scenario_file import actuator_limits, run_case
+    from amsv_blocks.scenario_file import scenario_hash as content_hash
+    from amsv_blocks.systems.case import route_end_time
 
     sf, route = _case_and_route(regime)
     if law != sf.guidance:
         raise ValueError(f"campaign_run: {regime} runs {sf.guidance!r}, not {law!r}")
+    if scenario_hash is not None and content_hash(sf, ignore_seed=True) != scenario_hash:
+        raise ValueError(f"campaign_run: {regime} changed while the campaign ran (its content hash is not "
+                         f"{scenario_hash[:12]})")
     res = run_case(sf, route, seed=int(seed), params=dict(gains or {}) or None)
     metrics = results.run_metrics(res, field=route.field, **actuator_limits(sf))
     row = {k: (math.nan if v is None else v) for k, v in metrics.items() if not isinstance(v, list)}
     row["diverged"] = False
+    end = route_end_time(res, route.path)
+    if end is not None:
+        row["status"] = "invalid"
+        row["diverged_reason"] = f"the ship reached the route's end at t = {end:.1f} s"
     return row
 
 
 def _cmd_campaign(args) -> int:
-    import pandas as pd
-    from tqdm.auto import tqdm
-
-    from amsv_blocks import results
-    from amsv_blocks.scenario_file import load_scenario
-    from amsv_blocks.simulate import SimulationDiverged
+    from amsv_blocks import __version__
+    from amsv_blocks.scenario_file import check_case, load_scenario, scenario_hash, scenario_to_toml
+    from amsv_blocks.systems import campaign
 
     sf = load_scenario(args.file)
     seeds = parse_seeds(args.seeds)
     out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    _check_out_dir(out)
     file = str(pathlib.Path(args.file).resolve())
-    _case_and_route(file)  # plan (and refuse an unplannable route) before any worker starts
-    try:
-        campaign = importlib.import_module("amsv_blocks.systems.campaign")
-    except ModuleNotFoundError:
-        campaign = None
-    if campaign is None and (args.scheduler or not args.in_process):
-        if args.scheduler:
-            raise ValueError("--scheduler needs amsv_blocks.systems.campaign (Dask), which this install lacks")
-        args.in_process = True
-    suffix = ".parquet" if args.format == "parquet" else ".csv"
-    if not args.in_process:
-        tasks = campaign.make_tasks([sf.guidance], [file], seeds)
-        frame = campaign.run_campaign(campaign_run, tasks, out / f"campaign{suffix}", scheduler=args.scheduler,
-                                      progress=not args.quiet)
-        table = out / f"campaign{suffix}"
-    else:
-        rows = []
-        for seed in tqdm(seeds, desc=f"campaign {pathlib.Path(file).stem}", unit="seed", disable=args.quiet):
-            row = {"law": sf.guidance, "regime": file, "seed": seed}
-            try:
-                row.update(campaign_run(sf.guidance, file, seed, {}))
-                row["diverged_reason"] = ""
-            except SimulationDiverged as exc:
-                row.update(diverged=True, diverged_reason=str(exc))
-            rows.append(row)
-        frame = pd.DataFrame(rows)
-        table = results.write_table(frame, out / "campaign", fmt=args.format,
-                                    metadata={"scenario": file, "seeds": seeds, "guidance": sf.guidance})
-    cols = [c for c in ("seed", "diverged", "settling_time_s", "ye_max_m", "ye_rms_m", "tau_r_peak_Nm",
+    check_case(sf)  # plan (and refuse an unplannable or unrunnable case) before any worker starts
+    _case_and_route(file)
+    digest = scenario_hash(sf, ignore_seed=True)
+    tasks = campaign.make_tasks([sf.guidance], [file], seeds, scenario=digest, step=float(sf.scenario.dt_s),
+                                version=__version__)
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / f"campaign{'.parquet' if args.format == 'parquet' else '.csv'}"
+    metadata = {"scenario_sha256": digest, "scenario_toml": scenario_to_toml(sf), "source": file, "seeds": seeds,
+                "guidance": sf.guidance, "package_version": __version__}
+    frame = campaign.run_campaign(functools.partial(campaign_run, scenario_hash=digest), tasks, table,
+                                  scheduler=args.scheduler, in_process=args.in_process, keep_other_rows=False,
+                                  metadata=metadata, progress=not args.quiet)
+    cols = [c for c in ("seed", "status", "settling_time_s", "ye_max_m", "ye_rms_m", "tau_r_peak_Nm",
                         "min_clearance_m") if c in frame.columns]
     print(frame[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    print(f"wrote {table} ({len(frame)} runs, {int(frame['diverged'].sum())} diverged)")
+    reused, dropped = frame.attrs.get("reused", 0), frame.attrs.get("discarded", 0)
+    if reused or dropped:
+        stale = f"; {dropped} row(s) of another scenario, step or version dropped" if dropped else ""
+        print(f"reused {reused} of {len(frame)} row(s) from {table}{stale}")
+    status = frame["status"] if "status" in frame else frame["diverged"].map({True: "diverged", False: "ok"})
+    n_div, n_inv = int((status == "diverged").sum()), int((status == "invalid").sum())
+    summary = f"wrote {table} ({len(frame)} runs, {n_div} diverged" + (f", {n_inv} invalid)" if n_inv else ")")
+    if n_div or n_inv:
+        reasons = frame.loc[status != "ok", "diverged_reason"].astype(str)
+        print(f"first failure (seed {int(frame.loc[status != 'ok', 'seed'].iloc[0])}): {_one_line(reasons.iloc[0])}",
+              file=sys.stderr)
+        print(summary)
+        raise RunFailed(f"{n_div + n_inv} of {len(frame)} seed(s) failed ({n_div} diverged"
+                        + (f", {n_inv} invalid)" if n_inv else ")"))
+    print(summary)
     return EXIT_OK
 
 
@@ -395,9 +468,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="amsv", description="Plan, avoid, simulate and report marine path "
                                  "following cases described by scenario files (TOML).")
     ap.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the traceback of an error")
 
-    p = sub.add_parser("run", help="plan, avoid, simulate; write metrics, figures, results",
+    p = sub.add_parser("run", parents=[common], help="plan, avoid, simulate; write metrics, figures, results",
                        description="Plan the route (around the obstacles), simulate the case and write "
                        "track.png, timeseries.png, timeseries.parquet, metrics.json, path.json, scenario.toml.")
     p.add_argument("file", help="scenario file (TOML)")
@@ -414,32 +491,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("plan", help="plan the route (and around obstacles); write path.json and path.png",
+    p = sub.add_parser("plan", parents=[common], help="plan the route (and around obstacles); write path.json and path.png",
                        description="Plan the route with its planner and around its obstacles.")
     p.add_argument("file", help="scenario file (TOML)")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_cmd_plan)
 
-    p = sub.add_parser("validate", help="check a scenario file without running it",
+    p = sub.add_parser("validate", parents=[common], help="check a scenario file without running it",
                        description="Check every table, key and value, plan the route and build the loop.")
     p.add_argument("file", help="scenario file (TOML)")
     p.set_defaults(func=_cmd_validate)
 
-    p = sub.add_parser("report", help="the paper's reproduction (figures, tables, report.md)",
+    p = sub.add_parser("report", parents=[common], help="the paper's reproduction (figures, tables, report.md)",
                        description="Run the whole reproduction report.")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="shortened runs (about a minute)")
     p.add_argument("--stage", action="append", dest="stages", help="only this stage (repeatable)")
     p.set_defaults(func=_cmd_report)
 
-    p = sub.add_parser("campaign", help="Monte Carlo over noise seeds: one row of metrics per seed",
+    p = sub.add_parser("campaign", parents=[common], help="Monte Carlo over noise seeds: one row of metrics per seed",
                        description="Run the file's case once per seed and write the tidy table campaign.parquet.")
     p.add_argument("file", help="scenario file (TOML)")
     p.add_argument("--seeds", nargs="+", required=True, help="seeds: integers and ranges a-b, e.g. 1 2 10-20")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--scheduler", default=None,
                    help="address of a running Dask scheduler (default: a local cluster of 2 worker processes)")
-    p.add_argument("--in-process", action="store_true", help="run the seeds one after the other in this process")
+    p.add_argument("--in-process", action="store_true", help="run the seeds one after the other in this process "
+                   "instead of on a Dask cluster (the same table)")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="table format")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_campaign)
@@ -463,22 +541,67 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 success, 1 a run that failed (diverged), 2 bad input.
+        Exit status (:data:`EXIT_CODES`): 0 success, 1 a run that diverged,
+        lost the path or is invalid (its reason on one line of stderr), 2 bad
+        input (the file, key or option named), 130 interrupted (Ctrl-C or
+        SIGTERM); 3 an internal error (a bug: ``--debug`` shows its traceback).
     """
     args = build_parser().parse_args(argv)
     from amsv_blocks.simulate import SimulationDiverged
 
+    debug = bool(getattr(args, "debug", False))
+    cmd = f"amsv {args.command}"
+    previous = _terminate_as_interrupt()
     try:
         return int(args.func(args) or EXIT_OK)
-    except SimulationDiverged as exc:
-        print(f"amsv {args.command}: the run diverged: {exc}", file=sys.stderr)
-        return EXIT_FAILED
-    except (ValueError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        print(f"amsv {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return EXIT_USAGE
     except KeyboardInterrupt:
-        print(f"amsv {args.command}: interrupted", file=sys.stderr)
-        return 130
+        _report(cmd, "interrupted", debug)
+        return EXIT_INTERRUPTED
+    except RunFailed as exc:
+        _report(cmd, str(exc), debug)
+        return EXIT_FAILED
+    except SimulationDiverged as exc:
+        _report(cmd, f"the run diverged: {exc}", debug)
+        return EXIT_FAILED
+    except MemoryError:
+        _report(cmd, "error: out of memory: shorten [run] duration or enlarge [run] dt", debug)
+        return EXIT_USAGE
+    except (ValueError, OSError) as exc:  # ScenarioFileError, RunFolderError, a bad --out, a missing file, ...
+        from amsv_blocks.results import RunFolderError
+
+        text = str(exc) if not isinstance(exc, OSError) or not exc.filename else \
+            f"{exc.filename}: {exc.strerror or exc}"
+        if isinstance(exc, RunFolderError) and not text.startswith("--out"):
+            text = f"--out {text}"
+        _report(cmd, f"error: {text}", debug)
+        return EXIT_USAGE
+    except Exception as exc:  # a bug: one line, the traceback with --debug
+        _report(cmd, f"internal error: {type(exc).__name__}: {exc} (amsv --debug {args.command} ... shows the "
+                "traceback)", debug)
+        return EXIT_INTERNAL
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _report(cmd: str, text: str, debug: bool) -> None:
+    if debug:
+        traceback.print_exc()
+    print(f"{cmd}: {_one_line(text)}", file=sys.stderr)
+
+
+def _terminate_as_interrupt():
+    """SIGTERM ends a command as Ctrl-C does (its temporary files cleaned up, exit 130)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        return signal.signal(signal.SIGTERM, handler)
+    except (ValueError, OSError):
+        return None
 
 
 if __name__ == "__main__":

@@ -33,9 +33,14 @@ N or ``tau_r`` in N m, over the window's samples, uniform sampling)
 ---------------------------------------------------------------------------
 RMS and peak
     ``sqrt(mean(tau^2))`` and ``max |tau|``.
-time at the limit (:func:`time_at_limit_fraction`)
-    Share of the samples with ``|tau| >= (1 - rtol) tau_max`` (``rtol``
-    stated, default 1 %); 0 without a limit (``tau_max = inf``).
+time at the limit (:func:`at_limit`, :func:`time_at_limit_fraction`)
+    **The one definition of "at the limit"**: the applied value at or above
+    99 % of the rating, ``|tau| >= (1 - AT_LIMIT_RTOL) tau_max`` with
+    :data:`AT_LIMIT_RTOL` = 0.01 (a saturated signal compared with its limit
+    for equality would miss a thruster held a hair below it by the lag).
+    The share is that of the window's samples; 0 without a limit
+    (``tau_max = inf``). ``metrics.json``, the tables, the campaign and the
+    fair comparison all count it with these two functions.
 sign changes per minute (:func:`sign_changes_per_minute`)
     Reversals of ``tau`` per minute of the window: changes of sign between
     consecutive samples outside ``|tau| <= deadband`` (samples inside the
@@ -73,6 +78,9 @@ __all__ = [
     "first_entry_time",
     "sideslip_convergence_time",
     "ACTUATOR_METRIC_KEYS",
+    "AT_LIMIT_RTOL",
+    "MIN_WINDOW_S",
+    "at_limit",
     "time_at_limit_fraction",
     "sign_changes_per_minute",
     "mean_abs_rate",
@@ -80,6 +88,14 @@ __all__ = [
     "mechanical_work",
     "actuator_metrics",
 ]
+
+
+#: "At the limit" is ``|tau| >= (1 - AT_LIMIT_RTOL) * tau_max``: 99 % of the rating or more.
+AT_LIMIT_RTOL = 0.01
+
+#: Fewest seconds of samples a steady-state metrics window must hold (s): a shorter window
+#: (a ``steady_start`` at or past the end of the run) gives numbers from a handful of samples.
+MIN_WINDOW_S = 60.0
 
 
 def _as_signal(t, y):
@@ -287,7 +303,39 @@ def _check_limit(name, value):
     return v
 
 
-def time_at_limit_fraction(t, y, limit, rtol=0.01, t_start=None, t_end=None):
+def at_limit(y, limit, rtol=AT_LIMIT_RTOL):
+    """Which samples are at the limit: ``|y| >= (1 - rtol) * limit`` (module docstring).
+
+    Parameters
+    ----------
+    y : array_like
+        Applied values (N, N m).
+    limit : float
+        The actuator's rating, ``> 0``; ``inf`` for none (no sample is at it).
+    rtol : float
+        Relative tolerance, ``0 <= rtol < 1`` (default :data:`AT_LIMIT_RTOL`, 1 %).
+
+    Returns
+    -------
+    ndarray of bool
+        One flag per sample.
+
+    Raises
+    ------
+    ValueError
+        A bad limit or tolerance (named).
+    """
+    limit = _check_limit("limit", limit)
+    rtol = check_positive("rtol", rtol, allow_zero=True)
+    if not rtol < 1.0:
+        raise ValueError(f"rtol must be < 1, got {rtol!r}")
+    y = np.abs(np.asarray(y, dtype=float))
+    if math.isinf(limit):
+        return np.zeros(y.shape, dtype=bool)
+    return y >= (1.0 - rtol) * limit
+
+
+def time_at_limit_fraction(t, y, limit, rtol=AT_LIMIT_RTOL, t_start=None, t_end=None):
     """Share of the window's samples at the limit: ``|y| >= (1 - rtol) limit``.
 
     Parameters
@@ -312,13 +360,7 @@ def time_at_limit_fraction(t, y, limit, rtol=0.01, t_start=None, t_end=None):
         A bad signal, window, limit or tolerance (named).
     """
     _tw, yw = _window_signal(t, y, t_start, t_end, min_samples=1)
-    limit = _check_limit("limit", limit)
-    rtol = check_positive("rtol", rtol, allow_zero=True)
-    if not rtol < 1.0:
-        raise ValueError(f"rtol must be < 1, got {rtol!r}")
-    if math.isinf(limit):
-        return 0.0
-    return float(np.mean(np.abs(yw) >= (1.0 - rtol) * limit))
+    return float(np.mean(at_limit(yw, limit, rtol)))
 
 
 def sign_changes_per_minute(t, y, deadband=0.0, t_start=None, t_end=None):
@@ -475,7 +517,7 @@ def actuator_metrics(
     tau_r_max=math.inf,
     f_high=2.0,
     band=(0.05, 0.3),
-    limit_rtol=0.01,
+    limit_rtol=AT_LIMIT_RTOL,
     deadband_u=0.0,
     deadband_r=0.0,
     t_start=None,
@@ -500,7 +542,7 @@ def actuator_metrics(
         Frequency band (Hz) of the second power share (default 0.05-0.3 Hz,
         the wave band).
     limit_rtol : float
-        Relative tolerance of "at the limit" (default 1 %).
+        Relative tolerance of "at the limit" (default :data:`AT_LIMIT_RTOL`, 1 %).
     deadband_u, deadband_r : float
         Dead bands of the sign-change count (N, N m; default 0).
     t_start, t_end : float, optional

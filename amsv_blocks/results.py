@@ -17,19 +17,48 @@ One run's folder holds::
 
     timeseries.parquet   t (s) and every output and state by name
     metrics.json         the run's metrics (:func:`run_metrics`) and its description
+    manifest.json        every file of the folder with its SHA-256, the run's status and reason
 
 :func:`write_run` writes them, :func:`read_run` reads them back as a
 :class:`RunData` whose ``t`` and ``signals`` equal the run's;
 :func:`write_table` / :func:`read_table` do the same for a tidy table (one
 row per run, as the Monte Carlo and campaign tables are).
+
+A folder is one unit
+--------------------
+A run folder is written as a whole (:func:`run_folder`): every file goes
+into a temporary folder beside it (``.<name>.partial-<pid>``, marked
+``interrupted`` in its manifest until it is complete), and the finished
+folder then takes the place of the old one in one step (Linux
+``renameat2(RENAME_EXCHANGE)``; elsewhere two renames). A folder is thus
+either the old complete run or the new one, never a mix; a run killed
+half-way leaves its ``.partial`` folder marked ``interrupted`` (the next run
+into the same place removes it). An existing folder is **replaced whole**
+when everything in it is a run's (the files its manifest lists, or the
+names the project writes, :data:`RUN_FILES`); a folder holding anything
+else is refused (:class:`RunFolderError`) and nothing in it is deleted.
+
+``manifest.json`` lists the files with their SHA-256 and size, the
+scenario's content hash, the package version, and the status: ``ok``,
+``diverged`` (the run stopped: the reason says where), ``interrupted`` (not
+finished) or ``invalid`` (it finished but its numbers do not mean what
+they claim, e.g. the ship reached the route's end). :func:`read_run` reads
+only a folder whose files agree with its manifest and whose status is ``ok``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import datetime
+import hashlib
 import json
 import math
+import os
 import pathlib
+import shutil
+import sys
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -48,10 +77,33 @@ __all__ = [
     "read_table",
     "TIMESERIES_FILE",
     "METRICS_FILE",
+    "MANIFEST_FILE",
+    "RUN_FILES",
+    "STATUSES",
+    "RunFolderError",
+    "run_folder",
+    "StagedFolder",
+    "write_manifest",
+    "read_manifest",
+    "check_folder",
+    "file_sha256",
 ]
 
 TIMESERIES_FILE = "timeseries"  # + ".parquet" or ".csv"
 METRICS_FILE = "metrics.json"
+MANIFEST_FILE = "manifest.json"
+
+#: A run's status in its manifest.
+STATUSES = ("ok", "diverged", "interrupted", "invalid")
+
+#: The names the project writes into a run folder (``amsv run``, ``amsv plan``, :func:`write_run`):
+#: a folder holding only these (and the files its manifest lists) may be replaced.
+RUN_FILES = frozenset({
+    MANIFEST_FILE, METRICS_FILE, "timeseries.parquet", "timeseries.csv", "timeseries.json", "timeseries.png",
+    "track.png", "path.json", "path.png", "scenario.toml", "animation.gif", "animation.mp4",
+})  # fmt: skip
+
+_FORMAT = "amsv-run/1"
 
 
 @dataclasses.dataclass
@@ -74,6 +126,7 @@ class RunData:
     signals: dict
     metrics: dict
     description: dict
+    manifest: dict = dataclasses.field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -189,7 +242,8 @@ class _RunView:
 
 
 def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: float = math.inf,
-                steady_start_s: float | None = None, settle_fraction: float = 0.05) -> dict:
+                steady_start_s: float | None = None, settle_fraction: float = 0.05,
+                min_window_s: float = _m.MIN_WINDOW_S) -> dict:
     """The metrics of one run, by the definitions of :mod:`amsv_blocks.metrics`.
 
     The Table 1-2 numbers are those of
@@ -205,10 +259,13 @@ def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: f
     tau_u_max, tau_r_max : float
         Actuator limits (N, N m) the use is reported against (``inf``: none).
     steady_start_s : float, optional
-        Start of the steady-state window (s); default the scenario's, capped
-        at the end of the run.
+        Start of the steady-state window (s); default the scenario's (half
+        the run for a run without one).
     settle_fraction : float
         Settling band as a fraction of ``|y_e(0)|``.
+    min_window_s : float
+        Fewest seconds the steady-state window must span (default
+        :data:`amsv_blocks.metrics.MIN_WINDOW_S`, 60 s).
 
     Returns
     -------
@@ -216,8 +273,17 @@ def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: f
         ``settling_time_s`` (``None``: not settled), ``overshoot_pct``,
         ``ye_max_m``, ``ye_rms_m``, ``xe_max_m``, ``xe_rms_m``,
         ``beta_within_0p1deg_s``, ``tau_u_peak_N``, ``tau_r_peak_Nm``,
-        ``tau_u_rms_N``, ``tau_r_rms_Nm``, the fraction of time at the limits,
-        the steady window and, with obstacles, ``min_clearance_m``.
+        ``tau_u_rms_N``, ``tau_r_rms_Nm`` (over the whole run), the share of
+        the steady window at the limits (``tau_u_at_limit_fraction``,
+        ``tau_r_at_limit_fraction``: :func:`amsv_blocks.metrics.at_limit`,
+        99 % of the rating or more), the steady window and, with obstacles,
+        ``min_clearance_m``.
+
+    Raises
+    ------
+    ValueError
+        A steady-state window shorter than ``min_window_s`` (it names
+        ``steady_start`` and the run's length).
     """
     from amsv_blocks.systems.batch import loop_metrics
 
@@ -227,7 +293,13 @@ def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: f
     if steady_start_s is None:
         steady_start_s = getattr(sc, "steady_start_s", 0.5 * t[-1])
         settle_fraction = getattr(sc, "settle_fraction", settle_fraction)
-    t_ss = min(float(steady_start_s), float(t[-1]))
+    t_ss = float(steady_start_s)
+    span = float(t[-1]) - t_ss
+    if not span >= float(min_window_s):
+        raise ValueError(
+            f"the steady-state metrics window [steady_start = {t_ss:g} s, end {float(t[-1]):g} s] spans "
+            f"{max(span, 0.0):g} s, fewer than {float(min_window_s):g} s: start it earlier ([run] steady_start) "
+            f"or run longer ([run] duration)")
     if ye[0] != 0:
         m = loop_metrics(_RunView(result, t, _Windows(sc, t_ss, settle_fraction)))
     else:  # started on the path: no transient to measure (overshoot is undefined), only the window
@@ -251,7 +323,8 @@ def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: f
             out[f"{sig}_peak_{unit}"] = float(np.max(np.abs(y)))
             out[f"{sig}_rms_{unit}"] = float(np.sqrt(np.mean(y * y)))
             if math.isfinite(limit):
-                out[f"{sig}_at_limit_fraction"] = float(np.mean(np.abs(y) >= limit * (1 - 1e-9)))
+                out[f"{sig}_at_limit_fraction"] = _m.time_at_limit_fraction(t, y, limit, t_start=t_ss,
+                                                                            t_end=float(t[-1]))
     if field is not None:
         c = np.asarray(field.clearance(np.asarray(result["x"]), np.asarray(result["y"])), dtype=float)
         k = int(np.argmin(c))
@@ -292,46 +365,372 @@ def _clean(v):
     return v
 
 
-def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "parquet") -> dict:
-    """Write a run's time series and its metrics into ``out_dir``.
+class RunFolderError(ValueError):
+    """A results folder that cannot be written, replaced or read (the message names it and why)."""
+
+
+def file_sha256(path) -> str:
+    """The SHA-256 of a file's bytes, as hex.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _atomic_write_text(path: pathlib.Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def write_manifest(folder, *, status: str, reason: str = "", scenario_hash: str | None = None,
+                   extra: Mapping | None = None) -> pathlib.Path:
+    """Write ``manifest.json``: every file of ``folder`` with its checksum, and the run's status.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The run's folder (its files are listed as they are now).
+    status : {"ok", "diverged", "interrupted", "invalid"}
+        The run's status (module docstring).
+    reason : str
+        Why, for any status but ``ok`` (one line).
+    scenario_hash : str, optional
+        The scenario's content hash (:func:`amsv_blocks.scenario_toml.scenario_hash`).
+    extra : Mapping, optional
+        More JSON-able entries (the command, the seed, ...).
+
+    Returns
+    -------
+    pathlib.Path
+        The manifest, written atomically.
+
+    Raises
+    ------
+    ValueError
+        An unknown status, or a status other than ``ok`` without a reason.
+    """
+    if status not in STATUSES:
+        raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
+    if status != "ok" and not str(reason).strip():
+        raise ValueError(f"a run with status {status!r} needs its reason")
+    from amsv_blocks import __version__
+
+    folder = pathlib.Path(folder)
+    files = {}
+    for f in sorted(folder.iterdir(), key=lambda q: q.name):
+        if f.is_file() and f.name != MANIFEST_FILE and not f.name.startswith("."):
+            files[f.name] = {"sha256": file_sha256(f), "bytes": f.stat().st_size}
+    doc = {"format": _FORMAT, "package": "amsv-blocks", "package_version": __version__, "status": status,
+           "reason": " ".join(str(reason).split()), "scenario_sha256": scenario_hash,
+           "written_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+           "files": files, **_clean(dict(extra or {}))}
+    path = folder / MANIFEST_FILE
+    _atomic_write_text(path, json.dumps(doc, indent=1, default=_json_default) + "\n")
+    return path
+
+
+def read_manifest(folder) -> dict:
+    """The ``manifest.json`` of a run folder.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The folder.
+
+    Returns
+    -------
+    dict
+        The manifest as written by :func:`write_manifest`.
+
+    Raises
+    ------
+    RunFolderError
+        No manifest, or one that is not this project's.
+    """
+    path = pathlib.Path(folder) / MANIFEST_FILE
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise RunFolderError(f"{folder}: no {MANIFEST_FILE} (not a complete run folder)") from None
+    except (OSError, ValueError) as exc:
+        raise RunFolderError(f"{path}: unreadable manifest ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != _FORMAT or not isinstance(doc.get("files"), dict):
+        raise RunFolderError(f"{path}: not a manifest of an amsv run")
+    return doc
+
+
+def check_folder(folder, *, require_ok: bool = True) -> dict:
+    """Check that a run folder's files are those of its manifest (names, sizes, checksums).
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The run's folder.
+    require_ok : bool
+        Also refuse a run whose status is not ``ok``.
+
+    Returns
+    -------
+    dict
+        The manifest.
+
+    Raises
+    ------
+    RunFolderError
+        A missing or changed file, a time series or metrics file the manifest does not list, or
+        (with ``require_ok``) a run that diverged, was interrupted or is invalid.
+    """
+    folder = pathlib.Path(folder)
+    doc = read_manifest(folder)
+    for name, info in doc["files"].items():
+        f = folder / name
+        if not f.is_file():
+            raise RunFolderError(f"{folder}: {name} is listed in {MANIFEST_FILE} but missing")
+        if f.stat().st_size != info.get("bytes") or file_sha256(f) != info.get("sha256"):
+            raise RunFolderError(f"{folder}: {name} differs from the file {MANIFEST_FILE} lists "
+                                 "(changed or written by another run)")
+    # a time series or metrics the manifest does not list comes from another run (figures added later are harmless)
+    stray = sorted(f.name for f in folder.iterdir() if f.name not in doc["files"]
+                   and (f.name == METRICS_FILE or f.name.startswith(TIMESERIES_FILE + ".")) and f.suffix != ".png")
+    if stray:
+        raise RunFolderError(f"{folder}: {', '.join(stray)} not listed in {MANIFEST_FILE} (left by another run)")
+    if require_ok and doc.get("status") != "ok":
+        raise RunFolderError(f"{folder}: the run's status is {doc.get('status')!r}: {doc.get('reason') or '?'}")
+    return doc
+
+
+def _foreign(folder: pathlib.Path) -> list[str]:
+    """What in an existing folder is not a run's (never deleted)."""
+    listed = set()
+    if (folder / MANIFEST_FILE).is_file():
+        with contextlib.suppress(RunFolderError):
+            listed = set(read_manifest(folder)["files"])
+    return sorted(f.name + ("/" if f.is_dir() else "") for f in folder.iterdir()
+                  if f.is_dir() or not (f.name in RUN_FILES or f.name in listed))
+
+
+def _check_target(out: pathlib.Path) -> None:
+    for parent in out.parents:
+        if parent.exists() and not parent.is_dir():
+            raise RunFolderError(f"{out}: {parent} is a file, not a folder")
+    if out.exists() or out.is_symlink():
+        if not out.is_dir() or out.is_symlink():
+            raise RunFolderError(f"{out} exists and is not a folder")
+        foreign = _foreign(out)
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
+            raise RunFolderError(f"{out} holds {len(foreign)} file(s) that are not an amsv run's ({shown}); "
+                                 "a run replaces a whole folder and never deletes those: choose another "
+                                 "folder or move them")
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+def _remove_run(folder: pathlib.Path) -> None:
+    """Delete a replaced run folder: only a run's files, then the folder if it is empty."""
+    listed = set()
+    with contextlib.suppress(RunFolderError):
+        listed = set(read_manifest(folder)["files"])
+    for f in folder.iterdir():
+        if f.is_file() and (f.name in RUN_FILES or f.name in listed or f.name.startswith(".")):
+            f.unlink()
+    try:
+        folder.rmdir()
+    except OSError:
+        warnings.warn(f"{folder}: kept (it holds files that are not a run's)", stacklevel=3)
+
+
+def _clean_stale(out: pathlib.Path) -> None:
+    """Remove the ``.partial`` folders that dead runs into ``out`` left (they are this project's)."""
+    prefix = f".{out.name}.partial-"
+    for d in out.parent.glob(prefix + "*"):
+        pid = d.name[len(prefix):]
+        if not (d.is_dir() and pid.isdigit()) or (int(pid) != os.getpid() and _pid_alive(int(pid))):
+            continue
+        try:
+            status = read_manifest(d).get("status")
+        except RunFolderError:
+            continue
+        if status == "interrupted" and not _foreign(d):
+            _remove_run(d)
+
+
+def _exchange(a: pathlib.Path, b: pathlib.Path) -> bool:
+    """Swap two paths in one step (Linux ``renameat2(RENAME_EXCHANGE)``); False where unavailable."""
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+
+    try:
+        fn = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    at_fdcwd, rename_exchange = -100, 2
+    return fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
+
+
+class StagedFolder:
+    """A run folder being written (:func:`run_folder`): write into :attr:`path`, then :meth:`finish`.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The temporary folder beside the target.
+    target : pathlib.Path
+        Where the folder goes when complete.
+    """
+
+    def __init__(self, path: pathlib.Path, target: pathlib.Path):
+        self.path, self.target, self.manifest = path, target, None
+
+    def finish(self, status: str = "ok", reason: str = "", scenario_hash: str | None = None,
+               extra: Mapping | None = None) -> pathlib.Path:
+        """Write the final manifest (the folder moves into place when the ``with`` block ends).
+
+        Parameters
+        ----------
+        status, reason, scenario_hash, extra
+            As :func:`write_manifest` takes them.
+
+        Returns
+        -------
+        pathlib.Path
+            The manifest.
+        """
+        self.manifest = write_manifest(self.path, status=status, reason=reason, scenario_hash=scenario_hash,
+                                       extra=extra)
+        return self.manifest
+
+
+@contextlib.contextmanager
+def run_folder(out):
+    """Write a run folder as one unit (module docstring): a temporary folder, moved into place.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The folder the run goes to; an existing one is replaced whole if
+        everything in it is a run's.
+
+    Yields
+    ------
+    StagedFolder
+        Write into ``.path``; call ``.finish(status, reason, ...)`` before
+        the block ends (a block left without it is finished ``ok``). A block
+        left by an exception removes the temporary folder: ``out`` stays as it was.
+
+    Raises
+    ------
+    RunFolderError
+        ``out`` is a file, lies under a file, or holds files that are not a run's.
+    """
+    out = pathlib.Path(out)
+    _check_target(out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise RunFolderError(f"{out}: a part of its path is a file, not a folder") from None
+    _clean_stale(out)
+    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    stage = StagedFolder(tmp, out)
+    try:
+        write_manifest(tmp, status="interrupted", reason=f"the run (process {os.getpid()}) did not finish")
+        yield stage
+        if stage.manifest is None:
+            stage.finish("ok")
+        _check_target(out)
+        if not out.exists():
+            os.rename(tmp, out)
+        elif _exchange(tmp, out):
+            _remove_run(tmp)  # now the old run
+        else:
+            old = out.parent / f".{out.name}.old-{os.getpid()}"
+            os.rename(out, old)
+            os.rename(tmp, out)
+            _remove_run(old)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _write_run_files(result, folder: pathlib.Path, metrics, fmt: str) -> dict:
+    if fmt not in ("parquet", "csv"):
+        raise ValueError(f"fmt must be 'parquet' or 'csv', got {fmt!r}")
+    desc = run_description(result) if not isinstance(result, RunData) else dict(result.description)
+    if metrics is None:
+        metrics = result.metrics if isinstance(result, RunData) else run_metrics(result)
+    ts = write_table(run_frame(result), folder / TIMESERIES_FILE, fmt=fmt, metadata=desc)
+    mpath = folder / METRICS_FILE
+    _atomic_write_text(mpath, json.dumps(_clean({"metrics": dict(metrics), "run": desc}), indent=2,
+                                         default=_json_default) + "\n")
+    return {"timeseries": ts, "metrics": mpath}
+
+
+def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "parquet",
+              scenario_hash: str | None = None) -> dict:
+    """Write a run's time series, its metrics and the manifest as one folder (:func:`run_folder`).
 
     Parameters
     ----------
     result : RunResult or RunData
         The run.
     out_dir : str or os.PathLike
-        Folder (created if missing).
+        The folder (created, or replaced whole when it holds a run).
     metrics : dict, optional
         The metrics to store (default :func:`run_metrics` of the run).
     fmt : {"parquet", "csv"}
         Table format; ``"parquet"`` falls back to CSV without pyarrow.
+    scenario_hash : str, optional
+        The scenario's content hash, recorded in the manifest.
 
     Returns
     -------
     dict
-        ``{"timeseries": path, "metrics": path}``.
+        ``{"timeseries": path, "metrics": path, "manifest": path}``.
 
     Raises
     ------
     ValueError
         An unknown format.
+    RunFolderError
+        ``out_dir`` cannot hold the run (a file, or a folder with files that are not a run's).
     """
     if fmt not in ("parquet", "csv"):
         raise ValueError(f"fmt must be 'parquet' or 'csv', got {fmt!r}")
     out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    desc = run_description(result) if not isinstance(result, RunData) else dict(result.description)
-    if metrics is None:
-        metrics = result.metrics if isinstance(result, RunData) else run_metrics(result)
-    ts = write_table(run_frame(result), out / TIMESERIES_FILE, fmt=fmt, metadata=desc)
-    mpath = out / METRICS_FILE
-    mpath.write_text(json.dumps(_clean({"metrics": dict(metrics), "run": desc}), indent=2,
-                                default=_json_default) + "\n")
-    return {"timeseries": ts, "metrics": mpath}
+    with run_folder(out) as stage:
+        files = _write_run_files(result, stage.path, metrics, fmt)
+        stage.finish("ok", scenario_hash=scenario_hash)
+    return {k: out / v.name for k, v in {**files, "manifest": stage.manifest}.items()}
 
 
 def read_run(out_dir) -> RunData:
-    """Read a run written by :func:`write_run`.
+    """Read a run written by :func:`write_run` (or ``amsv run``), checked against its manifest.
 
     Parameters
     ----------
@@ -341,20 +740,32 @@ def read_run(out_dir) -> RunData:
     Returns
     -------
     RunData
-        ``t``, ``signals``, ``metrics`` and ``description`` as written.
+        ``t``, ``signals``, ``metrics``, ``description`` and ``manifest`` as written.
 
     Raises
     ------
+    RunFolderError
+        Files that disagree with the manifest, or a run whose status is not
+        ``ok`` (the message names the status and its reason).
     FileNotFoundError
         No time series in the folder.
     """
     out = pathlib.Path(out_dir)
-    frame, meta = read_table(out / TIMESERIES_FILE, with_metadata=True)
+    manifest = {}
+    if (out / MANIFEST_FILE).exists():
+        manifest = check_folder(out)
+        names = [n for n in manifest["files"] if n.startswith(TIMESERIES_FILE + ".") and n[-4:] in (".csv", "quet")]
+        if not names:
+            raise RunFolderError(f"{out}: the manifest lists no time series (status {manifest['status']!r})")
+        ts = out / names[0]
+    else:  # a folder of an older version: no checks possible
+        ts = out / TIMESERIES_FILE
+    frame, meta = read_table(ts, with_metadata=True)
     mfile = out / METRICS_FILE
     stored = json.loads(mfile.read_text()) if mfile.exists() else {}
     t = frame["t"].to_numpy(dtype=float)
     signals = {c: frame[c].to_numpy(dtype=float) for c in frame.columns if c != "t"}
-    return RunData(t, signals, stored.get("metrics", {}), stored.get("run", meta))
+    return RunData(t, signals, stored.get("metrics", {}), stored.get("run", meta), manifest)
 
 
 def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None = None) -> pathlib.Path:
@@ -375,7 +786,7 @@ def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None =
     Returns
     -------
     pathlib.Path
-        The file written.
+        The file written (atomically: a temporary name, then renamed).
     """
     p = pathlib.Path(path)
     meta = json.dumps(_clean(dict(metadata or {})), default=_json_default)
@@ -386,12 +797,16 @@ def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None =
         p = p.with_suffix(".parquet")
         table = pa.Table.from_pandas(frame, preserve_index=False)
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"amsv": meta.encode()})
-        pq.write_table(table, p)
+        tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+        pq.write_table(table, tmp)
+        os.replace(tmp, p)
         return p
     p = p.with_suffix(".csv")
-    frame.to_csv(p, index=False, float_format=None)
     if metadata:
-        p.with_suffix(".json").write_text(meta + "\n")
+        _atomic_write_text(p.with_suffix(".json"), meta + "\n")
+    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+    frame.to_csv(tmp, index=False, float_format=None)
+    os.replace(tmp, p)
     return p
 
 

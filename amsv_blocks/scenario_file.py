@@ -78,9 +78,10 @@ from amsv_blocks.scenario_toml import (
     load_scenario,
     parse_scenario,
     scenario_files,
+    scenario_hash,
     scenario_to_toml,
 )
-from amsv_blocks.systems.case import PlannedRoute, actuator_limits, plan_route, run_case
+from amsv_blocks.systems.case import CaseCheck, PlannedRoute, actuator_limits, check_case, plan_route, run_case
 
 __all__ = [
     "SCHEMA",
@@ -90,10 +91,13 @@ __all__ = [
     "load_scenario",
     "parse_scenario",
     "scenario_to_toml",
+    "scenario_hash",
     "dump_scenario",
     "PlannedRoute",
     "plan_route",
     "run_case",
+    "check_case",
+    "CaseCheck",
     "actuator_limits",
     "vessel_models",
     "guidance_laws",

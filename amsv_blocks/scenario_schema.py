@@ -76,6 +76,8 @@ class Key:
         Fewest rows of a ``"points"`` array.
     unit : str
         The unit in the file (documentation and messages).
+    why : str
+        Where the range comes from (added to an out-of-range message).
     """
 
     kind: str
@@ -87,10 +89,11 @@ class Key:
     columns: tuple = (2,)
     min_rows: int = 1
     unit: str = ""
+    why: str = ""
 
 
-def _f(low=None, high=None, open_low=False, open_high=False, unit=""):
-    return Key("float", low, high, open_low, open_high, unit=unit)
+def _f(low=None, high=None, open_low=False, open_high=False, unit="", why=""):
+    return Key("float", low, high, open_low, open_high, unit=unit, why=why)
 
 
 #: Table -> key -> :class:`Key`. ``guidance`` also takes any block parameter of its loop;
@@ -114,9 +117,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "actuator_limits": Key("bool"),
     },
     "sea": {
-        "hs": _f(0.0, 20.0, open_low=True, unit="m"),
+        "hs": _f(0.0, 14.0, open_low=True, unit="m",
+                 why="the top of the WMO sea-state code, sea state 9 'phenomenal': the linear wave loads and "
+                     "the low-speed vessel model mean nothing beyond it"),
         "seed": Key("int", 0, 2**32 - 1),
-        "current_speed": _f(0.0, 5.0, unit="m/s"),
+        "current_speed": _f(0.0, 5.0, unit="m/s", why="and below [run] speed"),
         "current_dir_deg": _f(-360.0, 360.0, unit="deg"),
         "drift_scale": _f(0.0, 100.0),
     },
@@ -201,7 +206,8 @@ def _check_range(where: _Where, name: str, v: float, spec: Key):
         hi = "inf" if spec.high is None else f"{spec.high:g}"
         br = ("(" if spec.open_low else "[") + f"{lo}, {hi}" + (")" if spec.open_high or spec.high is None else "]")
         unit = f" {spec.unit}" if spec.unit else ""
-        raise where.error(name, v, f"out of range, must lie in {br}{unit}")
+        why = f" ({spec.why})" if spec.why else ""
+        raise where.error(name, v, f"out of range, must lie in {br}{unit}{why}")
 
 
 def _check_value(where: _Where, name: str, v: Any, spec: Key) -> Any:
@@ -353,6 +359,10 @@ class ScenarioFile:
         The file name (or ``"<string>"``).
     base_dir : str
         Directory that relative image names are read from.
+    steady_start_auto : bool
+        The file gave neither ``[run] steady_start`` nor ``duration``: the
+        steady-state window then starts at ``min(600 s, half the run)`` once
+        the route, and so the run's length, is known (:meth:`steady_start`).
     """
 
     scenario: Any
@@ -364,6 +374,7 @@ class ScenarioFile:
     description: str = ""
     source: str = dataclasses.field(default="<string>", compare=False)
     base_dir: str = dataclasses.field(default=".", compare=False)
+    steady_start_auto: bool = False
 
     @property
     def guidance(self) -> str:
@@ -384,6 +395,26 @@ class ScenarioFile:
     def vessel_model(self) -> str:
         """The vessel model (``scenario.vessel_model``)."""
         return self.scenario.vessel_model
+
+    def steady_start(self, t_final: float) -> float:
+        """Start of the steady-state metrics window of a run ``t_final`` seconds long.
+
+        Parameters
+        ----------
+        t_final : float
+            The run's length (s).
+
+        Returns
+        -------
+        float
+            ``[run] steady_start`` as given (or set from ``duration``), or
+            with :attr:`steady_start_auto` ``min(600 s, t_final / 2)``.
+        """
+        if self.steady_start_auto:
+            from amsv_blocks.systems.scenario import PAPER_SCENARIO
+
+            return min(PAPER_SCENARIO.steady_start_s, 0.5 * float(t_final))
+        return float(self.scenario.steady_start_s)
 
     # -- derived ---------------------------------------------------------------------
     def global_path(self):
@@ -414,6 +445,11 @@ class ScenarioFile:
         -------
         ObstacleSet or OccupancyMap or None
             Circles and polygons as an ``ObstacleSet``; a map as its ``OccupancyMap``.
+
+        Raises
+        ------
+        ScenarioFileError
+            An image that is missing or cannot be read as an image.
         """
         from amsv_blocks.avoidance import CircleObstacle, ObstacleSet, OccupancyMap, PolygonObstacle, load_map
 
@@ -424,8 +460,15 @@ class ScenarioFile:
             return load_map(first["map"]).map
         if "image" in first:
             img = pathlib.Path(self.base_dir) / first["image"]
-            return OccupancyMap.from_image(img, first["resolution"], tuple(first.get("origin", (0.0, 0.0))),
-                                           name=first.get("name", img.stem))
+            try:
+                return OccupancyMap.from_image(img, first["resolution"], tuple(first.get("origin", (0.0, 0.0))),
+                                               name=first.get("name", img.stem))
+            except FileNotFoundError:
+                raise ScenarioFileError(f'{self.source}: [[obstacles]] #1 image = "{first["image"]}": '
+                                        f"no such file ({img})") from None
+            except (OSError, SyntaxError, ValueError) as exc:  # PIL: unreadable, not an image, ...
+                raise ScenarioFileError(f'{self.source}: [[obstacles]] #1 image = "{first["image"]}": '
+                                        f"cannot be read as an image ({type(exc).__name__}: {exc})") from None
         items = []
         for ob in self.obstacles:
             if "circle" in ob:

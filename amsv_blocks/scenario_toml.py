@@ -30,7 +30,8 @@ from amsv_blocks.scenario_schema import (
     _Where,
 )
 
-__all__ = ["load_scenario", "parse_scenario", "scenario_to_toml", "dump_scenario", "scenario_files", "builtin_scenario"]
+__all__ = ["load_scenario", "parse_scenario", "scenario_to_toml", "scenario_hash", "dump_scenario", "scenario_files",
+           "builtin_scenario"]
 
 
 def load_scenario(path) -> ScenarioFile:
@@ -187,6 +188,7 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         fields["steady_start_s"] = min(PAPER_SCENARIO.steady_start_s, 0.5 * run["duration"])
     scenario = _make_scenario(where, {k: v for k, v in fields.items() if v is not None}, gains)
     return ScenarioFile(
+        steady_start_auto="steady_start" not in run and run.get("duration") is None,
         scenario=scenario,
         planner_options=planner_options,
         avoidance=avoidance,
@@ -292,8 +294,10 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     known = set().union(*loop_param_keys(sf.guidance, True).values())
     gains = sorted((k, v) for k, v in dict(sc.params).items() if k in known)
     table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward))] + gains)
+    # an automatic window start (no steady_start, no duration) stays automatic: min(600 s, half the run)
+    steady = None if sf.steady_start_auto else float(sc.steady_start_s)
     table("run", [("speed", float(sc.u_cruise)), ("duration", sc.t_final_s), ("dt", float(sc.dt_s)),
-                  ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", float(sc.steady_start_s)),
+                  ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", steady),
                   ("end_margin", float(sc.end_margin_m))])
     table("sensors", [("navigation", bool(sc.navigation)), ("noise", bool(sc.sensor_noise)),
                       ("gyro_bias_degps", float(sc.gyro_bias_degps))])
@@ -304,6 +308,38 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     for ob in sf.obstacles:
         lines.extend(["", "[[obstacles]]"] + [f"{k} = {_toml_value(v)}" for k, v in ob.items()])
     return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def scenario_hash(sf: ScenarioFile, *, ignore_seed: bool = False) -> str:
+    """The scenario's content hash: SHA-256 of its normalised TOML and of its obstacle images.
+
+    The normalised TOML is :func:`scenario_to_toml` of the case (every default
+    written out, so a file and its written-out form hash alike) without the
+    free-text ``name`` and ``description``; an image obstacle adds the bytes
+    of its image.
+
+    Parameters
+    ----------
+    sf : ScenarioFile
+        The case.
+    ignore_seed : bool
+        Hash with the ``[sea] seed`` left out (a campaign sets the seed per row).
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
+    import hashlib
+
+    sc = dataclasses.replace(sf.scenario, seed=0) if ignore_seed else sf.scenario
+    text = scenario_to_toml(dataclasses.replace(sf, scenario=sc, name="", description=""))
+    h = hashlib.sha256(text.encode("utf-8"))
+    for ob in sf.obstacles:
+        if "image" in ob:
+            img = pathlib.Path(sf.base_dir) / ob["image"]
+            h.update(img.read_bytes() if img.is_file() else b"<missing image>")
+    return h.hexdigest()
 
 
 def dump_scenario(sf: ScenarioFile, path) -> pathlib.Path:

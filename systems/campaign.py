@@ -22,9 +22,28 @@ Rows are ordered by the task list, not by completion, and every number in a
 row comes from its seed only, so the same tasks give the same table
 (``wall_time_s`` aside, the one column measured rather than computed).
 
+Rows are keyed by **content** when the tasks carry it (:meth:`Task.of`'s
+``scenario``, ``step`` and ``version``: the scenario's normalised content
+hash, the RK4 step and the package version): the key is then the law, the
+scenario hash, the seed, the gains, the step and the version, so a resumed
+campaign whose scenario was edited runs the changed rows afresh instead of
+reusing the old ones, and a moved file keeps its rows. Without them the key
+is the law, the regime label, the seed and the gains. :func:`run_campaign`
+says how many rows it reused (``DataFrame.attrs["reused"]``) and, with
+``keep_other_rows=False``, how many rows of other tasks it dropped
+(``attrs["discarded"]``). The table's metadata (``metadata=``: Parquet
+schema metadata, or a ``.json`` beside a CSV, as
+:func:`amsv_blocks.results.write_table` stores it) records what it came
+from, e.g. the scenario's hash and TOML text, and its ``status``:
+``interrupted`` while rows are pending, ``ok`` or ``diverged`` at the end.
+
 Columns: ``key``, ``law``, ``regime``, ``seed``, ``gains`` (JSON, sorted
 keys), one ``gain_<name>`` per gain (NaN where a law has no such gain),
-the run function's keys, ``diverged``, ``diverged_reason``, ``wall_time_s``.
+with content keys ``scenario``, ``step``, ``package_version``; the run
+function's keys, ``diverged``, ``status`` (``ok``, ``diverged`` or
+``invalid``: a run that finished but does not mean what it claims, e.g. it
+reached the route's end), ``diverged_reason`` (the reason of either),
+``wall_time_s``.
 """
 
 from __future__ import annotations
@@ -47,6 +66,7 @@ __all__ = [
     "run_campaign",
     "read_table",
     "write_table",
+    "read_metadata",
     "toy_run",
     "compare_tables",
     "client_map",
@@ -77,9 +97,13 @@ class Task:
     regime: str
     seed: int
     gains: tuple = ()
+    scenario: str = ""
+    step: float | None = None
+    version: str = ""
 
     @classmethod
-    def of(cls, law: str, regime: str, seed: int, gains: Mapping | None = None) -> "Task":
+    def of(cls, law: str, regime: str, seed: int, gains: Mapping | None = None, *, scenario: str = "",
+           step: float | None = None, version: str = "") -> "Task":
         """A task with its gains given as a mapping.
 
         Parameters
@@ -90,6 +114,13 @@ class Task:
             Wave seed.
         gains : Mapping, optional
             Gain name -> value.
+        scenario : str
+            The scenario's content hash (:func:`amsv_blocks.scenario_toml.scenario_hash`):
+            with it the row is keyed by content, not by the regime label.
+        step : float, optional
+            The RK4 step (s), part of the key.
+        version : str
+            The package version, part of the key.
 
         Returns
         -------
@@ -99,7 +130,10 @@ class Task:
         for k, v in items:
             if not math.isfinite(v):
                 raise ValueError(f"Task: gain {k!r} must be finite, got {v!r}")
-        return cls(str(law), str(regime), int(seed), items)
+        if step is not None and not (math.isfinite(float(step)) and float(step) > 0):
+            raise ValueError(f"Task: step must be a positive number (s), got {step!r}")
+        return cls(str(law), str(regime), int(seed), items, str(scenario), None if step is None else float(step),
+                   str(version))
 
     def gains_dict(self) -> dict:
         """The gains as a dict.
@@ -113,9 +147,33 @@ class Task:
 
     @property
     def key(self) -> str:
-        """Identity of the row: law, regime, seed and the gains (exact floats)."""
+        """Identity of the row: law, regime (or the scenario's hash), seed, gains, step and version.
+
+        Floats as exact hex; with a scenario hash the regime label is left out
+        (the content names the case, not where its file lies).
+        """
         g = json.dumps({k: float.hex(v) for k, v in self.gains}, sort_keys=True)
-        return f"{self.law}|{self.regime}|{self.seed}|{g}"
+        if not (self.scenario or self.step is not None or self.version):
+            return f"{self.law}|{self.regime}|{self.seed}|{g}"
+        where = f"scenario={self.scenario}" if self.scenario else self.regime
+        step = "" if self.step is None else float.hex(self.step)
+        return f"{self.law}|{where}|{self.seed}|{g}|dt={step}|v={self.version}"
+
+    def content_columns(self) -> dict:
+        """The row's content columns (``scenario``, ``step``, ``package_version``) that the task sets.
+
+        Returns
+        -------
+        dict
+        """
+        out = {}
+        if self.scenario:
+            out["scenario"] = self.scenario
+        if self.step is not None:
+            out["step"] = self.step
+        if self.version:
+            out["package_version"] = self.version
+        return out
 
 
 def make_tasks(
@@ -123,6 +181,7 @@ def make_tasks(
     regimes: Sequence[str],
     seeds: Iterable[int],
     gains: Mapping | None = None,
+    **content,
 ) -> list[Task]:
     """The full factorial task list, in a fixed order (regime, law, seed).
 
@@ -134,6 +193,8 @@ def make_tasks(
         Wave seeds.
     gains : Mapping, optional
         ``{(law, regime): gains}`` or ``{law: gains}`` (gains a mapping).
+    **content
+        ``scenario``, ``step``, ``version`` of :meth:`Task.of` (the same for every task).
 
     Returns
     -------
@@ -152,7 +213,7 @@ def make_tasks(
     for regime in regimes:
         for law in laws:
             g = gains.get((law, regime), gains.get(law, {}))
-            out.extend(Task.of(law, regime, s, g) for s in seeds)
+            out.extend(Task.of(law, regime, s, g, **content) for s in seeds)
     return out
 
 
@@ -178,15 +239,22 @@ def run_task(run_fn: Callable, task: Task) -> dict:
         result = dict(run_fn(task.law, task.regime, task.seed, task.gains_dict()))
         reason = str(result.pop("diverged_reason", "")) if result.get("diverged") else ""
     except SimulationDiverged as exc:
-        result, reason = {"diverged": True}, str(exc)
+        notes = " ".join(getattr(exc, "__notes__", []))
+        result, reason = {"diverged": True}, " ".join(f"{exc} {notes}".split())
+    status = str(result.pop("status", "")) or ("diverged" if result.get("diverged") else "ok")
+    if status not in ("ok", "diverged", "invalid"):
+        raise ValueError(f"run_task: status must be 'ok', 'diverged' or 'invalid', got {status!r}")
+    if status == "invalid":
+        reason = str(result.pop("diverged_reason", "")) or "invalid"
     row = {"key": task.key, "law": task.law, "regime": task.regime, "seed": task.seed,
-           "gains": json.dumps(task.gains_dict(), sort_keys=True)}
+           "gains": json.dumps(task.gains_dict(), sort_keys=True), **task.content_columns()}
     row.update({f"gain_{k}": v for k, v in task.gains})
     for k, v in result.items():
         if k in row:
             raise ValueError(f"run_task: the run function returned the reserved column {k!r}")
         row[k] = v
     row["diverged"] = bool(result.get("diverged", False))
+    row["status"] = status
     row["diverged_reason"] = reason
     row["wall_time_s"] = time.perf_counter() - t0
     return row
@@ -226,7 +294,7 @@ def read_table(path) -> "pandas.DataFrame":
     return pd.read_csv(path, keep_default_na=True, dtype={"diverged_reason": str}).fillna({"diverged_reason": ""})
 
 
-def write_table(df, path) -> None:
+def write_table(df, path, metadata: Mapping | None = None) -> None:
     """Write the table atomically (temporary file, then rename).
 
     Parameters
@@ -235,16 +303,36 @@ def write_table(df, path) -> None:
         The table.
     path : str or Path
         ``*.parquet`` (pyarrow) or ``*.csv``.
+    metadata : Mapping, optional
+        JSON-able description stored with the table (:func:`amsv_blocks.results.write_table`).
     """
+    from amsv_blocks import results
+
     path = Path(path)
     fmt = _format(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    if fmt == "parquet":
-        df.to_parquet(tmp, engine="pyarrow", index=False)
-    else:
-        df.to_csv(tmp, index=False)
-    os.replace(tmp, path)
+    results.write_table(df, path, fmt=fmt, metadata=metadata)
+
+
+def read_metadata(path) -> dict:
+    """The description stored with a campaign table (``{}`` when it has none or does not exist).
+
+    Parameters
+    ----------
+    path : str or Path
+        ``*.parquet`` or ``*.csv``.
+
+    Returns
+    -------
+    dict
+    """
+    from amsv_blocks import results
+
+    path = Path(path)
+    _format(path)
+    if not path.exists():
+        return {}
+    return results.read_table(path, with_metadata=True)[1]
 
 
 def _ordered(rows: list, tasks: Sequence[Task]):
@@ -258,6 +346,10 @@ def _ordered(rows: list, tasks: Sequence[Task]):
     return df
 
 
+def _finished_status(rows: list) -> str:
+    return "diverged" if any(r.get("status", "diverged" if r.get("diverged") else "ok") != "ok" for r in rows) else "ok"
+
+
 def run_campaign(
     run_fn: Callable,
     tasks: Sequence[Task],
@@ -268,6 +360,9 @@ def run_campaign(
     threads_per_worker: int = 1,
     progress: bool = True,
     checkpoint_every: int = 1,
+    in_process: bool = False,
+    keep_other_rows: bool = True,
+    metadata: Mapping | None = None,
 ) -> "pandas.DataFrame":
     """Run the tasks not yet in the table at ``path`` on Dask; return the whole table.
 
@@ -289,19 +384,28 @@ def run_campaign(
         Show a progress bar (tqdm) over the pending rows.
     checkpoint_every : int
         Rows between writes of the table.
+    in_process : bool
+        Run the pending tasks one after the other in this process (no Dask);
+        the same rows, resumable the same way.
+    keep_other_rows : bool
+        Keep the rows of the table that belong to no task (after the tasks'
+        rows); ``False`` drops them (a table of exactly these tasks).
+    metadata : Mapping, optional
+        Stored with the table, with ``status`` (``interrupted`` while rows
+        are pending, then ``ok`` or ``diverged``) and ``rows``.
 
     Returns
     -------
     pandas.DataFrame
-        Every row of the table, in task order (rows of other tasks found
-        in the file are kept, after them).
+        Every row of the table, in task order; ``attrs["reused"]`` is the
+        number of rows read back instead of run, ``attrs["discarded"]`` the
+        rows of other tasks dropped.
 
     Raises
     ------
     ValueError
         Duplicate task keys, a bad suffix, ``n_workers < 1``.
     """
-    from distributed import Client, LocalCluster, as_completed
     from tqdm.auto import tqdm
 
     path = Path(path)
@@ -313,10 +417,46 @@ def run_campaign(
         raise ValueError(f"n_workers and checkpoint_every must be >= 1, got {n_workers}, {checkpoint_every}")
     old = read_table(path)
     rows = old.to_dict("records") if len(old) else []
+    wanted = set(keys)
+    discarded = 0
+    if not keep_other_rows:
+        discarded = sum(r["key"] not in wanted for r in rows)
+        rows = [r for r in rows if r["key"] in wanted]
     done = {r["key"] for r in rows}
+    reused = len(done & wanted)
     pending = [t for t in tasks if t.key not in done]
+
+    def write(status: str):
+        df = _ordered(rows, tasks)
+        write_table(df, path, metadata={**dict(metadata or {}), "status": status, "rows": len(df)})
+        return df
+
+    def finish():
+        df = write(_finished_status(rows) if not pending_left() else "interrupted")
+        df.attrs.update(reused=reused, discarded=discarded)
+        return df
+
+    finished = set()
+
+    def pending_left() -> bool:
+        return any(t.key not in finished for t in pending)
+
     if not pending:
-        return _ordered(rows, tasks)
+        return finish()
+    if in_process:
+        since = 0
+        with tqdm(total=len(pending), desc="campaign", unit="run", disable=not progress) as bar:
+            for t in pending:
+                rows.append(run_task(run_fn, t))
+                finished.add(t.key)
+                bar.update(1)
+                since += 1
+                if since >= checkpoint_every:
+                    write("interrupted" if pending_left() else _finished_status(rows))
+                    since = 0
+        return finish()
+
+    from distributed import Client, LocalCluster, as_completed
 
     cluster = None
     if scheduler is None:
@@ -330,15 +470,15 @@ def run_campaign(
         since = 0
         with tqdm(total=len(pending), desc="campaign", unit="run", disable=not progress) as bar:
             for fut in as_completed(futures):
-                rows.append(fut.result())
+                row = fut.result()
+                rows.append(row)
+                finished.add(row["key"])
                 bar.update(1)
                 since += 1
                 if since >= checkpoint_every:
-                    write_table(_ordered(rows, tasks), path)
+                    write("interrupted" if pending_left() else _finished_status(rows))
                     since = 0
-        df = _ordered(rows, tasks)
-        write_table(df, path)
-        return df
+        return finish()
     finally:
         client.close()
         if cluster is not None:

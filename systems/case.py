@@ -4,13 +4,16 @@
 :class:`~amsv_blocks.scenario_schema.ScenarioFile` through its poses and,
 with obstacles, around them; :func:`run_case` builds the file's loop on that
 path and simulates it (``run_scenario`` on the avoided path), with a
-progress bar on request.
+progress bar on request. :func:`check_case` is every check a run makes
+before it starts (``amsv validate`` runs it, and so does :func:`run_case`):
+a file that validates runs.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -21,7 +24,16 @@ from amsv_blocks.simulate import SimulationDiverged
 
 from .run import run_scenario
 
-__all__ = ["PlannedRoute", "plan_route", "actuator_limits", "run_case"]
+__all__ = ["PlannedRoute", "plan_route", "actuator_limits", "run_case", "CaseCheck", "check_case", "route_end_time",
+           "MEMORY_COPIES", "METRIC_SIGNALS"]
+
+#: Peak memory of a run over the bare size of its signals (float64, every sample of every output
+#: and state): the simulator's arrays, the result's signals and the table written from them.
+#: Measured 2.9 on a 4000 s paper run (320,001 samples x 58 columns: 148 MB of signals, 432 MB peak).
+MEMORY_COPIES = 3.0
+
+#: The signals the metrics and figures of ``amsv run`` read.
+METRIC_SIGNALS = ("y_e", "x_e", "s", "x", "y", "psi", "u", "v", "r", "beta", "beta_hat", "tau_u", "tau_r")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,6 +129,156 @@ def actuator_limits(sf: ScenarioFile) -> dict:
             "tau_r_max": float(params.get("tau_r_max", SUPPLY_TAU_R_MAX if on else math.inf))}
 
 
+@dataclasses.dataclass(frozen=True)
+class CaseCheck:
+    """What :func:`check_case` found: the route, the run's length and window, its size.
+
+    Attributes
+    ----------
+    route : PlannedRoute
+        The route, planned around the obstacles.
+    t_final_s : float
+        The run's length (s).
+    steady_start_s : float
+        Start of the steady-state metrics window (s).
+    n_samples, n_signals : int
+        Samples of the run and signals (outputs and states) kept per sample.
+    memory_bytes : float
+        Estimated peak memory of the run (:data:`MEMORY_COPIES` times its signals).
+    """
+
+    route: PlannedRoute
+    t_final_s: float
+    steady_start_s: float
+    n_samples: int
+    n_signals: int
+    memory_bytes: float
+
+
+def _available_memory() -> float:
+    """Bytes of memory available (``MemAvailable``; the physical memory where that is unknown)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return math.inf
+
+
+def _gb(n: float) -> str:
+    return f"{n / 1e9:.3g} GB"
+
+
+def check_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, available_bytes: float | None = None) -> CaseCheck:
+    """Every check a run of the case makes before it starts, without running it.
+
+    The route is planned around the obstacles (an obstacle on a pose or an
+    unreadable image is refused here), the loop is built (the blocks'
+    validators check the gains), the start point and the run's length are
+    checked against the route (a run that would sail past the route's end is
+    refused, with the time the route takes), the steady-state window against
+    :data:`amsv_blocks.metrics.MIN_WINDOW_S`, and the run's memory against
+    what the machine has.
+
+    Parameters
+    ----------
+    sf : ScenarioFile
+        The case.
+    route : PlannedRoute, optional
+        From :func:`plan_route` (planned here if not given).
+    available_bytes : float, optional
+        Memory the run may use (default: the machine's available memory).
+
+    Returns
+    -------
+    CaseCheck
+
+    Raises
+    ------
+    ScenarioFileError
+        The first problem found, naming the file, the key and the value.
+    """
+    from amsv_blocks.metrics import MIN_WINDOW_S
+    from amsv_blocks.scenario_schema import _Where
+
+    from .loops import build_loop
+
+    where = _Where(sf.source)
+    sc = sf.scenario
+    try:
+        loop = build_loop(sf.guidance, sf.global_path(), sf.loop_params(), **sc.loop_options())
+    except ScenarioFileError:
+        raise
+    except ValueError as exc:
+        key = "[ship] model" if "vessel model" in str(exc) else "[guidance]"
+        raise ScenarioFileError(f"{sf.source}: {key}: the loop cannot be built: {exc}") from None
+    route = plan_route(sf) if route is None else route
+    length = float(route.path.length)
+    if not sc.s0_m < length:
+        raise where.error("[run] s0", sc.s0_m, f"lies at or past the end of the route ({length:.0f} m)")
+    if sc.t_final_s is None:
+        run = length - sc.s0_m - sc.end_margin_m
+        if run <= 10.0 * sc.dt_s * sc.u_cruise:
+            raise where.error("[run] end_margin", sc.end_margin_m,
+                              f"the route ({length:.0f} m) is too short for s0 = {sc.s0_m:g} m and "
+                              f"end_margin = {sc.end_margin_m:g} m")
+        t_final = round(math.floor(run / sc.u_cruise / sc.noise_dt_s) * sc.noise_dt_s, 9)
+    else:
+        t_final = float(sc.t_final_s)
+        t_route = (length - sc.s0_m) / sc.u_cruise
+        if t_final > t_route:
+            raise where.error("[run] duration", sc.t_final_s,
+                              f"longer than the route: its {length:.0f} m from s0 = {sc.s0_m:g} m take "
+                              f"{t_route:.0f} s at [run] speed = {sc.u_cruise:g} m/s, and the ship would sail on "
+                              f"past its end; give at most {math.floor(t_route):.0f} s, or leave duration out "
+                              f"(the run then ends end_margin = {sc.end_margin_m:g} m before the end)")
+    steady = sf.steady_start(t_final)
+    if t_final - steady < MIN_WINDOW_S:
+        key, value = (("[run] steady_start", steady) if not sf.steady_start_auto else ("[run] duration", t_final))
+        raise where.error(key, value, f"the steady-state metrics window [{steady:g}, {t_final:g}] s spans "
+                          f"{max(t_final - steady, 0.0):g} s, fewer than {MIN_WINDOW_S:g} s: start it earlier "
+                          "(steady_start) or run longer (duration)")
+    n_signals = len(set(loop.output_labels) | set(loop.state_labels)) + 1  # + t
+    n_samples = int(round(t_final / sc.dt_s)) + 1
+    need = float(n_samples) * n_signals * 8.0 * MEMORY_COPIES
+    avail = _available_memory() if available_bytes is None else float(available_bytes)
+    if need > 0.75 * avail:
+        fits = 0.75 * avail / (n_signals * 8.0 * MEMORY_COPIES) * sc.dt_s
+        keep = float(n_samples) * (len(METRIC_SIGNALS) + 1) * 8.0 * MEMORY_COPIES
+        fit_keep = "would fit" if keep <= 0.75 * avail else "would not fit either"
+        raise where.error("[run] duration", t_final,
+                          f"the run would keep {n_signals} signals x {n_samples:,} samples, about {_gb(need)} in "
+                          f"memory, and {_gb(avail)} are available: give at most {math.floor(fits):.0f} s (or "
+                          f"a larger dt); keeping only the {len(METRIC_SIGNALS)} signals the metrics and figures "
+                          f"read (keep = {list(METRIC_SIGNALS)}) would need {_gb(keep)}, which {fit_keep}")
+    return CaseCheck(route, t_final, steady, n_samples, n_signals, need)
+
+
+def route_end_time(result, path) -> float | None:
+    """When a run's path parameter reached the route's end (it stops there), or ``None``.
+
+    Parameters
+    ----------
+    result : RunResult
+        The run (its ``s`` signal).
+    path : ReferencePath
+        The route it followed.
+
+    Returns
+    -------
+    float or None
+        The first time (s) with ``s`` within 1 mm of the path's length.
+    """
+    s = np.asarray(result["s"], dtype=float)
+    at_end = np.nonzero(s >= float(path.length) - 1e-3)[0]
+    return float(result.t[at_end[0]]) if at_end.size else None
+
+
 def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int | None = None, vessel=None,
              params: Mapping | None = None, progress: bool = False):
     """Simulate a scenario file's case on its planned route.
@@ -149,19 +311,14 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     SimulationDiverged
         The run went non-finite or ``|y_e|`` passed the guard.
     ScenarioFileError
-        A route too short for its start point and end margin.
+        A case :func:`check_case` refuses (a route too short for its start
+        point and end margin, a duration past the route's end, ...).
     """
 
-    route = plan_route(sf) if route is None else route
-    sc = sf.scenario
-    if sc.t_final_s is None:
-        run = route.path.length - sc.s0_m - sc.end_margin_m
-        if run <= 10.0 * sc.dt_s * sc.u_cruise:
-            raise ScenarioFileError(f"{sf.source}: the route ({route.path.length:.0f} m) is too short for "
-                                    f"[run] s0 = {sc.s0_m:g} m and end_margin = {sc.end_margin_m:g} m")
-        t_final = round(math.floor(run / sc.u_cruise / sc.noise_dt_s) * sc.noise_dt_s, 9)
-    else:
-        t_final = sc.t_final_s
+    check = check_case(sf, route)
+    route, t_final = check.route, check.t_final_s
+    # the run's own window (an automatic one is known only now the route is)
+    sc = dataclasses.replace(sf.scenario, steady_start_s=check.steady_start_s)
     limits = {k: v for k, v in actuator_limits(sf).items() if math.isfinite(v)}
     try:
         return run_scenario(sc.guidance, sc, t_final=t_final, seed=seed, params={**limits, **dict(params or {})},

@@ -77,6 +77,7 @@ from __future__ import annotations
 
 import importlib
 import warnings
+from collections.abc import Mapping
 
 import control as ct
 import numpy as np
@@ -316,6 +317,9 @@ def build_loop(
     """
     _check_guidance(guidance)
     _check_options(navigation, wave_filter, track_filter)
+    if params is not None and not isinstance(params, Mapping):
+        raise ValueError(f"build_loop: params must be a mapping of block-parameter overrides (key -> value), "
+                         f"got {type(params).__name__}")
     filters = {"wave_filter": wave_filter, "track_filter": track_filter}
     per_block = _dispatch(guidance, params, navigation, vessel, **filters)
     per_block["actuator"] = actuator_params(per_block["actuator"], bool(actuator_limits))

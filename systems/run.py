@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -77,6 +78,13 @@ class RunResult:
             return self.signals[name]
         except KeyError:
             raise KeyError(f"no signal {name!r}; signals are {sorted(self.signals)}") from None
+
+
+def _real(name: str, value) -> float:
+    """A real number argument of :func:`run_scenario` (a ValueError naming it otherwise)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"run_scenario: {name} must be a number, got {value!r}")
+    return float(value)
 
 
 def _time_grid(t_final: float, step: float) -> np.ndarray:
@@ -380,17 +388,26 @@ def run_scenario(
         the loop's keys) or a value its block's validator refuses (named).
     """
     sc = PAPER_SCENARIO if scenario is None else scenario
+    if not isinstance(sc, Scenario):
+        raise ValueError(f"run_scenario: scenario must be a Scenario, got {type(sc).__name__}")
     guidance = sc.guidance if guidance is None else guidance
-    step = sc.dt_s if dt is None else float(dt)
+    step = sc.dt_s if dt is None else _real("dt", dt)
     if not (math.isfinite(step) and step > 0):
-        raise ValueError(f"dt must be positive, got {dt!r}")
+        raise ValueError(f"run_scenario: dt must be a positive number (s), got {dt!r}")
     ratio = sc.noise_dt_s / step
     if abs(ratio - round(ratio)) > 1e-9:
         raise ValueError(f"dt ({step}) must divide the noise sample time noise_dt_s ({sc.noise_dt_s})")
-    t_end = sc.t_final() if t_final is None else float(t_final)
+    t_end = sc.t_final() if t_final is None else _real("t_final", t_final)
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"run_scenario: t_final must be a positive finite number (s), got {t_final!r}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise ValueError(f"run_scenario: seed must be an integer >= 0, got {seed!r}")
     seed = sc.seed if seed is None else int(seed)
+    if params is not None and not isinstance(params, Mapping):
+        raise ValueError(f"run_scenario: params must be a mapping of block-parameter overrides, "
+                         f"got {type(params).__name__}")
     if mass_scale is not None:
-        sc = dataclasses.replace(sc, mass_scale=float(mass_scale))
+        sc = dataclasses.replace(sc, mass_scale=_real("mass_scale", mass_scale))
 
     t0 = time.perf_counter()
     block_params = {**sc.block_params(guidance), **(params or {})}

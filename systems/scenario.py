@@ -140,7 +140,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["PAPER_POSES", "PAPER_PARAMS", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
+__all__ = ["PAPER_POSES", "PAPER_PARAMS", "HS_MAX_M", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
 
 #: The five poses of Section 6.1: ``(x m, y m, heading rad, curvature 1/m)``.
 PAPER_POSES = (
@@ -203,6 +203,43 @@ def _frozen_params(params) -> tuple:
             raise ValueError(f"Scenario.params[{key!r}] must be a real number or None, got {value!r}")
         out[key] = value
     return tuple(sorted(out.items()))
+
+
+#: Largest significant wave height a scenario takes (m): the top of the WMO sea-state code
+#: (sea state 9, "phenomenal", is H_1/3 over 14 m). The wave loads are linear in H_1/3 and the
+#: supply vessel's model is a low-speed manoeuvring one; beyond this neither means anything.
+HS_MAX_M = 14.0
+
+
+def _check_meaning(sc) -> None:
+    """Refuse the physically meaningless (each message says where its bound comes from)."""
+    if sc.hs_m > HS_MAX_M:
+        raise ValueError(f"Scenario.hs_m = {sc.hs_m!r} m is above {HS_MAX_M:g} m, the top of the WMO sea-state "
+                         "code (sea state 9, phenomenal); the linear wave loads and the low-speed vessel "
+                         "model are not valid there")
+    if not sc.current_speed < sc.u_cruise:
+        raise ValueError(f"Scenario.current_speed = {sc.current_speed!r} m/s is not below the ship's speed "
+                         f"through the water u_cruise = {sc.u_cruise!r} m/s: against it the ship cannot make "
+                         "way over ground, and the path cannot be followed")
+    if isinstance(sc.seed, bool) or not isinstance(sc.seed, numbers.Integral) or sc.seed < 0:
+        raise ValueError(f"Scenario.seed must be an integer >= 0, got {sc.seed!r}")
+    if not abs(sc.y_e0_m) < sc.ye_guard_m:
+        raise ValueError(f"Scenario.y_e0_m = {sc.y_e0_m!r} m starts at or beyond the divergence guard "
+                         f"ye_guard_m = {sc.ye_guard_m:g} m (|y_e| past it stops a run as diverged)")
+    try:
+        rows = [tuple(p) for p in sc.poses]
+    except TypeError:
+        raise ValueError(f"Scenario.poses must be rows (x m, y m, heading rad[, curvature 1/m]), got {sc.poses!r}") from None
+    if len(rows) < 2:
+        raise ValueError(f"Scenario.poses needs at least two poses, got {len(rows)}")
+    for i, row in enumerate(rows):
+        if len(row) not in (3, 4) or not all(isinstance(v, numbers.Real) and not isinstance(v, bool)
+                                             and math.isfinite(v) for v in row):
+            raise ValueError(f"Scenario.poses[{i}] must be 3 or 4 finite numbers (x m, y m, heading rad"
+                             f"[, curvature 1/m]), got {row!r}")
+        if abs(row[2]) > 2.0 * math.pi:
+            raise ValueError(f"Scenario.poses[{i}] heading {row[2]!r} is beyond one turn: headings are in "
+                             f"radians here (did you mean math.radians({row[2]!r}) = {math.radians(row[2]):.4f}?)")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -369,6 +406,7 @@ class Scenario:
             raise ValueError(
                 f"Scenario.params: unknown block parameter(s) {unknown}; the blocks' keys are {sorted(known)}"
             )
+        _check_meaning(self)
 
     # -- parameters ---------------------------------------------------------------
     def with_params(self, **overrides) -> Scenario:

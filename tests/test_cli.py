@@ -15,6 +15,7 @@ from PIL import Image
 
 from amsv_blocks import results
 from amsv_blocks.cli import build_parser, main, parse_seeds
+from amsv_blocks.scenario_file import load_scenario
 
 SMALL = """\
 name = "small"
@@ -26,7 +27,7 @@ current_speed = 0.3
 current_dir_deg = 90
 [run]
 speed = 2.5
-duration = 40
+duration = 120
 y_e0 = 10
 [[obstacles]]
 circle = [300, 40, 30]
@@ -44,23 +45,26 @@ def test_run_writes_everything(small, tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(small), "--out", str(out), "--animate", "--frames", "6", "--quiet"]) == 0
     names = {p.name for p in out.iterdir()}
-    assert names >= {"track.png", "timeseries.png", "timeseries.parquet", "metrics.json", "path.json", "path.png",
-                     "scenario.toml", "animation.gif"}
+    assert names == {"track.png", "timeseries.png", "timeseries.parquet", "metrics.json", "path.json", "path.png",
+                     "scenario.toml", "animation.gif", "manifest.json"}
+    manifest = results.check_folder(out)  # every file listed, checksums agree, status ok
+    assert set(manifest["files"]) == names - {"manifest.json"} and manifest["status"] == "ok"
+    from amsv_blocks.scenario_file import scenario_hash
+
+    assert manifest["scenario_sha256"] == scenario_hash(load_scenario(small))
     with Image.open(out / "animation.gif") as im:
         assert im.n_frames == 6
     stored = json.loads((out / "metrics.json").read_text())
     run = results.read_run(out)
-    assert run.t[-1] == pytest.approx(40.0) and run.description["current_speed"] == 0.3
+    assert run.t[-1] == pytest.approx(120.0) and run.description["current_speed"] == 0.3
     # the metrics stored are those of the time series stored
-    again = results.run_metrics(run, steady_start_s=20.0)
+    again = results.run_metrics(run, steady_start_s=60.0)
     assert stored["metrics"]["ye_rms_m"] == pytest.approx(again["ye_rms_m"], rel=1e-12)
     assert stored["metrics"]["min_clearance_m"] > 0
     path = json.loads((out / "path.json").read_text())
     assert path["length_m"] > path["length_before_avoidance_m"]  # a detour around the rock
     assert len(path["avoidance"]) == 1
     # the written scenario is the case, every default spelt out
-    from amsv_blocks.scenario_file import load_scenario
-
     assert load_scenario(out / "scenario.toml") == load_scenario(small)
     assert "least clearance" in capsys.readouterr().out
 
@@ -104,15 +108,14 @@ def test_unavoidable_obstacle_and_missing_file(small, tmp_path, capsys):
 
 
 def test_campaign_in_process(small, tmp_path, capsys):
-    small.write_text(SMALL.replace("duration = 40", "duration = 10"))
     out = tmp_path / "camp"
     assert main(["campaign", str(small), "--seeds", "1-2", "5", "--out", str(out), "--quiet", "--in-process"]) == 0
     table, meta = results.read_table(out / "campaign", with_metadata=True)
-    assert list(table["seed"]) == [1, 2, 5] and meta["seeds"] == [1, 2, 5]
+    assert list(table["seed"]) == [1, 2, 5] and meta["seeds"] == [1, 2, 5] and meta["status"] == "ok"
     assert not table["diverged"].any()
     assert table["ye_rms_m"].nunique() == 3  # different seas, different errors
     # a row is the run of that seed
-    from amsv_blocks.scenario_file import load_scenario, plan_route, run_case
+    from amsv_blocks.scenario_file import plan_route, run_case
 
     sf = load_scenario(small)
     route = plan_route(sf)
@@ -124,7 +127,6 @@ def test_campaign_in_process(small, tmp_path, capsys):
 def test_campaign_on_dask_equals_in_process(small, tmp_path):
     campaign = pytest.importorskip("amsv_blocks.systems.campaign")
     pytest.importorskip("distributed")
-    small.write_text(SMALL.replace("duration = 40", "duration = 5"))
     assert main(["campaign", str(small), "--seeds", "3", "4", "--out", str(tmp_path / "a"), "--quiet"]) == 0
     dask_table = campaign.read_table(tmp_path / "a" / "campaign.parquet")
     assert main(["campaign", str(small), "--seeds", "3", "4", "--out", str(tmp_path / "b"), "--quiet",
@@ -191,7 +193,5 @@ def test_docs_example_is_a_short_valid_route(capsys):
     assert len(lines) <= 15
     assert main(["validate", str(example)]) == 0
     assert "1 obstacle(s)" in capsys.readouterr().out
-    from amsv_blocks.scenario_file import load_scenario
-
     sc = load_scenario(example).scenario
     assert sc.current_speed > 0 and len(sc.poses) == 3

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from amsv_blocks.scenario_file import (
@@ -223,8 +223,8 @@ def test_image_obstacle_relative_to_the_file(tmp_path):
 
 # ------------------------------------------------------------------------- property tests
 RANGES = {  # documented ranges: (low, high, low open, high open)
-    ("sea", "hs"): (0.0, 20.0, True, False),
-    ("sea", "current_speed"): (0.0, 5.0, False, False),
+    ("sea", "hs"): (0.0, 14.0, True, False),
+    ("sea", "current_speed"): (0.0, 3.0, False, True),  # below the default 3 m/s speed
     ("run", "speed"): (0.0, 15.0, True, False),
     ("ship", "mass_scale"): (0.0, 10.0, True, False),
     ("route", "min_shrink"): (0.0, 1.0, True, False),
@@ -274,6 +274,7 @@ def test_wrong_types_are_refused_with_the_key(which, junk):
     circles=st.lists(st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3), st.floats(1.0, 100.0)), max_size=2),
 )
 def test_round_trip_through_toml(pts, hs, seed, cur, cur_dir, speed, law, circles):
+    assume(cur < speed)  # a current at or above the ship's speed is refused
     data = {"name": "prop", "route": {"waypoints": [list(p) for p in pts]},
             "sea": {"hs": hs, "seed": seed, "current_speed": cur, "current_dir_deg": cur_dir},
             "guidance": {"law": law}, "run": {"speed": speed},
@@ -290,9 +291,9 @@ def test_round_trip_through_toml(pts, hs, seed, cur, cur_dir, speed, law, circle
 @pytest.mark.parametrize(
     "tables",
     [
-        {"run": {"duration": 10.0}, "guidance": {"law": "ilos", "sigma_ilos": 0.2}},
+        {"run": {"duration": 120.0}, "guidance": {"law": "ilos", "sigma_ilos": 0.2}},
         # a compass noise density without the navigation filter: it shapes the noise in both
-        {"run": {"duration": 10.0}, "sensors": {"noise": True}, "guidance": {"nav_sigma_psi": 0.05}},
+        {"run": {"duration": 120.0}, "sensors": {"noise": True}, "guidance": {"nav_sigma_psi": 0.05}},
     ],
     ids=["ilos-gain", "nav-noise-density"],
 )
@@ -317,7 +318,7 @@ def test_guidance_refuses_keys_with_their_own_place():
 def test_progress_run_in_pieces_is_the_same_run():
     from amsv_blocks.scenario_file import run_case
 
-    sf = parse_scenario(doc(run={"duration": 12.0}, obstacles=[{"circle": [300, 340, 20]}]))
+    sf = parse_scenario(doc(run={"duration": 120.0}, obstacles=[{"circle": [300, 340, 20]}]))
     a = run_case(sf)
     b = run_case(sf, progress=True)
     np.testing.assert_array_equal(a.t, b.t)

@@ -27,7 +27,7 @@ def test_tutorial_runs(tmp_path, monkeypatch, capsys):
             pytest.fail(f"tutorial block {i + 1} failed: {exc!r}\n{block}")
     out = capsys.readouterr().out
     # the refused file names its key, as the page says
-    assert "route.toml: [sea] hs = -2.0: out of range, must lie in (0, 20] m" in out
+    assert "route.toml: [sea] hs = -2.0: out of range, must lie in (0, 14] m" in out
     for name in ("route.toml", "out/timeseries.parquet", "out/metrics.json", "out/track.png",
                  "out/timeseries.png", "out/animation.gif"):
         assert (tmp_path / name).exists(), name
