@@ -106,3 +106,30 @@ def test_a_path_of_your_own_is_followed_as_the_scenario_path_would_be():
     same = run_scenario("alos", sc, path=sc.path())
     np.testing.assert_allclose(same["y_e"], run_scenario("alos", sc)["y_e"], rtol=0, atol=1e-9)
     assert not np.allclose(same["x"], res["x"])
+
+
+@pytest.mark.parametrize(
+    "kwargs, named",
+    [
+        (dict(t_final=float("nan")), r"t_final must be a positive finite number \(s\), got nan"),
+        (dict(t_final=float("inf")), r"t_final must be a positive finite number"),
+        (dict(t_final=-10.0), r"t_final must be a positive finite number"),
+        (dict(t_final="60"), r"t_final must be a number, got '60'"),
+        (dict(seed=-1), r"seed must be an integer >= 0, got -1"),
+        (dict(seed=2.5), r"seed must be an integer >= 0"),
+        (dict(params=[("Delta", 20.0)]), r"params must be a mapping of block-parameter overrides, got list"),
+        (dict(dt=float("nan")), r"dt must be a positive number"),
+        (dict(mass_scale="heavy"), r"mass_scale must be a number"),
+    ],
+)
+def test_run_scenario_refuses_bad_arguments_before_building_anything(kwargs, named):
+    # t_final = nan was "cannot convert float NaN to integer"; params = [...] an AttributeError
+    with pytest.raises(ValueError, match=named):
+        run_scenario("ft-eso-los", quick_scenario(60.0), **kwargs)
+
+
+def test_build_loop_refuses_params_that_are_not_a_mapping():
+    from amsv_blocks.systems.loops import build_loop
+
+    with pytest.raises(ValueError, match=r"build_loop: params must be a mapping .* got list"):
+        build_loop("alos", PAPER_SCENARIO.path(), params=[("Delta_alos", 100.0)])

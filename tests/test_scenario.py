@@ -274,3 +274,40 @@ def test_sensor_noise_densities_reach_the_noise_without_the_filter():
     np.testing.assert_array_equal(same["tau_r"], base["tau_r"])  # the default, given explicitly
     assert not np.array_equal(louder["tau_r"], base["tau_r"])  # the compass noise the heading loop reads
     assert not any(name.startswith("nav_") for name in louder.signals)  # no filter block was added
+
+
+@pytest.mark.parametrize(
+    "changes, named",
+    [
+        (dict(hs_m=1000.0), r"hs_m = 1000.0 m is above 14 m, the top of the WMO sea-state code"),
+        (dict(hs_m=14.5), r"hs_m = 14.5"),
+        (dict(current_speed=50.0), r"current_speed = 50.0 m/s is not below the ship's speed .* u_cruise = 3.0"),
+        (dict(current_speed=3.0), r"current_speed = 3.0"),  # equal to the ship's speed: no way over ground
+        (dict(seed=-1), r"seed must be an integer >= 0, got -1"),
+        (dict(seed=1.5), r"seed must be an integer"),
+        (dict(seed=True), r"seed must be an integer"),
+        (dict(y_e0_m=300.0), r"y_e0_m = 300.0 m starts at or beyond the divergence guard ye_guard_m = 300"),
+        (dict(y_e0_m=-1000.0), r"divergence guard"),
+        (dict(poses=((0.0, 0.0, 0.0), (1000.0, 0.0, 90.0))), r"poses\[1\] heading 90.0 is beyond one turn: .*radians"),
+        (dict(poses=((0.0, 0.0, 0.0),)), r"at least two poses"),
+        (dict(poses=((0.0, 0.0), (1.0, 1.0))), r"poses\[0\] must be 3 or 4 finite numbers"),
+        (dict(poses=((0.0, 0.0, float("nan")), (1.0, 1.0, 0.0))), r"poses\[0\] must be 3 or 4 finite numbers"),
+        (dict(t_final_s=float("nan")), r"t_final_s"),
+    ],
+)
+def test_meaningless_values_are_refused_at_construction(changes, named):
+    # each was accepted before and failed later (or ran): refused now, saying why
+    with pytest.raises(ValueError, match=named):
+        Scenario(**changes)
+
+
+def test_the_bounds_leave_the_meaningful_cases_alone():
+    from amsv_blocks.systems.scenario import HS_MAX_M
+
+    assert Scenario(hs_m=HS_MAX_M).hs_m == 14.0
+    assert Scenario(current_speed=2.9).current_speed == 2.9  # below the 3 m/s cruise speed
+    assert Scenario(y_e0_m=-299.0).y_e0_m == -299.0
+    assert Scenario(seed=2**40).seed == 2**40
+    # a heading of up to a turn is a heading in radians
+    sc = Scenario(poses=((0.0, 0.0, -2.0 * math.pi), (1000.0, 0.0, 0.5 * math.pi)))
+    assert sc.poses[1][2] == 0.5 * math.pi
