@@ -345,11 +345,17 @@ def _cmd_report(args) -> int:
 
 
 @functools.lru_cache(maxsize=4)
-def _case_and_route(file: str):
-    """A scenario file and its planned route, once per process (a Dask worker plans it once)."""
-    from amsv_blocks.scenario_file import load_scenario, plan_route
+def _case_and_route(file: str, digest: str | None = None):
+    """A scenario file and its planned route, once per process and content (a Dask worker plans it once).
+
+    With ``digest`` the file's content hash (seed aside) must be it: a file
+    edited under a running campaign is refused, not run.
+    """
+    from amsv_blocks.scenario_file import load_scenario, plan_route, scenario_hash
 
     sf = load_scenario(file)
+    if digest is not None and scenario_hash(sf, ignore_seed=True) != digest:
+        raise ValueError(f"{file} changed while the campaign ran (its content hash is not {digest[:12]}...)")
     return sf, plan_route(sf)
 
 
@@ -389,15 +395,11 @@ def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | N
     """
     from amsv_blocks import results
     from amsv_blocks.scenario_file import actuator_limits, run_case
-    from amsv_blocks.scenario_file import scenario_hash as content_hash
     from amsv_blocks.systems.case import route_end_time
 
-    sf, route = _case_and_route(regime)
+    sf, route = _case_and_route(regime, scenario_hash)
     if law != sf.guidance:
         raise ValueError(f"campaign_run: {regime} runs {sf.guidance!r}, not {law!r}")
-    if scenario_hash is not None and content_hash(sf, ignore_seed=True) != scenario_hash:
-        raise ValueError(f"campaign_run: {regime} changed while the campaign ran (its content hash is not "
-                         f"{scenario_hash[:12]})")
     res = run_case(sf, route, seed=int(seed), params=dict(gains or {}) or None)
     metrics = results.run_metrics(res, field=route.field, **actuator_limits(sf))
     row = {k: (math.nan if v is None else v) for k, v in metrics.items() if not isinstance(v, list)}
@@ -420,8 +422,8 @@ def _cmd_campaign(args) -> int:
     _check_out_dir(out)
     file = str(pathlib.Path(args.file).resolve())
     check_case(sf)  # plan (and refuse an unplannable or unrunnable case) before any worker starts
-    _case_and_route(file)
     digest = scenario_hash(sf, ignore_seed=True)
+    _case_and_route(file, digest)
     tasks = campaign.make_tasks([sf.guidance], [file], seeds, scenario=digest, step=float(sf.scenario.dt_s),
                                 version=__version__)
     out.mkdir(parents=True, exist_ok=True)

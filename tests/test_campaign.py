@@ -157,3 +157,75 @@ def test_bad_input_raises(tmp_path):
         cp.make_tasks(LAWS, ("paper",), [1, 1])
     with pytest.raises(ValueError, match="finite"):
         cp.Task.of("a", "b", 1, {"k": float("nan")})
+
+
+def test_content_keys_name_the_case_not_the_file():
+    a = cp.Task.of("alos", "/old/place/E.toml", 3, {"k": 1.0}, scenario="ab" * 32, step=0.0125, version="0.1.0")
+    moved = cp.Task.of("alos", "/new/place/E.toml", 3, {"k": 1.0}, scenario="ab" * 32, step=0.0125, version="0.1.0")
+    assert a.key == moved.key  # the same content wherever the file lies
+    for other in (dict(scenario="cd" * 32), dict(step=0.025), dict(version="0.2.0")):
+        changed = cp.Task.of("alos", "/old/place/E.toml", 3, {"k": 1.0}, **{**dict(scenario="ab" * 32, step=0.0125,
+                                                                                   version="0.1.0"), **other})
+        assert changed.key != a.key, other
+    row = cp.run_task(cp.toy_run, a)
+    assert (row["scenario"], row["step"], row["package_version"], row["status"]) == ("ab" * 32, 0.0125, "0.1.0", "ok")
+    # without content the key is the old one: law, regime, seed, gains
+    assert cp.Task.of("alos", "paper", 3).key == 'alos|paper|3|{}'
+    with pytest.raises(ValueError, match="step must be a positive number"):
+        cp.Task.of("alos", "paper", 3, step=0.0)
+
+
+def test_in_process_equals_dask_and_resumes(tmp_path, scheduler):
+    tasks = _tasks()
+    a = cp.run_campaign(cp.toy_run, tasks[:5], tmp_path / "a.parquet", in_process=True, progress=False,
+                        metadata={"what": "toy"})
+    assert a.attrs["reused"] == 0 and cp.read_metadata(tmp_path / "a.parquet") == {"what": "toy", "status": "ok",
+                                                                                    "rows": 5}
+    full = cp.run_campaign(cp.toy_run, tasks, tmp_path / "a.parquet", in_process=True, progress=False)
+    assert full.attrs["reused"] == 5
+    dask = cp.run_campaign(cp.toy_run, tasks, tmp_path / "b.parquet", scheduler=scheduler, progress=False)
+    assert cp.compare_tables(full, dask)
+    # keep_other_rows=False: a table of exactly these tasks
+    fewer = cp.run_campaign(cp.toy_run, tasks[:2], tmp_path / "a.parquet", in_process=True, progress=False,
+                            keep_other_rows=False)
+    assert len(fewer) == 2 and fewer.attrs == {"reused": 2, "discarded": 6}
+
+
+E_TOML = """\
+[route]
+waypoints = [[0, 0], [700, 0], [1200, 300]]
+[sea]
+hs = 2.0
+[run]
+speed = 2.5
+duration = 120
+"""
+
+
+def test_an_edited_scenario_does_not_reuse_stale_rows(tmp_path, capsys):
+    # was: seeds 1-2 kept their old results after the edit, silently (rows keyed by file path)
+    from amsv_blocks import results
+    from amsv_blocks.cli import main
+
+    f = tmp_path / "E.toml"
+    f.write_text(E_TOML)
+    out = tmp_path / "R"
+    argv = ["campaign", str(f), "--out", str(out), "--quiet", "--in-process", "--seeds"]
+    assert main(argv + ["1-2"]) == 0
+    first = results.read_table(out / "campaign")
+    f.write_text(E_TOML.replace("hs = 2.0", "hs = 8.0").replace("speed = 2.5", "speed = 2.0"))
+    capsys.readouterr()
+    assert main(argv + ["1-3"]) == 0
+    printed = capsys.readouterr().out
+    assert "reused 0 of 3 row(s)" in printed and "2 row(s) of another scenario, step or version dropped" in printed
+    table, meta = results.read_table(out / "campaign", with_metadata=True)
+    assert list(table["seed"]) == [1, 2, 3]
+    assert not set(table["ye_rms_m"]) & set(first["ye_rms_m"])  # every row is of the edited scenario
+    from amsv_blocks.scenario_file import load_scenario, scenario_hash
+
+    assert set(table["scenario"]) == {meta["scenario_sha256"]} == {scenario_hash(load_scenario(f), ignore_seed=True)}
+    assert "hs = 8.0" in meta["scenario_toml"] and meta["status"] == "ok"
+    # the same content again (even re-spelt, with another name) reuses every row
+    f.write_text('name = "renamed"\n' + E_TOML.replace("hs = 2.0", "hs = 8.00").replace("speed = 2.5", "speed = 2.0"))
+    assert main(argv + ["1-3"]) == 0
+    assert "reused 3 of 3 row(s)" in capsys.readouterr().out
