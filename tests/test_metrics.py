@@ -237,3 +237,17 @@ def test_power_shares_partition_the_variance(n, scale, seed):
     parts = [metrics.power_fraction(t, y, lo, hi) for lo, hi in ((0.0, 0.3), (0.3, 2.0), (2.0, math.inf))]
     assert sum(parts) == pytest.approx(1.0, abs=1e-9)
     assert all(0.0 <= p <= 1.0 for p in parts)
+
+
+def test_one_at_the_limit_for_metrics_json_the_tables_and_the_campaign():
+    # a hand count: a yaw moment held at 99.5 % of 7.8e6 N m for 3 of 10 samples, one at 98.9 %, one at -100 %
+    from amsv_blocks import results
+
+    lim = 7.8e6
+    tau_r = np.array([0.995, 0.995, 0.995, 0.989, -1.0, 0.2, 0.0, -0.5, 0.3, 0.1]) * lim
+    t = np.arange(10.0) * 10.0  # a 90 s window
+    assert metrics.at_limit(tau_r, lim).sum() == 4  # 0.995 x 3 and -1.0: |tau| >= 0.99 tau_max
+    tables = metrics.actuator_metrics(t, np.zeros(10), tau_r, np.ones(10), np.zeros(10), tau_r_max=lim)
+    run = results.RunData(t, {"y_e": np.zeros(10), "x_e": np.zeros(10), "tau_r": tau_r}, {}, {})
+    as_json = results.run_metrics(run, steady_start_s=0.0, tau_r_max=lim)
+    assert tables["tau_r_at_limit_frac"] == as_json["tau_r_at_limit_fraction"] == 0.4
