@@ -88,13 +88,22 @@ from .wiring import (
     _GUIDANCE_OUTPUTS,
     _GUIDANCE_SOURCES,
     _NAV_SIGNALS,
+    _POSITION_CONNECTIONS,
+    _POSITION_SIGNALS,
+    _SENSOR_CONNECTIONS,
     _WAVE_FILTER_SIGNALS,
     COMMON_BLOCKS,
     COMMON_OUTPUTS,
     EXTERNAL_INPUTS,
     GUIDANCE_BLOCKS,
+    FAULT_INPUTS,
+    FAULT_OUTPUTS,
+    GNSS_INPUTS,
     GUIDANCE_LAWS,
     NAV_BLOCK,
+    POSITION_OUTPUTS,
+    SENSOR_BLOCK_INPUTS,
+    SENSOR_OUTPUTS,
     SENSOR_INPUTS,
     WAVE_FILTER_BLOCKS,
     _check_guidance,
@@ -136,6 +145,52 @@ def _check_options(navigation: bool, wave_filter: bool, track_filter: bool) -> N
             "build_loop: navigation=True and wave_filter=True are both heading observers of the same "
             "signals (psi_hat, r_hat); choose one: the wave filter with sensor_noise=True reads the noisy compass"
         )
+
+
+def _check_sensor_options(navigation: bool, sensors: bool, position_filter: bool) -> None:
+    for name, value in (("sensors", sensors), ("position_filter", position_filter)):
+        if not isinstance(value, bool):
+            raise ValueError(f"build_loop: {name} must be True or False, got {value!r}")
+    if (sensors or position_filter) and not navigation:
+        raise ValueError("build_loop: sensors=True and position_filter=True feed the navigation filter; "
+                         "they need navigation=True")
+
+
+def _sensor_wiring(pairs, external, position_filter: bool):
+    """Rewire a navigation loop onto the sensor blocks (and the position filter).
+
+    The navigation filter reads the compass and gyro blocks instead of the
+    vessel plus noise; with ``position_filter`` every reader of the vessel's
+    ``x``, ``y``, ``U`` reads the filter's ``x_hat``, ``y_hat``, ``U_hat``.
+
+    Returns
+    -------
+    pairs, external, extra_outputs, output_map
+        The new connections, external inputs and outputs, and the outputs
+        whose source changes (``x_e``, ``y_e``: the true errors).
+    """
+    raw = {("nav.psi_m", "vessel.psi"), ("nav.r_m", "vessel.r")}
+    pairs = [pair for pair in pairs if pair not in raw] + list(_SENSOR_CONNECTIONS)
+    moved = {"n_psi": ["compass.n_psi"], "n_r": ["gyro.n_r"]}
+    external = [(n, moved.get(n, dests)) for n, dests in external]
+    external += [(n, [dest]) for n, dest in SENSOR_BLOCK_INPUTS]
+    extra = list(SENSOR_OUTPUTS)
+    output_map = {}
+    if position_filter:
+        pairs = [(d, _POSITION_SIGNALS.get(s, s)) for d, s in pairs] + list(_POSITION_CONNECTIONS)
+        external += [(n, [dest]) for n, dest in GNSS_INPUTS]
+        extra += POSITION_OUTPUTS + [("x_e_nav", "reference.x_e"), ("y_e_nav", "reference.y_e")]
+        output_map = {"x_e": "track_error.x_e", "y_e": "track_error.y_e"}
+    return pairs, external, extra, output_map
+
+
+def _fault_wiring(pairs, external):
+    """Put the thruster fault block before the actuator and the current block before the vessel."""
+    pairs = [(d, "thruster_fault.tau_r" if d == "actuator.tau_r_c" else s) for d, s in pairs]
+    pairs = [(d, f"current_fault.tau_d[{d[-2]}]" if d.startswith("vessel.tau_d[") else s) for d, s in pairs]
+    pairs += [("thruster_fault.tau_r_c", "heading.tau_r"), ("current_fault.psi", "vessel.psi")]
+    pairs += [(f"current_fault.tau_w[{i}]", f"waves.tau_w[{i}]") for i in range(3)]
+    return pairs, external + [(n, [dest]) for n, dest in FAULT_INPUTS], list(FAULT_OUTPUTS)
 
 
 def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None, **filters) -> dict[str, dict]:
@@ -208,6 +263,9 @@ def build_loop(
     actuator_limits: bool = False,
     wave_filter: bool = False,
     track_filter: bool = False,
+    sensors: bool = False,
+    position_filter: bool = False,
+    faults: bool = False,
     name: str | None = None,
 ):
     """Build one closed path-following loop.
@@ -292,6 +350,36 @@ def build_loop(
         ``y_e`` (the reference block, the outputs and the metrics keep the
         true ``y_e``). Adds the outputs ``ye_lf, ye_w_hat, crab_hat``.
         Default off.
+    sensors : bool
+        With ``navigation``: the navigation filter reads the compass and
+        rate-gyro blocks ``compass``, ``gyro`` (``amsv_blocks.compass``,
+        ``amsv_blocks.gyro``: biases, a bias drift, a frozen compass)
+        instead of ``vessel.psi + n_psi``, ``vessel.r + n_r``. Adds the
+        inputs ``b_r`` (gyro bias drift, rad/s) and ``compass_frz`` (1 =
+        frozen) and the outputs ``psi_m``, ``compass_frozen``, ``r_m``.
+        With zero drift and no freeze the numbers are those of
+        ``navigation`` alone. Default off.
+    position_filter : bool
+        With ``navigation`` (implies ``sensors``): the GNSS receiver
+        ``gnss`` (``amsv_blocks.gnss``) and the position filter ``pf``
+        (``amsv_blocks.position_filter``); every block reading the vessel's
+        ``x``, ``y`` (the reference block) reads ``pf.x_hat``, ``pf.y_hat``,
+        so the reference block's ``y_e`` (which the guidance reads) is that
+        of the estimate. The speed ``U`` stays the vessel's (a speed log):
+        through the filter's lag the surge loop rings. The outputs ``x_e``, ``y_e`` stay
+        the true errors (block ``track_error``); the estimated ones are
+        ``x_e_nav``, ``y_e_nav``. Adds the inputs ``t_fix, n_x, n_y,
+        gnss_out`` (``amsv_blocks.gnss.gnss_inputs``) and the outputs
+        ``x_hat, y_hat, u_hat, v_hat, U_hat, pos_std, x_m, y_m, gnss_ok``.
+        Default off.
+    faults : bool
+        Add the fault blocks of ``amsv_blocks.faults``: ``thruster_fault``
+        between the heading controller and the actuator (a lost or stuck
+        tunnel thruster, inputs ``thr_lost``, ``thr_stuck``) and
+        ``current_fault`` between the sea and the ship (a current step,
+        input ``cur_on``). With the inputs 0 the numbers are those of the
+        loop without them. Adds the outputs ``thruster_fault``,
+        ``tau_r_avail``, ``current_on``. Default off.
     name : str, optional
         System name (default ``"loop_<guidance>"``).
 
@@ -316,7 +404,12 @@ def build_loop(
     """
     _check_guidance(guidance)
     _check_options(navigation, wave_filter, track_filter)
-    filters = {"wave_filter": wave_filter, "track_filter": track_filter}
+    _check_sensor_options(navigation, sensors, position_filter)
+    sensors = sensors or position_filter
+    if not isinstance(faults, bool):
+        raise ValueError(f"build_loop: faults must be True or False, got {faults!r}")
+    filters = {"wave_filter": wave_filter, "track_filter": track_filter, "sensors": sensors,
+               "position_filter": position_filter, "faults": faults}
     per_block = _dispatch(guidance, params, navigation, vessel, **filters)
     per_block["actuator"] = actuator_params(per_block["actuator"], bool(actuator_limits))
     syslist = []
@@ -366,8 +459,16 @@ def build_loop(
         extra_outputs += [("psi_hat", "nav.psi_hat"), ("r_hat", "nav.r_hat")]
     elif sensor_noise:
         external += [(n, readers[meas]) for n, meas in SENSOR_INPUTS]
+    output_map = {}
+    if sensors:
+        pairs, external, more, output_map = _sensor_wiring(pairs, external, position_filter)
+        extra_outputs += more
+    if faults:
+        pairs, external, more = _fault_wiring(pairs, external)
+        extra_outputs += more
     connections = [[dest, source] for dest, source in pairs]
-    outputs = COMMON_OUTPUTS + [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"])]
+    common = [(n, output_map.get(n, source)) for n, source in COMMON_OUTPUTS]
+    outputs = common + [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"])]
     outputs = outputs + _GUIDANCE_OUTPUTS[guidance] + extra_outputs
     # A user's vessel may have outputs beyond the contract: declared unused.
     vessel_sys = next(s for s in syslist if s.name == "vessel")

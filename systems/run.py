@@ -33,7 +33,8 @@ from amsv_blocks.waves import white_noise
 from .loops import build_loop
 from .scenario import PAPER_SCENARIO, Scenario
 
-__all__ = ["RunResult", "run_scenario", "initial_state", "scenario_initial_state", "input_signals", "SimulationDiverged"]
+__all__ = ["RunResult", "run_scenario", "initial_state", "scenario_initial_state", "input_signals", "sensor_inputs",
+           "sensing_params", "SimulationDiverged"]
 
 
 @dataclasses.dataclass
@@ -118,12 +119,103 @@ def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict
     inputs = {"u_ref": scenario.u_cruise, "u_ref_dot": 0.0}
     for i in range(6):
         inputs[f"w[{i}]"] = W[i, idx]
-    if scenario.navigation or scenario.sensor_noise:
+    sensing = scenario.sensing_options()
+    if scenario.navigation or scenario.sensor_noise or sensing["navigation"]:
         # A child stream of the seed: the sea stays that of the noise-free run.
         noise = sensor_noise(np.arange(n_noise) * nd, np.random.SeedSequence(seed, spawn_key=(1,)), nav_params)
         inputs["n_psi"] = noise["psi"][idx]
         inputs["n_r"] = noise["r"][idx] + math.radians(scenario.gyro_bias_degps)
+    inputs.update(sensor_inputs(scenario, T, seed, sensing))
     return inputs
+
+
+def sensing_params(scenario: Scenario) -> dict:
+    """The receiver's and the position filter's keys of a scenario's position level.
+
+    The level's figures (``amsv_blocks.gnss.LEVELS``) with the scenario's
+    ``gnss_*`` overrides; the filter assumes the receiver's white error and
+    rate (``pf_sigma_m``, ``pf_rate_hz``) unless the scenario sets them.
+    With a thruster fault or a current step, the fault block's keys from
+    its magnitudes (``thr_arm_m``, ``cur_speed``...).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``position``, ``faults`` and ``params``.
+
+    Returns
+    -------
+    dict
+        Block-parameter overrides (empty for the ideal position without faults).
+    """
+    from amsv_blocks.faults import TUNNEL_ARMS_M
+    from amsv_blocks.gnss import DEFAULT_PARAMS as GNSS_KEYS
+    from amsv_blocks.gnss import level_params
+
+    own = dict(scenario.params)
+    out = {}
+    if scenario.sensing_options()["position_filter"]:
+        level = "gnss" if scenario.position == "ideal" else scenario.position
+        rx = level_params(level, **{k: own.get(k) for k in GNSS_KEYS})
+        out.update(rx)
+        out["pf_sigma_m"] = own.get("pf_sigma_m", max(rx["gnss_sigma_m"], 1e-3))
+        out["pf_rate_hz"] = own.get("pf_rate_hz", rx["gnss_rate_hz"])
+    for f in scenario.faults:
+        if f.kind in ("thruster_lost", "thruster_stuck"):
+            out["thr_arm_m"] = f["arm_m"]
+            out["thr_other_arm_m"] = next(a for a in TUNNEL_ARMS_M if a != f["arm_m"])
+        elif f.kind == "current_step":
+            out["cur_speed"] = f["speed_mps"]
+            out["cur_dir"] = math.radians(f["dir_deg"])
+    return out
+
+
+def sensor_inputs(scenario: Scenario, T: np.ndarray, seed: int, sensing: dict | None = None) -> dict:
+    """The sensor blocks' and fault blocks' inputs of a scenario on the grid ``T``.
+
+    ``b_r`` (the gyro's bias random walk, ``amsv_blocks.gyro.gyro_drift``,
+    child stream 3 of the seed), ``compass_frz``; with the position filter
+    ``t_fix``, ``n_x``, ``n_y`` (``amsv_blocks.gnss.gnss_inputs``, child
+    stream 2), ``gnss_out``; with the fault blocks ``thr_lost``,
+    ``thr_stuck``, ``cur_on``; then the scenario's faults written in
+    (``amsv_blocks.faults.apply_faults``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its position level, faults and ``gnss_*`` / ``gyro_*`` keys.
+    T : ndarray
+        Simulation grid (s).
+    seed : int
+        The run's seed.
+    sensing : dict, optional
+        ``scenario.sensing_options()``.
+
+    Returns
+    -------
+    dict
+        Input name -> array over ``T`` (empty without sensor or fault blocks).
+    """
+    from amsv_blocks.faults import apply_faults
+    from amsv_blocks.gnss import gnss_inputs
+    from amsv_blocks.gyro import DEFAULT_PARAMS as GYRO_KEYS
+    from amsv_blocks.gyro import gyro_drift
+
+    sensing = scenario.sensing_options() if sensing is None else sensing
+    own = dict(scenario.params)
+    out = {}
+    zeros = np.zeros_like(T, dtype=float)
+    if sensing["sensors"]:
+        gyro = {k: own[k] for k in GYRO_KEYS if k in own}
+        out["b_r"] = gyro_drift(T, np.random.SeedSequence(seed, spawn_key=(3,)), gyro)
+        out["compass_frz"] = zeros
+    if sensing["position_filter"]:
+        rx = {k: v for k, v in sensing_params(scenario).items() if k.startswith("gnss_")}
+        g = gnss_inputs(T, np.random.SeedSequence(seed, spawn_key=(2,)), rx)
+        out.update(t_fix=g["t_fix"], n_x=g["n_x"], n_y=g["n_y"], gnss_out=zeros)
+    if sensing["faults"]:
+        out.update(thr_lost=zeros, thr_stuck=zeros, cur_on=zeros)
+    return apply_faults(scenario.faults, T, out) if scenario.faults else out
 
 
 def _block_states(loop) -> dict[str, list[str]]:
@@ -240,10 +332,13 @@ def initial_state(
         "nav": {"psi_hat": psi0, "r_hat": r0},
         "wave_filter": {"psi_hat": psi0, "r_hat": r0},
         "track_wave_filter": {"ye_lf": y_e0},
+        "compass": {"h": psi0},
+        "pf": {"x_hat": x0, "y_hat": y0, "u_hat": u0, "v_hat": v0, **_pf_covariance(loop)},
     }
     if states.get("actuator"):
         tau_u, tau_r = _steady_thrust(loop, wanted["vessel"])
         wanted["actuator"] = {"tau_u": tau_u, "tau_r": tau_r}
+        wanted["thruster_fault"] = {"h": tau_r * _thruster_share(loop)}
     X0 = _set_states(wanted, states)
     if "fgo" in states and "beta_hat" in loop.output_labels:
         # The FGO forms u = U cos(beta_hat): start it at what it will read.
@@ -255,6 +350,24 @@ def initial_state(
         wanted["fgo"]["uh"] = speed * math.cos(beta_hat0)
         X0 = _set_states(wanted, states)
     return X0
+
+
+def _pf_covariance(loop) -> dict:
+    """The position filter's start covariance (one fix's variance), if the loop has the filter."""
+    from amsv_blocks.position_filter import initial_covariance
+
+    sub = next((s for s in loop.syslist if s.name == "pf"), None)
+    if sub is None:
+        return {}
+    return initial_covariance({k: sub.params[k] for k in ("pf_sigma_m", "pf_rate_hz")})
+
+
+def _thruster_share(loop) -> float:
+    """The failing tunnel thruster's share of the yaw moment (its arm over both)."""
+    sub = next((s for s in loop.syslist if s.name == "thruster_fault"), None)
+    if sub is None:
+        return 0.0
+    return sub.params["thr_arm_m"] / (sub.params["thr_arm_m"] + sub.params["thr_other_arm_m"])
 
 
 def _set_states(wanted: dict, states: dict) -> dict:
@@ -393,7 +506,7 @@ def run_scenario(
         sc = dataclasses.replace(sc, mass_scale=float(mass_scale))
 
     t0 = time.perf_counter()
-    block_params = {**sc.block_params(guidance), **(params or {})}
+    block_params = {**sc.block_params(guidance), **sensing_params(sc), **(params or {})}
     # The nav_* densities shape the sensor noise even without the filter block.
     nav_params = {k: v for k, v in {**dict(sc.params), **block_params}.items() if k.startswith("nav_")}
     options = sc.loop_options()

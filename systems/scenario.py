@@ -262,6 +262,14 @@ class Scenario:
         Loop options of ``build_loop``.
     gyro_bias_degps : float
         Constant rate-gyro bias in the sensor noise (deg/s).
+    position : {"ideal", "gnss", "rtk"}
+        Position sensing: the true position, or a GNSS receiver of that
+        level (``amsv_blocks.gnss.LEVELS``; ``gnss_*`` keys in ``params``
+        override its figures) through the position filter; not ``"ideal"``
+        implies ``navigation``.
+    faults : tuple
+        Faults (``amsv_blocks.faults``): :class:`~amsv_blocks.faults.Fault`
+        entries or mappings ``{"kind", "start", "duration", ...}``.
     settle_fraction : float
         Settling band as a fraction of ``|y_e(0)|`` (-).
     steady_start_s : float
@@ -311,6 +319,8 @@ class Scenario:
     wave_filter: bool = False  # heading wave filter: psi, r readers read its low-frequency estimate
     track_filter: bool = False  # cross-track wave filter: the guidance reads its low-frequency y_e
     gyro_bias_degps: float = 0.0  # constant rate-gyro bias in that noise (deg/s)
+    position: str = "ideal"  # "ideal" (true position), "gnss", "rtk": receiver + position filter (amsv_blocks.gnss)
+    faults: tuple = ()  # amsv_blocks.faults.Fault entries (time windows); mappings are converted
     # --- metrics --------------------------------------------------------------------
     settle_fraction: float = 0.05  # settling band, fraction of |y_e(0)| (-)
     steady_start_s: float = 600.0  # start of the steady-state window (s)
@@ -319,6 +329,7 @@ class Scenario:
 
     def __post_init__(self):
         object.__setattr__(self, "params", _frozen_params(self.params))
+        self._check_sensing()
         for name in ("u_cruise", "dt_s", "noise_dt_s", "hs_m", "end_margin_m", "ye_guard_m",
                      "settle_fraction", "steady_start_s", "mass_scale"):  # fmt: skip
             value = getattr(self, name)
@@ -369,6 +380,37 @@ class Scenario:
             raise ValueError(
                 f"Scenario.params: unknown block parameter(s) {unknown}; the blocks' keys are {sorted(known)}"
             )
+
+    def _check_sensing(self) -> None:
+        """``position`` and ``faults`` (the faults converted to ``Fault`` entries)."""
+        from amsv_blocks.faults import check_faults
+
+        if self.position not in SENSING_LEVELS:
+            raise ValueError(f"Scenario.position must be one of {SENSING_LEVELS}, got {self.position!r}")
+        faults = check_faults(self.faults)
+        object.__setattr__(self, "faults", faults)
+        if self.wave_filter and self.sensing_options()["sensors"]:
+            raise ValueError("Scenario: position sensing and sensor faults run with the navigation filter, "
+                             "not the wave filter")
+
+    def sensing_options(self) -> dict:
+        """The sensor and fault options of ``build_loop`` this scenario needs.
+
+        Returns
+        -------
+        dict
+            ``navigation``, ``sensors``, ``position_filter``, ``faults`` (bools):
+            the position filter for a GNSS level or a GNSS fault, the sensor
+            blocks for it or a compass / gyro fault, the fault blocks for a
+            thruster fault or a current step.
+        """
+        from amsv_blocks.faults import needs
+
+        need = needs(self.faults)
+        pf = self.position != "ideal" or "position_filter" in need
+        sensors = pf or "sensors" in need
+        return {"navigation": bool(self.navigation or sensors), "sensors": sensors, "position_filter": pf,
+                "faults": bool(need & {"thruster", "current"})}
 
     # -- parameters ---------------------------------------------------------------
     def with_params(self, **overrides) -> Scenario:
@@ -459,10 +501,13 @@ class Scenario:
 
         guidance = self.guidance if guidance is None else guidance
         own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter}
-        keys = set().union(*loop_param_keys(guidance, self.navigation, **own).values())
+        sensing = self.sensing_options()
+        navigation = sensing.pop("navigation")
+        keys = set().union(*loop_param_keys(guidance, navigation, **own, **sensing).values())
         # A key of no loop this scenario can build (e.g. m23 with the diagonal
         # vessel) would be dropped silently: refuse it instead.
-        every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True}
+        every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True, "sensors": True,
+                 "position_filter": True, "faults": True}
         reachable = set().union(*(set().union(*loop_param_keys(g, True, **every).values())
                                   for g in GUIDANCE_LAWS))  # fmt: skip
         stray = sorted(set(dict(self.params)) - reachable)
@@ -544,6 +589,11 @@ class Scenario:
         }
         if self.navigation or self.sensor_noise:
             opts.update(navigation=bool(self.navigation), sensor_noise=True)
+        sensing = self.sensing_options()
+        if sensing["navigation"]:
+            opts.update(sensing, sensor_noise=True)
+        elif sensing["faults"]:
+            opts["faults"] = True
         return opts
 
     def t_final(self) -> float:
@@ -566,6 +616,9 @@ class Scenario:
             raise ValueError("Scenario: the path is shorter than s0_m + end_margin_m")
         return math.floor(run / self.u_cruise)
 
+
+#: Position sensing levels of :attr:`Scenario.position`.
+SENSING_LEVELS = ("ideal", "gnss", "rtk")
 
 #: The paper's scenario with this project's documented choices.
 PAPER_SCENARIO = Scenario()

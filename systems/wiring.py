@@ -41,6 +41,12 @@ __all__ = [
     "WAVE_FILTER_BLOCKS",
     "EXTERNAL_INPUTS",
     "SENSOR_INPUTS",
+    "SENSOR_BLOCKS",
+    "POSITION_BLOCKS",
+    "SENSOR_BLOCK_INPUTS",
+    "GNSS_INPUTS",
+    "FAULT_BLOCKS",
+    "FAULT_INPUTS",
     "COMMON_OUTPUTS",
     "loop_param_keys",
     "library_param_keys",
@@ -155,6 +161,79 @@ SENSOR_INPUTS = [("n_psi", "vessel.psi"), ("n_r", "vessel.r")]
 
 #: Measured vessel signal -> the navigation filter's input and output.
 _NAV_SIGNALS = {"vessel.psi": ("nav.psi_m", "nav.psi_hat"), "vessel.r": ("nav.r_m", "nav.r_hat")}
+
+#: The sensor blocks of ``sensors=True`` (compass and rate gyro feeding ``nav``).
+SENSOR_BLOCKS = {
+    "compass": ("amsv_blocks.compass", "compass_block"),
+    "gyro": ("amsv_blocks.gyro", "gyro_block"),
+}
+
+#: The position blocks of ``position_filter=True``: receiver, filter, true errors.
+POSITION_BLOCKS = {
+    "gnss": ("amsv_blocks.gnss", "gnss_block"),
+    "pf": ("amsv_blocks.position_filter", "position_filter_block"),
+    "track_error": ("amsv_blocks.track_error", "track_error_block"),
+}
+
+#: The fault blocks of ``faults=True``: a lost / stuck thruster, a current step.
+FAULT_BLOCKS = {
+    "thruster_fault": ("amsv_blocks.faults", "thruster_fault_block"),
+    "current_fault": ("amsv_blocks.current_fault", "current_fault_block"),
+}
+
+#: Inputs of the fault blocks (name, destination): the fault windows.
+FAULT_INPUTS = [("thr_lost", "thruster_fault.thr_lost"), ("thr_stuck", "thruster_fault.thr_stuck"),
+                ("cur_on", "current_fault.cur_on")]
+
+#: Outputs of the fault blocks (name, source): their logs and the moment available.
+FAULT_OUTPUTS = [("thruster_fault", "thruster_fault.fault"), ("tau_r_avail", "thruster_fault.tau_r_max"),
+                 ("current_on", "current_fault.on")]
+
+#: Inputs of the sensor blocks (name, destination), beyond ``n_psi``, ``n_r``:
+#: the gyro's bias drift and the compass's freeze flag (``amsv_blocks.faults``).
+SENSOR_BLOCK_INPUTS = [("b_r", "gyro.b_r"), ("compass_frz", "compass.compass_frz")]
+
+#: Inputs of the receiver (name, destination): fix time, fix errors, outage flag.
+GNSS_INPUTS = [("t_fix", "gnss.t_fix"), ("n_x", "gnss.n_x"), ("n_y", "gnss.n_y"), ("gnss_out", "gnss.gnss_out")]
+
+#: Vessel signal -> what its readers read with the position filter. The speed
+#: ``U`` stays the vessel's (a speed log): read through the filter's 5 s lag
+#: the surge controller and the FGO ring (surge 0.4-3.4 m/s every 50 s).
+_POSITION_SIGNALS = {"vessel.x": "pf.x_hat", "vessel.y": "pf.y_hat"}
+
+#: The sensor and position blocks' own connections (destination, source).
+_SENSOR_CONNECTIONS = [
+    ("compass.psi", "vessel.psi"),
+    ("compass.r", "vessel.r"),
+    ("gyro.r", "vessel.r"),
+    ("nav.psi_m", "compass.psi_m"),
+    ("nav.r_m", "gyro.r_m"),
+]
+_POSITION_CONNECTIONS = [
+    ("gnss.x", "vessel.x"),
+    ("gnss.y", "vessel.y"),
+    ("gnss.psi", "vessel.psi"),
+    ("gnss.u", "vessel.u"),
+    ("gnss.v", "vessel.v"),
+    ("pf.x_m", "gnss.x_m"),
+    ("pf.y_m", "gnss.y_m"),
+    ("pf.age", "gnss.age"),
+    ("pf.gnss_ok", "gnss.gnss_ok"),
+    ("pf.psi_hat", "nav.psi_hat"),
+    ("track_error.x", "vessel.x"),
+    ("track_error.y", "vessel.y"),
+    ("track_error.x_p", "reference.x_p"),
+    ("track_error.y_p", "reference.y_p"),
+    ("track_error.gamma_p", "reference.gamma_p"),
+]
+
+#: Extra outputs of the sensor and position blocks (name, source).
+SENSOR_OUTPUTS = [("psi_m", "compass.psi_m"), ("compass_frozen", "compass.frozen"), ("r_m", "gyro.r_m")]
+POSITION_OUTPUTS = [
+    ("x_hat", "pf.x_hat"), ("y_hat", "pf.y_hat"), ("u_hat", "pf.u_hat"), ("v_hat", "pf.v_hat"),
+    ("U_hat", "pf.U_hat"), ("pos_std", "pf.pos_std"), ("x_m", "gnss.x_m"), ("y_m", "gnss.y_m"),
+    ("gnss_ok", "gnss.gnss_ok"),
+]
 
 #: The optional wave filters (``wave_filter=True``, ``track_filter=True``).
 WAVE_FILTER_BLOCKS = {
@@ -291,6 +370,7 @@ def _library_keys() -> tuple:
     # Cached: every Scenario checks its overrides against these keys.
     modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
     modules += [m for m, _f in WAVE_FILTER_BLOCKS.values()]
+    modules += [m for m, _f in {**SENSOR_BLOCKS, **POSITION_BLOCKS, **FAULT_BLOCKS}.values()]
     modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
     modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
     keys = {}
@@ -300,9 +380,12 @@ def _library_keys() -> tuple:
     return tuple(keys.items())
 
 
-def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False) -> dict:
+def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False,
+                 sensors: bool = False, position_filter: bool = False, faults: bool = False) -> dict:
     """Block name -> (module, factory) of one loop, guidance blocks first."""
     blocks = {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
+    blocks.update(_sensor_blocks(sensors, position_filter))
+    blocks.update(FAULT_BLOCKS if faults else {})
     if wave_filter:
         blocks["wave_filter"] = WAVE_FILTER_BLOCKS["wave_filter"]
     if track_filter:
@@ -310,8 +393,14 @@ def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = Fa
     return blocks
 
 
+def _sensor_blocks(sensors: bool, position_filter: bool) -> dict:
+    """The sensor blocks (and the position filter's) of a loop."""
+    return {**(SENSOR_BLOCKS if sensors or position_filter else {}), **(POSITION_BLOCKS if position_filter else {})}
+
+
 def loop_param_keys(
-    guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False
+    guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False,
+    sensors: bool = False, position_filter: bool = False, faults: bool = False,
 ) -> dict[str, set]:
     """Block name -> the parameter keys that block of the loop has.
 
@@ -327,6 +416,11 @@ def loop_param_keys(
         ``params`` are its keys.
     wave_filter, track_filter : bool
         With the heading / cross-track wave filters.
+    sensors, position_filter : bool
+        With the compass and gyro blocks / the GNSS receiver and the
+        position filter (``build_loop``).
+    faults : bool
+        With the thruster and current fault blocks.
 
     Returns
     -------
@@ -339,7 +433,8 @@ def loop_param_keys(
         Unknown guidance law or vessel model.
     """
     keys = {}
-    blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter)
+    blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter, sensors, position_filter,
+                          faults)
     for name, (module, _factory) in blocks.items():
         keys[name] = set(_vessel_keys(vessel)) if name == "vessel" else set(_module_keys(module))
     return keys
