@@ -414,15 +414,15 @@ def thruster_fault_output(t, x, u, thr_arm_m, thr_other_arm_m, thr_thrust_n):
     tuple of float
         ``(tau_r_c, fault, tau_r_max)``: the command passed on (unchanged
         without a fault), 1 while a fault acts, and the largest moment the
-        thrusters can give now (``inf`` without a fault, the actuator's
-        limit applies).
+        thrusters can give now (both thrusters' ``thr_thrust_n * (thr_arm_m
+        + thr_other_arm_m)`` without a fault: the actuator's limit).
     """
     other = thr_thrust_n * thr_other_arm_m
     if u[1] > 0.5:
         return (saturate(u[0], other), 1.0, other)
     if u[2] > 0.5:
         return (x[0] + saturate(u[0] - x[0], other), 1.0, abs(x[0]) + other)
-    return (u[0], 0.0, math.inf)
+    return (u[0], 0.0, thr_thrust_n * (thr_arm_m + thr_other_arm_m))
 
 
 _THR_SPEC = BlockSpec(
@@ -457,7 +457,7 @@ def thruster_fault_block(params: dict | None = None, name: str = "thruster_fault
     -------
     tau_r : the command the thrusters can follow (N m), to the actuator
     fault : 1 while a fault acts (its log)
-    tau_r_max : the yaw moment available now (N m; ``inf`` without a fault)
+    tau_r_max : the yaw moment available now (N m)
 
     Parameters
     ----------

@@ -1,0 +1,134 @@
+"""Faults: their schedule, the thruster limits derived from the actuator's figures, and a loop under each."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
+from amsv_blocks.current_fault import current_fault_block
+from amsv_blocks.faults import (
+    FAULT_KINDS,
+    TUNNEL_ARMS_M,
+    TUNNEL_THRUST_N,
+    apply_faults,
+    check_faults,
+    fault_log,
+    make_fault,
+    needs,
+    remaining_yaw_moment,
+    thruster_fault_block,
+)
+from amsv_blocks.vessel import DEFAULT_PARAMS as VESSEL
+
+
+def test_remaining_moment_from_the_actuators_figures():
+    assert TUNNEL_THRUST_N * sum(TUNNEL_ARMS_M) == pytest.approx(SUPPLY_TAU_R_MAX, rel=1e-15)
+    assert remaining_yaw_moment(30.0) == pytest.approx(1.5e5 * 22.0)
+    assert remaining_yaw_moment(22.0) == pytest.approx(1.5e5 * 30.0)
+    with pytest.raises(ValueError, match="arm_lost"):
+        remaining_yaw_moment(25.0)
+
+
+def test_fault_entries_are_checked_and_named():
+    f = make_fault("gnss_jump", 10.0, 5.0)
+    assert f["jump_m"] == 10.0 and f.end == 15.0
+    with pytest.raises(ValueError, match="kind"):
+        make_fault("gps_loss", 0.0, 1.0)
+    with pytest.raises(ValueError, match="duration"):
+        make_fault("gnss_outage", 0.0, 0.0)
+    with pytest.raises(ValueError, match="magnitude|unknown key"):
+        make_fault("gnss_outage", 0.0, 1.0, magnitude=3.0)
+    with pytest.raises(ValueError, match="arm_m"):
+        make_fault("thruster_lost", 0.0, 1.0, arm_m=10.0)
+    with pytest.raises(ValueError, match="at most one"):
+        check_faults([{"kind": "thruster_lost", "start": 0, "duration": 1}, {"kind": "thruster_stuck", "start": 5, "duration": 1}])
+    with pytest.raises(ValueError, match="start"):
+        check_faults([{"kind": "gnss_outage", "duration": 1}])
+    assert needs([f, make_fault("thruster_lost", 0, 1)]) == {"position_filter", "thruster"}
+    assert set(FAULT_KINDS) == {"gnss_outage", "gnss_jump", "compass_freeze", "gyro_bias_step", "thruster_lost",
+                                "thruster_stuck", "current_step"}
+
+
+def test_windows_written_into_the_inputs():
+    T = np.arange(0.0, 20.0, 0.5)
+    base = {k: np.zeros_like(T) for k in ("gnss_out", "n_x", "n_y", "compass_frz", "b_r", "thr_lost")}
+    faults = [dict(kind="gnss_outage", start=2.0, duration=3.0), dict(kind="gnss_jump", start=6.0, duration=1.0, jump_dir_deg=0.0),
+              dict(kind="gyro_bias_step", start=10.0, duration=5.0, bias_degps=1.0), dict(kind="thruster_lost", start=1.0, duration=1.0)]  # fmt: skip
+    out = apply_faults(faults, T, base)
+    w = (T >= 2.0) & (T < 5.0)
+    assert np.array_equal(out["gnss_out"], w.astype(float))
+    assert np.array_equal(out["n_x"], 10.0 * ((T >= 6.0) & (T < 7.0)))
+    np.testing.assert_allclose(out["n_y"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(out["b_r"], math.radians(1.0) * ((T >= 10.0) & (T < 15.0)))
+    assert np.all(base["gnss_out"] == 0)  # not changed in place
+    log = fault_log(faults, T)
+    assert np.array_equal(log["gnss_outage"], out["gnss_out"])
+    with pytest.raises(ValueError, match="cur_on"):
+        apply_faults([dict(kind="current_step", start=0, duration=1)], T, base)
+
+
+def _call(f, *args):
+    return tuple(float(v) for v in f(*args))
+
+
+def test_thruster_block_lost_and_stuck():
+    blk = thruster_fault_block()
+    other = remaining_yaw_moment(30.0)
+    # lost: the command is limited to the other thruster's moment
+    assert _call(blk.output, 0.0, [0.0], [7.0e6, 1.0, 0.0])[:2] == (pytest.approx(other), 1.0)
+    assert _call(blk.output, 0.0, [0.0], [-1.0e6, 1.0, 0.0])[0] == -1.0e6
+    # no fault: unchanged, the full moment available
+    assert _call(blk.output, 0.0, [0.0], [7.0e6, 0.0, 0.0]) == (7.0e6, 0.0, pytest.approx(SUPPLY_TAU_R_MAX))
+    # stuck holding h: h plus what the other can add
+    h = 2.0e6
+    assert _call(blk.output, 0.0, [h], [-7.0e6, 0.0, 1.0])[0] == pytest.approx(h - other)
+    assert _call(blk.output, 0.0, [h], [3.0e6, 0.0, 1.0])[0] == pytest.approx(3.0e6)
+    # h tracks the 30 m thruster's share (30/52) with the lag, and stops when stuck
+    assert _call(blk.dynamics, 0.0, [0.0], [5.2e6, 0.0, 0.0])[0] == pytest.approx(3.0e6 / 1.0)
+    assert _call(blk.dynamics, 0.0, [0.0], [5.2e6, 0.0, 1.0])[0] == 0.0
+
+
+def test_current_block_is_the_damping_of_the_current():
+    blk = current_fault_block({"cur_speed": 0.5, "cur_dir": math.pi / 2})
+    # heading north, current east: all sway, d22 * 0.5
+    out = _call(blk.output, 0.0, [], [1.0, 2.0, 3.0, 0.0, 1.0])
+    assert out == (pytest.approx(1.0, abs=1e-6), pytest.approx(2.0 + VESSEL["d22"] * 0.5), 3.0, 1.0)
+    assert _call(blk.output, 0.0, [], [1.0, 2.0, 3.0, 0.0, 0.0]) == (1.0, 2.0, 3.0, 0.0)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """One short ALOS run on the feasible regime's straight, standard GNSS, per fault, and one without."""
+    from amsv_blocks.analysis.studies import fair_comparison as fc
+    from amsv_blocks.systems.run import run_scenario
+
+    gains = fc.load_gains()["regimes"]["feasible"]["alos"]["gains"]
+    sc0 = dataclasses.replace(fc.regime_scenario("feasible"), position="gnss", y_e0_m=2.0, t_final_s=160.0)
+    path = fc.regime_path("feasible")
+    faults = {"none": (), "gnss_outage": (dict(kind="gnss_outage", start=60.0, duration=30.0),),
+              "thruster_lost": (dict(kind="thruster_lost", start=60.0, duration=60.0),)}
+    return {k: run_scenario("alos", dataclasses.replace(sc0, faults=f), params=gains, path=path) for k, f in faults.items()}
+
+
+def test_loop_under_an_outage_dead_reckons_and_logs_it(runs):
+    r = runs["gnss_outage"]
+    t = r.t
+    w = (t >= 60.0) & (t < 90.0)
+    assert np.array_equal(r["gnss_ok"], (~w).astype(float))
+    std = r["pos_std"]
+    assert np.all(np.diff(std[w]) > 0)  # dead reckoning: the covariance grows through the outage
+    assert std[np.searchsorted(t, 100.0)] < 0.5 * std[np.searchsorted(t, 89.9)]  # and falls with the fixes
+    # before the outage the two runs are the same run
+    k = np.searchsorted(t, 59.9)
+    np.testing.assert_array_equal(r["y_e"][:k], runs["none"]["y_e"][:k])
+
+
+def test_loop_with_a_lost_thruster_stays_inside_the_remaining_moment(runs):
+    r = runs["thruster_lost"]
+    t = r.t
+    settled = (t >= 65.0) & (t < 120.0)  # 5 thruster time constants after the loss
+    assert np.max(np.abs(r["tau_r"][settled])) <= remaining_yaw_moment(30.0) * (1 + 1e-6) + 0.01 * SUPPLY_TAU_R_MAX
+    assert np.array_equal(r["thruster_fault"], ((t >= 60.0) & (t < 120.0)).astype(float))
+    np.testing.assert_allclose(r["tau_r_avail"][settled], remaining_yaw_moment(30.0))
