@@ -69,6 +69,7 @@ __all__ = [
     "apply_faults",
     "fault_log",
     "remaining_yaw_moment",
+    "fault_metrics",
     "needs",
     "DEFAULT_PARAMS",
     "thruster_fault_block",
@@ -471,3 +472,65 @@ def thruster_fault_block(params: dict | None = None, name: str = "thruster_fault
     Block
     """
     return make_block(_THR_SPEC, params, name)
+
+
+def fault_metrics(t, y_e, fault: Fault, *, band_m: float, lost_m: float = 20.0, t_end: float | None = None,
+                  tau_r=None, tau_r_max: float | None = None) -> dict:
+    """How a run met one fault: survived or lost, the largest ``|y_e|`` during and after, recovery, wear.
+
+    Parameters
+    ----------
+    t : array_like
+        Time (s).
+    y_e : array_like
+        The true cross-track error (m).
+    fault : Fault
+        The fault.
+    band_m : float
+        The steady band (m): recovered once ``|y_e|`` stays inside it.
+    lost_m : float
+        The path is lost where ``|y_e|`` passes this after the fault starts (m).
+    t_end : float, optional
+        End of the evaluation (s); default the run's end.
+    tau_r : array_like, optional
+        Applied yaw moment (N m), for the wear figures.
+    tau_r_max : float, optional
+        The thrusters' full yaw moment (N m), their scale.
+
+    Returns
+    -------
+    dict
+        ``survived`` (bool), ``ye_max_during_m``, ``ye_max_after_m``,
+        ``recovery_s`` (from the window's end; 0 if never outside the band,
+        ``nan`` if it never settles), and with ``tau_r``:
+        ``tau_r_rms_frac`` and ``tau_r_rate_frac_per_s`` (mean
+        ``|dtau_r/dt|``) over the fault and after, as fractions of ``tau_r_max``.
+    """
+    t = np.asarray(t, dtype=float)
+    a = np.abs(np.asarray(y_e, dtype=float))
+    t_end = t[-1] if t_end is None else float(t_end)
+    during = (t >= fault.start) & (t < fault.end)
+    after = (t >= fault.end) & (t <= t_end)
+    since = during | after
+    out = {
+        "survived": bool(a[since].max() < lost_m) if since.any() else True,
+        "ye_max_during_m": float(a[during].max()) if during.any() else math.nan,
+        "ye_max_after_m": float(a[after].max()) if after.any() else math.nan,
+    }
+    ta, aa = t[after], a[after]
+    outside = np.flatnonzero(aa > band_m)
+    if aa.size == 0:
+        out["recovery_s"] = math.nan
+    elif outside.size == 0:
+        out["recovery_s"] = 0.0
+    elif outside[-1] == aa.size - 1:
+        out["recovery_s"] = math.nan
+    else:
+        out["recovery_s"] = float(ta[outside[-1] + 1] - fault.end)
+    if tau_r is not None:
+        tr = np.asarray(tau_r, dtype=float)[since]
+        scale = float(tau_r_max) if tau_r_max else 1.0
+        ts = t[since]
+        out["tau_r_rms_frac"] = float(np.sqrt(np.mean(tr**2)) / scale)
+        out["tau_r_rate_frac_per_s"] = float(np.mean(np.abs(np.diff(tr) / np.diff(ts))) / scale) if ts.size > 1 else math.nan
+    return out

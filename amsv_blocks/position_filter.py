@@ -47,6 +47,15 @@ twin the block is the continuous limit of, is :func:`discrete_position_filter`
 (``filterpy``) and :func:`cd_filter` (this module's own, the same
 recursion in numpy); the two agree to 1e-9 on the same fixes.
 
+A gain limit, ``pf_tau_min_s`` (0.05 s): the correction term uses
+``(pf_tau_min_s H P H^T + R_c)^-1`` in place of ``R_c^-1``, the gain of a
+discrete update over ``pf_tau_min_s``. While ``H P H^T << R_c /
+pf_tau_min_s`` (the standard receiver's 0.5 m^2 against 45 m^2) it is the
+Kalman-Bucy filter; after an outage with an RTK fix (``R_c = 4e-5 m^2 s``
+against ``P`` of metres squared) the plain gain ``P / R_c`` would be 1e5
+1/s, and the RK4 step of 0.0125 s explodes on it; limited, the first fixes
+pull the estimate in within about ``pf_tau_min_s``.
+
 ``pf_gate`` (0 = off): innovations larger than ``pf_gate`` standard
 deviations of the predicted fix (``S = H P H^T + pf_sigma_m^2 I``, per
 axis) are not used, the textbook innovation gate that rejects a multipath
@@ -93,6 +102,7 @@ DEFAULT_PARAMS = {
     "pf_q_u": 1.0e-3,  # surge-velocity random-walk intensity (m^2/s^3)
     "pf_q_v": 1.0e-3,  # sway-velocity random-walk intensity (m^2/s^3)
     "pf_gate": 0.0,  # innovation gate (standard deviations), 0 = off
+    "pf_tau_min_s": 0.05,  # shortest correction time (s): the gain is at most 1 / pf_tau_min_s
 }
 
 #: The covariance states, the upper triangle of the 4x4 ``P`` by rows.
@@ -116,6 +126,7 @@ def validate_params(p: dict) -> dict:
     for key in ("pf_sigma_m", "pf_rate_hz", "pf_q_u", "pf_q_v"):
         p[key] = check_positive(key, p[key])
     p["pf_gate"] = check_positive("pf_gate", p["pf_gate"], allow_zero=True)
+    p["pf_tau_min_s"] = check_positive("pf_tau_min_s", p["pf_tau_min_s"], allow_zero=True)
     return p
 
 
@@ -173,7 +184,7 @@ def pf_model(psi: float, age: float = 0.0, params: dict | None = None):
     return _A(psi), GQG, _H(age, psi), R, R / p["pf_rate_hz"]
 
 
-def pf_update(t, x, u, pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate):
+def pf_update(t, x, u, pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate, pf_tau_min_s):
     """Right-hand side: estimate and Riccati equation, gated by ``gnss_ok``.
 
     Parameters
@@ -184,7 +195,7 @@ def pf_update(t, x, u, pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate):
         ``[x_hat, y_hat, u_hat, v_hat]`` then :data:`P_KEYS`.
     u : array_like
         ``[x_m, y_m, age, gnss_ok, psi_hat]``.
-    pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate : float
+    pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate, pf_tau_min_s : float
         See :data:`DEFAULT_PARAMS`.
 
     Returns
@@ -208,20 +219,32 @@ def pf_update(t, x, u, pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate):
     dP[3, 3] += pf_q_v
     if u[3] > 0.5:
         H = _H(u[2], u[4])
-        rinv = pf_rate_hz / (pf_sigma_m * pf_sigma_m)
+        rc = pf_sigma_m * pf_sigma_m / pf_rate_hz
         PHt = P @ H.T
+        S = H @ PHt
         e = np.empty(2)
         e[0] = u[0] - (H[0] @ xh)
         e[1] = u[1] - (H[1] @ xh)
         use = 1.0
         if pf_gate > 0.0:
-            S = H @ PHt
             lim = pf_gate * pf_gate
             r = pf_sigma_m * pf_sigma_m
             if e[0] * e[0] > lim * (S[0, 0] + r) or e[1] * e[1] > lim * (S[1, 1] + r):
                 use = 0.0
-        dx = dx + use * rinv * (PHt @ e)
-        dP = dP - use * rinv * (PHt @ PHt.T)
+        # W = (pf_tau_min_s S + R_c)^-1: R_c^-1 while S << R_c / pf_tau_min_s (Kalman-Bucy),
+        # S^-1 / pf_tau_min_s for a large P (a correction no faster than pf_tau_min_s).
+        a00 = pf_tau_min_s * S[0, 0] + rc
+        a01 = pf_tau_min_s * S[0, 1]
+        a11 = pf_tau_min_s * S[1, 1] + rc
+        det = a00 * a11 - a01 * a01
+        W = np.empty((2, 2))
+        W[0, 0] = a11 / det
+        W[1, 1] = a00 / det
+        W[0, 1] = -a01 / det
+        W[1, 0] = -a01 / det
+        K = PHt @ W
+        dx = dx + use * (K @ e)
+        dP = dP - use * (K @ PHt.T)
     out = np.empty(14)
     for i in range(4):
         out[i] = dx[i]
