@@ -186,6 +186,7 @@ def plot_track(result, path=None, field=None, *, global_path=None, d_safe: float
         W = np.asarray(waypoints, dtype=float)
         ax.plot(W[:, 0], W[:, 1], "o", mfc="white", mec="tab:blue", ms=7, mew=1.5, label="waypoints", zorder=5)
     ax.plot(x, y, color="tab:red", lw=1.1, label="track", zorder=4)
+    _mark_faults(ax, result, t, x, y)
     n_out = 12
     every = ship_every_s if ship_every_s else max((t[-1] - t[0]) / n_out, 1e-9)
     dt = t[1] - t[0] if len(t) > 1 else 1.0
@@ -207,6 +208,18 @@ def plot_track(result, path=None, field=None, *, global_path=None, d_safe: float
     if title:
         ax.set_title(title)
     return fig
+
+
+def _mark_faults(ax, result, t, x, y) -> None:
+    """Draw the track over each fault's window thick, labelled with the fault and its times."""
+    scenario = getattr(result, "scenario", None)
+    faults = getattr(scenario, "faults", ()) or ()
+    colours = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "black", "tab:gray")
+    for i, f in enumerate(faults):
+        w = (t >= f.start) & (t < f.end)
+        if w.any():
+            ax.plot(x[w], y[w], color=colours[i % len(colours)], lw=4.0, alpha=0.8, zorder=4.5,
+                    label=f"{f.kind} {f.start:.0f}-{f.end:.0f} s")
 
 
 def plot_time_series(result, *, tau_u_max: float = math.inf, tau_r_max: float = math.inf,

@@ -137,7 +137,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "navigation": Key("bool"),
         "noise": Key("bool"),
         "gyro_bias_degps": _f(-10.0, 10.0, unit="deg/s"),
+        "position": Key("choice", choices=("ideal", "gnss", "rtk")),
+        "gnss_sigma_m": _f(0.0, 100.0, unit="m"),
+        "gnss_rate_hz": _f(0.0, 100.0, open_low=True, unit="Hz"),
+        "gnss_latency_s": _f(0.0, 10.0, unit="s"),
     },
+    "faults": {},  # an array of tables [[faults]]: check_fault_tables
     "avoidance": {},  # filled from the replanner's DEFAULT_PARAMS (see _avoidance_keys)
     "obstacles": {
         "circle": Key("row", columns=(3,), unit="m"),
@@ -149,6 +154,41 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "name": Key("str"),
     },
 }
+
+
+def check_fault_tables(where: _Where, value: Any) -> tuple:
+    """The ``[[faults]]`` array: each ``kind``, ``start``, ``duration`` (s) and the kind's magnitude keys.
+
+    Parameters
+    ----------
+    where : _Where
+        The file, for messages.
+    value : Any
+        The parsed array.
+
+    Returns
+    -------
+    tuple of Fault
+        ``amsv_blocks.faults.Fault`` entries.
+
+    Raises
+    ------
+    ScenarioFileError
+        Not an array of tables, or a bad entry (named with its index).
+    """
+    from amsv_blocks.faults import check_faults
+
+    if not isinstance(value, list) or not all(isinstance(f, dict) for f in value):
+        raise where.error("faults", value, "must be an array of tables: [[faults]] kind = ..., start = ..., duration = ...")
+    for i, f in enumerate(value):
+        try:
+            check_faults([f])
+        except ValueError as exc:
+            raise where.error(f"faults[{i}]", f, str(exc)) from None
+    try:
+        return check_faults(value)
+    except ValueError as exc:
+        raise where.error("faults", "[...]", str(exc)) from None
 
 
 def _builtin_maps() -> tuple[str, ...]:

@@ -26,6 +26,7 @@ from amsv_blocks.scenario_schema import (
     _check_guidance,
     _check_obstacle,
     _check_table,
+    check_fault_tables,
     _check_value,
     _Where,
 )
@@ -104,6 +105,8 @@ def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str 
         elif key == "obstacles":
             if not isinstance(value, list) or not all(isinstance(o, dict) for o in value):
                 raise where.error("obstacles", value, "must be an array of tables: [[obstacles]]")
+        elif key == "faults":
+            pass  # checked below (check_fault_tables)
         elif not isinstance(value, dict):
             raise where.error(key, value, f"must be a table: [{key}]")
 
@@ -111,6 +114,7 @@ def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str 
     for table in ("route", "ship", "sea", "run", "sensors"):
         section[table] = _check_table(where, table, doc.get(table, {}), SCHEMA[table])
     section["avoidance"] = _check_table(where, "avoidance", doc.get("avoidance", {}), _avoidance_keys())
+    section["faults"] = check_fault_tables(where, doc.get("faults", []))
     guidance, gains = _check_guidance(where, doc.get("guidance", {}))
     obstacles = tuple(_check_obstacle(where, i, ob) for i, ob in enumerate(doc.get("obstacles", [])))
     if len(obstacles) > 1 and any("map" in o or "image" in o for o in obstacles):
@@ -185,6 +189,8 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
         fields["steady_start_s"] = min(PAPER_SCENARIO.steady_start_s, 0.5 * run["duration"])
+    fields.update(_sensing_fields(sensors, section["faults"]))
+    gains.update({k: sensors[k] for k in _GNSS_FILE_KEYS if k in sensors})
     scenario = _make_scenario(where, {k: v for k, v in fields.items() if v is not None}, gains)
     return ScenarioFile(
         scenario=scenario,
@@ -207,9 +213,26 @@ _FIELD_KEYS = {
     "dt_s": "[run] dt", "y_e0_m": "[run] y_e0", "s0_m": "[run] s0", "end_margin_m": "[run] end_margin",
     "steady_start_s": "[run] steady_start", "navigation": "[sensors] navigation",
     "sensor_noise": "[sensors] noise", "gyro_bias_degps": "[sensors] gyro_bias_degps",
+    "position": "[sensors] position", "faults": "[[faults]]",
     "rate_feedforward": "[guidance] rate_feedforward", "mass_scale": "[ship] mass_scale",
     "actuator_limits": "[ship] actuator_limits", "vessel_model": "[ship] model", "guidance": "[guidance] law",
 }  # fmt: skip
+
+
+#: ``[sensors]`` keys that override the receiver level's figures (block parameters of ``amsv_blocks.gnss``).
+_GNSS_FILE_KEYS = ("gnss_sigma_m", "gnss_rate_hz", "gnss_latency_s")
+
+
+def _sensing_fields(sensors: Mapping, faults: tuple) -> dict:
+    """Scenario fields of ``[sensors] position`` and ``[[faults]]``."""
+    return {"position": sensors.get("position"), "faults": faults or None}
+
+
+def _sensing_toml(sc) -> tuple[list, list]:
+    """``[sensors]`` items of the position level and its overrides, and the ``[[faults]]`` tables."""
+    own = dict(sc.params)
+    items = [("position", sc.position)] + [(k, float(own[k])) for k in _GNSS_FILE_KEYS if k in own]
+    return items, [f.as_dict() for f in sc.faults]
 
 
 def _make_scenario(where: _Where, fields: dict, gains: dict):
@@ -295,14 +318,17 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     table("run", [("speed", float(sc.u_cruise)), ("duration", sc.t_final_s), ("dt", float(sc.dt_s)),
                   ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", float(sc.steady_start_s)),
                   ("end_margin", float(sc.end_margin_m))])
+    sensing, faults = _sensing_toml(sc)
     table("sensors", [("navigation", bool(sc.navigation)), ("noise", bool(sc.sensor_noise)),
-                      ("gyro_bias_degps", float(sc.gyro_bias_degps))])
+                      ("gyro_bias_degps", float(sc.gyro_bias_degps))] + sensing)
     avoid = dict(sf.avoidance)
     if "delta_max" in avoid:
         avoid["delta_max_deg"] = math.degrees(avoid.pop("delta_max"))
     table("avoidance", sorted(avoid.items()))
     for ob in sf.obstacles:
         lines.extend(["", "[[obstacles]]"] + [f"{k} = {_toml_value(v)}" for k, v in ob.items()])
+    for f in faults:
+        lines.extend(["", "[[faults]]"] + [f"{k} = {_toml_value(v)}" for k, v in f.items()])
     return "\n".join(lines).lstrip("\n") + "\n"
 
 

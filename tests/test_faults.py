@@ -132,3 +132,54 @@ def test_loop_with_a_lost_thruster_stays_inside_the_remaining_moment(runs):
     assert np.max(np.abs(r["tau_r"][settled])) <= remaining_yaw_moment(30.0) * (1 + 1e-6) + 0.01 * SUPPLY_TAU_R_MAX
     assert np.array_equal(r["thruster_fault"], ((t >= 60.0) & (t < 120.0)).astype(float))
     np.testing.assert_allclose(r["tau_r_avail"][settled], remaining_yaw_moment(30.0))
+
+
+def test_fault_metrics_on_a_known_transient():
+    from amsv_blocks.faults import fault_metrics
+
+    t = np.arange(0.0, 200.0, 0.1)
+    f = make_fault("gnss_outage", 50.0, 30.0)
+    # |y_e| 1 m, a 10 m bump peaking at 90 s that decays by 120 s, then 1 m again
+    ye = np.ones_like(t) + 9.0 * np.clip(1.0 - np.abs(t - 90.0) / 30.0, 0.0, None)
+    m = fault_metrics(t, ye, f, band_m=2.0, lost_m=25.0, tau_r=np.zeros_like(t), tau_r_max=7.8e6)
+    assert m["survived"] and m["ye_max_after_m"] == pytest.approx(10.0) and m["ye_max_during_m"] < 10.0
+    # outside the 2 m band until |bump| < 1 m: 90 + 30 * (1 - 1/9) = 116.67 s, 36.67 s after the window
+    assert m["recovery_s"] == pytest.approx(36.67, abs=0.11)
+    assert fault_metrics(t, 30.0 * ye, f, band_m=2.0)["survived"] is False
+    assert math.isnan(fault_metrics(t, 3.0 + 0 * t, f, band_m=2.0)["recovery_s"])  # never settles
+
+
+def test_scenario_file_with_sensors_and_faults_round_trips():
+    from amsv_blocks.scenario_toml import parse_scenario, scenario_to_toml
+    from amsv_blocks.scenario_schema import ScenarioFileError
+
+    text = """
+[route]
+poses = [[0, 0, 0], [2000, 0, 0]]
+[guidance]
+law = "alos"
+[sensors]
+position = "rtk"
+gnss_rate_hz = 5.0
+[[faults]]
+kind = "gnss_outage"
+start = 100
+duration = 30
+[[faults]]
+kind = "thruster_lost"
+start = 200
+duration = 60
+arm_m = 22
+"""
+    sf = parse_scenario(text)
+    sc = sf.scenario
+    assert sc.position == "rtk" and dict(sc.params)["gnss_rate_hz"] == 5.0
+    assert [f.kind for f in sc.faults] == ["gnss_outage", "thruster_lost"] and sc.faults[1]["arm_m"] == 22.0
+    assert sc.sensing_options() == {"navigation": True, "sensors": True, "position_filter": True, "faults": True}
+    assert parse_scenario(scenario_to_toml(sf)).scenario == sc
+    with pytest.raises(ScenarioFileError, match=r"faults\[0\].*gps_loss"):
+        parse_scenario(text.replace('"gnss_outage"', '"gps_loss"'))
+    with pytest.raises(ScenarioFileError, match="position"):
+        parse_scenario(text.replace('"rtk"', '"dgps"'))
+    with pytest.raises(ScenarioFileError, match="duration"):
+        parse_scenario(text.replace("duration = 30\n", ""))
