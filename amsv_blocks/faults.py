@@ -135,7 +135,13 @@ class Fault:
         return dict(self.values)[key]
 
     def as_dict(self) -> dict:
-        """``{"kind": ..., "start": ..., "duration": ..., <magnitudes>}``."""
+        """The fault as a scenario file's ``[[faults]]`` table.
+
+        Returns
+        -------
+        dict
+            ``{"kind": ..., "start": ..., "duration": ..., <magnitudes>}``.
+        """
         return {"kind": self.kind, "start": self.start, "duration": self.duration, **dict(self.values)}
 
 

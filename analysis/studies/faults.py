@@ -401,7 +401,13 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
 
 
 def main(argv=None) -> None:
-    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...]``."""
+    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...]``.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments (default ``sys.argv[1:]``).
+    """
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/faults")
     ap.add_argument("--quick", action="store_true")
