@@ -506,6 +506,11 @@ def run_scenario(
         sc = dataclasses.replace(sc, mass_scale=float(mass_scale))
 
     t0 = time.perf_counter()
+    # The receiver's, the filter's and the gyro's keys shape the drawn sensor
+    # errors too (sensing_params, sensor_inputs read the scenario): fold them in.
+    sensing = {k: v for k, v in (params or {}).items() if k.startswith(("gnss_", "pf_", "gyro_"))}
+    if sensing:
+        sc = sc.with_params(**sensing)
     block_params = {**sc.block_params(guidance), **sensing_params(sc), **(params or {})}
     # The nav_* densities shape the sensor noise even without the filter block.
     nav_params = {k: v for k, v in {**dict(sc.params), **block_params}.items() if k.startswith("nav_")}
