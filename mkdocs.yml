@@ -68,6 +68,7 @@ nav:
       - Monte Carlo: monte_carlo.md
       - Low sideslip: low_sideslip.md
       - Navigation: navigation.md
+      - Faults and GNSS: faults.md
       - Wave filter: wave_filter.md
       - Steady turn: steady_turn.md
       - Actuators: actuators.md
