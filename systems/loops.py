@@ -93,6 +93,8 @@ from .wiring import (
     COMMON_OUTPUTS,
     EXTERNAL_INPUTS,
     GUIDANCE_BLOCKS,
+    HEADING_BLOCKS,
+    HEADING_OPTIONS,
     GUIDANCE_LAWS,
     NAV_BLOCK,
     SENSOR_INPUTS,
@@ -113,7 +115,10 @@ __all__ = [
     "COMMON_OUTPUTS",
     "COMMON_BLOCKS",
     "GUIDANCE_BLOCKS",
+    "HEADING_BLOCKS",
+    "HEADING_OPTIONS",
     "build_loop",
+    "heading_option",
     "build_ft_eso_los_loop",
     "build_alos_loop",
     "build_ilos_loop",
@@ -136,6 +141,34 @@ def _check_options(navigation: bool, wave_filter: bool, track_filter: bool) -> N
             "build_loop: navigation=True and wave_filter=True are both heading observers of the same "
             "signals (psi_hat, r_hat); choose one: the wave filter with sensor_noise=True reads the noisy compass"
         )
+
+
+def heading_option(heading: str | None, actuator_limits: bool) -> str:
+    """The heading controller a loop gets: the one asked for, else by the thrusters.
+
+    Parameters
+    ----------
+    heading : {"paper", "actuator"} or None
+        Asked for; None: ``"actuator"`` with the thruster limits on, the
+        paper's law (49)-(50) without them.
+    actuator_limits : bool
+        The loop's ``actuator_limits``.
+
+    Returns
+    -------
+    str
+        A key of :data:`HEADING_BLOCKS`.
+
+    Raises
+    ------
+    ValueError
+        Any other value (named).
+    """
+    if heading is None:
+        return "actuator" if actuator_limits else "paper"
+    if heading not in HEADING_OPTIONS:
+        raise ValueError(f"build_loop: heading must be one of {HEADING_OPTIONS} or None, got {heading!r}")
+    return heading
 
 
 def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None, **filters) -> dict[str, dict]:
@@ -206,6 +239,7 @@ def build_loop(
     sensor_noise: bool = False,
     rate_feedforward: bool = False,
     actuator_limits: bool = False,
+    heading: str | None = None,
     wave_filter: bool = False,
     track_filter: bool = False,
     name: str | None = None,
@@ -276,6 +310,16 @@ def build_loop(
         wave filter and the outputs ``tau_u``, ``tau_r`` see the applied
         forces. ALOS and ILOS integrate conditionally (anti-windup) on
         ``tau_r_c - tau_r``.
+    heading : {"paper", "actuator"}, optional
+        The heading controller (block ``heading``): ``"paper"``, the TSM
+        law (49)-(50) with the paper's gains (``amsv_blocks.heading``);
+        ``"actuator"``, the lag-aware PD with the FGO's estimate low-passed
+        below the wave band, designed for the thrusters' 1 s lag and
+        7.8e6 N m (``amsv_blocks.heading_lag``, ``docs/actuators.md``).
+        Default (None): ``"actuator"`` when ``actuator_limits`` is on,
+        ``"paper"`` otherwise. Each has its own parameter keys (``a_tsm``,
+        ``k4``... or ``omega_h``, ``omega_d``...); a key of the other one is
+        an unknown parameter.
     wave_filter : bool
         Add the heading wave filter ``wave_filter``
         (``amsv_blocks.wave_filter``, ``docs/wave_filter.md``), fed with
@@ -316,7 +360,8 @@ def build_loop(
     """
     _check_guidance(guidance)
     _check_options(navigation, wave_filter, track_filter)
-    filters = {"wave_filter": wave_filter, "track_filter": track_filter}
+    filters = {"wave_filter": wave_filter, "track_filter": track_filter,
+               "heading": heading_option(heading, bool(actuator_limits))}
     per_block = _dispatch(guidance, params, navigation, vessel, **filters)
     per_block["actuator"] = actuator_params(per_block["actuator"], bool(actuator_limits))
     syslist = []

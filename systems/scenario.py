@@ -231,6 +231,10 @@ class Scenario:
     actuator_limits : bool
         The supply vessel's thruster limits and lag in the loop's actuator
         block (``build_loop(..., actuator_limits=True)``).
+    heading : {"paper", "actuator"} or None
+        The heading controller (``build_loop(..., heading=...)``); None:
+        ``"actuator"`` (designed for the thrusters) with ``actuator_limits``,
+        the paper's (49)-(50) without.
     guidance : str
         The law :func:`~amsv_blocks.systems.run.run_scenario` uses when none is named.
     s0_m, y_e0_m : float
@@ -285,6 +289,7 @@ class Scenario:
     vessel_model: str = "supply"  # systems.loops.VESSEL_MODELS: "supply" (diagonal (5)), "supply-full"
     mass_scale: float = 1.0  # plant inertia factor (Table 3: 5/6, 1, 7/6); controllers keep the nominal model
     actuator_limits: bool = False  # supply-vessel thruster limits and lag in the actuator block
+    heading: str | None = None  # heading controller: "paper", "actuator"; None: "actuator" with the limits on
     # --- guidance -------------------------------------------------------------------
     guidance: str = "ft-eso-los"  # the law run_scenario uses when none is named
     # --- initial state --------------------------------------------------------------
@@ -348,7 +353,7 @@ class Scenario:
                      "track_filter"):  # fmt: skip
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"Scenario.{name} must be True or False, got {getattr(self, name)!r}")
-        from .loops import GUIDANCE_LAWS, VESSEL_MODELS, library_param_keys
+        from .loops import GUIDANCE_LAWS, HEADING_OPTIONS, VESSEL_MODELS, library_param_keys
 
         if self.guidance not in GUIDANCE_LAWS:
             raise ValueError(f"Scenario.guidance must be one of {GUIDANCE_LAWS}, got {self.guidance!r}")
@@ -357,6 +362,8 @@ class Scenario:
                 "Scenario: navigation and wave_filter are both heading observers; choose one "
                 "(the wave filter with sensor_noise=True reads the noisy compass)"
             )
+        if self.heading is not None and self.heading not in HEADING_OPTIONS:
+            raise ValueError(f"Scenario.heading must be one of {HEADING_OPTIONS} or None, got {self.heading!r}")
         if self.vessel_model not in VESSEL_MODELS:
             raise ValueError(f"Scenario.vessel_model must be one of {tuple(VESSEL_MODELS)}, got {self.vessel_model!r}")
         keys = dict(self.params)
@@ -455,16 +462,17 @@ class Scenario:
             Unknown guidance law, or an override no loop of this scenario
             has (a coupling ``m23`` with the diagonal ``vessel_model``).
         """
-        from .loops import GUIDANCE_LAWS, loop_param_keys
+        from .loops import GUIDANCE_LAWS, HEADING_OPTIONS, loop_param_keys
 
         guidance = self.guidance if guidance is None else guidance
-        own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter}
+        own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter,
+               "heading": self.heading_option()}
         keys = set().union(*loop_param_keys(guidance, self.navigation, **own).values())
         # A key of no loop this scenario can build (e.g. m23 with the diagonal
         # vessel) would be dropped silently: refuse it instead.
         every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True}
-        reachable = set().union(*(set().union(*loop_param_keys(g, True, **every).values())
-                                  for g in GUIDANCE_LAWS))  # fmt: skip
+        reachable = set().union(*(set().union(*loop_param_keys(g, True, heading=h, **every).values())
+                                  for g in GUIDANCE_LAWS for h in HEADING_OPTIONS))  # fmt: skip
         stray = sorted(set(dict(self.params)) - reachable)
         if stray:
             raise ValueError(
@@ -525,6 +533,18 @@ class Scenario:
             return float(self.v0_mps)
         return self.param_value("drift_mean_sway") / self.param_value("d22")
 
+    def heading_option(self) -> str:
+        """The heading controller of this scenario's loops: :attr:`heading`, or by the thrusters.
+
+        Returns
+        -------
+        str
+            ``"paper"`` or ``"actuator"`` (``systems.loops.heading_option``).
+        """
+        from .loops import heading_option
+
+        return heading_option(self.heading, bool(self.actuator_limits))
+
     def loop_options(self) -> dict:
         """Keyword options of ``build_loop`` (beyond block parameters).
 
@@ -532,13 +552,14 @@ class Scenario:
         -------
         dict
             ``rate_feedforward``, ``vessel``, ``actuator_limits``,
-            ``wave_filter``, ``track_filter`` and, with sensors,
+            ``heading``, ``wave_filter``, ``track_filter`` and, with sensors,
             ``navigation`` and ``sensor_noise``.
         """
         opts = {
             "rate_feedforward": bool(self.rate_feedforward),
             "vessel": self.vessel_model,
             "actuator_limits": bool(self.actuator_limits),
+            "heading": self.heading_option(),
             "wave_filter": bool(self.wave_filter),
             "track_filter": bool(self.track_filter),
         }

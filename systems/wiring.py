@@ -39,6 +39,8 @@ __all__ = [
     "GUIDANCE_BLOCKS",
     "NAV_BLOCK",
     "WAVE_FILTER_BLOCKS",
+    "HEADING_BLOCKS",
+    "HEADING_OPTIONS",
     "EXTERNAL_INPUTS",
     "SENSOR_INPUTS",
     "COMMON_OUTPUTS",
@@ -59,6 +61,16 @@ COMMON_BLOCKS = {
     "vessel": ("amsv_blocks.vessel", "vessel_block"),
     "waves": ("amsv_blocks.waves", "wave_block"),
 }
+
+#: The heading controller of a loop (``build_loop(..., heading=...)``), in the
+#: same form: ``"paper"`` is the TSM law (49)-(50) as published (the block
+#: ``heading`` of :data:`COMMON_BLOCKS`); ``"actuator"`` the lag-aware PD with a
+#: low-passed disturbance estimate designed for the thrusters (``docs/actuators.md``).
+HEADING_BLOCKS = {
+    "paper": COMMON_BLOCKS["heading"],
+    "actuator": ("amsv_blocks.heading_lag", "heading_lag_block"),
+}
+HEADING_OPTIONS = tuple(HEADING_BLOCKS)
 
 #: Guidance law -> its blocks, in the same (module, factory) form.
 GUIDANCE_BLOCKS = {
@@ -290,6 +302,7 @@ def library_param_keys() -> dict:
 def _library_keys() -> tuple:
     # Cached: every Scenario checks its overrides against these keys.
     modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
+    modules += [m for m, _f in HEADING_BLOCKS.values()]
     modules += [m for m, _f in WAVE_FILTER_BLOCKS.values()]
     modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
     modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
@@ -300,9 +313,17 @@ def _library_keys() -> tuple:
     return tuple(keys.items())
 
 
-def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False) -> dict:
+def _check_heading(heading: str) -> str:
+    if heading not in HEADING_BLOCKS:
+        raise ValueError(f"heading must be one of {HEADING_OPTIONS}, got {heading!r}")
+    return heading
+
+
+def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False,
+                 heading: str = "paper") -> dict:
     """Block name -> (module, factory) of one loop, guidance blocks first."""
     blocks = {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
+    blocks["heading"] = HEADING_BLOCKS[_check_heading(heading)]
     if wave_filter:
         blocks["wave_filter"] = WAVE_FILTER_BLOCKS["wave_filter"]
     if track_filter:
@@ -311,7 +332,8 @@ def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = Fa
 
 
 def loop_param_keys(
-    guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False
+    guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False,
+    heading: str = "paper",
 ) -> dict[str, set]:
     """Block name -> the parameter keys that block of the loop has.
 
@@ -327,6 +349,8 @@ def loop_param_keys(
         ``params`` are its keys.
     wave_filter, track_filter : bool
         With the heading / cross-track wave filters.
+    heading : {"paper", "actuator"}
+        The heading controller (:data:`HEADING_BLOCKS`).
 
     Returns
     -------
@@ -336,10 +360,10 @@ def loop_param_keys(
     Raises
     ------
     ValueError
-        Unknown guidance law or vessel model.
+        Unknown guidance law, heading controller or vessel model.
     """
     keys = {}
-    blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter)
+    blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter, heading)
     for name, (module, _factory) in blocks.items():
         keys[name] = set(_vessel_keys(vessel)) if name == "vessel" else set(_module_keys(module))
     return keys

@@ -419,7 +419,13 @@ def test_a_users_script_from_route_to_eigenvalues():
 BASELINE = Path(__file__).parent / "data" / "loops_baseline_120s.npz"
 
 
-def test_options_off_reproduce_the_stored_runs_bit_for_bit():
+def test_options_off_reproduce_the_stored_runs():
+    """The paper's heading loop, limits off: the stored runs to rounding (1e-9 of each signal's range).
+
+    Not bit for bit: a loop's compiled kernel may order its floating-point
+    sums differently when the block registry changes (measured: 6e-13 m of
+    ``y_e``, 2e-10 of ``tau_r``'s range).
+    """
     from amsv_blocks.systems.scenario import quick_scenario
 
     stored = np.load(BASELINE)
@@ -429,7 +435,8 @@ def test_options_off_reproduce_the_stored_runs_bit_for_bit():
             res = run_scenario(guidance, sc)
             for sig in ("y_e", "tau_r"):
                 ref = stored[f"{guidance}|nav{int(nav)}|{sig}"]
-                assert np.array_equal(res[sig][::10], ref), (guidance, nav, sig)
+                scale = float(np.max(np.abs(ref)))
+                np.testing.assert_allclose(res[sig][::10], ref, rtol=0.0, atol=1e-9 * scale, err_msg=f"{guidance} {nav} {sig}")
             assert np.array_equal(res["tau_r"], res["tau_r_c"]) and np.array_equal(res["tau_u"], res["tau_u_c"])
 
 

@@ -120,12 +120,14 @@ def test_loop_options_carry_the_actuator_and_filter_fields():
     from amsv_blocks.systems.run import run_scenario
 
     assert PAPER_SCENARIO.loop_options() == {
-        "rate_feedforward": False, "vessel": "supply", "actuator_limits": False,
+        "rate_feedforward": False, "vessel": "supply", "actuator_limits": False, "heading": "paper",
         "wave_filter": False, "track_filter": False,
     }  # fmt: skip
     sc = quick_scenario(60.0, actuator_limits=True, wave_filter=True, track_filter=True, sensor_noise=True)
     opts = sc.loop_options()
     assert (opts["actuator_limits"], opts["wave_filter"], opts["track_filter"], opts["sensor_noise"]) == (True,) * 4
+    assert opts["heading"] == "actuator"  # the limits on: the heading loop designed for them
+    assert dataclasses.replace(sc, heading="paper").loop_options()["heading"] == "paper"
     loop = build_loop("alos", sc.path(), sc.block_params("alos"), **opts)
     subs = {s.name: s for s in loop.syslist}
     assert {"wave_filter", "track_wave_filter"} <= set(subs)
