@@ -82,6 +82,20 @@ thrusters ``actuator_limits = False``
     off, it is the identity. On, it holds the supply vessel's limits
     (9.01e5 N, 7.8e6 N m) and its 1 s thrust lag (``docs/actuators.md``);
     block keys in ``params`` (``tau_r_max``, ``T_r_act``...) override them.
+heading loop ``heading = None``
+    ``"paper"`` is the TSM law (49)-(50) with the paper's gains, ``"actuator"``
+    the heading loop designed for the thrusters (``amsv_blocks.heading_lag``:
+    a lag-aware PD at 0.1 rad/s that rides the waves, ``docs/actuators.md``);
+    None picks ``"actuator"`` with ``actuator_limits`` and the paper's law
+    without. With the thrusters' loop the paper's overrides
+    (:data:`PAPER_PARAMS`, when ``params`` are exactly those) become
+    :data:`ACTUATOR_PARAMS`: the FT look-ahead 58.7 m^0.45 in place of 15,
+    the approach angle at 30 m of a linear LOS at 381 m. Measured (3 km
+    straight, 2.25 m/s, 5 m start, calm sea, 400 s): with 15 the FT loop
+    limit-cycles at +-18 m with the yaw moment at the limit 24 % of the time
+    (+-7 m and 2.2e7 N m with no limit at all: the law (34) is too stiff near
+    the path for any heading loop behind a 1 s lag); with 58.7 it holds
+    within 1.6 m after 200 s, never at the limit.
 wave filtering ``wave_filter = False``, ``track_filter = False``
     Beyond the paper, off here: the heading wave filter (every reader of
     ``psi``, ``r`` reads its low-frequency estimate) and the cross-track
@@ -140,7 +154,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["PAPER_POSES", "PAPER_PARAMS", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
+__all__ = ["PAPER_POSES", "PAPER_PARAMS", "ACTUATOR_PARAMS", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
 
 #: The five poses of Section 6.1: ``(x m, y m, heading rad, curvature 1/m)``.
 PAPER_POSES = (
@@ -154,6 +168,15 @@ PAPER_POSES = (
 #: The paper scenario's block-parameter overrides: its values that differ
 #: from the blocks' defaults (see the module docstring for both choices).
 PAPER_PARAMS = (("Delta", 15.0), ("omega_f", 1.0))
+
+#: The scenario's overrides when its loops have the heading loop designed for
+#: the thrusters (``heading = "actuator"``, the default with the limits on) and
+#: :attr:`Scenario.params` is the paper's set: the finite-time look-ahead that
+#: asks, at the 30 m offset, the approach angle of a linear LOS at the paper's
+#: 381 m (``381 * 30^0.45 / 30 = 58.7`` m^0.45). The paper's 15 needs the
+#: paper's 5 rad/s heading loop; behind the thrusters' lag no heading loop that
+#: rides the waves follows it (``docs/actuators.md``).
+ACTUATOR_PARAMS = (("Delta", 381.0 * 30.0**0.45 / 30.0), ("omega_f", 1.0))
 
 #: Wave-block drift loads scaled by ``Scenario.drift_scale``.
 _DRIFT_KEYS = tuple(f"drift_{kind}_{ax}" for kind in ("mean", "sigma") for ax in ("surge", "sway", "yaw"))
@@ -422,7 +445,7 @@ class Scenario:
         """
         from .loops import library_param_keys
 
-        own = dict(self.params)
+        own = self.overrides()
         fields = {key_: getattr(self, field) for field, key_ in _FIELD_KEYS}
         known = library_param_keys()
         if key not in known:
@@ -434,6 +457,23 @@ class Scenario:
         else:
             value = known[key]
         return self.drift_scale * value if key in _DRIFT_KEYS else value
+
+    def overrides(self) -> dict:
+        """The block-parameter overrides the loops get: :attr:`params`, or :data:`ACTUATOR_PARAMS`.
+
+        With the thrusters' heading loop (:meth:`heading_option` ``"actuator"``)
+        a scenario whose :attr:`params` are exactly the paper's
+        (:data:`PAPER_PARAMS`) gets :data:`ACTUATOR_PARAMS` instead; any
+        other ``params`` are used as given.
+
+        Returns
+        -------
+        dict
+            ``key -> value``.
+        """
+        if self.params == PAPER_PARAMS and self.heading_option() == "actuator":
+            return dict(ACTUATOR_PARAMS)
+        return dict(self.params)
 
     def block_params(self, guidance: str | None = None) -> dict:
         """Block-parameter overrides of one loop, as ``build_loop`` takes them.
@@ -479,7 +519,7 @@ class Scenario:
                 f"Scenario.params: {stray} belong to no block of this scenario's loops "
                 f"(vessel_model {self.vessel_model!r}); their keys are {sorted(reachable)}"
             )
-        params = {k: v for k, v in self.params if k in keys}
+        params = {k: v for k, v in self.overrides().items() if k in keys}
         params["hs"] = self.hs_m
         for field, key in _FIELD_KEYS[1:]:
             value = getattr(self, field)
