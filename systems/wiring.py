@@ -39,6 +39,8 @@ __all__ = [
     "GUIDANCE_BLOCKS",
     "NAV_BLOCK",
     "WAVE_FILTER_BLOCKS",
+    "HEADING_BLOCKS",
+    "HEADING_OPTIONS",
     "EXTERNAL_INPUTS",
     "SENSOR_INPUTS",
     "SENSOR_BLOCKS",
@@ -65,6 +67,16 @@ COMMON_BLOCKS = {
     "vessel": ("amsv_blocks.vessel", "vessel_block"),
     "waves": ("amsv_blocks.waves", "wave_block"),
 }
+
+#: The heading controller of a loop (``build_loop(..., heading=...)``), in the
+#: same form: ``"paper"`` is the TSM law (49)-(50) as published (the block
+#: ``heading`` of :data:`COMMON_BLOCKS`); ``"actuator"`` the lag-aware PD with a
+#: low-passed disturbance estimate designed for the thrusters (``docs/actuators.md``).
+HEADING_BLOCKS = {
+    "paper": COMMON_BLOCKS["heading"],
+    "actuator": ("amsv_blocks.heading_lag", "heading_lag_block"),
+}
+HEADING_OPTIONS = tuple(HEADING_BLOCKS)
 
 #: Guidance law -> its blocks, in the same (module, factory) form.
 GUIDANCE_BLOCKS = {
@@ -369,6 +381,7 @@ def library_param_keys() -> dict:
 def _library_keys() -> tuple:
     # Cached: every Scenario checks its overrides against these keys.
     modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
+    modules += [m for m, _f in HEADING_BLOCKS.values()]
     modules += [m for m, _f in WAVE_FILTER_BLOCKS.values()]
     modules += [m for m, _f in {**SENSOR_BLOCKS, **POSITION_BLOCKS, **FAULT_BLOCKS}.values()]
     modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
@@ -380,10 +393,18 @@ def _library_keys() -> tuple:
     return tuple(keys.items())
 
 
+def _check_heading(heading: str) -> str:
+    if heading not in HEADING_BLOCKS:
+        raise ValueError(f"heading must be one of {HEADING_OPTIONS}, got {heading!r}")
+    return heading
+
+
 def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False,
-                 sensors: bool = False, position_filter: bool = False, faults: bool = False) -> dict:
+                 sensors: bool = False, position_filter: bool = False, faults: bool = False,
+                 heading: str = "paper") -> dict:
     """Block name -> (module, factory) of one loop, guidance blocks first."""
     blocks = {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
+    blocks["heading"] = HEADING_BLOCKS[_check_heading(heading)]
     blocks.update(_sensor_blocks(sensors, position_filter))
     blocks.update(FAULT_BLOCKS if faults else {})
     if wave_filter:
@@ -400,7 +421,7 @@ def _sensor_blocks(sensors: bool, position_filter: bool) -> dict:
 
 def loop_param_keys(
     guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False,
-    sensors: bool = False, position_filter: bool = False, faults: bool = False,
+    sensors: bool = False, position_filter: bool = False, faults: bool = False, heading: str = "paper",
 ) -> dict[str, set]:
     """Block name -> the parameter keys that block of the loop has.
 
@@ -421,6 +442,8 @@ def loop_param_keys(
         position filter (``build_loop``).
     faults : bool
         With the thruster and current fault blocks.
+    heading : {"paper", "actuator"}
+        The heading controller (:data:`HEADING_BLOCKS`).
 
     Returns
     -------
@@ -430,11 +453,11 @@ def loop_param_keys(
     Raises
     ------
     ValueError
-        Unknown guidance law or vessel model.
+        Unknown guidance law, heading controller or vessel model.
     """
     keys = {}
     blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter, sensors, position_filter,
-                          faults)
+                          faults, heading)
     for name, (module, _factory) in blocks.items():
         keys[name] = set(_vessel_keys(vessel)) if name == "vessel" else set(_module_keys(module))
     return keys
