@@ -47,6 +47,12 @@ conditional integration (``amsv_blocks.actuator.aw_clamp_gate``)::
 With the limits off ``tau_r_c == tau_r``, ``g = 1`` and the update is the
 plain law bit for bit. Under a thruster lag the excess is also non-zero
 while the thrust is still rising: the adaptation then waits for it.
+
+Capture option: the look-ahead ``Delta(y_e)`` of
+``amsv_blocks.linear_los.capture_lookahead`` (``Delta_far_alos``,
+``k_alos``; ``k_alos = 0``, the default, is the constant ``Delta_alos`` bit
+for bit), used alike in the heading command and the update law, as in
+Fossen (2023).
 """
 
 from __future__ import annotations
@@ -57,6 +63,7 @@ import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
 from .actuator import aw_clamp_gate
+from .linear_los import capture_lookahead, check_capture
 from .utils import check_positive, wrap_s
 
 __all__ = [
@@ -73,6 +80,8 @@ __all__ = [
 DEFAULT_PARAMS = {
     "Delta_alos": 381.0,  # ALOS look-ahead distance (m)
     "gamma_alos": 3.5e-6,  # ALOS adaptation gain (rad/m^2)
+    "Delta_far_alos": 381.0,  # capture option: look-ahead far from the path (m)
+    "k_alos": 0.0,  # capture option: inverse square width of the change (1/m^2); 0 = off
 }
 
 
@@ -91,11 +100,12 @@ def validate_params(p: dict) -> dict:
     """
     p["Delta_alos"] = check_positive("Delta_alos", p["Delta_alos"])
     p["gamma_alos"] = check_positive("gamma_alos", p["gamma_alos"])
+    check_capture(p, "Delta_far_alos", "k_alos")
     return p
 
 
 @compilable
-def alos_update(t, x, u, Delta_alos, gamma_alos):
+def alos_update(t, x, u, Delta_alos, gamma_alos, Delta_far_alos, k_alos):
     """Right-hand side ``(beta_hat',)`` of the ALOS update law.
 
     Parameters
@@ -107,18 +117,21 @@ def alos_update(t, x, u, Delta_alos, gamma_alos):
     u : array_like
         ``[y_e, gamma_p, U]``.
     Delta_alos, gamma_alos : float
-        Look-ahead (m) and adaptation gain (rad/m^2).
+        Look-ahead on the path (m) and adaptation gain (rad/m^2).
+    Delta_far_alos, k_alos : float
+        The capture option (far look-ahead, m; width parameter, 1/m^2).
 
     Returns
     -------
     tuple of float
     """
     y_e = u[0]
-    return (gamma_alos * u[2] * Delta_alos * y_e / math.hypot(Delta_alos, y_e),)
+    delta = capture_lookahead(y_e, Delta_alos, Delta_far_alos, k_alos)
+    return (gamma_alos * u[2] * delta * y_e / math.hypot(delta, y_e),)
 
 
 @compilable
-def alos_aw_update(t, x, u, Delta_alos, gamma_alos):
+def alos_aw_update(t, x, u, Delta_alos, gamma_alos, Delta_far_alos, k_alos):
     """Right-hand side ``(beta_hat',)`` with conditional-integration anti-windup.
 
     Parameters
@@ -131,7 +144,9 @@ def alos_aw_update(t, x, u, Delta_alos, gamma_alos):
         ``[y_e, gamma_p, U, tau_r_c, tau_r]``: the plain law's inputs, the
         commanded and the applied yaw moment (N m).
     Delta_alos, gamma_alos : float
-        Look-ahead (m) and adaptation gain (rad/m^2).
+        Look-ahead on the path (m) and adaptation gain (rad/m^2).
+    Delta_far_alos, k_alos : float
+        The capture option (far look-ahead, m; width parameter, 1/m^2).
 
     Returns
     -------
@@ -139,13 +154,14 @@ def alos_aw_update(t, x, u, Delta_alos, gamma_alos):
         ``(g * beta_hat'_raw,)``, ``g = aw_clamp_gate(tau_r_c - tau_r, -beta_hat'_raw)``.
     """
     y_e = u[0]
-    rate = gamma_alos * u[2] * Delta_alos * y_e / math.hypot(Delta_alos, y_e)
+    delta = capture_lookahead(y_e, Delta_alos, Delta_far_alos, k_alos)
+    rate = gamma_alos * u[2] * delta * y_e / math.hypot(delta, y_e)
     # a larger beta_hat lowers psi_los and tau_r_c: the drive is -rate
     return (aw_clamp_gate(u[3] - u[4], -rate) * rate,)
 
 
 @compilable
-def alos_output(t, x, u, Delta_alos):
+def alos_output(t, x, u, Delta_alos, Delta_far_alos, k_alos):
     """Outputs ``(psi_los, beta_hat)``.
 
     Parameters
@@ -156,15 +172,16 @@ def alos_output(t, x, u, Delta_alos):
         ``[beta_hat_alos]``.
     u : array_like
         ``[y_e, gamma_p, U]``.
-    Delta_alos : float
-        Look-ahead (m).
+    Delta_alos, Delta_far_alos, k_alos : float
+        Look-ahead on the path (m) and the capture option.
 
     Returns
     -------
     tuple of float
     """
     beta_hat = x[0]
-    return (wrap_s(u[1] - beta_hat - math.atan(u[0] / Delta_alos)), beta_hat)
+    delta = capture_lookahead(u[0], Delta_alos, Delta_far_alos, k_alos)
+    return (wrap_s(u[1] - beta_hat - math.atan(u[0] / delta)), beta_hat)
 
 
 SPEC = BlockSpec(
@@ -206,7 +223,8 @@ def alos_block(params: dict | None = None, name: str = "alos", anti_windup: bool
     Parameters
     ----------
     params : dict, optional
-        Overrides of ``DEFAULT_PARAMS`` (``Delta_alos``, ``gamma_alos``).
+        Overrides of ``DEFAULT_PARAMS`` (``Delta_alos``, ``gamma_alos``;
+        the capture option ``Delta_far_alos``, ``k_alos``).
     name : str
         System name.
     anti_windup : bool

@@ -50,6 +50,12 @@ only, and runs conditional integration
 heading law's moment grows with ``psi_d``, so ``d tau_r_c / d y_int < 0``:
 the drive is ``-y_int'``). With the limits off ``tau_r_c == tau_r``,
 ``g = 1`` and the update is the 2008 law bit for bit.
+
+Capture option: the look-ahead ``Delta(y_e)`` of
+``amsv_blocks.linear_los.capture_lookahead`` (``Delta_far_ilos``,
+``k_ilos``; ``k_ilos = 0``, the default, is the constant ``Delta_ilos`` bit
+for bit), used alike in the heading command, the integral's scaling and
+the reported crab angle.
 """
 
 from __future__ import annotations
@@ -60,6 +66,7 @@ import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
 from .actuator import aw_clamp_gate
+from .linear_los import capture_lookahead, check_capture
 from .utils import check_positive, wrap_s
 
 __all__ = [
@@ -76,6 +83,8 @@ __all__ = [
 DEFAULT_PARAMS = {
     "Delta_ilos": 381.0,  # ILOS look-ahead distance (m)
     "sigma_ilos": 1.5,  # ILOS integral gain (m/s)
+    "Delta_far_ilos": 381.0,  # capture option: look-ahead far from the path (m)
+    "k_ilos": 0.0,  # capture option: inverse square width of the change (1/m^2); 0 = off
 }
 
 
@@ -94,11 +103,12 @@ def validate_params(p: dict) -> dict:
     """
     p["Delta_ilos"] = check_positive("Delta_ilos", p["Delta_ilos"])
     p["sigma_ilos"] = check_positive("sigma_ilos", p["sigma_ilos"])
+    check_capture(p, "Delta_far_ilos", "k_ilos")
     return p
 
 
 @compilable
-def ilos_update(t, x, u, Delta_ilos, sigma_ilos):
+def ilos_update(t, x, u, Delta_ilos, sigma_ilos, Delta_far_ilos, k_ilos):
     """Right-hand side ``(y_int',)`` of the ILOS integral law.
 
     Parameters
@@ -110,19 +120,22 @@ def ilos_update(t, x, u, Delta_ilos, sigma_ilos):
     u : array_like
         ``[y_e, gamma_p, U]``.
     Delta_ilos, sigma_ilos : float
-        Look-ahead (m) and integral gain (m/s).
+        Look-ahead on the path (m) and integral gain (m/s).
+    Delta_far_ilos, k_ilos : float
+        The capture option (far look-ahead, m; width parameter, 1/m^2).
 
     Returns
     -------
     tuple of float
     """
     y_e = u[0]
+    delta = capture_lookahead(y_e, Delta_ilos, Delta_far_ilos, k_ilos)
     arg = y_e + sigma_ilos * x[0]
-    return (Delta_ilos * y_e / (Delta_ilos * Delta_ilos + arg * arg),)
+    return (delta * y_e / (delta * delta + arg * arg),)
 
 
 @compilable
-def ilos_aw_update(t, x, u, Delta_ilos, sigma_ilos):
+def ilos_aw_update(t, x, u, Delta_ilos, sigma_ilos, Delta_far_ilos, k_ilos):
     """Right-hand side ``(y_int',)`` with conditional-integration anti-windup.
 
     Parameters
@@ -135,7 +148,9 @@ def ilos_aw_update(t, x, u, Delta_ilos, sigma_ilos):
         ``[y_e, gamma_p, U, tau_r_c, tau_r]``: the plain law's inputs, the
         commanded and the applied yaw moment (N m).
     Delta_ilos, sigma_ilos : float
-        Look-ahead (m) and integral gain (m/s).
+        Look-ahead on the path (m) and integral gain (m/s).
+    Delta_far_ilos, k_ilos : float
+        The capture option (far look-ahead, m; width parameter, 1/m^2).
 
     Returns
     -------
@@ -143,14 +158,15 @@ def ilos_aw_update(t, x, u, Delta_ilos, sigma_ilos):
         ``(g * y_int'_raw,)``, ``g = aw_clamp_gate(tau_r_c - tau_r, -y_int'_raw)``.
     """
     y_e = u[0]
+    delta = capture_lookahead(y_e, Delta_ilos, Delta_far_ilos, k_ilos)
     arg = y_e + sigma_ilos * x[0]
-    rate = Delta_ilos * y_e / (Delta_ilos * Delta_ilos + arg * arg)
+    rate = delta * y_e / (delta * delta + arg * arg)
     # a larger y_int lowers psi_los and tau_r_c: the drive is -rate
     return (aw_clamp_gate(u[3] - u[4], -rate) * rate,)
 
 
 @compilable
-def ilos_output(t, x, u, Delta_ilos, sigma_ilos):
+def ilos_output(t, x, u, Delta_ilos, sigma_ilos, Delta_far_ilos, k_ilos):
     """Outputs ``(psi_los, beta_hat)``, ``beta_hat`` the integral action's crab angle.
 
     Parameters
@@ -162,15 +178,18 @@ def ilos_output(t, x, u, Delta_ilos, sigma_ilos):
     u : array_like
         ``[y_e, gamma_p, U]``.
     Delta_ilos, sigma_ilos : float
-        Look-ahead (m) and integral gain (m/s).
+        Look-ahead on the path (m) and integral gain (m/s).
+    Delta_far_ilos, k_ilos : float
+        The capture option (far look-ahead, m; width parameter, 1/m^2).
 
     Returns
     -------
     tuple of float
     """
     y_e = u[0]
-    full = math.atan((y_e + sigma_ilos * x[0]) / Delta_ilos)
-    return (wrap_s(u[1] - full), full - math.atan(y_e / Delta_ilos))
+    delta = capture_lookahead(y_e, Delta_ilos, Delta_far_ilos, k_ilos)
+    full = math.atan((y_e + sigma_ilos * x[0]) / delta)
+    return (wrap_s(u[1] - full), full - math.atan(y_e / delta))
 
 
 SPEC = BlockSpec(
@@ -212,7 +231,8 @@ def ilos_block(params: dict | None = None, name: str = "ilos", anti_windup: bool
     Parameters
     ----------
     params : dict, optional
-        Overrides of ``DEFAULT_PARAMS`` (``Delta_ilos``, ``sigma_ilos``).
+        Overrides of ``DEFAULT_PARAMS`` (``Delta_ilos``, ``sigma_ilos``;
+        the capture option ``Delta_far_ilos``, ``k_ilos``).
     name : str
         System name.
     anti_windup : bool

@@ -24,6 +24,21 @@ cross-track mode with time constant ``Delta_lin / U``.
 
 Default ``Delta_lin = 381 m``: the look-ahead of the other laws' defaults
 (5 L, the paper's), so that the comparison changes only the law.
+
+Capture option (every linear law: this block, ALOS, ILOS). A look-ahead
+that depends on the cross-track error, Fossen's time-varying look-ahead
+(Fossen 2023, *Handbook*, 2nd ed., Sec. 12.4; ``Delta_max = Delta``,
+``Delta_min = Delta_far``)::
+
+    Delta(y_e) = (Delta - Delta_far) exp(-k y_e^2) + Delta_far
+
+(:func:`capture_lookahead`): ``Delta`` on the path, ``Delta_far`` far from
+it, the change over a width ``1/sqrt(k)``. Fossen's choice has
+``Delta_far < Delta`` (a steep approach far away); under thruster limits
+the capture wants the opposite, a gentle approach far away and a stiff
+look-ahead near the path (the shape the finite-time law (34) has built
+in), and either order is allowed. ``k = 0`` (the default) is the constant
+look-ahead, bit for bit: the option is off.
 """
 
 from __future__ import annotations
@@ -33,11 +48,52 @@ import math
 from ._factory import Block, BlockSpec, compilable, make_block
 from .utils import check_positive, wrap_s
 
-__all__ = ["DEFAULT_PARAMS", "SPEC", "linear_los_block", "linear_los_output", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "capture_lookahead", "check_capture", "linear_los_block", "linear_los_output",
+           "validate_params"]
 
 DEFAULT_PARAMS = {
-    "Delta_lin": 381.0,  # linear LOS look-ahead distance (m)
+    "Delta_lin": 381.0,  # linear LOS look-ahead distance on the path (m)
+    "Delta_far_lin": 381.0,  # capture option: look-ahead far from the path (m)
+    "k_lin": 0.0,  # capture option: inverse square width of the change (1/m^2); 0 = off
 }
+
+
+@compilable
+def capture_lookahead(y_e, Delta, Delta_far, k):
+    """The cross-track-dependent look-ahead ``(Delta - Delta_far) exp(-k y_e^2) + Delta_far`` (m).
+
+    Parameters
+    ----------
+    y_e : float
+        Cross-track error (m).
+    Delta : float
+        Look-ahead on the path (m), Fossen's ``Delta_max``.
+    Delta_far : float
+        Look-ahead far from the path (m), Fossen's ``Delta_min``.
+    k : float
+        Inverse square width (1/m^2); 0 returns ``Delta`` itself.
+
+    Returns
+    -------
+    float
+    """
+    if k == 0.0:
+        return Delta
+    return (Delta - Delta_far) * math.exp(-k * y_e * y_e) + Delta_far
+
+
+def check_capture(p: dict, far: str, k: str) -> None:
+    """Check a capture option's keys in place (``far > 0``, ``k >= 0``); the message names a bad one.
+
+    Parameters
+    ----------
+    p : dict
+        The block's parameters.
+    far, k : str
+        The keys of ``Delta_far`` and ``k``.
+    """
+    p[far] = check_positive(far, p[far])
+    p[k] = check_positive(k, p[k], allow_zero=True)
 
 
 def validate_params(p: dict) -> dict:
@@ -56,15 +112,16 @@ def validate_params(p: dict) -> dict:
     Raises
     ------
     ValueError
-        ``Delta_lin`` not a positive finite number.
+        ``Delta_lin`` or ``Delta_far_lin`` not a positive finite number, ``k_lin`` negative.
     """
     p["Delta_lin"] = check_positive("Delta_lin", p["Delta_lin"])
+    check_capture(p, "Delta_far_lin", "k_lin")
     return p
 
 
 @compilable
-def linear_los_output(t, x, u, Delta_lin):
-    """Output ``(psi_los,)``: ``gamma_p - atan(y_e / Delta_lin) - beta_hat``, wrapped.
+def linear_los_output(t, x, u, Delta_lin, Delta_far_lin, k_lin):
+    """Output ``(psi_los,)``: ``gamma_p - atan(y_e / Delta(y_e)) - beta_hat``, wrapped.
 
     Parameters
     ----------
@@ -74,15 +131,18 @@ def linear_los_output(t, x, u, Delta_lin):
         No states.
     u : array_like
         ``[y_e, gamma_p, beta_hat]`` (m, rad, rad).
-    Delta_lin : float
-        Look-ahead (m).
+    Delta_lin, Delta_far_lin, k_lin : float
+        Look-ahead on the path (m), far from it (m) and the width
+        parameter (1/m^2) of :func:`capture_lookahead` (``k_lin = 0``: the
+        constant ``Delta_lin``).
 
     Returns
     -------
     tuple of float
         ``(psi_los,)`` in ``(-pi, pi]``.
     """
-    return (wrap_s(u[1] - math.atan(u[0] / Delta_lin) - u[2]),)
+    delta = capture_lookahead(u[0], Delta_lin, Delta_far_lin, k_lin)
+    return (wrap_s(u[1] - math.atan(u[0] / delta) - u[2]),)
 
 
 SPEC = BlockSpec(
@@ -115,7 +175,8 @@ def linear_los_block(params: dict | None = None, name: str = "linear_los") -> Bl
     Parameters
     ----------
     params : dict, optional
-        Overrides of ``DEFAULT_PARAMS`` (``Delta_lin``).
+        Overrides of ``DEFAULT_PARAMS`` (``Delta_lin``; the capture
+        option ``Delta_far_lin``, ``k_lin``).
     name : str
         System name.
 

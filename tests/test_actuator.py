@@ -82,7 +82,7 @@ def test_the_saturated_command_passes_straight_through_the_lag():
 
     # unsaturated, lagging: the ILOS integrator runs as the plain law (gate 1)
     u = np.array([12.0, 0.0, 2.25, 0.5 * lim, 0.5 * lim])
-    assert ilos_aw_update(0.0, np.array([0.3]), u, 80.0, 4.0) == ilos_update(0.0, np.array([0.3]), u[:3], 80.0, 4.0)
+    assert ilos_aw_update(0.0, np.array([0.3]), u, 80.0, 4.0, 381.0, 0.0) == ilos_update(0.0, np.array([0.3]), u[:3], 80.0, 4.0, 381.0, 0.0)
 
 
 def test_lag_saturates_the_command_before_lagging():

@@ -19,7 +19,7 @@ def test_signals_defaults_and_feedthrough():
     blk = linear_los_block()
     assert blk.nstates == 0 and blk.input_labels == ["y_e", "gamma_p", "beta_hat"]
     assert blk.output_labels == ["psi_los"]
-    assert DEFAULT_PARAMS == {"Delta_lin": 381.0}  # the other laws' look-ahead (5 L)
+    assert DEFAULT_PARAMS == {"Delta_lin": 381.0, "Delta_far_lin": 381.0, "k_lin": 0.0}  # 5 L; capture off
     assert SPEC.feedthrough_matrix().tolist() == [[True, True, True]]
 
 
@@ -121,3 +121,82 @@ def test_eso_los_and_ft_eso_los_share_the_observer_not_the_law():
     assert "Delta" not in sc.block_params("eso-los")  # the FT law's look-ahead is not this law's
     with pytest.raises(ValueError, match="Delta_lin"):
         build_loop("ft-eso-los", sc.path(), {"Delta_lin": 15.0})
+
+
+# ---- the capture option: Fossen's cross-track-dependent look-ahead, in every linear law ----
+
+CAPTURE_KEYS = {"linear_los": ("Delta_lin", "Delta_far_lin", "k_lin"),
+                "alos": ("Delta_alos", "Delta_far_alos", "k_alos"),
+                "ilos": ("Delta_ilos", "Delta_far_ilos", "k_ilos")}
+
+
+def _capture_block(law, delta, far, k):
+    from amsv_blocks.alos import alos_block
+    from amsv_blocks.ilos import ilos_block
+
+    make = {"linear_los": linear_los_block, "alos": alos_block, "ilos": ilos_block}[law]
+    names = CAPTURE_KEYS[law]
+    return make(dict(zip(names, (delta, far, k))))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.floats(-400.0, 400.0), st.floats(5.0, 800.0), st.floats(5.0, 800.0), st.floats(1e-6, 1e-1))
+def test_capture_lookahead_is_the_analytic_form(y_e, delta, far, k):
+    """Fossen's form ``(Delta_max - Delta_min) exp(-k y_e^2) + Delta_min`` with Delta_max = Delta on the
+    path: Delta on the path, Delta_far far off, in between a convex combination of the two."""
+    from amsv_blocks.linear_los import capture_lookahead
+
+    got = capture_lookahead(y_e, delta, far, k)
+    w = math.exp(-k * y_e**2)
+    assert got == pytest.approx(w * delta + (1.0 - w) * far, rel=1e-12)
+    assert min(delta, far) * (1 - 1e-12) <= got <= max(delta, far) * (1 + 1e-12)
+    assert capture_lookahead(0.0, delta, far, k) == delta
+    assert capture_lookahead(y_e, delta, far, 0.0) == delta  # off
+
+
+@pytest.mark.parametrize("law", list(CAPTURE_KEYS))
+def test_every_linear_law_steers_with_the_capture_lookahead(law):
+    """Each law's heading command with the option equals the constant-look-ahead law at Delta(y_e);
+    k = 0 (the default) is today's law bit for bit."""
+    from amsv_blocks.linear_los import capture_lookahead
+
+    y_e, gamma_p, delta, far, k = 60.0, 0.4, 20.0, 381.0, 1.0 / 400.0
+    d_eff = capture_lookahead(y_e, delta, far, k)
+    assert 300.0 < d_eff < 381.0  # three widths off: nearly the far look-ahead
+    blk = _capture_block(law, delta, far, k)
+    ref = _capture_block(law, d_eff, far, 0.0)
+    if law == "linear_los":
+        u, x = [y_e, gamma_p, 0.01], []
+    else:
+        u, x = [y_e, gamma_p, 2.25], [0.02]
+    assert blk.output(0.0, x, u)[0] == pytest.approx(ref.output(0.0, x, u)[0], abs=1e-14)
+    if law != "linear_los":  # the update law reads the same look-ahead
+        assert blk.dynamics(0.0, x, u)[0] == pytest.approx(ref.dynamics(0.0, x, u)[0], rel=1e-13)
+    off = _capture_block(law, delta, far, 0.0)
+    plain = _capture_block(law, delta, 381.0, 0.0)
+    assert off.output(0.0, x, u)[0] == plain.output(0.0, x, u)[0]
+    # far off the path, the capture look-ahead asks a gentler approach angle than the stiff one
+    assert abs(blk.output(0.0, x, u)[0] - gamma_p) < abs(off.output(0.0, x, u)[0] - gamma_p)
+
+
+@pytest.mark.parametrize("law", list(CAPTURE_KEYS))
+@pytest.mark.parametrize("which, bad", [(1, 0.0), (1, -5.0), (2, -1e-3), (2, math.nan)])
+def test_bad_capture_values_raise_naming_the_key(law, which, bad):
+    key = CAPTURE_KEYS[law][which]
+    with pytest.raises(ValueError, match=key):
+        _capture_block(law, 20.0, *((bad, 0.0) if which == 1 else (381.0, bad)))
+
+
+def test_capture_option_compiles_and_matches_python():
+    """The option runs on the compiled backend as on the Python one (a straight path, ALOS with capture)."""
+    from amsv_blocks.systems.run import run_scenario
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
+    import dataclasses
+
+    sc = dataclasses.replace(PAPER_SCENARIO, hs_m=0.5, y_e0_m=60.0)
+    p = {"Delta_alos": 40.0, "Delta_far_alos": 381.0, "k_alos": 1.0 / 1600.0}
+    a = run_scenario("alos", sc, t_final=5.0, params=p, backend="numba")
+    b = run_scenario("alos", sc, t_final=5.0, params=p, backend="python")
+    np.testing.assert_allclose(a["psi_d"], b["psi_d"], rtol=0, atol=1e-9)
+    plain = run_scenario("alos", sc, t_final=5.0, params={"Delta_alos": 40.0}, backend="numba")
+    assert not np.allclose(a["psi_d"], plain["psi_d"])  # the option changes the command

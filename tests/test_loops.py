@@ -501,7 +501,7 @@ def test_filters_in_the_loop_on_a_run():
     sc = quick_scenario(60.0, wave_filter=True, track_filter=True, sensor_noise=True)
     res = run_scenario("eso-los", sc)
     for k in range(0, res.t.size, 97):
-        (psi_los,) = linear_los_output(0.0, [], [res["ye_lf"][k], res["gamma_p"][k], res["beta_hat"][k]], 381.0)
+        (psi_los,) = linear_los_output(0.0, [], [res["ye_lf"][k], res["gamma_p"][k], res["beta_hat"][k]], 381.0, 381.0, 0.0)
         assert res["psi_los"][k] == psi_los
     assert not np.array_equal(res["ye_lf"], res["y_e"])
     assert np.abs(res["psi_hat"] - res["psi"]).max() < math.radians(5.0)
