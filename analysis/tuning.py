@@ -40,6 +40,17 @@ counted by this module, not by scipy. Nelder-Mead because the cost of a
 closed loop with switching terms and divergence is not differentiable, the
 free parameters are few (two per law) and a derivative-free simplex is
 deterministic for a given start: the same seeds give the same gains.
+
+The global stage (:func:`tune_global`): a log grid over the whole box
+(:func:`log_grid`, the same number of points for every law), then
+Nelder-Mead from the best grid point, the same total budget of evaluations
+for every law. It reports the parameters the cost does not identify (a
+*flat* direction: along the grid line through the best point the cost stays
+within ``flat_tol`` of the best; it is held at its nominal value, not tuned)
+and the tuned gains sitting on a bound of the box. A *terms function*
+``terms_fn(cases) -> list of cost terms``, ``cases`` a list of
+``(gains, seed)``, evaluates many runs at once (a batched simulation); by
+default the cases run one by one through ``run_fn``.
 """
 
 from __future__ import annotations
@@ -68,6 +79,8 @@ __all__ = [
     "diverged_terms",
     "seeds_disjoint",
     "pareto_front",
+    "log_grid",
+    "tune_global",
     "DEFAULT_BUDGET",
 ]
 
@@ -225,7 +238,7 @@ def _one(run_fn, spec, gains, seed):
 
 
 def mean_cost(run_fn: Callable, gains: Mapping, seeds: Sequence[int], spec: CostSpec = CostSpec(),
-              map_fn: Callable = map) -> tuple[float, list[dict]]:
+              map_fn: Callable = map, terms_fn: Callable | None = None) -> tuple[float, list[dict]]:
     """Mean cost of one gain set over seeds.
 
     Parameters
@@ -240,6 +253,9 @@ def mean_cost(run_fn: Callable, gains: Mapping, seeds: Sequence[int], spec: Cost
         Weights and penalties.
     map_fn : callable
         ``map``-like evaluator of the seeds (e.g. a process pool's ``map``).
+    terms_fn : callable, optional
+        ``terms_fn([(gains, seed), ...]) -> [terms, ...]`` (module
+        docstring); replaces ``run_fn`` and ``map_fn``.
 
     Returns
     -------
@@ -248,7 +264,10 @@ def mean_cost(run_fn: Callable, gains: Mapping, seeds: Sequence[int], spec: Cost
     list of dict
         The per-seed cost terms.
     """
-    terms = list(map_fn(functools.partial(_one, run_fn, spec, dict(gains)), list(seeds)))
+    if terms_fn is not None:
+        terms = list(terms_fn([(dict(gains), int(s)) for s in seeds]))
+    else:
+        terms = list(map_fn(functools.partial(_one, run_fn, spec, dict(gains)), list(seeds)))
     return float(np.mean([t["cost"] for t in terms])), terms
 
 
@@ -332,6 +351,10 @@ class TuningResult:
     history: list
     terms: list
     history_terms: list = dataclasses.field(default_factory=list)
+    n_grid: int = 0
+    flat: tuple = ()
+    at_bound: tuple = ()
+    fixed: dict = dataclasses.field(default_factory=dict)
 
 
 class _BudgetSpent(Exception):
@@ -347,6 +370,7 @@ def tune(
     *,
     initial_step: float = math.log(2.0),
     map_fn: Callable = map,
+    terms_fn: Callable | None = None,
 ) -> TuningResult:
     """Tune one law's gains: Nelder-Mead in log-gains, hard evaluation budget.
 
@@ -366,6 +390,8 @@ def tune(
         Initial simplex edge in log space (``log 2``: a factor 2 per gain).
     map_fn : callable
         ``map``-like evaluator of the seeds.
+    terms_fn : callable, optional
+        Batched evaluator of ``(gains, seed)`` cases (module docstring).
 
     Returns
     -------
@@ -396,7 +422,7 @@ def tune(
             return cache[key]
         if len(history) >= budget:
             raise _BudgetSpent
-        cost, terms = mean_cost(run_fn, gains, seeds, spec, map_fn)
+        cost, terms = mean_cost(run_fn, gains, seeds, spec, map_fn, terms_fn)
         history.append((gains, cost))
         history_terms.append(_mean_terms(terms))
         cache[key] = cost
@@ -421,6 +447,159 @@ def tune(
     desc = (f"scipy.optimize.minimize Nelder-Mead in log-gains, box bounds, initial step "
             f"{initial_step:.3f} (log), budget {budget} evaluations x {len(seeds)} seeds")
     return TuningResult(best["gains"], best["cost"], len(history), budget, desc, history, best["terms"], history_terms)
+
+
+def log_grid(space: GainSpace, size: int) -> list[dict]:
+    """A grid over the box, evenly spaced in the logarithms, ``size`` points in all.
+
+    ``size ** (1 / d)`` points per axis for ``d`` parameters (it must be a
+    whole number: 25 points are 5 x 5 for two gains, 25 along one).
+
+    Parameters
+    ----------
+    space : GainSpace
+        Names and bounds.
+    size : int
+        Points in all.
+
+    Returns
+    -------
+    list of dict
+        The points, last parameter fastest.
+
+    Raises
+    ------
+    ValueError
+        ``size`` not a whole power ``d`` of an integer >= 2.
+    """
+    d = len(space.names)
+    per = int(round(int(size) ** (1.0 / d)))
+    if per < 2 or per**d != int(size):
+        raise ValueError(f"log_grid: size must be n**{d} with n >= 2 for {d} parameter(s), got {size!r}")
+    axes = [np.clip(np.exp(np.linspace(math.log(lo), math.log(hi), per)), lo, hi)  # exp(log b) can miss b by an ulp
+            for lo, hi in zip(space.lower, space.upper)]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    return [{n: float(m.flat[i]) for n, m in zip(space.names, mesh)} for i in range(int(size))]
+
+
+def tune_global(
+    run_fn: Callable | None,
+    space: GainSpace,
+    seeds: Sequence[int],
+    spec: CostSpec = CostSpec(),
+    budget: int = DEFAULT_BUDGET,
+    *,
+    grid_size: int = 25,
+    flat_tol: float = 0.03,
+    nominal: Mapping[str, float] | None = None,
+    bound_rtol: float = 0.02,
+    terms_fn: Callable | None = None,
+) -> TuningResult:
+    """Tune one law: a log grid over the box, then Nelder-Mead from its best point (module docstring).
+
+    Parameters
+    ----------
+    run_fn : callable or None
+        ``run_fn(gains, seed) -> signals`` (None with ``terms_fn``).
+    space : GainSpace
+        Free parameters and bounds (``start`` is the nominal value unless ``nominal`` is given).
+    seeds : sequence of int
+        Training seeds.
+    spec : CostSpec
+        The cost.
+    budget : int
+        Evaluations in all, the grid's included.
+    grid_size : int
+        Grid points (:func:`log_grid`).
+    flat_tol : float
+        A parameter whose grid line through the best point keeps the cost
+        within this fraction of the best is flat: held at its nominal value.
+    nominal : Mapping, optional
+        Values of flat parameters (default ``space.start``).
+    bound_rtol : float
+        A tuned gain within this relative distance of a bound is at it.
+    terms_fn : callable, optional
+        Batched evaluator of ``(gains, seed)`` cases; the grid runs as one call.
+
+    Returns
+    -------
+    TuningResult
+        ``history`` holds the grid, then the local stage; ``n_grid``,
+        ``flat``, ``fixed`` (flat name -> held value) and ``at_bound``
+        (``"name=lower"`` / ``"name=upper"``) are set.
+
+    Raises
+    ------
+    ValueError
+        No seeds, or a budget that leaves the local stage fewer than
+        ``free + 2`` evaluations.
+    """
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("tune_global: at least one training seed is needed")
+    check_positive("flat_tol", flat_tol)
+    if terms_fn is None:
+        if run_fn is None:
+            raise ValueError("tune_global: give run_fn or terms_fn")
+        terms_fn = functools.partial(_serial_terms, run_fn, spec)
+    grid = log_grid(space, grid_size)
+    flat_terms = list(terms_fn([(g, s) for g in grid for s in seeds]))
+    k = len(seeds)
+    per_point = [flat_terms[i * k:(i + 1) * k] for i in range(len(grid))]
+    costs = np.array([float(np.mean([t["cost"] for t in tt])) for tt in per_point])
+    ib = int(np.argmin(costs))
+    best_grid, j_best = grid[ib], float(costs[ib])
+    nominal = dict(zip(space.names, space.start)) if nominal is None else dict(nominal)
+    flat = []
+    for n in space.names:
+        line = [i for i, g in enumerate(grid) if all(g[m] == best_grid[m] for m in space.names if m != n)]
+        if np.max(np.abs(costs[line] - j_best)) <= flat_tol * abs(j_best):
+            flat.append(n)
+    fixed = {n: float(nominal[n]) for n in flat}
+    free = [i for i, n in enumerate(space.names) if n not in fixed]
+    history = list(zip(grid, costs.tolist()))
+    history_terms = [_mean_terms(tt) for tt in per_point]
+    local_budget = int(budget) - len(grid)
+    if free:
+        if local_budget < len(free) + 2:
+            raise ValueError(f"tune_global: budget {budget} leaves {local_budget} evaluations after the "
+                             f"{len(grid)}-point grid; the local stage needs >= {len(free) + 2}")
+        sub = GainSpace(tuple(space.names[i] for i in free), tuple(space.lower[i] for i in free),
+                        tuple(space.upper[i] for i in free), tuple(best_grid[space.names[i]] for i in free))
+        per_axis = round(len(grid) ** (1.0 / len(space.names)))
+        step = 0.5 * max(math.log(hi / lo) for lo, hi in zip(space.lower, space.upper)) / (per_axis - 1)
+        local = tune(None, sub, seeds, spec, local_budget, initial_step=step,
+                     terms_fn=functools.partial(_with_fixed, terms_fn, fixed))
+        gains = {n: (fixed[n] if n in fixed else local.gains[n]) for n in space.names}
+        cost, terms = local.cost, local.terms
+        history += [({**g, **fixed}, c) for g, c in local.history]
+        history_terms += local.history_terms
+    else:  # nothing identified: the nominal point, once
+        gains = {n: fixed[n] for n in space.names}
+        cost, terms = mean_cost(None, gains, seeds, spec, terms_fn=terms_fn)
+        history.append((gains, cost))
+        history_terms.append(_mean_terms(terms))
+    at_bound = []
+    for n, lo, hi in zip(space.names, space.lower, space.upper):
+        if n in fixed:
+            continue
+        if abs(math.log(gains[n] / lo)) <= bound_rtol:
+            at_bound.append(f"{n}=lower")
+        elif abs(math.log(gains[n] / hi)) <= bound_rtol:
+            at_bound.append(f"{n}=upper")
+    desc = (f"log grid of {len(grid)} points over the box, then Nelder-Mead in log-gains from the best grid point "
+            f"(initial step half a grid cell), {int(budget)} evaluations in all x {len(seeds)} seeds; a parameter "
+            f"whose grid line stays within {flat_tol:.0%} of the best cost is flat, held at its nominal value")
+    return TuningResult(gains, cost, len(history), int(budget), desc, history, terms, history_terms,
+                        n_grid=len(grid), flat=tuple(flat), at_bound=tuple(at_bound), fixed=fixed)
+
+
+def _serial_terms(run_fn, spec, cases):
+    return [run_cost(run_fn, g, s, spec) for g, s in cases]
+
+
+def _with_fixed(terms_fn, fixed, cases):
+    return terms_fn([({**g, **fixed}, s) for g, s in cases])
 
 
 def _mean_terms(terms: list) -> dict:

@@ -135,7 +135,7 @@ def test_fair_rows_enter_with_not_finite_values_as_missing(tmp_path, monkeypatch
 
 def test_fair_rows_are_the_comparisons_own_scores_at_the_step(tmp_path):
     """One tuned law from a gains file: its row at a step is ``score_run`` at that step."""
-    from amsv_blocks.analysis.studies import fair_comparison as fc
+    from amsv_blocks.analysis.studies import fair_scoring as fc
 
     gains = {"alos": {"available": True, "gains": {"Delta_alos": 381.0, "gamma_alos": 3.5e-6}},
              "ilos": {"available": False, "reason": "not tuned"}}  # fmt: skip

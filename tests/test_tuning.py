@@ -151,3 +151,52 @@ def test_gains_at_a_bound_stay_inside_it():
         for name, lo, hi in zip(space.names, space.lower, space.upper):
             assert lo <= g[name] <= hi, (name, g[name])
     assert space.to_gains(np.log([1e-4, 10.0]))["gamma"] == 1e-4  # the upper bound itself, not an ulp above
+
+
+# ---- the global stage: a log grid, then Nelder-Mead from its best point ----
+
+
+def test_log_grid_spans_the_box_evenly_in_logs():
+    space = tuning.GainSpace(("a", "b"), (0.1, 1.0), (10.0, 100.0), (1.0, 10.0))
+    g = tuning.log_grid(space, 25)
+    assert len(g) == 25 and g[0] == {"a": pytest.approx(0.1), "b": pytest.approx(1.0)}
+    assert g[-1] == {"a": pytest.approx(10.0), "b": pytest.approx(100.0)}
+    assert sorted({round(p["a"], 9) for p in g}) == pytest.approx([0.1, 0.1 * 10**0.5, 1.0, 10**0.5, 10.0])
+    one = tuning.GainSpace(("a",), (0.1,), (10.0,), (1.0,))
+    assert len(tuning.log_grid(one, 25)) == 25  # the same count for a one-gain law
+    with pytest.raises(ValueError, match="size"):
+        tuning.log_grid(space, 24)
+
+
+def test_global_stage_finds_the_known_optimum_from_a_far_start():
+    """The toy's optimum (kp = 1/sqrt(3), kd = sqrt(2 kp)) from the box's centre, one budget, one grid."""
+    space = tuning.GainSpace(("kp", "kd"), (0.01, 0.01), (100.0, 100.0), (50.0, 50.0))
+    res = tuning.tune_global(toy_run, space, seeds=[1], spec=SPEC, budget=60, grid_size=25)
+    kp_star = 1 / math.sqrt(3)
+    assert res.n_grid == 25 and res.n_evaluations == 60 and len(res.history) == 60
+    assert res.gains["kp"] == pytest.approx(kp_star, rel=0.05)
+    assert res.gains["kd"] == pytest.approx(math.sqrt(2 * kp_star), rel=0.05)
+    assert res.flat == () and res.at_bound == ()
+    assert res.cost <= min(c for _g, c in res.history[:25])  # at least as good as the grid
+
+
+def test_flat_direction_is_reported_and_held_and_bounds_are_flagged():
+    """A cost that ignores ``junk`` and wants ``kp`` below the box: junk flat (held nominal), kp at the bound."""
+    def run(gains, seed):
+        return toy_run({"kp": gains["kp"] * 100.0, "kd": 0.7 * 2 * math.sqrt(gains["kp"] * 100.0)}, seed)
+
+    calls = []
+
+    def terms_fn(cases):
+        calls.append(len(cases))
+        return [tuning.run_cost(lambda g, s: run(g, s), g, s, SPEC) for g, s in cases]
+
+    space = tuning.GainSpace(("kp", "junk"), (0.01, 0.1), (1.0, 10.0), (0.1, 1.0))
+    res = tuning.tune_global(None, space, seeds=[1, 2], spec=SPEC, budget=40, grid_size=25,
+                             terms_fn=terms_fn, nominal={"kp": 0.1, "junk": 0.7})
+    assert calls[0] == 50  # the whole grid x seeds in one batch
+    assert res.flat == ("junk",) and res.fixed == {"junk": 0.7} and res.gains["junk"] == 0.7
+    assert all(g["junk"] == 0.7 for g, _c in res.history[25:])  # not tuned
+    assert res.at_bound == ("kp=lower",)  # the optimum kp = 1/sqrt(3)/100 lies below the box
+    with pytest.raises(ValueError, match="local stage"):
+        tuning.tune_global(None, space, [1], SPEC, budget=27, grid_size=25, terms_fn=terms_fn)

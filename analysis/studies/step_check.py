@@ -19,7 +19,7 @@ consecutive steps:
 * every filter run's settling time, ``y_e`` max and RMS and wear metrics
   (``filters``);
 * with ``--fair``: every held-out number of the fair comparison
-  (``fair_comparison.score_run``: tracking, ``tau_r`` wear, the cost and the
+  (``fair_scoring.score_run``: tracking, ``tau_r`` wear, the cost and the
   surge force's) for every law and regime with the stored tuned gains, on
   held-out seed 2001 (``fair``);
 * with ``--studies``: the other studies' own loops (``studies``): the
@@ -95,7 +95,7 @@ FLOOR_PER_MIN = 1.0
 
 #: Held-out seeds of the fair comparison's step check.
 FAIR_SEEDS = (2001,)
-#: The fair comparison's per-run numbers checked (``fair_comparison.score_run`` keys).
+#: The fair comparison's per-run numbers checked (``fair_scoring.score_run`` keys).
 FAIR_KEYS = ("ye_rms_m", "ye_max_m", "settling_time_s", "overshoot_pct", "tau_r_rms_Nm", "tau_r_rate_mean_Nmps",
              "tau_r_at_limit_frac", "tau_r_sign_changes_per_min", "tau_r_power_band_frac",
              "tau_r_power_above_f_high_frac", "tau_u_rms_N", "tau_u_rate_mean_Nps", "tau_u_at_limit_frac", "work_J",
@@ -270,19 +270,20 @@ def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int |
     Returns
     -------
     dict
-        ``"<law> <regime> seed <s>" -> fair_comparison.score_run`` row, for
+        ``"<law> <regime> seed <s>" -> fair_scoring.score_run`` row, for
         every available law and regime of the gains file.
     """
     import concurrent.futures as cf
 
-    from . import fair_comparison as fc
+    from . import fair_protocol as fp
+    from .fair_scoring import score_run
 
-    gains = fc.load_gains(fc.GAINS_FILE if gains_path is None else gains_path)
+    gains = fp.load_gains(fp.GAINS_FILE if gains_path is None else gains_path)
     jobs = [(law, regime, int(seed), entry["gains"], 150.0 if quick else None, step)
-            for regime in fc.REGIMES for law, entry in gains["regimes"].get(regime, {}).items()
+            for regime in fp.REGIMES for law, entry in gains["regimes"].get(regime, {}).items()
             if entry.get("available") for seed in seeds]  # fmt: skip
     with cf.ProcessPoolExecutor(max_workers=workers or 2) as pool:
-        rows = list(pool.map(fc.score_run, *zip(*jobs)))
+        rows = list(pool.map(score_run, *zip(*jobs)))
     return {f"{law} {regime} seed {seed}": row for (law, regime, seed, *_r), row in zip(jobs, rows)}
 
 

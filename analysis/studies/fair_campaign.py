@@ -1,0 +1,314 @@
+"""The fair comparison's campaigns: the tuning (the gains file) and the held-out runs (the table).
+
+Tuning (:func:`tune_regimes`, ``--tune``): every law, in each regime asked,
+by ``analysis.tuning.tune_global`` over its dimensionless gain space
+(``fair_protocol.GAIN_SPACES``): a 25-point log grid over the box, then
+Nelder-Mead from the best grid point, :data:`DEFAULT_BUDGET` evaluations in
+all, each one tracking run per training seed (:data:`TRAIN_T_S` long: the
+warm-up and the first two turns), batched (``fair_scoring.run_batch``: the
+grid's 50 runs share one compiled kernel). The file records per regime the
+protocol its gains were tuned under: a regime tuned under an earlier
+protocol is carried, marked, until it is tuned again.
+
+Held-out runs (:func:`run_heldout`): every tuned law and its capture variant
+(``fair_protocol.variants``), each regime, the held-out seeds: one tracking
+run each and, under the limits, one capture run per start offset; batched
+per variant. The table has one row per run: ``regime``, ``variant``,
+``law``, ``kind`` (``tracking`` / ``capture``), ``seed``, ``offset_m``,
+``gains`` (JSON) and the scores.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import time
+from collections.abc import Mapping, Sequence
+
+from amsv_blocks.analysis import tuning
+
+from . import fair_protocol as fp
+from . import fair_scoring as fs
+
+__all__ = ["PROTOCOL_VERSION", "DEFAULT_BUDGET", "GRID_SIZE", "TRAIN_T_S", "protocol", "train_terms",
+           "tune_regimes", "merge_gains", "heldout_cases", "run_heldout"]
+
+#: Version of the protocol below (1: Nelder-Mead from a fixed start on the whole run, absolute boxes).
+PROTOCOL_VERSION = 2
+#: Evaluations per law and regime, the grid's included.
+DEFAULT_BUDGET = 36
+#: Points of the global stage's log grid (5 x 5 for two gains, 25 along one).
+GRID_SIZE = 25
+#: Training runs' length (s): the warm-up and the first two turns of the feasible path.
+TRAIN_T_S = 1800.0
+
+
+def protocol(train_seeds=fp.TRAIN_SEEDS, heldout_seeds=fp.HELDOUT_SEEDS, budget: int = DEFAULT_BUDGET,
+             grid_size: int = GRID_SIZE, train_t_s: float | None = TRAIN_T_S) -> dict:
+    """The protocol as the gains file and the report state it.
+
+    Parameters
+    ----------
+    train_seeds, heldout_seeds : sequence of int
+        Seeds (disjoint).
+    budget, grid_size : int
+        Evaluations per law, the grid's points among them.
+    train_t_s : float or None
+        Training runs' length (s; None: the whole tracking run).
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ValueError
+        Overlapping seeds.
+    """
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
+
+    if not tuning.seeds_disjoint(train_seeds, heldout_seeds):
+        raise ValueError(f"held-out seeds {list(heldout_seeds)} overlap the training seeds {list(train_seeds)}")
+    c = fp.FAIR_COST
+    return {
+        "version": PROTOCOL_VERSION,
+        "train_seeds": [int(s) for s in train_seeds],
+        "heldout_seeds": [int(s) for s in heldout_seeds],
+        "optimizer": (f"log grid of {grid_size} points over each law's dimensionless box, then Nelder-Mead in "
+                      f"log-gains from the best grid point; {int(budget)} evaluations per law in all, "
+                      f"x {len(train_seeds)} training seeds; flat directions held at their nominal value"),
+        "evaluations_per_law": int(budget),
+        "grid_size": int(grid_size),
+        "train_t_s": train_t_s,
+        "step_s": float(PAPER_SCENARIO.dt_s),
+        "filters": dict(fp.FILTERS),
+        "tracking": {"start_offset_m": fp.TRACK_Y0_M, "warmup_s": fp.TRACK_WARMUP_S},
+        "capture": {"offsets_m": list(fp.CAPTURE_OFFSETS_M), "run_s": fp.CAPTURE_T_S,
+                    "band": f"max(5 % of the offset, {fp.CAPTURE_BAND_MIN_M} m)", "corridor_m": fp.CORRIDOR_M,
+                    "option": (f"Delta(y_e) = (Delta - Delta_far) exp(-k y_e^2) + Delta_far, "
+                               f"Delta_far = max({fp.CAPTURE_FAR_M} m, Delta), k = 1/Delta^2")},
+        "cost": {
+            "formula": "RMS(y_e) + w RMS(tau_r)/tau_r_scale + w_rate mean|dtau_r/dt|/tau_r_scale + w_sat f_sat "
+                       "+ penalty_10 f_10 (tracking window); diverged: penalty_diverged",
+            "w": c.w, "w_rate_s": c.w_rate, "w_sat": c.w_sat, "tau_r_scale_Nm": c.tau_r_scale,
+            "delta_10_rad": c.delta_10, "penalty_10": c.penalty_10, "penalty_diverged": c.penalty_diverged,
+            "t_start_s": c.t_start,
+        },
+        "gain_spaces": {law: {"names": list(s.names), "lower": list(s.lower), "upper": list(s.upper),
+                              "nominal": list(s.start)} for law, s in fp.GAIN_SPACES.items()},
+    }
+
+
+def train_terms(law: str, regime: str, cases: Sequence, t_final: float | None = None,
+                threads: int | None = None) -> list[dict]:
+    """``tuning.tune_global``'s terms function: ``[(dimensionless gains, seed), ...] -> cost terms``, batched.
+
+    Parameters
+    ----------
+    law, regime : str
+        The law and the regime.
+    cases : sequence of (dict, int)
+        Dimensionless gains and a training seed.
+    t_final : float, optional
+        Run length (s); default the tracking run's.
+    threads : int, optional
+        Batch threads.
+
+    Returns
+    -------
+    list of dict
+        ``analysis.tuning.cost_terms`` per case (a divergence: ``diverged_terms``).
+    """
+    runs = [(int(seed), fp.block_gains(law, regime, z), None) for z, seed in cases]
+    out = []
+    for sig in fs.run_batch(law, regime, "tracking", runs, t_final=t_final, threads=threads):
+        row = fs.tracking_row(sig)
+        if row["lost"]:
+            out.append(tuning.diverged_terms(fp.FAIR_COST))
+        else:
+            out.append({k: row[f"cost_{k}"] for k in ("ye_rms_m", "effort", "rate_r", "f_sat", "f_10")}
+                       | {"diverged": False, "cost": row["cost"]})
+    return out
+
+
+def tune_regimes(budget: int = DEFAULT_BUDGET, train_seeds: Sequence[int] = fp.TRAIN_SEEDS, *,
+                 regimes: Sequence[str] = fp.REGIMES, laws: Sequence[str] = fp.LAWS,
+                 t_final: float | None = TRAIN_T_S, grid_size: int = GRID_SIZE, threads: int | None = None,
+                 log=None) -> dict:
+    """Tune every available law in every regime asked by the one protocol.
+
+    Parameters
+    ----------
+    budget : int
+        Evaluations per law and regime, the grid's included.
+    train_seeds : sequence of int
+        Training seeds.
+    regimes, laws : sequence of str
+        What to tune.
+    t_final : float, optional
+        Training runs' length (s; tests use a few seconds).
+    grid_size : int
+        Grid points.
+    threads : int, optional
+        Batch threads.
+    log : callable, optional
+        ``log(str)`` progress lines.
+
+    Returns
+    -------
+    dict
+        The gains file's content (``fair_protocol.write_gains``).
+    """
+    out = {"protocol": protocol(train_seeds, fp.HELDOUT_SEEDS, budget, grid_size, t_final),
+           "actuator_model": fp.actuator_model(), "regimes": {}}
+    for regime in regimes:
+        laws_out = {}
+        for law in laws:
+            reason = fp.law_available(law)
+            if reason:
+                laws_out[law] = {"available": False, "reason": reason}
+                continue
+            t0 = time.perf_counter()
+            space = fp.GAIN_SPACES[law]
+            res = tuning.tune_global(None, space, train_seeds, fp.FAIR_COST, budget, grid_size=grid_size,
+                                     nominal={n: fp.NOMINAL[n] for n in space.names},
+                                     terms_fn=functools.partial(train_terms, law, regime, t_final=t_final,
+                                                                threads=threads))
+            laws_out[law] = {
+                "available": True,
+                "protocol_version": PROTOCOL_VERSION,
+                "dimensionless": res.gains,
+                "gains": fp.block_gains(law, regime, res.gains),
+                "train_cost": res.cost,
+                "n_evaluations": res.n_evaluations,
+                "n_grid": res.n_grid,
+                "flat": list(res.flat),
+                "fixed": res.fixed,
+                "gains_at_bound": list(res.at_bound),
+                "train_terms": [dict(t) for t in res.terms],
+                "history": [{"dimensionless": g, "gains": fp.block_gains(law, regime, g), **terms}
+                            for (g, _c), terms in zip(res.history, res.history_terms)],
+            }
+            if log is not None:
+                e = laws_out[law]
+                log(f"{regime} {law}: {e['dimensionless']} -> {e['gains']}, cost {e['train_cost']:.4g}, "
+                    f"flat {e['flat']}, at bound {e['gains_at_bound']}, {time.perf_counter() - t0:.0f} s")
+        out["regimes"][regime] = laws_out
+    return out
+
+
+def merge_gains(old: Mapping, new: Mapping) -> dict:
+    """The new tuning's regimes and laws over an older gains file's; the rest carried, marked.
+
+    An older file's entries keep their gains; those tuned under another
+    protocol version get ``protocol_version`` 1 (when unmarked) and
+    ``carried: true``, and the file keeps that protocol as
+    ``carried_protocol``.
+
+    Parameters
+    ----------
+    old, new : Mapping
+        Gains files' contents.
+
+    Returns
+    -------
+    dict
+    """
+    out = json.loads(json.dumps(new))
+    carried_protocol = old.get("carried_protocol")
+    for regime, laws in old.get("regimes", {}).items():
+        for law, entry in laws.items():
+            if law in out["regimes"].get(regime, {}):
+                continue
+            e = dict(entry)
+            if e.get("available"):
+                e.setdefault("protocol_version", old.get("protocol", {}).get("version", 1))
+                if e["protocol_version"] != PROTOCOL_VERSION:
+                    e["carried"] = True
+                    carried_protocol = carried_protocol or old.get("protocol")
+            out["regimes"].setdefault(regime, {})[law] = e
+    if carried_protocol is not None:
+        out["carried_protocol"] = carried_protocol
+    return out
+
+
+def heldout_cases(gains: Mapping, seeds: Sequence[int] = fp.HELDOUT_SEEDS, regimes: Sequence[str] = fp.REGIMES,
+                  capture_variants: bool = True) -> list[dict]:
+    """The held-out runs: per regime, tuned variant and seed, the tracking run and the capture runs.
+
+    Parameters
+    ----------
+    gains : Mapping
+        The gains file's content.
+    seeds : sequence of int
+        Held-out seeds.
+    regimes : sequence of str
+        Regimes.
+    capture_variants : bool
+        Also the ``<law>+capture`` variants (in the regimes with limits).
+
+    Returns
+    -------
+    list of dict
+        ``regime, variant, law, kind, seed, offset_m, params, gains``.
+    """
+    out = []
+    for regime in regimes:
+        limits = fp.has_limits(regime)
+        entries = gains["regimes"].get(regime, {})
+        tuned = [law for law in fp.LAWS if entries.get(law, {}).get("available")]
+        names = fp.variants(tuned) if (capture_variants and limits) else tuned
+        for variant in names:
+            law, params = fp.variant_params(variant, entries[variant.partition("+")[0]]["gains"])
+            runs = [("tracking", None)] + ([("capture", off) for off in fp.CAPTURE_OFFSETS_M] if limits else [])
+            for kind, off in runs:
+                for seed in seeds:
+                    out.append({"regime": regime, "variant": variant, "law": law, "kind": kind, "seed": int(seed),
+                                "offset_m": off, "params": params,
+                                "gains": json.dumps(entries[law]["gains"], sort_keys=True)})
+    return out
+
+
+def run_heldout(cases: Sequence[Mapping], *, t_final: float | None = None, threads: int | None = None,
+                log=None):
+    """Run the held-out cases, batched per regime, variant and kind; the tidy table.
+
+    Parameters
+    ----------
+    cases : sequence of dict
+        From :func:`heldout_cases`.
+    t_final : float, optional
+        Shorter runs (s; tests, the quick report): tracking runs this long,
+        capture runs at most this long.
+    threads : int, optional
+        Batch threads.
+    log : callable, optional
+        ``log(str)`` per batch.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case, in the order of ``cases``.
+    """
+    import pandas as pd
+
+    groups: dict = {}
+    for i, c in enumerate(cases):
+        groups.setdefault((c["regime"], c["variant"], c["kind"]), []).append(i)
+    rows: list = [None] * len(cases)
+    for (regime, variant, kind), idx in groups.items():
+        t0 = time.perf_counter()
+        law = cases[idx[0]]["law"]
+        tf = t_final if (t_final is None or kind == "tracking") else min(float(t_final), fp.CAPTURE_T_S)
+        sigs = fs.run_batch(law, regime, kind, [(cases[i]["seed"], cases[i]["params"], cases[i]["offset_m"])
+                                                for i in idx], t_final=tf, threads=threads)
+        wall = (time.perf_counter() - t0) / len(idx)
+        for i, sig in zip(idx, sigs):
+            c = cases[i]
+            row = fs.tracking_row(sig) if kind == "tracking" else fs.capture_row(sig, c["offset_m"])
+            rows[i] = {k: c[k] for k in ("regime", "variant", "law", "kind", "seed", "gains")} | {
+                "offset_m": float("nan") if c["offset_m"] is None else float(c["offset_m"]), **row,
+                "wall_time_s": wall}
+        if log is not None:
+            log(f"{regime} {variant} {kind}: {len(idx)} runs, {wall * len(idx):.0f} s")
+    return pd.DataFrame(rows)

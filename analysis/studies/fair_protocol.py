@@ -1,0 +1,488 @@
+"""The fair comparison's protocol: laws, regimes, the runs' starts, gain spaces, the cost.
+
+One protocol for every law (``docs/fair_comparison.md``). This module holds
+its definitions and nothing that runs; :mod:`.fair_scoring` runs and scores,
+:mod:`.fair_campaign` tunes and writes the gains file, :mod:`.fair_comparison`
+is the report stage.
+
+Laws (:data:`LAWS`): ``ft-eso-los`` (the paper's), ``alos``, ``ilos`` (its
+baselines), the ablation ``eso-los`` (the ESO feeding a plain linear LOS) and
+the oracle ``los-true-beta`` (a linear LOS fed the *true* sideslip: an upper
+bound, not realisable). Each linear law (all but ``ft-eso-los``) is also
+scored with its capture option (:func:`capture_params`), as the variant
+``<law>+capture``.
+
+Regimes (:data:`REGIMES`): ``paper`` (the paper's path, 3 m/s, no limits, the
+paper's heading loop), ``feasible`` (the thrusters' limits on, 2.25 m/s, 300 m
+turns after a 1.5 km straight lead-in, :data:`FEASIBLE`) and
+``feasible-filtered`` (the same with the wave filters, :data:`FILTERS`).
+
+Two kinds of run (:func:`run_scenario_of`):
+
+tracking
+    Started :data:`TRACK_Y0_M` off the path, :data:`TRACK_WARMUP_S` before
+    the first turn (the lead-in's last 675 m in the feasible regimes, the
+    path's start in the paper's); scored after the warm-up only: the turns
+    and the straights between them. Tuning and the headline table.
+capture
+    Started :data:`CAPTURE_OFFSETS_M` off the path at its start, for
+    :data:`CAPTURE_T_S` on the straight lead-in, limits on (the regimes with
+    actuator limits only): settling time, overshoot and whether the path
+    was lost (left the :data:`CORRIDOR_M` corridor or broke constraint (10)).
+
+Gain spaces (:data:`GAIN_SPACES`): every law's free parameters in the
+dimensionless form its theory scales, each box the same range
+``[0.1, 10]`` around the same centre 1 (:func:`block_gains` maps them to the
+blocks' parameters):
+
+* ``delta``: the look-ahead over the ship length ``L = 76.2 m``; for the
+  finite-time law (34), whose ``Delta`` is in m^0.45, the equivalent linear
+  look-ahead at a 1 m cross-track error (``Delta_eq(y) = Delta |y|^0.55``);
+* ``zeta``: the damping ratio of the law's crab-angle estimate, linearised
+  about the path (the blocks' docstrings): ALOS ``gamma = 1 / (4 zeta^2
+  Delta^2)`` (its update carries ``U``: MSS's ``gamma_h = gamma U``, so
+  ``gamma_h = U / (4 zeta^2 Delta^2)``), ILOS ``sigma = U / (4 zeta^2)``,
+  the ESO's ``lambda2 = lambda1^2 / (4 zeta^2 U)`` (polynomial
+  ``s^2 + lambda1 s + U lambda2``, ``lambda1`` at the paper's 20).
+
+The cost (:data:`FAIR_COST`, on the tracking window)::
+
+    J = RMS(y_e) + w RMS(tau_r)/tau_r_max + w_rate mean|tau_r'|/tau_r_max
+        + w_sat (share of time at the limit) + 100 f_10,   diverged: 1e4
+
+``w = 1``, ``w_rate = 1 s``, ``w_sat = 10`` (metres).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+import pathlib
+from collections.abc import Mapping
+
+import numpy as np
+
+from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
+from amsv_blocks.analysis import tuning
+from amsv_blocks.systems.batch import FILTER_CASES
+
+__all__ = [
+    "LAWS", "ORACLE", "LINEAR_LAWS", "REGIMES", "FILTERS", "TRAIN_SEEDS", "HELDOUT_SEEDS", "QUICK_SEEDS",
+    "FEASIBLE", "FeasibleChoice", "SHIP_LENGTH_M", "FAIR_COST", "GAIN_SPACES", "BOX", "NOMINAL",
+    "TRACK_Y0_M", "TRACK_WARMUP_S", "CAPTURE_OFFSETS_M", "CAPTURE_T_S", "CAPTURE_BAND_MIN_M", "CORRIDOR_M",
+    "STRAIGHT_KAPPA", "CAPTURE_FAR_M", "GAINS_FILE", "regime_path", "regime_scenario", "run_scenario_of",
+    "has_limits", "law_available", "actuator_model", "block_gains", "capture_params", "variant_params",
+    "variants", "load_gains", "write_gains",
+]
+
+#: Every law compared; the oracle last.
+LAWS = ("ft-eso-los", "eso-los", "alos", "ilos", "los-true-beta")
+#: Fed the true sideslip: an upper bound, not a realisable law.
+ORACLE = "los-true-beta"
+#: The laws with a constant look-ahead (and so the capture option); their look-ahead key.
+LINEAR_LAWS = {"eso-los": "lin", "alos": "alos", "ilos": "ilos", "los-true-beta": "lin"}
+REGIMES = ("paper", "feasible", "feasible-filtered")
+#: Loop options of the filtered regime: the tables' heading + cross-track case (the filters' own defaults).
+FILTERS = dict(FILTER_CASES["heading+track"])
+#: Wave seeds of the tuning (the same for every law and regime).
+TRAIN_SEEDS = (1001, 1002)
+#: Held-out wave seeds, never used in tuning.
+HELDOUT_SEEDS = tuple(range(2001, 2017))
+#: The quick report's held-out seeds.
+QUICK_SEEDS = (2001, 2002, 2003)
+#: The supply vessel's length (m): the unit of the dimensionless look-ahead.
+SHIP_LENGTH_M = 76.2
+
+#: Tracking runs: start offset (m) and warm-up before the scored window (s).
+TRACK_Y0_M = 0.5
+TRACK_WARMUP_S = 300.0
+#: Capture runs: start offsets (m), length (s), the settling band's floor (m), the corridor (m).
+CAPTURE_OFFSETS_M = (5.0, 30.0, 100.0)
+CAPTURE_T_S = 600.0
+CAPTURE_BAND_MIN_M = 1.0
+CORRIDOR_M = 300.0
+#: A sample is on a straight when the path's |kappa_p| is below this (1/m; a 10 km radius).
+STRAIGHT_KAPPA = 1.0e-4
+#: The capture option's look-ahead far from the path (m): the paper's 5 L.
+CAPTURE_FAR_M = 381.0
+
+
+@dataclasses.dataclass(frozen=True)
+class FeasibleChoice:
+    """The feasible regime's speed, turn bound and lead-in.
+
+    Parameters
+    ----------
+    u_cruise : float
+        Cruise speed (m/s).
+    kappa_max : float
+        Curvature bound of the planner (1/m).
+    lead_in_m : float
+        Straight lead-in before the first pose (m).
+    """
+
+    u_cruise: float = 2.25
+    kappa_max: float = 1.0 / 300.0
+    lead_in_m: float = 1500.0
+
+
+#: 2.25 m/s and 300 m turns (Algorithm 1 cannot keep 350 m between poses 1 and 2): inside the thrusters
+#: with the 2-sigma sea margin (docs/fair_comparison.md); 1.5 km of straight before the first turn,
+#: on which the capture runs sail.
+FEASIBLE = FeasibleChoice()
+
+#: The cost of every law (analysis.tuning.CostSpec), on the tracking window.
+FAIR_COST = tuning.CostSpec(w=1.0, tau_r_scale=SUPPLY_TAU_R_MAX, w_rate=1.0, w_sat=10.0, t_start=TRACK_WARMUP_S)
+
+#: Every dimensionless parameter's box and the value a flat (unidentified) one is held at.
+BOX = (0.1, 10.0)
+NOMINAL = {"delta": 1.0, "zeta": 1.0 / math.sqrt(2.0)}
+GAIN_SPACES = {
+    law: tuning.GainSpace(names, tuple(BOX[0] for _ in names), tuple(BOX[1] for _ in names),
+                          tuple(NOMINAL[n] for n in names))
+    for law, names in {"ft-eso-los": ("delta", "zeta"), "eso-los": ("delta", "zeta"), "alos": ("delta", "zeta"),
+                       "ilos": ("delta", "zeta"), "los-true-beta": ("delta",)}.items()
+}  # fmt: skip
+
+#: The stored tuned gains.
+GAINS_FILE = pathlib.Path(__file__).resolve().parents[2] / "amsv_blocks" / "data" / "fair_gains.json"
+if not GAINS_FILE.parent.is_dir():  # installed layout: analysis/ sits beside amsv_blocks/ only in the source tree
+    import amsv_blocks as _pkg
+
+    GAINS_FILE = pathlib.Path(_pkg.__file__).resolve().parent / "data" / "fair_gains.json"
+
+
+# ----------------------------------------------------------------------------------------------
+# the regimes and their runs
+# ----------------------------------------------------------------------------------------------
+
+
+def _check_regime(regime: str) -> None:
+    if regime not in REGIMES:
+        raise ValueError(f"regime must be one of {REGIMES}, got {regime!r}")
+
+
+@functools.lru_cache(maxsize=4)
+def regime_path(regime: str):
+    """The path of a regime (cached; the two feasible regimes share one object).
+
+    Parameters
+    ----------
+    regime : {"paper", "feasible", "feasible-filtered"}
+        The regime.
+
+    Returns
+    -------
+    ReferencePath
+
+    Raises
+    ------
+    ValueError
+        An unknown regime.
+    """
+    from amsv_blocks.planning import plan_path, with_lead_in
+    from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO
+
+    _check_regime(regime)
+    if regime == "paper":
+        return PAPER_SCENARIO.path()
+    if regime == "feasible-filtered":
+        return regime_path("feasible")
+    return plan_path(with_lead_in(np.asarray(PAPER_POSES), FEASIBLE.lead_in_m), kappa_max=FEASIBLE.kappa_max)
+
+
+@functools.lru_cache(maxsize=4)
+def regime_scenario(regime: str):
+    """The :class:`~amsv_blocks.systems.scenario.Scenario` of a regime (speed, limits, sea, step, loop options).
+
+    Parameters
+    ----------
+    regime : {"paper", "feasible", "feasible-filtered"}
+        The regime.
+
+    Returns
+    -------
+    Scenario
+        ``steady_start_s`` is the lead-in's end (feasible) or 600 s (paper).
+    """
+    from amsv_blocks.planning import with_lead_in
+    from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO
+
+    _check_regime(regime)
+    if regime == "paper":
+        return PAPER_SCENARIO
+    poses = tuple(tuple(float(c) for c in p) for p in with_lead_in(np.asarray(PAPER_POSES), FEASIBLE.lead_in_m))
+    sc = dataclasses.replace(PAPER_SCENARIO, poses=poses, u_cruise=FEASIBLE.u_cruise, actuator_limits=True,
+                             steady_start_s=FEASIBLE.lead_in_m / FEASIBLE.u_cruise)
+    if regime == "feasible-filtered":
+        sc = dataclasses.replace(sc, **FILTERS)
+    return sc
+
+
+def has_limits(regime: str) -> bool:
+    """Whether the regime's loops have the thrusters' limits (and so capture runs).
+
+    Parameters
+    ----------
+    regime : str
+        The regime.
+
+    Returns
+    -------
+    bool
+    """
+    return bool(regime_scenario(regime).actuator_limits)
+
+
+def run_scenario_of(regime: str, kind: str = "tracking", offset_m: float | None = None):
+    """The scenario of one kind of run: its start, length and scored window.
+
+    Parameters
+    ----------
+    regime : str
+        The regime.
+    kind : {"tracking", "capture"}
+        The run.
+    offset_m : float, optional
+        Capture: the start offset (m, left positive); required.
+
+    Returns
+    -------
+    Scenario
+        With ``s0_m``, ``y_e0_m``, ``t_final_s`` and ``steady_start_s`` (the
+        scored window's start) set.
+
+    Raises
+    ------
+    ValueError
+        An unknown kind, a capture run without an offset or in a regime
+        without limits.
+    """
+    sc = regime_scenario(regime)
+    path = regime_path(regime)
+    nd = sc.noise_dt_s
+    if kind == "tracking":
+        lead = FEASIBLE.lead_in_m if sc.actuator_limits else 0.0
+        s0 = max(0.0, lead - TRACK_WARMUP_S * sc.u_cruise)
+        t_final = math.floor((path.length - s0 - sc.end_margin_m) / sc.u_cruise / nd) * nd
+        return dataclasses.replace(sc, s0_m=s0, y_e0_m=TRACK_Y0_M, t_final_s=round(t_final, 9),
+                                   steady_start_s=TRACK_WARMUP_S)
+    if kind == "capture":
+        if offset_m is None or not math.isfinite(float(offset_m)):
+            raise ValueError(f"a capture run needs a finite start offset, got {offset_m!r}")
+        if not sc.actuator_limits:
+            raise ValueError(f"capture runs are under the limits; regime {regime!r} has none")
+        return dataclasses.replace(sc, s0_m=0.0, y_e0_m=float(offset_m), t_final_s=CAPTURE_T_S,
+                                   ye_guard_m=CORRIDOR_M)
+    raise ValueError(f"kind must be 'tracking' or 'capture', got {kind!r}")
+
+
+def law_available(law: str) -> str:
+    """Why a law cannot run in this build ("" when it can).
+
+    Parameters
+    ----------
+    law : str
+        A law of :data:`LAWS`.
+
+    Returns
+    -------
+    str
+        Empty, or the reason.
+    """
+    from amsv_blocks.systems.loops import GUIDANCE_LAWS
+
+    if law not in GUIDANCE_LAWS:
+        return f"no loop {law!r} in systems.loops (laws: {', '.join(GUIDANCE_LAWS)})"
+    return ""
+
+
+def actuator_model() -> str:
+    """How the limits and the heading loop enter (recorded in the gains file: another model makes its gains stale).
+
+    Returns
+    -------
+    str
+    """
+    return "build_loop(actuator_limits=True): saturation 9.0e5 N / 7.8e6 N m and 1 s thruster lag"
+
+
+# ----------------------------------------------------------------------------------------------
+# gains
+# ----------------------------------------------------------------------------------------------
+
+
+def block_gains(law: str, regime: str, z: Mapping[str, float]) -> dict:
+    """The blocks' parameters of a point of the law's dimensionless gain space.
+
+    Parameters
+    ----------
+    law : str
+        A law of :data:`LAWS`.
+    regime : str
+        The regime (its cruise speed ``U`` enters ``zeta``).
+    z : Mapping
+        ``delta`` and (but the oracle) ``zeta``.
+
+    Returns
+    -------
+    dict
+        Block-parameter overrides, e.g. ``{"Delta_alos": ..., "gamma_alos": ...}``.
+
+    Raises
+    ------
+    ValueError
+        A missing or non-positive parameter, or an unknown law.
+    """
+    if law not in GAIN_SPACES:
+        raise ValueError(f"law must be one of {LAWS}, got {law!r}")
+    names = GAIN_SPACES[law].names
+    for n in names:
+        if n not in z or not (math.isfinite(float(z[n])) and float(z[n]) > 0.0):
+            raise ValueError(f"block_gains: {law!r} needs a positive {n!r}, got {z.get(n)!r}")
+    u = float(regime_scenario(regime).u_cruise)
+    delta = float(z["delta"]) * SHIP_LENGTH_M
+    zeta = float(z.get("zeta", 1.0))
+    if law == "ft-eso-los":
+        return {"Delta": delta, "lambda2": _lambda1() ** 2 / (4.0 * zeta**2 * u)}
+    if law == "eso-los":
+        return {"Delta_lin": delta, "lambda2": _lambda1() ** 2 / (4.0 * zeta**2 * u)}
+    if law == "alos":
+        return {"Delta_alos": delta, "gamma_alos": 1.0 / (4.0 * zeta**2 * delta**2)}
+    if law == "ilos":
+        return {"Delta_ilos": delta, "sigma_ilos": u / (4.0 * zeta**2)}
+    return {"Delta_lin": delta}
+
+
+def _lambda1() -> float:
+    from amsv_blocks.eso import DEFAULT_PARAMS
+
+    return float(DEFAULT_PARAMS["lambda1"])
+
+
+def capture_params(law: str, gains: Mapping[str, float]) -> dict:
+    """The capture option of a linear law at its tuned gains (the same rule for every law).
+
+    ``Delta(y_e) = (Delta - Delta_far) exp(-k y_e^2) + Delta_far`` with the
+    tuned ``Delta`` on the path, ``Delta_far = max(381 m, Delta)`` (the
+    paper's look-ahead, whose approach angle is 4.5 deg at 30 m and 15 deg at
+    100 m) and ``k = 1 / Delta^2`` (the change over one look-ahead).
+
+    Parameters
+    ----------
+    law : str
+        A law of :data:`LINEAR_LAWS`.
+    gains : Mapping
+        Its block gains (the look-ahead key).
+
+    Returns
+    -------
+    dict
+        ``Delta_far_<x>``, ``k_<x>``.
+
+    Raises
+    ------
+    ValueError
+        A law without the option.
+    """
+    if law not in LINEAR_LAWS:
+        raise ValueError(f"the capture option is for the linear laws {tuple(LINEAR_LAWS)}, got {law!r}")
+    x = LINEAR_LAWS[law]
+    delta = float(gains[f"Delta_{x}"])
+    return {f"Delta_far_{x}": max(CAPTURE_FAR_M, delta), f"k_{x}": 1.0 / delta**2}
+
+
+def variants(laws=LAWS) -> list[str]:
+    """Every scored variant: each law, and ``<law>+capture`` for each linear law.
+
+    Parameters
+    ----------
+    laws : sequence of str
+        Laws.
+
+    Returns
+    -------
+    list of str
+    """
+    return [v for law in laws for v in ((law, f"{law}+capture") if law in LINEAR_LAWS else (law,))]
+
+
+def variant_params(variant: str, gains: Mapping[str, float]) -> tuple[str, dict]:
+    """The loop and block parameters of a variant.
+
+    Parameters
+    ----------
+    variant : str
+        A law or ``<law>+capture``.
+    gains : Mapping
+        The law's tuned block gains.
+
+    Returns
+    -------
+    (str, dict)
+        The law and its parameters.
+    """
+    law, _, opt = variant.partition("+")
+    params = {k: float(v) for k, v in gains.items()}
+    if opt == "capture":
+        params.update(capture_params(law, params))
+    elif opt:
+        raise ValueError(f"unknown variant option {opt!r} in {variant!r}")
+    return law, params
+
+
+def write_gains(data: Mapping, path=GAINS_FILE) -> pathlib.Path:
+    """Write the tuned gains as JSON (sorted keys, NaN as null: byte-identical for equal data).
+
+    Parameters
+    ----------
+    data : Mapping
+        From ``fair_campaign.tune_regimes``.
+    path : str or Path
+        Target file.
+
+    Returns
+    -------
+    Path
+    """
+    from .report_io import jsonable
+
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(_nan_to_none(jsonable(data)), indent=1, sort_keys=True, allow_nan=False) + "\n")
+    return path
+
+
+def _nan_to_none(obj):
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_nan_to_none(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def load_gains(path=GAINS_FILE) -> dict:
+    """The stored tuned gains.
+
+    Parameters
+    ----------
+    path : str or Path
+        The gains file.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ValueError
+        A missing file (the message says how to make it).
+    """
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise ValueError(f"no tuned gains at {path}: run python -m amsv_blocks.analysis.studies.fair_comparison --tune")
+    return json.loads(path.read_text())
