@@ -177,6 +177,7 @@ def tune_regimes(budget: int = DEFAULT_BUDGET, train_seeds: Sequence[int] = fp.T
             laws_out[law] = {
                 "available": True,
                 "protocol_version": PROTOCOL_VERSION,
+                "heading": fp.heading_of(regime),
                 "dimensionless": res.gains,
                 "gains": fp.block_gains(law, regime, res.gains),
                 "train_cost": res.cost,
@@ -223,6 +224,7 @@ def merge_gains(old: Mapping, new: Mapping) -> dict:
             e = dict(entry)
             if e.get("available"):
                 e.setdefault("protocol_version", old.get("protocol", {}).get("version", 1))
+                e.setdefault("heading", "paper")  # tuned before the loops had another
                 if e["protocol_version"] != PROTOCOL_VERSION:
                     e["carried"] = True
                     carried_protocol = carried_protocol or old.get("protocol")
@@ -270,7 +272,7 @@ def heldout_cases(gains: Mapping, seeds: Sequence[int] = fp.HELDOUT_SEEDS, regim
 
 
 def run_heldout(cases: Sequence[Mapping], *, t_final: float | None = None, threads: int | None = None,
-                log=None):
+                heading: str | None = None, log=None):
     """Run the held-out cases, batched per regime, variant and kind; the tidy table.
 
     Parameters
@@ -282,6 +284,8 @@ def run_heldout(cases: Sequence[Mapping], *, t_final: float | None = None, threa
         capture runs at most this long.
     threads : int, optional
         Batch threads.
+    heading : {"paper", "actuator"}, optional
+        Another heading loop than the regimes' (the before/after study).
     log : callable, optional
         ``log(str)`` per batch.
 
@@ -301,7 +305,7 @@ def run_heldout(cases: Sequence[Mapping], *, t_final: float | None = None, threa
         law = cases[idx[0]]["law"]
         tf = t_final if (t_final is None or kind == "tracking") else min(float(t_final), fp.CAPTURE_T_S)
         sigs = fs.run_batch(law, regime, kind, [(cases[i]["seed"], cases[i]["params"], cases[i]["offset_m"])
-                                                for i in idx], t_final=tf, threads=threads)
+                                                for i in idx], t_final=tf, threads=threads, heading=heading)
         wall = (time.perf_counter() - t0) / len(idx)
         for i, sig in zip(idx, sigs):
             c = cases[i]

@@ -65,6 +65,7 @@ def _regime_meta(regime: str) -> dict:
     return {
         "actuator_limits": bool(sc.actuator_limits),
         "actuator_model": fp.actuator_model() if sc.actuator_limits else "none",
+        "heading": fp.heading_of(regime),
         "u_cruise_mps": float(sc.u_cruise),
         "kappa_max_1pm": None if regime == "paper" else fp.FEASIBLE.kappa_max,
         "filters": dict(fp.FILTERS) if regime == "feasible-filtered" else {},
@@ -130,7 +131,7 @@ def _variant_summary(variant: str, g: Mapping, rows) -> dict:
         "gains": dict(g["gains"]), "dimensionless": g.get("dimensionless"),
         "params": fp.variant_params(variant, g["gains"])[1],
         "train_cost": g.get("train_cost"), "protocol_version": g.get("protocol_version", 1),
-        "carried": bool(g.get("carried", False)),
+        "carried": bool(g.get("carried", False)), "heading_tuned": g.get("heading", "paper"),
         "gains_at_bound": list(g.get("gains_at_bound", [])), "flat": list(g.get("flat", [])),
         "n_heldout": int(len(tr)), "lost": int(tr["lost"].astype(bool).sum()) if len(tr) else 0,
         "lost_seeds": [int(s) for s in tr[tr["lost"].astype(bool)]["seed"]] if len(tr) else [],

@@ -73,7 +73,7 @@ __all__ = [
     "FEASIBLE", "FeasibleChoice", "SHIP_LENGTH_M", "FAIR_COST", "GAIN_SPACES", "BOX", "NOMINAL",
     "TRACK_Y0_M", "TRACK_WARMUP_S", "CAPTURE_OFFSETS_M", "CAPTURE_T_S", "CAPTURE_BAND_MIN_M", "CORRIDOR_M",
     "STRAIGHT_KAPPA", "CAPTURE_FAR_M", "GAINS_FILE", "regime_path", "regime_scenario", "run_scenario_of",
-    "has_limits", "law_available", "actuator_model", "block_gains", "capture_params", "variant_params",
+    "has_limits", "law_available", "actuator_model", "heading_of", "block_gains", "capture_params", "variant_params",
     "variants", "load_gains", "write_gains",
 ]
 
@@ -205,17 +205,20 @@ def regime_scenario(regime: str):
     Returns
     -------
     Scenario
-        ``steady_start_s`` is the lead-in's end (feasible) or 600 s (paper).
+        ``steady_start_s`` is the lead-in's end (feasible) or 600 s (paper);
+        ``heading`` the paper's loop (49)-(50) in the paper regime, the one
+        designed for the thrusters (``build_loop(heading="actuator")``) in
+        the feasible ones.
     """
     from amsv_blocks.planning import with_lead_in
     from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO
 
     _check_regime(regime)
-    if regime == "paper":
-        return PAPER_SCENARIO
+    if regime == "paper":  # the reproduction: the paper's heading loop (49)-(50)
+        return dataclasses.replace(PAPER_SCENARIO, heading="paper")
     poses = tuple(tuple(float(c) for c in p) for p in with_lead_in(np.asarray(PAPER_POSES), FEASIBLE.lead_in_m))
     sc = dataclasses.replace(PAPER_SCENARIO, poses=poses, u_cruise=FEASIBLE.u_cruise, actuator_limits=True,
-                             steady_start_s=FEASIBLE.lead_in_m / FEASIBLE.u_cruise)
+                             heading="actuator", steady_start_s=FEASIBLE.lead_in_m / FEASIBLE.u_cruise)
     if regime == "feasible-filtered":
         sc = dataclasses.replace(sc, **FILTERS)
     return sc
@@ -236,7 +239,8 @@ def has_limits(regime: str) -> bool:
     return bool(regime_scenario(regime).actuator_limits)
 
 
-def run_scenario_of(regime: str, kind: str = "tracking", offset_m: float | None = None):
+def run_scenario_of(regime: str, kind: str = "tracking", offset_m: float | None = None,
+                    heading: str | None = None):
     """The scenario of one kind of run: its start, length and scored window.
 
     Parameters
@@ -247,6 +251,8 @@ def run_scenario_of(regime: str, kind: str = "tracking", offset_m: float | None 
         The run.
     offset_m : float, optional
         Capture: the start offset (m, left positive); required.
+    heading : {"paper", "actuator"}, optional
+        Another heading loop than the regime's (the before/after study).
 
     Returns
     -------
@@ -261,6 +267,8 @@ def run_scenario_of(regime: str, kind: str = "tracking", offset_m: float | None 
         without limits.
     """
     sc = regime_scenario(regime)
+    if heading is not None:
+        sc = dataclasses.replace(sc, heading=heading)
     path = regime_path(regime)
     nd = sc.noise_dt_s
     if kind == "tracking":
@@ -300,13 +308,29 @@ def law_available(law: str) -> str:
 
 
 def actuator_model() -> str:
-    """How the limits and the heading loop enter (recorded in the gains file: another model makes its gains stale).
+    """How the limits enter (recorded in the gains file: another model makes its gains stale).
 
     Returns
     -------
     str
     """
     return "build_loop(actuator_limits=True): saturation 9.0e5 N / 7.8e6 N m and 1 s thruster lag"
+
+
+def heading_of(regime: str) -> str:
+    """The heading loop of a regime's runs (recorded per tuned law: another one makes its gains stale).
+
+    Parameters
+    ----------
+    regime : str
+        The regime.
+
+    Returns
+    -------
+    str
+        ``"paper"`` or ``"actuator"``.
+    """
+    return regime_scenario(regime).heading_option()
 
 
 # ----------------------------------------------------------------------------------------------

@@ -56,7 +56,7 @@ def _loop(law: str, sc, path, params: Mapping):
 
 
 def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | None = None,
-              t_final: float | None = None, threads: int | None = None) -> list:
+              t_final: float | None = None, threads: int | None = None, heading: str | None = None) -> list:
     """Run cases of one law, regime and kind together; each case's signals or its divergence.
 
     Parameters
@@ -76,6 +76,8 @@ def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | 
         Shorter runs (s; tests); default the kind's.
     threads : int, optional
         ``simulate_batch``'s threads (default the machine's cores).
+    heading : {"paper", "actuator"}, optional
+        Another heading loop than the regime's.
 
     Returns
     -------
@@ -90,7 +92,7 @@ def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | 
     out = []
     for lo in range(0, len(cases), CHUNK):
         chunk = list(cases[lo:lo + CHUNK])
-        scs = [fp.run_scenario_of(regime, kind, off if kind == "capture" else None) for _s, _p, off in chunk]
+        scs = [fp.run_scenario_of(regime, kind, off if kind == "capture" else None, heading) for _s, _p, off in chunk]
         sc = scs[0]
         step = sc.dt_s if dt is None else float(dt)
         t_end = sc.t_final_s if t_final is None else float(t_final)
