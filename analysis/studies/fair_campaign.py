@@ -10,9 +10,12 @@ grid's 50 runs share one compiled kernel). The file records per regime the
 protocol its gains were tuned under: a regime tuned under an earlier
 protocol is carried, marked, until it is tuned again.
 
-Held-out runs (:func:`run_heldout`): every tuned law and its capture variant
-(``fair_protocol.variants``), each regime, the held-out seeds: one tracking
-run each and, under the limits, one capture run per start offset; batched
+Held-out runs (:func:`run_heldout`): every tuned law, each regime, the
+held-out seeds: one tracking run each and, under the limits, one capture
+run per start offset; the linear laws' capture variants
+(``fair_protocol.variants``) the capture runs only (the option acts off the
+path: within a metre of it the look-ahead changes by under 3 % for any
+look-ahead above 24 m); batched
 per variant. The table has one row per run: ``regime``, ``variant``,
 ``law``, ``kind`` (``tracking`` / ``capture``), ``seed``, ``offset_m``,
 ``gains`` (JSON) and the scores.
@@ -262,7 +265,9 @@ def heldout_cases(gains: Mapping, seeds: Sequence[int] = fp.HELDOUT_SEEDS, regim
         names = fp.variants(tuned) if (capture_variants and limits) else tuned
         for variant in names:
             law, params = fp.variant_params(variant, entries[variant.partition("+")[0]]["gains"])
-            runs = [("tracking", None)] + ([("capture", off) for off in fp.CAPTURE_OFFSETS_M] if limits else [])
+            # the capture option acts off the path: its variants run the capture runs only
+            runs = ([] if variant != law else [("tracking", None)]) + (
+                [("capture", off) for off in fp.CAPTURE_OFFSETS_M] if limits else [])
             for kind, off in runs:
                 for seed in seeds:
                     out.append({"regime": regime, "variant": variant, "law": law, "kind": kind, "seed": int(seed),

@@ -284,9 +284,12 @@ def _markdown(report: Mapping) -> str:
     for regime, e in report["regimes"].items():
         laws = e["laws"]
         carried = sorted({n for n, le in laws.items() if le.get("carried")})
+        stale = sorted({n for n, le in laws.items() if le.get("available") and le["heading_tuned"] != e["heading"]})
+        note = (f" Gains carried from protocol v1 for {', '.join(carried)}." if carried else "") + (
+            f" Gains tuned with the {laws[stale[0]]['heading_tuned']!r} heading loop for {', '.join(stale)}: "
+            f"stale, re-run --tune --regime {regime}." if stale else "")
         lines += [f"### Regime `{regime}` (limits {'on' if e['actuator_limits'] else 'off'}, "
-                  f"U = {e['u_cruise_mps']} m/s)" + (f": gains carried from protocol v1 for {carried}"
-                                                      if carried else ""), "",
+                  f"U = {e['u_cruise_mps']} m/s, heading loop {e['heading']!r})", "", *([note.strip(), ""] if note else []),
                   "Tracking (on-path start, after the warm-up), best first:", "",
                   "| rank | law | gains | lost | y_e RMS (m) | y_e max (m) | at limit, straight (%) | "
                   "at limit, overall (%) | gains at a bound | flat |", "|---|---|---|---|---|---|---|---|---|---|"]
