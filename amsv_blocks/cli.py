@@ -8,24 +8,24 @@
     amsv report [--quick] --out DIR [--stage NAME ...]
     amsv campaign FILE --seeds 1 2 3 | 1-20 --out DIR [--scheduler ADDRESS]
 
-``run`` plans the route (:func:`~amsv_blocks.scenario_file.plan_route`:
+``run`` plans the route (``plan_route``:
 Algorithm 1, then around the obstacles), simulates the case
-(:func:`~amsv_blocks.scenario_file.run_case`), and writes into ``DIR``:
+(``run_case``), and writes into ``DIR``:
 ``track.png`` (the track over the obstacles, the planned path, the ship's
 outline), ``timeseries.png`` (errors and actuator use against the limits),
-``timeseries.parquet`` (every signal by name; :mod:`amsv_blocks.results`),
+``timeseries.parquet`` (every signal by name; ``amsv_blocks.results``),
 ``metrics.json``, ``path.json``, ``scenario.toml`` (the case as validated,
 every default written out) and, with ``--animate``, ``animation.gif``
 (``.mp4`` with ``--mp4`` when ffmpeg is present).
 
-The folder is written as one unit (:func:`amsv_blocks.results.run_folder`):
+The folder is written as one unit (``amsv_blocks.results.run_folder``):
 a temporary folder beside ``DIR``, moved into place when complete, with a
 ``manifest.json`` (files and checksums, the scenario's content hash, the
 package version, the status ``ok``, ``diverged`` or ``invalid`` and its
 reason). An existing ``DIR`` that holds a run is replaced whole; one that
 holds anything else is refused, and nothing in it is deleted.
 
-Every command keeps one error contract (:data:`EXIT_CODES`): 0 success; 1 a
+Every command keeps one error contract (``EXIT_CODES``): 0 success; 1 a
 run that diverged, lost the path or is invalid (its reason on one line of
 stderr; ``campaign``: any seed that did, with the count); 2 bad input (a
 bad file, key or value, an unknown option, a bad ``--out``, an unplannable
@@ -112,7 +112,7 @@ def path_summary(route, ds: float = 5.0) -> dict:
     Parameters
     ----------
     route : PlannedRoute
-        From :func:`~amsv_blocks.scenario_file.plan_route`.
+        From ``plan_route``.
     ds : float
         Sampling step (m).
 
@@ -362,7 +362,7 @@ def _case_and_route(file: str, digest: str | None = None):
 def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | None = None) -> dict:
     """One campaign row: the scenario file ``regime`` run with noise seed ``seed``.
 
-    The run function of :func:`amsv_blocks.systems.campaign.run_campaign`
+    The run function of ``amsv_blocks.systems.campaign.run_campaign``
     for ``amsv campaign``: the task's *regime* label is the scenario file's
     path, its *law* the file's guidance law.
 
@@ -383,7 +383,7 @@ def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | N
     Returns
     -------
     dict
-        The scalar metrics of :func:`amsv_blocks.results.run_metrics`
+        The scalar metrics of ``amsv_blocks.results.run_metrics``
         (``None`` as NaN), ``diverged = False`` and ``status`` (``ok``, or
         ``invalid`` with its ``diverged_reason`` when the ship reached the
         route's end).
@@ -543,7 +543,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status (:data:`EXIT_CODES`): 0 success, 1 a run that diverged,
+        Exit status (``EXIT_CODES``): 0 success, 1 a run that diverged,
         lost the path or is invalid (its reason on one line of stderr), 2 bad
         input (the file, key or option named), 130 interrupted (Ctrl-C or
         SIGTERM); 3 an internal error (a bug: ``--debug`` shows its traceback).

@@ -94,7 +94,7 @@ def current_fault_block(params: dict | None = None, name: str = "current_fault")
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
     name : str
         System name.
 

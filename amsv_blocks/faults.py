@@ -2,7 +2,7 @@
 
 Nothing in a block may change by itself, so every fault is a window of time
 ``[start, start + duration)`` written into the loop's inputs before the run
-(:func:`apply_faults`), read by the blocks that suffer it:
+(``apply_faults``), read by the blocks that suffer it:
 
 ==================  ==========================================  ==========================
 kind                what happens in the window                   magnitude keys (default)
@@ -21,14 +21,14 @@ kind                what happens in the window                   magnitude keys 
 ==================  ==========================================  ==========================
 
 Each window is also an output of the loop (``gnss_ok``, ``compass_frozen``,
-``thruster_fault``...; :func:`fault_log` gives the schedule as arrays), so a
+``thruster_fault``...; ``fault_log`` gives the schedule as arrays), so a
 run's record says when each fault acted.
 
-The thrusters (:func:`thruster_fault_block`)
+The thrusters (``thruster_fault_block``)
 --------------------------------------------
 The supply vessel's yaw moment comes from two bow tunnel thrusters of
-:data:`TUNNEL_THRUST_N` ``= 2.4 * 250^2 = 1.5e5 N`` each, at the arms
-:data:`TUNNEL_ARMS_M` ``= (30, 22) m`` (``amsv_blocks.actuator``:
+``TUNNEL_THRUST_N`` ``= 2.4 * 250^2 = 1.5e5 N`` each, at the arms
+``TUNNEL_ARMS_M`` ``= (30, 22) m`` (``amsv_blocks.actuator``:
 ``SUPPLY_TAU_R_MAX = 1.5e5 * (30 + 22) = 7.8e6 N m``). The actuator gives
 both the same thrust, ``F = tau_r / (30 + 22)``. With one lost the other
 alone gives at most ``1.5e5 * 22 = 3.3e6 N m`` (the 30 m one lost) or
@@ -112,7 +112,7 @@ class Fault:
     Parameters
     ----------
     kind : str
-        One of :data:`FAULT_KINDS`.
+        One of ``FAULT_KINDS``.
     start : float
         Start (s).
     duration : float
@@ -146,12 +146,12 @@ class Fault:
 
 
 def make_fault(kind: str, start: float, duration: float, **values) -> Fault:
-    """A checked :class:`Fault`, magnitudes defaulted from :data:`FAULT_KINDS`.
+    """A checked ``Fault``, magnitudes defaulted from ``FAULT_KINDS``.
 
     Parameters
     ----------
     kind : str
-        One of :data:`FAULT_KINDS`.
+        One of ``FAULT_KINDS``.
     start : float
         Start time (s), ``>= 0``.
     duration : float
@@ -191,7 +191,7 @@ def make_fault(kind: str, start: float, duration: float, **values) -> Fault:
 
 
 def check_faults(faults) -> tuple:
-    """Faults as a tuple of :class:`Fault` (dicts are converted with :func:`make_fault`).
+    """Faults as a tuple of ``Fault`` (dicts are converted with ``make_fault``).
 
     At most one thruster fault and one current step at a time (the block
     holds one window each).
@@ -199,7 +199,7 @@ def check_faults(faults) -> tuple:
     Parameters
     ----------
     faults : sequence of Fault or Mapping
-        ``{"kind": ..., "start": ..., "duration": ..., ...}`` or :class:`Fault`.
+        ``{"kind": ..., "start": ..., "duration": ..., ...}`` or ``Fault``.
 
     Returns
     -------
@@ -347,7 +347,7 @@ def remaining_yaw_moment(arm_lost: float = 30.0) -> float:
     Parameters
     ----------
     arm_lost : float
-        Arm of the lost thruster, one of :data:`TUNNEL_ARMS_M`.
+        Arm of the lost thruster, one of ``TUNNEL_ARMS_M``.
 
     Returns
     -------
@@ -389,7 +389,7 @@ def thruster_fault_update(t, x, u, thr_arm_m, thr_other_arm_m, thr_thrust_n, thr
     u : array_like
         ``[tau_r_c, thr_lost, thr_stuck]``.
     thr_arm_m, thr_other_arm_m, thr_thrust_n, thr_T : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -414,7 +414,7 @@ def thruster_fault_output(t, x, u, thr_arm_m, thr_other_arm_m, thr_thrust_n):
     u : array_like
         ``[tau_r_c, thr_lost, thr_stuck]``.
     thr_arm_m, thr_other_arm_m, thr_thrust_n : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -469,7 +469,7 @@ def thruster_fault_block(params: dict | None = None, name: str = "thruster_fault
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
     name : str
         System name.
 

@@ -17,10 +17,10 @@ The block and its inputs
 ------------------------
 The simulator is continuous-time and nothing in a block may hold a value
 or draw a random number, so the sampling enters as data:
-:func:`gnss_inputs` draws the errors ``e_k + g_k`` at the fix instants from
+``gnss_inputs`` draws the errors ``e_k + g_k`` at the fix instants from
 a seed and holds them, together with the fix time ``t_fix = t_k``, onto the
 simulation grid (inputs ``n_x``, ``n_y``, ``t_fix``). The block
-(:func:`gnss_block`) then reports the ship's position at ``t_fix - L``
+(``gnss_block``) then reports the ship's position at ``t_fix - L``
 extrapolated back from the present along the ship's velocity over ground::
 
     x_m = q( x - a (u cos psi - v sin psi) + n_x ),   a = t - t_fix + L,
@@ -33,7 +33,7 @@ zero-order hold at the stated rate. ``gnss_ok`` is 1 with a fix and 0
 during an outage (input ``gnss_out``; ``amsv_blocks.faults``); ``age`` is
 ``a``, what a navigation computer knows from the fix's time stamp.
 
-Levels (:data:`LEVELS`)
+Levels (``LEVELS``)
 -----------------------
 * ``"gnss"``: a standard single-frequency receiver with SBAS or code DGNSS:
   1.5 m white per fix and a 1.0 m Gauss-Markov wander with a 100 s
@@ -82,7 +82,7 @@ LEVELS = {
 #: The block's defaults: the standard receiver.
 DEFAULT_PARAMS = dict(LEVELS["gnss"])
 
-#: Keys that shape the drawn errors (:func:`gnss_inputs`), not the block's functions.
+#: Keys that shape the drawn errors (``gnss_inputs``), not the block's functions.
 NOISE_KEYS = ("gnss_rate_hz", "gnss_sigma_m", "gnss_gm_sigma_m", "gnss_gm_tau_s")
 
 
@@ -92,7 +92,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -114,7 +114,7 @@ def level_params(level: str, **overrides) -> dict:
     level : {"gnss", "rtk"}
         The receiver.
     **overrides
-        Keys of :data:`DEFAULT_PARAMS`; ``None`` values are ignored.
+        Keys of ``DEFAULT_PARAMS``; ``None`` values are ignored.
 
     Returns
     -------
@@ -193,8 +193,8 @@ def gnss_block(params: dict | None = None, name: str = "gnss") -> Block:
     x, y : true position (m)
     psi : true heading (rad)
     u, v : true body-axis velocities over ground (m/s)
-    t_fix : time of the latest fix (s), held (:func:`gnss_inputs`)
-    n_x, n_y : the latest fix's error (m), held (:func:`gnss_inputs`)
+    t_fix : time of the latest fix (s), held (``gnss_inputs``)
+    n_x, n_y : the latest fix's error (m), held (``gnss_inputs``)
     gnss_out : 1 during an outage, else 0
 
     Outputs
@@ -206,8 +206,8 @@ def gnss_block(params: dict | None = None, name: str = "gnss") -> Block:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS` (the ``"gnss"`` level); the
-        noise keys :data:`NOISE_KEYS` are read by :func:`gnss_inputs`.
+        Overrides of ``DEFAULT_PARAMS`` (the ``"gnss"`` level); the
+        noise keys ``NOISE_KEYS`` are read by ``gnss_inputs``.
     name : str
         System name.
 

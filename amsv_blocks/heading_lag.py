@@ -29,7 +29,7 @@ Control law, with ``psi_t = wrap(psi - psi_d)``, ``r_t = r - psi_d'``,
   dynamics (heading, yaw rate and the thrust lag) at
   ``(s + p)(s^2 + 2 zeta_h omega_h s + omega_h^2)``. Without a feedback of
   the actuator state the third pole is fixed by the sum of the poles,
-  ``p = 1/T_h + d33/m33 - 2 zeta_h omega_h``, and (:func:`pd_gains`)::
+  ``p = 1/T_h + d33/m33 - 2 zeta_h omega_h``, and (``pd_gains``)::
 
       k_d = m33 T_h (omega_h^2 + 2 zeta_h omega_h p) - d33
       k_p = m33 T_h p omega_h^2
@@ -109,7 +109,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -230,7 +230,7 @@ def heading_lag_output(t, x, u, omega_h, zeta_h, T_h, r_h_max, m11_nom, m22_nom,
         ``[psi, r, U, beta_hat, psi_d, psi_d_dot, psi_d_ddot, tau3_hat]``;
         ``psi_d''`` and ``tau3_hat`` are read by the update only.
     omega_h, zeta_h, T_h, r_h_max, m11_nom, m22_nom, m33_nom, d33_nom : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------

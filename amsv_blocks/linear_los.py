@@ -1,6 +1,6 @@
 """Plain (linear) line-of-sight guidance with a sideslip correction: the ablation laws.
 
-Not a law of the paper: the comparison's ablation (issue 11). The paper's
+Not a law of the paper: the fair comparison's ablation. The paper's
 FT-ESO-LOS has two parts, the finite-time sideslip ESO (14) and the
 finite-time LOS law (34). This block is the classical proportional LOS law
 (lookahead-based steering, Fossen 2011, *Handbook*, Ch. 10; the law (34) with
@@ -32,7 +32,7 @@ that depends on the cross-track error, Fossen's time-varying look-ahead
 
     Delta(y_e) = (Delta - Delta_far) exp(-k y_e^2) + Delta_far
 
-(:func:`capture_lookahead`): ``Delta`` on the path, ``Delta_far`` far from
+(``capture_lookahead``): ``Delta`` on the path, ``Delta_far`` far from
 it, the change over a width ``1/sqrt(k)``. Fossen's choice has
 ``Delta_far < Delta`` (a steep approach far away); under thruster limits
 the capture wants the opposite, a gentle approach far away and a stiff
@@ -102,7 +102,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -133,7 +133,7 @@ def linear_los_output(t, x, u, Delta_lin, Delta_far_lin, k_lin):
         ``[y_e, gamma_p, beta_hat]`` (m, rad, rad).
     Delta_lin, Delta_far_lin, k_lin : float
         Look-ahead on the path (m), far from it (m) and the width
-        parameter (1/m^2) of :func:`capture_lookahead` (``k_lin = 0``: the
+        parameter (1/m^2) of ``capture_lookahead`` (``k_lin = 0``: the
         constant ``Delta_lin``).
 
     Returns

@@ -43,8 +43,8 @@ polynomials in ``t`` during an outage (degree 1 and 3), which RK4
 integrates exactly: the block's outage covariance is the discrete
 prediction ``F P F^T + Q`` to rounding (``tests/test_position_filter.py``
 checks it against ``filterpy``). The discrete filter at the fix rate, the
-twin the block is the continuous limit of, is :func:`discrete_position_filter`
-(``filterpy``) and :func:`cd_filter` (this module's own, the same
+twin the block is the continuous limit of, is ``discrete_position_filter``
+(``filterpy``) and ``cd_filter`` (this module's own, the same
 recursion in numpy); the two agree to 1e-9 on the same fixes.
 
 A gain limit, ``pf_tau_min_s`` (0.05 s): the correction term uses
@@ -116,7 +116,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -170,7 +170,7 @@ def pf_model(psi: float, age: float = 0.0, params: dict | None = None):
     age : float
         Age of the fix (s).
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -192,11 +192,11 @@ def pf_update(t, x, u, pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate, pf_tau_m
     t : float
         Time (s), unused.
     x : array_like
-        ``[x_hat, y_hat, u_hat, v_hat]`` then :data:`P_KEYS`.
+        ``[x_hat, y_hat, u_hat, v_hat]`` then ``P_KEYS``.
     u : array_like
         ``[x_m, y_m, age, gnss_ok, psi_hat]``.
     pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate, pf_tau_min_s : float
-        See :data:`DEFAULT_PARAMS`.
+        See ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -298,7 +298,7 @@ def position_filter_block(params: dict | None = None, name: str = "pf") -> Block
     ------
     x_hat, y_hat : position estimate (m)
     u_hat, v_hat : body-axis velocity estimate over ground (m/s)
-    P00 ... P33 : the covariance's upper triangle (:data:`P_KEYS`; m^2, m^2/s, m^2/s^2)
+    P00 ... P33 : the covariance's upper triangle (``P_KEYS``; m^2, m^2/s, m^2/s^2)
 
     Inputs
     ------
@@ -316,7 +316,7 @@ def position_filter_block(params: dict | None = None, name: str = "pf") -> Block
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
     name : str
         System name.
 
@@ -333,7 +333,7 @@ def initial_covariance(params: dict | None = None, speed_std: float = 0.1) -> di
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
     speed_std : float
         Velocity standard deviation (m/s).
 
@@ -359,7 +359,7 @@ def dead_reckoning_covariance(P0, psi: float, t: float, params: dict | None = No
     t : float
         Time without fixes (s).
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -375,7 +375,7 @@ def discrete_position_filter(x0, P0, params: dict | None = None):
     """The discrete twin at the fix rate as a ``filterpy.kalman.KalmanFilter``.
 
     Set ``F``, ``Q`` for each interval with ``van_loan(A(psi), GQG, T_s)``
-    and ``H`` with the fix's age (:func:`pf_model`); ``R = pf_sigma_m^2 I``.
+    and ``H`` with the fix's age (``pf_model``); ``R = pf_sigma_m^2 I``.
 
     Parameters
     ----------
@@ -384,7 +384,7 @@ def discrete_position_filter(x0, P0, params: dict | None = None):
     P0 : array_like
         Initial 4x4 covariance.
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -418,7 +418,7 @@ def cd_filter(x0, P0, fixes, psi, age, ok, params: dict | None = None):
     ok : array_like
         ``(n,)`` 1 with a fix, 0 without (prediction only).
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------

@@ -16,17 +16,17 @@ it too reads back equal, and the description goes to ``run.json``.
 One run's folder holds::
 
     timeseries.parquet   t (s) and every output and state by name
-    metrics.json         the run's metrics (:func:`run_metrics`) and its description
+    metrics.json         the run's metrics (``run_metrics``) and its description
     manifest.json        every file of the folder with its SHA-256, the run's status and reason
 
-:func:`write_run` writes them, :func:`read_run` reads them back as a
-:class:`RunData` whose ``t`` and ``signals`` equal the run's;
-:func:`write_table` / :func:`read_table` do the same for a tidy table (one
+``write_run`` writes them, ``read_run`` reads them back as a
+``RunData`` whose ``t`` and ``signals`` equal the run's;
+``write_table`` / ``read_table`` do the same for a tidy table (one
 row per run, as the Monte Carlo and campaign tables are).
 
 A folder is one unit
 --------------------
-A run folder is written as a whole (:func:`run_folder`): every file goes
+A run folder is written as a whole (``run_folder``): every file goes
 into a temporary folder beside it (``.<name>.partial-<pid>``, marked
 ``interrupted`` in its manifest until it is complete), and the finished
 folder then takes the place of the old one in one step (Linux
@@ -35,14 +35,14 @@ either the old complete run or the new one, never a mix; a run killed
 half-way leaves its ``.partial`` folder marked ``interrupted`` (the next run
 into the same place removes it). An existing folder is **replaced whole**
 when everything in it is a run's (the files its manifest lists, or the
-names the project writes, :data:`RUN_FILES`); a folder holding anything
-else is refused (:class:`RunFolderError`) and nothing in it is deleted.
+names the project writes, ``RUN_FILES``); a folder holding anything
+else is refused (``RunFolderError``) and nothing in it is deleted.
 
 ``manifest.json`` lists the files with their SHA-256 and size, the
 scenario's content hash, the package version, and the status: ``ok``,
 ``diverged`` (the run stopped: the reason says where), ``interrupted`` (not
 finished) or ``invalid`` (it finished but its numbers do not mean what
-they claim, e.g. the ship reached the route's end). :func:`read_run` reads
+they claim, e.g. the ship reached the route's end). ``read_run`` reads
 only a folder whose files agree with its manifest and whose status is ``ok``.
 """
 
@@ -96,7 +96,7 @@ MANIFEST_FILE = "manifest.json"
 #: A run's status in its manifest.
 STATUSES = ("ok", "diverged", "interrupted", "invalid")
 
-#: The names the project writes into a run folder (``amsv run``, ``amsv plan``, :func:`write_run`):
+#: The names the project writes into a run folder (``amsv run``, ``amsv plan``, ``write_run``):
 #: a folder holding only these (and the files its manifest lists) may be replaced.
 RUN_FILES = frozenset({
     MANIFEST_FILE, METRICS_FILE, "timeseries.parquet", "timeseries.csv", "timeseries.json", "timeseries.png",
@@ -227,7 +227,7 @@ class _Windows:
 
 
 class _RunView:
-    """A run (``RunResult`` or ``RunData``) as ``loop_metrics`` reads it, with :class:`_Windows`."""
+    """A run (``RunResult`` or ``RunData``) as ``loop_metrics`` reads it, with ``_Windows``."""
 
     def __init__(self, result, t: np.ndarray, windows: _Windows):
         self._result = result
@@ -244,10 +244,10 @@ class _RunView:
 def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: float = math.inf,
                 steady_start_s: float | None = None, settle_fraction: float = 0.05,
                 min_window_s: float = _m.MIN_WINDOW_S) -> dict:
-    """The metrics of one run, by the definitions of :mod:`amsv_blocks.metrics`.
+    """The metrics of one run, by the definitions of ``amsv_blocks.metrics``.
 
     The Table 1-2 numbers are those of
-    :func:`amsv_blocks.systems.batch.loop_metrics` (the same code), over a
+    ``amsv_blocks.systems.batch.loop_metrics`` (the same code), over a
     steady-state window that ends with the run.
 
     Parameters
@@ -265,7 +265,7 @@ def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: f
         Settling band as a fraction of ``|y_e(0)|``.
     min_window_s : float
         Fewest seconds the steady-state window must span (default
-        :data:`amsv_blocks.metrics.MIN_WINDOW_S`, 60 s).
+        ``amsv_blocks.metrics.MIN_WINDOW_S``, 60 s).
 
     Returns
     -------
@@ -275,7 +275,7 @@ def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: f
         ``beta_within_0p1deg_s``, ``tau_u_peak_N``, ``tau_r_peak_Nm``,
         ``tau_u_rms_N``, ``tau_r_rms_Nm`` (over the whole run), the share of
         the steady window at the limits (``tau_u_at_limit_fraction``,
-        ``tau_r_at_limit_fraction``: :func:`amsv_blocks.metrics.at_limit`,
+        ``tau_r_at_limit_fraction``: ``amsv_blocks.metrics.at_limit``,
         99 % of the rating or more), the steady window and, with obstacles,
         ``min_clearance_m``.
 
@@ -408,7 +408,7 @@ def write_manifest(folder, *, status: str, reason: str = "", scenario_hash: str 
     reason : str
         Why, for any status but ``ok`` (one line).
     scenario_hash : str, optional
-        The scenario's content hash (:func:`amsv_blocks.scenario_toml.scenario_hash`).
+        The scenario's content hash (``amsv_blocks.scenario_toml.scenario_hash``).
     extra : Mapping, optional
         More JSON-able entries (the command, the seed, ...).
 
@@ -453,7 +453,7 @@ def read_manifest(folder) -> dict:
     Returns
     -------
     dict
-        The manifest as written by :func:`write_manifest`.
+        The manifest as written by ``write_manifest``.
 
     Raises
     ------
@@ -592,7 +592,7 @@ def _exchange(a: pathlib.Path, b: pathlib.Path) -> bool:
 
 
 class StagedFolder:
-    """A run folder being written (:func:`run_folder`): write into :attr:`path`, then :meth:`finish`.
+    """A run folder being written (``run_folder``): write into ``path``, then ``finish``.
 
     Attributes
     ----------
@@ -612,7 +612,7 @@ class StagedFolder:
         Parameters
         ----------
         status, reason, scenario_hash, extra
-            As :func:`write_manifest` takes them.
+            As ``write_manifest`` takes them.
 
         Returns
         -------
@@ -693,7 +693,7 @@ def _write_run_files(result, folder: pathlib.Path, metrics, fmt: str) -> dict:
 
 def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "parquet",
               scenario_hash: str | None = None) -> dict:
-    """Write a run's time series, its metrics and the manifest as one folder (:func:`run_folder`).
+    """Write a run's time series, its metrics and the manifest as one folder (``run_folder``).
 
     Parameters
     ----------
@@ -702,7 +702,7 @@ def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "pa
     out_dir : str or os.PathLike
         The folder (created, or replaced whole when it holds a run).
     metrics : dict, optional
-        The metrics to store (default :func:`run_metrics` of the run).
+        The metrics to store (default ``run_metrics`` of the run).
     fmt : {"parquet", "csv"}
         Table format; ``"parquet"`` falls back to CSV without pyarrow.
     scenario_hash : str, optional
@@ -730,7 +730,7 @@ def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "pa
 
 
 def read_run(out_dir) -> RunData:
-    """Read a run written by :func:`write_run` (or ``amsv run``), checked against its manifest.
+    """Read a run written by ``write_run`` (or ``amsv run``), checked against its manifest.
 
     Parameters
     ----------
@@ -813,7 +813,7 @@ def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None =
 
 
 def read_table(path, *, with_metadata: bool = False):
-    """Read a table written by :func:`write_table` (the suffix may be left out).
+    """Read a table written by ``write_table`` (the suffix may be left out).
 
     Parameters
     ----------

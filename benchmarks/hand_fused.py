@@ -14,7 +14,7 @@ sample.
 
 Used by ``benchmarks/bench_simulate.py`` (generated against hand-fused, per
 step) and by ``tests/test_simulate_numba.py`` (the same trajectory on a short
-run). It is tied to that loop's structure: :func:`check_loop` refuses a loop
+run). It is tied to that loop's structure: ``check_loop`` refuses a loop
 whose blocks, signals or options differ.
 """
 
@@ -86,7 +86,7 @@ def check_loop(loop) -> None:
 
 
 def pack(loop, params=None):
-    """``(q, p1, q1, path arrays)``: the run's parameters as :func:`run_hand` takes them."""
+    """``(q, p1, q1, path arrays)``: the run's parameters as ``run_hand`` takes them."""
     from amsv_blocks.simulate import resolve_params
 
     check_loop(loop)

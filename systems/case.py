@@ -1,11 +1,11 @@
 """A scenario file's case: its route planned (and avoided), its loop built and simulated.
 
-:func:`plan_route` plans the route of a
-:class:`~amsv_blocks.scenario_schema.ScenarioFile` through its poses and,
-with obstacles, around them; :func:`run_case` builds the file's loop on that
+``plan_route`` plans the route of a
+``ScenarioFile`` through its poses and,
+with obstacles, around them; ``run_case`` builds the file's loop on that
 path and simulates it (``run_scenario`` on the avoided path), with a
-progress bar on request. :func:`check_case` is every check a run makes
-before it starts (``amsv validate`` runs it, and so does :func:`run_case`):
+progress bar on request. ``check_case`` is every check a run makes
+before it starts (``amsv validate`` runs it, and so does ``run_case``):
 a file that validates runs.
 """
 
@@ -65,7 +65,7 @@ def plan_route(sf: ScenarioFile) -> PlannedRoute:
     """Plan a scenario file's route and, with obstacles, plan around them before any run.
 
     The route's poses are first checked to keep ``D_safe`` from every
-    obstacle, then :func:`~amsv_blocks.avoidance.replan.plan_around` replans
+    obstacle, then ``plan_around`` replans
     each conflict window by window (never across a pose).
 
     Parameters
@@ -116,8 +116,8 @@ def actuator_limits(sf: ScenarioFile) -> dict:
     -------
     dict
         ``{"tau_u_max": N, "tau_r_max": N m}``: the supply vessel's thrusters
-        (:data:`amsv_blocks.surge.SUPPLY_TAU_U_MAX`,
-        :data:`amsv_blocks.heading.SUPPLY_TAU_R_MAX`) with ``actuator_limits``,
+        (``amsv_blocks.surge.SUPPLY_TAU_U_MAX``,
+        ``amsv_blocks.heading.SUPPLY_TAU_R_MAX``) with ``actuator_limits``,
         else the file's own values or ``inf``.
     """
     from amsv_blocks.heading import SUPPLY_TAU_R_MAX
@@ -131,7 +131,7 @@ def actuator_limits(sf: ScenarioFile) -> dict:
 
 @dataclasses.dataclass(frozen=True)
 class CaseCheck:
-    """What :func:`check_case` found: the route, the run's length and window, its size.
+    """What ``check_case`` found: the route, the run's length and window, its size.
 
     Attributes
     ----------
@@ -144,7 +144,7 @@ class CaseCheck:
     n_samples, n_signals : int
         Samples of the run and signals (outputs and states) kept per sample.
     memory_bytes : float
-        Estimated peak memory of the run (:data:`MEMORY_COPIES` times its signals).
+        Estimated peak memory of the run (``MEMORY_COPIES`` times its signals).
     """
 
     route: PlannedRoute
@@ -182,7 +182,7 @@ def check_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, available
     validators check the gains), the start point and the run's length are
     checked against the route (a run that would sail past the route's end is
     refused, with the time the route takes), the steady-state window against
-    :data:`amsv_blocks.metrics.MIN_WINDOW_S`, and the run's memory against
+    ``amsv_blocks.metrics.MIN_WINDOW_S``, and the run's memory against
     what the machine has.
 
     Parameters
@@ -190,7 +190,7 @@ def check_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, available
     sf : ScenarioFile
         The case.
     route : PlannedRoute, optional
-        From :func:`plan_route` (planned here if not given).
+        From ``plan_route`` (planned here if not given).
     available_bytes : float, optional
         Memory the run may use (default: the machine's available memory).
 
@@ -288,7 +288,7 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     sf : ScenarioFile
         The case.
     route : PlannedRoute, optional
-        From :func:`plan_route` (planned here if not given).
+        From ``plan_route`` (planned here if not given).
     seed : int, optional
         Noise seed instead of the file's.
     vessel : control.InputOutputSystem, optional
@@ -311,7 +311,7 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     SimulationDiverged
         The run went non-finite or ``|y_e|`` passed the guard.
     ScenarioFileError
-        A case :func:`check_case` refuses (a route too short for its start
+        A case ``check_case`` refuses (a route too short for its start
         point and end margin, a duration past the route's end, ...).
     """
 

@@ -1,15 +1,15 @@
 """The paper's path-following scenario (Section 6), documented in one place.
 
-:class:`Scenario` is a frozen dataclass: every number of the test case is a
+``Scenario`` is a frozen dataclass: every number of the test case is a
 field with its unit, its source (the paper, EQUATIONS.md) or the reason it
 was chosen where the paper is silent.
 
 A scenario holds only its own choices (route, planner, ship, speed, sea,
 seed, step, durations, metric windows, loop options) and one mapping
-:attr:`Scenario.params` of **block-parameter overrides**: the paper's values
+``Scenario.params`` of **block-parameter overrides**: the paper's values
 that differ from the blocks' defaults (``Delta = 15``, ``omega_f = 1.0``).
 Every other gain is the default of the block that owns it, read from that
-block's ``DEFAULT_PARAMS`` (:meth:`Scenario.param_value`); there is no second
+block's ``DEFAULT_PARAMS`` (``Scenario.param_value``); there is no second
 table of gains here. Change a gain with
 ``PAPER_SCENARIO.with_params(Delta=20.0)`` (``None`` restores the block
 default) and a scenario choice with ``dataclasses.replace(PAPER_SCENARIO,
@@ -88,8 +88,8 @@ heading loop ``heading = None``
     a lag-aware PD at 0.1 rad/s that rides the waves, ``docs/actuators.md``);
     None picks ``"actuator"`` with ``actuator_limits`` and the paper's law
     without. With the thrusters' loop the paper's overrides
-    (:data:`PAPER_PARAMS`, when ``params`` are exactly those) become
-    :data:`ACTUATOR_PARAMS`: the FT look-ahead 58.7 m^0.45 in place of 15,
+    (``PAPER_PARAMS``, when ``params`` are exactly those) become
+    ``ACTUATOR_PARAMS``: the FT look-ahead 58.7 m^0.45 in place of 15,
     the approach angle at 30 m of a linear LOS at 381 m. Measured (3 km
     straight, 2.25 m/s, 5 m start, calm sea, 400 s): with 15 the FT loop
     limit-cycles at +-18 m with the yaw moment at the limit 24 % of the time
@@ -172,7 +172,7 @@ PAPER_PARAMS = (("Delta", 15.0), ("omega_f", 1.0))
 
 #: The scenario's overrides when its loops have the heading loop designed for
 #: the thrusters (``heading = "actuator"``, the default with the limits on) and
-#: :attr:`Scenario.params` is the paper's set: the finite-time look-ahead that
+#: ``Scenario.params`` is the paper's set: the finite-time look-ahead that
 #: asks, at the 30 m offset, the approach angle of a linear LOS at the paper's
 #: 381 m (``381 * 30^0.45 / 30 = 58.7`` m^0.45). The paper's 15 needs the
 #: paper's 5 rad/s heading loop; behind the thrusters' lag no heading loop that
@@ -270,13 +270,13 @@ def _check_meaning(sc) -> None:
 class Scenario:
     """A path-following case; see the module docstring for each choice.
 
-    The dataclass is frozen and hashable: :attr:`params`, the block-parameter
+    The dataclass is frozen and hashable: ``params``, the block-parameter
     overrides, is stored as a sorted tuple of ``(key, value)`` pairs (a
     mapping given to the constructor is converted; ``None`` values are
     dropped, meaning "the block's default"). Read it as a dict with
-    ``dict(scenario.params)``; change it with :meth:`with_params`. A
+    ``dict(scenario.params)``; change it with ``with_params``. A
     ``params`` given to the constructor replaces the paper's overrides;
-    :meth:`with_params` merges into them.
+    ``with_params`` merges into them.
 
     Attributes
     ----------
@@ -297,7 +297,7 @@ class Scenario:
         ``"actuator"`` (designed for the thrusters) with ``actuator_limits``,
         the paper's (49)-(50) without.
     guidance : str
-        The law :func:`~amsv_blocks.systems.run.run_scenario` uses when none is named.
+        The law ``run_scenario`` uses when none is named.
     s0_m, y_e0_m : float
         Start point on the path and the initial cross-track offset, left
         positive (m).
@@ -333,7 +333,7 @@ class Scenario:
         override its figures) through the position filter; not ``"ideal"``
         implies ``navigation``.
     faults : tuple
-        Faults (``amsv_blocks.faults``): :class:`~amsv_blocks.faults.Fault`
+        Faults (``amsv_blocks.faults``): ``Fault``
         entries or mappings ``{"kind", "start", "duration", ...}``.
     settle_fraction : float
         Settling band as a fraction of ``|y_e(0)|`` (-).
@@ -540,11 +540,11 @@ class Scenario:
         return self.drift_scale * value if key in _DRIFT_KEYS else value
 
     def overrides(self) -> dict:
-        """The block-parameter overrides the loops get: :attr:`params`, or :data:`ACTUATOR_PARAMS`.
+        """The block-parameter overrides the loops get: ``params``, or ``ACTUATOR_PARAMS``.
 
-        With the thrusters' heading loop (:meth:`heading_option` ``"actuator"``)
-        a scenario whose :attr:`params` are exactly the paper's
-        (:data:`PAPER_PARAMS`) gets :data:`ACTUATOR_PARAMS` instead; any
+        With the thrusters' heading loop (``heading_option`` ``"actuator"``)
+        a scenario whose ``params`` are exactly the paper's
+        (``PAPER_PARAMS``) gets ``ACTUATOR_PARAMS`` instead; any
         other ``params`` are used as given.
 
         Returns
@@ -559,7 +559,7 @@ class Scenario:
     def block_params(self, guidance: str | None = None) -> dict:
         """Block-parameter overrides of one loop, as ``build_loop`` takes them.
 
-        The overrides of :attr:`params` that a block of that loop has (a key
+        The overrides of ``params`` that a block of that loop has (a key
         of another law's guidance block, e.g. ``Delta`` for ALOS, is left
         out), plus the keys set by fields: ``hs`` always, ``mass_scale``,
         ``current_speed``, ``current_dir`` when they differ from the plant's
@@ -569,7 +569,7 @@ class Scenario:
         Parameters
         ----------
         guidance : str, optional
-            The law (default :attr:`guidance`).
+            The law (default ``guidance``).
 
         Returns
         -------
@@ -616,7 +616,7 @@ class Scenario:
 
     # -- derived quantities ---------------------------------------------------------
     def path(self):
-        """The :class:`ReferencePath` through :attr:`poses`, planned with :attr:`planner`.
+        """The ``ReferencePath`` through ``poses``, planned with ``planner``.
 
         Returns
         -------
@@ -658,7 +658,7 @@ class Scenario:
         return self.param_value("drift_mean_sway") / self.param_value("d22")
 
     def heading_option(self) -> str:
-        """The heading controller of this scenario's loops: :attr:`heading`, or by the thrusters.
+        """The heading controller of this scenario's loops: ``heading``, or by the thrusters.
 
         Returns
         -------
@@ -717,7 +717,7 @@ class Scenario:
         return math.floor(run / self.u_cruise)
 
 
-#: Position sensing levels of :attr:`Scenario.position`.
+#: Position sensing levels of ``Scenario.position``.
 SENSING_LEVELS = ("ideal", "gnss", "rtk")
 
 #: The paper's scenario with this project's documented choices.
@@ -734,7 +734,7 @@ def quick_scenario(t_final_s: float = 300.0, **changes) -> Scenario:
     t_final_s : float
         Simulated time (s).
     **changes
-        Other fields of :class:`Scenario`.
+        Other fields of ``Scenario``.
 
     Returns
     -------

@@ -1,16 +1,16 @@
 """The fair comparison's campaigns: the tuning (the gains file) and the held-out runs (the table).
 
-Tuning (:func:`tune_regimes`, ``--tune``): every law, in each regime asked,
+Tuning (``tune_regimes``, ``--tune``): every law, in each regime asked,
 by ``analysis.tuning.tune_global`` over its dimensionless gain space
 (``fair_protocol.GAIN_SPACES``): a 25-point log grid over the box, then
-Nelder-Mead from the best grid point, :data:`DEFAULT_BUDGET` evaluations in
-all, each one tracking run per training seed (:data:`TRAIN_T_S` long: the
+Nelder-Mead from the best grid point, ``DEFAULT_BUDGET`` evaluations in
+all, each one tracking run per training seed (``TRAIN_T_S`` long: the
 warm-up and the first two turns), batched (``fair_scoring.run_batch``: the
 grid's 50 runs share one compiled kernel). The file records per regime the
 protocol its gains were tuned under: a regime tuned under an earlier
 protocol is carried, marked, until it is tuned again.
 
-Held-out runs (:func:`run_heldout`): every tuned law, each regime, the
+Held-out runs (``run_heldout``): every tuned law, each regime, the
 held-out seeds: one tracking run each and, under the limits, one capture
 run per start offset; the linear laws' capture variants
 (``fair_protocol.variants``) the capture runs only (the option acts off the
@@ -283,7 +283,7 @@ def run_heldout(cases: Sequence[Mapping], *, t_final: float | None = None, threa
     Parameters
     ----------
     cases : sequence of dict
-        From :func:`heldout_cases`.
+        From ``heldout_cases``.
     t_final : float, optional
         Shorter runs (s; tests, the quick report): tracking runs this long,
         capture runs at most this long.

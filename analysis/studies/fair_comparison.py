@@ -2,8 +2,8 @@
 
 Tracking and capture scored apart, every law at its best by one protocol,
 held-out seas (``docs/fair_comparison.md``). The protocol's definitions are
-in :mod:`.fair_protocol`, the runs and their scores in :mod:`.fair_scoring`,
-the tuning and the held-out campaign in :mod:`.fair_campaign`. This module
+in ``.fair_protocol``, the runs and their scores in ``.fair_scoring``,
+the tuning and the held-out campaign in ``.fair_campaign``. This module
 scores the stored gains (it does not tune), summarises the table per regime
 and law, tests the laws pairwise and draws the figures.
 

@@ -1,38 +1,38 @@
 """The fair comparison's protocol: laws, regimes, the runs' starts, gain spaces, the cost.
 
 One protocol for every law (``docs/fair_comparison.md``). This module holds
-its definitions and nothing that runs; :mod:`.fair_scoring` runs and scores,
-:mod:`.fair_campaign` tunes and writes the gains file, :mod:`.fair_comparison`
+its definitions and nothing that runs; ``.fair_scoring`` runs and scores,
+``.fair_campaign`` tunes and writes the gains file, ``.fair_comparison``
 is the report stage.
 
-Laws (:data:`LAWS`): ``ft-eso-los`` (the paper's), ``alos``, ``ilos`` (its
+Laws (``LAWS``): ``ft-eso-los`` (the paper's), ``alos``, ``ilos`` (its
 baselines), the ablation ``eso-los`` (the ESO feeding a plain linear LOS) and
 the oracle ``los-true-beta`` (a linear LOS fed the *true* sideslip: an upper
 bound, not realisable). Each linear law (all but ``ft-eso-los``) is also
-scored with its capture option (:func:`capture_params`), as the variant
+scored with its capture option (``capture_params``), as the variant
 ``<law>+capture``.
 
-Regimes (:data:`REGIMES`): ``paper`` (the paper's path, 3 m/s, no limits, the
+Regimes (``REGIMES``): ``paper`` (the paper's path, 3 m/s, no limits, the
 paper's heading loop), ``feasible`` (the thrusters' limits on, 2.25 m/s, 300 m
-turns after a 1.5 km straight lead-in, :data:`FEASIBLE`) and
-``feasible-filtered`` (the same with the wave filters, :data:`FILTERS`).
+turns after a 1.5 km straight lead-in, ``FEASIBLE``) and
+``feasible-filtered`` (the same with the wave filters, ``FILTERS``).
 
-Two kinds of run (:func:`run_scenario_of`):
+Two kinds of run (``run_scenario_of``):
 
 tracking
-    Started :data:`TRACK_Y0_M` off the path, :data:`TRACK_WARMUP_S` before
+    Started ``TRACK_Y0_M`` off the path, ``TRACK_WARMUP_S`` before
     the first turn (the lead-in's last 675 m in the feasible regimes, the
     path's start in the paper's); scored after the warm-up only: the turns
     and the straights between them. Tuning and the headline table.
 capture
-    Started :data:`CAPTURE_OFFSETS_M` off the path at its start, for
-    :data:`CAPTURE_T_S` on the straight lead-in, limits on (the regimes with
+    Started ``CAPTURE_OFFSETS_M`` off the path at its start, for
+    ``CAPTURE_T_S`` on the straight lead-in, limits on (the regimes with
     actuator limits only): settling time, overshoot and whether the path
-    was lost (left the :data:`CORRIDOR_M` corridor or broke constraint (10)).
+    was lost (left the ``CORRIDOR_M`` corridor or broke constraint (10)).
 
-Gain spaces (:data:`GAIN_SPACES`): every law's free parameters in the
+Gain spaces (``GAIN_SPACES``): every law's free parameters in the
 dimensionless form its theory scales, each box the same range
-``[0.1, 10]`` around the same centre 1 (:func:`block_gains` maps them to the
+``[0.1, 10]`` around the same centre 1 (``block_gains`` maps them to the
 blocks' parameters):
 
 * ``delta``: the look-ahead over the ship length ``L = 76.2 m``; for the
@@ -45,7 +45,7 @@ blocks' parameters):
   the ESO's ``lambda2 = lambda1^2 / (4 zeta^2 U)`` (polynomial
   ``s^2 + lambda1 s + U lambda2``, ``lambda1`` at the paper's 20).
 
-The cost (:data:`FAIR_COST`, on the tracking window)::
+The cost (``FAIR_COST``, on the tracking window)::
 
     J = RMS(y_e) + w RMS(tau_r)/tau_r_max + w_rate mean|tau_r'|/tau_r_max
         + w_sat (share of time at the limit) + 100 f_10,   diverged: 1e4
@@ -195,7 +195,7 @@ def regime_path(regime: str):
 
 @functools.lru_cache(maxsize=4)
 def regime_scenario(regime: str):
-    """The :class:`~amsv_blocks.systems.scenario.Scenario` of a regime (speed, limits, sea, step, loop options).
+    """The ``Scenario`` of a regime (speed, limits, sea, step, loop options).
 
     Parameters
     ----------
@@ -293,7 +293,7 @@ def law_available(law: str) -> str:
     Parameters
     ----------
     law : str
-        A law of :data:`LAWS`.
+        A law of ``LAWS``.
 
     Returns
     -------
@@ -344,7 +344,7 @@ def block_gains(law: str, regime: str, z: Mapping[str, float]) -> dict:
     Parameters
     ----------
     law : str
-        A law of :data:`LAWS`.
+        A law of ``LAWS``.
     regime : str
         The regime (its cruise speed ``U`` enters ``zeta``).
     z : Mapping
@@ -397,7 +397,7 @@ def capture_params(law: str, gains: Mapping[str, float]) -> dict:
     Parameters
     ----------
     law : str
-        A law of :data:`LINEAR_LAWS`.
+        A law of ``LINEAR_LAWS``.
     gains : Mapping
         Its block gains (the look-ahead key).
 

@@ -1,17 +1,17 @@
 """The fair comparison's runs and their scores: batched simulation, the tracking row, the capture row.
 
-Every run of one law in one regime and of one kind (:mod:`.fair_protocol`:
+Every run of one law in one regime and of one kind (``.fair_protocol``:
 tracking or capture) shares one loop and one compiled kernel: the cases (a
 sea, the gains, a start offset) run together in
-``amsv_blocks.simulate.simulate_batch`` over threads (:func:`run_batch`), bit
+``amsv_blocks.simulate.simulate_batch`` over threads (``run_batch``), bit
 for bit the run ``systems.run.run_scenario`` gives each alone (tested).
 
-* :func:`tracking_row`: on the tracking window (after the warm-up), ``y_e``
+* ``tracking_row``: on the tracking window (after the warm-up), ``y_e``
   RMS and max, the yaw moment's RMS and wear (``metrics.actuator_metrics``),
   the share of time at the limit (``|tau_r| >= 0.99 tau_r_max``, the applied
   moment) over the window and over its straights, the cost terms
   (``fair_protocol.FAIR_COST``), and whether the run was lost.
-* :func:`capture_row`: settling time to the band ``max(5 % |y_e(0)|, 1 m)``
+* ``capture_row``: settling time to the band ``max(5 % |y_e(0)|, 1 m)``
   (NaN when it does not settle within the run), overshoot past the path in %
   of the offset, and ``lost``: the run left the 300 m corridor or broke
   constraint (10) (``|psi - gamma_p| > 60 deg``) at any sample.
@@ -82,7 +82,7 @@ def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | 
     Returns
     -------
     list of dict or SimulationDiverged
-        Per case: ``t`` and the :data:`KEEP` signals, or the divergence
+        Per case: ``t`` and the ``KEEP`` signals, or the divergence
         (its note names the law, regime, seed and parameters).
     """
     from amsv_blocks.simulate import simulate_batch
@@ -123,14 +123,14 @@ def tracking_row(sig, warmup_s: float = fp.TRACK_WARMUP_S) -> dict:
     Parameters
     ----------
     sig : dict or SimulationDiverged
-        From :func:`run_batch`.
+        From ``run_batch``.
     warmup_s : float
         Start of the scored window (s); short runs score their second half.
 
     Returns
     -------
     dict
-        :data:`TRACKING_METRICS`, the cost terms ``cost_*``, the surge-force
+        ``TRACKING_METRICS``, the cost terms ``cost_*``, the surge-force
         metrics, ``work_J``, ``lost`` and ``lost_reason``.
     """
     if isinstance(sig, Exception):
@@ -169,14 +169,14 @@ def capture_row(sig, offset_m: float) -> dict:
     Parameters
     ----------
     sig : dict or SimulationDiverged
-        From :func:`run_batch`.
+        From ``run_batch``.
     offset_m : float
         The start offset (m).
 
     Returns
     -------
     dict
-        :data:`CAPTURE_METRICS`, ``f_10`` and ``lost_reason``.
+        ``CAPTURE_METRICS``, ``f_10`` and ``lost_reason``.
     """
     if isinstance(sig, Exception):
         return {"settling_time_s": math.nan, "overshoot_pct": math.nan, "ye_max_m": math.nan,
@@ -218,7 +218,7 @@ def score_run(law: str, regime: str, seed: int, gains: Mapping, t_final: float |
     Returns
     -------
     dict
-        :func:`tracking_row`'s keys, ``settling_time_s`` and ``overshoot_pct``
+        ``tracking_row``'s keys, ``settling_time_s`` and ``overshoot_pct``
         of the 30 m capture (NaN without limits), ``diverged`` (the tracking
         run was lost).
     """
