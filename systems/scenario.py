@@ -82,6 +82,20 @@ thrusters ``actuator_limits = False``
     off, it is the identity. On, it holds the supply vessel's limits
     (9.01e5 N, 7.8e6 N m) and its 1 s thrust lag (``docs/actuators.md``);
     block keys in ``params`` (``tau_r_max``, ``T_r_act``...) override them.
+heading loop ``heading = None``
+    ``"paper"`` is the TSM law (49)-(50) with the paper's gains, ``"actuator"``
+    the heading loop designed for the thrusters (``amsv_blocks.heading_lag``:
+    a lag-aware PD at 0.1 rad/s that rides the waves, ``docs/actuators.md``);
+    None picks ``"actuator"`` with ``actuator_limits`` and the paper's law
+    without. With the thrusters' loop the paper's overrides
+    (``PAPER_PARAMS``, when ``params`` are exactly those) become
+    ``ACTUATOR_PARAMS``: the FT look-ahead 58.7 m^0.45 in place of 15,
+    the approach angle at 30 m of a linear LOS at 381 m. Measured (3 km
+    straight, 2.25 m/s, 5 m start, calm sea, 400 s): with 15 the FT loop
+    limit-cycles at +-18 m with the yaw moment at the limit 24 % of the time
+    (+-7 m and 2.2e7 N m with no limit at all: the law (34) is too stiff near
+    the path for any heading loop behind a 1 s lag); with 58.7 it holds
+    within 1.6 m after 200 s, never at the limit.
 wave filtering ``wave_filter = False``, ``track_filter = False``
     Beyond the paper, off here: the heading wave filter (every reader of
     ``psi``, ``r`` reads its low-frequency estimate) and the cross-track
@@ -140,7 +154,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["PAPER_POSES", "PAPER_PARAMS", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
+__all__ = ["PAPER_POSES", "PAPER_PARAMS", "ACTUATOR_PARAMS", "HS_MAX_M", "Scenario", "PAPER_SCENARIO", "quick_scenario",
+           "plan_scenario_path"]
 
 #: The five poses of Section 6.1: ``(x m, y m, heading rad, curvature 1/m)``.
 PAPER_POSES = (
@@ -154,6 +169,15 @@ PAPER_POSES = (
 #: The paper scenario's block-parameter overrides: its values that differ
 #: from the blocks' defaults (see the module docstring for both choices).
 PAPER_PARAMS = (("Delta", 15.0), ("omega_f", 1.0))
+
+#: The scenario's overrides when its loops have the heading loop designed for
+#: the thrusters (``heading = "actuator"``, the default with the limits on) and
+#: ``Scenario.params`` is the paper's set: the finite-time look-ahead that
+#: asks, at the 30 m offset, the approach angle of a linear LOS at the paper's
+#: 381 m (``381 * 30^0.45 / 30 = 58.7`` m^0.45). The paper's 15 needs the
+#: paper's 5 rad/s heading loop; behind the thrusters' lag no heading loop that
+#: rides the waves follows it (``docs/actuators.md``).
+ACTUATOR_PARAMS = (("Delta", 381.0 * 30.0**0.45 / 30.0), ("omega_f", 1.0))
 
 #: Wave-block drift loads scaled by ``Scenario.drift_scale``.
 _DRIFT_KEYS = tuple(f"drift_{kind}_{ax}" for kind in ("mean", "sigma") for ax in ("surge", "sway", "yaw"))
@@ -205,6 +229,43 @@ def _frozen_params(params) -> tuple:
     return tuple(sorted(out.items()))
 
 
+#: Largest significant wave height a scenario takes (m): the top of the WMO sea-state code
+#: (sea state 9, "phenomenal", is H_1/3 over 14 m). The wave loads are linear in H_1/3 and the
+#: supply vessel's model is a low-speed manoeuvring one; beyond this neither means anything.
+HS_MAX_M = 14.0
+
+
+def _check_meaning(sc) -> None:
+    """Refuse the physically meaningless (each message says where its bound comes from)."""
+    if sc.hs_m > HS_MAX_M:
+        raise ValueError(f"Scenario.hs_m = {sc.hs_m!r} m is above {HS_MAX_M:g} m, the top of the WMO sea-state "
+                         "code (sea state 9, phenomenal); the linear wave loads and the low-speed vessel "
+                         "model are not valid there")
+    if not sc.current_speed < sc.u_cruise:
+        raise ValueError(f"Scenario.current_speed = {sc.current_speed!r} m/s is not below the ship's speed "
+                         f"through the water u_cruise = {sc.u_cruise!r} m/s: against it the ship cannot make "
+                         "way over ground, and the path cannot be followed")
+    if isinstance(sc.seed, bool) or not isinstance(sc.seed, numbers.Integral) or sc.seed < 0:
+        raise ValueError(f"Scenario.seed must be an integer >= 0, got {sc.seed!r}")
+    if not abs(sc.y_e0_m) < sc.ye_guard_m:
+        raise ValueError(f"Scenario.y_e0_m = {sc.y_e0_m!r} m starts at or beyond the divergence guard "
+                         f"ye_guard_m = {sc.ye_guard_m:g} m (|y_e| past it stops a run as diverged)")
+    try:
+        rows = [tuple(p) for p in sc.poses]
+    except TypeError:
+        raise ValueError(f"Scenario.poses must be rows (x m, y m, heading rad[, curvature 1/m]), got {sc.poses!r}") from None
+    if len(rows) < 2:
+        raise ValueError(f"Scenario.poses needs at least two poses, got {len(rows)}")
+    for i, row in enumerate(rows):
+        if len(row) not in (3, 4) or not all(isinstance(v, numbers.Real) and not isinstance(v, bool)
+                                             and math.isfinite(v) for v in row):
+            raise ValueError(f"Scenario.poses[{i}] must be 3 or 4 finite numbers (x m, y m, heading rad"
+                             f"[, curvature 1/m]), got {row!r}")
+        if abs(row[2]) > 2.0 * math.pi:
+            raise ValueError(f"Scenario.poses[{i}] heading {row[2]!r} is beyond one turn: headings are in "
+                             f"radians here (did you mean math.radians({row[2]!r}) = {math.radians(row[2]):.4f}?)")
+
+
 @dataclasses.dataclass(frozen=True)
 class Scenario:
     """A path-following case; see the module docstring for each choice.
@@ -231,6 +292,10 @@ class Scenario:
     actuator_limits : bool
         The supply vessel's thruster limits and lag in the loop's actuator
         block (``build_loop(..., actuator_limits=True)``).
+    heading : {"paper", "actuator"} or None
+        The heading controller (``build_loop(..., heading=...)``); None:
+        ``"actuator"`` (designed for the thrusters) with ``actuator_limits``,
+        the paper's (49)-(50) without.
     guidance : str
         The law ``run_scenario`` uses when none is named.
     s0_m, y_e0_m : float
@@ -262,6 +327,14 @@ class Scenario:
         Loop options of ``build_loop``.
     gyro_bias_degps : float
         Constant rate-gyro bias in the sensor noise (deg/s).
+    position : {"ideal", "gnss", "rtk"}
+        Position sensing: the true position, or a GNSS receiver of that
+        level (``amsv_blocks.gnss.LEVELS``; ``gnss_*`` keys in ``params``
+        override its figures) through the position filter; not ``"ideal"``
+        implies ``navigation``.
+    faults : tuple
+        Faults (``amsv_blocks.faults``): ``Fault``
+        entries or mappings ``{"kind", "start", "duration", ...}``.
     settle_fraction : float
         Settling band as a fraction of ``|y_e(0)|`` (-).
     steady_start_s : float
@@ -285,6 +358,7 @@ class Scenario:
     vessel_model: str = "supply"  # systems.loops.VESSEL_MODELS: "supply" (diagonal (5)), "supply-full"
     mass_scale: float = 1.0  # plant inertia factor (Table 3: 5/6, 1, 7/6); controllers keep the nominal model
     actuator_limits: bool = False  # supply-vessel thruster limits and lag in the actuator block
+    heading: str | None = None  # heading controller: "paper", "actuator"; None: "actuator" with the limits on
     # --- guidance -------------------------------------------------------------------
     guidance: str = "ft-eso-los"  # the law run_scenario uses when none is named
     # --- initial state --------------------------------------------------------------
@@ -311,6 +385,8 @@ class Scenario:
     wave_filter: bool = False  # heading wave filter: psi, r readers read its low-frequency estimate
     track_filter: bool = False  # cross-track wave filter: the guidance reads its low-frequency y_e
     gyro_bias_degps: float = 0.0  # constant rate-gyro bias in that noise (deg/s)
+    position: str = "ideal"  # "ideal" (true position), "gnss", "rtk": receiver + position filter (amsv_blocks.gnss)
+    faults: tuple = ()  # amsv_blocks.faults.Fault entries (time windows); mappings are converted
     # --- metrics --------------------------------------------------------------------
     settle_fraction: float = 0.05  # settling band, fraction of |y_e(0)| (-)
     steady_start_s: float = 600.0  # start of the steady-state window (s)
@@ -319,6 +395,7 @@ class Scenario:
 
     def __post_init__(self):
         object.__setattr__(self, "params", _frozen_params(self.params))
+        self._check_sensing()
         for name in ("u_cruise", "dt_s", "noise_dt_s", "hs_m", "end_margin_m", "ye_guard_m",
                      "settle_fraction", "steady_start_s", "mass_scale"):  # fmt: skip
             value = getattr(self, name)
@@ -348,7 +425,7 @@ class Scenario:
                      "track_filter"):  # fmt: skip
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"Scenario.{name} must be True or False, got {getattr(self, name)!r}")
-        from .loops import GUIDANCE_LAWS, VESSEL_MODELS, library_param_keys
+        from .loops import GUIDANCE_LAWS, HEADING_OPTIONS, VESSEL_MODELS, library_param_keys
 
         if self.guidance not in GUIDANCE_LAWS:
             raise ValueError(f"Scenario.guidance must be one of {GUIDANCE_LAWS}, got {self.guidance!r}")
@@ -357,6 +434,8 @@ class Scenario:
                 "Scenario: navigation and wave_filter are both heading observers; choose one "
                 "(the wave filter with sensor_noise=True reads the noisy compass)"
             )
+        if self.heading is not None and self.heading not in HEADING_OPTIONS:
+            raise ValueError(f"Scenario.heading must be one of {HEADING_OPTIONS} or None, got {self.heading!r}")
         if self.vessel_model not in VESSEL_MODELS:
             raise ValueError(f"Scenario.vessel_model must be one of {tuple(VESSEL_MODELS)}, got {self.vessel_model!r}")
         keys = dict(self.params)
@@ -369,6 +448,38 @@ class Scenario:
             raise ValueError(
                 f"Scenario.params: unknown block parameter(s) {unknown}; the blocks' keys are {sorted(known)}"
             )
+        _check_meaning(self)
+
+    def _check_sensing(self) -> None:
+        """``position`` and ``faults`` (the faults converted to ``Fault`` entries)."""
+        from amsv_blocks.faults import check_faults
+
+        if self.position not in SENSING_LEVELS:
+            raise ValueError(f"Scenario.position must be one of {SENSING_LEVELS}, got {self.position!r}")
+        faults = check_faults(self.faults)
+        object.__setattr__(self, "faults", faults)
+        if self.wave_filter and self.sensing_options()["sensors"]:
+            raise ValueError("Scenario: position sensing and sensor faults run with the navigation filter, "
+                             "not the wave filter")
+
+    def sensing_options(self) -> dict:
+        """The sensor and fault options of ``build_loop`` this scenario needs.
+
+        Returns
+        -------
+        dict
+            ``navigation``, ``sensors``, ``position_filter``, ``faults`` (bools):
+            the position filter for a GNSS level or a GNSS fault, the sensor
+            blocks for it or a compass / gyro fault, the fault blocks for a
+            thruster fault or a current step.
+        """
+        from amsv_blocks.faults import needs
+
+        need = needs(self.faults)
+        pf = self.position != "ideal" or "position_filter" in need
+        sensors = pf or "sensors" in need
+        return {"navigation": bool(self.navigation or sensors), "sensors": sensors, "position_filter": pf,
+                "faults": bool(need & {"thruster", "current"})}
 
     # -- parameters ---------------------------------------------------------------
     def with_params(self, **overrides) -> Scenario:
@@ -415,7 +526,7 @@ class Scenario:
         """
         from .loops import library_param_keys
 
-        own = dict(self.params)
+        own = self.overrides()
         fields = {key_: getattr(self, field) for field, key_ in _FIELD_KEYS}
         known = library_param_keys()
         if key not in known:
@@ -427,6 +538,23 @@ class Scenario:
         else:
             value = known[key]
         return self.drift_scale * value if key in _DRIFT_KEYS else value
+
+    def overrides(self) -> dict:
+        """The block-parameter overrides the loops get: ``params``, or ``ACTUATOR_PARAMS``.
+
+        With the thrusters' heading loop (``heading_option`` ``"actuator"``)
+        a scenario whose ``params`` are exactly the paper's
+        (``PAPER_PARAMS``) gets ``ACTUATOR_PARAMS`` instead; any
+        other ``params`` are used as given.
+
+        Returns
+        -------
+        dict
+            ``key -> value``.
+        """
+        if self.params == PAPER_PARAMS and self.heading_option() == "actuator":
+            return dict(ACTUATOR_PARAMS)
+        return dict(self.params)
 
     def block_params(self, guidance: str | None = None) -> dict:
         """Block-parameter overrides of one loop, as ``build_loop`` takes them.
@@ -455,23 +583,27 @@ class Scenario:
             Unknown guidance law, or an override no loop of this scenario
             has (a coupling ``m23`` with the diagonal ``vessel_model``).
         """
-        from .loops import GUIDANCE_LAWS, loop_param_keys
+        from .loops import GUIDANCE_LAWS, HEADING_OPTIONS, loop_param_keys
 
         guidance = self.guidance if guidance is None else guidance
-        own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter}
-        keys = set().union(*loop_param_keys(guidance, self.navigation, **own).values())
+        own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter,
+               "heading": self.heading_option()}
+        sensing = self.sensing_options()
+        navigation = sensing.pop("navigation")
+        keys = set().union(*loop_param_keys(guidance, navigation, **own, **sensing).values())
         # A key of no loop this scenario can build (e.g. m23 with the diagonal
         # vessel) would be dropped silently: refuse it instead.
-        every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True}
-        reachable = set().union(*(set().union(*loop_param_keys(g, True, **every).values())
-                                  for g in GUIDANCE_LAWS))  # fmt: skip
+        every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True, "sensors": True,
+                 "position_filter": True, "faults": True}
+        reachable = set().union(*(set().union(*loop_param_keys(g, True, heading=h, **every).values())
+                                  for g in GUIDANCE_LAWS for h in HEADING_OPTIONS))  # fmt: skip
         stray = sorted(set(dict(self.params)) - reachable)
         if stray:
             raise ValueError(
                 f"Scenario.params: {stray} belong to no block of this scenario's loops "
                 f"(vessel_model {self.vessel_model!r}); their keys are {sorted(reachable)}"
             )
-        params = {k: v for k, v in self.params if k in keys}
+        params = {k: v for k, v in self.overrides().items() if k in keys}
         params["hs"] = self.hs_m
         for field, key in _FIELD_KEYS[1:]:
             value = getattr(self, field)
@@ -525,6 +657,18 @@ class Scenario:
             return float(self.v0_mps)
         return self.param_value("drift_mean_sway") / self.param_value("d22")
 
+    def heading_option(self) -> str:
+        """The heading controller of this scenario's loops: ``heading``, or by the thrusters.
+
+        Returns
+        -------
+        str
+            ``"paper"`` or ``"actuator"`` (``systems.loops.heading_option``).
+        """
+        from .loops import heading_option
+
+        return heading_option(self.heading, bool(self.actuator_limits))
+
     def loop_options(self) -> dict:
         """Keyword options of ``build_loop`` (beyond block parameters).
 
@@ -532,18 +676,24 @@ class Scenario:
         -------
         dict
             ``rate_feedforward``, ``vessel``, ``actuator_limits``,
-            ``wave_filter``, ``track_filter`` and, with sensors,
+            ``heading``, ``wave_filter``, ``track_filter`` and, with sensors,
             ``navigation`` and ``sensor_noise``.
         """
         opts = {
             "rate_feedforward": bool(self.rate_feedforward),
             "vessel": self.vessel_model,
             "actuator_limits": bool(self.actuator_limits),
+            "heading": self.heading_option(),
             "wave_filter": bool(self.wave_filter),
             "track_filter": bool(self.track_filter),
         }
         if self.navigation or self.sensor_noise:
             opts.update(navigation=bool(self.navigation), sensor_noise=True)
+        sensing = self.sensing_options()
+        if sensing["navigation"]:
+            opts.update(sensing, sensor_noise=True)
+        elif sensing["faults"]:
+            opts["faults"] = True
         return opts
 
     def t_final(self) -> float:
@@ -566,6 +716,9 @@ class Scenario:
             raise ValueError("Scenario: the path is shorter than s0_m + end_margin_m")
         return math.floor(run / self.u_cruise)
 
+
+#: Position sensing levels of ``Scenario.position``.
+SENSING_LEVELS = ("ideal", "gnss", "rtk")
 
 #: The paper's scenario with this project's documented choices.
 PAPER_SCENARIO = Scenario()
