@@ -2,7 +2,7 @@
 
 mkdocstrings renders Markdown, not reStructuredText roles: a docstring's
 ``:func:`x``` would reach the page as literal text. The docs speak of the
-software and its users, so "issue 13" and the like have no place on a page
+software and its users, so a tracker's numbers have no place on a page
 either. Every page's visible text (scripts and styles left out) is checked
 as it is written; a hit fails the build, naming the page and the text.
 """
