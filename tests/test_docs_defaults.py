@@ -34,6 +34,14 @@ def _number(cell: str):
     return None if m is None else float(m.group(1))
 
 
+#: Keys a file leaves automatic when it does not set them (the written file omits them):
+#: the value the page quotes is the bound of the rule.
+AUTOMATIC = {
+    # the steady-state window starts at min(600 s, half the run)
+    ("run", "steady_start"): lambda: __import__("amsv_blocks.systems", fromlist=["x"]).PAPER_SCENARIO.steady_start_s,
+}
+
+
 def _file_defaults() -> dict:
     """Every setting of a file that gives only a route, as ``scenario_to_toml`` writes it."""
     from amsv_blocks.scenario_file import parse_scenario, scenario_to_toml
@@ -70,6 +78,8 @@ def test_scenario_file_defaults_are_the_code_s():
             continue  # "none", "to end_margin before the end ...": not a value
         if table == "route" and key in planner:
             code = defaults.get("route", {}).get(key, planner[key])
+        elif (table, key) in AUTOMATIC and key not in defaults.get(table, {}):
+            code = AUTOMATIC[table, key]()
         else:
             assert table in defaults and key in defaults[table], f"[{table}] {key}: not a setting the code writes"
             code = defaults[table][key]
@@ -104,8 +114,11 @@ def test_block_default_gains_are_the_code_s():
             continue  # nominal_params(): a function, not a number
         if len(values) == 1:
             values = values * len(keys)
-        for key, value in zip(keys, values):
-            for block in (b.strip() for b in cells[1].split(",")):
+        names = [b.strip() for b in cells[1].split(",")]
+        # "`k_alos`, `k_ilos` | alos, ilos": one key per block, in order; else every key in every block
+        pairs = [[b] for b in names] if len(names) == len(keys) > 1 else [names] * len(keys)
+        for key, value, owners in zip(keys, values, pairs):
+            for block in owners:
                 params = blocks.get(block)
                 if params is None or key not in params:
                     wrong.append(f"{key}: the page names block {block!r}, which has no such key")
