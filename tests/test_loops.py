@@ -140,10 +140,13 @@ def test_same_seed_same_result_other_seed_differs():
 
 
 def test_divergence_names_time_and_signal():
-    sc = dataclasses.replace(_scenario(STRAIGHT, 10.0), ye_guard_m=20.0)
+    # A 2 m/s cross current against a 3 m/s ship: ALOS's crab estimate adapts slowly, so the
+    # ship is set past a 20 m guard from a 10 m start (about 5 m/2 m/s after the start).
+    sc = dataclasses.replace(_scenario(STRAIGHT, 60.0), ye_guard_m=20.0, y_e0_m=10.0, current_speed=2.0,
+                             current_dir=math.pi / 2)
     with pytest.raises(SimulationDiverged, match="y_e") as info:
         run_scenario("alos", sc)
-    assert info.value.time == 0.0 and info.value.signal == "y_e"
+    assert 2.5 < info.value.time < 10.0 and info.value.signal == "y_e" and abs(info.value.value) > 20.0
     assert any("alos" in note for note in getattr(info.value, "__notes__", []))
 
 
