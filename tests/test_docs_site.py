@@ -144,6 +144,17 @@ def test_closed_form_figures_render_with_captions_from_the_code():
         make_figure("nope")
 
 
+@pytest.mark.parametrize("name", ["avoidance", "low_sideslip", "steady_turn", "wave_filter", "analysis",
+                                  "fair_comparison"])
+def test_figures_without_simulation_render(name):
+    """The figures that need no simulation render here, so a change of the API they use fails a test, not
+    only the site build (the simulated ones are made by every build)."""
+    from amsv_blocks.analysis.studies.docs_figures import render
+
+    png, caption = render(name, dpi=20)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(caption) > 80
+
+
 def test_api_pages_cover_every_public_module():
     hook = _hook("api_pages")
     modules = hook.public_modules()

@@ -415,7 +415,7 @@ def simulation():
 def fair_comparison():
     """Pareto fronts of the shipped tuning histories: tracking against thruster effort and wear."""
     from amsv_blocks.analysis import tuning
-    from amsv_blocks.analysis.studies.fair_comparison import load_gains
+    from amsv_blocks.analysis.studies.fair_protocol import FEASIBLE, load_gains
 
     plt = _plt()
     gains = load_gains()
@@ -440,7 +440,8 @@ def fair_comparison():
         ax.grid(alpha=0.3, which="both")
     a1.legend(fontsize=8)
     fig.tight_layout()
-    caption = (f"Every gain the tuner tried in the `{regime}` regime (thrusters limited, 2.25 m/s), from the "
+    caption = (f"Every gain the tuner tried in the `{regime}` regime (thrusters limited, {FEASIBLE.u_cruise} m/s), "
+               "from the "
                "shipped tuning record (`amsv_blocks/data/fair_gains.json`): dots are candidates, lines their "
                "Pareto fronts. Lower-left is better; a law whose front lies below another's tracks better "
                "for the same thruster effort (left) or wear (right).")
