@@ -128,16 +128,19 @@ def path_following():
     """FT-ESO-LOS and ALOS from a 30 m start on the paper's path: cross-track error."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 3.8))
-    rms = {}
+    rms, entry = {}, {}
     for law in ("alos", "ft-eso-los"):
         res = _run(law)
         ax.plot(res.t, res["y_e"], color=LAW_COLOURS[law], lw=1.2, label=law)
         tail = res.t >= 0.5 * res.t[-1]
         rms[law] = float(np.sqrt(np.mean(res["y_e"][tail] ** 2)))
+        inside = np.abs(res["y_e"]) <= 0.05 * abs(res["y_e"][0])
+        entry[law] = float(res.t[np.argmax(inside)]) if inside.any() else None
     _finish(fig, ax, "t (s)", "cross-track error y_e (m)")
     caption = ("The first 300 s of the paper's scenario (H1/3 = 3.8 m, seed 1, 30 m start, the paper's gains, "
-               "ideal thrusters): FT-ESO-LOS captures the path within a minute, ALOS with its 381 m look-ahead "
-               "much more slowly. RMS y_e over the second half: " + ", ".join(f"{k} {v:.1f} m" for k, v in rms.items())
+               "ideal thrusters). First time within 5 % of the start offset: "
+               + ", ".join(f"{k} " + (f"{v:.0f} s" if v is not None else "not in 300 s") for k, v in entry.items())
+               + ". RMS y_e over the second half: " + ", ".join(f"{k} {v:.1f} m" for k, v in rms.items())
                + ". ILOS, in the tables, is left out of the figure to keep the build short.")
     return fig, caption
 
@@ -164,8 +167,11 @@ def monte_carlo():
     fig.tight_layout()
     med = {law: float(np.median(v)) for law, v in data.items()}
     caption = (f"Wave seeds {seeds[0]}-{seeds[-1]}, the first 240 s of the paper's scenario started 1 m off the "
-               "path (tracking, not capture), the paper's gains: the spread over seas is small against the gap "
-               "between the laws (log scale). Medians: "
+               "path (tracking, not capture), the paper's gains, log scale: "
+               + ("every sea ranks the laws the same way (no overlap). "
+                  if max(data[laws[0]]) < min(data[laws[1]]) or max(data[laws[1]]) < min(data[laws[0]])
+                  else "the seas' ranges overlap. ")
+               + "Medians: "
                + ", ".join(f"{k} {v:.2f} m" for k, v in med.items())
                + ". The full study (`amsv report`) runs the whole path, ILOS too, on more seeds.")
     return fig, caption
@@ -194,10 +200,14 @@ def actuators():
     fig.tight_layout()
     share = float(np.mean(np.abs(res["tau_r"]) >= 0.99 * tau_max))
     peak_c = float(np.max(np.abs(res["tau_r_c"])))
-    caption = (f"The FT loop with the paper's gains at 2.25 m/s, 30 m off the path, with the supply vessel's "
+    sc = res.scenario
+    heading = getattr(sc, "heading", None) or ("actuator" if sc.actuator_limits else "paper")
+    caption = (f"The FT loop (heading controller `{heading}`, the default with the limits on) at "
+               f"{sc.u_cruise} m/s, 30 m off the path, with the supply vessel's "
                f"tunnel thrusters (|tau_r| <= {tau_max / 1e6:.1f} MN m, dashed, and the 1 s lag): the "
-               f"commanded moment (grey, off the scale most of the time) peaks at {peak_c:.1e} N m, the "
-               "applied one (blue) is at the "
+               "commanded moment (grey" + ("; it leaves the axes, which span three times the limit"
+                                           if peak_c > 3.0 * tau_max else "")
+               + f") peaks at {peak_c:.1e} N m, the applied one (blue) is at the "
                f"limit {100 * share:.0f} % of the time; below, the cross-track error: "
                + (f"the loop loses the path ({res['y_e'][-1]:.0f} m at {res.t[-1]:.0f} s). A heading law "
                   "designed for an ideal actuator does not survive the real one."
