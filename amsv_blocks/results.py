@@ -120,6 +120,8 @@ class RunData:
         The run's metrics (``metrics.json``).
     description : dict
         Guidance law, step, seed, ... of the run.
+    manifest : dict
+        The folder's ``manifest.json`` (empty for a run not read from a folder).
     """
 
     t: np.ndarray
@@ -611,8 +613,14 @@ class StagedFolder:
 
         Parameters
         ----------
-        status, reason, scenario_hash, extra
-            As :func:`write_manifest` takes them.
+        status : {"ok", "diverged", "interrupted", "invalid"}
+            The run's status.
+        reason : str
+            Why, for any status but ``ok``.
+        scenario_hash : str, optional
+            The scenario's content hash.
+        extra : Mapping, optional
+            More JSON-able entries of the manifest.
 
         Returns
         -------

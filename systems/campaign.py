@@ -91,6 +91,12 @@ class Task:
         Wave seed.
     gains : tuple of (str, float)
         The law's parameters, sorted by name (hashable; see :meth:`gains_dict`).
+    scenario : str
+        The scenario's content hash (empty: the row is keyed by the regime label).
+    step : float or None
+        The RK4 step (s), part of the key when given.
+    version : str
+        The package version, part of the key when given.
     """
 
     law: str

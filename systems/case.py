@@ -179,7 +179,8 @@ def check_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, available
 
     The route is planned around the obstacles (an obstacle on a pose or an
     unreadable image is refused here), the loop is built (the blocks'
-    validators check the gains), the start point and the run's length are
+    validators check the gains), the start offset against the divergence
+    guard ``ye_guard_m``, the start point and the run's length are
     checked against the route (a run that would sail past the route's end is
     refused, with the time the route takes), the steady-state window against
     :data:`amsv_blocks.metrics.MIN_WINDOW_S`, and the run's memory against
@@ -217,6 +218,9 @@ def check_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, available
     except ValueError as exc:
         key = "[ship] model" if "vessel model" in str(exc) else "[guidance]"
         raise ScenarioFileError(f"{sf.source}: {key}: the loop cannot be built: {exc}") from None
+    if not abs(sc.y_e0_m) < sc.ye_guard_m:
+        raise where.error("[run] y_e0", sc.y_e0_m, f"starts at or beyond the divergence guard of {sc.ye_guard_m:g} m "
+                          "(|y_e| past it stops a run as diverged)")
     route = plan_route(sf) if route is None else route
     length = float(route.path.length)
     if not sc.s0_m < length:

@@ -223,9 +223,6 @@ def _check_meaning(sc) -> None:
                          "way over ground, and the path cannot be followed")
     if isinstance(sc.seed, bool) or not isinstance(sc.seed, numbers.Integral) or sc.seed < 0:
         raise ValueError(f"Scenario.seed must be an integer >= 0, got {sc.seed!r}")
-    if not abs(sc.y_e0_m) < sc.ye_guard_m:
-        raise ValueError(f"Scenario.y_e0_m = {sc.y_e0_m!r} m starts at or beyond the divergence guard "
-                         f"ye_guard_m = {sc.ye_guard_m:g} m (|y_e| past it stops a run as diverged)")
     try:
         rows = [tuple(p) for p in sc.poses]
     except TypeError:

@@ -70,8 +70,8 @@ REFUSED = {
     "end_margin past the route": (("duration = 120", "end_margin = 5000"), "",
                                   "[run] end_margin = 5000.0: the route (1294 m) is too short"),
     "start beyond the divergence guard": (("y_e0 = 10", "y_e0 = 1000"), "",
-                                          "[run] y_e0 = 1000.0: Scenario.y_e0_m = 1000.0 m starts at or beyond "
-                                          "the divergence guard"),
+                                          "[run] y_e0 = 1000.0: starts at or beyond the divergence guard of 300 m"),
+    "start on the divergence guard": (("y_e0 = 10", "y_e0 = -300"), "", "[run] y_e0 = -300.0: starts at or beyond"),
     "current faster than the ship": (("current_speed = 0.3", "current_speed = 5"), "",
                                      "[sea] current_speed = 5.0: Scenario.current_speed = 5.0 m/s is not below "
                                      "the ship's speed"),

@@ -286,8 +286,6 @@ def test_sensor_noise_densities_reach_the_noise_without_the_filter():
         (dict(seed=-1), r"seed must be an integer >= 0, got -1"),
         (dict(seed=1.5), r"seed must be an integer"),
         (dict(seed=True), r"seed must be an integer"),
-        (dict(y_e0_m=300.0), r"y_e0_m = 300.0 m starts at or beyond the divergence guard ye_guard_m = 300"),
-        (dict(y_e0_m=-1000.0), r"divergence guard"),
         (dict(poses=((0.0, 0.0, 0.0), (1000.0, 0.0, 90.0))), r"poses\[1\] heading 90.0 is beyond one turn: .*radians"),
         (dict(poses=((0.0, 0.0, 0.0),)), r"at least two poses"),
         (dict(poses=((0.0, 0.0), (1.0, 1.0))), r"poses\[0\] must be 3 or 4 finite numbers"),
@@ -306,7 +304,6 @@ def test_the_bounds_leave_the_meaningful_cases_alone():
 
     assert Scenario(hs_m=HS_MAX_M).hs_m == 14.0
     assert Scenario(current_speed=2.9).current_speed == 2.9  # below the 3 m/s cruise speed
-    assert Scenario(y_e0_m=-299.0).y_e0_m == -299.0
     assert Scenario(seed=2**40).seed == 2**40
     # a heading of up to a turn is a heading in radians
     sc = Scenario(poses=((0.0, 0.0, -2.0 * math.pi), (1000.0, 0.0, 0.5 * math.pi)))
