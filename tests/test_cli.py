@@ -124,6 +124,7 @@ def test_campaign_in_process(small, tmp_path, capsys):
     assert "3 runs, 0 diverged" in capsys.readouterr().out
 
 
+@pytest.mark.slow  # a local Dask cluster and two 120 s runs: about 30 s (the toy campaign checks Dask = in-process)
 def test_campaign_on_dask_equals_in_process(small, tmp_path):
     campaign = pytest.importorskip("amsv_blocks.systems.campaign")
     pytest.importorskip("distributed")
