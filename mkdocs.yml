@@ -7,6 +7,9 @@ exclude_docs: |
   hooks/
 hooks:
   - docs/hooks/package_tree.py
+  - docs/hooks/api_pages.py
+  - docs/hooks/figures.py
+  - docs/hooks/checks.py
 theme:
   name: material
   features:
@@ -16,6 +19,8 @@ theme:
     primary: indigo
 markdown_extensions:
   - admonition
+  - attr_list
+  - md_in_html
   - tables
   - toc:
       permalink: true
@@ -27,6 +32,15 @@ markdown_extensions:
       generic: true
 plugins:
   - search
+  - mkdocs-jupyter:
+      # executed at every build (outputs are not stored in git), in a fresh kernel each;
+      # a cell that raises fails the build
+      include: ["notebooks/*.ipynb"]
+      execute: true
+      allow_errors: false
+      kernel_name: python3
+      include_source: true
+      ignore_h1_titles: false
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -38,7 +52,7 @@ plugins:
             show_root_heading: true
             heading_level: 2
             members_order: source
-            filters: ["!^_"]
+            filters: public
             show_if_no_docstring: false
             merge_init_into_class: true
             separate_signature: true
@@ -51,6 +65,13 @@ validation:
     anchors: warn
 nav:
   - Home: index.md
+  - Notebooks:
+      - Quick start: notebooks/quick_start.ipynb
+      - Your own ship: notebooks/own_ship.ipynb
+      - Your own guidance law: notebooks/own_guidance.ipynb
+      - Avoidance and replanning: notebooks/avoidance.ipynb
+      - Linearise and Bode: notebooks/linearise_bode.ipynb
+      - A campaign's table: notebooks/campaign_table.ipynb
   - Your own route:
       - Tutorial: tutorial.md
       - Command line: cli.md
@@ -68,6 +89,7 @@ nav:
       - Monte Carlo: monte_carlo.md
       - Low sideslip: low_sideslip.md
       - Navigation: navigation.md
+      - Faults and GNSS: faults.md
       - Wave filter: wave_filter.md
       - Steady turn: steady_turn.md
       - Actuators: actuators.md
@@ -77,12 +99,3 @@ nav:
       - Layout: layout.md
   - API reference:
       - Overview: api/index.md
-      - Blocks: api/blocks.md
-      - Planning: api/planning.md
-      - Avoidance: api/avoidance.md
-      - Simulation and metrics: api/simulation.md
-      - Systems: api/systems.md
-      - Analysis: api/analysis.md
-      - Scenario files and results: api/files.md
-      - Pictures: api/pictures.md
-      - Command line: api/cli.md

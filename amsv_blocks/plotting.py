@@ -1,15 +1,15 @@
 """Pictures of a run: the track over the map or obstacles, errors and actuator use over time.
 
-* :func:`plot_track`: the obstacles (land of a map in grey, circles and
+* ``plot_track``: the obstacles (land of a map in grey, circles and
   polygons filled, the ``D_safe`` clearance zone dashed around them), the
   planned path (the route's global path thin and grey where the avoidance
   left it, the followed path green), the waypoints, the ship's track, its
   hull outline at regular intervals (to scale) and, with obstacles, the
   closest approach: the ship there and the circle of that least clearance.
-* :func:`plot_time_series`: cross-track and along-track errors, heading
+* ``plot_time_series``: cross-track and along-track errors, heading
   error, surge force and yaw moment against their limits (dashed).
-* :func:`hull_polygon`: the outline of the hull, ``length`` by ``beam``,
-  at a pose (bow pointed), used by both and by :mod:`amsv_blocks.animation`.
+* ``hull_polygon``: the outline of the hull, ``length`` by ``beam``,
+  at a pose (bow pointed), used by both and by ``amsv_blocks.animation``.
 
 The supply vessel of the model is 76.2 m long (MSS ``supply.m``); the model
 gives no beam, so the outline uses 18.8 m (a length-beam ratio of about 4,
@@ -186,6 +186,7 @@ def plot_track(result, path=None, field=None, *, global_path=None, d_safe: float
         W = np.asarray(waypoints, dtype=float)
         ax.plot(W[:, 0], W[:, 1], "o", mfc="white", mec="tab:blue", ms=7, mew=1.5, label="waypoints", zorder=5)
     ax.plot(x, y, color="tab:red", lw=1.1, label="track", zorder=4)
+    _mark_faults(ax, result, t, x, y)
     n_out = 12
     every = ship_every_s if ship_every_s else max((t[-1] - t[0]) / n_out, 1e-9)
     dt = t[1] - t[0] if len(t) > 1 else 1.0
@@ -207,6 +208,18 @@ def plot_track(result, path=None, field=None, *, global_path=None, d_safe: float
     if title:
         ax.set_title(title)
     return fig
+
+
+def _mark_faults(ax, result, t, x, y) -> None:
+    """Draw the track over each fault's window thick, labelled with the fault and its times."""
+    scenario = getattr(result, "scenario", None)
+    faults = getattr(scenario, "faults", ()) or ()
+    colours = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "black", "tab:gray")
+    for i, f in enumerate(faults):
+        w = (t >= f.start) & (t < f.end)
+        if w.any():
+            ax.plot(x[w], y[w], color=colours[i % len(colours)], lw=4.0, alpha=0.8, zorder=4.5,
+                    label=f"{f.kind} {f.start:.0f}-{f.end:.0f} s")
 
 
 def plot_time_series(result, *, tau_u_max: float = math.inf, tau_r_max: float = math.inf,

@@ -1,11 +1,11 @@
 """The scenario file's schema and its validation: tables, keys, types, ranges, and the parsed case.
 
-:data:`SCHEMA` lists every table and key of the format
-(:mod:`amsv_blocks.scenario_file` describes them with their units and
+``SCHEMA`` lists every table and key of the format
+(``amsv_blocks.scenario_file`` describes them with their units and
 defaults); the ``_check_*`` functions type- and range-check a value against
-its :class:`Key` and raise a :class:`ScenarioFileError` naming the file, the
-key and the value. :class:`ScenarioFile` is the validated case that
-:mod:`amsv_blocks.scenario_toml` reads and writes.
+its ``Key`` and raise a ``ScenarioFileError`` naming the file, the
+key and the value. ``ScenarioFile`` is the validated case that
+``amsv_blocks.scenario_toml`` reads and writes.
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def _f(low=None, high=None, open_low=False, open_high=False, unit="", why=""):
     return Key("float", low, high, open_low, open_high, unit=unit, why=why)
 
 
-#: Table -> key -> :class:`Key`. ``guidance`` also takes any block parameter of its loop;
+#: Table -> key -> ``Key``. ``guidance`` also takes any block parameter of its loop;
 #: ``obstacles`` is an array of tables.
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {"name": Key("str"), "description": Key("str")},
@@ -142,7 +142,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "navigation": Key("bool"),
         "noise": Key("bool"),
         "gyro_bias_degps": _f(-10.0, 10.0, unit="deg/s"),
+        "position": Key("choice", choices=("ideal", "gnss", "rtk")),
+        "gnss_sigma_m": _f(0.0, 100.0, unit="m"),
+        "gnss_rate_hz": _f(0.0, 100.0, open_low=True, unit="Hz"),
+        "gnss_latency_s": _f(0.0, 10.0, unit="s"),
     },
+    "faults": {},  # an array of tables [[faults]]: check_fault_tables
     "avoidance": {},  # filled from the replanner's DEFAULT_PARAMS (see _avoidance_keys)
     "obstacles": {
         "circle": Key("row", columns=(3,), unit="m"),
@@ -154,6 +159,41 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "name": Key("str"),
     },
 }
+
+
+def check_fault_tables(where: _Where, value: Any) -> tuple:
+    """The ``[[faults]]`` array: each ``kind``, ``start``, ``duration`` (s) and the kind's magnitude keys.
+
+    Parameters
+    ----------
+    where : _Where
+        The file, for messages.
+    value : Any
+        The parsed array.
+
+    Returns
+    -------
+    tuple of Fault
+        ``amsv_blocks.faults.Fault`` entries.
+
+    Raises
+    ------
+    ScenarioFileError
+        Not an array of tables, or a bad entry (named with its index).
+    """
+    from amsv_blocks.faults import check_faults
+
+    if not isinstance(value, list) or not all(isinstance(f, dict) for f in value):
+        raise where.error("faults", value, "must be an array of tables: [[faults]] kind = ..., start = ..., duration = ...")
+    for i, f in enumerate(value):
+        try:
+            check_faults([f])
+        except ValueError as exc:
+            raise where.error(f"faults[{i}]", f, str(exc)) from None
+    try:
+        return check_faults(value)
+    except ValueError as exc:
+        raise where.error("faults", "[...]", str(exc)) from None
 
 
 def _builtin_maps() -> tuple[str, ...]:
@@ -338,7 +378,7 @@ def _check_obstacle(where: _Where, i: int, ob: Mapping) -> dict:
 
 @dataclasses.dataclass(frozen=True)
 class ScenarioFile:
-    """A validated scenario file: the :class:`~amsv_blocks.systems.scenario.Scenario` and the rest.
+    """A validated scenario file: the ``Scenario`` and the rest.
 
     Attributes
     ----------
@@ -362,7 +402,7 @@ class ScenarioFile:
     steady_start_auto : bool
         The file gave neither ``[run] steady_start`` nor ``duration``: the
         steady-state window then starts at ``min(600 s, half the run)`` once
-        the route, and so the run's length, is known (:meth:`steady_start`).
+        the route, and so the run's length, is known (``steady_start``).
     """
 
     scenario: Any
@@ -408,7 +448,7 @@ class ScenarioFile:
         -------
         float
             ``[run] steady_start`` as given (or set from ``duration``), or
-            with :attr:`steady_start_auto` ``min(600 s, t_final / 2)``.
+            with ``steady_start_auto`` ``min(600 s, t_final / 2)``.
         """
         if self.steady_start_auto:
             from amsv_blocks.systems.scenario import PAPER_SCENARIO

@@ -1,6 +1,6 @@
 """The comparison campaign on Dask: one run per row of a tidy table, resumable.
 
-A campaign is a list of :class:`Task` (law, regime, seed, gains); every task
+A campaign is a list of ``Task`` (law, regime, seed, gains); every task
 is one call of a *run function*
 
     run_fn(law: str, regime: str, seed: int, gains: Mapping[str, float]) -> Mapping[str, scalar]
@@ -11,7 +11,7 @@ loop, the compiled backend or a toy plug in alike. A run that raises
 any other exception is a bug and stops the campaign (the rows done so far
 are kept).
 
-:func:`run_campaign` runs the pending tasks on a Dask cluster
+``run_campaign`` runs the pending tasks on a Dask cluster
 (``distributed.LocalCluster`` of worker *processes* by default, or the
 running scheduler at ``scheduler=ADDRESS``), with a progress bar, and writes
 the table after every ``checkpoint_every`` finished rows, atomically (a
@@ -22,18 +22,18 @@ Rows are ordered by the task list, not by completion, and every number in a
 row comes from its seed only, so the same tasks give the same table
 (``wall_time_s`` aside, the one column measured rather than computed).
 
-Rows are keyed by **content** when the tasks carry it (:meth:`Task.of`'s
+Rows are keyed by **content** when the tasks carry it (``Task.of``'s
 ``scenario``, ``step`` and ``version``: the scenario's normalised content
 hash, the RK4 step and the package version): the key is then the law, the
 scenario hash, the seed, the gains, the step and the version, so a resumed
 campaign whose scenario was edited runs the changed rows afresh instead of
 reusing the old ones, and a moved file keeps its rows. Without them the key
-is the law, the regime label, the seed and the gains. :func:`run_campaign`
+is the law, the regime label, the seed and the gains. ``run_campaign``
 says how many rows it reused (``DataFrame.attrs["reused"]``) and, with
 ``keep_other_rows=False``, how many rows of other tasks it dropped
 (``attrs["discarded"]``). The table's metadata (``metadata=``: Parquet
 schema metadata, or a ``.json`` beside a CSV, as
-:func:`amsv_blocks.results.write_table` stores it) records what it came
+``amsv_blocks.results.write_table`` stores it) records what it came
 from, e.g. the scenario's hash and TOML text, and its ``status``:
 ``interrupted`` while rows are pending, ``ok`` or ``diverged`` at the end.
 
@@ -90,7 +90,7 @@ class Task:
     seed : int
         Wave seed.
     gains : tuple of (str, float)
-        The law's parameters, sorted by name (hashable; see :meth:`gains_dict`).
+        The law's parameters, sorted by name (hashable; see ``gains_dict``).
     scenario : str
         The scenario's content hash (empty: the row is keyed by the regime label).
     step : float or None
@@ -121,7 +121,7 @@ class Task:
         gains : Mapping, optional
             Gain name -> value.
         scenario : str
-            The scenario's content hash (:func:`amsv_blocks.scenario_toml.scenario_hash`):
+            The scenario's content hash (``amsv_blocks.scenario_toml.scenario_hash``):
             with it the row is keyed by content, not by the regime label.
         step : float, optional
             The RK4 step (s), part of the key.
@@ -200,7 +200,7 @@ def make_tasks(
     gains : Mapping, optional
         ``{(law, regime): gains}`` or ``{law: gains}`` (gains a mapping).
     **content
-        ``scenario``, ``step``, ``version`` of :meth:`Task.of` (the same for every task).
+        ``scenario``, ``step``, ``version`` of ``Task.of`` (the same for every task).
 
     Returns
     -------
@@ -310,7 +310,7 @@ def write_table(df, path, metadata: Mapping | None = None) -> None:
     path : str or Path
         ``*.parquet`` (pyarrow) or ``*.csv``.
     metadata : Mapping, optional
-        JSON-able description stored with the table (:func:`amsv_blocks.results.write_table`).
+        JSON-able description stored with the table (``amsv_blocks.results.write_table``).
     """
     from amsv_blocks import results
 
@@ -378,7 +378,7 @@ def run_campaign(
         ``run_fn(law, regime, seed, gains) -> Mapping`` of scalars; a
         module-level function (it is pickled to the workers).
     tasks : sequence of Task
-        The campaign (:func:`make_tasks`); keys must be unique.
+        The campaign (``make_tasks``); keys must be unique.
     path : str or Path
         The table, ``*.parquet`` or ``*.csv``; read first, rewritten as rows finish.
     scheduler : str, optional
