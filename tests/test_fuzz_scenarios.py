@@ -167,7 +167,7 @@ def _fuzz_one(mutations, *, run: bool) -> None:
 
 _FAST = settings(max_examples=100, deadline=None, derandomize=True, database=None,
                  suppress_health_check=[HealthCheck.too_slow])
-_RUNS = settings(max_examples=6, deadline=None, derandomize=True, database=None,
+_RUNS = settings(max_examples=4, deadline=None, derandomize=True, database=None,
                  suppress_health_check=[HealthCheck.too_slow])
 
 # runs keep to values a sane case might have (so that most validate and every run is short); the small

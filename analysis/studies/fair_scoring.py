@@ -147,7 +147,7 @@ def tracking_row(sig, warmup_s: float = fp.TRACK_WARMUP_S) -> dict:
                                    tau_r_max=SUPPLY_TAU_R_MAX, t_start=t0)
     win = t >= t0
     straight = win & (np.abs(sig["kappa_p"]) < fp.STRAIGHT_KAPPA)
-    at_lim = np.abs(sig["tau_r"]) >= 0.99 * SUPPLY_TAU_R_MAX
+    at_lim = metrics.at_limit(sig["tau_r"], SUPPLY_TAU_R_MAX)  # the one definition: >= 99 % of the rating
     row = {
         "ye_rms_m": ye_rms, "ye_max_m": ye_max, "tau_r_rms_Nm": act["tau_r_rms"],
         "tau_r_rate_mean_Nmps": act["tau_r_rate_mean"], "tau_r_at_limit_frac": act["tau_r_at_limit_frac"],
