@@ -15,17 +15,17 @@ terms. This module simulates the *same* system object with
   constant over each interval of the time grid and an optional finer inner
   step;
 * divergence detection: a non-finite state or a guarded output beyond its
-  bound stops the run with :class:`SimulationDiverged`, naming the time and
+  bound stops the run with ``SimulationDiverged``, naming the time and
   the signal.
 
 The result is a ``control.TimeResponseData``, read by signal name just as
 the result of ``input_output_response``.
 
-Two backends run this scheme: ``"python"`` (:class:`LoopEvaluator` of
+Two backends run this scheme: ``"python"`` (``LoopEvaluator`` of
 ``amsv_blocks._evaluator``, the reference) and ``"numba"`` (the same step
 generated as source for the loop's structure and compiled,
 ``amsv_blocks._compiled``), for systems whose blocks are all factory blocks
-(:mod:`amsv_blocks._factory`). :func:`simulate_batch`
+(``amsv_blocks._factory``). ``simulate_batch``
 runs many cases of one loop (gains, masses, seeds, starts) in compiled code
 over several threads.
 """
@@ -65,9 +65,11 @@ __all__ = [
 BACKENDS = ("auto", "python", "numba")
 #: ``backend="auto"`` compiles a loop only where compiling pays. A new loop structure takes
 #: 5-15 s to compile on a 2-core machine; the Python backend runs the paper's loop at about
-#: 0.15 ms per RK4 step, so a run of fewer steps than this (about 3 s in Python) finishes
-#: sooner there, unless the loop's kernel is already compiled or in the disk cache.
+#: 0.15 ms per RK4 step, so runs of a structure that add up to fewer steps than this (about
+#: 3 s in Python) finish sooner there, unless its kernel is already compiled or on disk.
+#: (Paying for the compile once the Python steps reach it costs at most twice the best choice.)
 AUTO_COMPILE_STEPS = 20_000
+_PYTHON_STEPS: dict = {}  # kernel key -> RK4 steps this process ran on the Python backend
 
 
 class SimulationDiverged(RuntimeError):
@@ -162,9 +164,13 @@ def _choose_backend(sys, backend, steps=None):
             from ._compiled import compiled_loop
 
             try:
-                return "numba" if compiled_loop(sys).ready() else "python"
+                kern = compiled_loop(sys)
             except Exception:  # the numba path reports (or falls back) as usual
                 return "numba"
+            done = _PYTHON_STEPS.get(kern.key, 0)
+            if not kern.ready() and done + steps < AUTO_COMPILE_STEPS:
+                _PYTHON_STEPS[kern.key] = done + steps
+                return "python"
         return "numba"
     if backend == "numba":
         raise TypeError(f"simulate: the numba backend cannot run {sys.name!r}: {reason}")
@@ -211,7 +217,7 @@ def _check_every(every, who):
 
 
 def _diverged(sys, T, status, k, j, value, guards):
-    """The :class:`SimulationDiverged` of a kernel status (1 output, 2 guard, 3 state)."""
+    """The ``SimulationDiverged`` of a kernel status (1 output, 2 guard, 3 state)."""
     if status == 1:
         return SimulationDiverged(T[k], sys.output_labels[j], value, "non-finite output")
     if status == 2:
@@ -269,7 +275,7 @@ class _CompileFailure(Exception):
 
 
 def _run_numba(sys, T, Uarr, x, block_params, hs, nsub, guards, bar, keep_x=None, keep_y=None, every=1):
-    """The compiled run; a block it cannot compile raises :class:`_CompileFailure`."""
+    """The compiled run; a block it cannot compile raises ``_CompileFailure``."""
     from numba.core.errors import NumbaError
 
     from ._compiled import NotCompilable, compiled_loop
@@ -347,16 +353,16 @@ def simulate(
         Inner RK4 step (s); each interval of ``T`` is split into
         ``ceil(dT / dt)`` equal steps. Default: the grid step.
     backend : {"auto", "python", "numba"}
-        ``"python"``: the reference evaluator (:class:`LoopEvaluator`).
+        ``"python"``: the reference evaluator (``LoopEvaluator``).
         ``"numba"``: the same scheme compiled for the loop's structure
         (every block must be a factory block; parameters, inputs and
         initial states are data, so changing them never recompiles; the
         compiled code is cached on disk). ``"auto"``: numba when every block
-        is a factory block and compiling pays (the run has at least
-        ``AUTO_COMPILE_STEPS`` RK4 steps, or the loop's kernel is already
-        compiled in this process or in the disk cache), python for a short
-        run of a loop not yet compiled (the same numbers: the backends agree
-        bit for bit), and python with a ``BackendFallbackWarning`` naming
+        is a factory block and compiling pays (the runs of this loop structure in
+        this process reach ``AUTO_COMPILE_STEPS`` RK4 steps, or its kernel
+        is already compiled or in the disk cache), python for short runs of
+        a loop not yet compiled (the same numbers: the backends agree bit
+        for bit), and python with a ``BackendFallbackWarning`` naming
         the first block that is not a factory block.
     divergence : dict, optional
         ``{output_name: bound}``: stop when ``|output| > bound``.
@@ -428,7 +434,7 @@ def simulate(
 
 @dataclasses.dataclass
 class BatchResult:
-    """The cases of :func:`simulate_batch`, by case and by signal name.
+    """The cases of ``simulate_batch``, by case and by signal name.
 
     Parameters
     ----------
@@ -515,7 +521,7 @@ def simulate_batch(
     A case is a choice of inputs (e.g. a noise seed), initial state and
     parameters (gains, masses); each argument is either one value for every
     case or a list with one value per case. All cases run the numba backend
-    of :func:`simulate` with the same grid and inner step; a case that
+    of ``simulate`` with the same grid and inner step; a case that
     diverges stops alone and is reported in ``errors`` with its own time
     and signal.
 
@@ -526,12 +532,12 @@ def simulate_batch(
     T : array_like
         Uniform time grid (s), shared.
     U : list or single value, optional
-        Inputs as :func:`simulate` takes them, per case (a list, or an
+        Inputs as ``simulate`` takes them, per case (a list, or an
         array of shape ``(ncases, ninputs, len(T))``) or shared (anything
         else: a scalar, a dict, an ``(ninputs,)`` or ``(ninputs, len(T))``
         array). A list is always per case.
     X0 : list or single value, optional
-        Initial states as :func:`simulate` takes them, per case (a list, or
+        Initial states as ``simulate`` takes them, per case (a list, or
         an ``(ncases, nstates)`` array) or shared (a scalar, a dict, an
         ``(nstates,)`` array).
     params : list of dict or dict, optional
@@ -546,11 +552,11 @@ def simulate_batch(
     progress : bool
         A progress bar over the cases.
     keep : sequence of str, optional
-        Names of the outputs and states to record, as :func:`simulate`
+        Names of the outputs and states to record, as ``simulate``
         takes them (default: all). Only these are stored: a long batch
         keeps what it reads.
     every : int
-        Record every ``every``-th sample of ``T``, as :func:`simulate`.
+        Record every ``every``-th sample of ``T``, as ``simulate``.
 
     Returns
     -------
