@@ -248,6 +248,37 @@ def _figure_capture(out: pathlib.Path, df, regime: str) -> pathlib.Path | None:
     return path
 
 
+def _figure_pareto(out: pathlib.Path, gains: Mapping, regime: str) -> pathlib.Path:
+    import matplotlib.pyplot as plt
+
+    from amsv_blocks.analysis import tuning
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.5))
+    for law, entry in gains["regimes"].get(regime, {}).items():
+        hist = [h for h in entry.get("history", []) if h.get("n_diverged", 0) == 0 and h.get("ye_rms_m") is not None]
+        if not entry.get("available") or not hist:
+            continue
+        ye = np.array([h["ye_rms_m"] for h in hist])
+        for ax, key in ((a1, "effort"), (a2, "rate_r")):
+            x = np.array([h[key] for h in hist])
+            idx = tuning.pareto_front(ye, x)
+            (line,) = ax.plot(x[idx], ye[idx], "-o", ms=3, label=law)
+            ax.plot(x, ye, ".", color=line.get_color(), alpha=0.3)
+    a1.set_xlabel("RMS tau_r / tau_r_max (-)")
+    a2.set_xlabel("mean |d tau_r/dt| / tau_r_max (1/s): wear")
+    for ax in (a1, a2):
+        ax.set_ylabel("tracking RMS y_e, training seeds (m)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Every evaluated gain set (line: non-dominated), regime {regime!r}")
+    fig.tight_layout()
+    path = out / f"fair_pareto_{regime}.png"
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path
+
+
 def _finite_mean(values) -> float:
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -389,6 +420,7 @@ def make_fair_comparison(out_dir, quick: bool = False, *, gains_path=fp.GAINS_FI
     files = [str(table), str(_figure_region(out))]
     for regime in regimes:
         files.append(str(_figure_boxes(out, df, regime)))
+        files.append(str(_figure_pareto(out, gains, regime)))
         cap = _figure_capture(out, df, regime)
         if cap is not None:
             files.append(str(cap))
