@@ -304,8 +304,9 @@ def test_filtered_regime_runs_the_filters_at_the_scenario_step():
 @pytest.mark.slow
 @pytest.mark.parametrize("law", fp.LAWS)
 def test_tuned_gains_beat_an_independent_coarse_grid_on_held_out_seas(law):
-    """A 5 x 3 log grid inside the box, offset from the tuning's grid, on two held-out seas: no point of
-    it has a lower mean tracking cost than the stored tuned gains (2 % for the seas' noise)."""
+    """A 5 x 3 log grid inside the box, offset from the tuning's grid, on two held-out seas and the whole
+    tracking run: no point of it has a lower mean tracking cost than the stored tuned gains (2 % for the
+    seas' noise). About 4 minutes per law on a shared 2-core machine."""
     stored = fp.load_gains()["regimes"]["feasible"][law]
     assert stored.get("protocol_version") == fcamp.PROTOCOL_VERSION, "feasible not tuned under this protocol"
     space = fp.GAIN_SPACES[law]
@@ -313,7 +314,7 @@ def test_tuned_gains_beat_an_independent_coarse_grid_on_held_out_seas(law):
     zetas = 10.0 ** np.array([-0.5, 0.0, 0.5]) if len(space.names) == 2 else [None]
     points = [{"delta": d} | ({"zeta": z} if z is not None else {}) for d in deltas for z in zetas]
     seeds = fp.HELDOUT_SEEDS[:2]
-    t_final = fcamp.TRAIN_T_S
+    t_final = None  # the whole tracking run, as the report scores it
 
     def mean_cost(z):
         terms = fcamp.train_terms(law, "feasible", [(z, s) for s in seeds], t_final=t_final)
