@@ -341,6 +341,14 @@ class TuningResult:
         Per evaluation (in the order of ``history``), the mean over the
         seeds of each numeric cost term (NaN where a seed diverged) and
         ``n_diverged``: the points of the Pareto fronts.
+    n_grid : int
+        Evaluations of the global stage's grid (:func:`tune_global`; 0 for :func:`tune`).
+    flat : tuple of str
+        Parameters the cost does not identify (held, not tuned).
+    at_bound : tuple of str
+        ``"name=lower"`` / ``"name=upper"`` for tuned gains on a bound.
+    fixed : dict
+        Flat parameter -> the value it was held at.
     """
 
     gains: dict
