@@ -123,6 +123,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "guidance": {
         "law": Key("choice", choices=guidance_laws),
         "rate_feedforward": Key("bool"),
+        "heading": Key("choice", choices=("paper", "actuator")),
     },
     "run": {
         "speed": _f(0.0, 15.0, open_low=True, unit="m/s"),
@@ -264,12 +265,12 @@ def _check_table(where: _Where, table: str, values: Mapping, keys: Mapping[str, 
 
 
 def _check_guidance(where: _Where, values: Mapping) -> tuple[str, dict]:
-    """``law``, ``rate_feedforward`` and the block gains of that law's loop."""
-    from amsv_blocks.systems.loops import loop_param_keys
+    """``law``, ``rate_feedforward``, ``heading`` and the block gains of that law's loop (either heading loop's)."""
+    from amsv_blocks.systems.loops import HEADING_OPTIONS, loop_param_keys
 
     fixed = SCHEMA["guidance"]
     law = _check_value(where, "[guidance] law", values.get("law", "ft-eso-los"), fixed["law"])
-    known = set().union(*loop_param_keys(law, True).values())
+    known = set().union(*(set().union(*loop_param_keys(law, True, heading=h).values()) for h in HEADING_OPTIONS))
     gains = {}
     for key, value in values.items():
         if key in fixed:
@@ -282,7 +283,7 @@ def _check_guidance(where: _Where, values: Mapping) -> tuple[str, dict]:
             close = sorted(k for k in known if k.lower() == key.lower() or k.lower().startswith(key.lower()[:3]))
             hint = f" (did you mean {', '.join(close)}?)" if close else ""
             raise where.error(f"[guidance] {key}", value, f"unknown key: no block of the {law} loop has it{hint}; "
-                              f"keys are law, rate_feedforward and the loop's block parameters")
+                              f"keys are law, rate_feedforward, heading and the loop's block parameters")
         if not (_is_number(value) or isinstance(value, bool)) or (_is_number(value) and not math.isfinite(value)):
             raise where.error(f"[guidance] {key}", value, "must be a finite number")
         gains[key] = value
@@ -401,11 +402,22 @@ class ScenarioFile:
         """
         from amsv_blocks.planning import plan_path
 
+        opts = dict(self.planner_options)
+        # With the thrusters' limits and no [route] kappa_max: the turns the ship can hold at the run's speed.
+        auto = "kappa_max" not in opts and self.scenario.actuator_limits
+        if auto:
+            opts["kappa_max"] = self.scenario.route_kappa_max()
         try:
-            return plan_path(np.asarray(self.scenario.poses, dtype=float), method=self.scenario.planner,
-                             **dict(self.planner_options))
+            return plan_path(np.asarray(self.scenario.poses, dtype=float), method=self.scenario.planner, **opts)
         except ValueError as exc:
-            raise ScenarioFileError(f"{self.source}: [route] cannot be planned: {exc}") from None
+            hint = ""
+            if auto:
+                from amsv_blocks.systems.scenario import route_hint
+
+                sc = self.scenario
+                hint = "; [ship] actuator_limits: " + route_hint(tuple(map(tuple, sc.poses)), sc.planner, sc.u_cruise,
+                                                                  sc.hs_m).replace("set kappa_max", "set [route] kappa_max")
+            raise ScenarioFileError(f"{self.source}: [route] cannot be planned: {exc}{hint}") from None
 
     def obstacle_field(self):
         """The obstacles as one field for the replanner, or ``None`` without obstacles.

@@ -176,6 +176,7 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         "sensor_noise": sensors.get("noise"),
         "gyro_bias_degps": sensors.get("gyro_bias_degps"),
         "rate_feedforward": gains.pop("rate_feedforward", None),
+        "heading": gains.pop("heading", None),
         "guidance": guidance,
         "mass_scale": ship.get("mass_scale"),
         "actuator_limits": ship.get("actuator_limits"),
@@ -207,7 +208,7 @@ _FIELD_KEYS = {
     "dt_s": "[run] dt", "y_e0_m": "[run] y_e0", "s0_m": "[run] s0", "end_margin_m": "[run] end_margin",
     "steady_start_s": "[run] steady_start", "navigation": "[sensors] navigation",
     "sensor_noise": "[sensors] noise", "gyro_bias_degps": "[sensors] gyro_bias_degps",
-    "rate_feedforward": "[guidance] rate_feedforward", "mass_scale": "[ship] mass_scale",
+    "rate_feedforward": "[guidance] rate_feedforward", "heading": "[guidance] heading", "mass_scale": "[ship] mass_scale",
     "actuator_limits": "[ship] actuator_limits", "vessel_model": "[ship] model", "guidance": "[guidance] law",
 }  # fmt: skip
 
@@ -289,9 +290,10 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     # the gains of this law's loop (another law's keys, e.g. Delta for ALOS, would be refused)
     from amsv_blocks.systems.loops import loop_param_keys
 
-    known = set().union(*loop_param_keys(sf.guidance, True).values())
+    known = set().union(*loop_param_keys(sf.guidance, True, heading=sc.heading_option()).values())
     gains = sorted((k, v) for k, v in dict(sc.params).items() if k in known)
-    table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward))] + gains)
+    table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward)),
+                       ("heading", sc.heading)] + gains)
     table("run", [("speed", float(sc.u_cruise)), ("duration", sc.t_final_s), ("dt", float(sc.dt_s)),
                   ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", float(sc.steady_start_s)),
                   ("end_margin", float(sc.end_margin_m))])

@@ -39,6 +39,7 @@ draws it. Library code: nothing is written to disk.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 
@@ -62,8 +63,11 @@ __all__ = [
     "feasible",
     "feasible_boundary",
     "plot_feasible_region",
+    "route_kappa_max",
+    "route_speed",
     "DEFAULT_N_SIGMA",
     "DEFAULT_KAPPA_CAP",
+    "ROUTE_BETA_MAX",
 ]
 
 #: Standard deviations of the sea's load kept free as margin (-): a Gaussian
@@ -71,6 +75,12 @@ __all__ = [
 DEFAULT_N_SIGMA = 2.0
 #: Largest curvature searched (1/m): a 50 m radius, 0.66 ship lengths.
 DEFAULT_KAPPA_CAP = 0.02
+#: Steady sideslip bound of a planned route with the limits on (rad): 12 deg.
+#: Below 2.5 m/s the thrusters are not the binding limit (57 m turns at 2 m/s
+#: with the sea margin), the low-speed model's sideslip is: the feasible
+#: regime's 300 m turns at 2.25 m/s crab by 11.3 deg, the paper's 213 m at
+#: 3 m/s by 20 deg (docs/steady_turn.md).
+ROUTE_BETA_MAX = math.radians(12.0)
 
 # Off-diagonal Bis entries of the supply vessel (MSS supply.m / supply.py):
 # Mbis[1, 2] = Mbis[2, 1] = -0.0744, Dbis[1, 2] = -0.0124, Dbis[2, 1] = -0.0041.
@@ -503,6 +513,105 @@ def feasible_boundary(
         j = bad[0]
         out.append(brentq(lambda k: _slack(U, k, beta_max, limits), ks[j - 1], ks[j], xtol=1e-12))
     return np.array(out)
+
+
+def route_kappa_max(U: float, hs: float = 3.8, *, beta_max: float = ROUTE_BETA_MAX, n_sigma: float = DEFAULT_N_SIGMA,
+                    **limits) -> float:
+    """The curvature bound of a route sailed at ``U`` with the thrusters' limits: what the ship can hold.
+
+    The largest steady-turn curvature (:func:`feasible_boundary`) within the
+    thrusters less the sea's ``n_sigma`` margin at significant wave height
+    ``hs``, and with a steady sideslip of at most ``beta_max``.
+
+    Parameters
+    ----------
+    U : float
+        Speed (m/s).
+    hs : float
+        Significant wave height of the sea margin (m).
+    beta_max : float
+        Sideslip bound (rad), default :data:`ROUTE_BETA_MAX`.
+    n_sigma : float
+        Standard deviations of the sea's load kept free.
+    **limits
+        Other keywords of :func:`turn_margins` (``tau_u_max``, ``tau_r_max``, ``params``).
+
+    Returns
+    -------
+    float
+        ``kappa_max`` (1/m); 0 when even straight running is infeasible.
+    """
+    wave = tuple(sorted({**dict(limits.pop("wave_params", None) or {}), "hs": check_positive("hs", hs)}.items()))
+    return _route_kappa_max(float(check_positive("U", U)), wave, float(beta_max), float(n_sigma),
+                            tuple(sorted((k, v if not isinstance(v, Mapping) else tuple(sorted(v.items())))
+                                         for k, v in limits.items())))
+
+
+@functools.lru_cache(maxsize=256)
+def _route_kappa_max(U, wave_items, beta_max, n_sigma, limit_items):
+    """:func:`route_kappa_max` with the sea margins computed once (cached; the scan is vectorised)."""
+    wave = dict(wave_items)
+    limits = {k: (dict(v) if isinstance(v, tuple) else v) for k, v in limit_items}
+    lim_u = check_positive("tau_u_max", limits.get("tau_u_max", SUPPLY_TAU_U_MAX))
+    lim_r = check_positive("tau_r_max", limits.get("tau_r_max", SUPPLY_TAU_R_MAX))
+    mu = sea_load("surge", wave).margin(n_sigma)
+    mr = sea_load("yaw", wave).margin(n_sigma)
+    params = limits.get("params")
+
+    def slack(kappa):
+        t = steady_turn_diagonal(U, kappa, params)
+        return np.minimum.reduce([(lim_u - mu - np.abs(t["tau_u"])) / SUPPLY_TAU_U_MAX,
+                                  (lim_r - mr - np.abs(t["tau_r"])) / SUPPLY_TAU_R_MAX,
+                                  beta_max - np.abs(t["beta"])])
+
+    ks = np.linspace(0.0, DEFAULT_KAPPA_CAP, 4001)
+    sl = slack(ks)
+    if sl[0] < 0.0:
+        return 0.0
+    bad = np.flatnonzero(sl < 0.0)
+    if bad.size == 0:
+        return float(DEFAULT_KAPPA_CAP)
+    j = bad[0]
+    return float(brentq(lambda k: float(slack(k)), ks[j - 1], ks[j], xtol=1e-12))
+
+
+def route_speed(kappa: float, hs: float = 3.8, *, U_max: float = 3.0, U_min: float = 0.5, tol: float = 0.01,
+                **limits) -> float | None:
+    """The largest speed at most ``U_max`` at which a turn of curvature ``kappa`` fits :func:`route_kappa_max`.
+
+    Parameters
+    ----------
+    kappa : float
+        Curvature the route needs (1/m).
+    hs : float
+        Significant wave height of the sea margin (m).
+    U_max, U_min : float
+        Speed range searched (m/s).
+    tol : float
+        Speed tolerance of the bisection (m/s).
+    **limits
+        Keywords of :func:`route_kappa_max`.
+
+    Returns
+    -------
+    float or None
+        The speed (m/s, rounded down to ``tol``), or None when not even
+        ``U_min`` holds the turn.
+    """
+    kappa = abs(check_finite("kappa", kappa))
+
+    def ok(U):
+        return route_kappa_max(U, hs, **limits) >= kappa
+
+    if ok(U_max):
+        return float(U_max)
+    if not ok(U_min):
+        return None
+    lo, hi = float(U_min), float(U_max)
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return round(math.floor(lo / tol + 1e-9) * tol, 10)
 
 
 def plot_feasible_region(

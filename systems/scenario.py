@@ -154,7 +154,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["PAPER_POSES", "PAPER_PARAMS", "ACTUATOR_PARAMS", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
+__all__ = ["PAPER_POSES", "PAPER_PARAMS", "ACTUATOR_PARAMS", "route_hint", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
 
 #: The five poses of Section 6.1: ``(x m, y m, heading rad, curvature 1/m)``.
 PAPER_POSES = (
@@ -188,7 +188,7 @@ _FIELD_KEYS = (("hs_m", "hs"), ("mass_scale", "mass_scale"), ("current_speed", "
 
 
 @functools.lru_cache(maxsize=8)
-def plan_scenario_path(poses: tuple, method: str = "algorithm1"):
+def plan_scenario_path(poses: tuple, method: str = "algorithm1", kappa_max: float | None = None):
     """The path through ``poses`` planned with ``method`` (cached: planning is deterministic).
 
     Parameters
@@ -197,12 +197,22 @@ def plan_scenario_path(poses: tuple, method: str = "algorithm1"):
         ``((x, y, heading, curvature), ...)`` in m, m, rad, 1/m.
     method : {"algorithm1", "direct"}
         ``plan_path`` method.
+    kappa_max : float, optional
+        Curvature bound of the planner (1/m); None or ``inf``: none.
 
     Returns
     -------
     ReferencePath
+
+    Raises
+    ------
+    ValueError
+        The poses cannot be joined within ``kappa_max`` (the planner names the leg).
     """
     from amsv_blocks.planning import plan_path
+
+    if kappa_max is not None and math.isfinite(kappa_max):
+        return plan_path(np.asarray(poses, dtype=float), method=method, kappa_max=kappa_max)
 
     return plan_path(np.asarray(poses, dtype=float), method=method)
 
@@ -258,6 +268,11 @@ class Scenario:
         The heading controller (``build_loop(..., heading=...)``); None:
         ``"actuator"`` (designed for the thrusters) with ``actuator_limits``,
         the paper's (49)-(50) without.
+    kappa_max : float or None
+        Curvature bound of the route's planner (1/m). None: with
+        ``actuator_limits``, the curvature the ship can hold at
+        ``u_cruise`` in this sea (:meth:`route_kappa_max`); without, none.
+        ``inf``: no bound.
     guidance : str
         The law :func:`~amsv_blocks.systems.run.run_scenario` uses when none is named.
     s0_m, y_e0_m : float
@@ -313,6 +328,7 @@ class Scenario:
     mass_scale: float = 1.0  # plant inertia factor (Table 3: 5/6, 1, 7/6); controllers keep the nominal model
     actuator_limits: bool = False  # supply-vessel thruster limits and lag in the actuator block
     heading: str | None = None  # heading controller: "paper", "actuator"; None: "actuator" with the limits on
+    kappa_max: float | None = None  # route curvature bound (1/m); None: what the ship holds with the limits on; inf: none
     # --- guidance -------------------------------------------------------------------
     guidance: str = "ft-eso-los"  # the law run_scenario uses when none is named
     # --- initial state --------------------------------------------------------------
@@ -385,6 +401,8 @@ class Scenario:
                 "Scenario: navigation and wave_filter are both heading observers; choose one "
                 "(the wave filter with sensor_noise=True reads the noisy compass)"
             )
+        if self.kappa_max is not None and not (isinstance(self.kappa_max, (int, float)) and self.kappa_max > 0):
+            raise ValueError(f"Scenario.kappa_max must be a positive curvature (1/m), inf or None, got {self.kappa_max!r}")
         if self.heading is not None and self.heading not in HEADING_OPTIONS:
             raise ValueError(f"Scenario.heading must be one of {HEADING_OPTIONS} or None, got {self.heading!r}")
         if self.vessel_model not in VESSEL_MODELS:
@@ -531,14 +549,48 @@ class Scenario:
         return params
 
     # -- derived quantities ---------------------------------------------------------
+    def route_kappa_max(self) -> float | None:
+        """The planner's curvature bound: :attr:`kappa_max`, or what the ship holds with the limits on.
+
+        With ``actuator_limits`` and no :attr:`kappa_max`:
+        ``analysis.steady_turn.route_kappa_max(u_cruise, hs_m)``, the largest
+        steady turn within the thrusters less the sea's 2-sigma margin and
+        with at most 12 deg of sideslip (281 m at 2.25 m/s).
+
+        Returns
+        -------
+        float or None
+            1/m; None (or ``inf``): no bound.
+        """
+        if self.kappa_max is not None:
+            return float(self.kappa_max)
+        if not self.actuator_limits:
+            return None
+        from amsv_blocks.analysis.steady_turn import route_kappa_max
+
+        return route_kappa_max(self.u_cruise, self.hs_m)
+
     def path(self):
-        """The :class:`ReferencePath` through :attr:`poses`, planned with :attr:`planner`.
+        """The :class:`ReferencePath` through :attr:`poses`, planned with :attr:`planner` within :meth:`route_kappa_max`.
 
         Returns
         -------
         ReferencePath
+
+        Raises
+        ------
+        ValueError
+            The poses cannot be joined within the bound; the message names
+            the leg and, for the bound of the limits, the speed that would do.
         """
-        return plan_scenario_path(tuple(tuple(float(v) for v in p) for p in self.poses), self.planner)
+        poses = tuple(tuple(float(v) for v in p) for p in self.poses)
+        kappa = self.route_kappa_max()
+        try:
+            return plan_scenario_path(poses, self.planner, kappa)
+        except ValueError as exc:
+            if kappa is None or self.kappa_max is not None:
+                raise
+            raise ValueError(f"Scenario: {exc}; {route_hint(poses, self.planner, self.u_cruise, self.hs_m)}") from None
 
     def initial_pose(self) -> tuple[float, float, float]:
         """``(x0, y0, psi0)``: ``y_e0_m`` to the left of the path point ``s0_m``.
@@ -626,6 +678,49 @@ class Scenario:
         if run <= 0:
             raise ValueError("Scenario: the path is shorter than s0_m + end_margin_m")
         return math.floor(run / self.u_cruise)
+
+
+def route_hint(poses: tuple, planner: str, u_cruise: float, hs: float) -> str:
+    """What would let a route be planned within the ship's turns: a lower speed, or a ``kappa_max``.
+
+    The largest speed (in 0.01 m/s steps, down to 0.5 m/s) at which
+    ``analysis.steady_turn.route_kappa_max`` joins the poses.
+
+    Parameters
+    ----------
+    poses : tuple
+        The route's poses.
+    planner : str
+        ``plan_path`` method.
+    u_cruise, hs : float
+        The run's speed (m/s) and significant wave height (m).
+
+    Returns
+    -------
+    str
+        A sentence for an error message.
+    """
+    from amsv_blocks.analysis.steady_turn import route_kappa_max
+
+    def plans(U):
+        try:
+            plan_scenario_path(poses, planner, route_kappa_max(U, hs))
+        except ValueError:
+            return False
+        return True
+
+    bound = route_kappa_max(u_cruise, hs)
+    lo, hi = 0.5, float(u_cruise)
+    if not plans(lo):
+        return (f"the ship holds turns of radius >= {1 / bound:.0f} m at {u_cruise:g} m/s (thrusters, sea margin "
+                f"at H1/3 = {hs:g} m, 12 deg sideslip), and not even 0.5 m/s joins these poses: move them apart, "
+                f"or set kappa_max")
+    while hi - lo > 0.01:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if plans(mid) else (lo, mid)
+    return (f"the ship holds turns of radius >= {1 / bound:.0f} m at {u_cruise:g} m/s (thrusters, sea margin at "
+            f"H1/3 = {hs:g} m, 12 deg sideslip); a speed of {math.floor(lo * 100) / 100:.2f} m/s "
+            f"(radius >= {1 / route_kappa_max(lo, hs):.0f} m) would join them, or set kappa_max")
 
 
 #: The paper's scenario with this project's documented choices.

@@ -155,3 +155,53 @@ def test_every_law_holds_a_straight_with_the_limits_on_at_its_defaults(law):
         # the slow baselines (ALOS, ILOS at 381 m) drift out on the sea's mean sideslip and come back
         assert abs(ye[-1]) < np.max(np.abs(ye)) or np.max(np.abs(ye)) < 8.0, (law, hs)
         assert np.max(np.abs(res["tau_r_c"])) < 3.0 * SUPPLY_TAU_R_MAX, (law, hs)
+
+
+# --- routes planned within the turns the ship holds -----------------------------------------
+
+ROUTE = ((0.0, 0.0, 0.0, 0.0), (1500.0, 0.0, 0.0, 0.0), (2700.0, 1200.0, math.pi / 2, 0.0))
+
+
+def test_with_the_limits_on_a_route_is_planned_within_the_turns_the_ship_holds():
+    import dataclasses
+
+    from amsv_blocks.analysis.steady_turn import route_kappa_max
+
+    free = Scenario(poses=ROUTE, u_cruise=2.25)
+    held = dataclasses.replace(free, actuator_limits=True)
+    bound = route_kappa_max(2.25, held.hs_m)
+    assert held.route_kappa_max() == bound and free.route_kappa_max() is None
+    assert free.path().max_abs_kappa() > bound  # the planner alone turns tighter than the ship holds
+    assert held.path().max_abs_kappa() <= bound * (1 + 1e-9)
+    own = dataclasses.replace(held, kappa_max=1.0 / 250.0)  # the scenario's own bound wins, looser too
+    assert own.route_kappa_max() == 1.0 / 250.0 and own.path().max_abs_kappa() <= 1.0 / 250.0 * (1 + 1e-9)
+    assert dataclasses.replace(held, kappa_max=math.inf).path().length == free.path().length
+    with pytest.raises(ValueError, match="kappa_max"):
+        dataclasses.replace(held, kappa_max=-1.0)
+
+
+def test_poses_the_ship_cannot_join_name_the_leg_and_a_speed_that_would():
+    import dataclasses
+
+    tight = Scenario(poses=((0.0, 0.0, 0.0, 0.0), (1000.0, 0.0, 0.0, 0.0), (1500.0, 400.0, math.pi / 2, 0.0)),
+                     u_cruise=2.25, actuator_limits=True)
+    with pytest.raises(ValueError, match=r"leg 1 .*a speed of (\d\.\d\d) m/s") as err:
+        tight.path()
+    speed = float(err.value.args[0].split("a speed of ")[1].split(" m/s")[0])
+    dataclasses.replace(tight, u_cruise=speed).path()  # that speed joins them
+    with pytest.raises(ValueError):
+        dataclasses.replace(tight, u_cruise=speed + 0.05).path()
+
+
+def test_amsv_validate_says_which_leg_and_what_speed(tmp_path, capsys):
+    from amsv_blocks.cli import main
+
+    f = tmp_path / "tight.toml"
+    f.write_text('[route]\nposes = [[0, 0, 0], [1000, 0, 0], [1500, 400, 90]]\n'
+                 '[ship]\nactuator_limits = true\n[run]\nspeed = 2.25\n')
+    assert main(["validate", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "leg 1" in err and "a speed of" in err and "[route] kappa_max" in err
+    f.write_text('[route]\nposes = [[0, 0, 0], [1000, 0, 0], [1500, 400, 90]]\nkappa_max = 0.01\n'
+                 '[ship]\nactuator_limits = true\n[run]\nspeed = 2.25\n')
+    assert main(["validate", str(f)]) == 0  # the file's own bound: planned as asked

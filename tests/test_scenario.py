@@ -123,7 +123,9 @@ def test_loop_options_carry_the_actuator_and_filter_fields():
         "rate_feedforward": False, "vessel": "supply", "actuator_limits": False, "heading": "paper",
         "wave_filter": False, "track_filter": False,
     }  # fmt: skip
-    sc = quick_scenario(60.0, actuator_limits=True, wave_filter=True, track_filter=True, sensor_noise=True)
+    # the paper's route at 3 m/s is beyond the turns the ship holds with its limits: no bound here
+    sc = quick_scenario(60.0, actuator_limits=True, wave_filter=True, track_filter=True, sensor_noise=True,
+                        kappa_max=math.inf)
     opts = sc.loop_options()
     assert (opts["actuator_limits"], opts["wave_filter"], opts["track_filter"], opts["sensor_noise"]) == (True,) * 4
     assert opts["heading"] == "actuator"  # the limits on: the heading loop designed for them

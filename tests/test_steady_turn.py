@@ -175,3 +175,23 @@ def test_plot_returns_a_figure():
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+# --- the route bound with the limits on ---------------------------------------------------
+
+
+def test_route_bound_is_the_sideslip_bound_at_low_speed_and_the_thrusters_at_high():
+    """At 2.25 m/s the bound is where the steady sideslip reaches 12 deg; at 3 m/s where the yaw moment meets the limit less the sea margin."""
+    k = stt.route_kappa_max(2.25, 3.8)
+    assert 1.0 / k == pytest.approx(281.3, abs=0.5)
+    assert abs(stt.steady_turn_diagonal(2.25, k)["beta"]) == pytest.approx(stt.ROUTE_BETA_MAX, rel=1e-6)
+    # the fair comparison's 300 m turns at 2.25 m/s are inside it
+    assert stt.route_kappa_max(2.25, 3.8) > 1.0 / 300.0
+    k3 = stt.route_kappa_max(3.0, 3.8)
+    m = stt.turn_margins(3.0, k3, wave_params={"hs": 3.8})
+    assert m["slack_r"] == pytest.approx(0.0, abs=1e3)  # the thrusters bind (N m)
+    assert stt.route_kappa_max(3.0, 0.01) > k3  # a calmer sea leaves more of them for the turn
+    # the largest speed for a curvature: the bound there is the curvature
+    U = stt.route_speed(1.0 / 208.0, 3.8)
+    assert 1.6 < U < 1.7 and stt.route_kappa_max(U, 3.8) >= 1.0 / 208.0 > stt.route_kappa_max(U + 0.02, 3.8)
+    assert stt.route_speed(1.0 / 1000.0, 3.8) == 3.0 and stt.route_speed(1.0, 3.8) is None

@@ -74,7 +74,7 @@ def test_wear_metrics_of_two_sines_against_closed_forms():
 
 
 def test_limits_on_use_the_scenarios_limits():
-    sc = quick_scenario(T_FINAL, actuator_limits=True)
+    sc = quick_scenario(T_FINAL, actuator_limits=True, kappa_max=math.inf)  # the paper's route, unbounded
     assert actuator_limits(sc) == (SUPPLY_TAU_U_MAX, SUPPLY_TAU_R_MAX)  # unset: the ratings
     m = wear_metrics(_run(sc))
     assert m["tau_r_max_Nm"] == SUPPLY_TAU_R_MAX

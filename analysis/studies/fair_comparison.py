@@ -245,6 +245,7 @@ def regime_scenario(regime: str):
     else:
         poses = tuple(tuple(float(c) for c in p) for p in with_lead_in(np.asarray(PAPER_POSES), FEASIBLE.lead_in_m))
         sc = dataclasses.replace(PAPER_SCENARIO, poses=poses, u_cruise=FEASIBLE.u_cruise, actuator_limits=True,
+                                 kappa_max=FEASIBLE.kappa_max,
                                  steady_start_s=FEASIBLE.lead_in_m / FEASIBLE.u_cruise)
         if regime == "feasible-filtered":
             sc = dataclasses.replace(sc, **FILTERS)
