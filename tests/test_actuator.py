@@ -175,7 +175,7 @@ def test_loop_with_actuator_off_reproduces_the_unlimited_loop_bit_for_bit(guidan
     off = build_loop(guidance, sc.path(), params, actuator_limits=False)
     # the option on, its limits and lag overridden by keys: far limits, no lag
     unreached = {"tau_u_max": 1e20, "tau_r_max": 1e20, "T_u_act": 0.0, "T_r_act": 0.0}
-    far = build_loop(guidance, sc.path(), {**params, **unreached}, actuator_limits=True)
+    far = build_loop(guidance, sc.path(), {**params, **unreached}, actuator_limits=True, heading="paper")
     assert {s.name: s for s in far.syslist}["actuator"].params["tau_r_max"] == 1e20
     assert not any(n.startswith("actuator_") for n in off.state_labels)
     assert off.state_labels == far.state_labels
@@ -199,7 +199,8 @@ def _straight_step(guidance, actuator_lag, t_final=150.0, step_deg=10.0, speed=2
     sc = quick_scenario(t_final, u_cruise=speed, hs_m=0.01)
     T = np.arange(0.0, t_final + 1e-9, sc.dt_s)
     params = {"hs": 0.01} if actuator_lag else {"hs": 0.01, "T_u_act": 0.0, "T_r_act": 0.0}
-    loop = build_loop(guidance, path, params, actuator_limits=True)
+    # the paper's heading law in saturation (the thrusters' own loop: tests/test_heading_lag.py)
+    loop = build_loop(guidance, path, params, actuator_limits=True, heading="paper")
     X0 = initial_state(loop, path, s0=100.0, psi_offset=math.radians(step_deg), u0=speed)
     return T, simulate(loop, T, U=input_signals(sc, T, seed=1), X0=X0).outputs
 
