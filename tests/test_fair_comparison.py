@@ -184,11 +184,15 @@ def test_planner_bound_holds_on_lead_in_paths(radius, lead):
 
 
 def test_a_diverging_law_is_reported_with_its_reason():
-    """The paper's FT-LOS look-ahead (15) with the thrusters' limits loses the path (issue 11)."""
+    """The paper's FT-LOS look-ahead (15) behind a heading loop too fast and unbounded for the thrusters loses the path.
+
+    (With the thrusters' heading loop at its defaults the same look-ahead limit-cycles
+    without leaving the corridor: docs/actuators.md.)
+    """
     import pandas as pd
 
     warnings.simplefilter("ignore", UserWarning)
-    row = fc.score_run("ft-eso-los", "feasible", 2001, {"Delta": 15.0, "lambda2": 400.0})
+    row = fc.score_run("ft-eso-los", "feasible", 2001, {"Delta": 15.0, "lambda2": 400.0, "omega_h": 0.2, "r_h_max": 1.0})
     assert row["diverged"] is True
     assert "exceeded" in row["diverged_reason"] and "y_e" in row["diverged_reason"]
     assert row["cost"] == fc.FAIR_COST.penalty_diverged and math.isnan(row["ye_rms_m"])
