@@ -181,6 +181,7 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         "sensor_noise": sensors.get("noise"),
         "gyro_bias_degps": sensors.get("gyro_bias_degps"),
         "rate_feedforward": gains.pop("rate_feedforward", None),
+        "heading": gains.pop("heading", None),
         "guidance": guidance,
         "mass_scale": ship.get("mass_scale"),
         "actuator_limits": ship.get("actuator_limits"),
@@ -216,7 +217,7 @@ _FIELD_KEYS = {
     "steady_start_s": "[run] steady_start", "navigation": "[sensors] navigation",
     "sensor_noise": "[sensors] noise", "gyro_bias_degps": "[sensors] gyro_bias_degps",
     "position": "[sensors] position", "faults": "[[faults]]",
-    "rate_feedforward": "[guidance] rate_feedforward", "mass_scale": "[ship] mass_scale",
+    "rate_feedforward": "[guidance] rate_feedforward", "heading": "[guidance] heading", "mass_scale": "[ship] mass_scale",
     "actuator_limits": "[ship] actuator_limits", "vessel_model": "[ship] model", "guidance": "[guidance] law",
 }  # fmt: skip
 
@@ -314,9 +315,10 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     # the gains of this law's loop (another law's keys, e.g. Delta for ALOS, would be refused)
     from amsv_blocks.systems.loops import loop_param_keys
 
-    known = set().union(*loop_param_keys(sf.guidance, True).values())
+    known = set().union(*loop_param_keys(sf.guidance, True, heading=sc.heading_option()).values())
     gains = sorted((k, v) for k, v in dict(sc.params).items() if k in known)
-    table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward))] + gains)
+    table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward)),
+                       ("heading", sc.heading)] + gains)
     # an automatic window start (no steady_start, no duration) stays automatic: min(600 s, half the run)
     steady = None if sf.steady_start_auto else float(sc.steady_start_s)
     table("run", [("speed", float(sc.u_cruise)), ("duration", sc.t_final_s), ("dt", float(sc.dt_s)),

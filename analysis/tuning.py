@@ -342,7 +342,7 @@ class TuningResult:
         seeds of each numeric cost term (NaN where a seed diverged) and
         ``n_diverged``: the points of the Pareto fronts.
     n_grid : int
-        Evaluations of the global stage's grid (:func:`tune_global`; 0 for :func:`tune`).
+        Evaluations of the global stage's grid (``tune_global``; 0 for ``tune``).
     flat : tuple of str
         Parameters the cost does not identify (held, not tuned).
     at_bound : tuple of str

@@ -218,7 +218,8 @@ def regime_scenario(regime: str):
         return dataclasses.replace(PAPER_SCENARIO, heading="paper")
     poses = tuple(tuple(float(c) for c in p) for p in with_lead_in(np.asarray(PAPER_POSES), FEASIBLE.lead_in_m))
     sc = dataclasses.replace(PAPER_SCENARIO, poses=poses, u_cruise=FEASIBLE.u_cruise, actuator_limits=True,
-                             heading="actuator", steady_start_s=FEASIBLE.lead_in_m / FEASIBLE.u_cruise)
+                             heading="actuator", kappa_max=FEASIBLE.kappa_max,
+                             steady_start_s=FEASIBLE.lead_in_m / FEASIBLE.u_cruise)
     if regime == "feasible-filtered":
         sc = dataclasses.replace(sc, **FILTERS)
     return sc
