@@ -159,3 +159,19 @@ def test_loop_reads_the_estimates_and_outputs_the_true_error():
     assert named["y_e"] == "track_error.y_e" and named["y_e_nav"] == "reference.y_e"
     with pytest.raises(ValueError, match="navigation"):
         build_loop("alos", sc.path(), sc.block_params("alos"), position_filter=True)
+
+
+@pytest.mark.slow  # two loop structures to compile (about 2 min on a shared 2-core machine)
+def test_receiver_keys_given_to_the_run_shape_the_drawn_errors():
+    import dataclasses
+
+    from amsv_blocks.systems.run import run_scenario
+    from amsv_blocks.systems.scenario import quick_scenario
+
+    sc = dataclasses.replace(quick_scenario(20.0), position="gnss", navigation=True)
+    exact = run_scenario("alos", sc, params={"gnss_sigma_m": 0.0, "gnss_gm_sigma_m": 0.0, "gnss_quant_m": 0.0,
+                                             "gnss_latency_s": 0.0, "gnss_rate_hz": 80.0})
+    # 80 Hz at the 0.0125 s step, no latency, no error: the fix is the ship's position
+    np.testing.assert_allclose(exact["x_m"], exact["x"], atol=1e-9)
+    noisy = run_scenario("alos", sc)
+    assert np.std(noisy["x_m"] - noisy["x"]) > 0.5
