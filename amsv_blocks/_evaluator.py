@@ -1,6 +1,6 @@
-"""The Python backend of :func:`amsv_blocks.simulate.simulate`: a one-pass evaluator.
+"""The Python backend of ``amsv_blocks.simulate.simulate``: a one-pass evaluator.
 
-:class:`LoopEvaluator` evaluates an ``interconnect``-ed system's right-hand
+``LoopEvaluator`` evaluates an ``interconnect``-ed system's right-hand
 side and outputs with one call per block (twice for a block whose
 state-only outputs are needed before its inputs are known), in an order
 found once from the signal-level dependency graph: a factory block declares
@@ -8,8 +8,8 @@ which outputs read which inputs (``BlockSpec.feedthrough``), a user's
 foreign block is probed numerically. It is the reference the compiled
 backend (``amsv_blocks._compiled``) is generated from and tested against.
 
-:func:`resolve_params` merges and validates each block's parameters for a
-run; :func:`system_param_keys` lists the keys a system knows.
+``resolve_params`` merges and validates each block's parameters for a
+run; ``system_param_keys`` lists the keys a system knows.
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ from collections.abc import Mapping, Sequence
 
 import control as ct
 import numpy as np
+
+from ._factory import prepared_params
 
 __all__ = ["LoopEvaluator", "resolve_params", "system_param_keys"]
 
@@ -91,7 +93,9 @@ def resolve_params(sys, params: Mapping | None = None) -> list[dict]:
 
     Merged as ``input_output_response`` does (each block's own parameters,
     then the interconnected system's, then ``params``); a factory block's
-    values then go through its own validator (``Block.validated_params``).
+    values then go through its own validator (``Block.validated_params``)
+    and its ``prepare`` (``_factory.prepared_params``: the parameter-only
+    quantities of its functions, computed here once per run).
 
     Parameters
     ----------
@@ -122,7 +126,7 @@ def resolve_params(sys, params: Mapping | None = None) -> list[dict]:
         over = {} if sub is sys else dict(sys.params)
         over.update(params)
         if getattr(sub, "spec", None) is not None:
-            out.append(sub.validated_params(over))
+            out.append(prepared_params(sub.spec, sub.validated_params(over)))
         else:
             local = dict(sub.params)
             local.update(over)

@@ -38,7 +38,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -128,7 +128,7 @@ def compass_block(params: dict | None = None, name: str = "compass") -> Block:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS` (``compass_bias``, rad).
+        Overrides of ``DEFAULT_PARAMS`` (``compass_bias``, rad).
     name : str
         System name.
 

@@ -4,7 +4,7 @@ Not in the paper. ``r_m = r + gyro_bias + b_r + n_r``: ``n_r`` is the white
 noise (``amsv_blocks.navigation.sensor_noise``, density ``nav_sigma_r`` =
 0.01 deg/s sqrt(s), an angle random walk of 0.6 deg/sqrt(h), a mid-grade
 MEMS gyro), ``b_r`` the drifting bias, a random walk of intensity
-``gyro_bias_rw`` drawn by :func:`gyro_drift` from a seed (default 1e-5
+``gyro_bias_rw`` drawn by ``gyro_drift`` from a seed (default 1e-5
 rad/s/sqrt(s) = 0.034 deg/s after an hour, the rate the navigation filter's
 bias model ``nav_q_b = 1e-10 rad^2/s^3`` assumes), plus any bias step a
 fault adds (``amsv_blocks.faults``). Both arrive as inputs: the block draws
@@ -32,7 +32,7 @@ def validate_params(p: dict) -> dict:
     Parameters
     ----------
     p : dict
-        Every key of :data:`DEFAULT_PARAMS`.
+        Every key of ``DEFAULT_PARAMS``.
 
     Returns
     -------
@@ -93,7 +93,7 @@ def gyro_block(params: dict | None = None, name: str = "gyro") -> Block:
     Parameters
     ----------
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
     name : str
         System name.
 
@@ -114,7 +114,7 @@ def gyro_drift(T, seed, params: dict | None = None) -> np.ndarray:
     seed : int or numpy.random.SeedSequence
         Seed; required.
     params : dict, optional
-        Overrides of :data:`DEFAULT_PARAMS`.
+        Overrides of ``DEFAULT_PARAMS``.
 
     Returns
     -------

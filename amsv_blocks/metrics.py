@@ -6,53 +6,58 @@ tests and the docs share one definition.
 
 Definitions
 -----------
-settling time (:func:`settling_time`)
+settling time (``settling_time``)
     The time ``t_s`` after which ``|y|`` stays inside the band ``|y| <= band``
     up to the end of the evaluation window: ``t_s`` is the instant at which
     ``|y|`` last crosses the band on its way in (linearly interpolated between
     the two samples around the crossing). ``0`` if ``y`` is inside the band
     over the whole window, ``nan`` if the last sample of the window is outside
     (the signal has not settled). The band used for Table 1 is a fraction of
-    the initial error (:func:`settling_band`).
-overshoot (:func:`overshoot_pct`)
+    the initial error (``settling_band``).
+overshoot (``overshoot_pct``)
     The largest excursion of ``y`` past zero (the path) on the side opposite
     to the initial error, as a percentage of the initial error ``|y(t0)|``:
     ``100 * max(0, max(-sign(y0) * y)) / |y0|``. A signal that never crosses
     the path has 0 % overshoot.
-steady-state maximum and RMS (:func:`window_max_rms`)
+steady-state maximum and RMS (``window_max_rms``)
     ``max |y|`` and ``sqrt(mean(y^2))`` over the samples with
     ``t_start <= t <= t_end`` (uniform sampling assumed, as produced by the
     fixed-step simulator).
-first-entry time (:func:`first_entry_time`)
+first-entry time (``first_entry_time``)
     The first time at which ``|error| <= tol``; used for the time the sideslip
     estimate needs to come within 0.1 deg of the true sideslip
-    (:func:`sideslip_convergence_time`).
+    (``sideslip_convergence_time``).
 
-Actuator effort and wear (:func:`actuator_metrics`; ``tau`` is ``tau_u`` in
+Actuator effort and wear (``actuator_metrics``; ``tau`` is ``tau_u`` in
 N or ``tau_r`` in N m, over the window's samples, uniform sampling)
 ---------------------------------------------------------------------------
 RMS and peak
     ``sqrt(mean(tau^2))`` and ``max |tau|``.
-time at the limit (:func:`time_at_limit_fraction`)
-    Share of the samples with ``|tau| >= (1 - rtol) tau_max`` (``rtol``
-    stated, default 1 %); 0 without a limit (``tau_max = inf``).
-sign changes per minute (:func:`sign_changes_per_minute`)
+time at the limit (``at_limit``, ``time_at_limit_fraction``)
+    **The one definition of "at the limit"**: the applied value at or above
+    99 % of the rating, ``|tau| >= (1 - AT_LIMIT_RTOL) tau_max`` with
+    ``AT_LIMIT_RTOL`` = 0.01 (a saturated signal compared with its limit
+    for equality would miss a thruster held a hair below it by the lag).
+    The share is that of the window's samples; 0 without a limit
+    (``tau_max = inf``). ``metrics.json``, the tables, the campaign and the
+    fair comparison all count it with these two functions.
+sign changes per minute (``sign_changes_per_minute``)
     Reversals of ``tau`` per minute of the window: changes of sign between
     consecutive samples outside ``|tau| <= deadband`` (samples inside the
     dead band are skipped, so a signal must cross from ``> deadband`` to
     ``< -deadband`` to count; default ``deadband = 0``, every reversal).
-mean absolute rate (:func:`mean_abs_rate`)
+mean absolute rate (``mean_abs_rate``)
     Total variation per second, ``sum |tau[k+1] - tau[k]| / (t_end - t_start)``
     (N/s, N m/s): the wear proxy (actuator travel), the mean of ``|tau'|``
     for a smooth signal.
-power shares (:func:`power_fraction`)
+power shares (``power_fraction``)
     Share of the variance of ``tau`` (mean removed) in a frequency band,
     from the periodogram (``scipy.signal.periodogram``, boxcar window,
     one-sided): ``sum P(f_k), f_low <= f_k < f_high`` over the sum for all
     ``f_k > 0`` (by Parseval the denominator is the variance). Reported
     above ``f_high`` (default 2 Hz: numerical chattering at a 0.05 s step)
     and in the wave band (default 0.05-0.3 Hz).
-mechanical work (:func:`mechanical_work`)
+mechanical work (``mechanical_work``)
     ``int |tau_u u| + |tau_r r| dt`` (J), trapezoidal: the energy the
     thrusters put in without credit for braking.
 """
@@ -73,6 +78,9 @@ __all__ = [
     "first_entry_time",
     "sideslip_convergence_time",
     "ACTUATOR_METRIC_KEYS",
+    "AT_LIMIT_RTOL",
+    "MIN_WINDOW_S",
+    "at_limit",
     "time_at_limit_fraction",
     "sign_changes_per_minute",
     "mean_abs_rate",
@@ -80,6 +88,14 @@ __all__ = [
     "mechanical_work",
     "actuator_metrics",
 ]
+
+
+#: "At the limit" is ``|tau| >= (1 - AT_LIMIT_RTOL) * tau_max``: 99 % of the rating or more.
+AT_LIMIT_RTOL = 0.01
+
+#: Fewest seconds of samples a steady-state metrics window must hold (s): a shorter window
+#: (a ``steady_start`` at or past the end of the run) gives numbers from a handful of samples.
+MIN_WINDOW_S = 60.0
 
 
 def _as_signal(t, y):
@@ -287,7 +303,39 @@ def _check_limit(name, value):
     return v
 
 
-def time_at_limit_fraction(t, y, limit, rtol=0.01, t_start=None, t_end=None):
+def at_limit(y, limit, rtol=AT_LIMIT_RTOL):
+    """Which samples are at the limit: ``|y| >= (1 - rtol) * limit`` (module docstring).
+
+    Parameters
+    ----------
+    y : array_like
+        Applied values (N, N m).
+    limit : float
+        The actuator's rating, ``> 0``; ``inf`` for none (no sample is at it).
+    rtol : float
+        Relative tolerance, ``0 <= rtol < 1`` (default ``AT_LIMIT_RTOL``, 1 %).
+
+    Returns
+    -------
+    ndarray of bool
+        One flag per sample.
+
+    Raises
+    ------
+    ValueError
+        A bad limit or tolerance (named).
+    """
+    limit = _check_limit("limit", limit)
+    rtol = check_positive("rtol", rtol, allow_zero=True)
+    if not rtol < 1.0:
+        raise ValueError(f"rtol must be < 1, got {rtol!r}")
+    y = np.abs(np.asarray(y, dtype=float))
+    if math.isinf(limit):
+        return np.zeros(y.shape, dtype=bool)
+    return y >= (1.0 - rtol) * limit
+
+
+def time_at_limit_fraction(t, y, limit, rtol=AT_LIMIT_RTOL, t_start=None, t_end=None):
     """Share of the window's samples at the limit: ``|y| >= (1 - rtol) limit``.
 
     Parameters
@@ -312,13 +360,7 @@ def time_at_limit_fraction(t, y, limit, rtol=0.01, t_start=None, t_end=None):
         A bad signal, window, limit or tolerance (named).
     """
     _tw, yw = _window_signal(t, y, t_start, t_end, min_samples=1)
-    limit = _check_limit("limit", limit)
-    rtol = check_positive("rtol", rtol, allow_zero=True)
-    if not rtol < 1.0:
-        raise ValueError(f"rtol must be < 1, got {rtol!r}")
-    if math.isinf(limit):
-        return 0.0
-    return float(np.mean(np.abs(yw) >= (1.0 - rtol) * limit))
+    return float(np.mean(at_limit(yw, limit, rtol)))
 
 
 def sign_changes_per_minute(t, y, deadband=0.0, t_start=None, t_end=None):
@@ -452,7 +494,7 @@ def mechanical_work(t, tau_u, tau_r, u, r, t_start=None, t_end=None):
     return float(np.trapezoid(pu + pr, tw))
 
 
-#: Keys of :func:`actuator_metrics` and their units (``{a}`` is ``tau_u`` / ``tau_r``).
+#: Keys of ``actuator_metrics`` and their units (``{a}`` is ``tau_u`` / ``tau_r``).
 ACTUATOR_METRIC_KEYS = {
     "{a}_rms": "N (tau_u), N m (tau_r)",
     "{a}_peak": "N, N m",
@@ -475,7 +517,7 @@ def actuator_metrics(
     tau_r_max=math.inf,
     f_high=2.0,
     band=(0.05, 0.3),
-    limit_rtol=0.01,
+    limit_rtol=AT_LIMIT_RTOL,
     deadband_u=0.0,
     deadband_r=0.0,
     t_start=None,
@@ -500,7 +542,7 @@ def actuator_metrics(
         Frequency band (Hz) of the second power share (default 0.05-0.3 Hz,
         the wave band).
     limit_rtol : float
-        Relative tolerance of "at the limit" (default 1 %).
+        Relative tolerance of "at the limit" (default ``AT_LIMIT_RTOL``, 1 %).
     deadband_u, deadband_r : float
         Dead bands of the sign-change count (N, N m; default 0).
     t_start, t_end : float, optional
@@ -510,7 +552,7 @@ def actuator_metrics(
     -------
     dict
         ``tau_u_*`` and ``tau_r_*`` for each key of
-        :data:`ACTUATOR_METRIC_KEYS`, and ``work_J``; floats.
+        ``ACTUATOR_METRIC_KEYS``, and ``work_J``; floats.
 
     Raises
     ------

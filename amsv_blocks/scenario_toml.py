@@ -1,10 +1,10 @@
-"""Scenario files as TOML: read and validate (:func:`load_scenario`, :func:`parse_scenario`), write back.
+"""Scenario files as TOML: read and validate (``load_scenario``, ``parse_scenario``), write back.
 
-Reading checks the whole file against :data:`~amsv_blocks.scenario_schema.SCHEMA`
+Reading checks the whole file against ``SCHEMA``
 before anything is built, turns degrees into radians and bare waypoints into
 poses (step 1 of Algorithm 1), and gives a
-:class:`~amsv_blocks.scenario_schema.ScenarioFile`; :func:`scenario_to_toml`
-and :func:`dump_scenario` write one with every setting spelt out, so that a
+``ScenarioFile``; ``scenario_to_toml``
+and ``dump_scenario`` write one with every setting spelt out, so that a
 loaded file round-trips (``parse_scenario(scenario_to_toml(sf)) == sf``).
 """
 
@@ -31,7 +31,8 @@ from amsv_blocks.scenario_schema import (
     _Where,
 )
 
-__all__ = ["load_scenario", "parse_scenario", "scenario_to_toml", "dump_scenario", "scenario_files", "builtin_scenario"]
+__all__ = ["load_scenario", "parse_scenario", "scenario_to_toml", "scenario_hash", "dump_scenario", "scenario_files",
+           "builtin_scenario"]
 
 
 def load_scenario(path) -> ScenarioFile:
@@ -125,7 +126,7 @@ def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str 
 
 
 def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir) -> ScenarioFile:
-    """Turn the checked tables into a :class:`ScenarioFile` (degrees -> radians here)."""
+    """Turn the checked tables into a ``ScenarioFile`` (degrees -> radians here)."""
     from amsv_blocks.planning import assign_headings
 
     route, ship, sea, run, sensors = (section[t] for t in ("route", "ship", "sea", "run", "sensors"))
@@ -193,6 +194,7 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
     gains.update({k: sensors[k] for k in _GNSS_FILE_KEYS if k in sensors})
     scenario = _make_scenario(where, {k: v for k, v in fields.items() if v is not None}, gains)
     return ScenarioFile(
+        steady_start_auto="steady_start" not in run and run.get("duration") is None,
         scenario=scenario,
         planner_options=planner_options,
         avoidance=avoidance,
@@ -281,12 +283,12 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     Parameters
     ----------
     sf : ScenarioFile
-        The case, e.g. from :func:`load_scenario` or :meth:`ScenarioFile` built in Python.
+        The case, e.g. from ``load_scenario`` or ``ScenarioFile`` built in Python.
 
     Returns
     -------
     str
-        TOML that :func:`parse_scenario` reads back to an equal ``ScenarioFile``.
+        TOML that ``parse_scenario`` reads back to an equal ``ScenarioFile``.
     """
     sc = sf.scenario
     lines = []
@@ -315,8 +317,10 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     known = set().union(*loop_param_keys(sf.guidance, True).values())
     gains = sorted((k, v) for k, v in dict(sc.params).items() if k in known)
     table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward))] + gains)
+    # an automatic window start (no steady_start, no duration) stays automatic: min(600 s, half the run)
+    steady = None if sf.steady_start_auto else float(sc.steady_start_s)
     table("run", [("speed", float(sc.u_cruise)), ("duration", sc.t_final_s), ("dt", float(sc.dt_s)),
-                  ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", float(sc.steady_start_s)),
+                  ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", steady),
                   ("end_margin", float(sc.end_margin_m))])
     sensing, faults = _sensing_toml(sc)
     table("sensors", [("navigation", bool(sc.navigation)), ("noise", bool(sc.sensor_noise)),
@@ -330,6 +334,38 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
     for f in faults:
         lines.extend(["", "[[faults]]"] + [f"{k} = {_toml_value(v)}" for k, v in f.items()])
     return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def scenario_hash(sf: ScenarioFile, *, ignore_seed: bool = False) -> str:
+    """The scenario's content hash: SHA-256 of its normalised TOML and of its obstacle images.
+
+    The normalised TOML is ``scenario_to_toml`` of the case (every default
+    written out, so a file and its written-out form hash alike) without the
+    free-text ``name`` and ``description``; an image obstacle adds the bytes
+    of its image.
+
+    Parameters
+    ----------
+    sf : ScenarioFile
+        The case.
+    ignore_seed : bool
+        Hash with the ``[sea] seed`` left out (a campaign sets the seed per row).
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
+    import hashlib
+
+    sc = dataclasses.replace(sf.scenario, seed=0) if ignore_seed else sf.scenario
+    text = scenario_to_toml(dataclasses.replace(sf, scenario=sc, name="", description=""))
+    h = hashlib.sha256(text.encode("utf-8"))
+    for ob in sf.obstacles:
+        if "image" in ob:
+            img = pathlib.Path(sf.base_dir) / ob["image"]
+            h.update(img.read_bytes() if img.is_file() else b"<missing image>")
+    return h.hexdigest()
 
 
 def dump_scenario(sf: ScenarioFile, path) -> pathlib.Path:
@@ -378,7 +414,7 @@ def builtin_scenario(name: str) -> ScenarioFile:
     Parameters
     ----------
     name : str
-        One of :func:`scenario_files`.
+        One of ``scenario_files``.
 
     Returns
     -------

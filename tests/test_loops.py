@@ -140,10 +140,13 @@ def test_same_seed_same_result_other_seed_differs():
 
 
 def test_divergence_names_time_and_signal():
-    sc = dataclasses.replace(_scenario(STRAIGHT, 10.0), ye_guard_m=20.0)
+    # A 2 m/s cross current against a 3 m/s ship: ALOS's crab estimate adapts slowly, so the
+    # ship is set past a 20 m guard from a 10 m start (about 5 m/2 m/s after the start).
+    sc = dataclasses.replace(_scenario(STRAIGHT, 60.0), ye_guard_m=20.0, y_e0_m=10.0, current_speed=2.0,
+                             current_dir=math.pi / 2)
     with pytest.raises(SimulationDiverged, match="y_e") as info:
         run_scenario("alos", sc)
-    assert info.value.time == 0.0 and info.value.signal == "y_e"
+    assert 2.5 < info.value.time < 10.0 and info.value.signal == "y_e" and abs(info.value.value) > 20.0
     assert any("alos" in note for note in getattr(info.value, "__notes__", []))
 
 
@@ -419,7 +422,14 @@ def test_a_users_script_from_route_to_eigenvalues():
 BASELINE = Path(__file__).parent / "data" / "loops_baseline_120s.npz"
 
 
-def test_options_off_reproduce_the_stored_runs_bit_for_bit():
+# Stored runs are compared to a tolerance, not bit for bit: numba compiles for the host CPU
+# and its libm, so another machine rounds differently. Measured on these 120 s runs: a
+# 1-ulp change of m33_nom moves y_e by <= 2e-14 and tau_r by <= 7e-11 of their peak (the
+# sliding-mode terms amplify it); the bounds are 50x those.
+STORED_RTOL = {"y_e": 1e-12, "tau_r": 5e-9}
+
+
+def test_options_off_reproduce_the_stored_runs():
     from amsv_blocks.systems.scenario import quick_scenario
 
     stored = np.load(BASELINE)
@@ -429,7 +439,8 @@ def test_options_off_reproduce_the_stored_runs_bit_for_bit():
             res = run_scenario(guidance, sc)
             for sig in ("y_e", "tau_r"):
                 ref = stored[f"{guidance}|nav{int(nav)}|{sig}"]
-                assert np.array_equal(res[sig][::10], ref), (guidance, nav, sig)
+                err = np.max(np.abs(res[sig][::10] - ref)) / np.max(np.abs(ref))
+                assert err <= STORED_RTOL[sig], (guidance, nav, sig, err)
             assert np.array_equal(res["tau_r"], res["tau_r_c"]) and np.array_equal(res["tau_u"], res["tau_u_c"])
 
 
@@ -501,7 +512,7 @@ def test_filters_in_the_loop_on_a_run():
     sc = quick_scenario(60.0, wave_filter=True, track_filter=True, sensor_noise=True)
     res = run_scenario("eso-los", sc)
     for k in range(0, res.t.size, 97):
-        (psi_los,) = linear_los_output(0.0, [], [res["ye_lf"][k], res["gamma_p"][k], res["beta_hat"][k]], 381.0)
+        (psi_los,) = linear_los_output(0.0, [], [res["ye_lf"][k], res["gamma_p"][k], res["beta_hat"][k]], 381.0, 381.0, 0.0)
         assert res["psi_los"][k] == psi_los
     assert not np.array_equal(res["ye_lf"], res["y_e"])
     assert np.abs(res["psi_hat"] - res["psi"]).max() < math.radians(5.0)

@@ -47,7 +47,7 @@ class Joint(NamedTuple):
 
     ``kind`` is ``"target"`` (a pose given to the planner, or an end of a
     path built from bare segments), ``"joint"`` (a junction of two segments)
-    or ``"end"`` (an end made by :meth:`ReferencePath.truncated` that is not a
+    or ``"end"`` (an end made by ``ReferencePath.truncated`` that is not a
     target).
 
     Attributes
@@ -98,8 +98,8 @@ def _poly(coeffs, u):
 class ReferencePath:
     """A path parameterised by arc length ``s`` in ``[0, length]``.
 
-    Build one with :func:`amsv_blocks.planning.plan_path`,
-    :meth:`from_segments` or :func:`concatenate`.
+    Build one with ``amsv_blocks.planning.plan_path``,
+    ``from_segments`` or ``concatenate``.
 
     Parameters
     ----------
@@ -408,7 +408,7 @@ class ReferencePath:
         Returns
         -------
         float
-            At most :meth:`peak_abs_kappa` (the exact value).
+            At most ``peak_abs_kappa`` (the exact value).
         """
         return max(sg.max_abs_kappa() for sg in self.segments)
 
@@ -418,7 +418,7 @@ class ReferencePath:
         Returns
         -------
         float
-            At least :meth:`max_abs_kappa` (which samples each segment).
+            At least ``max_abs_kappa`` (which samples each segment).
         """
         return max(sg.peak_abs_kappa() for sg in self.segments)
 
@@ -572,26 +572,29 @@ class ReferencePath:
             raise ValueError(
                 f"truncated: need 0 <= s0 < s1 <= length={self.length:.6g}, got s0={s0!r}, s1={s1!r}"
             )
+        # A joint within rounding of a cut is that joint (arc lengths are sums of segment
+        # lengths): the cut moves onto it, so no sliver of a segment or leg is left beside it.
+        eps = 1e-9 * max(1.0, self.length)
+        first = [j for j in self.joints if abs(j.s - s0) <= eps]
+        last = [j for j in self.joints if abs(j.s - s1) <= eps]
+        s0 = first[0].s if first else s0
+        s1 = last[0].s if last else s1
         segs = []
         for i, sg in enumerate(self.segments):
             a_ = self._s0[i]
             b_ = a_ + sg.length
             lo, hi = max(s0, a_), min(s1, b_)
-            if hi - lo <= 0.0:
-                continue
+            if hi - lo <= 0.0 or (hi - lo <= eps and (lo > a_ or hi < b_)):
+                continue  # outside the range, or a sliver of a segment that a cut grazes
             px, py, _, _ = self._evaluate_scalar(lo) if lo > a_ else (sg.x0, sg.y0, 0, 0)
             segs.append(sg.shifted(lo - a_, hi - a_, px, py) if (lo > a_ or hi < b_) else sg)
-        # a joint within rounding of a cut is that joint (arc lengths are sums of segment lengths)
-        eps = 1e-9 * max(1.0, self.length)
-        first = [j for j in self.joints if abs(j.s - s0) <= eps]
-        last = [j for j in self.joints if abs(j.s - s1) <= eps]
         joints = [(first[0] if first else self._joint_at(s0, "end"))._replace(s=0.0)]
         joints += [j._replace(s=j.s - s0) for j in self.joints if s0 + eps < j.s < s1 - eps]
         joints.append((last[0] if last else self._joint_at(s1, "end"))._replace(s=s1 - s0))
         legs = []
         for lg in self.legs:
             lo, hi = max(s0, lg.s_start), min(s1, lg.s_end)
-            if hi > lo:
+            if hi - lo > eps:
                 legs.append(Leg(len(legs), lo - s0, hi - s0))
         return ReferencePath(segs, joints, legs)
 
@@ -603,7 +606,7 @@ class ReferencePath:
     # flat form (for compiled or fused right-hand sides)
     # ------------------------------------------------------------------
     def as_arrays(self) -> tuple:
-        """The path as plain arrays, the arguments of :func:`evaluate_flat` after ``s``.
+        """The path as plain arrays, the arguments of ``evaluate_flat`` after ``s``.
 
         Returns
         -------
@@ -612,7 +615,7 @@ class ReferencePath:
             knot_x, knot_y)``: floats, 1-D float/int arrays and two 2-D
             coefficient arrays (row = segment, column = power of the local
             arc length). Nothing but numbers, so a compiler (e.g. numba) can
-            take :func:`evaluate_flat` as it is.
+            take ``evaluate_flat`` as it is.
         """
         return (
             self.length,
@@ -721,7 +724,7 @@ def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_co
         Per segment (row): coefficients of ``theta - theta0`` and of ``kappa``
         in powers of the local arc length.
     knot_x, knot_y : ndarray
-        Knot positions (m). All as returned by :meth:`ReferencePath.as_arrays`.
+        Knot positions (m). All as returned by ``ReferencePath.as_arrays``.
 
     Returns
     -------
@@ -845,7 +848,7 @@ def concatenate(
 
     Targets and legs stay the user's: a junction is a target only when
     *both* sides have a target there (two planned paths sharing a pose); a
-    cut made by :meth:`ReferencePath.truncated`, or the end of a detour
+    cut made by ``ReferencePath.truncated``, or the end of a detour
     built from bare segments, is a plain ``"joint"``, and the two legs that
     meet at such a junction are merged into one. So splicing a detour into
     a planned path keeps one target per pose and one leg per pair of

@@ -13,15 +13,15 @@ the heading through the navigation filter, and the position
   1.0 m wander, 1 Hz, 0.2 s) through the position filter;
 * ``rtk``: the RTK receiver (2 cm, 10 Hz, 0.1 s) through the filter.
 
-Each run lasts :data:`T_FINAL` s from a 30 m offset (captured on the
-straight). The faults (:data:`FAULTS`, ``amsv_blocks.faults``) start on
-the straight at :data:`T_STRAIGHT` s, once the ship is on the path, or,
+Each run lasts ``T_FINAL`` s from a 30 m offset (captured on the
+straight). The faults (``FAULTS``, ``amsv_blocks.faults``) start on
+the straight at ``T_STRAIGHT`` s, once the ship is on the path, or,
 for the thrusters, where the first 300 m turn begins. The GNSS faults are
 not run with the ideal position. Per run (``amsv_blocks.faults.fault_metrics``):
-survived or lost (``|y_e|`` past :data:`LOST_M` after the fault starts, or
+survived or lost (``|y_e|`` past ``LOST_M`` after the fault starts, or
 the 300 m guard), the largest ``|y_e|`` during and after the window, the
 recovery time to the steady band (the same law, level and sea without the
-fault: 1.25 times its largest ``|y_e|`` after :data:`T_STRAIGHT`, at least
+fault: 1.25 times its largest ``|y_e|`` after ``T_STRAIGHT``, at least
 1 m) and the yaw moment's RMS and mean rate (fractions of 7.8e6 N m).
 
 The fault-free runs give the tracking table: ``y_e`` RMS over
@@ -29,7 +29,7 @@ The fault-free runs give the tracking table: ``y_e`` RMS over
 sensing level, mean and 95 % interval over the seas.
 
 Writes ``faults.csv``, ``faults.md``, ``faults.json`` and a figure per fault
-``faults_<kind>.png``. :func:`make_faults` returns ``{"files", "data",
+``faults_<kind>.png``. ``make_faults`` returns ``{"files", "data",
 "markdown", "timings"}`` (the stage contract of ``analysis.studies.reproduce``).
 """
 
@@ -106,12 +106,12 @@ def turn_entry_time(path=None, speed: float | None = None) -> float:
 
 
 def fault_schedule(name: str):
-    """The :class:`~amsv_blocks.faults.Fault` of a study fault (``"none"``: ``None``).
+    """The ``Fault`` of a study fault (``"none"``: ``None``).
 
     Parameters
     ----------
     name : str
-        A key of :data:`FAULTS` or ``"none"``.
+        A key of ``FAULTS`` or ``"none"``.
 
     Returns
     -------
@@ -129,11 +129,11 @@ def run_case(law: str, level: str, fault: str, seed: int, gains: dict, t_final: 
     Parameters
     ----------
     law : str
-        A law of :data:`LAWS`.
+        A law of ``LAWS``.
     level : str
-        A level of :data:`LEVELS`.
+        A level of ``LEVELS``.
     fault : str
-        A key of :data:`FAULTS` or ``"none"``.
+        A key of ``FAULTS`` or ``"none"``.
     seed : int
         The sea.
     gains : dict
@@ -254,7 +254,7 @@ def summarise(rows: Sequence[dict]) -> dict:
     Parameters
     ----------
     rows : sequence of dict
-        :func:`run_cases` rows.
+        ``run_cases`` rows.
 
     Returns
     -------
@@ -363,11 +363,11 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
     out_dir : path
         Output folder (created).
     quick : bool
-        One sea (:data:`QUICK_SEEDS`).
+        One sea (``QUICK_SEEDS``).
     seeds : sequence of int, optional
-        The seas (default :data:`SEEDS`, or :data:`QUICK_SEEDS` with ``quick``).
+        The seas (default ``SEEDS``, or ``QUICK_SEEDS`` with ``quick``).
     laws, faults : sequence of str
-        Subsets of :data:`LAWS`, :data:`FAULTS`.
+        Subsets of ``LAWS``, ``FAULTS``.
     progress : callable, optional
         Called with a line per run.
 
