@@ -101,12 +101,13 @@ def test_current_block_is_the_damping_of_the_current():
 @pytest.fixture(scope="module")
 def runs():
     """One short ALOS run on the feasible regime's straight, standard GNSS, per fault, and one without."""
-    from amsv_blocks.analysis.studies import fair_comparison as fc
+    from amsv_blocks.analysis.studies import fair_protocol as fp
+    from amsv_blocks.analysis.studies.faults import law_gains
     from amsv_blocks.systems.run import run_scenario
 
-    gains = fc.load_gains()["regimes"]["feasible"]["alos"]["gains"]
-    sc0 = dataclasses.replace(fc.regime_scenario("feasible"), position="gnss", y_e0_m=2.0, t_final_s=160.0)
-    path = fc.regime_path("feasible")
+    gains = law_gains(fp.load_gains()["regimes"]["feasible"]["alos"], "alos")
+    sc0 = dataclasses.replace(fp.regime_scenario("feasible"), position="gnss", y_e0_m=2.0, t_final_s=160.0)
+    path = fp.regime_path("feasible")
     faults = {"none": (), "gnss_outage": (dict(kind="gnss_outage", start=60.0, duration=30.0),),
               "thruster_lost": (dict(kind="thruster_lost", start=60.0, duration=60.0),)}
     return {k: run_scenario("alos", dataclasses.replace(sc0, faults=f), params=gains, path=path) for k, f in faults.items()}

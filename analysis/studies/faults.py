@@ -2,7 +2,7 @@
 
 ``python -m amsv_blocks.analysis.studies.faults --out results/faults [--quick] [--seeds 2001 2002]``
 
-The fair comparison's feasible regime (``analysis.studies.fair_comparison``:
+The fair comparison's feasible regime (``analysis.studies.fair_protocol``:
 2.25 m/s, 300 m turns after a 1.5 km straight lead-in, the supply vessel's
 thrusters, H1/3 = 3.8 m), each law with its stored tuned gains
 (``amsv_blocks/data/fair_gains.json``, read as it is when the study runs),
@@ -48,7 +48,7 @@ import numpy as np
 from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
 from amsv_blocks.faults import fault_metrics, make_fault
 
-__all__ = ["LAWS", "LEVELS", "FAULTS", "T_FINAL", "T_STRAIGHT", "LOST_M", "fault_schedule", "run_case",
+__all__ = ["LAWS", "LEVELS", "FAULTS", "T_FINAL", "T_STRAIGHT", "LOST_M", "fault_schedule", "law_gains", "run_case",
            "run_cases", "summarise", "make_faults", "main"]
 
 #: The realisable laws of the fair comparison.
@@ -78,9 +78,31 @@ FAULTS = {
 
 
 def _regime():
-    from . import fair_comparison as fc
+    from . import fair_protocol as fp
 
-    return fc.regime_scenario("feasible"), fc.regime_path("feasible")
+    return fp.regime_scenario("feasible"), fp.regime_path("feasible")
+
+
+def law_gains(entry: dict, law: str) -> dict:
+    """A law's block gains from its entry in the gains file: ``gains``, or its point ``z`` of the gain space.
+
+    Parameters
+    ----------
+    entry : dict
+        ``load_gains()["regimes"]["feasible"][law]``.
+    law : str
+        The law.
+
+    Returns
+    -------
+    dict
+        Block-parameter overrides.
+    """
+    from . import fair_protocol as fp
+
+    if "gains" in entry and entry["gains"]:
+        return {k: float(v) for k, v in entry["gains"].items()}
+    return fp.block_gains(law, "feasible", entry["z"])
 
 
 def turn_entry_time(path=None, speed: float | None = None) -> float:
@@ -209,12 +231,12 @@ def run_cases(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, faults
     runs : dict
         Empty unless ``keep_runs``.
     """
-    from . import fair_comparison as fc
+    from . import fair_protocol as fp
 
-    gains_all = fc.load_gains(gains_path) if gains_path else fc.load_gains()
+    gains_all = fp.load_gains(gains_path) if gains_path else fp.load_gains()
     rows, runs = [], {}
     for law in laws:
-        gains = gains_all["regimes"]["feasible"][law]["gains"]
+        gains = law_gains(gains_all["regimes"]["feasible"][law], law)
         for level in levels:
             for seed in seeds:
                 base = run_case(law, level, "none", seed, gains, t_final)
@@ -378,7 +400,7 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
     """
     import pandas as pd
 
-    from . import fair_comparison as fc
+    from . import fair_protocol as fp
 
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -387,7 +409,7 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
     rows, _runs = run_cases(laws, LEVELS, faults, seeds, progress=progress)
     wall = time.perf_counter() - t0
     summary = summarise(rows)
-    md = _markdown(summary, seeds, f"{fc.GAINS_FILE.name}")
+    md = _markdown(summary, seeds, f"{fp.GAINS_FILE.name}")
     files = []
     csv = out / "faults.csv"
     pd.DataFrame(rows).to_csv(csv, index=False)
