@@ -79,7 +79,8 @@ def capture_lookahead(y_e, Delta, Delta_far, k):
     """
     if k == 0.0:
         return Delta
-    return (Delta - Delta_far) * math.exp(-k * y_e * y_e) + Delta_far
+    w = math.exp(-k * y_e * y_e)
+    return w * Delta + (1.0 - w) * Delta_far  # this form is Delta exactly on the path (w = 1)
 
 
 def check_capture(p: dict, far: str, k: str) -> None:

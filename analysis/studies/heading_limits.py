@@ -24,7 +24,8 @@ import numpy as np
 
 from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
 from amsv_blocks.analysis.heading_limits import compare_heading_loops
-from amsv_blocks.analysis.studies import fair_comparison as fc
+from amsv_blocks.analysis.studies import fair_protocol as fc
+from amsv_blocks.analysis.studies.faults import law_gains
 
 __all__ = ["FIGURE_LAWS", "FIGURE_SEED", "make_heading_limits", "main"]
 
@@ -120,7 +121,8 @@ def make_heading_limits(out_dir, seeds=(2001, 2002, 2003), laws=fc.LAWS) -> dict
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     stored = fc.load_gains()["regimes"]["feasible"]
-    gain_sets = {"tuned": {law: stored[law]["gains"] for law in laws if stored.get(law, {}).get("gains")},
+    gain_sets = {"tuned": {law: law_gains(stored[law], law) for law in laws if stored.get(law, {}).get("available", True)
+                           and (stored.get(law, {}).get("gains") or stored.get(law, {}).get("z"))},
                  "default": {}}
     kept = {}
 
