@@ -301,7 +301,7 @@ def test_filtered_regime_runs_the_filters_at_the_scenario_step():
 # ---- the tuned gains against an independent coarse grid ----
 
 
-@pytest.mark.slow
+@pytest.mark.protocol
 @pytest.mark.parametrize("law", fp.LAWS)
 def test_tuned_gains_beat_an_independent_coarse_grid_on_held_out_seas(law):
     """A 5 x 3 log grid inside the box, offset from the tuning's grid, on two held-out seas and the whole
