@@ -634,7 +634,7 @@ class Scenario:
         """The planner's curvature bound: ``kappa_max``, or what the ship holds with the limits on.
 
         With ``actuator_limits`` and no ``kappa_max``:
-        ``analysis.steady_turn.route_kappa_max(u_cruise, hs_m)``, the largest
+        ``steady_turn.route_kappa_max(u_cruise, hs_m)``, the largest
         steady turn within the thrusters less the sea's 2-sigma margin and
         with at most 12 deg of sideslip (281 m at 2.25 m/s).
 
@@ -647,7 +647,7 @@ class Scenario:
             return float(self.kappa_max)
         if not self.actuator_limits:
             return None
-        from amsv_blocks.analysis.steady_turn import route_kappa_max
+        from amsv_blocks.steady_turn import route_kappa_max
 
         return route_kappa_max(self.u_cruise, self.hs_m)
 
@@ -772,7 +772,7 @@ def route_hint(poses: tuple, planner: str, u_cruise: float, hs: float) -> str:
     """What would let a route be planned within the ship's turns: a lower speed, or a ``kappa_max``.
 
     The largest speed (in 0.01 m/s steps, down to 0.5 m/s) at which
-    ``analysis.steady_turn.route_kappa_max`` joins the poses.
+    ``steady_turn.route_kappa_max`` joins the poses.
 
     Parameters
     ----------
@@ -788,7 +788,7 @@ def route_hint(poses: tuple, planner: str, u_cruise: float, hs: float) -> str:
     str
         A sentence for an error message.
     """
-    from amsv_blocks.analysis.steady_turn import route_kappa_max
+    from amsv_blocks.steady_turn import route_kappa_max
 
     def plans(U):
         try:

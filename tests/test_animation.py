@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from PIL import Image
 
-from amsv_blocks.animation import animate_run, frame_indices, save_animation
+from amsv_blocks.app.animation import animate_run, frame_indices, save_animation
 from amsv_blocks.avoidance import CircleObstacle, ObstacleSet
 
 

@@ -16,7 +16,7 @@ import pytest
 pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
 
-from amsv_blocks.systems import campaign as cp  # noqa: E402
+from amsv_blocks.app import campaign as cp  # noqa: E402
 
 LAWS = ("ft-eso-los", "alos")
 GAINS = {"ft-eso-los": {"k": 0.5, "w": 0.1}, "alos": {"k": 0.2, "w": 0.1}}
@@ -71,7 +71,7 @@ def test_same_seeds_give_the_same_table(tmp_path, suffix, scheduler):
 _SCRIPT = textwrap.dedent(
     """
     import functools, sys
-    from amsv_blocks.systems import campaign as cp
+    from amsv_blocks.app import campaign as cp
 
     if __name__ == "__main__":  # worker processes re-import this file
         tasks = cp.make_tasks({laws!r}, ("paper",), range(1, 9), {gains!r})
@@ -204,8 +204,8 @@ duration = 120
 
 def test_an_edited_scenario_does_not_reuse_stale_rows(tmp_path, capsys):
     # was: seeds 1-2 kept their old results after the edit, silently (rows keyed by file path)
-    from amsv_blocks import results
-    from amsv_blocks.cli import main
+    from amsv_blocks.app import results
+    from amsv_blocks.app.cli import main
 
     f = tmp_path / "E.toml"
     f.write_text(E_TOML)
@@ -221,7 +221,7 @@ def test_an_edited_scenario_does_not_reuse_stale_rows(tmp_path, capsys):
     table, meta = results.read_table(out / "campaign", with_metadata=True)
     assert list(table["seed"]) == [1, 2, 3]
     assert not set(table["ye_rms_m"]) & set(first["ye_rms_m"])  # every row is of the edited scenario
-    from amsv_blocks.scenario_file import load_scenario, scenario_hash
+    from amsv_blocks.app.scenario_file import load_scenario, scenario_hash
 
     assert set(table["scenario"]) == {meta["scenario_sha256"]} == {scenario_hash(load_scenario(f), ignore_seed=True)}
     assert "hs = 8.0" in meta["scenario_toml"] and meta["status"] == "ok"

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from amsv_blocks import results
-from amsv_blocks.cli import build_parser, main, parse_seeds
-from amsv_blocks.scenario_file import load_scenario
+from amsv_blocks.app import results
+from amsv_blocks.app.cli import build_parser, main, parse_seeds
+from amsv_blocks.app.scenario_file import load_scenario
 
 SMALL = """\
 name = "small"
@@ -49,7 +49,7 @@ def test_run_writes_everything(small, tmp_path, capsys):
                      "scenario.toml", "animation.gif", "manifest.json"}
     manifest = results.check_folder(out)  # every file listed, checksums agree, status ok
     assert set(manifest["files"]) == names - {"manifest.json"} and manifest["status"] == "ok"
-    from amsv_blocks.scenario_file import scenario_hash
+    from amsv_blocks.app.scenario_file import scenario_hash
 
     assert manifest["scenario_sha256"] == scenario_hash(load_scenario(small))
     with Image.open(out / "animation.gif") as im:
@@ -115,7 +115,7 @@ def test_campaign_in_process(small, tmp_path, capsys):
     assert not table["diverged"].any()
     assert table["ye_rms_m"].nunique() == 3  # different seas, different errors
     # a row is the run of that seed
-    from amsv_blocks.scenario_file import plan_route, run_case
+    from amsv_blocks.app.scenario_file import plan_route, run_case
 
     sf = load_scenario(small)
     route = plan_route(sf)
@@ -126,7 +126,7 @@ def test_campaign_in_process(small, tmp_path, capsys):
 
 @pytest.mark.slow  # a local Dask cluster and two 120 s runs: about 30 s (the toy campaign checks Dask = in-process)
 def test_campaign_on_dask_equals_in_process(small, tmp_path):
-    campaign = pytest.importorskip("amsv_blocks.systems.campaign")
+    campaign = pytest.importorskip("amsv_blocks.app.campaign")
     pytest.importorskip("distributed")
     assert main(["campaign", str(small), "--seeds", "3", "4", "--out", str(tmp_path / "a"), "--quiet"]) == 0
     dask_table = campaign.read_table(tmp_path / "a" / "campaign.parquet")
@@ -165,7 +165,7 @@ def test_help_of_every_command(capsys):
 def test_console_script_exit_codes(small, tmp_path):
     exe = shutil.which("amsv", path=os.pathsep.join([str(pathlib.Path(sys.executable).parent),
                                                      os.environ.get("PATH", "")]))
-    cmd = [exe] if exe else [sys.executable, "-m", "amsv_blocks.cli"]
+    cmd = [exe] if exe else [sys.executable, "-m", "amsv_blocks.app.cli"]
     ok = subprocess.run(cmd + ["validate", str(small)], capture_output=True, text=True, cwd=tmp_path)
     assert ok.returncode == 0, ok.stderr
     small.write_text(SMALL.replace("hs = 2.0", "hs = \"high\""))

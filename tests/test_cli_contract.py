@@ -8,9 +8,9 @@ from __future__ import annotations
 import pytest
 from PIL import Image
 
-from amsv_blocks import cli
-from amsv_blocks.cli import main
-from amsv_blocks.scenario_file import ScenarioFileError, parse_scenario
+from amsv_blocks.app import cli
+from amsv_blocks.app.cli import main
+from amsv_blocks.app.scenario_file import ScenarioFileError, parse_scenario
 from test_cli import SMALL
 
 COMMANDS = {  # each command's arguments after the file (None: the command takes no file)
@@ -111,7 +111,7 @@ def test_validate_opens_a_real_image(tmp_path, capsys):
 
 def test_a_run_too_big_for_memory_is_refused_with_what_would_fit():
     # was a MemoryError after planning: the run would keep every signal of every sample
-    from amsv_blocks.scenario_file import check_case
+    from amsv_blocks.app.scenario_file import check_case
 
     sf = parse_scenario(SMALL.replace("duration = 120", "duration = 500"), source="big.toml")
     chk = check_case(sf)

@@ -44,7 +44,7 @@ AUTOMATIC = {
 
 def _file_defaults() -> dict:
     """Every setting of a file that gives only a route, as ``scenario_to_toml`` writes it."""
-    from amsv_blocks.scenario_file import parse_scenario, scenario_to_toml
+    from amsv_blocks.app.scenario_file import parse_scenario, scenario_to_toml
 
     case = parse_scenario("[route]\nwaypoints = [[0, 0], [1000, 0]]\n", source="minimal.toml")
     return tomllib.loads(scenario_to_toml(case))

@@ -107,7 +107,7 @@ def test_the_build_check_uses_the_same_patterns_and_fails_a_bad_page():
 
 
 def test_every_results_page_asks_for_a_known_figure():
-    from amsv_blocks.analysis.studies.docs_figures import FIGURES
+    from amsv_blocks.app.docs_figures import FIGURES
 
     marker = _hook("figures").MARKER
     used = {}
@@ -131,7 +131,7 @@ def test_figure_markdown_points_at_the_site_s_figure():
 
 def test_closed_form_figures_render_with_captions_from_the_code():
     """Two figures made here (no simulation): a PNG, and a caption that carries the computed numbers."""
-    from amsv_blocks.analysis.studies.docs_figures import make_figure, render
+    from amsv_blocks.app.docs_figures import make_figure, render
     from amsv_blocks.planning import PAPER_POSES, plan_path
     from amsv_blocks.waves import fit_wave_filter
 
@@ -149,7 +149,7 @@ def test_closed_form_figures_render_with_captions_from_the_code():
 def test_figures_without_simulation_render(name):
     """The figures that need no simulation render here, so a change of the API they use fails a test, not
     only the site build (the simulated ones are made by every build)."""
-    from amsv_blocks.analysis.studies.docs_figures import render
+    from amsv_blocks.app.docs_figures import render
 
     png, caption = render(name, dpi=20)
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(caption) > 80
@@ -166,9 +166,9 @@ def test_api_pages_cover_every_public_module():
     for module in modules:  # every one of them imports (the pages document real modules)
         importlib.import_module(module)
     placed = {m: hook.area_of(m) for m in modules if m != "amsv_blocks"}
-    assert placed["amsv_blocks.vessel"] == "blocks" and placed["amsv_blocks.systems.case"] == "systems"
+    assert placed["amsv_blocks.vessel"] == "blocks" and placed["amsv_blocks.app.case"] == "systems"
     assert placed["amsv_blocks.analysis.studies.monte_carlo"] == "studies"
-    assert placed["amsv_blocks.results"] == "files" and placed["amsv_blocks.cli"] == "cli"
+    assert placed["amsv_blocks.app.results"] == "files" and placed["amsv_blocks.app.cli"] == "cli"
 
 
 @pytest.fixture(scope="module")
@@ -209,7 +209,7 @@ def test_built_api_pages_show_no_role_and_no_tracker_words(api_site):
 def test_built_api_pages_document_the_public_names_only(api_site):
     """A module's page has a heading for each name of its ``__all__`` and for no other module-level name."""
     hidden = 0
-    for module in ("amsv_blocks.systems.campaign", "amsv_blocks.systems.loops", "amsv_blocks.metrics",
+    for module in ("amsv_blocks.app.campaign", "amsv_blocks.systems.loops", "amsv_blocks.metrics",
                    "amsv_blocks.planning.spiral", "amsv_blocks.analysis.studies.fair_comparison"):
         mod = importlib.import_module(module)
         # public-looking functions defined here but left out of __all__ (planning.spiral has some)

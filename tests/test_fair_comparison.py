@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
-from amsv_blocks.analysis.steady_turn import feasible
+from amsv_blocks.steady_turn import feasible
 from amsv_blocks.analysis.studies import fair_campaign as fcamp
 from amsv_blocks.analysis.studies import fair_comparison as rep
 from amsv_blocks.analysis.studies import fair_protocol as fp
@@ -264,7 +264,7 @@ def test_feasible_path_holds_the_curvature_bound():
 def test_feasible_scenario_file_is_the_regime():
     from importlib.resources import files
 
-    from amsv_blocks.scenario_file import load_scenario
+    from amsv_blocks.app.scenario_file import load_scenario
 
     sf = load_scenario(files("amsv_blocks") / "data" / "scenarios" / "feasible.toml")
     assert sf.scenario.actuator_limits is True

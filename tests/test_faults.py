@@ -151,8 +151,8 @@ def test_fault_metrics_on_a_known_transient():
 
 
 def test_scenario_file_with_sensors_and_faults_round_trips():
-    from amsv_blocks.scenario_toml import parse_scenario, scenario_to_toml
-    from amsv_blocks.scenario_schema import ScenarioFileError
+    from amsv_blocks.app.scenario_toml import parse_scenario, scenario_to_toml
+    from amsv_blocks.app.scenario_schema import ScenarioFileError
 
     text = """
 [route]

@@ -19,9 +19,9 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from amsv_blocks import results
-from amsv_blocks.cli import main
-from amsv_blocks.scenario_toml import _toml_value
+from amsv_blocks.app import results
+from amsv_blocks.app.cli import main
+from amsv_blocks.app.scenario_toml import _toml_value
 
 BASE = {
     "route": {"waypoints": [[0, 0], [600, 100], [1100, 500]]},

@@ -165,7 +165,7 @@ ROUTE = ((0.0, 0.0, 0.0, 0.0), (1500.0, 0.0, 0.0, 0.0), (2700.0, 1200.0, math.pi
 def test_with_the_limits_on_a_route_is_planned_within_the_turns_the_ship_holds():
     import dataclasses
 
-    from amsv_blocks.analysis.steady_turn import route_kappa_max
+    from amsv_blocks.steady_turn import route_kappa_max
 
     free = Scenario(poses=ROUTE, u_cruise=2.25)
     held = dataclasses.replace(free, actuator_limits=True)
@@ -194,7 +194,7 @@ def test_poses_the_ship_cannot_join_name_the_leg_and_a_speed_that_would():
 
 
 def test_amsv_validate_says_which_leg_and_what_speed(tmp_path, capsys):
-    from amsv_blocks.cli import main
+    from amsv_blocks.app.cli import main
 
     f = tmp_path / "tight.toml"
     f.write_text('[route]\nposes = [[0, 0, 0], [1000, 0, 0], [1500, 400, 90]]\n'

@@ -16,16 +16,16 @@ import time
 
 import pytest
 
-from amsv_blocks import results
-from amsv_blocks.cli import main
-from amsv_blocks.systems import campaign as cp
+from amsv_blocks.app import results
+from amsv_blocks.app.cli import main
+from amsv_blocks.app import campaign as cp
 from test_cli import SMALL
 
 
 def _start(args, tmp_path) -> subprocess.Popen:
     env = {**os.environ, "MPLBACKEND": "Agg"}
     log = open(tmp_path / f"log-{time.monotonic_ns()}.txt", "w")
-    return subprocess.Popen([sys.executable, "-m", "amsv_blocks.cli", *args], stdout=log, stderr=subprocess.STDOUT,
+    return subprocess.Popen([sys.executable, "-m", "amsv_blocks.app.cli", *args], stdout=log, stderr=subprocess.STDOUT,
                             env=env, cwd=tmp_path, start_new_session=True)
 
 

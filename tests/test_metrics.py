@@ -241,7 +241,7 @@ def test_power_shares_partition_the_variance(n, scale, seed):
 
 def test_one_at_the_limit_for_metrics_json_the_tables_and_the_campaign():
     # a hand count: a yaw moment held at 99.5 % of 7.8e6 N m for 3 of 10 samples, one at 98.9 %, one at -100 %
-    from amsv_blocks import results
+    from amsv_blocks.app import results
 
     lim = 7.8e6
     tau_r = np.array([0.995, 0.995, 0.995, 0.989, -1.0, 0.2, 0.0, -0.5, 0.3, 0.1]) * lim

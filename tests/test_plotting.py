@@ -11,8 +11,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from amsv_blocks.avoidance import CircleObstacle, ObstacleSet, PolygonObstacle
-from amsv_blocks.plotting import SHIP_BEAM_M, SHIP_LENGTH_M, hull_polygon, plot_time_series, plot_track
-from amsv_blocks.results import RunData
+from amsv_blocks.app.plotting import SHIP_BEAM_M, SHIP_LENGTH_M, hull_polygon, plot_time_series, plot_track
+from amsv_blocks.app.results import RunData
 
 matplotlib.use("Agg")
 

@@ -384,14 +384,3 @@ def test_track_clearance_rejects_bad_tracks():
     with pytest.raises(ValueError, match="clearance"):
         track_clearance([0.0], [0.0], "not a field")
     assert track_clearance([0.0, 10.0], [0.0, 0.0], ObstacleSet()).clearance == math.inf
-
-
-def test_moved_names_stay_importable():
-    import amsv_blocks.avoidance as av
-    from amsv_blocks.avoidance import replan
-    from amsv_blocks.systems import online
-
-    assert av.run_online is online.run_online and replan.run_online is online.run_online
-    assert replan.plan_on_map is av.plan_on_map and replan.path_clearance is av.path_clearance
-    with pytest.raises(AttributeError):
-        replan.no_such_name  # noqa: B018

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from amsv_blocks import results
+from amsv_blocks.app import results
 from amsv_blocks.avoidance import CircleObstacle, ObstacleSet
 
 

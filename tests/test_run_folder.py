@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from amsv_blocks import results
-from amsv_blocks.cli import main
+from amsv_blocks.app import results
+from amsv_blocks.app.cli import main
 
 from test_cli import SMALL
 

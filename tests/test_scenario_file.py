@@ -10,7 +10,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from amsv_blocks.scenario_file import (
+from amsv_blocks.app.scenario_file import (
     ScenarioFileError,
     builtin_scenario,
     load_scenario,
@@ -298,7 +298,7 @@ def test_round_trip_through_toml(pts, hs, seed, cur, cur_dir, speed, law, circle
     ids=["ilos-gain", "nav-noise-density"],
 )
 def test_run_case_equals_run_scenario_on_the_route_without_obstacles(tables):
-    from amsv_blocks.scenario_file import run_case
+    from amsv_blocks.app.scenario_file import run_case
     from amsv_blocks.systems.run import run_scenario
 
     sf = parse_scenario(doc(**tables))
@@ -316,7 +316,7 @@ def test_guidance_refuses_keys_with_their_own_place():
 
 
 def test_progress_run_in_pieces_is_the_same_run():
-    from amsv_blocks.scenario_file import run_case
+    from amsv_blocks.app.scenario_file import run_case
 
     sf = parse_scenario(doc(run={"duration": 120.0}, obstacles=[{"circle": [300, 340, 20]}]))
     a = run_case(sf)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from amsv_blocks.analysis import steady_turn as stt
+from amsv_blocks import steady_turn as stt
 from amsv_blocks.simulate import simulate
 from amsv_blocks.vessel import DEFAULT_PARAMS as VP
 from amsv_blocks.vessel import vessel_block

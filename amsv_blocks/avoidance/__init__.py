@@ -71,16 +71,5 @@ __all__ = [
     "track_clearance",
     "TrackClearance",
     "check_targets",
-    "run_online",
-    "OnlineResult",
 ]
 
-
-def __getattr__(name):
-    # the closed loop lives in amsv_blocks.systems.online; imported on first use so that
-    # planning code does not pull in the loops
-    if name in ("run_online", "OnlineResult"):
-        from amsv_blocks.systems import online
-
-        return getattr(online, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

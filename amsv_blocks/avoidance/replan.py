@@ -45,7 +45,6 @@ import numpy as np
 from amsv_blocks.avoidance import lattice as _lattice
 from amsv_blocks.avoidance import smoother as _smoother
 from amsv_blocks.avoidance.astar import AStarResult, lattice_astar
-from amsv_blocks.avoidance.clearance import check_targets, path_clearance  # noqa: F401 (re-exported)
 from amsv_blocks.avoidance.obstacles import AvoidanceError
 from amsv_blocks.avoidance.refit import refit_direct, refit_g2
 from amsv_blocks.planning import ReferencePath, concatenate
@@ -386,17 +385,3 @@ class LocalReplanner:
                         "replan": ms(t0, t4), "splice": ms(t4, t5), "total": ms(t0, t5)},
         )
 
-
-def __getattr__(name):
-    # run_online and OnlineResult moved to amsv_blocks.systems.online (they build and simulate
-    # loops), plan_around and plan_on_map to amsv_blocks.avoidance.route; kept reachable here
-    # so existing imports keep working
-    if name in ("run_online", "OnlineResult"):
-        from amsv_blocks.systems import online
-
-        return getattr(online, name)
-    if name in ("plan_around", "plan_on_map"):
-        from amsv_blocks.avoidance import route
-
-        return getattr(route, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

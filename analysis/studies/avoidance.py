@@ -38,7 +38,10 @@ from amsv_blocks.avoidance.lattice import build_lattice
 from amsv_blocks.avoidance.astar import lattice_astar
 from amsv_blocks.avoidance.maps import BUILTIN_MAPS, load_map
 from amsv_blocks.avoidance.obstacles import ObstacleSet
-from amsv_blocks.avoidance.replan import LocalReplanner, path_clearance, plan_on_map, run_online
+from amsv_blocks.avoidance.clearance import path_clearance
+from amsv_blocks.avoidance.replan import LocalReplanner
+from amsv_blocks.avoidance.route import plan_on_map
+from amsv_blocks.systems.online import run_online
 
 __all__ = [
     "ONE_OBSTACLE",

@@ -288,7 +288,7 @@ def _finite_mean(values) -> float:
 def _figure_region(out: pathlib.Path) -> pathlib.Path:
     import matplotlib.pyplot as plt
 
-    from amsv_blocks.analysis.steady_turn import plot_feasible_region
+    from amsv_blocks.steady_turn import plot_feasible_region
 
     fig = plot_feasible_region(points={"paper (3 m/s, 213 m)": (3.0, 1.0 / 213.0),
                                        f"feasible ({fp.FEASIBLE.u_cruise} m/s, {1 / fp.FEASIBLE.kappa_max:.0f} m)":

@@ -1,7 +1,7 @@
 """mkdocs hook: the pages' figures, computed from the package at build time.
 
 A page asks for a figure with a line ``<!-- figure: NAME -->``, NAME a key of
-``amsv_blocks.analysis.studies.docs_figures.FIGURES``. When the build
+``amsv_blocks.app.docs_figures.FIGURES``. When the build
 starts, the hook runs that module in a process of its own (short runs on
 the compiled backend, the shipped tuning data, closed-form results), so the
 figures are computed while mkdocs executes the notebooks and renders the
@@ -54,7 +54,7 @@ def wanted(docs_dir) -> list[str]:
 
 def on_config(config):
     """Start computing the figures the pages ask for, in a process of its own."""
-    from amsv_blocks.analysis.studies import docs_figures
+    from amsv_blocks.app import docs_figures
 
     names = wanted(config["docs_dir"])
     unknown = [n for n in names if n not in docs_figures.FIGURES]
@@ -68,7 +68,7 @@ def on_config(config):
         old.unlink()
     env = {**os.environ, "MPLBACKEND": "Agg"}
     log_file = open(OUT / "figures.log", "w")  # noqa: SIM115 (closed in on_env)
-    proc = subprocess.Popen([sys.executable, "-m", "amsv_blocks.analysis.studies.docs_figures", "--out",
+    proc = subprocess.Popen([sys.executable, "-m", "amsv_blocks.app.docs_figures", "--out",
                              str(OUT / "figures"), *names], stdout=log_file, stderr=subprocess.STDOUT, env=env, cwd=str(ROOT))
     _state.update(names=names, proc=proc, log=log_file, t0=time.perf_counter(),
                   alts={n: (docs_figures.FIGURES[n].__doc__ or n).strip().splitlines()[0] for n in names})

@@ -6,7 +6,7 @@ compiled backend, the shipped tuning data, closed-form results) and a
 caption that says what to see, with its numbers taken from the same
 computation. The mkdocs hook ``docs/hooks/figures.py`` runs ``main`` in a
 process of its own while the site builds (``python -m
-amsv_blocks.analysis.studies.docs_figures --out DIR [NAME ...]`` writes
+amsv_blocks.app.docs_figures --out DIR [NAME ...]`` writes
 ``NAME.png`` and ``captions.json``) and puts each figure where a page asks
 for it with ``<!-- figure: NAME -->``. ``render`` returns one figure's PNG
 bytes without writing anything.
@@ -95,7 +95,7 @@ def avoidance():
     """A built-in map planned around: the global path and the avoided route."""
     from amsv_blocks.avoidance import DEFAULT_PARAMS, load_map, plan_on_map
     from amsv_blocks.planning import plan_path
-    from amsv_blocks.plotting import plot_obstacles
+    from amsv_blocks.app.plotting import plot_obstacles
 
     plt = _plt()
     scenario = load_map("island")
@@ -351,7 +351,7 @@ def analysis():
 
 def steady_turn():
     """The feasible (speed, curvature) region of steady turns under the supply vessel's thrusters."""
-    from amsv_blocks.analysis.steady_turn import plot_feasible_region
+    from amsv_blocks.steady_turn import plot_feasible_region
 
     fig = plot_feasible_region(points={"paper (3 m/s, 213 m)": (3.0, 1.0 / 213.0),
                                        "feasible (2.25 m/s, 300 m)": (2.25, 1.0 / 300.0)})
@@ -364,7 +364,7 @@ def steady_turn():
 
 def low_sideslip():
     """Steady-turn sideslip of the diagonal model against turn radius, per speed."""
-    from amsv_blocks.analysis.steady_turn import steady_turn_diagonal
+    from amsv_blocks.steady_turn import steady_turn_diagonal
 
     plt = _plt()
     radius = np.linspace(150.0, 1500.0, 200)

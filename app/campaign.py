@@ -33,7 +33,7 @@ says how many rows it reused (``DataFrame.attrs["reused"]``) and, with
 ``keep_other_rows=False``, how many rows of other tasks it dropped
 (``attrs["discarded"]``). The table's metadata (``metadata=``: Parquet
 schema metadata, or a ``.json`` beside a CSV, as
-``amsv_blocks.results.write_table`` stores it) records what it came
+``amsv_blocks.app.results.write_table`` stores it) records what it came
 from, e.g. the scenario's hash and TOML text, and its ``status``:
 ``interrupted`` while rows are pending, ``ok`` or ``diverged`` at the end.
 
@@ -121,7 +121,7 @@ class Task:
         gains : Mapping, optional
             Gain name -> value.
         scenario : str
-            The scenario's content hash (``amsv_blocks.scenario_toml.scenario_hash``):
+            The scenario's content hash (``amsv_blocks.app.scenario_toml.scenario_hash``):
             with it the row is keyed by content, not by the regime label.
         step : float, optional
             The RK4 step (s), part of the key.
@@ -310,9 +310,9 @@ def write_table(df, path, metadata: Mapping | None = None) -> None:
     path : str or Path
         ``*.parquet`` (pyarrow) or ``*.csv``.
     metadata : Mapping, optional
-        JSON-able description stored with the table (``amsv_blocks.results.write_table``).
+        JSON-able description stored with the table (``amsv_blocks.app.results.write_table``).
     """
-    from amsv_blocks import results
+    from amsv_blocks.app import results
 
     path = Path(path)
     fmt = _format(path)
@@ -332,7 +332,7 @@ def read_metadata(path) -> dict:
     -------
     dict
     """
-    from amsv_blocks import results
+    from amsv_blocks.app import results
 
     path = Path(path)
     _format(path)

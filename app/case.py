@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from amsv_blocks.scenario_schema import ScenarioFile, ScenarioFileError
+from amsv_blocks.app.scenario_schema import ScenarioFile, ScenarioFileError
 from amsv_blocks.simulate import SimulationDiverged
 
-from .run import run_scenario
+from amsv_blocks.systems.run import run_scenario
 
 __all__ = ["PlannedRoute", "plan_route", "actuator_limits", "run_case", "CaseCheck", "check_case", "route_end_time",
            "MEMORY_COPIES", "METRIC_SIGNALS"]
@@ -87,7 +87,9 @@ def plan_route(sf: ScenarioFile) -> PlannedRoute:
     try:  # the avoidance package's own names (older layouts keep them in its replan module)
         from amsv_blocks.avoidance import LocalReplanner, check_targets, plan_around
     except ImportError:
-        from amsv_blocks.avoidance.replan import LocalReplanner, check_targets, plan_around
+        from amsv_blocks.avoidance.clearance import check_targets
+        from amsv_blocks.avoidance.replan import LocalReplanner
+        from amsv_blocks.avoidance.route import plan_around
 
     global_path = sf.global_path()
     field = sf.obstacle_field()
@@ -205,9 +207,9 @@ def check_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, available
         The first problem found, naming the file, the key and the value.
     """
     from amsv_blocks.metrics import MIN_WINDOW_S
-    from amsv_blocks.scenario_schema import _Where
+    from amsv_blocks.app.scenario_schema import _Where
 
-    from .loops import build_loop
+    from amsv_blocks.systems.loops import build_loop
 
     where = _Where(sf.source)
     sc = sf.scenario

@@ -9,7 +9,7 @@
 * ``plot_time_series``: cross-track and along-track errors, heading
   error, surge force and yaw moment against their limits (dashed).
 * ``hull_polygon``: the outline of the hull, ``length`` by ``beam``,
-  at a pose (bow pointed), used by both and by ``amsv_blocks.animation``.
+  at a pose (bow pointed), used by both and by ``amsv_blocks.app.animation``.
 
 The supply vessel of the model is 76.2 m long (MSS ``supply.m``); the model
 gives no beam, so the outline uses 18.8 m (a length-beam ratio of about 4,

@@ -410,7 +410,7 @@ def write_manifest(folder, *, status: str, reason: str = "", scenario_hash: str 
     reason : str
         Why, for any status but ``ok`` (one line).
     scenario_hash : str, optional
-        The scenario's content hash (``amsv_blocks.scenario_toml.scenario_hash``).
+        The scenario's content hash (``amsv_blocks.app.scenario_toml.scenario_hash``).
     extra : Mapping, optional
         More JSON-able entries (the command, the seed, ...).
 

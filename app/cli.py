@@ -13,12 +13,12 @@ Algorithm 1, then around the obstacles), simulates the case
 (``run_case``), and writes into ``DIR``:
 ``track.png`` (the track over the obstacles, the planned path, the ship's
 outline), ``timeseries.png`` (errors and actuator use against the limits),
-``timeseries.parquet`` (every signal by name; ``amsv_blocks.results``),
+``timeseries.parquet`` (every signal by name; ``amsv_blocks.app.results``),
 ``metrics.json``, ``path.json``, ``scenario.toml`` (the case as validated,
 every default written out) and, with ``--animate``, ``animation.gif``
 (``.mp4`` with ``--mp4`` when ffmpeg is present).
 
-The folder is written as one unit (``amsv_blocks.results.run_folder``):
+The folder is written as one unit (``amsv_blocks.app.results.run_folder``):
 a temporary folder beside ``DIR``, moved into place when complete, with a
 ``manifest.json`` (files and checksums, the scenario's content hash, the
 package version, the status ``ok``, ``diverged`` or ``invalid`` and its
@@ -163,7 +163,7 @@ def _one_line(text) -> str:
 
 
 def _cmd_validate(args) -> int:
-    from amsv_blocks.scenario_file import check_case, load_scenario
+    from amsv_blocks.app.scenario_file import check_case, load_scenario
 
     sf = load_scenario(args.file)
     chk = check_case(sf)
@@ -177,7 +177,7 @@ def _cmd_validate(args) -> int:
 def _write_plan(sf, route, out: pathlib.Path) -> list[pathlib.Path]:
     import matplotlib.pyplot as plt
 
-    from amsv_blocks.plotting import plot_obstacles
+    from amsv_blocks.app.plotting import plot_obstacles
 
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "path.json"]
@@ -199,8 +199,8 @@ def _write_plan(sf, route, out: pathlib.Path) -> list[pathlib.Path]:
 
 
 def _cmd_plan(args) -> int:
-    from amsv_blocks import results
-    from amsv_blocks.scenario_file import load_scenario, plan_route, scenario_hash
+    from amsv_blocks.app import results
+    from amsv_blocks.app.scenario_file import load_scenario, plan_route, scenario_hash
 
     sf = load_scenario(args.file)
     out = pathlib.Path(args.out)
@@ -218,9 +218,9 @@ def _cmd_run(args) -> int:
     import matplotlib.pyplot as plt
     from tqdm.auto import tqdm
 
-    from amsv_blocks import results
-    from amsv_blocks.plotting import plot_time_series, plot_track
-    from amsv_blocks.scenario_file import (
+    from amsv_blocks.app import results
+    from amsv_blocks.app.plotting import plot_time_series, plot_track
+    from amsv_blocks.app.scenario_file import (
         actuator_limits,
         check_case,
         dump_scenario,
@@ -229,7 +229,7 @@ def _cmd_run(args) -> int:
         scenario_hash,
     )
     from amsv_blocks.simulate import SimulationDiverged
-    from amsv_blocks.systems.case import route_end_time
+    from amsv_blocks.app.case import route_end_time
 
     sf = load_scenario(args.file)
     if args.seed is not None:
@@ -286,7 +286,7 @@ def _cmd_run(args) -> int:
             bar.update(1)
 
             if args.animate:
-                from amsv_blocks.animation import animate_run, save_animation
+                from amsv_blocks.app.animation import animate_run, save_animation
 
                 bar.set_postfix_str("animation")
                 frames = args.frames if (args.frames or args.stride) else 150
@@ -351,7 +351,7 @@ def _case_and_route(file: str, digest: str | None = None):
     With ``digest`` the file's content hash (seed aside) must be it: a file
     edited under a running campaign is refused, not run.
     """
-    from amsv_blocks.scenario_file import load_scenario, plan_route, scenario_hash
+    from amsv_blocks.app.scenario_file import load_scenario, plan_route, scenario_hash
 
     sf = load_scenario(file)
     if digest is not None and scenario_hash(sf, ignore_seed=True) != digest:
@@ -362,7 +362,7 @@ def _case_and_route(file: str, digest: str | None = None):
 def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | None = None) -> dict:
     """One campaign row: the scenario file ``regime`` run with noise seed ``seed``.
 
-    The run function of ``amsv_blocks.systems.campaign.run_campaign``
+    The run function of ``amsv_blocks.app.campaign.run_campaign``
     for ``amsv campaign``: the task's *regime* label is the scenario file's
     path, its *law* the file's guidance law.
 
@@ -383,7 +383,7 @@ def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | N
     Returns
     -------
     dict
-        The scalar metrics of ``amsv_blocks.results.run_metrics``
+        The scalar metrics of ``amsv_blocks.app.results.run_metrics``
         (``None`` as NaN), ``diverged = False`` and ``status`` (``ok``, or
         ``invalid`` with its ``diverged_reason`` when the ship reached the
         route's end).
@@ -393,9 +393,9 @@ def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | N
     ValueError
         ``law`` is not the file's guidance law, or the file's content changed.
     """
-    from amsv_blocks import results
-    from amsv_blocks.scenario_file import actuator_limits, run_case
-    from amsv_blocks.systems.case import route_end_time
+    from amsv_blocks.app import results
+    from amsv_blocks.app.scenario_file import actuator_limits, run_case
+    from amsv_blocks.app.case import route_end_time
 
     sf, route = _case_and_route(regime, scenario_hash)
     if law != sf.guidance:
@@ -413,8 +413,8 @@ def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | N
 
 def _cmd_campaign(args) -> int:
     from amsv_blocks import __version__
-    from amsv_blocks.scenario_file import check_case, load_scenario, scenario_hash, scenario_to_toml
-    from amsv_blocks.systems import campaign
+    from amsv_blocks.app.scenario_file import check_case, load_scenario, scenario_hash, scenario_to_toml
+    from amsv_blocks.app import campaign
 
     sf = load_scenario(args.file)
     seeds = parse_seeds(args.seeds)
@@ -569,7 +569,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _report(cmd, "error: out of memory: shorten [run] duration or enlarge [run] dt", debug)
         return EXIT_USAGE
     except (ValueError, OSError) as exc:  # ScenarioFileError, RunFolderError, a bad --out, a missing file, ...
-        from amsv_blocks.results import RunFolderError
+        from amsv_blocks.app.results import RunFolderError
 
         text = str(exc) if not isinstance(exc, OSError) or not exc.filename else \
             f"{exc.filename}: {exc.strerror or exc}"

@@ -1,11 +1,11 @@
 """The scenario file's schema and its validation: tables, keys, types, ranges, and the parsed case.
 
 ``SCHEMA`` lists every table and key of the format
-(``amsv_blocks.scenario_file`` describes them with their units and
+(``amsv_blocks.app.scenario_file`` describes them with their units and
 defaults); the ``_check_*`` functions type- and range-check a value against
 its ``Key`` and raise a ``ScenarioFileError`` naming the file, the
 key and the value. ``ScenarioFile`` is the validated case that
-``amsv_blocks.scenario_toml`` reads and writes.
+``amsv_blocks.app.scenario_toml`` reads and writes.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ import pathlib
 
 import numpy as np
 
-from amsv_blocks.plotting import hull_polygon, plot_obstacles
+from amsv_blocks.app.plotting import hull_polygon, plot_obstacles
 
 __all__ = ["frame_indices", "animate_run", "save_animation"]
 

@@ -63,16 +63,16 @@ file, ``parse_scenario`` a TOML string or a mapping, and
 file round-trips: ``parse_scenario(scenario_to_toml(sf)) == sf``).
 
 This module gathers the names of three, each of one job:
-``amsv_blocks.scenario_schema`` (the schema, its checks and the
-``ScenarioFile``), ``amsv_blocks.scenario_toml`` (reading and writing
-TOML, the shipped files) and ``amsv_blocks.systems.case`` (planning a
+``amsv_blocks.app.scenario_schema`` (the schema, its checks and the
+``ScenarioFile``), ``amsv_blocks.app.scenario_toml`` (reading and writing
+TOML, the shipped files) and ``amsv_blocks.app.case`` (planning a
 file's route and running its case).
 """
 
 from __future__ import annotations
 
-from amsv_blocks.scenario_schema import SCHEMA, Key, ScenarioFile, ScenarioFileError, guidance_laws, vessel_models
-from amsv_blocks.scenario_toml import (
+from amsv_blocks.app.scenario_schema import SCHEMA, Key, ScenarioFile, ScenarioFileError, guidance_laws, vessel_models
+from amsv_blocks.app.scenario_toml import (
     builtin_scenario,
     dump_scenario,
     load_scenario,
@@ -81,7 +81,7 @@ from amsv_blocks.scenario_toml import (
     scenario_hash,
     scenario_to_toml,
 )
-from amsv_blocks.systems.case import CaseCheck, PlannedRoute, actuator_limits, check_case, plan_route, run_case
+from amsv_blocks.app.case import CaseCheck, PlannedRoute, actuator_limits, check_case, plan_route, run_case
 
 __all__ = [
     "SCHEMA",

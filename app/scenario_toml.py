@@ -18,7 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from amsv_blocks.scenario_schema import (
+from amsv_blocks.app.scenario_schema import (
     SCHEMA,
     ScenarioFile,
     ScenarioFileError,
