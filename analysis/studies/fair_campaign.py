@@ -4,8 +4,8 @@ Tuning (``tune_regimes``, ``--tune``): every law, in each regime asked,
 by ``analysis.tuning.tune_global`` over its dimensionless gain space
 (``fair_protocol.GAIN_SPACES``): a 25-point log grid over the box, then
 Nelder-Mead from the best grid point, ``DEFAULT_BUDGET`` evaluations in
-all, each one tracking run per training seed (``TRAIN_T_S`` long: the
-warm-up and the first two turns), batched (``fair_scoring.run_batch``: the
+all, each one whole tracking run per training seed (``TRAIN_T_S``: the
+warm-up and every turn, as the held-out runs are scored), batched (``fair_scoring.run_batch``: the
 grid's 50 runs share one compiled kernel). The file records per regime the
 protocol its gains were tuned under: a regime tuned under an earlier
 protocol is carried, marked, until it is tuned again.
@@ -36,14 +36,15 @@ from . import fair_scoring as fs
 __all__ = ["PROTOCOL_VERSION", "DEFAULT_BUDGET", "GRID_SIZE", "TRAIN_T_S", "protocol", "train_terms",
            "tune_regimes", "merge_gains", "heldout_cases", "run_heldout"]
 
-#: Version of the protocol below (1: Nelder-Mead from a fixed start on the whole run, absolute boxes).
-PROTOCOL_VERSION = 2
+#: Version of the protocol below (1: Nelder-Mead from a fixed start on the whole run, absolute boxes;
+#: 2: this one on 1800 s training runs, whose laws then lost the path on later turns of held-out seas).
+PROTOCOL_VERSION = 3
 #: Evaluations per law and regime, the grid's included.
 DEFAULT_BUDGET = 36
 #: Points of the global stage's log grid (5 x 5 for two gains, 25 along one).
 GRID_SIZE = 25
-#: Training runs' length (s): the warm-up and the first two turns of the feasible path.
-TRAIN_T_S = 1800.0
+#: Training runs' length (s; None: the whole tracking run, every turn of the path).
+TRAIN_T_S = None
 
 
 def protocol(train_seeds=fp.TRAIN_SEEDS, heldout_seeds=fp.HELDOUT_SEEDS, budget: int = DEFAULT_BUDGET,

@@ -288,7 +288,7 @@ def _finite_mean(values) -> float:
 def _figure_region(out: pathlib.Path) -> pathlib.Path:
     import matplotlib.pyplot as plt
 
-    from amsv_blocks.analysis.steady_turn import plot_feasible_region
+    from amsv_blocks.steady_turn import plot_feasible_region
 
     fig = plot_feasible_region(points={"paper (3 m/s, 213 m)": (3.0, 1.0 / 213.0),
                                        f"feasible ({fp.FEASIBLE.u_cruise} m/s, {1 / fp.FEASIBLE.kappa_max:.0f} m)":
@@ -471,7 +471,7 @@ def main(argv=None) -> None:
     if args.tune:
         t0 = time.perf_counter()
         data = fcamp.tune_regimes(args.budget, laws=args.laws or fp.LAWS, regimes=args.regimes or fp.REGIMES,
-                                  t_final=args.t_final or fcamp.TRAIN_T_S, threads=args.threads, log=log)
+                                  t_final=args.t_final if args.t_final else fcamp.TRAIN_T_S, threads=args.threads, log=log)
         if pathlib.Path(args.gains).exists():
             data = fcamp.merge_gains(fp.load_gains(args.gains), data)
         path = fp.write_gains(data, args.gains)
