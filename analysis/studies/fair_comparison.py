@@ -471,7 +471,7 @@ def main(argv=None) -> None:
     if args.tune:
         t0 = time.perf_counter()
         data = fcamp.tune_regimes(args.budget, laws=args.laws or fp.LAWS, regimes=args.regimes or fp.REGIMES,
-                                  t_final=args.t_final or fcamp.TRAIN_T_S, threads=args.threads, log=log)
+                                  t_final=args.t_final if args.t_final else fcamp.TRAIN_T_S, threads=args.threads, log=log)
         if pathlib.Path(args.gains).exists():
             data = fcamp.merge_gains(fp.load_gains(args.gains), data)
         path = fp.write_gains(data, args.gains)
