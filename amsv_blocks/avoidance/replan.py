@@ -45,6 +45,7 @@ import numpy as np
 from amsv_blocks.avoidance import lattice as _lattice
 from amsv_blocks.avoidance import smoother as _smoother
 from amsv_blocks.avoidance.astar import AStarResult, lattice_astar
+from amsv_blocks.avoidance.clearance import path_clearance
 from amsv_blocks.avoidance.obstacles import AvoidanceError
 from amsv_blocks.avoidance.refit import refit_direct, refit_g2
 from amsv_blocks.planning import ReferencePath, concatenate
