@@ -306,7 +306,8 @@ def test_filtered_regime_runs_the_filters_at_the_scenario_step():
 def test_tuned_gains_beat_an_independent_coarse_grid_on_held_out_seas(law):
     """A 5 x 3 log grid inside the box, offset from the tuning's grid, on two held-out seas and the whole
     tracking run: no point of it has a lower mean tracking cost than the stored tuned gains (2 % for the
-    seas' noise). About 4 minutes per law on a shared 2-core machine."""
+    seas' noise). 32 whole tracking runs a law: 146 s of CPU for the five laws (kernels cached), 15 min of
+    wall time on the loaded 2-core machine."""
     stored = fp.load_gains()["regimes"]["feasible"][law]
     assert stored.get("protocol_version") == fcamp.PROTOCOL_VERSION, "feasible not tuned under this protocol"
     space = fp.GAIN_SPACES[law]
