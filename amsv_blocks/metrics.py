@@ -86,6 +86,7 @@ __all__ = [
     "mean_abs_rate",
     "power_fraction",
     "mechanical_work",
+    "channel_metrics",
     "actuator_metrics",
 ]
 
@@ -507,6 +508,67 @@ ACTUATOR_METRIC_KEYS = {
 }
 
 
+def channel_metrics(
+    t,
+    tau,
+    tau_max=math.inf,
+    f_high=2.0,
+    band=(0.05, 0.3),
+    limit_rtol=AT_LIMIT_RTOL,
+    deadband=0.0,
+    t_start=None,
+    t_end=None,
+) -> dict:
+    """Effort and wear of one actuator over a window (module docstring).
+
+    Parameters
+    ----------
+    t : array_like
+        Uniform time grid (s).
+    tau : array_like
+        The applied force (N) or moment (N m).
+    tau_max : float
+        The actuator's limit (N, N m); ``inf`` = none (time at the limit 0).
+    f_high : float
+        Frequency (Hz) above which the power share is reported (default 2 Hz).
+    band : tuple of float
+        Frequency band (Hz) of the second power share (default 0.05-0.3 Hz,
+        the wave band).
+    limit_rtol : float
+        Relative tolerance of "at the limit" (default ``AT_LIMIT_RTOL``, 1 %).
+    deadband : float
+        Dead band of the sign-change count (units of ``tau``; default 0).
+    t_start, t_end : float, optional
+        Evaluation window (defaults: the whole signal).
+
+    Returns
+    -------
+    dict
+        ``rms``, ``peak``, ``at_limit_frac``, ``sign_changes_per_min``,
+        ``rate_mean``, ``power_above_f_high_frac``, ``power_band_frac``
+        (the keys of ``ACTUATOR_METRIC_KEYS`` without the ``{a}_`` prefix); floats.
+
+    Raises
+    ------
+    ValueError
+        A signal not finite, a non-uniform grid, a bad window, limit, band
+        or tolerance (named).
+    """
+    f_high = check_positive("f_high", f_high)
+    if len(band) != 2:
+        raise ValueError(f"band must be (f_low, f_high) in Hz, got {band!r}")
+    peak, rms = window_max_rms(t, tau, t_start, t_end)
+    return {
+        "rms": rms,
+        "peak": peak,
+        "at_limit_frac": time_at_limit_fraction(t, tau, tau_max, limit_rtol, t_start, t_end),
+        "sign_changes_per_min": sign_changes_per_minute(t, tau, deadband, t_start, t_end),
+        "rate_mean": mean_abs_rate(t, tau, t_start, t_end),
+        "power_above_f_high_frac": power_fraction(t, tau, f_high, math.inf, t_start, t_end),
+        "power_band_frac": power_fraction(t, tau, band[0], band[1], t_start, t_end),
+    }
+
+
 def actuator_metrics(
     t,
     tau_u,
@@ -523,7 +585,7 @@ def actuator_metrics(
     t_start=None,
     t_end=None,
 ) -> dict:
-    """Effort and wear of both actuators over a window (module docstring).
+    """Effort and wear of both actuators over a window: ``channel_metrics`` of each, and the work.
 
     Parameters
     ----------
@@ -560,18 +622,9 @@ def actuator_metrics(
         Signals of different lengths, not finite, a non-uniform grid, a bad
         window, limit, band or tolerance (named).
     """
-    f_high = check_positive("f_high", f_high)
-    if len(band) != 2:
-        raise ValueError(f"band must be (f_low, f_high) in Hz, got {band!r}")
     out = {}
     for name, sig, lim, db in (("tau_u", tau_u, tau_u_max, deadband_u), ("tau_r", tau_r, tau_r_max, deadband_r)):
-        peak, rms = window_max_rms(t, sig, t_start, t_end)
-        out[f"{name}_rms"] = rms
-        out[f"{name}_peak"] = peak
-        out[f"{name}_at_limit_frac"] = time_at_limit_fraction(t, sig, lim, limit_rtol, t_start, t_end)
-        out[f"{name}_sign_changes_per_min"] = sign_changes_per_minute(t, sig, db, t_start, t_end)
-        out[f"{name}_rate_mean"] = mean_abs_rate(t, sig, t_start, t_end)
-        out[f"{name}_power_above_f_high_frac"] = power_fraction(t, sig, f_high, math.inf, t_start, t_end)
-        out[f"{name}_power_band_frac"] = power_fraction(t, sig, band[0], band[1], t_start, t_end)
+        m = channel_metrics(t, sig, lim, f_high, band, limit_rtol, db, t_start, t_end)
+        out.update({f"{name}_{k}": v for k, v in m.items()})
     out["work_J"] = mechanical_work(t, tau_u, tau_r, u, r, t_start, t_end)
     return out

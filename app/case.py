@@ -24,7 +24,7 @@ from amsv_blocks.simulate import SimulationDiverged
 
 from amsv_blocks.systems.run import run_scenario
 
-__all__ = ["PlannedRoute", "plan_route", "actuator_limits", "run_case", "CaseCheck", "check_case", "route_end_time",
+__all__ = ["PlannedRoute", "plan_route", "run_case", "CaseCheck", "check_case", "route_end_time",
            "MEMORY_COPIES", "METRIC_SIGNALS"]
 
 #: Peak memory of a run over the bare size of its signals (float64, every sample of every output
@@ -104,31 +104,6 @@ def plan_route(sf: ScenarioFile) -> PlannedRoute:
         raise ScenarioFileError(f"{sf.source}: [[obstacles]] cannot be avoided"
                                 f"{' (' + reason + ')' if reason else ''}: {exc}") from None
     return PlannedRoute(path, global_path, field, list(replans), rp.d_safe)
-
-
-def actuator_limits(sf: ScenarioFile) -> dict:
-    """The surge-force and yaw-moment limits of a case (``inf`` when off).
-
-    Parameters
-    ----------
-    sf : ScenarioFile
-        The case.
-
-    Returns
-    -------
-    dict
-        ``{"tau_u_max": N, "tau_r_max": N m}``: the supply vessel's thrusters
-        (``amsv_blocks.surge.SUPPLY_TAU_U_MAX``,
-        ``amsv_blocks.heading.SUPPLY_TAU_R_MAX``) with ``actuator_limits``,
-        else the file's own values or ``inf``.
-    """
-    from amsv_blocks.heading import SUPPLY_TAU_R_MAX
-    from amsv_blocks.surge import SUPPLY_TAU_U_MAX
-
-    params = sf.loop_params()
-    on = bool(sf.actuator_limits)
-    return {"tau_u_max": float(params.get("tau_u_max", SUPPLY_TAU_U_MAX if on else math.inf)),
-            "tau_r_max": float(params.get("tau_r_max", SUPPLY_TAU_R_MAX if on else math.inf))}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -325,9 +300,8 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     route, t_final = check.route, check.t_final_s
     # the run's own window (an automatic one is known only now the route is)
     sc = dataclasses.replace(sf.scenario, steady_start_s=check.steady_start_s)
-    limits = {k: v for k, v in actuator_limits(sf).items() if math.isfinite(v)}
     try:
-        return run_scenario(sc.guidance, sc, t_final=t_final, seed=seed, params={**limits, **dict(params or {})},
+        return run_scenario(sc.guidance, sc, t_final=t_final, seed=seed, params=dict(params or {}) or None,
                             path=route.path, vessel=vessel, progress=progress)
     except SimulationDiverged as exc:
         exc.add_note(f"{sf.source}")

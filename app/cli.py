@@ -221,7 +221,6 @@ def _cmd_run(args) -> int:
     from amsv_blocks.app import results
     from amsv_blocks.app.plotting import plot_time_series, plot_track
     from amsv_blocks.app.scenario_file import (
-        actuator_limits,
         check_case,
         dump_scenario,
         load_scenario,
@@ -229,6 +228,7 @@ def _cmd_run(args) -> int:
         scenario_hash,
     )
     from amsv_blocks.simulate import SimulationDiverged
+    from amsv_blocks.systems.metrics import actuator_limits, run_metrics
     from amsv_blocks.app.case import route_end_time
 
     sf = load_scenario(args.file)
@@ -264,8 +264,7 @@ def _cmd_run(args) -> int:
             bar.update(1)
 
             bar.set_postfix_str("metrics, results")
-            limits = actuator_limits(sf)
-            metrics = results.run_metrics(res, field=route.field, steady_start_s=chk.steady_start_s, **limits)
+            metrics = run_metrics(res, path=route.path, field=route.field, steady_start_s=chk.steady_start_s)
             metrics["path_length_m"] = float(route.path.length)
             metrics["real_time_factor"] = float(res.t[-1] / wall) if wall > 0 else None
             end = route_end_time(res, route.path)
@@ -279,7 +278,8 @@ def _cmd_run(args) -> int:
             files.append(folder / "track.png")
             fig.savefig(files[-1], dpi=130)
             plt.close(fig)
-            fig = plot_time_series(res, title=_title(sf), **limits)
+            tau_u_max, tau_r_max = actuator_limits(res.scenario)  # the limits the metrics measure against
+            fig = plot_time_series(res, title=_title(sf), tau_u_max=tau_u_max, tau_r_max=tau_r_max)
             files.append(folder / "timeseries.png")
             fig.savefig(files[-1], dpi=110)
             plt.close(fig)
@@ -383,7 +383,7 @@ def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | N
     Returns
     -------
     dict
-        The scalar metrics of ``amsv_blocks.app.results.run_metrics``
+        The scalar metrics of ``amsv_blocks.systems.metrics.run_metrics``
         (``None`` as NaN), ``diverged = False`` and ``status`` (``ok``, or
         ``invalid`` with its ``diverged_reason`` when the ship reached the
         route's end).
@@ -393,15 +393,15 @@ def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | N
     ValueError
         ``law`` is not the file's guidance law, or the file's content changed.
     """
-    from amsv_blocks.app import results
-    from amsv_blocks.app.scenario_file import actuator_limits, run_case
+    from amsv_blocks.app.scenario_file import run_case
     from amsv_blocks.app.case import route_end_time
+    from amsv_blocks.systems.metrics import run_metrics
 
     sf, route = _case_and_route(regime, scenario_hash)
     if law != sf.guidance:
         raise ValueError(f"campaign_run: {regime} runs {sf.guidance!r}, not {law!r}")
     res = run_case(sf, route, seed=int(seed), params=dict(gains or {}) or None)
-    metrics = results.run_metrics(res, field=route.field, **actuator_limits(sf))
+    metrics = run_metrics(res, path=route.path, field=route.field)
     row = {k: (math.nan if v is None else v) for k, v in metrics.items() if not isinstance(v, list)}
     row["diverged"] = False
     end = route_end_time(res, route.path)

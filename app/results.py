@@ -1,5 +1,9 @@
 """Results files: a run's time series by signal name, its metrics, and tables of many runs.
 
+This module reads and writes files; the numbers it stores come from
+``amsv_blocks.systems.metrics`` (``run_metrics``), the one place a run's
+metrics are computed.
+
 Format
 ------
 Time series and tables are written as **Parquet** (through pyarrow): the
@@ -16,7 +20,7 @@ it too reads back equal, and the description goes to ``run.json``.
 One run's folder holds::
 
     timeseries.parquet   t (s) and every output and state by name
-    metrics.json         the run's metrics (``run_metrics``) and its description
+    metrics.json         the run's metrics (``amsv_blocks.systems.metrics.run_metrics``) and its description
     manifest.json        every file of the folder with its SHA-256, the run's status and reason
 
 ``write_run`` writes them, ``read_run`` reads them back as a
@@ -64,12 +68,9 @@ from typing import Any
 
 import numpy as np
 
-from amsv_blocks import metrics as _m
-
 __all__ = [
     "RunData",
     "run_frame",
-    "run_metrics",
     "run_description",
     "write_run",
     "read_run",
@@ -191,159 +192,6 @@ def run_description(result) -> dict:
     if getattr(result, "wall_s", None) is not None:
         desc["wall_s"] = float(result.wall_s)
     return desc
-
-
-def _none_if_nan(v):
-    v = float(v)
-    return None if math.isnan(v) else v
-
-
-class _Unbounded:
-    """A path without an end: ``evaluation_end`` then ends the window with the run."""
-
-    length = math.inf
-
-
-class _Windows:
-    """A run's scenario with ``run_metrics``' windows: steady from ``steady_start_s`` to the run's end.
-
-    Anything else is the run's scenario's, or the paper's for a run read back (which carries none).
-    """
-
-    def __init__(self, scenario, steady_start_s: float, settle_fraction: float):
-        if scenario is None:
-            from amsv_blocks.systems.scenario import PAPER_SCENARIO
-
-            scenario = PAPER_SCENARIO
-        self._scenario = scenario
-        self.steady_start_s = steady_start_s
-        self.settle_fraction = settle_fraction
-        self.end_margin_m = 0.0
-
-    def path(self) -> _Unbounded:
-        # the run's own path (an avoided route is not the scenario's) has its end where the run ends
-        return _Unbounded()
-
-    def __getattr__(self, name):
-        return getattr(self._scenario, name)
-
-
-class _RunView:
-    """A run (``RunResult`` or ``RunData``) as ``loop_metrics`` reads it, with ``_Windows``."""
-
-    def __init__(self, result, t: np.ndarray, windows: _Windows):
-        self._result = result
-        self.t = t
-        self.scenario = windows
-        self.signals = result.signals
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        if name not in self.signals and name in ("s", "beta_hat", "beta"):
-            return np.zeros_like(self.t)  # unread: no path end; no sideslip estimate (dropped below)
-        return np.asarray(self._result[name])
-
-
-def run_metrics(result, *, field=None, tau_u_max: float = math.inf, tau_r_max: float = math.inf,
-                steady_start_s: float | None = None, settle_fraction: float = 0.05,
-                min_window_s: float = _m.MIN_WINDOW_S) -> dict:
-    """The metrics of one run, by the definitions of ``amsv_blocks.metrics``.
-
-    The Table 1-2 numbers are those of
-    ``amsv_blocks.systems.batch.loop_metrics`` (the same code), over a
-    steady-state window that ends with the run.
-
-    Parameters
-    ----------
-    result : RunResult or RunData
-        The run (signals ``y_e``, ``x_e``, ``beta_hat``, ``beta``, ``tau_u``, ``tau_r``, ``x``, ``y``).
-    field : ObstacleSet or OccupancyMap, optional
-        Obstacles: adds the track's least clearance ``min_clearance_m``.
-    tau_u_max, tau_r_max : float
-        Actuator limits (N, N m) the use is reported against (``inf``: none).
-    steady_start_s : float, optional
-        Start of the steady-state window (s); default the scenario's (half
-        the run for a run without one).
-    settle_fraction : float
-        Settling band as a fraction of ``|y_e(0)|``.
-    min_window_s : float
-        Fewest seconds the steady-state window must span (default
-        ``amsv_blocks.metrics.MIN_WINDOW_S``, 60 s).
-
-    Returns
-    -------
-    dict
-        ``settling_time_s`` (``None``: not settled), ``overshoot_pct``,
-        ``ye_max_m``, ``ye_rms_m``, ``xe_max_m``, ``xe_rms_m``,
-        ``beta_within_0p1deg_s``, ``tau_u_peak_N``, ``tau_r_peak_Nm``,
-        ``tau_u_rms_N``, ``tau_r_rms_Nm`` (over the whole run), the share of
-        the steady window at the limits (``tau_u_at_limit_fraction``,
-        ``tau_r_at_limit_fraction``: ``amsv_blocks.metrics.at_limit``,
-        99 % of the rating or more), the steady window and, with obstacles,
-        ``min_clearance_m``.
-
-    Raises
-    ------
-    ValueError
-        A steady-state window shorter than ``min_window_s`` (it names
-        ``steady_start`` and the run's length).
-    """
-    from amsv_blocks.systems.batch import loop_metrics
-
-    t = np.asarray(result.t, dtype=float)
-    ye = np.asarray(result["y_e"])
-    sc = getattr(result, "scenario", None)
-    if steady_start_s is None:
-        steady_start_s = getattr(sc, "steady_start_s", 0.5 * t[-1])
-        settle_fraction = getattr(sc, "settle_fraction", settle_fraction)
-    t_ss = float(steady_start_s)
-    span = float(t[-1]) - t_ss
-    if not span >= float(min_window_s):
-        raise ValueError(
-            f"the steady-state metrics window [steady_start = {t_ss:g} s, end {float(t[-1]):g} s] spans "
-            f"{max(span, 0.0):g} s, fewer than {float(min_window_s):g} s: start it earlier ([run] steady_start) "
-            f"or run longer ([run] duration)")
-    if ye[0] != 0:
-        m = loop_metrics(_RunView(result, t, _Windows(sc, t_ss, settle_fraction)))
-    else:  # started on the path: no transient to measure (overshoot is undefined), only the window
-        m = _on_path_metrics(result, t, t_ss)
-    out = {
-        "settling_time_s": None if m["settling_time_s"] is None else float(m["settling_time_s"]),
-        "overshoot_pct": None if m["overshoot_pct"] is None else float(m["overshoot_pct"]),
-        "ye_max_m": float(m["ye_max_m"]),
-        "ye_rms_m": float(m["ye_rms_m"]),
-        "xe_max_m": float(m["xe_max_m"]),
-        "xe_rms_m": float(m["xe_rms_m"]),
-        "ye_max_all_m": float(np.max(np.abs(ye))),
-        "settling_band_m": float(m["settling_band_m"]),
-        "steady_window_s": [t_ss, float(t[-1])],
-    }
-    if "beta_hat" in result.signals and "beta" in result.signals:
-        out["beta_within_0p1deg_s"] = m["beta_within_0p1deg_s"]
-    for sig, limit, unit in (("tau_u", tau_u_max, "N"), ("tau_r", tau_r_max, "Nm")):
-        if sig in result.signals:
-            y = np.asarray(result[sig])
-            out[f"{sig}_peak_{unit}"] = float(np.max(np.abs(y)))
-            out[f"{sig}_rms_{unit}"] = float(np.sqrt(np.mean(y * y)))
-            if math.isfinite(limit):
-                out[f"{sig}_at_limit_fraction"] = _m.time_at_limit_fraction(t, y, limit, t_start=t_ss,
-                                                                            t_end=float(t[-1]))
-    if field is not None:
-        c = np.asarray(field.clearance(np.asarray(result["x"]), np.asarray(result["y"])), dtype=float)
-        k = int(np.argmin(c))
-        out["min_clearance_m"] = float(c[k])
-        out["min_clearance_t_s"] = float(t[k])
-    return out
-
-
-def _on_path_metrics(result, t: np.ndarray, t_ss: float) -> dict:
-    """``loop_metrics``' keys for a run started on the path (``y_e(0) = 0``): the window's only."""
-    ye_max, ye_rms = _m.window_max_rms(t, result["y_e"], t_ss, t[-1])
-    xe_max, xe_rms = _m.window_max_rms(t, result["x_e"], t_ss, t[-1])
-    beta = None
-    if "beta_hat" in result.signals and "beta" in result.signals:
-        beta = _none_if_nan(_m.sideslip_convergence_time(t, result["beta_hat"], result["beta"]))
-    return {"settling_time_s": None, "overshoot_pct": None, "ye_max_m": ye_max, "ye_rms_m": ye_rms,
-            "xe_max_m": xe_max, "xe_rms_m": xe_rms, "beta_within_0p1deg_s": beta, "settling_band_m": 0.0}
 
 
 def _json_default(v):
@@ -690,8 +538,12 @@ def _write_run_files(result, folder: pathlib.Path, metrics, fmt: str) -> dict:
     if fmt not in ("parquet", "csv"):
         raise ValueError(f"fmt must be 'parquet' or 'csv', got {fmt!r}")
     desc = run_description(result) if not isinstance(result, RunData) else dict(result.description)
-    if metrics is None:
-        metrics = result.metrics if isinstance(result, RunData) else run_metrics(result)
+    if metrics is None and isinstance(result, RunData):
+        metrics = result.metrics
+    elif metrics is None:
+        from amsv_blocks.systems.metrics import run_metrics
+
+        metrics = run_metrics(result)
     ts = write_table(run_frame(result), folder / TIMESERIES_FILE, fmt=fmt, metadata=desc)
     mpath = folder / METRICS_FILE
     _atomic_write_text(mpath, json.dumps(_clean({"metrics": dict(metrics), "run": desc}), indent=2,
@@ -710,7 +562,8 @@ def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "pa
     out_dir : str or os.PathLike
         The folder (created, or replaced whole when it holds a run).
     metrics : dict, optional
-        The metrics to store (default ``run_metrics`` of the run).
+        The metrics to store (default ``amsv_blocks.systems.metrics.run_metrics``
+        of the run; a ``RunData``'s own stored metrics).
     fmt : {"parquet", "csv"}
         Table format; ``"parquet"`` falls back to CSV without pyarrow.
     scenario_hash : str, optional

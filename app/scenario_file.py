@@ -81,7 +81,7 @@ from amsv_blocks.app.scenario_toml import (
     scenario_hash,
     scenario_to_toml,
 )
-from amsv_blocks.app.case import CaseCheck, PlannedRoute, actuator_limits, check_case, plan_route, run_case
+from amsv_blocks.app.case import CaseCheck, PlannedRoute, check_case, plan_route, run_case
 
 __all__ = [
     "SCHEMA",
@@ -98,7 +98,6 @@ __all__ = [
     "run_case",
     "check_case",
     "CaseCheck",
-    "actuator_limits",
     "vessel_models",
     "guidance_laws",
     "scenario_files",

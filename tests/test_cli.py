@@ -16,6 +16,7 @@ from PIL import Image
 from amsv_blocks.app import results
 from amsv_blocks.app.cli import build_parser, main, parse_seeds
 from amsv_blocks.app.scenario_file import load_scenario
+from amsv_blocks.systems.metrics import run_metrics
 
 SMALL = """\
 name = "small"
@@ -58,7 +59,7 @@ def test_run_writes_everything(small, tmp_path, capsys):
     run = results.read_run(out)
     assert run.t[-1] == pytest.approx(120.0) and run.description["current_speed"] == 0.3
     # the metrics stored are those of the time series stored
-    again = results.run_metrics(run, steady_start_s=60.0)
+    again = run_metrics(run, steady_start_s=60.0)
     assert stored["metrics"]["ye_rms_m"] == pytest.approx(again["ye_rms_m"], rel=1e-12)
     assert stored["metrics"]["min_clearance_m"] > 0
     path = json.loads((out / "path.json").read_text())
@@ -119,7 +120,7 @@ def test_campaign_in_process(small, tmp_path, capsys):
 
     sf = load_scenario(small)
     route = plan_route(sf)
-    again = results.run_metrics(run_case(sf, route, seed=2), field=route.field)
+    again = run_metrics(run_case(sf, route, seed=2), path=route.path, field=route.field)
     assert table.loc[table["seed"] == 2, "ye_rms_m"].item() == again["ye_rms_m"]
     assert "3 runs, 0 diverged" in capsys.readouterr().out
 

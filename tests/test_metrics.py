@@ -242,6 +242,7 @@ def test_power_shares_partition_the_variance(n, scale, seed):
 def test_one_at_the_limit_for_metrics_json_the_tables_and_the_campaign():
     # a hand count: a yaw moment held at 99.5 % of 7.8e6 N m for 3 of 10 samples, one at 98.9 %, one at -100 %
     from amsv_blocks.app import results
+    from amsv_blocks.systems.metrics import run_metrics
 
     lim = 7.8e6
     tau_r = np.array([0.995, 0.995, 0.995, 0.989, -1.0, 0.2, 0.0, -0.5, 0.3, 0.1]) * lim
@@ -249,5 +250,6 @@ def test_one_at_the_limit_for_metrics_json_the_tables_and_the_campaign():
     assert metrics.at_limit(tau_r, lim).sum() == 4  # 0.995 x 3 and -1.0: |tau| >= 0.99 tau_max
     tables = metrics.actuator_metrics(t, np.zeros(10), tau_r, np.ones(10), np.zeros(10), tau_r_max=lim)
     run = results.RunData(t, {"y_e": np.zeros(10), "x_e": np.zeros(10), "tau_r": tau_r}, {}, {})
-    as_json = results.run_metrics(run, steady_start_s=0.0, tau_r_max=lim)
-    assert tables["tau_r_at_limit_frac"] == as_json["tau_r_at_limit_fraction"] == 0.4
+    as_json = run_metrics(run, steady_start_s=0.0)  # a run read back: the supply vessel's 7.8e6 N m
+    assert as_json["tau_r_max_Nm"] == lim
+    assert tables["tau_r_at_limit_frac"] == as_json["tau_r_at_limit_frac"] == 0.4

@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from amsv_blocks.analysis.studies import monte_carlo as mc
-from amsv_blocks.systems.batch import loop_metrics, run_all
+from amsv_blocks.systems.batch import run_all
+from amsv_blocks.systems.metrics import loop_metrics
 from amsv_blocks.systems.scenario import quick_scenario
 
 

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from amsv_blocks.analysis.studies import step_check as sc_mod
-from amsv_blocks.systems.batch import FILTER_KEYS, FILTER_RUNS, RUNS, TABLE12_KEYS, WEAR_KEYS
+from amsv_blocks.systems.batch import FILTER_RUNS, RUNS
+from amsv_blocks.systems.metrics import TABLE12_KEYS, WEAR_KEYS
+from amsv_blocks.systems.tables import FILTER_KEYS
 from amsv_blocks.systems.run import RunResult
 from amsv_blocks.systems.scenario import quick_scenario
 

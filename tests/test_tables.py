@@ -7,16 +7,9 @@ import pathlib
 import numpy as np
 import pytest
 
-from amsv_blocks.systems.batch import (
-    GUIDANCE_LABEL,
-    RUNS,
-    fmt,
-    loop_metrics,
-    ranking,
-    run_all,
-    summary_stats,
-    tables_from_runs,
-)
+from amsv_blocks.systems.batch import RUNS, run_all
+from amsv_blocks.systems.metrics import loop_metrics
+from amsv_blocks.systems.tables import GUIDANCE_LABEL, fmt, ranking, summary_stats, tables_from_runs
 from amsv_blocks.systems.run import RunResult
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 

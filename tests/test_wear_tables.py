@@ -8,20 +8,9 @@ import pytest
 from amsv_blocks.actuator import SUPPLY_TAU_R_MAX, SUPPLY_TAU_U_MAX
 from amsv_blocks.analysis.studies import monte_carlo as mc
 from amsv_blocks.analysis.studies.tables import tables_markdown
-from amsv_blocks.systems.batch import (
-    FILTER_CASES,
-    FILTER_KEYS,
-    FILTER_RUNS,
-    RUNS,
-    WEAR_KEYS,
-    actuator_limits,
-    filter_tables,
-    loop_metrics,
-    run_all,
-    tables_from_runs,
-    wear_markdown,
-    wear_metrics,
-)
+from amsv_blocks.systems.batch import FILTER_CASES, FILTER_RUNS, RUNS, run_all
+from amsv_blocks.systems.metrics import WEAR_KEYS, actuator_limits, loop_metrics, wear_metrics
+from amsv_blocks.systems.tables import FILTER_KEYS, filter_tables, tables_from_runs, wear_markdown
 from amsv_blocks.systems.run import RunResult
 from amsv_blocks.systems.scenario import quick_scenario
 

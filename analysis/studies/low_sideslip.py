@@ -35,7 +35,7 @@ The true sideslip (the plant's ``beta`` output) is measured after the
 initial transient: from ``BETA_FROM_M / u_cruise`` (the approach to the
 path, set in metres by the look-ahead, and the sway's ``m22 / d22 = 45 s``
 lag; 100 s at 3 m/s, 200 s at 1.5 m/s) to the end; the Table 1-2 metrics are
-``amsv_blocks.systems.batch.loop_metrics`` of each run (same code as the tables),
+``amsv_blocks.systems.metrics.loop_metrics`` of each run (same code as the tables),
 and the main scenario's three loops are rerun beside them.
 
 Writes ``low_sideslip.json`` (the ``data`` below), ``low_sideslip.md`` and
@@ -58,16 +58,9 @@ import numpy as np
 
 from amsv_blocks import vessel, waves
 from amsv_blocks.analysis.studies.report_io import write_stage_files
-from amsv_blocks.systems.batch import (
-    GUIDANCE_LABEL,
-    PAPER_TABLES,
-    TABLE12_KEYS,
-    fmt,
-    loop_metrics,
-    ranking,
-    run_one,
-    wear_markdown,
-)
+from amsv_blocks.systems.batch import run_one
+from amsv_blocks.systems.metrics import TABLE12_KEYS, loop_metrics
+from amsv_blocks.systems.tables import GUIDANCE_LABEL, PAPER_TABLES, fmt, ranking, wear_markdown
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 __all__ = [
@@ -389,7 +382,7 @@ def low_sideslip_markdown(data: dict) -> str:
                 cell += f"; {b['ye_quasi_static_max_m']:.3g} m vs {fmt(sc[k]['guidance'][g]['ye_max_m'])} m"
             cells.append(cell)
         lines.append(f"| {GUIDANCE_LABEL[g]} | " + " | ".join(cells) + " |")
-    lines += ["", "**Thruster wear** over the steady window (systems.batch.wear_metrics; time at the limit "
+    lines += ["", "**Thruster wear** over the steady window (systems.metrics.wear_metrics; time at the limit "
               "against the supply vessel's ratings when the limits are off):", ""]
     lines.append(wear_markdown({f"{k}: {GUIDANCE_LABEL[g]}": sc[k]["actuators"].get(g) for k in names
                                 for g in ("alos", "ilos", "ft-eso-los")}, "scenario: law").rstrip("\n"))  # fmt: skip

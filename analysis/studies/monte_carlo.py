@@ -14,7 +14,7 @@ The FT loop's sideslip-estimate convergence time (within 0.1 deg) is
 aggregated the same way.
 
 The metrics are those of the tables, computed by the same function
-(``amsv_blocks.systems.batch.loop_metrics``, same windows); the runs go through
+(``amsv_blocks.systems.metrics.loop_metrics``, same windows); the runs go through
 the same worker (``amsv_blocks.systems.batch.run_one``).
 
 Writes ``monte_carlo.json`` (the ``data`` below), ``monte_carlo.md`` and
@@ -45,17 +45,9 @@ import time
 import numpy as np
 
 from amsv_blocks.analysis.studies.report_io import write_stage_files
-from amsv_blocks.systems.batch import (
-    GUIDANCE_LABEL,
-    PAPER_TABLES,
-    TABLE12_KEYS,
-    WEAR_KEYS,
-    fmt,
-    metrics_row,
-    ranking,
-    run_one,
-    summary_stats,
-)
+from amsv_blocks.systems.batch import run_one
+from amsv_blocks.systems.metrics import TABLE12_KEYS, WEAR_KEYS, metrics_row
+from amsv_blocks.systems.tables import GUIDANCE_LABEL, PAPER_TABLES, fmt, ranking, summary_stats
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
@@ -78,11 +70,11 @@ __all__ = [
 
 #: The three loops, in the tables' order.
 GUIDANCES = ("ft-eso-los", "alos", "ilos")
-#: The Table 1-2 metrics (keys of ``systems.batch.loop_metrics``); lower is better for each.
+#: The Table 1-2 metrics (keys of ``systems.metrics.loop_metrics``); lower is better for each.
 METRICS = tuple(k for k, _label in TABLE12_KEYS)
 #: The FT loop's sideslip-estimate convergence time (s), aggregated but not ranked.
 BETA_METRIC = "beta_within_0p1deg_s"
-#: The wear metrics (``systems.batch.wear_metrics`` over the steady window), aggregated like the others.
+#: The wear metrics (``systems.metrics.wear_metrics`` over the steady window), aggregated like the others.
 WEAR_METRICS = tuple(k for k, _label, _share in WEAR_KEYS)
 #: The wear metrics ranked across the laws (lower is better): reversals, time at the limit, travel, work.
 WEAR_RANKED = ("tau_r_sign_changes_per_min", "tau_r_at_limit_frac", "tau_r_rate_mean", "work_J")

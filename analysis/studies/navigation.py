@@ -15,13 +15,13 @@ first 300 s, ``systems.scenario.quick_scenario``), the same sea:
    bias of ``GYRO_BIAS_DEGPS`` (``Scenario.gyro_bias_degps``).
 
 Reported per run: ``y_e`` max / RMS over the steady-state window (the
-tables' metric code, ``amsv_blocks.systems.batch.loop_metrics``), the yaw moment's
+tables' metric code, ``amsv_blocks.systems.metrics.loop_metrics``), the yaw moment's
 peak over the whole run and its peak / RMS over the steady-state window,
 the heading-tracking error ``wrap(psi - psi_d)`` RMS, and the error of the
 heading and yaw rate the controllers read (zero, the raw noise, or the
 filter's error) as RMS over the same window, and its mean, and the wear
 metrics of both thrusters over that window (``actuators``,
-``systems.batch.wear_metrics``). Writes ``navigation.md``,
+``systems.metrics.wear_metrics``). Writes ``navigation.md``,
 ``navigation.json`` and ``navigation.png``.
 
 Stage contract of ``analysis.studies.reproduce``: ``make_navigation`` returns
@@ -44,7 +44,9 @@ from amsv_blocks.systems.run import input_signals
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 from .report_io import write_stage_files
-from amsv_blocks.systems.batch import loop_metrics, run_jobs, wear_markdown
+from amsv_blocks.systems.batch import run_jobs
+from amsv_blocks.systems.metrics import loop_metrics
+from amsv_blocks.systems.tables import wear_markdown
 
 __all__ = ["GYRO_BIAS_DEGPS", "CASES", "navigation_cases", "case_metrics", "make_navigation", "main"]
 
@@ -152,7 +154,7 @@ def _markdown(rows: dict, scenario: Scenario, wall: float) -> str:
     return (
         f"FT-ESO-LOS loop, same sea (seed {scenario.seed}); steady-state window {span}; "
         f"five runs in {wall:.1f} s wall.\n\n" + "\n".join(lines) + "\n\n"
-        "Thruster wear over the steady window (systems.batch.wear_metrics):\n\n"
+        "Thruster wear over the steady window (systems.metrics.wear_metrics):\n\n"
         + wear_markdown({_LABELS[n]: r.get("actuators") for n, r in rows.items()})
     )
 

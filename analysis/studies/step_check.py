@@ -11,11 +11,11 @@ own grid (``noise_dt_s``) and held, so every run integrates the same
 differential equation with the same inputs. Checked, per pair of
 consecutive steps:
 
-* every Table 1-3 entry (``amsv_blocks.systems.batch.tables_from_runs``);
+* every Table 1-3 entry (``amsv_blocks.systems.tables.tables_from_runs``);
 * every wear metric of every run (``actuators``: both thrusters' RMS, peak,
   time at the limit, reversals per minute, mean absolute rate, power above
   2 Hz and in the wave band, and the mechanical work;
-  ``amsv_blocks.systems.batch.wear_metrics`` over the steady window);
+  ``amsv_blocks.systems.metrics.wear_metrics`` over the steady window);
 * every filter run's settling time, ``y_e`` max and RMS and wear metrics
   (``filters``);
 * with ``--fair``: every held-out number of the fair comparison
@@ -66,19 +66,9 @@ import pathlib
 import sys
 import time
 
-from amsv_blocks.systems.batch import (
-    FILTER_KEYS,
-    FILTER_RUNS,
-    GUIDANCE_LABEL,
-    RUNS,
-    TABLE12_KEYS,
-    WEAR_KEYS,
-    fmt,
-    metrics_row,
-    run_all,
-    run_jobs,
-    tables_from_runs,
-)
+from amsv_blocks.systems.batch import FILTER_RUNS, RUNS, run_all, run_jobs
+from amsv_blocks.systems.metrics import TABLE12_KEYS, WEAR_KEYS, metrics_row
+from amsv_blocks.systems.tables import FILTER_KEYS, GUIDANCE_LABEL, fmt, tables_from_runs
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 
 __all__ = ["TOLERANCE", "SHARE_TOLERANCE", "FLOOR_M", "FLOOR_PER_MIN", "FAIR_SEEDS", "FAIR_KEYS", "entries",
@@ -110,7 +100,7 @@ def entries(tables: dict) -> list[tuple]:
     Parameters
     ----------
     tables : dict
-        ``amsv_blocks.systems.batch.tables_from_runs``.
+        ``amsv_blocks.systems.tables.tables_from_runs``.
 
     Returns
     -------

@@ -22,7 +22,7 @@ ye_max_m, ye_rms_m, xe_max_m, xe_rms_m}`` for ``"ft-eso-los", "alos",
 "ilos"`` and ``mass -> {"5/6", "1", "7/6"} -> {cte_max_m, cte_rms_m}``; a
 settling time that does not exist inside the transient window is ``null``;
 ``actuators -> {guidance -> law, mass -> key} -> wear metrics`` of
-``systems.batch.wear_metrics`` over the steady-state window;
+``systems.metrics.wear_metrics`` over the steady-state window;
 ``filters -> {"off", "heading", "heading+track"} -> law -> {settling_time_s,
 ye_max_m, ye_rms_m, wear metrics}``)
 and the figures ``fig5_disturbance.png`` ... ``fig9_mass.png``.
@@ -53,22 +53,9 @@ import time
 import numpy as np
 
 from amsv_blocks import metrics
-from amsv_blocks.systems.batch import (
-    FILTER_RUNS,
-    GUIDANCE_LABEL,
-    RUNS,
-    WEAR_KEYS,
-    MASS_CASES,
-    PAPER_TABLES,
-    TABLE12_KEYS,
-    fmt,
-    loop_metrics,
-    run_all,
-    run_jobs,
-    tables_from_runs,
-    wear_cells,
-    wear_markdown,
-)
+from amsv_blocks.systems.batch import FILTER_RUNS, RUNS, MASS_CASES, run_all, run_jobs
+from amsv_blocks.systems.metrics import TABLE12_KEYS, WEAR_KEYS, loop_metrics
+from amsv_blocks.systems.tables import GUIDANCE_LABEL, PAPER_TABLES, fmt, tables_from_runs, wear_cells, wear_markdown
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
@@ -145,7 +132,7 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
                      f"{fmt(o['cte_rms_m'])} | {fmt(p['cte_rms_m'])} |")  # fmt: skip
     if "actuators" in tables:
         wear = tables["actuators"]
-        lines += ["", "**Thruster wear** over the steady-state window (`systems.batch.wear_metrics`; applied "
+        lines += ["", "**Thruster wear** over the steady-state window (`systems.metrics.wear_metrics`; applied "
                       "`tau_r`, `tau_u`; time at the limit against "
                       f"{fmt(wear['guidance']['ft-eso-los']['tau_r_max_Nm'], 3)} N m / "
                       f"{fmt(wear['guidance']['ft-eso-los']['tau_u_max_N'], 3)} N, the supply vessel's ratings "
