@@ -1,7 +1,9 @@
 """Small helpers shared by every block.
 
 One place each: the fractional power ``sig``, the angle wrap, and the
-parameter checks and merges the block factories use.
+parameter checks and merges the block factories use. The strict checks of
+the planners' and the avoidance code's options (no conversion of anything
+but real numbers, bounds from a schema) are ``amsv_blocks.checks``.
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ import numpy as np
 from amsv_blocks.avoidance.obstacles import ObstacleSet
 from amsv_blocks.avoidance.replan import LocalReplanner
 from amsv_blocks.planning import ReferencePath
-from amsv_blocks.planning._checks import check_real
+from amsv_blocks.checks import check_real
 from amsv_blocks.simulate import simulate
 
 __all__ = ["OnlineResult", "run_online"]

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from amsv_blocks.planning._checks import check_int, check_real
+from amsv_blocks.checks import check_int, check_real
 from amsv_blocks.planning import (
     PAPER_POSES,
     DEFAULT_K,

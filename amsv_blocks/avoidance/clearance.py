@@ -25,7 +25,7 @@ import numpy as np
 import shapely
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError, CircleObstacle, ObstacleSet
-from amsv_blocks.planning._checks import check_real
+from amsv_blocks.checks import check_real
 
 __all__ = ["path_clearance", "track_clearance", "TrackClearance", "check_targets"]
 

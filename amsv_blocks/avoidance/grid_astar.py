@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.planning._checks import check_real
+from amsv_blocks.checks import check_real
 
 __all__ = ["GridAStarResult", "grid_astar"]
 

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.planning._checks import check_params, check_real
+from amsv_blocks.checks import check_params, check_real
 from amsv_blocks.utils import merge_params
 
 __all__ = ["DEFAULT_PARAMS", "SCHEMA", "validate_params", "Lattice", "station_spacing", "find_conflicts", "end_station", "build_lattice"]

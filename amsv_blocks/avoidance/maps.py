@@ -28,7 +28,7 @@ from importlib import resources
 import numpy as np
 from scipy import ndimage
 
-from amsv_blocks.planning._checks import check_real
+from amsv_blocks.checks import check_real
 
 __all__ = [
     "OccupancyMap",

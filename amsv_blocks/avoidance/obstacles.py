@@ -30,7 +30,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 import shapely
 
-from amsv_blocks.planning._checks import check_int, check_real
+from amsv_blocks.checks import check_int, check_real
 
 __all__ = ["AvoidanceError", "CircleObstacle", "PolygonObstacle", "ObstacleSet"]
 

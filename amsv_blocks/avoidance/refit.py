@@ -28,7 +28,7 @@ from scipy.interpolate import BSpline, PPoly
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
 from amsv_blocks.planning import ReferencePath, Segment, SpiralError, solve_spiral
-from amsv_blocks.planning._checks import check_int, check_real
+from amsv_blocks.checks import check_int, check_real
 from amsv_blocks.planning.spiral import as_state
 
 __all__ = ["refit_direct", "refit_g2"]

@@ -49,7 +49,7 @@ from amsv_blocks.avoidance.clearance import path_clearance
 from amsv_blocks.avoidance.obstacles import AvoidanceError
 from amsv_blocks.avoidance.refit import refit_direct, refit_g2
 from amsv_blocks.planning import ReferencePath, concatenate
-from amsv_blocks.planning._checks import check_params, check_real
+from amsv_blocks.checks import check_params, check_real
 from amsv_blocks.utils import merge_params
 
 __all__ = [

@@ -19,7 +19,7 @@ from amsv_blocks.avoidance.clearance import check_targets
 from amsv_blocks.avoidance.obstacles import AvoidanceError
 from amsv_blocks.avoidance.replan import LocalReplanner
 from amsv_blocks.planning import ReferencePath, plan_path
-from amsv_blocks.planning._checks import check_real
+from amsv_blocks.checks import check_real
 
 __all__ = ["plan_around", "plan_on_map"]
 

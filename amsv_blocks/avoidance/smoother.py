@@ -50,7 +50,7 @@ import osqp
 import scipy.sparse as sp
 
 from amsv_blocks.avoidance.obstacles import AvoidanceError
-from amsv_blocks.planning._checks import check_params, check_real
+from amsv_blocks.checks import check_params, check_real
 from amsv_blocks.utils import merge_params
 
 __all__ = ["DEFAULT_PARAMS", "SCHEMA", "validate_params", "SmoothResult", "PathSmoother", "resample_polyline", "smoothing_cost"]

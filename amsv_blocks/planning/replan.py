@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from amsv_blocks.planning._checks import check_real
+from amsv_blocks.checks import check_real
 from amsv_blocks.planning.path import ReferencePath, concatenate
 from amsv_blocks.planning.planner import DEFAULT_K, plan_path, validate_poses
 from amsv_blocks.planning.spiral import as_state

@@ -38,7 +38,7 @@ AREAS = [
     ("other", "Other", "Modules not yet placed in an area."),
 ]
 _TOP = {
-    "simulation": {"simulate", "metrics", "utils"},
+    "simulation": {"simulate", "metrics", "utils", "checks"},
     "files": {"scenario_file", "scenario_schema", "scenario_toml", "results"},
     "pictures": {"plotting", "animation"},
     "cli": {"cli"},

@@ -1,9 +1,17 @@
-"""Strict option checks shared by the planners and the avoidance code.
+"""Strict option checks: the planners', the avoidance code's and the online replanner's options.
 
-Unlike a bare ``float(value)``, these refuse strings, booleans and ``None``
-(``"10"`` is a typo for ``10``, not a number to coerce), so a bad option is
-reported where it is given, naming the option, instead of failing later
-inside numpy with a message that names nothing.
+Unlike a bare ``float(value)``, these refuse strings, booleans, ``None``
+and anything else that is not a real number (``"10"`` is a typo for ``10``,
+not a number to coerce), so a bad option is reported where it is given,
+naming the option, instead of failing later inside numpy with a message that
+names nothing. ``check_params`` checks a merged option set against a schema
+of bounds in one call.
+
+The blocks' parameters go through ``amsv_blocks.utils``' checks instead
+(``check_finite``, ``check_positive``, ``check_in_interval``,
+``check_limit``): those convert anything ``float`` accepts but strings and
+booleans, and ``check_limit`` takes ``inf`` as "no limit", as a block's
+parameter set does.
 """
 
 from __future__ import annotations
