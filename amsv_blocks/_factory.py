@@ -10,7 +10,7 @@ made by ``make_block`` from a ``BlockSpec``:
   Their argument names *are* the parameter binding: nothing can drift apart.
   They return a tuple of floats, use ``math`` on scalars only and call only
   helpers marked ``compilable`` (``utils.sig_s``, ``utils.wrap_s``,
-  ``planning.path.evaluate_flat``), so the compiled backend can compile them
+  ``planning.path_table.evaluate_flat``), so the compiled backend can compile them
   unchanged and the Python backend calls them as they are;
 * parameters are scalars, or float arrays for a block's data (the path's
   tables): both are ``params`` of the system, overridable at simulation time

@@ -14,7 +14,7 @@ The path is data
 ----------------
 The path enters as parameters: the arrays of ``ReferencePath.as_arrays()``
 under the keys ``PATH_KEYS`` (``path_length``, ``path_seg_s0``, ...),
-evaluated by the compilable ``planning.path.evaluate_flat``. A new path is
+evaluated by the compilable ``planning.path_table.evaluate_flat``. A new path is
 new data, not a new block: ``simulate(loop, T, params=path_params(path))``.
 
 ``eps_reference`` (default 0, exact) smooths ``sig^rho2(x_e)`` of (35)
@@ -38,7 +38,8 @@ import math
 import numpy as np
 
 from amsv_blocks._factory import Block, BlockSpec, compilable, make_block
-from amsv_blocks.planning.path import ReferencePath, evaluate_flat
+from amsv_blocks.planning.path import ReferencePath
+from amsv_blocks.planning.path_table import evaluate_flat
 from amsv_blocks.utils import check_in_interval, check_positive, sig_s
 
 __all__ = [

@@ -41,7 +41,7 @@ import control as ct
 import numpy as np
 
 from amsv_blocks.planning.path import ReferencePath
-from amsv_blocks.planning.spiral import Segment, straight_segment
+from amsv_blocks.planning.segment import Segment, straight_segment
 
 from .smoothing import DEFAULT_SMOOTHING, smoothing_params
 

@@ -28,7 +28,7 @@ from numba import njit
 from amsv_blocks._compiled import py_hypot
 from amsv_blocks.actuator import saturate
 from amsv_blocks.heading import tsm_phi
-from amsv_blocks.planning.path import evaluate_flat
+from amsv_blocks.planning.path_table import evaluate_flat
 from amsv_blocks.utils import sig_s, wrap_s
 from amsv_blocks.vessel import current_body
 from amsv_blocks.waves import PM_FILTER_LAMBDA

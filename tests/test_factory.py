@@ -190,7 +190,7 @@ def _blocks_with(path, label, params):
 def test_a_new_path_is_new_data(path):
     # The same block, another path pushed at simulation time, equals the block built on it.
     from amsv_blocks.planning.path import ReferencePath
-    from amsv_blocks.planning.spiral import Segment
+    from amsv_blocks.planning.segment import Segment
 
     arc = ReferencePath.from_segments([Segment(0.0, 0.0, 0.0, (1.0 / 300.0,), 600.0, "spiral")])
     T = np.linspace(0.0, 10.0, 101)

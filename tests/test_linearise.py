@@ -24,7 +24,7 @@ from amsv_blocks.analysis import (
 from amsv_blocks.los import los_block
 from amsv_blocks.planning import plan_path
 from amsv_blocks.planning.path import ReferencePath
-from amsv_blocks.planning.spiral import Segment, straight_segment
+from amsv_blocks.planning.segment import Segment, straight_segment
 from amsv_blocks.systems import PAPER_SCENARIO, build_loop
 from amsv_blocks.vessel import DEFAULT_PARAMS as VESSEL
 from amsv_blocks.vessel import vessel_block

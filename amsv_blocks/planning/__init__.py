@@ -15,7 +15,8 @@ replan_from_pose(pose, targets, **options), rejoin_path(...), needs_replan(...)
     Replanning from the vessel's pose (Section 3.2).
 """
 
-from amsv_blocks.planning.path import Joint, Leg, ReferencePath, concatenate, evaluate_flat
+from amsv_blocks.planning.path import Joint, Leg, ReferencePath, concatenate
+from amsv_blocks.planning.path_table import evaluate_flat
 from amsv_blocks.planning.planner import (
     DEFAULT_K,
     PAPER_POSES,
@@ -25,7 +26,8 @@ from amsv_blocks.planning.planner import (
     with_lead_in,
 )
 from amsv_blocks.planning.replan import needs_replan, rejoin_path, replan_from_pose
-from amsv_blocks.planning.spiral import Segment, SpiralError, solve_spiral, straight_segment
+from amsv_blocks.planning.segment import Segment, straight_segment
+from amsv_blocks.planning.spiral import SpiralError, solve_spiral
 
 __all__ = [
     "plan_path",

@@ -1,15 +1,13 @@
-"""The reference path: a G2 chain of spirals and straight lines.
+"""The reference path: a G2 chain of spirals and straight lines, its targets and legs.
 
-``ReferencePath`` is immutable. Everything the closed loop asks of it on
-every right-hand-side call (``evaluate`` at one ``s``) is precomputed:
-
-* heading and curvature of each segment are closed-form polynomials;
-* positions come from a table of knots spaced at most ``h_max`` (10 m) and
-  ``dtheta_max / |kappa|`` apart, built once with an accurate composite
-  Gauss-Legendre rule, plus a three-node Gauss-Legendre correction from the
-  knot below ``s``; knots are added until that correction agrees with the
-  table to 1e-10 m over every whole interval (see
-  ``tests/test_reference_path.py``).
+``ReferencePath`` is immutable: its segments, the joints between them (the
+target poses among them) and the legs between targets; evaluation at an arc
+length (pose and curvature), projection of a point onto the path, cutting
+(``truncated``) and joining (``concatenate``), drawing. What the closed loop
+asks on every right-hand-side call is precomputed once per path in its
+position table (``amsv_blocks.planning.path_table``: closed-form heading and
+curvature, positions from knots plus a three-node Gauss-Legendre correction,
+1e-10 m).
 
 Arc lengths outside ``[0, length]`` are clamped to the nearest end.
 """
@@ -17,24 +15,15 @@ Arc lengths outside ``[0, length]`` are clamped to the nearest end.
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from amsv_blocks._factory import compilable
-from amsv_blocks.planning._checks import check_real
-from amsv_blocks.planning.spiral import Segment, _gauss01
+from amsv_blocks.checks import check_real
+from amsv_blocks.planning.path_table import PathTable
+from amsv_blocks.planning.segment import Segment
 
-__all__ = ["ReferencePath", "Joint", "Leg", "concatenate", "evaluate_flat"]
-
-# Three-node Gauss-Legendre rule on [0, 1] (exact to degree 5).
-_T0 = 0.5 - 0.5 * math.sqrt(0.6)
-_T1 = 0.5
-_T2 = 0.5 + 0.5 * math.sqrt(0.6)
-_W0 = 5.0 / 18.0
-_W1 = 8.0 / 18.0
-_W2 = 5.0 / 18.0
+__all__ = ["ReferencePath", "Joint", "Leg", "concatenate"]
 
 TOL_POS = 1e-6  # m, junction position tolerance
 TOL_THETA = 1e-8  # rad, junction heading tolerance
@@ -86,13 +75,6 @@ class Leg(NamedTuple):
     index: int
     s_start: float
     s_end: float
-
-
-def _poly(coeffs, u):
-    acc = 0.0
-    for c in reversed(coeffs):
-        acc = acc * u + c
-    return acc
 
 
 class ReferencePath:
@@ -152,17 +134,13 @@ class ReferencePath:
                 raise ValueError(f"segments[{k}] has non-finite values: {sg!r}")
         segs = _unwrap_headings(segs)
         self.segments = tuple(segs)
-        s0 = [0.0]
-        for sg in segs:
-            s0.append(s0[-1] + sg.length)
-        self.length = float(s0[-1])
-        self._s0 = s0[:-1]
-        self._nseg = len(segs)
-        self._build_tables(h_max, dtheta_max, tol_table)
+        self._table = PathTable(segs, h_max, dtheta_max, tol_table)
+        self._evaluate_scalar = self._table.evaluate_scalar  # bound once: the scalar call stays cheap
+        self.length = self._table.length
         self._check_junctions()
         if joints is None:
             joints = [self._joint(0.0, "target")]
-            joints += [self._joint(s, "joint") for s in self._s0[1:]]
+            joints += [self._joint(s, "joint") for s in self._table.starts[1:]]
             joints.append(self._joint(self.length, "target"))
         if legs is None:
             legs = [Leg(0, 0.0, self.length)]
@@ -194,71 +172,12 @@ class ReferencePath:
 
     def _check_junctions(self):
         """G2 at every junction; end positions from the accurate knot table."""
-        for k in range(1, self._nseg):
+        for k in range(1, len(self.segments)):
             prev, sg = self.segments[k - 1], self.segments[k]
-            X, Y = self._data[k - 1][12], self._data[k - 1][13]
-            end = (X[-1], Y[-1], prev.theta(prev.length), prev.kappa(prev.length))
+            end = (*self._table.segment_end(k - 1), prev.theta(prev.length), prev.kappa(prev.length))
             msg, _ = _junction_error(end, sg.start_state(), TOL_POS, TOL_THETA, TOL_KAPPA)
             if msg:
                 raise ValueError(f"segment junction {k - 1} -> {k} at ({end[0]:.6g}, {end[1]:.6g}) is not G2: {msg}")
-
-    def _build_tables(self, h_max, dtheta_max, tol_table):
-        tq, wq = _gauss01(8)
-        data = []
-        ks, kx, ky, koff, hs, nints = [], [], [], [], [], []
-        thcoef = []
-        kcoef = []
-        order = max(len(sg.a) for sg in self.segments)
-        off = 0
-        for i, sg in enumerate(self.segments):
-            kmax = sg.max_abs_kappa()
-            nint = max(1, math.ceil(sg.length / h_max), math.ceil(sg.length * kmax / dtheta_max))
-            if sg.kind != "straight":
-                nint = max(nint, 4)
-            # Positions at the knots (8-node rule per interval, accumulated);
-            # refine until the 3-node correction of evaluate() agrees with
-            # them to 1e-10 m over every whole interval.
-            for _ in range(12):
-                h, X, Y, err = _knot_table(sg, nint, tq, wq)
-                if err <= tol_table:
-                    break
-                nint *= 2
-            nint = len(X) - 1
-            edges = np.arange(nint + 1) * h
-            thc = tuple(sg.theta_coeffs[1:])  # theta - theta0 = u * poly(thc, u)
-            dk = tuple(j * aj for j, aj in enumerate(sg.a))[1:] or (0.0,)
-            # Up to cubic curvature the scalar path uses unrolled Horner on
-            # exactly four coefficients (zero-padded); higher orders loop.
-            short = len(sg.a) <= 4
-            data.append(
-                (sg.kind == "straight", sg.x0, sg.y0, sg.theta0, math.cos(sg.theta0),
-                 math.sin(sg.theta0), thc + (0.0,) * (4 - len(thc)) if short else thc,
-                 tuple(sg.a) + (0.0,) * (4 - len(sg.a)) if short else tuple(sg.a), dk, h, 1.0 / h, nint,
-                 X.tolist(), Y.tolist(), short)
-            )
-            ks.append(self._s0[i] + edges)
-            kx.append(X)
-            ky.append(Y)
-            koff.append(off)
-            off += nint + 1
-            hs.append(h)
-            nints.append(nint)
-            thcoef.append(list(sg.theta_coeffs) + [0.0] * (order + 1 - len(sg.theta_coeffs)))
-            kcoef.append(list(sg.a) + [0.0] * (order - len(sg.a)))
-        self._data = data
-        self._knot_s = np.concatenate(ks)
-        self._knot_x = np.concatenate(kx)
-        self._knot_y = np.concatenate(ky)
-        self._koff = np.array(koff)
-        self._h = np.array(hs)
-        self._nint = np.array(nints)
-        self._s0_arr = np.array(self._s0)
-        self._th0_arr = np.array([sg.theta0 for sg in self.segments])
-        self._thcoef = np.array(thcoef)  # (nseg, order + 1): theta - theta0
-        self._kcoef = np.array(kcoef)  # (nseg, order)
-        self._dkcoef = self._kcoef[:, 1:] * np.arange(1, order)[None, :] if order > 1 else np.zeros((self._nseg, 1))
-        tgl, wgl = _gauss01(3)
-        self._tgl, self._wgl = tgl, wgl
 
     # ------------------------------------------------------------------
     # evaluation
@@ -294,66 +213,7 @@ class ReferencePath:
         arr = _finite_array("evaluate: s", s)
         if arr.ndim == 0:
             return self._evaluate_scalar(float(arr))
-        return self._evaluate_array(arr)
-
-    def _evaluate_scalar(self, s):
-        L = self.length
-        if s <= 0.0:
-            s = 0.0
-        elif s >= L:
-            s = L
-        i = bisect_right(self._s0, s) - 1
-        (straight, x0, y0, th0, c0, s0_, thc, a, _dk, h, inv_h, nint, X, Y, short) = self._data[i]
-        u = s - self._s0[i]
-        if straight:
-            return x0 + u * c0, y0 + u * s0_, th0, a[0]
-        j = int(u * inv_h)
-        if j >= nint:
-            j = nint - 1
-        uj = j * h
-        d = u - uj
-        ua = uj + _T0 * d
-        ub = uj + _T1 * d
-        uc = uj + _T2 * d
-        if short:
-            # theta - theta0 = u (c0 + u (c1 + u (c2 + u c3))), kappa likewise.
-            q0, q1, q2, q3 = thc
-            ta = th0 + ua * (q0 + ua * (q1 + ua * (q2 + ua * q3)))
-            tb = th0 + ub * (q0 + ub * (q1 + ub * (q2 + ub * q3)))
-            tc = th0 + uc * (q0 + uc * (q1 + uc * (q2 + uc * q3)))
-            x = X[j] + d * (_W0 * math.cos(ta) + _W1 * math.cos(tb) + _W2 * math.cos(tc))
-            y = Y[j] + d * (_W0 * math.sin(ta) + _W1 * math.sin(tb) + _W2 * math.sin(tc))
-            k0, k1, k2, k3 = a
-            return (x, y, th0 + u * (q0 + u * (q1 + u * (q2 + u * q3))),
-                    k0 + u * (k1 + u * (k2 + u * k3)))
-        ta = th0 + ua * _poly(thc, ua)
-        tb = th0 + ub * _poly(thc, ub)
-        tc = th0 + uc * _poly(thc, uc)
-        x = X[j] + d * (_W0 * math.cos(ta) + _W1 * math.cos(tb) + _W2 * math.cos(tc))
-        y = Y[j] + d * (_W0 * math.sin(ta) + _W1 * math.sin(tb) + _W2 * math.sin(tc))
-        return x, y, th0 + u * _poly(thc, u), _poly(a, u)
-
-    def _locate(self, s):
-        s = np.clip(s, 0.0, self.length)
-        i = np.clip(np.searchsorted(self._s0_arr, s, side="right") - 1, 0, self._nseg - 1)
-        return s, i, s - self._s0_arr[i]
-
-    def _evaluate_array(self, s):
-        shape = s.shape
-        s, i, u = self._locate(s.ravel())
-        h = self._h[i]
-        j = np.minimum(np.floor(u / h).astype(int), self._nint[i] - 1)
-        uj = j * h
-        d = u - uj
-        k = self._koff[i] + j
-        coef = self._thcoef[i]  # (N, order+1)
-        nodes = uj[:, None] + d[:, None] * self._tgl[None, :]
-        thn = self._th0_arr[i][:, None] + _horner_rows(coef, nodes)
-        x = self._knot_x[k] + d * (np.cos(thn) @ self._wgl)
-        y = self._knot_y[k] + d * (np.sin(thn) @ self._wgl)
-        theta = self._th0_arr[i] + _horner_rows(coef, u[:, None])[:, 0]
-        kappa = _horner_rows(self._kcoef[i], u[:, None])[:, 0]
-        return x.reshape(shape), y.reshape(shape), theta.reshape(shape), kappa.reshape(shape)
+        return self._table.evaluate_array(arr)
 
     def dkappa(self, s):
         """Derivative of curvature ``d kappa / ds`` (1/m^2) at ``s``.
@@ -372,13 +232,7 @@ class ReferencePath:
         ValueError
             If ``s`` is not numeric or not finite.
         """
-        s_arr = _finite_array("dkappa: s", s)
-        if s_arr.ndim == 0:
-            s = min(max(float(s_arr), 0.0), self.length)
-            i = bisect_right(self._s0, s) - 1
-            return _poly(self._data[i][8], s - self._s0[i])
-        _, i, u = self._locate(s_arr.ravel())
-        return _horner_rows(self._dkcoef[i], u[:, None])[:, 0].reshape(s_arr.shape)
+        return self._table.dkappa(_finite_array("dkappa: s", s))
 
     def sample(self, ds: float = 1.0):
         """``s`` on a grid of spacing at most ``ds`` (with both ends) and ``evaluate(s)``.
@@ -487,7 +341,8 @@ class ReferencePath:
             lo = max(0.0, s_guess - window)
             hi = min(self.length, s_guess + window)
             return self._refine(x, y, s_guess, lo, hi)
-        d2 = (self._knot_x - x) ** 2 + (self._knot_y - y) ** 2
+        knot_s = self._table.knot_s
+        d2 = (self._table.knot_x - x) ** 2 + (self._table.knot_y - y) ** 2
         n = d2.size
         left = np.concatenate([[np.inf], d2[:-1]])
         right = np.concatenate([d2[1:], [np.inf]])
@@ -495,9 +350,9 @@ class ReferencePath:
         cand = cand[np.argsort(d2[cand])][:4]
         best_s, best_d = 0.0, math.inf
         for c in cand:
-            lo = self._knot_s[max(c - 2, 0)]
-            hi = self._knot_s[min(c + 2, n - 1)]
-            s = self._refine(x, y, float(self._knot_s[c]), float(lo), float(hi))
+            lo = knot_s[max(c - 2, 0)]
+            hi = knot_s[min(c + 2, n - 1)]
+            s = self._refine(x, y, float(knot_s[c]), float(lo), float(hi))
             px, py, _, _ = self._evaluate_scalar(s)
             dd = (px - x) ** 2 + (py - y) ** 2
             if dd < best_d:
@@ -581,7 +436,7 @@ class ReferencePath:
         s1 = last[0].s if last else s1
         segs = []
         for i, sg in enumerate(self.segments):
-            a_ = self._s0[i]
+            a_ = self._table.starts[i]
             b_ = a_ + sg.length
             lo, hi = max(s0, a_), min(s1, b_)
             if hi - lo <= 0.0 or (hi - lo <= eps and (lo > a_ or hi < b_)):
@@ -606,7 +461,7 @@ class ReferencePath:
     # flat form (for compiled or fused right-hand sides)
     # ------------------------------------------------------------------
     def as_arrays(self) -> tuple:
-        """The path as plain arrays, the arguments of ``evaluate_flat`` after ``s``.
+        """The path as plain arrays, the arguments of ``path_table.evaluate_flat`` after ``s``.
 
         Returns
         -------
@@ -617,18 +472,7 @@ class ReferencePath:
             arc length). Nothing but numbers, so a compiler (e.g. numba) can
             take ``evaluate_flat`` as it is.
         """
-        return (
-            self.length,
-            self._s0_arr.copy(),
-            self._th0_arr.copy(),
-            self._h.copy(),
-            self._nint.astype(np.int64),
-            self._koff.astype(np.int64),
-            self._thcoef.copy(),
-            self._kcoef.copy(),
-            self._knot_x.copy(),
-            self._knot_y.copy(),
-        )
+        return self._table.as_arrays()
 
     # ------------------------------------------------------------------
     # drawing
@@ -685,104 +529,6 @@ class ReferencePath:
                 f"legs={len(self.legs)})")
 
 
-def _knot_table(sg, nint, tq, wq):
-    """Knot spacing, knot positions and the worst 3-node-rule error on one interval."""
-    h = sg.length / nint
-    edges = np.arange(nint + 1) * h
-    u = edges[:-1, None] + h * tq[None, :]
-    th = sg.theta(u)
-    dx = h * (np.cos(th) @ wq)
-    dy = h * (np.sin(th) @ wq)
-    t3, w3 = _gauss01(3)
-    th3 = sg.theta(edges[:-1, None] + h * t3[None, :])
-    err = max(np.max(np.abs(h * (np.cos(th3) @ w3) - dx)), np.max(np.abs(h * (np.sin(th3) @ w3) - dy)))
-    X = sg.x0 + np.concatenate([[0.0], np.cumsum(dx)])
-    Y = sg.y0 + np.concatenate([[0.0], np.cumsum(dy)])
-    return h, X, Y, float(err)
-
-
-@compilable
-def evaluate_flat(s, length, seg_s0, theta0, h, nint, koff, theta_coef, kappa_coef, knot_x, knot_y):
-    """``ReferencePath.evaluate`` at one ``s`` from the arrays of ``as_arrays()``.
-
-    Plain loops, indexing and ``math`` only (no Python objects), the same
-    scheme as the scalar fast path: bisection for the segment, the knot
-    below ``s``, a three-node Gauss-Legendre correction. No input checks
-    (it runs compiled, inside the loop's right-hand side).
-
-    Parameters
-    ----------
-    s : float
-        Arc length (m), clamped to ``[0, length]``.
-    length : float
-        Path length (m).
-    seg_s0, theta0, h : ndarray
-        Per segment: start arc length (m), start heading (rad), knot spacing (m).
-    nint, koff : ndarray of int
-        Per segment: knot intervals, offset of its first knot in ``knot_x``.
-    theta_coef, kappa_coef : ndarray, 2-D
-        Per segment (row): coefficients of ``theta - theta0`` and of ``kappa``
-        in powers of the local arc length.
-    knot_x, knot_y : ndarray
-        Knot positions (m). All as returned by ``ReferencePath.as_arrays``.
-
-    Returns
-    -------
-    tuple of float
-        ``(x, y, theta, kappa)``.
-    """
-    if s <= 0.0:
-        s = 0.0
-    elif s >= length:
-        s = length
-    lo, hi = 0, seg_s0.shape[0] - 1
-    while lo < hi:  # last segment with seg_s0 <= s
-        mid = (lo + hi + 1) // 2
-        if seg_s0[mid] <= s:
-            lo = mid
-        else:
-            hi = mid - 1
-    i = lo
-    # Scalars read once as plain floats and rows taken once: in Python, numpy
-    # scalar arithmetic is several times slower (the values are the same).
-    u = s - float(seg_s0[i])
-    hi_ = float(h[i])
-    j = int(u / hi_)
-    ni = int(nint[i])
-    if j >= ni:
-        j = ni - 1
-    uj = j * hi_
-    d = u - uj
-    m = theta_coef.shape[1]
-    th0 = float(theta0[i])
-    tc = theta_coef[i]
-    cx = 0.0
-    cy = 0.0
-    for q in range(3):
-        if q == 0:
-            tq, wq = _T0, _W0
-        elif q == 1:
-            tq, wq = _T1, _W1
-        else:
-            tq, wq = _T2, _W2
-        v = uj + tq * d
-        acc = 0.0
-        for p in range(m - 1, -1, -1):
-            acc = acc * v + float(tc[p])
-        th = th0 + acc
-        cx += wq * math.cos(th)
-        cy += wq * math.sin(th)
-    k = int(koff[i]) + j
-    acc = 0.0
-    for p in range(m - 1, -1, -1):
-        acc = acc * u + float(tc[p])
-    kc = kappa_coef[i]
-    ka = 0.0
-    for p in range(kappa_coef.shape[1] - 1, -1, -1):
-        ka = ka * u + float(kc[p])
-    return float(knot_x[k]) + d * cx, float(knot_y[k]) + d * cy, th0 + acc, ka
-
-
 def _finite_array(name, s):
     """``s`` as a float array, or ``ValueError`` naming the first non-finite value."""
     raw = np.asarray(s)
@@ -795,14 +541,6 @@ def _finite_array(name, s):
         raise ValueError(f"{name} must be finite, got {s!r}{where}" if arr.size < 8 else
                          f"{name} must be finite: {int(np.sum(~np.isfinite(arr)))} non-finite value(s){where}")
     return arr
-
-
-def _horner_rows(coef, u):
-    """Row-wise polynomials: ``sum_p coef[r, p] u[r, :]^p``."""
-    acc = np.zeros_like(u)
-    for p in range(coef.shape[1] - 1, -1, -1):
-        acc = acc * u + coef[:, p : p + 1]
-    return acc
 
 
 def _junction_error(end, start, tol_pos, tol_theta, tol_kappa):

@@ -52,9 +52,10 @@ import math
 
 import numpy as np
 
-from amsv_blocks.planning._checks import check_choice, check_real
+from amsv_blocks.checks import check_choice, check_real
 from amsv_blocks.planning.path import Joint, Leg, ReferencePath
-from amsv_blocks.planning.spiral import SpiralError, check_order, solve_spiral, straight_segment
+from amsv_blocks.planning.segment import straight_segment
+from amsv_blocks.planning.spiral import SpiralError, check_order, solve_spiral
 from amsv_blocks.utils import wrap_angle
 
 __all__ = ["plan_path", "assign_headings", "validate_poses", "with_lead_in", "DEFAULT_K", "PAPER_POSES"]
