@@ -17,27 +17,30 @@ of one another) and bounded for a bounded input. The difference
 ``+-pi`` is followed the short way round; the state ``psi_d`` is
 integrated unwrapped and the output ``psi_d`` is wrapped.
 
-Bandwidth (not in the paper): ``omega_f = 0.5 rad/s``, ``zeta_f = 1``.
+Bandwidth (not in the paper): ``omega_f = 1 rad/s``, ``zeta_f = 1``.
 
-* Fast against the guidance: the LOS command changes on the time scale
-  ``Delta / U ~ 130 s`` (381 m at 3 m/s); the filter lag is
-  ``2 zeta_f / omega_f = 4 s``.
+* Fast against the guidance: the filter lag is ``2 zeta_f / omega_f = 2 s``;
+  the linear laws' command changes on the time scale ``Delta / U ~ 130 s``
+  (381 m at 3 m/s).
 * Slower than the TSM heading loop it feeds (``a = 5 1/s`` on the sliding
   surface), so the controller tracks ``psi_d`` closely, and it attenuates
   the wave band (Pierson-Moskowitz peak ~0.64 rad/s for H1/3 = 3.8 m) that
   the fast ESO passes into ``beta_hat``: for ``zeta_f = 1`` the gain is
-  ``1 / (1 + (w / omega_f)^2)``, -8 dB at the peak, -14 dB at 1 rad/s,
-  -25 dB at 2 rad/s.
+  ``1 / (1 + (w / omega_f)^2)``, -3 dB at the peak, -6 dB at 1 rad/s,
+  -14 dB at 2 rad/s.
 * Critically damped: the smoothed heading command never overshoots a
   step of ``psi_los`` (the paper stresses overshoot-free following).
 
 The price is the lag on turns: a ramp of ``psi_los`` at rate ``r`` is
-followed ``(2 zeta_f / omega_f) r`` behind, 3.2 deg at the paper path's
+followed ``(2 zeta_f / omega_f) r`` behind, 1.6 deg at the paper path's
 sharpest turn (curvature 0.0047 1/m at 3 m/s, ``r = 0.014 rad/s``), which
 the guidance law then corrects as cross-track error. A closed loop that
 needs tighter following raises ``omega_f`` (the lag halves per doubling)
 at the cost of passing more wave-band content into ``psi_d''`` and the
-yaw moment; ``systems/scenario.py`` documents the value it uses.
+yaw moment. Along the whole paper path the FT loop's steady ``y_e`` max /
+RMS are 2.2 / 0.48 m at 0.5 rad/s, 0.51 / 0.11 m at 1 rad/s and
+0.16 / 0.046 m at 2 rad/s (``systems/scenario.py``): 1 rad/s, five times
+slower than the TSM surface, is the compromise.
 
 Rate feed-forward (optional, ``rate_feedforward=True``): most of the
 command's rate on a curve is known, the path tangent rate
@@ -72,7 +75,7 @@ __all__ = [
 ]
 
 DEFAULT_PARAMS = {
-    "omega_f": 0.5,  # command filter natural frequency (rad/s)
+    "omega_f": 1.0,  # command filter natural frequency (rad/s)
     "zeta_f": 1.0,  # command filter damping ratio (-)
 }
 

@@ -18,7 +18,12 @@ The output is wrapped to ``(-pi, pi]``. The law is memoryless; its rate
 heading controller takes ``psi_d'``, ``psi_d''`` from the command filter
 (``amsv_blocks.command_filter``), not from differentiating (34).
 
-Defaults are the paper's Section 6: ``Delta = 5 L = 381 m``, ``rho2 = 0.45``.
+Defaults are the values the documentation runs: ``rho2 = 0.45`` (the
+paper's) and ``Delta = 15`` (unit m^rho2): with the paper's ``5 L = 381 m``
+(34) brings a 30 m offset into the 5 % band only after about
+``3.17 Delta / U`` s (1200 s at 3 m/s), 15 is the value the same estimate
+gives for the paper's 45 s (``systems/scenario.py``). The paper's literal
+381 m is ``amsv_blocks.parameter_sets.PAPER_SECTION6``.
 ``eps_los`` (default 0, exact) smooths ``sig^rho2`` over a width in metres
 (``utils.sig_s``); linearisation uses 0.05 m (``SPEC.smoothing``).
 """
@@ -33,7 +38,7 @@ from .utils import check_in_interval, check_positive, sig_s, wrap_s
 __all__ = ["DEFAULT_PARAMS", "SPEC", "los_block", "los_heading", "los_output", "validate_params"]
 
 DEFAULT_PARAMS = {
-    "Delta": 381.0,  # look-ahead distance, 5 ship lengths (m)
+    "Delta": 15.0,  # look-ahead (m^rho2); the paper's 5 L = 381 m is parameter_sets.PAPER_SECTION6
     "rho2": 0.45,  # LOS / path-update exponent, 0 < rho2 < 0.5 (-)
     "eps_los": 0.0,  # smoothing width of sig^rho2(y_e) (m); 0 = exact (simulation)
 }

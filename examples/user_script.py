@@ -19,7 +19,7 @@ from amsv_blocks.systems import build_loop, initial_state
 # Own poses (x m, y m, heading rad, curvature 1/m): a long straight, a turn, a straight.
 poses = np.array([[0.0, 0.0, 0.0, 0.0], [1500.0, 0.0, 0.0, 0.0], [2500.0, 1200.0, math.pi / 2, 0.0]])
 path = plan_path(poses)
-loop = build_loop("ft-eso-los", path, {"Delta": 15.0, "omega_f": 1.0})
+loop = build_loop("ft-eso-los", path)  # the blocks' defaults: the loop the docs run
 X0 = initial_state(loop, path, s0=0.0, y_e0=20.0, u0=2.5)
 T = np.arange(0.0, 120.0 + 1e-9, 0.05)
 resp = simulate(loop, T, {"u_ref": 2.5}, X0)

@@ -82,6 +82,8 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 
+from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
+
 from .vessel_contract import VESSEL_INPUTS, VESSEL_MODELS, VESSEL_OUTPUTS, _loop_vessel, check_vessel
 from .wiring import (
     _FACTORY_OPTIONS,
@@ -319,7 +321,11 @@ def build_loop(
         loop whose ``DEFAULT_PARAMS`` has the key (the vessel's: its
         ``params``) and checked there by the block's own validator (a
         foreign vessel's values: finite numbers). ``None`` values mean the
-        block's default.
+        block's default. Nothing given: the blocks' ``DEFAULT_PARAMS``, the
+        values the documentation runs (``run_scenario``'s loop on the same
+        path); with the thrusters' heading loop (``heading="actuator"``)
+        ``amsv_blocks.parameter_sets.ACTUATOR_PARAMS`` under ``params``.
+        The paper's literal Section 6 gains are ``PAPER_SECTION6`` there.
     vessel : str or control.InputOutputSystem, optional
         The ship. A model name of ``VESSEL_MODELS`` (default
         ``"supply"``: the diagonal supply vessel (5); ``"supply-full"``:
@@ -328,8 +334,8 @@ def build_loop(
 
         * inputs exactly ``tau_u`` (N), ``tau_r`` (N m) and the sea's
           ``tau_d[0]``, ``tau_d[1]``, ``tau_d[2]`` (N, N, N m, body axes);
-        * outputs at least ``x, y`` (m, world frame, x north / y east as
-          the path), ``psi`` (rad, not wrapped), ``u, v`` (m/s, body-axis
+        * outputs at least ``x, y`` (m, world frame, x east / y north as
+          the path, headings counter-clockwise from x), ``psi`` (rad, not wrapped), ``u, v`` (m/s, body-axis
           velocities over ground), ``r`` (rad/s), ``U`` (m/s, speed over
           ground) and ``beta`` (rad, ``atan2(v, u)``); further outputs are
           allowed (left out of the loop's outputs);
@@ -459,6 +465,10 @@ def build_loop(
     filters = {"wave_filter": wave_filter, "track_filter": track_filter, "sensors": sensors,
                "position_filter": position_filter, "faults": faults,
                "heading": heading_option(heading, bool(actuator_limits))}
+    if filters["heading"] == "actuator":
+        # The limits-on loop's defaults, under the params given.
+        keys = set().union(*loop_param_keys(guidance, navigation, vessel=vessel, **filters).values())
+        params = {**{k: v for k, v in ACTUATOR_PARAMS.items() if k in keys}, **(params or {})}
     per_block = _dispatch(guidance, params, navigation, vessel, **filters)
     per_block["actuator"] = actuator_params(per_block["actuator"], bool(actuator_limits))
     syslist = []

@@ -22,11 +22,13 @@ def test_signals_and_sizes():
 
 def test_hand_calculation():
     sys = command_filter_block()
-    # psi_d = 0.1, rate 0.02, command 0.3: psi_d'' = 0.25 * 0.2 - 2 * 1 * 0.5 * 0.02 = 0.03
-    assert sys.output(0, [0.1, 0.02], [0.3]) == pytest.approx([0.1, 0.02, 0.03])
-    assert sys.dynamics(0, [0.1, 0.02], [0.3]) == pytest.approx([0.02, 0.03])
+    # omega_f = 1, zeta_f = 1 (the defaults), psi_d = 0.1, rate 0.02, command 0.3:
+    # psi_d'' = 1 * 0.2 - 2 * 1 * 1 * 0.02 = 0.16
+    assert (W, Z) == (1.0, 1.0)
+    assert sys.output(0, [0.1, 0.02], [0.3]) == pytest.approx([0.1, 0.02, 0.16])
+    assert sys.dynamics(0, [0.1, 0.02], [0.3]) == pytest.approx([0.02, 0.16])
     # the difference is wrapped: command -pi + 0.1 seen from pi - 0.1 is +0.2 rad away
-    assert sys.output(0, [math.pi - 0.1, 0.0], [-math.pi + 0.1])[2] == pytest.approx(0.25 * 0.2)
+    assert sys.output(0, [math.pi - 0.1, 0.0], [-math.pi + 0.1])[2] == pytest.approx(1.0 * 0.2)
     # the output psi_d is wrapped even when the integrated state has wound up
     assert sys.output(0, [2 * math.pi + 0.1, 0.0], [0.1])[0] == pytest.approx(0.1)
 
@@ -88,8 +90,8 @@ def test_rate_feedforward_removes_the_ramp_lag():
     sys_ff = command_filter_block(rate_feedforward=True)
     assert sys_ff.input_labels == ["psi_los", "psi_rate_ff"]
     assert command_filter_block().input_labels == ["psi_los"]
-    # hand value: 0.25 * 0.2 + 2 * 0.5 * (0.03 - 0.02) = 0.06
-    assert sys_ff.output(0, [0.1, 0.02], [0.3, 0.03])[2] == pytest.approx(0.06)
+    # hand value (omega_f = zeta_f = 1): 1 * 0.2 + 2 * 1 * (0.03 - 0.02) = 0.22
+    assert sys_ff.output(0, [0.1, 0.02], [0.3, 0.03])[2] == pytest.approx(0.22)
     c, dt = 0.05, 0.01
     T = np.arange(0.0, 80.0, dt)
     cmd = wrap_angle(2.5 + c * T)  # crosses pi at t = 12.8 s

@@ -13,7 +13,8 @@ from amsv_blocks.heading_lag import DEFAULT_PARAMS, heading_lag_block, pd_gains
 from amsv_blocks.simulate import BackendFallbackWarning
 from amsv_blocks.systems.loops import GUIDANCE_LAWS, build_loop
 from amsv_blocks.systems.run import run_scenario
-from amsv_blocks.systems.scenario import ACTUATOR_PARAMS, PAPER_PARAMS, PAPER_SCENARIO, Scenario
+from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
+from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 M33, D33 = DEFAULT_PARAMS["m33_nom"], DEFAULT_PARAMS["d33_nom"]
 INPUTS = ("psi", "r", "U", "beta_hat", "psi_d", "psi_d_dot", "psi_d_ddot", "tau3_hat")
@@ -115,8 +116,8 @@ def test_the_heading_option_follows_the_limits_and_can_be_chosen(straight):
         Scenario(heading="lagged")
     # the scenario: the thrusters' heading loop takes the FT look-ahead it can follow
     sc = Scenario(actuator_limits=True)
-    assert sc.loop_options()["heading"] == "actuator" and sc.param_value("Delta") == dict(ACTUATOR_PARAMS)["Delta"]
-    assert PAPER_SCENARIO.param_value("Delta") == dict(PAPER_PARAMS)["Delta"] == 15.0
+    assert sc.loop_options()["heading"] == "actuator" and sc.param_value("Delta") == ACTUATOR_PARAMS["Delta"]
+    assert PAPER_SCENARIO.param_value("Delta") == 15.0
     assert Scenario(actuator_limits=True, heading="paper").param_value("Delta") == 15.0
     assert Scenario(actuator_limits=True).with_params(Delta=20.0).param_value("Delta") == 20.0
 

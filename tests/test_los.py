@@ -10,9 +10,12 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from amsv_blocks.los import DEFAULT_PARAMS, los_block, los_heading
+from amsv_blocks.parameter_sets import PAPER_SECTION6
 from amsv_blocks.simulate import simulate
 
-DELTA, RHO2 = DEFAULT_PARAMS["Delta"], DEFAULT_PARAMS["rho2"]
+# The hand values below are the paper's look-ahead 5 L = 381 m (the block's default is 15).
+DELTA, RHO2 = PAPER_SECTION6["Delta"], DEFAULT_PARAMS["rho2"]
+PAPER = {"Delta": DELTA}
 
 
 def test_signals_and_sizes():
@@ -28,7 +31,7 @@ def test_hand_calculation():
     # odd in y_e: left of the path (y_e > 0) turns right, right of it turns left
     assert los_heading(-10.0, 0.3, 0.02, DELTA, RHO2) == pytest.approx(0.3 + 0.0073972 - 0.02, abs=1e-7)
     # 30 m off: 30^0.45 = 4.6206659, atan(4.6206659 / 381) = 0.0121271
-    sys = los_block()
+    sys = los_block(params=PAPER)
     assert sys.output(0, [], [30.0, 0.0, 0.0])[0] == pytest.approx(-0.0121271, abs=1e-7)
     assert los_heading(0.0, 1.0, 0.0, DELTA, RHO2) == 1.0
 
@@ -66,7 +69,7 @@ def test_finite_time_convergence_against_analytic():
 
     ship = ct.nlsys(kin, lambda t, x, u, p: [x[0]], inputs=["psi"], outputs=["y_e"], states=["y_e"], name="ship")
     sys = ct.interconnect(
-        [ship, los_block()],
+        [ship, los_block(params=PAPER)],
         connections=[["ship.psi", "los.psi_los"], ["los.y_e", "ship.y_e"]],
         inplist=["los.gamma_p", "los.beta_hat"],
         inputs=["gamma_p", "beta_hat"],

@@ -53,6 +53,7 @@ import time
 import numpy as np
 
 from amsv_blocks import metrics
+from amsv_blocks.parameter_sets import PAPER_SECTION6
 from amsv_blocks.systems.batch import (
     FILTER_RUNS,
     GUIDANCE_LABEL,
@@ -286,8 +287,8 @@ def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
     return files
 
 
-#: Look-ahead values of the FT-LOS sensitivity study (m^rho2).
-SENSITIVITY_DELTAS = (5.0, 10.0, 15.0, 30.0, 60.0, 120.0, 381.0)
+#: Look-ahead values of the FT-LOS sensitivity study (m^rho2): up to the paper's literal 5 L.
+SENSITIVITY_DELTAS = (5.0, 10.0, 15.0, 30.0, 60.0, 120.0, PAPER_SECTION6["Delta"])
 #: Look-ahead values of the ALOS / ILOS study on the whole path (m).
 BASELINE_DELTAS = (60.0, 150.0, 381.0)
 #: Heading command filter bandwidths of the FT study on the whole path (rad/s).
