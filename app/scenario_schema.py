@@ -1,11 +1,15 @@
 """The scenario file's schema and its validation: tables, keys, types, ranges, and the parsed case.
 
-``SCHEMA`` lists every table and key of the format
-(``amsv_blocks.app.scenario_file`` describes them with their units and
-defaults); the ``_check_*`` functions type- and range-check a value against
-its ``Key`` and raise a ``ScenarioFileError`` naming the file, the
-key and the value. ``ScenarioFile`` is the validated case that
-``amsv_blocks.app.scenario_toml`` reads and writes.
+``SCHEMA`` lists every table and key of the format as ``Field`` records:
+the scenario's own fields come from the one field table
+``amsv_blocks.systems.scenario_fields.SCENARIO_FIELDS`` (their ``table`` and
+``key``); the keys of the file alone (the top level's free text, bare
+waypoints and the planner's options, the receiver's figures, the obstacles,
+the replanner's options) are added here. ``_check_value`` checks a value
+against its ``Field`` and raises a ``ScenarioFileError`` naming the file,
+the key and the value; ``doc_rows`` gives the rows of the docs table
+(``docs/scenario_files.md``, ``markdown_table``). ``ScenarioFile`` is the
+validated case that ``amsv_blocks.app.scenario_toml`` reads and writes.
 """
 
 from __future__ import annotations
@@ -18,36 +22,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SCHEMA", "Key", "ScenarioFileError", "ScenarioFile", "vessel_models", "guidance_laws"]
+from amsv_blocks.systems.scenario_fields import SCENARIO_FIELDS, Field, file_fields, markdown_table
+
+__all__ = ["SCHEMA", "ScenarioFileError", "ScenarioFile", "doc_rows", "docs_table", "file_key"]
+
 
 class ScenarioFileError(ValueError):
     """A scenario file that cannot be used; the message names the file, the key and the value."""
-
-
-def vessel_models() -> tuple[str, ...]:
-    """The vessel models a scenario file's ``[ship] model`` may name.
-
-    Returns
-    -------
-    tuple of str
-        The library's vessel models.
-    """
-    from amsv_blocks.systems.loops import VESSEL_MODELS
-
-    return tuple(VESSEL_MODELS)
-
-
-def guidance_laws() -> tuple[str, ...]:
-    """The guidance laws a scenario file's ``[guidance] law`` may name.
-
-    Returns
-    -------
-    tuple of str
-        The loops ``build_loop`` builds.
-    """
-    from amsv_blocks.systems.loops import GUIDANCE_LAWS
-
-    return tuple(GUIDANCE_LAWS)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -55,111 +36,142 @@ def guidance_laws() -> tuple[str, ...]:
 # ----------------------------------------------------------------------------------------------
 
 
-@dataclasses.dataclass(frozen=True)
-class Key:
-    """One key of the file format.
-
-    Attributes
-    ----------
-    kind : str
-        ``"float"``, ``"int"``, ``"bool"``, ``"str"``, ``"choice"``, ``"points"`` (rows of
-        numbers) or ``"row"`` (one row).
-    low, high : float
-        Allowed range (``None``: unbounded).
-    open_low, open_high : bool
-        Exclude the low / high end from the range.
-    choices : callable or tuple
-        The valid strings of a ``"choice"`` (a callable is asked at check time).
-    columns : tuple of int
-        Allowed row lengths of a ``"points"`` array or a ``"row"``.
-    min_rows : int
-        Fewest rows of a ``"points"`` array.
-    unit : str
-        The unit in the file (documentation and messages).
-    why : str
-        Where the range comes from (added to an out-of-range message).
-    """
-
-    kind: str
-    low: float | None = None
-    high: float | None = None
-    open_low: bool = False
-    open_high: bool = False
-    choices: Any = ()
-    columns: tuple = (2,)
-    min_rows: int = 1
-    unit: str = ""
-    why: str = ""
+def _key(key: str, kind: str, doc: str, unit: str = "", **kw) -> Field:
+    """A key of the file alone (no ``Scenario`` field)."""
+    return Field(None, kind, doc=doc, unit=unit, key=key, **kw)
 
 
-def _f(low=None, high=None, open_low=False, open_high=False, unit="", why=""):
-    return Key("float", low, high, open_low, open_high, unit=unit, why=why)
+def _planner_defaults() -> dict:
+    import inspect
+
+    from amsv_blocks.planning import plan_path
+
+    return {k: v.default for k, v in inspect.signature(plan_path).parameters.items()
+            if v.default is not inspect.Parameter.empty}
 
 
-#: Table -> key -> ``Key``. ``guidance`` also takes any block parameter of its loop;
-#: ``obstacles`` is an array of tables.
-SCHEMA: dict[str, dict[str, Key]] = {
-    "": {"name": Key("str"), "description": Key("str")},
-    "route": {
-        "waypoints": Key("points", columns=(2,), min_rows=2, unit="m"),
-        "poses": Key("points", columns=(3, 4), min_rows=2, unit="m, m, deg[, 1/m]"),
-        "planner": Key("choice", choices=("algorithm1", "direct")),
-        "K": _f(0.0, None, open_low=True, unit="m/rad"),
-        "order": Key("int", 3, 7),
-        "min_shrink": _f(0.0, 1.0, open_low=True),
-        "straight_margin": _f(0.0, 1.0, open_high=True),
-        "kappa_max": _f(0.0, None, open_low=True, unit="1/m"),
-        "sharpness_max": _f(0.0, None, open_low=True, unit="1/m^2"),
-    },
-    "ship": {
-        "model": Key("choice", choices=vessel_models),
-        "mass_scale": _f(0.0, 10.0, open_low=True),
-        "actuator_limits": Key("bool"),
-    },
-    "sea": {
-        "hs": _f(0.0, 14.0, open_low=True, unit="m",
-                 why="the top of the WMO sea-state code, sea state 9 'phenomenal': the linear wave loads and "
-                     "the low-speed vessel model mean nothing beyond it"),
-        "seed": Key("int", 0, 2**32 - 1),
-        "current_speed": _f(0.0, 5.0, unit="m/s", why="and below [run] speed"),
-        "current_dir_deg": _f(-360.0, 360.0, unit="deg"),
-        "drift_scale": _f(0.0, 100.0),
-    },
-    "guidance": {
-        "law": Key("choice", choices=guidance_laws),
-        "rate_feedforward": Key("bool"),
-        "heading": Key("choice", choices=("paper", "actuator")),
-    },
-    "run": {
-        "speed": _f(0.0, 15.0, open_low=True, unit="m/s"),
-        "duration": _f(0.0, 1e6, open_low=True, unit="s"),
-        "dt": _f(0.0, 0.1, open_low=True, unit="s"),
-        "y_e0": _f(-1000.0, 1000.0, unit="m"),
-        "s0": _f(0.0, None, unit="m"),
-        "steady_start": _f(0.0, None, open_low=True, unit="s"),
-        "end_margin": _f(0.0, None, open_low=True, unit="m"),
-    },
-    "sensors": {
-        "navigation": Key("bool"),
-        "noise": Key("bool"),
-        "gyro_bias_degps": _f(-10.0, 10.0, unit="deg/s"),
-        "position": Key("choice", choices=("ideal", "gnss", "rtk")),
-        "gnss_sigma_m": _f(0.0, 100.0, unit="m"),
-        "gnss_rate_hz": _f(0.0, 100.0, open_low=True, unit="Hz"),
-        "gnss_latency_s": _f(0.0, 10.0, unit="s"),
-    },
-    "faults": {},  # an array of tables [[faults]]: check_fault_tables
-    "avoidance": {},  # filled from the replanner's DEFAULT_PARAMS (see _avoidance_keys)
-    "obstacles": {
-        "circle": Key("row", columns=(3,), unit="m"),
-        "polygon": Key("points", columns=(2,), min_rows=3, unit="m"),
-        "map": Key("choice", choices=lambda: _builtin_maps()),
-        "image": Key("str"),
-        "resolution": _f(0.0, None, open_low=True, unit="m/px"),
-        "origin": Key("row", columns=(2,), unit="m"),
-        "name": Key("str"),
-    },
+_PLAN = _planner_defaults()
+
+#: Keys of the file alone, per table: (keys before the table's scenario fields, keys after them).
+_FILE_ONLY: dict[str, tuple[tuple[Field, ...], tuple[Field, ...]]] = {
+    "": ((_key("name", "str", "free text, used in titles", default_doc="none"),
+          _key("description", "str", "free text", default_doc="none")), ()),
+    "route": (
+        (_key("waypoints", "points", "bare waypoints; headings by step 1 of Algorithm 1 (`assign_headings`: the "
+              "bisector of the two legs)", "m", min_rows=2, default_doc="one of `waypoints` / `poses`"),),
+        (_key("K", "float", "joint distance per radian of heading change (`plan_path`)", "m/rad", low=0.0,
+              open_low=True, default=_PLAN["K"]),
+         _key("order", "int", "order of the joint spirals", low=3, high=7, default=_PLAN["order"]),
+         _key("min_shrink", "float", "smallest shrink factor of a joint", low=0.0, high=1.0, open_low=True,
+              default=_PLAN["min_shrink"]),
+         _key("straight_margin", "float", "share of a leg kept straight", low=0.0, high=1.0, open_high=True,
+              default=_PLAN["straight_margin"]),
+         _key("kappa_max", "float", "curvature bound the ship can hold (`plan_path`)", "1/m", low=0.0,
+              open_low=True, default_doc="with `[ship] actuator_limits`, what the ship holds at `[run] speed`; "
+                                         "without, none"),
+         _key("sharpness_max", "float", "bound on the curvature's rate along the path", "1/m^2", low=0.0,
+              open_low=True, default_doc="none")),
+    ),
+    "sensors": ((), (
+        _key("gnss_sigma_m", "float", "the receiver's white error per fix and axis", "m", low=0.0, high=100.0,
+             default_doc="the `position` level's"),
+        _key("gnss_rate_hz", "float", "the receiver's fix rate", "Hz", low=0.0, high=100.0, open_low=True,
+             default_doc="the `position` level's"),
+        _key("gnss_latency_s", "float", "age of a fix when it is reported", "s", low=0.0, high=10.0,
+             default_doc="the `position` level's"),
+    )),
+    "obstacles": ((
+        _key("circle", "row", "a circle `[x, y, r]`", "m", columns=(3,), default_doc="none"),
+        _key("polygon", "points", "a simple polygon", "m", min_rows=3),
+        _key("map", "choice", "a built-in map", choices=lambda: _builtin_maps()),
+        _key("image", "str", "a PNG beside the file (white water, black land), with `resolution` and `origin`"),
+        _key("resolution", "float", "an image's metres per pixel", "m/px", low=0.0, open_low=True),
+        _key("origin", "row", "an image's lower-left corner `[x, y]`", "m", columns=(2,)),
+        _key("name", "str", "text, used in messages"),
+    ), ()),
 }
+
+#: The tables of the file in order.
+TABLES = ("", "route", "ship", "sea", "guidance", "run", "sensors", "faults", "avoidance", "obstacles")
+#: The tables of plain keys (checked by ``_check_table``; ``[guidance]`` also takes block parameters).
+PLAIN_TABLES = ("route", "ship", "sea", "run", "sensors")
+#: ``[route]`` keys that are ``plan_path`` options, and ``[sensors]`` keys that are receiver parameters.
+PLANNER_KEYS = tuple(f.key for f in _FILE_ONLY["route"][1])
+GNSS_FILE_KEYS = tuple(f.key for f in _FILE_ONLY["sensors"][1])
+
+
+def _schema() -> dict[str, dict[str, Field]]:
+    out = {}
+    for table in TABLES:
+        before, after = _FILE_ONLY.get(table, ((), ()))
+        own = tuple(f for f in SCENARIO_FIELDS if f.table == table and f.key is not None)
+        out[table] = {f.key: f for f in (*before, *own, *after)}
+    return out
+
+
+#: Table -> key -> ``Field``. ``guidance`` also takes any block parameter of its loop;
+#: ``faults`` and ``obstacles`` are arrays of tables; ``avoidance`` is filled from the
+#: replanner's ``DEFAULT_PARAMS`` (``_avoidance_keys``).
+SCHEMA: dict[str, dict[str, Field]] = _schema()
+
+
+def file_key(name: str) -> str:
+    """Where the file sets a ``Scenario`` field: ``"[run] dt"``.
+
+    Parameters
+    ----------
+    name : str
+        A ``Scenario`` field.
+
+    Returns
+    -------
+    str
+        ``[table] key`` (``[[faults]]``, ``[guidance]`` for the gains); the
+        field's name for one the file does not hold.
+    """
+    f = next((f for f in SCENARIO_FIELDS if f.name == name), None)
+    if f is None or f.table is None:
+        return name
+    if f.table == "faults":
+        return "[[faults]]"
+    return f"[{f.table}] {f.key}" if f.key else f"[{f.table}]"
+
+
+def doc_rows() -> list[tuple[str, str, Field]]:
+    """The rows of the docs' key table: ``(table, key cell, field)`` for every key of the file.
+
+    Returns
+    -------
+    list of (str, str, Field)
+        In the file's order; ``[guidance]`` ends with the block parameters,
+        ``[[faults]]`` and ``[avoidance]`` are one row each.
+    """
+    rows = []
+    for table in TABLES:
+        if table == "faults":
+            rows.append((table, "(array of tables)", _key("", "faults", "one table per fault: `kind`, `start`, "
+                                                          "`duration` (s) and the kind's magnitudes (`docs/faults.md`)",
+                                                          default_doc="none")))
+        elif table == "avoidance":
+            rows.append((table, "the replanner's options", _key(
+                "", "float", "`D_safe` (m), `lateral_max` (m), ..., `delta_max_deg` (deg); > 0",
+                default_doc="`amsv_blocks.avoidance.replan.DEFAULT_PARAMS`")))
+        else:
+            rows.extend((table, f"`{f.key}`", f) for f in SCHEMA[table].values())
+        if table == "guidance":
+            rows.append((table, "any block parameter of that loop",
+                         next(f for f in SCENARIO_FIELDS if f.kind == "params")))
+    return rows
+
+
+def docs_table() -> str:
+    """The Markdown key table of ``docs/scenario_files.md`` (a test compares the page with it).
+
+    Returns
+    -------
+    str
+    """
+    return markdown_table(doc_rows())
 
 
 def check_fault_tables(where: _Where, value: Any) -> tuple:
@@ -203,18 +215,18 @@ def _builtin_maps() -> tuple[str, ...]:
     return tuple(sorted(BUILTIN_MAPS))
 
 
-def _avoidance_keys() -> dict[str, Key]:
+def _avoidance_keys() -> dict[str, Field]:
     """The ``[avoidance]`` keys: the replanner's parameters, radians shown in degrees."""
     from amsv_blocks.avoidance.replan import DEFAULT_PARAMS
 
     keys = {}
     for k, v in DEFAULT_PARAMS.items():
         if k == "delta_max":
-            keys["delta_max_deg"] = _f(0.0, 90.0, open_low=True, unit="deg")
+            keys["delta_max_deg"] = _key("delta_max_deg", "float", "", "deg", low=0.0, high=90.0, open_low=True)
         elif isinstance(v, int):
-            keys[k] = Key("int", 0, None)
+            keys[k] = _key(k, "int", "", low=0)
         else:
-            keys[k] = _f(0.0, None)
+            keys[k] = _key(k, "float", "", low=0.0)
     return keys
 
 
@@ -237,69 +249,22 @@ def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _check_range(where: _Where, name: str, v: float, spec: Key):
-    if not math.isfinite(v):
-        raise where.error(name, v, "must be finite")
-    lo_bad = spec.low is not None and (v < spec.low or (spec.open_low and v == spec.low))
-    hi_bad = spec.high is not None and (v > spec.high or (spec.open_high and v == spec.high))
-    if lo_bad or hi_bad:
-        lo = "-inf" if spec.low is None else f"{spec.low:g}"
-        hi = "inf" if spec.high is None else f"{spec.high:g}"
-        br = ("(" if spec.open_low else "[") + f"{lo}, {hi}" + (")" if spec.open_high or spec.high is None else "]")
-        unit = f" {spec.unit}" if spec.unit else ""
-        why = f" ({spec.why})" if spec.why else ""
-        raise where.error(name, v, f"out of range, must lie in {br}{unit}{why}")
-
-
-def _check_value(where: _Where, name: str, v: Any, spec: Key) -> Any:
-    """Type- and range-check one value; return it in its Python form."""
+def _check_value(where: _Where, name: str, v: Any, spec: Field) -> Any:
+    """Type- and range-check one value against its ``Field``; return it in its Python form (file units)."""
+    why = spec.problem(v)
+    if why is not None:
+        raise where.error(name, v, why)
     if spec.kind == "float":
-        if not _is_number(v):
-            raise where.error(name, v, f"must be a number ({spec.unit or 'dimensionless'})")
-        _check_range(where, name, float(v), spec)
         return float(v)
-    if spec.kind == "int":
-        if not (isinstance(v, int) and not isinstance(v, bool)):
-            raise where.error(name, v, "must be an integer")
-        _check_range(where, name, v, spec)
-        return int(v)
-    if spec.kind == "bool":
-        if not isinstance(v, bool):
-            raise where.error(name, v, "must be true or false")
-        return v
-    if spec.kind == "str":
-        if not isinstance(v, str) or not v:
-            raise where.error(name, v, "must be a non-empty string")
-        return v
-    if spec.kind == "choice":
-        choices = spec.choices() if callable(spec.choices) else spec.choices
-        if v not in choices:
-            raise where.error(name, v, f"must be one of {', '.join(repr(c) for c in choices)}")
-        return v
-    if spec.kind in ("points", "row"):
-        return _check_points(where, name, v, spec)
-    raise AssertionError(spec.kind)  # pragma: no cover - schema error
-
-
-def _check_points(where: _Where, name: str, v: Any, spec: Key) -> list:
-    """A list of rows of numbers (``"points"``) or one row (``"row"``)."""
-    what = " or ".join(str(n) for n in spec.columns)
+    if spec.kind in ("points", "poses"):
+        row = dataclasses.replace(spec, kind="row")
+        return [_check_value(where, f"{name}[{i}]", r, row) for i, r in enumerate(v)]
     if spec.kind == "row":
-        if not isinstance(v, list) or len(v) not in spec.columns or not all(_is_number(c) for c in v):
-            raise where.error(name, v, f"must be a list of {what} numbers ({spec.unit})")
-        if not all(math.isfinite(c) for c in v):
-            raise where.error(name, v, "must be finite")
         return [float(c) for c in v]
-    if not isinstance(v, list) or not v or not all(isinstance(r, list) for r in v):
-        raise where.error(name, v, f"must be a list of rows, each of {what} numbers ({spec.unit})")
-    if len(v) < spec.min_rows:
-        raise where.error(name, v, f"needs at least {spec.min_rows} rows, got {len(v)}")
-    return [_check_points(where, f"{name}[{i}]", row, dataclasses.replace(spec, kind="row"))
-            for i, row in enumerate(v)]
+    return v
 
 
-
-def _check_table(where: _Where, table: str, values: Mapping, keys: Mapping[str, Key]) -> dict:
+def _check_table(where: _Where, table: str, values: Mapping, keys: Mapping[str, Field]) -> dict:
     out = {}
     for key, value in values.items():
         spec = keys.get(key)
@@ -315,7 +280,7 @@ def _check_guidance(where: _Where, values: Mapping) -> tuple[str, dict]:
     from amsv_blocks.systems.loops import HEADING_OPTIONS, loop_param_keys
 
     fixed = SCHEMA["guidance"]
-    law = _check_value(where, "[guidance] law", values.get("law", "ft-eso-los"), fixed["law"])
+    law = _check_value(where, "[guidance] law", values.get("law", fixed["law"].default), fixed["law"])
     known = set().union(*(set().union(*loop_param_keys(law, True, heading=h).values()) for h in HEADING_OPTIONS))
     gains = {}
     for key, value in values.items():
@@ -329,16 +294,15 @@ def _check_guidance(where: _Where, values: Mapping) -> tuple[str, dict]:
             close = sorted(k for k in known if k.lower() == key.lower() or k.lower().startswith(key.lower()[:3]))
             hint = f" (did you mean {', '.join(close)}?)" if close else ""
             raise where.error(f"[guidance] {key}", value, f"unknown key: no block of the {law} loop has it{hint}; "
-                              f"keys are law, rate_feedforward, heading and the loop's block parameters")
+                              f"keys are {', '.join(fixed)} and the loop's block parameters")
         if not (_is_number(value) or isinstance(value, bool)) or (_is_number(value) and not math.isfinite(value)):
             raise where.error(f"[guidance] {key}", value, "must be a finite number")
         gains[key] = value
     return law, gains
 
 
-#: Block keys that have their own place in the file.
-_SET_ELSEWHERE = {"hs": "[sea] hs", "current_speed": "[sea] current_speed", "current_dir": "[sea] current_dir_deg",
-                  "mass_scale": "[ship] mass_scale"}
+#: Block keys that have their own place in the file (a field's ``block_key``).
+_SET_ELSEWHERE = {f.block_key: file_key(f.name) for f in SCENARIO_FIELDS if f.block_key}
 
 
 def _check_obstacle(where: _Where, i: int, ob: Mapping) -> dict:

@@ -1,7 +1,7 @@
 """Scenario files as TOML: read and validate (``load_scenario``, ``parse_scenario``), write back.
 
-Reading checks the whole file against ``SCHEMA``
-before anything is built, turns degrees into radians and bare waypoints into
+Reading checks the whole file against ``SCHEMA`` (made from the scenario's
+field table, ``amsv_blocks.systems.scenario_fields``) before anything is built, turns degrees into radians and bare waypoints into
 poses (step 1 of Algorithm 1), and gives a
 ``ScenarioFile``; ``scenario_to_toml``
 and ``dump_scenario`` write one with every setting spelt out, so that a
@@ -19,6 +19,9 @@ from collections.abc import Mapping
 import numpy as np
 
 from amsv_blocks.app.scenario_schema import (
+    GNSS_FILE_KEYS,
+    PLAIN_TABLES,
+    PLANNER_KEYS,
     SCHEMA,
     ScenarioFile,
     ScenarioFileError,
@@ -29,7 +32,9 @@ from amsv_blocks.app.scenario_schema import (
     check_fault_tables,
     _check_value,
     _Where,
+    file_key,
 )
+from amsv_blocks.systems.scenario_fields import FIELDS_BY_NAME, file_fields
 
 __all__ = ["load_scenario", "parse_scenario", "scenario_to_toml", "scenario_hash", "dump_scenario", "scenario_files",
            "builtin_scenario"]
@@ -112,7 +117,7 @@ def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str 
             raise where.error(key, value, f"must be a table: [{key}]")
 
     section = {}
-    for table in ("route", "ship", "sea", "run", "sensors"):
+    for table in PLAIN_TABLES:
         section[table] = _check_table(where, table, doc.get(table, {}), SCHEMA[table])
     section["avoidance"] = _check_table(where, "avoidance", doc.get("avoidance", {}), _avoidance_keys())
     section["faults"] = check_fault_tables(where, doc.get("faults", []))
@@ -129,7 +134,7 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
     """Turn the checked tables into a ``ScenarioFile`` (degrees -> radians here)."""
     from amsv_blocks.planning import assign_headings
 
-    route, ship, sea, run, sensors = (section[t] for t in ("route", "ship", "sea", "run", "sensors"))
+    route, run, sensors = (section[t] for t in ("route", "run", "sensors"))
     if ("waypoints" in route) == ("poses" in route):
         raise where.error("[route]", "{...}", "needs exactly one of waypoints = [[x, y], ...] or "
                           "poses = [[x, y, heading_deg], ...]")
@@ -149,8 +154,7 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         key = "waypoints" if "waypoints" in route else "poses"
         raise where.error(f"[route] {key}", route[key], str(exc)) from None
     poses = tuple(tuple(float(c) for c in row) for row in P)
-    planner_options = {k: route[k] for k in ("K", "order", "min_shrink", "straight_margin", "kappa_max", "sharpness_max")
-                       if k in route}
+    planner_options = {k: route[k] for k in PLANNER_KEYS if k in route}
     avoidance = dict(section["avoidance"])
     if "delta_max_deg" in avoidance:
         avoidance["delta_max"] = math.radians(avoidance.pop("delta_max_deg"))
@@ -162,37 +166,17 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
         except (TypeError, ValueError) as exc:
             raise where.error("[avoidance]", avoidance, str(exc)) from None
 
-    fields = {
-        "poses": poses,
-        "planner": route.get("planner", "algorithm1"),
-        "hs_m": sea.get("hs"),
-        "seed": sea.get("seed"),
-        "current_speed": sea.get("current_speed"),
-        "current_dir": None if "current_dir_deg" not in sea else math.radians(sea["current_dir_deg"]),
-        "drift_scale": sea.get("drift_scale"),
-        "u_cruise": run.get("speed"),
-        "t_final_s": run.get("duration"),
-        "dt_s": run.get("dt"),
-        "y_e0_m": run.get("y_e0"),
-        "s0_m": run.get("s0"),
-        "end_margin_m": run.get("end_margin"),
-        "steady_start_s": run.get("steady_start"),
-        "navigation": sensors.get("navigation"),
-        "sensor_noise": sensors.get("noise"),
-        "gyro_bias_degps": sensors.get("gyro_bias_degps"),
-        "rate_feedforward": gains.pop("rate_feedforward", None),
-        "heading": gains.pop("heading", None),
-        "guidance": guidance,
-        "mass_scale": ship.get("mass_scale"),
-        "actuator_limits": ship.get("actuator_limits"),
-        "vessel_model": ship.get("model"),
-    }
+    # Every field the file holds, from the field table (degrees -> radians in from_file).
+    given = {table: section[table] for table in PLAIN_TABLES}
+    given["guidance"] = {"law": guidance, **{k: gains.pop(k) for k in list(gains) if k in SCHEMA["guidance"]}}
+    fields = {"poses": poses, "faults": section["faults"] or None}
+    for table, values in given.items():
+        fields.update({f.name: f.from_file(values[f.key]) for f in file_fields(table) if f.key in values})
     if "steady_start" not in run and run.get("duration") is not None:
         from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
         fields["steady_start_s"] = min(PAPER_SCENARIO.steady_start_s, 0.5 * run["duration"])
-    fields.update(_sensing_fields(sensors, section["faults"]))
-    gains.update({k: sensors[k] for k in _GNSS_FILE_KEYS if k in sensors})
+    gains.update({k: sensors[k] for k in GNSS_FILE_KEYS if k in sensors})
     scenario = _make_scenario(where, {k: v for k, v in fields.items() if v is not None}, gains)
     return ScenarioFile(
         steady_start_auto="steady_start" not in run and run.get("duration") is None,
@@ -208,36 +192,6 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
     )
 
 
-#: Scenario field -> the file key it comes from (for messages).
-_FIELD_KEYS = {
-    "poses": "[route] poses", "planner": "[route] planner", "hs_m": "[sea] hs", "seed": "[sea] seed",
-    "current_speed": "[sea] current_speed", "current_dir": "[sea] current_dir_deg",
-    "drift_scale": "[sea] drift_scale", "u_cruise": "[run] speed", "t_final_s": "[run] duration",
-    "dt_s": "[run] dt", "y_e0_m": "[run] y_e0", "s0_m": "[run] s0", "end_margin_m": "[run] end_margin",
-    "steady_start_s": "[run] steady_start", "navigation": "[sensors] navigation",
-    "sensor_noise": "[sensors] noise", "gyro_bias_degps": "[sensors] gyro_bias_degps",
-    "position": "[sensors] position", "faults": "[[faults]]",
-    "rate_feedforward": "[guidance] rate_feedforward", "heading": "[guidance] heading", "mass_scale": "[ship] mass_scale",
-    "actuator_limits": "[ship] actuator_limits", "vessel_model": "[ship] model", "guidance": "[guidance] law",
-}  # fmt: skip
-
-
-#: ``[sensors]`` keys that override the receiver level's figures (block parameters of ``amsv_blocks.gnss``).
-_GNSS_FILE_KEYS = ("gnss_sigma_m", "gnss_rate_hz", "gnss_latency_s")
-
-
-def _sensing_fields(sensors: Mapping, faults: tuple) -> dict:
-    """Scenario fields of ``[sensors] position`` and ``[[faults]]``."""
-    return {"position": sensors.get("position"), "faults": faults or None}
-
-
-def _sensing_toml(sc) -> tuple[list, list]:
-    """``[sensors]`` items of the position level and its overrides, and the ``[[faults]]`` tables."""
-    own = dict(sc.params)
-    items = [("position", sc.position)] + [(k, float(own[k])) for k in _GNSS_FILE_KEYS if k in own]
-    return items, [f.as_dict() for f in sc.faults]
-
-
 def _make_scenario(where: _Where, fields: dict, gains: dict):
     """The Scenario of the paper with the file's fields and gains (``params``) replaced."""
     import re
@@ -250,10 +204,10 @@ def _make_scenario(where: _Where, fields: dict, gains: dict):
             scenario = scenario.with_params(**gains)
     except ValueError as exc:
         text = str(exc)
-        named = [f for f in _FIELD_KEYS if re.search(rf"\b{f}\b", text)]
+        named = [f for f, spec in FIELDS_BY_NAME.items() if spec.table and re.search(rf"\b{f}\b", text)]
         given = [f for f in named if f in fields] or named
         if given:
-            raise where.error(_FIELD_KEYS[given[0]], fields.get(given[0]), text) from None
+            raise where.error(file_key(given[0]), fields.get(given[0]), text) from None
         raise ScenarioFileError(f"{where.source}: [guidance] {text}") from None
     return scenario
 
@@ -307,26 +261,25 @@ def scenario_to_toml(sf: ScenarioFile) -> str:
         route = [("waypoints", [list(p) for p in sf.waypoints])]
     else:
         route = [("poses", [[p[0], p[1], math.degrees(p[2])] + ([p[3]] if p[3] else []) for p in sc.poses])]
-    table("route", route + [("planner", sc.planner)] + list(dict(sf.planner_options).items()))
-    table("ship", [("model", sf.vessel_model), ("mass_scale", float(sf.mass_scale)),
-                   ("actuator_limits", bool(sf.actuator_limits))])
-    table("sea", [("hs", float(sc.hs_m)), ("seed", int(sc.seed)), ("current_speed", float(sc.current_speed)),
-                  ("current_dir_deg", math.degrees(sc.current_dir)), ("drift_scale", float(sc.drift_scale))])
+    def own(name):
+        """The table's fields as (key, file value); an automatic window start (no steady_start, no
+        duration) stays automatic: min(600 s, half the run)."""
+        return [(f.key, None if f.name == "steady_start_s" and sf.steady_start_auto else f.to_file(getattr(sc, f.name)))
+                for f in file_fields(name)]
+
+    table("route", route + own("route") + list(dict(sf.planner_options).items()))
+    table("ship", own("ship"))
+    table("sea", own("sea"))
     # the gains of this law's loop (another law's keys, e.g. Delta for ALOS, would be refused)
     from amsv_blocks.systems.loops import loop_param_keys
 
     known = set().union(*loop_param_keys(sf.guidance, True, heading=sc.heading_option()).values())
     gains = sorted((k, v) for k, v in dict(sc.params).items() if k in known)
-    table("guidance", [("law", sf.guidance), ("rate_feedforward", bool(sc.rate_feedforward)),
-                       ("heading", sc.heading)] + gains)
-    # an automatic window start (no steady_start, no duration) stays automatic: min(600 s, half the run)
-    steady = None if sf.steady_start_auto else float(sc.steady_start_s)
-    table("run", [("speed", float(sc.u_cruise)), ("duration", sc.t_final_s), ("dt", float(sc.dt_s)),
-                  ("y_e0", float(sc.y_e0_m)), ("s0", float(sc.s0_m)), ("steady_start", steady),
-                  ("end_margin", float(sc.end_margin_m))])
-    sensing, faults = _sensing_toml(sc)
-    table("sensors", [("navigation", bool(sc.navigation)), ("noise", bool(sc.sensor_noise)),
-                      ("gyro_bias_degps", float(sc.gyro_bias_degps))] + sensing)
+    table("guidance", own("guidance") + gains)
+    table("run", own("run"))
+    params = dict(sc.params)
+    table("sensors", own("sensors") + [(k, float(params[k])) for k in GNSS_FILE_KEYS if k in params])
+    faults = [f.as_dict() for f in sc.faults]
     avoid = dict(sf.avoidance)
     if "delta_max" in avoid:
         avoid["delta_max_deg"] = math.degrees(avoid.pop("delta_max"))

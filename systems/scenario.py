@@ -1,16 +1,22 @@
 """The paper's path-following scenario (Section 6), documented in one place.
 
-``Scenario`` is a frozen dataclass: every number of the test case is a
-field with its unit, its source (the paper, EQUATIONS.md) or the reason it
-was chosen where the paper is silent.
+``Scenario`` is a frozen dataclass made from the one field table
+``amsv_blocks.systems.scenario_fields.SCENARIO_FIELDS`` (name, file key,
+unit, range, default, meaning of every field; the scenario file's schema,
+reader, writer and docs table are made from it too). This docstring gives
+the source of each number (the paper, EQUATIONS.md) or the reason it was
+chosen where the paper is silent.
 
 A scenario holds only its own choices (route, planner, ship, speed, sea,
 seed, step, durations, metric windows, loop options) and one mapping
-``Scenario.params`` of **block-parameter overrides**: the paper's values
-that differ from the blocks' defaults (``Delta = 15``, ``omega_f = 1.0``).
-Every other gain is the default of the block that owns it, read from that
-block's ``DEFAULT_PARAMS`` (``Scenario.param_value``); there is no second
-table of gains here. Change a gain with
+``Scenario.params`` of **block-parameter overrides**, empty by default:
+every gain is the default of the block that owns it, read from that block's
+``DEFAULT_PARAMS`` (``Scenario.param_value``), and the blocks' defaults are
+the values documented here (``Delta = 15``, ``omega_f = 1``), so
+``build_loop(law, path)`` builds the loop ``run_scenario`` runs. There is
+no second table of gains here; the paper's literal Section 6 set is
+``amsv_blocks.parameter_sets.PAPER_SECTION6``
+(``PAPER_SCENARIO.with_params(**PAPER_SECTION6)``). Change a gain with
 ``PAPER_SCENARIO.with_params(Delta=20.0)`` (``None`` restores the block
 default) and a scenario choice with ``dataclasses.replace(PAPER_SCENARIO,
 seed=2)``.
@@ -24,7 +30,8 @@ What the paper fixes
 * the gains of Section 6, all of them the blocks' defaults (lambda1 = 20, lambda2 = 400, rho1 = 0.9,
   rho2 = 0.45, k1 = 0.5, lambda3 = lambda5 = 10, lambda4 = lambda6 = 25,
   rho3 = rho4 = 0.9, a = 5, b = 0.5, p1 = 7, q1 = 9, k2 = 20, k3 = 0.2,
-  k4 = 2.5) and the look-ahead "5 L" = 381 m.
+  k4 = 2.5), and the look-ahead "5 L" = 381 m, which is not (below; the
+  whole set is ``PAPER_SECTION6``).
 
 What it leaves out, and the choices made here
 ---------------------------------------------
@@ -37,7 +44,7 @@ cruise speed ``u_cruise = 3.0 m/s``
     paper's ALOS: 381 s). The full ALOS loop settles much later (1388 s on
     a straight path, with a 16 % overshoot, close to the paper's 15.8 %):
     its adaptive estimate starts at 0 and swings slowly.
-FT-LOS look-ahead ``Delta = 15`` (unit m^rho2, the law uses ``sig^rho2(y_e)``)
+FT-LOS look-ahead ``Delta = 15`` (unit m^rho2, the law uses ``sig^rho2(y_e)``; the LOS block's default)
     (34) with the paper's 381 m cannot give its 45 s settling time: for small
     angles it gives ``y_e' = -U sig^rho2(y_e) / Delta``, which from 30 m needs
     ``(30^0.55 - 1.5^0.55) Delta / (0.55 U) = 3.17 Delta`` s to reach the 5 %
@@ -52,15 +59,15 @@ ALOS / ILOS look-ahead 381 m (``Delta_alos``, ``Delta_ilos``)
 ALOS / ILOS gains ``gamma_alos``, ``sigma_ilos``
     The blocks' documented defaults (MSS ``ALOSpsi.m`` / ``ILOSpsi.m``
     ranges), unless overridden here (``None`` = block default).
-heading command filter ``omega_f = 1.0 rad/s``, ``zeta_f`` (block default, 1)
+heading command filter ``omega_f = 1.0 rad/s``, ``zeta_f = 1`` (the filter block's defaults)
     The paper differentiates ``psi_d`` analytically and has no filter; here a
     second-order filter gives the bounded ``psi_d'``, ``psi_d''`` (50) needs.
     Its bandwidth is the main knob on Table 2: along the whole path the FT
-    loop's steady ``y_e`` max / RMS are 2.2 / 0.48 m at 0.5 rad/s (the
-    block default), 0.51 / 0.11 m at 1 rad/s and 0.16 / 0.046 m at 2 rad/s,
+    loop's steady ``y_e`` max / RMS are 2.2 / 0.48 m at 0.5 rad/s,
+    0.51 / 0.11 m at 1 rad/s and 0.16 / 0.046 m at 2 rad/s,
     and the yaw moment grows with it (no actuator limits, as in the paper;
     ``docs/path_following.md``). 1 rad/s is the compromise: five times
-    slower than the TSM surface (a = 5 1/s), twice the default's bandwidth.
+    slower than the TSM surface (a = 5 1/s), twice the bandwidth of 0.5.
 heading filter rate feed-forward ``rate_feedforward = False``
     The filter can take the path tangent rate ``gamma_p'`` (the known part of
     the paper's analytic ``psi_d'``) as a feed-forward, which removes its
@@ -87,10 +94,10 @@ heading loop ``heading = None``
     the heading loop designed for the thrusters (``amsv_blocks.heading_lag``:
     a lag-aware PD at 0.1 rad/s that rides the waves, ``docs/actuators.md``);
     None picks ``"actuator"`` with ``actuator_limits`` and the paper's law
-    without. With the thrusters' loop the paper's overrides
-    (``PAPER_PARAMS``, when ``params`` are exactly those) become
-    ``ACTUATOR_PARAMS``: the FT look-ahead 58.7 m^0.45 in place of 15,
-    the approach angle at 30 m of a linear LOS at 381 m. Measured (3 km
+    without. With the thrusters' loop the FT look-ahead is
+    ``amsv_blocks.parameter_sets.ACTUATOR_PARAMS`` (``build_loop`` puts it
+    under the ``params`` given, so a ``Delta`` given wins): 58.7 m^0.45 in
+    place of 15, the approach angle at 30 m of a linear LOS at 381 m. Measured (3 km
     straight, 2.25 m/s, 5 m start, calm sea, 400 s): with 15 the FT loop
     limit-cycles at +-18 m with the yaw moment at the limit 24 % of the time
     (+-7 m and 2.2e7 N m with no limit at all: the law (34) is too stiff near
@@ -154,38 +161,18 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["PAPER_POSES", "PAPER_PARAMS", "ACTUATOR_PARAMS", "HS_MAX_M", "route_hint", "Scenario", "PAPER_SCENARIO",
-           "quick_scenario", "plan_scenario_path"]
+from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
 
-#: The five poses of Section 6.1: ``(x m, y m, heading rad, curvature 1/m)``.
-PAPER_POSES = (
-    (0.0, 0.0, 0.0, 0.0),
-    (1000.0, 1500.0, math.pi / 2, 0.0),
-    (2500.0, 2500.0, 0.0, 0.0),
-    (4000.0, 1500.0, -math.pi / 2, 0.0),
-    (5000.0, 0.0, 0.0, 0.0),
-)
+from .scenario_fields import FIELDS_BY_NAME, SCENARIO_FIELDS, scenario_dataclass
 
-#: The paper scenario's block-parameter overrides: its values that differ
-#: from the blocks' defaults (see the module docstring for both choices).
-PAPER_PARAMS = (("Delta", 15.0), ("omega_f", 1.0))
-
-#: The scenario's overrides when its loops have the heading loop designed for
-#: the thrusters (``heading = "actuator"``, the default with the limits on) and
-#: ``Scenario.params`` is the paper's set: the finite-time look-ahead that
-#: asks, at the 30 m offset, the approach angle of a linear LOS at the paper's
-#: 381 m (``381 * 30^0.45 / 30 = 58.7`` m^0.45). The paper's 15 needs the
-#: paper's 5 rad/s heading loop; behind the thrusters' lag no heading loop that
-#: rides the waves follows it (``docs/actuators.md``).
-ACTUATOR_PARAMS = (("Delta", 381.0 * 30.0**0.45 / 30.0), ("omega_f", 1.0))
+__all__ = ["route_hint", "Scenario", "PAPER_SCENARIO", "quick_scenario", "plan_scenario_path"]
 
 #: Wave-block drift loads scaled by ``Scenario.drift_scale``.
 _DRIFT_KEYS = tuple(f"drift_{kind}_{ax}" for kind in ("mean", "sigma") for ax in ("surge", "sway", "yaw"))
 
 #: Block keys a scenario sets from its own fields (field, block key); they
 #: may not also appear in ``params``.
-_FIELD_KEYS = (("hs_m", "hs"), ("mass_scale", "mass_scale"), ("current_speed", "current_speed"),
-               ("current_dir", "current_dir"))  # fmt: skip
+_FIELD_KEYS = tuple((f.name, f.block_key) for f in SCENARIO_FIELDS if f.block_key)
 
 
 @functools.lru_cache(maxsize=8)
@@ -239,24 +226,12 @@ def _frozen_params(params) -> tuple:
     return tuple(sorted(out.items()))
 
 
-#: Largest significant wave height a scenario takes (m): the top of the WMO sea-state code
-#: (sea state 9, "phenomenal", is H_1/3 over 14 m). The wave loads are linear in H_1/3 and the
-#: supply vessel's model is a low-speed manoeuvring one; beyond this neither means anything.
-HS_MAX_M = 14.0
-
-
 def _check_meaning(sc) -> None:
-    """Refuse the physically meaningless (each message says where its bound comes from)."""
-    if sc.hs_m > HS_MAX_M:
-        raise ValueError(f"Scenario.hs_m = {sc.hs_m!r} m is above {HS_MAX_M:g} m, the top of the WMO sea-state "
-                         "code (sea state 9, phenomenal); the linear wave loads and the low-speed vessel "
-                         "model are not valid there")
+    """Refuse the physically meaningless across fields (each message says where its bound comes from)."""
     if not sc.current_speed < sc.u_cruise:
         raise ValueError(f"Scenario.current_speed = {sc.current_speed!r} m/s is not below the ship's speed "
                          f"through the water u_cruise = {sc.u_cruise!r} m/s: against it the ship cannot make "
                          "way over ground, and the path cannot be followed")
-    if isinstance(sc.seed, bool) or not isinstance(sc.seed, numbers.Integral) or sc.seed < 0:
-        raise ValueError(f"Scenario.seed must be an integer >= 0, got {sc.seed!r}")
     try:
         rows = [tuple(p) for p in sc.poses]
     except TypeError:
@@ -273,86 +248,19 @@ def _check_meaning(sc) -> None:
                              f"radians here (did you mean math.radians({row[2]!r}) = {math.radians(row[2]):.4f}?)")
 
 
-@dataclasses.dataclass(frozen=True)
+@scenario_dataclass
 class Scenario:
     """A path-following case; see the module docstring for each choice.
 
-    The dataclass is frozen and hashable: ``params``, the block-parameter
-    overrides, is stored as a sorted tuple of ``(key, value)`` pairs (a
-    mapping given to the constructor is converted; ``None`` values are
-    dropped, meaning "the block's default"). Read it as a dict with
-    ``dict(scenario.params)``; change it with ``with_params``. A
-    ``params`` given to the constructor replaces the paper's overrides;
-    ``with_params`` merges into them.
+    The fields, their defaults and ranges are ``SCENARIO_FIELDS``
+    (``amsv_blocks.systems.scenario_fields``). The dataclass is frozen and
+    hashable: ``params``, the block-parameter overrides, is stored as a
+    sorted tuple of ``(key, value)`` pairs (a mapping given to the
+    constructor is converted; ``None`` values are dropped, meaning "the
+    block's default"). Read it as a dict with ``dict(scenario.params)``;
+    change it with ``with_params``, which merges into it.
 
-    Attributes
-    ----------
-    poses : tuple
-        Route: ``((x m, y m, heading rad, curvature 1/m), ...)`` per target.
-    planner : {"algorithm1", "direct"}
-        ``plan_path`` method.
-    vessel_model : str
-        A model of ``systems.loops.VESSEL_MODELS`` (``"supply"``: the
-        diagonal model (5); ``"supply-full"``: the full-matrix one).
-    mass_scale : float
-        Plant inertia factor (Table 3); the controllers keep the nominal model.
-    actuator_limits : bool
-        The supply vessel's thruster limits and lag in the loop's actuator
-        block (``build_loop(..., actuator_limits=True)``).
-    heading : {"paper", "actuator"} or None
-        The heading controller (``build_loop(..., heading=...)``); None:
-        ``"actuator"`` (designed for the thrusters) with ``actuator_limits``,
-        the paper's (49)-(50) without.
-    kappa_max : float or None
-        Curvature bound of the route's planner (1/m). None: with
-        ``actuator_limits``, the curvature the ship can hold at
-        ``u_cruise`` in this sea (``route_kappa_max``); without, none.
-        ``inf``: no bound.
-    guidance : str
-        The law ``run_scenario`` uses when none is named.
-    s0_m, y_e0_m : float
-        Start point on the path and the initial cross-track offset, left
-        positive (m).
-    u_cruise : float
-        Surge-speed reference and initial surge speed (m/s).
-    v0_mps : float or None
-        Initial sway (m/s); None: the steady sway of the mean drift load.
-    hs_m : float
-        Significant wave height H_1/3 (m): the wave block's ``hs``.
-    seed : int
-        White-noise seed.
-    noise_dt_s : float
-        Sample time of the white noise (s), a whole multiple of ``dt_s``.
-    current_speed, current_dir : float
-        Constant current: speed (m/s) and the direction it flows towards (rad).
-    drift_scale : float
-        Factor on the wave block's drift loads (-).
-    dt_s : float
-        RK4 step (s).
-    t_final_s : float or None
-        Simulated time (s); None: to ``end_margin_m`` before the path end.
-    end_margin_m : float
-        Stop this far before the path end (m).
-    ye_guard_m : float
-        ``|y_e|`` beyond this stops a run as diverged (m).
-    rate_feedforward, navigation, sensor_noise, wave_filter, track_filter : bool
-        Loop options of ``build_loop``.
-    gyro_bias_degps : float
-        Constant rate-gyro bias in the sensor noise (deg/s).
-    position : {"ideal", "gnss", "rtk"}
-        Position sensing: the true position, or a GNSS receiver of that
-        level (``amsv_blocks.gnss.LEVELS``; ``gnss_*`` keys in ``params``
-        override its figures) through the position filter; not ``"ideal"``
-        implies ``navigation``.
-    faults : tuple
-        Faults (``amsv_blocks.faults``): ``Fault``
-        entries or mappings ``{"kind", "start", "duration", ...}``.
-    settle_fraction : float
-        Settling band as a fraction of ``|y_e(0)|`` (-).
-    steady_start_s : float
-        Start of the steady-state metric window (s).
-    params : tuple
-        Block-parameter overrides, sorted ``((key, value), ...)``.
+    {attributes}
 
     Raises
     ------
@@ -363,96 +271,24 @@ class Scenario:
         ``current_dir``: the fields of those names).
     """
 
-    # --- route (6.1) ------------------------------------------------------------
-    poses: tuple = PAPER_POSES  # (x m, y m, heading rad, curvature 1/m) per target
-    planner: str = "algorithm1"  # plan_path method: "algorithm1" (the paper's) or "direct"
-    # --- ship ---------------------------------------------------------------------
-    vessel_model: str = "supply"  # systems.loops.VESSEL_MODELS: "supply" (diagonal (5)), "supply-full"
-    mass_scale: float = 1.0  # plant inertia factor (Table 3: 5/6, 1, 7/6); controllers keep the nominal model
-    actuator_limits: bool = False  # supply-vessel thruster limits and lag in the actuator block
-    heading: str | None = None  # heading controller: "paper", "actuator"; None: "actuator" with the limits on
-    kappa_max: float | None = None  # route curvature bound (1/m); None: what the ship holds with the limits on; inf: none
-    # --- guidance -------------------------------------------------------------------
-    guidance: str = "ft-eso-los"  # the law run_scenario uses when none is named
-    # --- initial state --------------------------------------------------------------
-    s0_m: float = 0.0  # path parameter of the start point (m)
-    y_e0_m: float = 30.0  # initial cross-track offset, left positive (m)
-    u_cruise: float = 3.0  # cruise (surge) speed reference and initial surge speed (m/s)
-    v0_mps: float | None = None  # initial sway (m/s); None: drift_mean_sway / d22
-    # --- sea ------------------------------------------------------------------------
-    hs_m: float = 3.8  # significant wave height H_1/3 (m), paper Section 6
-    seed: int = 1  # white-noise seed (same sea for every loop)
-    noise_dt_s: float = 0.1  # sample time of the white-noise inputs (s)
-    current_speed: float = 0.0  # constant current (m/s); the paper's drift comes from waves
-    current_dir: float = 0.0  # direction the current flows towards (rad)
-    drift_scale: float = 1.0  # factor on the wave block's drift loads, mean and varying (-)
-    # --- simulation -----------------------------------------------------------------
-    dt_s: float = 0.0125  # RK4 step (s): the largest that passes the step check (docs/wear.md)
-    t_final_s: float | None = None  # None: until end_margin_m before the path end at u_cruise
-    end_margin_m: float = 250.0  # stop this far before the path end at u_cruise (m)
-    ye_guard_m: float = 300.0  # |y_e| beyond this stops the run as diverged (m)
-    # --- loop options (beyond the paper; see the module docstring) --------------------
-    rate_feedforward: bool = False  # feed gamma_p' forward into the heading filter
-    navigation: bool = False  # noisy compass and rate gyro through the navigation filter
-    sensor_noise: bool = False  # noisy compass and rate gyro (fed raw unless navigation)
-    wave_filter: bool = False  # heading wave filter: psi, r readers read its low-frequency estimate
-    track_filter: bool = False  # cross-track wave filter: the guidance reads its low-frequency y_e
-    gyro_bias_degps: float = 0.0  # constant rate-gyro bias in that noise (deg/s)
-    position: str = "ideal"  # "ideal" (true position), "gnss", "rtk": receiver + position filter (amsv_blocks.gnss)
-    faults: tuple = ()  # amsv_blocks.faults.Fault entries (time windows); mappings are converted
-    # --- metrics --------------------------------------------------------------------
-    settle_fraction: float = 0.05  # settling band, fraction of |y_e(0)| (-)
-    steady_start_s: float = 600.0  # start of the steady-state window (s)
-    # --- block-parameter overrides (None / absent: the block's default) ---------------
-    params: tuple = PAPER_PARAMS  # sorted ((key, value), ...); a mapping is converted
-
     def __post_init__(self):
         object.__setattr__(self, "params", _frozen_params(self.params))
         self._check_sensing()
-        for name in ("u_cruise", "dt_s", "noise_dt_s", "hs_m", "end_margin_m", "ye_guard_m",
-                     "settle_fraction", "steady_start_s", "mass_scale"):  # fmt: skip
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"Scenario.{name} must be a positive number, got {value!r}")
+        for field in SCENARIO_FIELDS:
+            if field.kind not in ("poses", "faults", "params"):
+                field.check(getattr(self, field.name))
         ratio = self.noise_dt_s / self.dt_s
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(
                 f"Scenario.noise_dt_s ({self.noise_dt_s}) must be a whole multiple of dt_s ({self.dt_s})"
             )
-        for name in ("gyro_bias_degps", "current_dir", "s0_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value)):
-                raise ValueError(f"Scenario.{name} must be finite, got {value!r}")
-        if not (isinstance(self.current_speed, (int, float)) and math.isfinite(self.current_speed)
-                and self.current_speed >= 0):  # fmt: skip
-            raise ValueError(f"Scenario.current_speed must be a finite number >= 0, got {self.current_speed!r}")
-        if self.t_final_s is not None and not (math.isfinite(self.t_final_s) and self.t_final_s > 0):
-            raise ValueError(f"Scenario.t_final_s must be positive, got {self.t_final_s!r}")
-        if not math.isfinite(self.y_e0_m) or self.y_e0_m == 0.0:
-            raise ValueError(f"Scenario.y_e0_m must be a finite non-zero offset, got {self.y_e0_m!r}")
-        if self.planner not in ("algorithm1", "direct"):
-            raise ValueError(f"Scenario.planner must be 'algorithm1' or 'direct', got {self.planner!r}")
-        if not (isinstance(self.drift_scale, (int, float)) and math.isfinite(self.drift_scale) and self.drift_scale >= 0):
-            raise ValueError(f"Scenario.drift_scale must be a finite number >= 0, got {self.drift_scale!r}")
-        for name in ("actuator_limits", "rate_feedforward", "navigation", "sensor_noise", "wave_filter",
-                     "track_filter"):  # fmt: skip
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"Scenario.{name} must be True or False, got {getattr(self, name)!r}")
-        from .loops import GUIDANCE_LAWS, HEADING_OPTIONS, VESSEL_MODELS, library_param_keys
+        from .loops import library_param_keys
 
-        if self.guidance not in GUIDANCE_LAWS:
-            raise ValueError(f"Scenario.guidance must be one of {GUIDANCE_LAWS}, got {self.guidance!r}")
         if self.navigation and self.wave_filter:
             raise ValueError(
                 "Scenario: navigation and wave_filter are both heading observers; choose one "
                 "(the wave filter with sensor_noise=True reads the noisy compass)"
             )
-        if self.kappa_max is not None and not (isinstance(self.kappa_max, (int, float)) and self.kappa_max > 0):
-            raise ValueError(f"Scenario.kappa_max must be a positive curvature (1/m), inf or None, got {self.kappa_max!r}")
-        if self.heading is not None and self.heading not in HEADING_OPTIONS:
-            raise ValueError(f"Scenario.heading must be one of {HEADING_OPTIONS} or None, got {self.heading!r}")
-        if self.vessel_model not in VESSEL_MODELS:
-            raise ValueError(f"Scenario.vessel_model must be one of {tuple(VESSEL_MODELS)}, got {self.vessel_model!r}")
         keys = dict(self.params)
         for field, key in _FIELD_KEYS:
             if key in keys:
@@ -469,8 +305,7 @@ class Scenario:
         """``position`` and ``faults`` (the faults converted to ``Fault`` entries)."""
         from amsv_blocks.faults import check_faults
 
-        if self.position not in SENSING_LEVELS:
-            raise ValueError(f"Scenario.position must be one of {SENSING_LEVELS}, got {self.position!r}")
+        FIELDS_BY_NAME["position"].check(self.position)
         faults = check_faults(self.faults)
         object.__setattr__(self, "faults", faults)
         if self.wave_filter and self.sensing_options()["sensors"]:
@@ -555,21 +390,19 @@ class Scenario:
         return self.drift_scale * value if key in _DRIFT_KEYS else value
 
     def overrides(self) -> dict:
-        """The block-parameter overrides the loops get: ``params``, or ``ACTUATOR_PARAMS``.
+        """The block-parameter overrides the loops get: ``params``, over ``ACTUATOR_PARAMS`` with the thrusters' loop.
 
         With the thrusters' heading loop (``heading_option`` ``"actuator"``)
-        a scenario whose ``params`` are exactly the paper's
-        (``PAPER_PARAMS``) gets ``ACTUATOR_PARAMS`` instead; any
-        other ``params`` are used as given.
+        the limits-on set ``amsv_blocks.parameter_sets.ACTUATOR_PARAMS``
+        comes first and ``params`` over it, as ``build_loop`` does it.
 
         Returns
         -------
         dict
             ``key -> value``.
         """
-        if self.params == PAPER_PARAMS and self.heading_option() == "actuator":
-            return dict(ACTUATOR_PARAMS)
-        return dict(self.params)
+        base = dict(ACTUATOR_PARAMS) if self.heading_option() == "actuator" else {}
+        return {**base, **dict(self.params)}
 
     def block_params(self, guidance: str | None = None) -> dict:
         """Block-parameter overrides of one loop, as ``build_loop`` takes them.
@@ -619,10 +452,10 @@ class Scenario:
                 f"(vessel_model {self.vessel_model!r}); their keys are {sorted(reachable)}"
             )
         params = {k: v for k, v in self.overrides().items() if k in keys}
-        params["hs"] = self.hs_m
-        for field, key in _FIELD_KEYS[1:]:
+        # hs always; the other field keys when they differ from the default (the plant's own)
+        for field, key in _FIELD_KEYS:
             value = getattr(self, field)
-            if value != (1.0 if key == "mass_scale" else 0.0):
+            if key == "hs" or value != FIELDS_BY_NAME[field].default:
                 params[key] = value
         if self.drift_scale != 1.0:
             for key in _DRIFT_KEYS:
@@ -766,8 +599,6 @@ class Scenario:
         return math.floor(run / self.u_cruise)
 
 
-#: Position sensing levels of ``Scenario.position``.
-SENSING_LEVELS = ("ideal", "gnss", "rtk")
 def route_hint(poses: tuple, planner: str, u_cruise: float, hs: float) -> str:
     """What would let a route be planned within the ship's turns: a lower speed, or a ``kappa_max``.
 

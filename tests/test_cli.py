@@ -114,6 +114,11 @@ def test_campaign_in_process(small, tmp_path, capsys):
     assert list(table["seed"]) == [1, 2, 5] and meta["seeds"] == [1, 2, 5] and meta["status"] == "ok"
     assert not table["diverged"].any()
     assert table["ye_rms_m"].nunique() == 3  # different seas, different errors
+    # the columns docs/cli.md names are the table's
+    page = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    named = ("key", "law", "regime", "seed", "gains", "scenario", "step", "package_version", "diverged", "status",
+             "diverged_reason", "wall_time_s")
+    assert all(f"`{c}`" in page for c in named) and set(named) <= set(table.columns)
     # a row is the run of that seed
     from amsv_blocks.app.scenario_file import plan_route, run_case
 

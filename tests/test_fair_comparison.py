@@ -19,7 +19,8 @@ from amsv_blocks.analysis.studies import fair_comparison as rep
 from amsv_blocks.analysis.studies import fair_protocol as fp
 from amsv_blocks.analysis.studies import fair_scoring as fs
 from amsv_blocks.planning import plan_path, with_lead_in
-from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO
+from amsv_blocks.planning import PAPER_POSES
+from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
 TINY_T = 20.0  # s of simulated time per tiny run
 TINY_BUDGET = 29  # the 25-point grid and the smallest Nelder-Mead stage for two gains

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 
 from amsv_blocks.reference import reference_signals
 from amsv_blocks.systems.loops import GUIDANCE_LAWS, library_param_keys, loop_param_keys
-from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO, Scenario, quick_scenario
+from amsv_blocks.planning import PAPER_POSES
+from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 
 def test_paper_poses_of_section_6_1():
@@ -42,24 +43,48 @@ def test_paper_gains_of_section_6():
     assert (sc.param_value("Delta"), sc.param_value("omega_f")) == (15.0, 1.0)
 
 
-def test_params_hold_only_what_differs_from_the_blocks():
+def test_the_scenario_overrides_nothing_the_blocks_carry_the_documented_values():
     from amsv_blocks import command_filter, los
 
-    assert dict(PAPER_SCENARIO.params) == {"Delta": 15.0, "omega_f": 1.0}
-    assert los.DEFAULT_PARAMS["Delta"] != 15.0 and command_filter.DEFAULT_PARAMS["omega_f"] != 1.0
+    assert PAPER_SCENARIO.params == ()
+    assert (los.DEFAULT_PARAMS["Delta"], command_filter.DEFAULT_PARAMS["omega_f"]) == (15.0, 1.0)
+
+
+def test_paper_section6_is_the_paper_s_literal_set():
+    from amsv_blocks.parameter_sets import PAPER_SECTION6
+
+    # EQUATIONS.md "Simulation parameters (Section 6)", written out independently
+    paper = dict(Delta=381.0, lambda1=20, lambda2=400, rho1=0.9, rho2=0.45, k1=0.5, lambda3=10, lambda5=10,
+                 lambda4=25, lambda6=25, rho3=0.9, rho4=0.9, a_tsm=5, b_tsm=0.5, p1=7, q1=9, k2=20, k3=0.2, k4=2.5)
+    assert dict(PAPER_SECTION6) == paper
+    # the blocks' defaults differ from it in the FT look-ahead alone
+    assert {k for k, v in PAPER_SECTION6.items() if PAPER_SCENARIO.param_value(k) != v} == {"Delta"}
+    literal = PAPER_SCENARIO.with_params(**PAPER_SECTION6)
+    assert literal.block_params("ft-eso-los")["Delta"] == 381.0
+    assert "Delta" not in literal.block_params("alos")  # ALOS has its own look-ahead
+
+
+def test_the_thrusters_loop_gets_actuator_params_under_the_given_ones():
+    from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
+
+    limits = Scenario(actuator_limits=True)
+    assert limits.param_value("Delta") == ACTUATOR_PARAMS["Delta"] == pytest.approx(381 * 30**0.45 / 30)
+    assert limits.with_params(k4=3.0).param_value("Delta") == ACTUATOR_PARAMS["Delta"]  # any other override
+    assert limits.with_params(Delta=20.0).param_value("Delta") == 20.0  # a given Delta wins
+    assert dataclasses.replace(limits, heading="paper").param_value("Delta") == 15.0
 
 
 def test_with_params_merges_and_none_restores_the_default():
     from amsv_blocks import los
 
     sc = PAPER_SCENARIO.with_params(Delta=20.0, k4=3.0)
-    assert dict(sc.params) == {"Delta": 20.0, "omega_f": 1.0, "k4": 3.0}
+    assert dict(sc.params) == {"Delta": 20.0, "k4": 3.0}
     assert PAPER_SCENARIO.param_value("Delta") == 15.0  # frozen: the original is unchanged
     back = sc.with_params(Delta=None)
     assert back.param_value("Delta") == los.DEFAULT_PARAMS["Delta"]
     assert "Delta" not in dict(back.params)
     # Hashable and equal by value, whatever order the overrides came in.
-    a = Scenario(params={"k4": 3.0, "Delta": 20.0, "omega_f": 1.0})
+    a = Scenario(params={"k4": 3.0, "Delta": 20.0})
     assert a == sc and hash(a) == hash(sc)
     assert len({PAPER_SCENARIO, Scenario(), a}) == 2
 
@@ -185,7 +210,7 @@ def test_run_time_covers_the_path_at_cruise_speed():
 
 @pytest.mark.parametrize("guidance", GUIDANCE_LAWS)
 def test_block_params_are_known_to_the_loop(guidance):
-    params = PAPER_SCENARIO.block_params(guidance)
+    params = PAPER_SCENARIO.with_params(Delta=20.0).block_params(guidance)
     known = set().union(*loop_param_keys(guidance).values())
     assert set(params) <= known
     assert params["hs"] == 3.8
@@ -283,13 +308,14 @@ def test_sensor_noise_densities_reach_the_noise_without_the_filter():
 @pytest.mark.parametrize(
     "changes, named",
     [
-        (dict(hs_m=1000.0), r"hs_m = 1000.0 m is above 14 m, the top of the WMO sea-state code"),
+        (dict(hs_m=1000.0), r"hs_m = 1000.0 m: out of range, must lie in \(0, 14\] m \(the top of the WMO sea-state code"),
         (dict(hs_m=14.5), r"hs_m = 14.5"),
-        (dict(current_speed=50.0), r"current_speed = 50.0 m/s is not below the ship's speed .* u_cruise = 3.0"),
+        (dict(current_speed=50.0), r"current_speed = 50.0 m/s: out of range, must lie in \[0, 5\] m/s"),
+        (dict(current_speed=4.0), r"current_speed = 4.0 m/s is not below the ship's speed .* u_cruise = 3.0"),
         (dict(current_speed=3.0), r"current_speed = 3.0"),  # equal to the ship's speed: no way over ground
-        (dict(seed=-1), r"seed must be an integer >= 0, got -1"),
-        (dict(seed=1.5), r"seed must be an integer"),
-        (dict(seed=True), r"seed must be an integer"),
+        (dict(seed=-1), r"seed = -1: out of range, must lie in \[0, inf\)"),
+        (dict(seed=1.5), r"seed = 1.5: must be an integer"),
+        (dict(seed=True), r"seed = True: must be an integer"),
         (dict(poses=((0.0, 0.0, 0.0), (1000.0, 0.0, 90.0))), r"poses\[1\] heading 90.0 is beyond one turn: .*radians"),
         (dict(poses=((0.0, 0.0, 0.0),)), r"at least two poses"),
         (dict(poses=((0.0, 0.0), (1.0, 1.0))), r"poses\[0\] must be 3 or 4 finite numbers"),
@@ -304,7 +330,7 @@ def test_meaningless_values_are_refused_at_construction(changes, named):
 
 
 def test_the_bounds_leave_the_meaningful_cases_alone():
-    from amsv_blocks.systems.scenario import HS_MAX_M
+    from amsv_blocks.systems.scenario_fields import HS_MAX_M
 
     assert Scenario(hs_m=HS_MAX_M).hs_m == 14.0
     assert Scenario(current_speed=2.9).current_speed == 2.9  # below the 3 m/s cruise speed

@@ -325,3 +325,87 @@ def test_progress_run_in_pieces_is_the_same_run():
     assert set(a.signals) == set(b.signals)
     for name in a.signals:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+# --- one description: the field table ------------------------------------------------------
+
+
+def test_the_docs_key_table_is_the_field_table():
+    import pathlib
+
+    from amsv_blocks.app.scenario_file import docs_table
+
+    page = (pathlib.Path(__file__).resolve().parents[1] / "docs" / "scenario_files.md").read_text()
+    start, end = page.index("<!-- scenario-keys:start -->\n"), page.index("\n<!-- scenario-keys:end -->")
+    shown = page[start + len("<!-- scenario-keys:start -->\n"):end]
+    assert shown == docs_table(), "docs/scenario_files.md: paste amsv_blocks.app.scenario_file.docs_table() there"
+
+
+def test_shipped_files_hold_only_keys_of_the_table_within_their_ranges():
+    import tomllib
+
+    from amsv_blocks.app.scenario_schema import SCHEMA, _avoidance_keys
+    from amsv_blocks.systems.loops import library_param_keys
+    from amsv_blocks.systems.scenario_fields import FIELDS_BY_NAME
+
+    gains = set(library_param_keys())
+    for name, path in scenario_files().items():
+        doc_ = tomllib.loads(path.read_text())
+        for table, values in doc_.items():
+            if not isinstance(values, dict):  # top-level free text, arrays of tables
+                assert table in SCHEMA[""] or table in ("obstacles", "faults"), (name, table)
+                continue
+            keys = _avoidance_keys() if table == "avoidance" else SCHEMA[table]
+            for key, value in values.items():
+                if table == "guidance" and key not in keys:
+                    assert key in gains, (name, key)
+                    continue
+                assert key in keys, (name, table, key)
+                assert keys[key].problem(value) is None, (name, table, key, value)
+    # paper.toml states the table's defaults and nothing else
+    paper = tomllib.loads(scenario_files()["paper"].read_text())
+    for f in FIELDS_BY_NAME.values():
+        if f.key and f.table in paper and f.key in paper[f.table] and f.kind != "poses":
+            assert f.from_file(paper[f.table][f.key]) == f.default, f.name
+    assert set(paper.get("guidance", {})) <= set(SCHEMA["guidance"])  # no gain overrides
+
+
+def test_a_new_field_is_one_row_of_the_table():
+    """A throwaway field added to the table alone: the dataclass, the checks, the reader, the writer and the
+    docs table all have it (in a fresh interpreter, so the package's own table stays as it is)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent('''
+        import dataclasses
+        from amsv_blocks.systems import scenario_fields as F
+        new = F.Field("tide_m", "float", 0.0, "tide above chart datum", "m", table="sea", key="tide",
+                      low=-5.0, high=5.0)
+        F.SCENARIO_FIELDS = F.SCENARIO_FIELDS + (new,)  # the one change
+        F.FIELDS_BY_NAME["tide_m"] = new
+        import importlib
+        import amsv_blocks.systems.scenario
+        importlib.reload(amsv_blocks.systems.scenario)  # the package imported it before the change
+        from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
+        from amsv_blocks.app.scenario_file import ScenarioFileError, docs_table, parse_scenario, scenario_to_toml
+        assert PAPER_SCENARIO.tide_m == 0.0 and "tide_m : float" in Scenario.__doc__
+        try:
+            Scenario(tide_m=9.0)
+            raise SystemExit("no range check")
+        except ValueError as exc:
+            assert "Scenario.tide_m = 9.0 m: out of range, must lie in [-5, 5] m" in str(exc), exc
+        sf = parse_scenario({"route": {"waypoints": [[0, 0], [1000, 0]]}, "sea": {"tide": 1.5}})
+        assert sf.scenario.tide_m == 1.5
+        text = scenario_to_toml(sf)
+        assert "tide = 1.5" in text and parse_scenario(text) == sf
+        try:
+            parse_scenario({"route": {"waypoints": [[0, 0], [1000, 0]]}, "sea": {"tide": 9}}, source="t.toml")
+            raise SystemExit("no file check")
+        except ScenarioFileError as exc:
+            assert str(exc).startswith("t.toml: [sea] tide = 9: out of range"), exc
+        assert "| `tide` | tide above chart datum | [-5, 5] m | 0 |" in docs_table()
+        print("ok")
+    ''')
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]

@@ -183,7 +183,8 @@ def regime_path(regime: str):
         An unknown regime.
     """
     from amsv_blocks.planning import plan_path, with_lead_in
-    from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO
+    from amsv_blocks.planning import PAPER_POSES
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     _check_regime(regime)
     if regime == "paper":
@@ -211,7 +212,8 @@ def regime_scenario(regime: str):
         the feasible ones.
     """
     from amsv_blocks.planning import with_lead_in
-    from amsv_blocks.systems.scenario import PAPER_POSES, PAPER_SCENARIO
+    from amsv_blocks.planning import PAPER_POSES
+    from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     _check_regime(regime)
     if regime == "paper":  # the reproduction: the paper's heading loop (49)-(50)
