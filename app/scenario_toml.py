@@ -1,9 +1,11 @@
 """Scenario files as TOML: read and validate (``load_scenario``, ``parse_scenario``), write back.
 
 Reading checks the whole file against ``SCHEMA`` (made from the scenario's
-field table, ``amsv_blocks.systems.scenario_fields``) before anything is built, turns degrees into radians and bare waypoints into
-poses (step 1 of Algorithm 1), and gives a
-``ScenarioFile``; ``scenario_to_toml``
+field table, ``amsv_blocks.systems.scenario_fields``) before anything is
+built, turns degrees into radians and bare waypoints into poses (step 1 of
+Algorithm 1), and gives a ``ScenarioFile``: every field the file holds is
+read by its ``Field`` (``from_file``) and written back by it (``to_file``);
+``scenario_to_toml``
 and ``dump_scenario`` write one with every setting spelt out, so that a
 loaded file round-trips (``parse_scenario(scenario_to_toml(sf)) == sf``).
 """

@@ -168,7 +168,8 @@ class Field:
         kind = self.kind
         if kind in ("float", "int"):
             if kind == "int" and not (isinstance(value, numbers.Integral) and not isinstance(value, bool)):
-                return "must be an integer" + (f" >= {self.low:g}" if self.low is not None and self.high is None else "")
+                floor = f" >= {self.low:g}" if self.low is not None and self.high is None else ""
+                return "must be an integer" + floor
             if isinstance(value, bool) or not isinstance(value, numbers.Real):
                 return f"must be a number ({self.unit or 'dimensionless'})"
             if not math.isfinite(value) and not (self.allow_inf and value == math.inf):
@@ -415,8 +416,8 @@ SCENARIO_FIELDS: tuple[Field, ...] = (
           "compass, ...)", table="faults"),
     # --- metrics --------------------------------------------------------------------------
     # --- block-parameter overrides ---------------------------------------------------------
-    Field("params", "params", (), "block-parameter overrides, sorted `((key, value), ...)`; absent: the "
-          "blocks' defaults", table="guidance",
+    Field("params", "params", (), "block-parameter overrides (`Delta = 20`, `k4 = 3`), each checked by its "
+          "block's validator; a `Scenario` stores them sorted, `((key, value), ...)`", table="guidance",
           default_doc="none: the blocks' `DEFAULT_PARAMS` (`ACTUATOR_PARAMS` under the thrusters' heading loop)"),
 )
 
@@ -480,15 +481,15 @@ def attributes_doc(fields=None) -> str:
     return "\n".join(lines)
 
 
-def scenario_dataclass(cls=None, *, fields=None):
-    """Make ``cls`` a frozen dataclass whose fields and defaults are ``fields``.
+def scenario_dataclass(target=None, *, fields=None):
+    """Make ``target`` a frozen dataclass whose fields and defaults are ``fields``.
 
     The class body holds only methods; ``{attributes}`` in its docstring is
     replaced with the generated ``Attributes`` section.
 
     Parameters
     ----------
-    cls : type, optional
+    target : type, optional
         The class (the decorator's argument).
     fields : sequence of Field, optional
         The table (default ``SCENARIO_FIELDS``, read when the class is made).
@@ -508,7 +509,7 @@ def scenario_dataclass(cls=None, *, fields=None):
             klass.__doc__ = klass.__doc__.replace("    {attributes}", attributes_doc(fields))
         return dataclasses.dataclass(frozen=True)(klass)
 
-    return wrap if cls is None else wrap(cls)
+    return wrap if target is None else wrap(target)
 
 
 def markdown_table(rows) -> str:

@@ -191,6 +191,7 @@ def _straight_step(guidance, actuator_lag, t_final=150.0, step_deg=10.0, speed=2
     """A loop on a straight line in a calm sea, started ``step_deg`` off the path
     heading: at t = 0 the heading law asks for 25 times the thrusters' moment, then 1e3 times."""
     from amsv_blocks.analysis.trim import straight_path
+    from amsv_blocks.parameter_sets import PAPER_SECTION6
     from amsv_blocks.systems.loops import build_loop
     from amsv_blocks.systems.run import initial_state, input_signals
     from amsv_blocks.systems.scenario import quick_scenario
@@ -199,6 +200,10 @@ def _straight_step(guidance, actuator_lag, t_final=150.0, step_deg=10.0, speed=2
     sc = quick_scenario(t_final, u_cruise=speed, hs_m=0.01)
     T = np.arange(0.0, t_final + 1e-9, sc.dt_s)
     params = {"hs": 0.01} if actuator_lag else {"hs": 0.01, "T_u_act": 0.0, "T_r_act": 0.0}
+    # the loop these bounds were measured on: the paper's literal look-ahead, a 0.5 rad/s command filter
+    params["omega_f"] = 0.5
+    if guidance == "ft-eso-los":
+        params["Delta"] = PAPER_SECTION6["Delta"]
     # the paper's heading law in saturation (the thrusters' own loop: tests/test_heading_lag.py)
     loop = build_loop(guidance, path, params, actuator_limits=True, heading="paper")
     X0 = initial_state(loop, path, s0=100.0, psi_offset=math.radians(step_deg), u0=speed)
