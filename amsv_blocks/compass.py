@@ -10,7 +10,7 @@ gyro compasses).
 A frozen compass (input ``compass_frz = 1``, ``amsv_blocks.faults``) repeats
 the last heading it read. Nothing in a block may keep a value, so the block
 has one state ``h``, the heading it last read: ``h' = r`` while it works
-(with ``h(0) = psi(0)``, set by ``systems.run.initial_state``, it equals
+(with ``h(0) = psi(0)``, set by ``systems.start.initial_state``, it equals
 ``psi`` to the integrator's rounding: both integrate the same ``r`` at
 the same stages) and ``h' = 0`` while frozen::
 

@@ -260,7 +260,7 @@ def apply_faults(faults, T, inputs: dict) -> dict:
         The simulation grid (s).
     inputs : dict
         Input name -> array over ``T`` (or scalar), as
-        ``systems.run.input_signals`` gives it; the sensor inputs it needs
+        ``systems.start.input_signals`` gives it; the sensor inputs it needs
         must be there (``n_x``, ``n_y``, ``gnss_out`` for the GNSS faults,
         ``b_r``, ``compass_frz`` for the compass and gyro).
 

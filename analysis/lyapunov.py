@@ -237,7 +237,7 @@ def eso_transient(scenario=None, error_deg: float = 2.0, t_final: float = 5.0, d
     """
     from amsv_blocks.simulate import simulate
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import input_signals, scenario_initial_state
+    from amsv_blocks.systems.start import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = PAPER_SCENARIO if scenario is None else scenario

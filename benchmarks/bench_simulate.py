@@ -54,7 +54,7 @@ _COMPILE_SCRIPT = textwrap.dedent(
     import numpy as np
     warnings.simplefilter("ignore", UserWarning)
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import scenario_initial_state
+    from amsv_blocks.systems.start import scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
     from amsv_blocks.simulate import simulate
     from amsv_blocks._compiled import compiled_loop
@@ -152,7 +152,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore", UserWarning)
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import input_signals, scenario_initial_state
+    from amsv_blocks.systems.start import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
 
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())

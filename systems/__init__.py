@@ -2,15 +2,17 @@
 
 ``systems.loops`` builds the path-following loops (FT-ESO-LOS, ALOS, ILOS)
 around any vessel with the vessel signal contract, ``systems.scenario``
-holds a test case (the paper's in one place) and ``systems.run`` starts a
-loop consistently (``initial_state``) and simulates it over a scenario
-(``run_scenario``). Installed as ``amsv_blocks.systems``::
+holds a test case (the paper's in one place), ``systems.start`` starts a
+loop consistently (``initial_state``) and draws its inputs, and
+``systems.run`` is the one runner (``RunSpec``, ``run``, ``run_many``).
+Installed as ``amsv_blocks.systems``::
 
-    from amsv_blocks.systems import build_loop, initial_state, run_scenario, PAPER_SCENARIO
+    from amsv_blocks.systems import build_loop, RunSpec, run, run_many, PAPER_SCENARIO
 """
 
 from .loops import GUIDANCE_LAWS, VESSEL_MODELS, build_loop
-from .run import RunResult, initial_state, run_scenario, scenario_initial_state
+from .run import RunResult, RunSpec, run, run_many, run_scenario, time_grid
+from .start import initial_state, scenario_initial_state
 from .scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
@@ -18,6 +20,10 @@ __all__ = [
     "initial_state",
     "scenario_initial_state",
     "run_scenario",
+    "RunSpec",
+    "run",
+    "run_many",
+    "time_grid",
     "Scenario",
     "PAPER_SCENARIO",
     "quick_scenario",

@@ -1,21 +1,28 @@
-"""Simulate a closed path-following loop over a ``Scenario``.
+"""The one runner: a ``RunSpec`` says what to run, ``run`` runs it, ``run_many`` runs many.
 
-``run_scenario`` builds the loop (``systems.loops.build_loop``), sets
-its initial state from the scenario, builds the inputs (the cruise-speed
-reference and the seeded white noise of the wave block), simulates with the
+A ``RunSpec`` names a guidance law (or a loop built by the caller), a
+``Scenario``, block-parameter overrides, a path, a seed, a start, the RK4
+step, the length, the signals to keep and the decimation. ``run(spec)``
+builds the loop (``systems.loops.build_loop``), sets its initial state
+(``systems.start.initial_state``), draws the inputs on the one time grid
+(``time_grid``, ``systems.start.input_signals``), simulates with the
 fixed-step RK4 engine ``amsv_blocks.simulate.simulate`` and returns a
-``RunResult`` whose signals are read by name (``res["y_e"]``).
+``RunResult`` read by name (``res["y_e"]``). A spec with ``obstacles``
+runs with online replanning (``systems.online.run_online``) and returns its
+``OnlineResult``.
+
+``run_many(specs, executor=...)`` runs specs of one loop structure
+(same law, options, path, grid and kept signals; gains, seeds, masses and
+starts free) together in ``amsv_blocks.simulate.simulate_batch``: one
+compiled kernel over threads, bit for bit the numbers ``run`` gives each
+alone. The other specs run on the executor (``systems.executor``:
+``"serial"``, ``"processes"``, ``"dask"``); the same seed gives the same
+result whatever the executor.
 
 Divergence: a non-finite state or output, or ``|y_e|`` beyond the scenario's
 ``ye_guard_m``, stops the run with ``amsv_blocks.simulate.SimulationDiverged``
-whose message names the time, the signal, the loop and the mass scale.
-
-The noise is drawn on the scenario's own grid (``noise_dt_s``) and held
-between its samples, so a run at half the step sees the same sea
-(``analysis.step_check``). With ``scenario.navigation`` or
-``scenario.sensor_noise`` the compass and rate-gyro noise ``n_psi``,
-``n_r`` come from ``amsv_blocks.navigation.sensor_noise`` on the same grid,
-seeded from a child stream of the seed (independent of the sea).
+whose message names the time, the signal and whose note names the loop, the
+mass scale, the step and the seed.
 """
 
 from __future__ import annotations
@@ -23,19 +30,60 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 
+import control as ct
 import numpy as np
 
-from amsv_blocks.navigation import sensor_noise
 from amsv_blocks.simulate import SimulationDiverged, simulate
-from amsv_blocks.waves import white_noise
 
+from .executor import EXECUTORS, map_unordered
 from .loops import build_loop
 from .scenario import PAPER_SCENARIO, Scenario
+from .start import input_signals, scenario_initial_state, initial_state, sensing_params
 
-__all__ = ["RunResult", "run_scenario", "initial_state", "scenario_initial_state", "input_signals", "sensor_inputs",
-           "sensing_params", "SimulationDiverged"]
+__all__ = ["RunSpec", "RunResult", "run", "run_many", "time_grid", "run_scenario", "START_KEYS",
+           "SimulationDiverged"]
+
+#: Keys of ``RunSpec.start`` that place the ship (``initial_state``'s keywords), over the scenario's.
+START_KEYS = ("s0", "y_e0", "psi_offset", "u0", "v0", "r0")
+#: Cases per ``simulate_batch`` call in ``run_many`` (memory: one full run keeps ~19 MB per hour simulated).
+BATCH_CHUNK = 16
+
+
+def time_grid(t_final: float, step: float) -> np.ndarray:
+    """The time grid of a run: ``k * step`` for ``k = 0..n``, ``n step = t_final``.
+
+    The one grid builder of the package's runs (the runner, the studies, the
+    analysis modules): the grid is built from whole multiples of the step,
+    so a run's samples never drift from ``k * step``.
+
+    Parameters
+    ----------
+    t_final : float
+        Simulated time (s), a positive whole multiple of ``step``.
+    step : float
+        RK4 step (s), ``> 0``.
+
+    Returns
+    -------
+    ndarray
+        ``n + 1`` times from 0 to ``t_final``.
+
+    Raises
+    ------
+    ValueError
+        A step or length that is not positive and finite, or a length that is
+        not a whole multiple of the step.
+    """
+    for name, value in (("t_final", t_final), ("step", step)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                or not (math.isfinite(value) and value > 0):
+            raise ValueError(f"time_grid: {name} must be a positive finite number (s), got {value!r}")
+    n = int(round(t_final / step))
+    if n < 1 or abs(n * step - t_final) > 1e-9 * max(1.0, t_final):
+        raise ValueError(f"t_final ({t_final}) must be a positive whole multiple of the step ({step})")
+    return np.arange(n + 1) * step
 
 
 @dataclasses.dataclass
@@ -45,7 +93,7 @@ class RunResult:
     Attributes
     ----------
     guidance : str
-        The guidance law.
+        The guidance law (the loop's name for a loop built by the caller).
     scenario : Scenario
         The scenario run.
     mass_scale : float
@@ -53,12 +101,15 @@ class RunResult:
     dt : float
         RK4 step (s).
     t : ndarray
-        Time grid (s).
+        Time grid (s), the recorded samples.
     signals : dict
         Output name -> array over ``t`` (the loop's outputs), plus every
-        state as ``<block>_<state>``.
+        state as ``<block>_<state>`` (the kept ones with ``RunSpec.keep``).
     wall_s : float
-        Wall time of the simulation (s), building the loop included.
+        Wall time of the simulation (s), building the loop included (a
+        batch's wall time shared equally among its runs).
+    seed : int, optional
+        The sea's seed.
     """
 
     guidance: str
@@ -68,6 +119,7 @@ class RunResult:
     t: np.ndarray
     signals: dict
     wall_s: float
+    seed: int | None = None
 
     @property
     def rtf(self) -> float:
@@ -82,415 +134,252 @@ class RunResult:
 
 
 def _real(name: str, value) -> float:
-    """A real number argument of ``run_scenario`` (a ValueError naming it otherwise)."""
+    """A real number field of a ``RunSpec`` (a ValueError naming it otherwise)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"run_scenario: {name} must be a number, got {value!r}")
+        raise ValueError(f"RunSpec: {name} must be a number, got {value!r}")
     return float(value)
 
 
-def _time_grid(t_final: float, step: float) -> np.ndarray:
-    n = int(round(t_final / step))
-    if n < 1 or abs(n * step - t_final) > 1e-9 * max(1.0, t_final):
-        raise ValueError(f"t_final ({t_final}) must be a positive whole multiple of the step ({step})")
-    return np.arange(n + 1) * step
+@dataclasses.dataclass(frozen=True, eq=False)
+class RunSpec:
+    """What one run is: the loop, the case, the sea, the start, the grid, what to keep.
 
-
-def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict | None = None) -> dict:
-    """Inputs of a loop on the grid ``T``: ``u_ref``, ``u_ref_dot``, ``w[0..5]``.
-
-    The white noise is drawn on the grid ``k * noise_dt_s`` covering ``T``
-    and held (zero-order) onto ``T``; ``u_ref`` is the constant cruise speed.
-    With sensor noise in the scenario, also ``n_psi``, ``n_r`` (densities of
-    ``nav_params``, the ``nav_*`` keys of ``amsv_blocks.navigation``; ``n_r``
-    plus the scenario's constant ``gyro_bias_degps``).
+    Every field but ``law`` and ``scenario`` defaults to the scenario's own
+    value; a spec is plain data (it pickles to process pools and Dask).
 
     Parameters
     ----------
-    scenario : Scenario
-        Its ``u_cruise``, ``noise_dt_s``, sensor options and gyro bias.
-    T : ndarray
-        Time grid (s), starting at 0.
-    seed : int
-        Seed of the sea (the sensor noise uses a child stream of it).
-    nav_params : dict, optional
-        ``nav_*`` noise densities (default: the navigation block's).
-
-    Returns
-    -------
-    dict
-        Input name -> value (scalar) or array over ``T``.
-    """
-    nd = scenario.noise_dt_s
-    n_noise = int(math.floor(T[-1] / nd + 1e-9)) + 2
-    W = white_noise(np.arange(n_noise) * nd, n_channels=6, seed=seed)
-    idx = np.minimum(np.floor(T / nd + 1e-9).astype(int), n_noise - 1)
-    inputs = {"u_ref": scenario.u_cruise, "u_ref_dot": 0.0}
-    for i in range(6):
-        inputs[f"w[{i}]"] = W[i, idx]
-    sensing = scenario.sensing_options()
-    if scenario.navigation or scenario.sensor_noise or sensing["navigation"]:
-        # A child stream of the seed: the sea stays that of the noise-free run.
-        noise = sensor_noise(np.arange(n_noise) * nd, np.random.SeedSequence(seed, spawn_key=(1,)), nav_params)
-        inputs["n_psi"] = noise["psi"][idx]
-        inputs["n_r"] = noise["r"][idx] + math.radians(scenario.gyro_bias_degps)
-    inputs.update(sensor_inputs(scenario, T, seed, sensing))
-    return inputs
-
-
-def sensing_params(scenario: Scenario) -> dict:
-    """The receiver's and the position filter's keys of a scenario's position level.
-
-    The level's figures (``amsv_blocks.gnss.LEVELS``) with the scenario's
-    ``gnss_*`` overrides; the filter assumes the receiver's white error and
-    rate (``pf_sigma_m``, ``pf_rate_hz``) unless the scenario sets them.
-    With a thruster fault or a current step, the fault block's keys from
-    its magnitudes (``thr_arm_m``, ``cur_speed``...).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Its ``position``, ``faults`` and ``params``.
-
-    Returns
-    -------
-    dict
-        Block-parameter overrides (empty for the ideal position without faults).
-    """
-    from amsv_blocks.faults import TUNNEL_ARMS_M
-    from amsv_blocks.gnss import DEFAULT_PARAMS as GNSS_KEYS
-    from amsv_blocks.gnss import level_params
-
-    own = dict(scenario.params)
-    out = {}
-    if scenario.sensing_options()["position_filter"]:
-        level = "gnss" if scenario.position == "ideal" else scenario.position
-        rx = level_params(level, **{k: own.get(k) for k in GNSS_KEYS})
-        out.update(rx)
-        out["pf_sigma_m"] = own.get("pf_sigma_m", max(rx["gnss_sigma_m"], 1e-3))
-        out["pf_rate_hz"] = own.get("pf_rate_hz", rx["gnss_rate_hz"])
-    for f in scenario.faults:
-        if f.kind in ("thruster_lost", "thruster_stuck"):
-            out["thr_arm_m"] = f["arm_m"]
-            out["thr_other_arm_m"] = next(a for a in TUNNEL_ARMS_M if a != f["arm_m"])
-        elif f.kind == "current_step":
-            out["cur_speed"] = f["speed_mps"]
-            out["cur_dir"] = math.radians(f["dir_deg"])
-    return out
-
-
-def sensor_inputs(scenario: Scenario, T: np.ndarray, seed: int, sensing: dict | None = None) -> dict:
-    """The sensor blocks' and fault blocks' inputs of a scenario on the grid ``T``.
-
-    ``b_r`` (the gyro's bias random walk, ``amsv_blocks.gyro.gyro_drift``,
-    child stream 3 of the seed), ``compass_frz``; with the position filter
-    ``t_fix``, ``n_x``, ``n_y`` (``amsv_blocks.gnss.gnss_inputs``, child
-    stream 2), ``gnss_out``; with the fault blocks ``thr_lost``,
-    ``thr_stuck``, ``cur_on``; then the scenario's faults written in
-    (``amsv_blocks.faults.apply_faults``).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Its position level, faults and ``gnss_*`` / ``gyro_*`` keys.
-    T : ndarray
-        Simulation grid (s).
-    seed : int
-        The run's seed.
-    sensing : dict, optional
-        ``scenario.sensing_options()``.
-
-    Returns
-    -------
-    dict
-        Input name -> array over ``T`` (empty without sensor or fault blocks).
-    """
-    from amsv_blocks.faults import apply_faults
-    from amsv_blocks.gnss import gnss_inputs
-    from amsv_blocks.gyro import DEFAULT_PARAMS as GYRO_KEYS
-    from amsv_blocks.gyro import gyro_drift
-
-    sensing = scenario.sensing_options() if sensing is None else sensing
-    own = dict(scenario.params)
-    out = {}
-    zeros = np.zeros_like(T, dtype=float)
-    if sensing["sensors"]:
-        gyro = {k: own[k] for k in GYRO_KEYS if k in own}
-        out["b_r"] = gyro_drift(T, np.random.SeedSequence(seed, spawn_key=(3,)), gyro)
-        out["compass_frz"] = zeros
-    if sensing["position_filter"]:
-        rx = {k: v for k, v in sensing_params(scenario).items() if k.startswith("gnss_")}
-        g = gnss_inputs(T, np.random.SeedSequence(seed, spawn_key=(2,)), rx)
-        out.update(t_fix=g["t_fix"], n_x=g["n_x"], n_y=g["n_y"], gnss_out=zeros)
-    if sensing["faults"]:
-        out.update(thr_lost=zeros, thr_stuck=zeros, cur_on=zeros)
-    return apply_faults(scenario.faults, T, out) if scenario.faults else out
-
-
-def _block_states(loop) -> dict[str, list[str]]:
-    """Block name -> its state names, from the loop's subsystems."""
-    return {sub.name: list(sub.state_labels) for sub in loop.syslist}
-
-
-def initial_state(
-    loop,
-    path,
-    *,
-    s0: float = 0.0,
-    y_e0: float = 0.0,
-    psi_offset: float = 0.0,
-    u0: float | None = None,
-    v0: float = 0.0,
-    r0: float = 0.0,
-) -> dict:
-    """A consistent initial state of any loop built by ``build_loop``, on any path.
-
-    The ship is placed ``y_e0`` to the left of the path point ``s0`` (along
-    the path normal, so the reference block's (3) gives ``x_e = 0``,
-    ``y_e = y_e0``), heading along the path tangent plus ``psi_offset``, at
-    surge ``u0``, sway ``v0`` and yaw rate ``r0``. Every observer starts from
-    what it measures, found from the blocks present in the loop (by their
-    names in ``loop.syslist``):
-
-    * ``reference``: ``s = s0``;
-    * ``eso`` (14): ``z1 = y_e0`` (it estimates ``y_e``), ``z2 = 0``: the
-      true sideslip is then the initial estimate error;
-    * ``fgo`` (45)-(46): ``uh = U cos(beta_hat(0))``, ``U = hypot(u0, v0)``,
-      with the loop's own ``beta_hat`` output at the start (0 in every
-      law with an estimate, since the estimators start at 0; the ship's
-      true sideslip ``atan2(v0, u0)`` in the oracle ``los-true-beta``, so
-      ``uh = u0``), ``rh = r0``, integrals 0;
-    * ``psi_filter``: at the ship's heading, ``psi_d = psi0``,
-      ``psi_d_dot = r0``;
-    * ``nav``: at the measurement, ``psi_hat = psi0``, ``r_hat = r0``,
-      bias 0;
-    * ``wave_filter``: at the measurement, ``psi_hat = psi0``,
-      ``r_hat = r0``, no wave motion, bias 0;
-    * ``track_wave_filter``: ``ye_lf = y_e0`` (the measured ``y_e``), no
-      wave motion, crab angle 0;
-    * ``actuator`` with a thruster lag (states ``tau_u``, ``tau_r``): at its
-      steady value, the forces that hold the ship's initial surge and yaw
-      rate against its damping, Coriolis terms and the sea's mean drift
-      load (the vessel block's own ``dynamics`` solved for ``u' = r' = 0``,
-      so any vessel of the contract), saturated at the actuator's limits;
-      without this the ship would lose speed in the first seconds while
-      the thrust builds up;
-    * ``alos``, ``ilos``: 0 (no crab estimate, no integral); the linear LOS
-      laws (``eso-los``, ``los-true-beta``) have no states of their own;
-    * any other block (a user's extra states): 0.
-
-    Without this the loops can diverge from a plain start: with the ESO's
-    ``z1`` left at 0 and a 29 m offset the FT loop's ``y_e - z1`` error
-    drives ``z2`` through ``lambda2 sig^rho1`` to a sideslip estimate far
-    beyond any heading the LOS law can use.
-
-    Parameters
-    ----------
-    loop : control.InterconnectedSystem
-        A loop of ``build_loop`` (any law,
-        vessel, navigation on or off).
-    path : ReferencePath
-        The path the loop was built on.
-    s0 : float
-        Path parameter of the start point (m), in ``[0, path.length)``.
-    y_e0 : float
-        Cross-track offset, positive to the left of the path (m).
-    psi_offset : float
-        Heading relative to the path tangent (rad).
-    u0 : float, optional
-        Initial surge speed through the water (m/s). Default: the paper
-        scenario's cruise speed ``PAPER_SCENARIO.u_cruise`` (3 m/s), the
-        speed the loop's ``u_ref`` holds in the paper's runs; pass the
-        ``u_ref`` you simulate with.
-    v0, r0 : float
-        Initial sway (m/s) and yaw rate (rad/s).
-
-    Returns
-    -------
-    dict
-        ``{"<block>.<state>": value}`` for the states set (the rest are 0),
-        as ``amsv_blocks.simulate.simulate(..., X0=...)`` takes it.
-
-    Raises
-    ------
-    ValueError
-        A non-finite value, ``s0`` outside the path, or a loop without a
-        ``vessel`` or ``reference`` block.
-    """
-    u0 = PAPER_SCENARIO.u_cruise if u0 is None else u0
-    for key, value in (("s0", s0), ("y_e0", y_e0), ("psi_offset", psi_offset), ("u0", u0), ("v0", v0), ("r0", r0)):
-        if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)):
-            raise ValueError(f"initial_state: {key} must be a finite number, got {value!r}")
-    if not 0.0 <= s0 < path.length:
-        raise ValueError(f"initial_state: s0 ({s0}) must lie in [0, path length {path.length:.1f})")
-    states = _block_states(loop)
-    for needed in ("vessel", "reference"):
-        if needed not in states:
-            raise ValueError(f"initial_state: the loop has no {needed!r} block; blocks are {sorted(states)}")
-    xp, yp, theta, _kappa = (float(np.asarray(a).ravel()[0]) for a in path.evaluate(np.array([float(s0)])))
-    # y_e = -(x - x_p) sin(theta) + (y - y_p) cos(theta): the left normal.
-    x0, y0 = xp - y_e0 * math.sin(theta), yp + y_e0 * math.cos(theta)
-    psi0 = theta + psi_offset
-    speed = math.hypot(u0, v0)
-    wanted = {
-        "vessel": {"x": x0, "y": y0, "psi": psi0, "u": u0, "v": v0, "r": r0},
-        "reference": {"s": s0},
-        "eso": {"z1": y_e0},
-        "fgo": {"uh": speed, "rh": r0},
-        "psi_filter": {"psi_d": psi0, "psi_d_dot": r0},
-        "nav": {"psi_hat": psi0, "r_hat": r0},
-        "wave_filter": {"psi_hat": psi0, "r_hat": r0},
-        "track_wave_filter": {"ye_lf": y_e0},
-        "compass": {"h": psi0},
-        "pf": {"x_hat": x0, "y_hat": y0, "u_hat": u0, "v_hat": v0, **_pf_covariance(loop)},
-    }
-    if states.get("actuator"):
-        tau_u, tau_r = _steady_thrust(loop, wanted["vessel"])
-        wanted["actuator"] = {"tau_u": tau_u, "tau_r": tau_r}
-        wanted["thruster_fault"] = {"h": tau_r * _thruster_share(loop)}
-    X0 = _set_states(wanted, states)
-    if "fgo" in states and "beta_hat" in loop.output_labels:
-        # The FGO forms u = U cos(beta_hat): start it at what it will read.
-        x = np.zeros(loop.nstates)
-        for key, value in X0.items():
-            x[list(loop.state_labels).index(key.replace(".", "_"))] = value
-        y = np.asarray(loop.output(0.0, x, np.zeros(loop.ninputs)), dtype=float)
-        beta_hat0 = float(y[list(loop.output_labels).index("beta_hat")])
-        wanted["fgo"]["uh"] = speed * math.cos(beta_hat0)
-        X0 = _set_states(wanted, states)
-    return X0
-
-
-def _pf_covariance(loop) -> dict:
-    """The position filter's start covariance (one fix's variance), if the loop has the filter."""
-    from amsv_blocks.position_filter import initial_covariance
-
-    sub = next((s for s in loop.syslist if s.name == "pf"), None)
-    if sub is None:
-        return {}
-    return initial_covariance({k: sub.params[k] for k in ("pf_sigma_m", "pf_rate_hz")})
-
-
-def _thruster_share(loop) -> float:
-    """The failing tunnel thruster's share of the yaw moment (its arm over both)."""
-    sub = next((s for s in loop.syslist if s.name == "thruster_fault"), None)
-    if sub is None:
-        return 0.0
-    return sub.params["thr_arm_m"] / (sub.params["thr_arm_m"] + sub.params["thr_other_arm_m"])
-
-
-def _set_states(wanted: dict, states: dict) -> dict:
-    """``{"block.state": value}`` for the wanted states the loop's blocks have."""
-    X0 = {}
-    for block, values in wanted.items():
-        for state, value in values.items():
-            # Only states the block has; zeros are the default for the rest.
-            if state in states.get(block, ()):
-                X0[f"{block}.{state}"] = float(value)
-    return X0
-
-
-def _steady_thrust(loop, vessel_state: dict) -> tuple[float, float]:
-    """Surge force and yaw moment that make ``u' = r' = 0`` at ``vessel_state``, saturated."""
-    subs = {sub.name: sub for sub in loop.syslist}
-    ves = subs["vessel"]
-    xv = np.array([float(vessel_state.get(n, 0.0)) for n in ves.state_labels])
-    uv = np.zeros(ves.ninputs)
-    inputs = list(ves.input_labels)
-    waves = subs.get("waves")
-    if waves is not None:  # the sea's mean load: the wave block's output at its zero state
-        yw = np.asarray(waves.output(0.0, np.zeros(waves.nstates), np.zeros(waves.ninputs)), dtype=float)
-        for i in range(3):
-            uv[inputs.index(f"tau_d[{i}]")] = yw[list(waves.output_labels).index(f"tau_w[{i}]")]
-    rows = [list(ves.state_labels).index(n) for n in ("u", "r")]
-    f0 = np.asarray(ves.dynamics(0.0, xv, uv), dtype=float)[rows]
-    # The vessel is affine in the control forces: two unit columns give B exactly.
-    unit = 1.0e6
-    B = np.empty((2, 2))
-    for j, name in enumerate(("tau_u", "tau_r")):
-        u1 = uv.copy()
-        u1[inputs.index(name)] += unit
-        B[:, j] = (np.asarray(ves.dynamics(0.0, xv, u1), dtype=float)[rows] - f0) / unit
-    try:
-        tau = np.linalg.solve(B, -f0)
-    except np.linalg.LinAlgError:
-        raise ValueError("initial_state: the vessel's surge and yaw do not respond to tau_u, tau_r") from None
-    act = subs["actuator"].params
-    lim_u, lim_r = float(act["tau_u_max"]), float(act["tau_r_max"])
-    return float(np.clip(tau[0], -lim_u, lim_u)), float(np.clip(tau[1], -lim_r, lim_r))
-
-
-def scenario_initial_state(loop, scenario: Scenario, path=None) -> dict:
-    """``initial_state`` of a loop with the scenario's start.
-
-    Parameters
-    ----------
-    loop : control.InterconnectedSystem
-        A loop of ``build_loop`` on ``path``.
-    scenario : Scenario
-        Its ``s0_m``, ``y_e0_m``, ``u_cruise`` and initial sway.
-    path : ReferencePath, optional
-        The loop's path; default ``scenario.path()``.
-
-    Returns
-    -------
-    dict
-        ``{"<block>.<state>": value}``.
-    """
-    path = scenario.path() if path is None else path
-    return initial_state(loop, path, s0=scenario.s0_m, y_e0=scenario.y_e0_m,
-                         u0=scenario.u_cruise, v0=scenario.initial_sway())  # fmt: skip
-
-
-def run_scenario(
-    guidance: str | None = None,
-    scenario: Scenario | None = None,
-    *,
-    mass_scale: float | None = None,
-    dt: float | None = None,
-    t_final: float | None = None,
-    seed: int | None = None,
-    params: dict | None = None,
-    path=None,
-    vessel=None,
-    backend: str = "auto",
-    progress: bool = False,
-) -> RunResult:
-    """Simulate one loop over a scenario.
-
-    Parameters
-    ----------
-    guidance : str, optional
-        The loop, one of ``GUIDANCE_LAWS``; default the scenario's
-        ``guidance``.
+    law : str, GuidanceLaw or control.InterconnectedSystem, optional
+        A guidance law as ``build_loop`` takes it (a registered name, or a
+        law record), built on the scenario's options; or a loop built by the
+        caller (any ``interconnect``-ed loop with the vessel contract),
+        simulated as given with ``overrides`` as ``simulate``'s ``params``.
+        Default: the scenario's ``guidance``.
     scenario : Scenario, optional
         Default ``PAPER_SCENARIO``.
-    mass_scale : float, optional
-        Plant inertia factor (Table 3: 5/6, 1, 7/6); the controllers keep
-        the nominal model. Default the scenario's ``mass_scale``.
-    dt : float, optional
+    overrides : Mapping, optional
+        Block-parameter overrides applied after the scenario's (gains,
+        masses...); every key must belong to a block of the loop.
+    path : ReferencePath, optional
+        The path to follow instead of ``scenario.path()`` (an avoided or
+        regime route); the start is placed on it the same way.
+    seed : int, optional
+        Noise seed (>= 0); default the scenario's.
+    start : Mapping, optional
+        The start: keys of ``START_KEYS`` (``initial_state``'s ``s0``,
+        ``y_e0``, ``psi_offset``, ``u0``, ``v0``, ``r0``) over the
+        scenario's ``s0_m``, ``y_e0_m``, ``u_cruise``, initial sway; and
+        ``"<block>.<state>"`` keys set after (e.g. ``"eso.z2"``).
+    step : float, optional
         RK4 step (s); default the scenario's ``dt_s``. Must divide the
         noise sample time ``noise_dt_s``.
     t_final : float, optional
         Simulated time (s); default ``scenario.t_final()``.
-    seed : int, optional
-        Noise seed; default the scenario's.
-    params : dict, optional
-        Extra block-parameter overrides, applied after the scenario's; every
-        key must belong to a block of this loop.
-    path : ReferencePath, optional
-        The path to follow instead of ``scenario.path()`` (an avoided
-        route); the start is placed on it the same way.
+    keep : sequence of str, optional
+        Outputs and states to record (``simulate``'s ``keep``); default all.
+    every : int
+        Record every ``every``-th sample (``simulate``'s ``every``); default 1.
+    mass_scale : float, optional
+        Plant inertia factor (Table 3: 5/6, 1, 7/6); the controllers keep
+        the nominal model. Default the scenario's ``mass_scale``.
     vessel : control.InputOutputSystem, optional
-        A ship of your own instead of the scenario's ``vessel_model`` (the
-        vessel signal contract of ``build_loop``, docs/own_ship.md).
+        A ship of your own instead of the scenario's ``vessel_model``.
     backend : {"auto", "numba", "python"}
-        ``simulate``'s backend.
+        ``simulate``'s backend (a batch in ``run_many`` is always compiled).
+    obstacles : ObstacleSet, optional
+        Obstacles a sensor reveals on the way: the run replans online
+        (``systems.online.run_online``) and returns an ``OnlineResult``.
+    online : Mapping, optional
+        ``run_online``'s keywords (``sensor_range``, ``check_every_s``,
+        ``lead_length``, ``t_lead``, ``replanner``), with ``obstacles``.
+
+    Raises
+    ------
+    ValueError
+        A field of the wrong kind or out of range (named with its value).
+    """
+
+    law: object = None
+    scenario: Scenario | None = None
+    overrides: Mapping = dataclasses.field(default_factory=dict)
+    path: object = None
+    seed: int | None = None
+    start: Mapping | None = None
+    step: float | None = None
+    t_final: float | None = None
+    keep: tuple | None = None
+    every: int = 1
+    mass_scale: float | None = None
+    vessel: object = None
+    backend: str = "auto"
+    obstacles: object = None
+    online: Mapping | None = None
+
+    def __post_init__(self):
+        if self.scenario is not None and not isinstance(self.scenario, Scenario):
+            raise ValueError(f"RunSpec: scenario must be a Scenario, got {type(self.scenario).__name__}")
+        if self.overrides is None:
+            object.__setattr__(self, "overrides", {})
+        if not isinstance(self.overrides, Mapping):
+            raise ValueError(f"RunSpec: overrides must be a mapping of block-parameter overrides, "
+                             f"got {type(self.overrides).__name__}")
+        object.__setattr__(self, "overrides", dict(self.overrides))
+        for name in ("step", "t_final"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(_real(name, value)) and value > 0):
+                raise ValueError(f"RunSpec: {name} must be a positive finite number (s), got {value!r}")
+        if self.mass_scale is not None:
+            _real("mass_scale", self.mass_scale)
+        if self.seed is not None and (isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer))
+                                      or self.seed < 0):
+            raise ValueError(f"RunSpec: seed must be an integer >= 0, got {self.seed!r}")
+        if self.start is not None:
+            if not isinstance(self.start, Mapping):
+                raise ValueError(f"RunSpec: start must be a mapping, got {type(self.start).__name__}")
+            bad = [k for k in self.start if k not in START_KEYS and "." not in str(k)]
+            if bad:
+                raise ValueError(f"RunSpec: unknown start key(s) {bad}; keys are {list(START_KEYS)} "
+                                 f"or '<block>.<state>'")
+            object.__setattr__(self, "start", dict(self.start))
+        if self.keep is not None:
+            if isinstance(self.keep, str):
+                raise ValueError(f"RunSpec: keep must be a sequence of signal names, got the string {self.keep!r}")
+            object.__setattr__(self, "keep", tuple(self.keep))
+        if isinstance(self.every, bool) or not isinstance(self.every, (int, np.integer)) or self.every < 1:
+            raise ValueError(f"RunSpec: every must be a positive integer, got {self.every!r}")
+        if self.online is not None and self.obstacles is None:
+            raise ValueError("RunSpec: online options need obstacles")
+
+    def replace(self, **changes) -> RunSpec:
+        """This spec with some fields changed (``dataclasses.replace``).
+
+        Parameters
+        ----------
+        **changes
+            Fields and their new values.
+
+        Returns
+        -------
+        RunSpec
+        """
+        return dataclasses.replace(self, **changes)
+
+
+@dataclasses.dataclass
+class _Prepared:
+    """A spec made concrete: the loop, the grid, the inputs, the start."""
+
+    spec: RunSpec
+    guidance: str
+    sc: Scenario
+    step: float
+    seed: int
+    loop: object
+    built: bool  # built here from a law (its block params are ``params``) or given by the caller
+    params: dict
+    T: np.ndarray
+    U: dict
+    X0: dict
+    guard: dict
+    t_start: float
+
+
+def _law_name(law) -> str:
+    if isinstance(law, str):
+        return law
+    return str(getattr(law, "name", type(law).__name__))
+
+
+def _prepare(spec: RunSpec, path_cache: dict | None = None) -> _Prepared:
+    """Resolve the spec's defaults against its scenario, build the loop, the grid, the inputs, the start."""
+    t0 = time.perf_counter()
+    sc = PAPER_SCENARIO if spec.scenario is None else spec.scenario
+    law = sc.guidance if spec.law is None else spec.law
+    step = sc.dt_s if spec.step is None else float(spec.step)
+    ratio = sc.noise_dt_s / step
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise ValueError(f"dt ({step}) must divide the noise sample time noise_dt_s ({sc.noise_dt_s})")
+    t_end = sc.t_final() if spec.t_final is None else float(spec.t_final)
+    seed = sc.seed if spec.seed is None else int(spec.seed)
+    if spec.mass_scale is not None:
+        sc = dataclasses.replace(sc, mass_scale=float(spec.mass_scale))
+    overrides = spec.overrides
+    # The receiver's, the filter's and the gyro's keys shape the drawn sensor
+    # errors too (sensing_params, sensor_inputs read the scenario): fold them in.
+    sensing = {k: v for k, v in overrides.items() if k.startswith(("gnss_", "pf_", "gyro_"))}
+    if sensing:
+        sc = sc.with_params(**sensing)
+    path = spec.path
+    if path is None:
+        if path_cache is None:
+            path = sc.path()
+        else:  # one planned path (one object, the same data) per route of a run_many
+            key = (tuple(tuple(p) for p in sc.poses), repr(sc.planner), sc.route_kappa_max())
+            path = path_cache.get(key)
+            if path is None:
+                path = path_cache[key] = sc.path()
+    T = time_grid(t_end, step)
+    if isinstance(law, ct.InputOutputSystem):
+        loop, built, params = law, False, dict(overrides)
+        nav_params = {k: v for k, v in dict(sc.params).items() if k.startswith("nav_")}
+        guidance = str(loop.name)
+    else:
+        params = {**sc.block_params(law), **sensing_params(sc), **overrides}
+        # The nav_* densities shape the sensor noise even without the filter block.
+        nav_params = {k: v for k, v in {**dict(sc.params), **params}.items() if k.startswith("nav_")}
+        options = sc.loop_options()
+        if not options.get("navigation"):
+            params = {k: v for k, v in params.items() if not k.startswith("nav_")}
+        if spec.vessel is not None:
+            options["vessel"] = spec.vessel
+        loop, built, guidance = build_loop(law, path, params, **options), True, _law_name(law)
+    U = input_signals(sc, T, seed, nav_params or None)
+    # A loop without a rate-gyro reader (the wave filter) has no input n_r.
+    U = {k: v for k, v in U.items() if k in loop.input_labels}
+    place = {k: v for k, v in (spec.start or {}).items() if k in START_KEYS}
+    if place:
+        kw = {"s0": sc.s0_m, "y_e0": sc.y_e0_m, "u0": sc.u_cruise, "v0": sc.initial_sway(), **place}
+        X0 = initial_state(loop, path, **kw)
+    else:
+        X0 = scenario_initial_state(loop, sc, path)
+    for k, v in (spec.start or {}).items():
+        if k not in START_KEYS:
+            X0[k] = float(v)
+    return _Prepared(spec, guidance, sc, step, seed, loop, built, params, T, U, X0,
+                     {"y_e": sc.ye_guard_m}, t0)  # fmt: skip
+
+
+def _note(exc: SimulationDiverged, p: _Prepared) -> SimulationDiverged:
+    exc.add_note(f"loop {p.guidance!r}, mass_scale {p.sc.mass_scale}, dt {p.step} s, seed {p.seed}")
+    return exc
+
+
+def _signals(loop, outputs: Mapping, states: Mapping) -> dict:
+    signals = {name: np.asarray(outputs[name], dtype=float) for name in loop.output_labels if name in outputs}
+    for name in loop.state_labels:
+        if name in states:
+            signals.setdefault(name, np.asarray(states[name], dtype=float))
+    return signals
+
+
+def run(spec: RunSpec | None = None, *, progress: bool = False, **fields):
+    """Run one spec: build, start, simulate; its signals by name.
+
+    Parameters
+    ----------
+    spec : RunSpec, optional
+        The run; default ``RunSpec(**fields)``.
     progress : bool
-        A progress bar over the simulated time.
+        A progress bar over the simulated time (``simulate``'s own: the
+        same run, bit for bit).
+    **fields
+        ``RunSpec`` fields, without ``spec`` (``run(law="alos", seed=3)``)
+        or changing ``spec``'s.
 
     Returns
     -------
-    RunResult
+    RunResult or OnlineResult
+        An ``OnlineResult`` for a spec with ``obstacles``.
 
     Raises
     ------
@@ -500,57 +389,267 @@ def run_scenario(
         Bad scenario, step or parameter: an unknown key (the message lists
         the loop's keys) or a value its block's validator refuses (named).
     """
-    sc = PAPER_SCENARIO if scenario is None else scenario
-    if not isinstance(sc, Scenario):
-        raise ValueError(f"run_scenario: scenario must be a Scenario, got {type(sc).__name__}")
-    guidance = sc.guidance if guidance is None else guidance
-    step = sc.dt_s if dt is None else _real("dt", dt)
-    if not (math.isfinite(step) and step > 0):
-        raise ValueError(f"run_scenario: dt must be a positive number (s), got {dt!r}")
-    ratio = sc.noise_dt_s / step
-    if abs(ratio - round(ratio)) > 1e-9:
-        raise ValueError(f"dt ({step}) must divide the noise sample time noise_dt_s ({sc.noise_dt_s})")
-    t_end = sc.t_final() if t_final is None else _real("t_final", t_final)
-    if not (math.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"run_scenario: t_final must be a positive finite number (s), got {t_final!r}")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise ValueError(f"run_scenario: seed must be an integer >= 0, got {seed!r}")
-    seed = sc.seed if seed is None else int(seed)
-    if params is not None and not isinstance(params, Mapping):
-        raise ValueError(f"run_scenario: params must be a mapping of block-parameter overrides, "
-                         f"got {type(params).__name__}")
-    if mass_scale is not None:
-        sc = dataclasses.replace(sc, mass_scale=_real("mass_scale", mass_scale))
-
-    t0 = time.perf_counter()
-    # The receiver's, the filter's and the gyro's keys shape the drawn sensor
-    # errors too (sensing_params, sensor_inputs read the scenario): fold them in.
-    sensing = {k: v for k, v in (params or {}).items() if k.startswith(("gnss_", "pf_", "gyro_"))}
-    if sensing:
-        sc = sc.with_params(**sensing)
-    block_params = {**sc.block_params(guidance), **sensing_params(sc), **(params or {})}
-    # The nav_* densities shape the sensor noise even without the filter block.
-    nav_params = {k: v for k, v in {**dict(sc.params), **block_params}.items() if k.startswith("nav_")}
-    options = sc.loop_options()
-    if not options.get("navigation"):
-        block_params = {k: v for k, v in block_params.items() if not k.startswith("nav_")}
-    if vessel is not None:
-        options["vessel"] = vessel
-    path = sc.path() if path is None else path
-    loop = build_loop(guidance, path, block_params, **options)
-    T = _time_grid(t_end, step)
-    U = input_signals(sc, T, seed, nav_params or None)
-    # A loop without a rate-gyro reader (the wave filter) has no input n_r.
-    U = {k: v for k, v in U.items() if k in loop.input_labels}
-    X0 = scenario_initial_state(loop, sc, path)
+    spec = RunSpec(**fields) if spec is None else (spec.replace(**fields) if fields else spec)
+    if not isinstance(spec, RunSpec):
+        raise ValueError(f"run: spec must be a RunSpec, got {type(spec).__name__}")
+    if spec.obstacles is not None:
+        return _run_online(spec)
+    p = _prepare(spec)
     try:
-        resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m}, backend=backend, progress=progress)
+        resp = simulate(p.loop, p.T, U=p.U, X0=p.X0, params=None if p.built else (p.params or None),
+                        divergence=p.guard, backend=spec.backend, progress=progress,
+                        keep=None if spec.keep is None else list(spec.keep), every=spec.every)  # fmt: skip
     except SimulationDiverged as exc:
-        exc.add_note(f"loop {guidance!r}, mass_scale {sc.mass_scale}, dt {step} s, seed {seed}")
-        raise
-    wall = time.perf_counter() - t0
+        raise _note(exc, p) from None
+    wall = time.perf_counter() - p.t_start
+    return RunResult(p.guidance, p.sc, float(p.sc.mass_scale), p.step, np.asarray(resp.time, dtype=float),
+                     _signals(p.loop, {n: resp.outputs[n] for n in resp.output_labels},
+                              {n: resp.states[n] for n in resp.state_labels}), wall, p.seed)  # fmt: skip
 
-    signals = {name: np.asarray(resp.outputs[name], dtype=float) for name in loop.output_labels}
-    for name in loop.state_labels:
-        signals.setdefault(name, np.asarray(resp.states[name], dtype=float))
-    return RunResult(guidance, sc, float(sc.mass_scale), step, np.asarray(resp.time, dtype=float), signals, wall)
+
+def _run_online(spec: RunSpec):
+    """A spec with obstacles: ``run_online`` on the spec's loop, grid, inputs and start."""
+    from .online import run_online
+
+    if isinstance(spec.law, ct.InputOutputSystem):
+        raise ValueError("run: a spec with obstacles needs a law (the loop is rebuilt on each spliced path)")
+    p = _prepare(spec)
+    options = p.sc.loop_options()
+    if spec.vessel is not None:
+        options["vessel"] = spec.vessel
+    law, params = (p.sc.guidance if spec.law is None else spec.law), p.params
+
+    def build(path):
+        return build_loop(law, path, params, **options)
+
+    path = spec.path if spec.path is not None else p.sc.path()
+    try:
+        return run_online(build, path, spec.obstacles, p.T, p.U, p.X0, speed=p.sc.u_cruise,
+                          divergence=p.guard, **dict(spec.online or {}))  # fmt: skip
+    except SimulationDiverged as exc:
+        raise _note(exc, p) from None
+
+
+def _caught(spec: RunSpec):
+    """``run(spec)``, a divergence returned (a module-level worker: it pickles)."""
+    try:
+        return run(spec)
+    except SimulationDiverged as exc:
+        return exc
+
+
+def _same_params(a: list, b: list) -> bool:
+    """Two ``resolve_params`` results equal, block by block and key by key."""
+    if len(a) != len(b):
+        return False
+    for da, db in zip(a, b):
+        if da.keys() != db.keys():
+            return False
+        for k in da:
+            va, vb = da[k], db[k]
+            if va is vb:
+                continue
+            if isinstance(va, np.ndarray) or isinstance(vb, np.ndarray):
+                if not np.array_equal(np.asarray(va), np.asarray(vb), equal_nan=True):
+                    return False
+            elif not (va == vb or (va != va and vb != vb)):
+                return False
+    return True
+
+
+def _batch_groups(prepared: list[_Prepared]) -> tuple[list[list[int]], list[int]]:
+    """Indices of the specs that run together (one kernel, same data, same grid) and the rest."""
+    from amsv_blocks._compiled import compiled_loop
+    from amsv_blocks.simulate import _not_compilable, resolve_params
+
+    groups: dict = {}
+    for i, p in enumerate(prepared):
+        if p is None or p.spec.backend == "python" or _not_compilable(p.loop) is not None:
+            continue
+        try:
+            key = compiled_loop(p.loop).key
+        except Exception:  # a block numba cannot type: run alone (simulate reports or falls back)
+            continue
+        ref = p.loop if not p.built else None
+        spec = p.spec
+        gkey = (key, p.T.size, p.step, spec.keep, spec.every, tuple(sorted(p.guard.items())),
+                id(ref), frozenset(p.params) if p.built else None)
+        groups.setdefault(gkey, []).append(i)
+    batched, alone = [], []
+    for members in groups.values():
+        # Same kernel: the cases must also share the data (path tables) and give,
+        # with their parameters on the first one's loop, the parameters of their own.
+        subgroups: list[list[int]] = []
+        for i in members:
+            p = prepared[i]
+            for sg in subgroups:
+                q = prepared[sg[0]]
+                if not p.built:
+                    sg.append(i)
+                    break
+                try:
+                    same = _same_params(resolve_params(q.loop, p.params), resolve_params(p.loop))
+                except ValueError:
+                    same = False
+                if same:
+                    sg.append(i)
+                    break
+            else:
+                subgroups.append([i])
+        for sg in subgroups:
+            (batched.append(sg) if len(sg) > 1 else alone.extend(sg))
+    return batched, alone
+
+
+def _run_batch(prepared: list[_Prepared], threads: int | None) -> list:
+    """One group of ``_batch_groups`` in ``simulate_batch``: RunResults, or the divergences."""
+    from amsv_blocks.simulate import simulate_batch
+
+    q = prepared[0]
+    t0 = min(p.t_start for p in prepared)
+    res = simulate_batch(q.loop, q.T, U=[p.U for p in prepared], X0=[p.X0 for p in prepared],
+                         params=[p.params or None for p in prepared], dt=q.step, divergence=q.guard,
+                         threads=threads, keep=None if q.spec.keep is None else list(q.spec.keep),
+                         every=q.spec.every)  # fmt: skip
+    wall = (time.perf_counter() - t0) / len(prepared)
+    out = []
+    for i, p in enumerate(prepared):
+        if res.errors[i] is not None:
+            out.append(_note(res.errors[i], p))
+            continue
+        outputs = {k: v[i] for k, v in res.outputs.items()}
+        states = {k: v[i] for k, v in res.states.items()}
+        out.append(RunResult(p.guidance, p.sc, float(p.sc.mass_scale), p.step, np.asarray(res.time, dtype=float),
+                             _signals(p.loop, outputs, states), wall, p.seed))  # fmt: skip
+    return out
+
+
+def run_many(
+    specs: Sequence[RunSpec],
+    executor: str = "serial",
+    *,
+    workers: int | None = None,
+    threads: int | None = None,
+    batch: bool = True,
+    chunk: int = BATCH_CHUNK,
+    progress: bool | Callable | None = None,
+    on_diverged: str = "raise",
+    scheduler: str | None = None,
+) -> list:
+    """Run many specs; results in the specs' order.
+
+    Specs of one loop structure (``run_many``'s module docstring) run in
+    ``simulate_batch``, ``chunk`` at a time over ``threads``, in this
+    process; the rest run on ``executor``, one ``run`` per spec.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs.
+    executor : {"serial", "processes", "dask"}
+        Where the specs that do not batch run (``systems.executor``).
+    workers : int, optional
+        Processes of the pool or the local Dask cluster (default 2, at most
+        the cores and the specs).
+    threads : int, optional
+        ``simulate_batch``'s threads (default the machine's cores).
+    batch : bool
+        Batch the specs that allow it (default). ``False``: every spec on
+        the executor (the same numbers).
+    chunk : int
+        Cases per ``simulate_batch`` call (memory).
+    progress : bool or callable, optional
+        ``True``: a progress bar over the specs; a callable:
+        ``progress(index, spec, result)`` as each run finishes.
+    on_diverged : {"raise", "return"}
+        A divergence raises ``SimulationDiverged`` (the first one met), or
+        stands in the results in the run's place.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``executor="dask"``).
+
+    Returns
+    -------
+    list of RunResult (or OnlineResult, or SimulationDiverged with ``on_diverged="return"``)
+
+    Raises
+    ------
+    SimulationDiverged
+        With ``on_diverged="raise"``, a run diverged.
+    ValueError
+        Not a sequence of RunSpec, an unknown executor or ``on_diverged``.
+    """
+    specs = list(specs)
+    bad = [i for i, s in enumerate(specs) if not isinstance(s, RunSpec)]
+    if bad:
+        raise ValueError(f"run_many: specs must be RunSpec objects; item {bad[0]} is {type(specs[bad[0]]).__name__}")
+    if executor not in EXECUTORS:
+        raise ValueError(f"run_many: executor must be one of {EXECUTORS}, got {executor!r}")
+    if on_diverged not in ("raise", "return"):
+        raise ValueError(f"run_many: on_diverged must be 'raise' or 'return', got {on_diverged!r}")
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 2:
+        raise ValueError(f"run_many: chunk must be an integer >= 2, got {chunk!r}")
+    out: list = [None] * len(specs)
+    bar = None
+    if progress is True:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(specs), desc="runs", unit="run")
+
+    def done(i, res):
+        if isinstance(res, SimulationDiverged) and on_diverged == "raise":
+            raise res
+        out[i] = res
+        if bar is not None:
+            bar.update(1)
+        elif callable(progress):
+            progress(i, specs[i], res)
+
+    try:
+        alone = list(range(len(specs)))
+        if batch and len(specs) > 1:
+            cache: dict = {}
+            prepared = [None if s.obstacles is not None else _prepare(s, cache) for s in specs]
+            groups, alone = _batch_groups(prepared)
+            for members in groups:
+                for lo in range(0, len(members), chunk):
+                    part = members[lo:lo + chunk]
+                    if len(part) == 1:
+                        alone.append(part[0])
+                        continue
+                    for i, res in zip(part, _run_batch([prepared[i] for i in part], threads)):
+                        done(i, res)
+            alone.sort()
+        for k, res in map_unordered(_caught, [specs[i] for i in alone], executor=executor, workers=workers,
+                                    scheduler=scheduler):  # fmt: skip
+            done(alone[k], res)
+    finally:
+        if bar is not None:
+            bar.close()
+    return out
+
+
+def run_scenario(guidance=None, scenario=None, **fields) -> RunResult:
+    """``run(RunSpec(law=guidance, scenario=scenario, ...))``: the runner with the old keywords.
+
+    Wraps ``run``; ``dt``, ``params`` and ``progress`` are ``RunSpec``'s
+    ``step``, ``overrides`` and ``run``'s ``progress``, the other keywords
+    ``RunSpec``'s fields.
+
+    Parameters
+    ----------
+    guidance : str, optional
+        The law (``RunSpec.law``).
+    scenario : Scenario, optional
+        The case.
+    **fields
+        ``mass_scale``, ``dt``, ``t_final``, ``seed``, ``params``, ``path``,
+        ``vessel``, ``backend``, ``progress``.
+
+    Returns
+    -------
+    RunResult
+    """
+    progress = bool(fields.pop("progress", False))
+    ren = {"dt": "step", "params": "overrides"}
+    return run(RunSpec(law=guidance, scenario=scenario, **{ren.get(k, k): v for k, v in fields.items()}),
+               progress=progress)

@@ -165,7 +165,7 @@ def test_loop_with_actuator_off_reproduces_the_unlimited_loop_bit_for_bit(guidan
     limit, so every output and state agrees bit for bit; the state vector has
     no actuator states. (The stored pre-actuator run is in test_loops.)"""
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import input_signals, scenario_initial_state
+    from amsv_blocks.systems.start import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import quick_scenario
 
     sc = quick_scenario(t_final_s=40.0)
@@ -192,7 +192,7 @@ def _straight_step(guidance, actuator_lag, t_final=150.0, step_deg=10.0, speed=2
     heading: at t = 0 the heading law asks for 25 times the thrusters' moment, then 1e3 times."""
     from amsv_blocks.analysis.trim import straight_path
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.start import initial_state, input_signals
     from amsv_blocks.systems.scenario import quick_scenario
 
     path = straight_path(3000.0)

@@ -9,7 +9,7 @@ from amsv_blocks.planning import plan_path
 from amsv_blocks.reference import reference_signals
 from amsv_blocks.simulate import SimulationDiverged, simulate
 from amsv_blocks.systems import GUIDANCE_LAWS, PAPER_SCENARIO, build_loop, initial_state, quick_scenario
-from amsv_blocks.systems.run import input_signals
+from amsv_blocks.systems.start import input_signals
 
 T_RUN = 60.0
 #: A user's own route: three poses, turns both ways, 2.3 km.

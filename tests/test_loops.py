@@ -11,7 +11,8 @@ import pytest
 
 from amsv_blocks.simulate import SimulationDiverged, simulate
 from amsv_blocks.systems.loops import COMMON_BLOCKS, EXTERNAL_INPUTS, GUIDANCE_BLOCKS, GUIDANCE_LAWS, build_loop
-from amsv_blocks.systems.run import input_signals, run_scenario, scenario_initial_state
+from amsv_blocks.systems.run import run_scenario
+from amsv_blocks.systems.start import input_signals, scenario_initial_state
 from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
 STRAIGHT = ((0.0, 0.0, 0.0, 0.0), (3000.0, 0.0, 0.0, 0.0))

@@ -277,7 +277,7 @@ def test_noise_free_sensors_raw_equal_default_and_filter_follows():
     import dataclasses
 
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import input_signals, scenario_initial_state
+    from amsv_blocks.systems.start import input_signals, scenario_initial_state
 
     sc = _short()
     g = "ft-eso-los"

@@ -9,7 +9,7 @@ from amsv_blocks.avoidance import ObstacleSet
 from amsv_blocks.simulate import simulate
 from amsv_blocks.systems.loops import build_loop
 from amsv_blocks.systems.online import run_online
-from amsv_blocks.systems.run import input_signals, scenario_initial_state
+from amsv_blocks.systems.start import input_signals, scenario_initial_state
 from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from amsv_blocks.systems import PAPER_SCENARIO, RunResult, quick_scenario, run_scenario
-from amsv_blocks.systems.run import input_signals
+from amsv_blocks.systems.start import input_signals
 
 #: 120 s quick runs of the paper scenario (seed 1, dt = 0.05 s), stored when
 #: the scenario became "own choices + block overrides": y_e at 30, 60, 120 s
@@ -72,7 +72,7 @@ def test_mass_scale_keyword_overrides_the_scenario():
 
 @pytest.mark.parametrize(
     "kw, match",
-    [(dict(dt=0.03), "noise_dt_s"), (dict(dt=-0.05), "dt"), (dict(t_final=1.02), "whole multiple"),
+    [(dict(dt=0.03), "noise_dt_s"), (dict(dt=-0.05), "step"), (dict(t_final=1.02), "whole multiple"),
      (dict(params={"Delta": 10.0}), "Delta")],  # fmt: skip
 )
 def test_bad_run_arguments_raise(kw, match):
@@ -117,8 +117,8 @@ def test_a_path_of_your_own_is_followed_as_the_scenario_path_would_be():
         (dict(t_final="60"), r"t_final must be a number, got '60'"),
         (dict(seed=-1), r"seed must be an integer >= 0, got -1"),
         (dict(seed=2.5), r"seed must be an integer >= 0"),
-        (dict(params=[("Delta", 20.0)]), r"params must be a mapping of block-parameter overrides, got list"),
-        (dict(dt=float("nan")), r"dt must be a positive number"),
+        (dict(params=[("Delta", 20.0)]), r"overrides must be a mapping of block-parameter overrides, got list"),
+        (dict(dt=float("nan")), r"step must be a positive finite number"),
         (dict(mass_scale="heavy"), r"mass_scale must be a number"),
     ],
 )

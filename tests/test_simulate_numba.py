@@ -324,7 +324,7 @@ def test_paper_loops_backends_agree(guidance, navigation):
     import dataclasses
 
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import input_signals, scenario_initial_state
+    from amsv_blocks.systems.start import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, navigation=navigation)
@@ -509,7 +509,7 @@ def test_hand_fused_reference_kernel_gives_the_same_trajectory():
     # benchmarks/hand_fused.py is the yardstick of the generated kernel: the same loop
     # written by hand (each quantity once per stage). Same numbers bit for bit.
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import input_signals, scenario_initial_state
+    from amsv_blocks.systems.start import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
     from amsv_blocks.simulate import _as_input_array, _as_state_vector
     from benchmarks.hand_fused import hand_fused

@@ -171,7 +171,7 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
 def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
     """Loop builder, time grid, inputs and initial state for ``path`` (starting at ``poses[0]``)."""
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import input_signals, scenario_initial_state
+    from amsv_blocks.systems.start import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=tuple(tuple(float(v) for v in p) for p in poses),

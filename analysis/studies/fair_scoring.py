@@ -86,7 +86,7 @@ def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | 
         (its note names the law, regime, seed and parameters).
     """
     from amsv_blocks.simulate import simulate_batch
-    from amsv_blocks.systems.run import initial_state, input_signals
+    from amsv_blocks.systems.start import initial_state, input_signals
 
     path = fp.regime_path(regime)
     out = []

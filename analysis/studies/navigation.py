@@ -40,7 +40,7 @@ import numpy as np
 
 from amsv_blocks import metrics
 from amsv_blocks.utils import wrap_angle
-from amsv_blocks.systems.run import input_signals
+from amsv_blocks.systems.start import input_signals
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 from .report_io import write_stage_files
