@@ -403,8 +403,8 @@ def run(spec: RunSpec | None = None, *, progress: bool = False, **fields):
         raise _note(exc, p) from None
     wall = time.perf_counter() - p.t_start
     return RunResult(p.guidance, p.sc, float(p.sc.mass_scale), p.step, np.asarray(resp.time, dtype=float),
-                     _signals(p.loop, {n: resp.outputs[n] for n in resp.output_labels},
-                              {n: resp.states[n] for n in resp.state_labels}), wall, p.seed)  # fmt: skip
+                     _signals(p.loop, {n: resp.outputs[n] for n in resp.output_labels or ()},
+                              {n: resp.states[n] for n in resp.state_labels or ()}), wall, p.seed)  # fmt: skip
 
 
 def _run_online(spec: RunSpec):
