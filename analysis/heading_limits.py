@@ -93,7 +93,7 @@ def thruster_use(t, tau_r, kappa_p, tau_r_max: float, t_start: float | None = No
 
 def heading_run(law: str, heading: str, seed: int, gains: Mapping | None, scenario, *, path=None,
                 t_final: float | None = None):
-    """One run of a law with a heading loop (``run_scenario``), or the divergence.
+    """One run of a law with a heading loop (``systems.run.run``), or the divergence.
 
     Parameters
     ----------
@@ -122,12 +122,12 @@ def heading_run(law: str, heading: str, seed: int, gains: Mapping | None, scenar
     import dataclasses
 
     from amsv_blocks.simulate import SimulationDiverged
-    from amsv_blocks.systems.run import run_scenario
+    from amsv_blocks.systems.run import RunSpec, run
 
     sc = dataclasses.replace(scenario, heading=heading)
     try:
-        return run_scenario(law, sc, seed=int(seed), t_final=t_final, path=path,
-                            params={k: float(v) for k, v in (gains or {}).items()} or None)
+        return run(RunSpec(law, sc, seed=int(seed), t_final=t_final, path=path,
+                           overrides={k: float(v) for k, v in (gains or {}).items()}))
     except SimulationDiverged as exc:
         return exc
 

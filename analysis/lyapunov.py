@@ -172,13 +172,14 @@ def step_convergence(kind: str, size: float, t_final: float = 20.0, dt: float = 
         ``kind`` not ``"surge"`` or ``"heading"``.
     """
     from amsv_blocks.simulate import simulate
+    from amsv_blocks.systems.run import time_grid
 
     if kind not in ("surge", "heading"):
         raise ValueError(f"kind must be 'surge' or 'heading', got {kind!r}")
     sys = inner_loop(params)
     bp = loop_block_params(sys)
     op = trim_inner(sys, u_cruise, drift=False, smoothing=0.0)
-    T = np.arange(0.0, t_final + 0.5 * dt, dt)
+    T = time_grid(t_final, dt)
     U = np.repeat(op["u"][:, None], T.size, axis=1)
     U[sys.input_labels.index("u_ref" if kind == "surge" else "psi_d")] += size
     resp = simulate(sys, T, U, op["x"])
@@ -235,23 +236,21 @@ def eso_transient(scenario=None, error_deg: float = 2.0, t_final: float = 5.0, d
         bound (27) and the ball (32) from the same start with the run's
         ``mu2`` and ``|beta'|``, and the gains and ``E0`` used.
     """
-    from amsv_blocks.simulate import simulate
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.start import input_signals, scenario_initial_state
+    from amsv_blocks.systems.run import RunSpec, run
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = PAPER_SCENARIO if scenario is None else scenario
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
     eso = loop_block_params(loop)["eso"]
     lambda1, lambda2, rho1 = eso["lambda1"], eso["lambda2"], eso["rho1"]
-    T = np.arange(0.0, t_final + 0.5 * dt, dt)
-    X0 = scenario_initial_state(loop, sc)
-    beta0 = math.atan2(X0.get("vessel.v", 0.0), X0["vessel.u"])
-    X0["eso.z2"] = beta0 - math.radians(error_deg)
-    resp = simulate(loop, T, U=input_signals(sc, T, sc.seed), X0=X0)
-    e1 = np.asarray(resp.outputs["y_e"]) - np.asarray(resp.outputs["ye_hat"])
-    e2 = np.asarray(resp.outputs["beta"]) - np.asarray(resp.outputs["beta_hat"])
-    mu2 = float(np.min(np.asarray(resp.outputs["U"]) * np.cos(np.asarray(resp.outputs["psi"]) - np.asarray(resp.outputs["gamma_p"]))))
+    beta0 = math.atan2(sc.initial_sway(), sc.u_cruise)  # the ship's start: u_cruise, the scenario's sway
+    resp = run(RunSpec("ft-eso-los", sc, step=dt, t_final=t_final,
+                       start={"eso.z2": beta0 - math.radians(error_deg)}))
+    T = resp.t
+    e1 = np.asarray(resp["y_e"]) - np.asarray(resp["ye_hat"])
+    e2 = np.asarray(resp["beta"]) - np.asarray(resp["beta_hat"])
+    mu2 = float(np.min(np.asarray(resp["U"]) * np.cos(np.asarray(resp["psi"]) - np.asarray(resp["gamma_p"]))))
     E0 = st.solve_lyapunov_18(st.eso_A0(lambda1, lambda2, rho1, 1.0 / rho1, mu2))["E0"]
     th1 = sig(e1, rho1)
     L1 = E0[0, 0] * th1**2 + 2.0 * E0[0, 1] * th1 * e2 + E0[1, 1] * e2**2
@@ -262,7 +261,7 @@ def eso_transient(scenario=None, error_deg: float = 2.0, t_final: float = 5.0, d
 
     t1pct = first_below(0.01)
     sel = T <= t1pct
-    beta2 = float(np.max(np.abs(np.gradient(np.asarray(resp.outputs["beta"]), T))))
+    beta2 = float(np.max(np.abs(np.gradient(np.asarray(resp["beta"]), T))))
     b = st.finite_time_bound_27(lambda1, lambda2, rho1, mu2, beta2, e1[0], e2[0])
     return {"e2_0_deg": float(np.degrees(e2[0])), "t_10pct": first_below(0.1), "t_1pct": t1pct,
             "L1_share_decreasing": float((np.gradient(L1, T)[sel] < 0).mean()) if sel.sum() > 2 else math.nan,

@@ -11,9 +11,10 @@ loop, the compiled backend or a toy plug in alike. A run that raises
 any other exception is a bug and stops the campaign (the rows done so far
 are kept).
 
-``run_campaign`` runs the pending tasks on a Dask cluster
-(``distributed.LocalCluster`` of worker *processes* by default, or the
-running scheduler at ``scheduler=ADDRESS``), with a progress bar, and writes
+``run_campaign`` runs the pending tasks on a Dask cluster through the
+package's one executor (``systems.executor.map_unordered``:
+``distributed.LocalCluster`` of worker *processes* by default, or the
+running scheduler at ``scheduler=ADDRESS``; serially with ``in_process``), with a progress bar, and writes
 the table after every ``checkpoint_every`` finished rows, atomically (a
 temporary file renamed over the old one), as Parquet (pyarrow) or CSV by the
 file's suffix. A rerun reads the table and runs only the tasks whose
@@ -49,6 +50,7 @@ reached the route's end), ``diverged_reason`` (the reason of either),
 from __future__ import annotations
 
 import dataclasses
+import functools
 import io
 import json
 import math
@@ -58,6 +60,8 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from amsv_blocks.systems.executor import map_unordered
 
 __all__ = [
     "Task",
@@ -449,46 +453,20 @@ def run_campaign(
 
     if not pending:
         return finish()
-    if in_process:
-        since = 0
-        with tqdm(total=len(pending), desc="campaign", unit="run", disable=not progress) as bar:
-            for t in pending:
-                rows.append(run_task(run_fn, t))
-                finished.add(t.key)
-                bar.update(1)
-                since += 1
-                if since >= checkpoint_every:
-                    write("interrupted" if pending_left() else _finished_status(rows))
-                    since = 0
-        return finish()
-
-    from distributed import Client, LocalCluster, as_completed
-
-    cluster = None
-    if scheduler is None:
-        cluster = LocalCluster(n_workers=int(n_workers), threads_per_worker=int(threads_per_worker),
-                               processes=True, dashboard_address=":0", silence_logs=40)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
-    try:
-        futures = [client.submit(run_task, run_fn, t, pure=False) for t in pending]
-        since = 0
-        with tqdm(total=len(pending), desc="campaign", unit="run", disable=not progress) as bar:
-            for fut in as_completed(futures):
-                row = fut.result()
-                rows.append(row)
-                finished.add(row["key"])
-                bar.update(1)
-                since += 1
-                if since >= checkpoint_every:
-                    write("interrupted" if pending_left() else _finished_status(rows))
-                    since = 0
-        return finish()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    since = 0
+    work = functools.partial(run_task, run_fn)
+    how = {"executor": "serial"} if in_process else {"executor": "dask", "workers": int(n_workers),
+                                                     "scheduler": scheduler, "threads_per_worker": int(threads_per_worker)}
+    with tqdm(total=len(pending), desc="campaign", unit="run", disable=not progress) as bar:
+        for _i, row in map_unordered(work, pending, **how):
+            rows.append(row)
+            finished.add(row["key"])
+            bar.update(1)
+            since += 1
+            if since >= checkpoint_every:
+                write("interrupted" if pending_left() else _finished_status(rows))
+                since = 0
+    return finish()
 
 
 def client_map(client) -> Callable:

@@ -3,7 +3,7 @@
 ``plan_route`` plans the route of a
 ``ScenarioFile`` through its poses and,
 with obstacles, around them; ``run_case`` builds the file's loop on that
-path and simulates it (``run_scenario`` on the avoided path), with a
+path and simulates it (``systems.run.run`` on the avoided path), with a
 progress bar on request. ``check_case`` is every check a run makes
 before it starts (``amsv validate`` runs it, and so does ``run_case``):
 a file that validates runs.
@@ -22,10 +22,10 @@ import numpy as np
 from amsv_blocks.app.scenario_schema import ScenarioFile, ScenarioFileError
 from amsv_blocks.simulate import SimulationDiverged
 
-from amsv_blocks.systems.run import run_scenario
+from amsv_blocks.systems.run import RunSpec, run
 
-__all__ = ["PlannedRoute", "plan_route", "actuator_limits", "run_case", "CaseCheck", "check_case", "route_end_time",
-           "MEMORY_COPIES", "METRIC_SIGNALS"]
+__all__ = ["PlannedRoute", "plan_route", "actuator_limits", "case_spec", "run_case", "CaseCheck", "check_case",
+           "route_end_time", "MEMORY_COPIES", "METRIC_SIGNALS"]
 
 #: Peak memory of a run over the bare size of its signals (float64, every sample of every output
 #: and state): the simulator's arrays, the result's signals and the table written from them.
@@ -285,9 +285,9 @@ def route_end_time(result, path) -> float | None:
     return float(result.t[at_end[0]]) if at_end.size else None
 
 
-def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int | None = None, vessel=None,
-             params: Mapping | None = None, progress: bool = False):
-    """Simulate a scenario file's case on its planned route.
+def case_spec(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int | None = None, vessel=None,
+              params: Mapping | None = None) -> RunSpec:
+    """The ``RunSpec`` of a scenario file's case on its planned route, checked.
 
     Parameters
     ----------
@@ -303,6 +303,41 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     params : dict, optional
         Further block-parameter overrides (e.g. the controllers' nominal
         model ``m11_nom``... of your ship), applied last.
+
+    Returns
+    -------
+    RunSpec
+        The file's law and scenario (with the run's own window), on the
+        route's path, for the checked duration, with the file's thruster
+        limits as overrides.
+
+    Raises
+    ------
+    ScenarioFileError
+        A case ``check_case`` refuses (a route too short for its start
+        point and end margin, a duration past the route's end, ...).
+    """
+    check = check_case(sf, route)
+    route, t_final = check.route, check.t_final_s
+    # the run's own window (an automatic one is known only now the route is)
+    sc = dataclasses.replace(sf.scenario, steady_start_s=check.steady_start_s)
+    limits = {k: v for k, v in actuator_limits(sf).items() if math.isfinite(v)}
+    return RunSpec(sc.guidance, sc, t_final=t_final, seed=seed, overrides={**limits, **dict(params or {})},
+                   path=route.path, vessel=vessel)
+
+
+def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int | None = None, vessel=None,
+             params: Mapping | None = None, progress: bool = False):
+    """``systems.run.run(case_spec(...))``: a scenario file's case simulated on its planned route.
+
+    Parameters
+    ----------
+    sf : ScenarioFile
+        The case.
+    route : PlannedRoute, optional
+        From ``plan_route`` (planned here if not given).
+    seed, vessel, params
+        As ``case_spec``.
     progress : bool
         Show a progress bar over the simulated time (``simulate``'s own:
         the same run, bit for bit).
@@ -315,20 +350,13 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
     Raises
     ------
     SimulationDiverged
-        The run went non-finite or ``|y_e|`` passed the guard.
+        The run went non-finite or ``|y_e|`` passed the guard (a note names the file).
     ScenarioFileError
-        A case ``check_case`` refuses (a route too short for its start
-        point and end margin, a duration past the route's end, ...).
+        A case ``check_case`` refuses.
     """
-
-    check = check_case(sf, route)
-    route, t_final = check.route, check.t_final_s
-    # the run's own window (an automatic one is known only now the route is)
-    sc = dataclasses.replace(sf.scenario, steady_start_s=check.steady_start_s)
-    limits = {k: v for k, v in actuator_limits(sf).items() if math.isfinite(v)}
+    spec = case_spec(sf, route, seed=seed, vessel=vessel, params=params)
     try:
-        return run_scenario(sc.guidance, sc, t_final=t_final, seed=seed, params={**limits, **dict(params or {})},
-                            path=route.path, vessel=vessel, progress=progress)
+        return run(spec, progress=progress)
     except SimulationDiverged as exc:
         exc.add_note(f"{sf.source}")
         raise

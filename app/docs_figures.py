@@ -56,10 +56,10 @@ def _finish(fig, ax, xlabel: str, ylabel: str, which: str = "major"):
 @functools.lru_cache(maxsize=None)
 def _run(law: str = "ft-eso-los", t_final: float = 300.0, seed: int = 1, dt: float | None = None, **changes):
     """One run of the quick scenario (cached within the process: several figures share it)."""
-    from amsv_blocks.systems import quick_scenario, run_scenario
+    from amsv_blocks.systems import RunSpec, quick_scenario, run
 
     sc = quick_scenario(t_final_s=t_final, seed=seed, **changes)
-    return run_scenario(law, sc, dt=dt, backend="numba")
+    return run(RunSpec(law, sc, step=dt, backend="numba"))
 
 
 def planning():
@@ -406,11 +406,11 @@ def navigation():
 def simulation():
     """The two backends on the same loop: the same signals, bit for bit."""
     plt = _plt()
-    from amsv_blocks.systems import quick_scenario, run_scenario
+    from amsv_blocks.systems import RunSpec, quick_scenario, run
 
-    sc = quick_scenario(t_final_s=30.0)
-    fast = run_scenario("ft-eso-los", sc, backend="numba")
-    slow = run_scenario("ft-eso-los", sc, backend="python")
+    spec = RunSpec("ft-eso-los", quick_scenario(t_final_s=30.0))
+    fast = run(spec.replace(backend="numba"))
+    slow = run(spec.replace(backend="python"))
     diff = float(np.max(np.abs(fast["y_e"] - slow["y_e"])))
     fig, ax = plt.subplots(figsize=(8, 3.4))
     ax.plot(slow.t, slow["y_e"], "C1-", lw=3, alpha=0.6, label=f"python backend ({slow.rtf:.0f}x real time)")

@@ -1,8 +1,9 @@
 """Many runs and their metrics: the paper's table runs, workers, Table 1-3 numbers.
 
-What the studies share: a picklable worker (``run_one``) that runs one
-loop over a scenario and returns a divergence as its message, the pools
-that run many of them (``run_jobs``, ``run_all``), the Table 1-2
+What the studies share: the ``RunSpec`` of a table run (``job_spec``,
+``table_specs``) and two wrappers of ``systems.run.run_many`` that run
+them (``run_jobs``: a divergence as its message; ``run_all``: the table
+runs by job, a divergence raised), the Table 1-2
 metrics of a run (``loop_metrics``, with the scenario's windows), the
 Tables 1-3 from the five runs (``tables_from_runs``, with the wave
 filters on and off where the filter runs ``FILTER_RUNS`` are given), the paper's own
@@ -19,10 +20,8 @@ before the path's end, whichever is first.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
 import math
-import os
 from collections.abc import Callable, Iterable, Mapping
 
 import numpy as np
@@ -30,7 +29,7 @@ import numpy as np
 from amsv_blocks import metrics
 
 from .loops import library_param_keys
-from .run import RunResult, SimulationDiverged, run_scenario
+from .run import RunResult, RunSpec, SimulationDiverged, run_many
 from .scenario import Scenario
 
 __all__ = [
@@ -44,8 +43,10 @@ __all__ = [
     "TABLE12_KEYS",
     "WEAR_KEYS",
     "RunDiverged",
-    "run_one",
+    "job_spec",
+    "divergence_message",
     "run_jobs",
+    "table_specs",
     "run_all",
     "evaluation_end",
     "actuator_limits",
@@ -136,38 +137,37 @@ class RunDiverged(RuntimeError):
     """A batch run diverged (the worker's ``SimulationDiverged``, as text)."""
 
 
-def run_one(job: tuple) -> tuple:
-    """Worker: one run; a divergence comes back as its message (picklable).
+def job_spec(job: tuple) -> RunSpec:
+    """The ``RunSpec`` of a table job ``(guidance, mass_key, scenario, dt)``.
 
     Parameters
     ----------
     job : tuple
-        ``(guidance, mass_key, scenario, dt)``: the law, a key of
-        ``MASS_CASES``, the ``Scenario`` (filters included) and
-        the RK4 step (``None`` = the scenario's).
+        The law, a key of ``MASS_CASES``, the ``Scenario`` (filters
+        included) and the RK4 step (``None`` = the scenario's).
 
     Returns
     -------
-    tuple
-        ``(guidance, mass_key, RunResult or str)``; a string is the message
-        of a diverged run.
+    RunSpec
     """
     guidance, mass_key, scenario, dt = job
-    try:
-        res = run_scenario(guidance, scenario, mass_scale=MASS_CASES[mass_key], dt=dt)
-    except SimulationDiverged as exc:
-        notes = "; ".join(getattr(exc, "__notes__", []))
-        return guidance, mass_key, f"{exc} [{notes}]"
-    return guidance, mass_key, res
+    return RunSpec(guidance, scenario, mass_scale=MASS_CASES[mass_key], step=dt)
+
+
+def divergence_message(res):
+    """A divergence as its message with its notes (a string); a run as it is."""
+    if isinstance(res, SimulationDiverged):
+        return f"{res} [{'; '.join(getattr(res, '__notes__', []))}]"
+    return res
 
 
 def run_jobs(jobs: Iterable[tuple], workers: int | None = None) -> list:
-    """Run ``run_one`` jobs in a process pool; results in the jobs' order.
+    """``run_many`` on the ``job_spec`` of each job (processes), a divergence as its message.
 
     Parameters
     ----------
     jobs : iterable of tuple
-        ``run_one`` jobs.
+        ``(guidance, mass_key, scenario, dt)``.
     workers : int, optional
         Processes (default 2, at most the cores).
 
@@ -176,16 +176,47 @@ def run_jobs(jobs: Iterable[tuple], workers: int | None = None) -> list:
     list
         ``RunResult`` or the divergence message, per job.
     """
-    workers = workers or min(2, os.cpu_count() or 1)
-    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        return [res for _g, _m, res in pool.map(run_one, list(jobs))]
+    return [divergence_message(r) for r in run_many([job_spec(j) for j in jobs], "processes", workers=workers,
+                                          on_diverged="return")]  # fmt: skip
+
+
+def table_specs(scenario: Scenario, dt: float | None = None, jobs: Iterable[tuple] | None = None) -> dict:
+    """The ``RunSpec`` of each ``(guidance, mass_key[, filter_case])`` job (default ``RUNS``) on one scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario of every run.
+    dt : float, optional
+        RK4 step (default the scenario's).
+    jobs : iterable of tuple, optional
+        ``(guidance, mass_key)`` pairs, or triples with a key of
+        ``FILTER_CASES`` (the scenario with those filters on).
+
+    Returns
+    -------
+    dict
+        ``{job: RunSpec}`` in the jobs' order.
+
+    Raises
+    ------
+    ValueError
+        An unknown filter case.
+    """
+    out = {}
+    for j in (tuple(j) for j in (RUNS if jobs is None else jobs)):
+        if len(j) == 3 and j[2] not in FILTER_CASES:
+            raise ValueError(f"run_all: unknown filter case {j[2]!r} in job {j}; cases: {list(FILTER_CASES)}")
+        sc = dataclasses.replace(scenario, **FILTER_CASES[j[2]]) if len(j) == 3 else scenario
+        out[j] = job_spec((j[0], j[1], sc, dt))
+    return out
 
 
 def run_all(
     scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs: Iterable[tuple] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict:  # fmt: skip
-    """Run ``(guidance, mass_key[, filter_case])`` jobs (default ``RUNS``) on one scenario, in parallel.
+    """``run_many`` of the ``table_specs`` (processes): ``{job: RunResult}``, a divergence raised.
 
     Parameters
     ----------
@@ -213,34 +244,21 @@ def run_all(
     ValueError
         An unknown filter case.
     """
-    jobs = [tuple(j) for j in (RUNS if jobs is None else jobs)]
-    for j in jobs:
-        if len(j) == 3 and j[2] not in FILTER_CASES:
-            raise ValueError(f"run_all: unknown filter case {j[2]!r} in job {j}; cases: {list(FILTER_CASES)}")
-    workers = workers or min(2, os.cpu_count() or 1, len(jobs))
-    todo = [(j[0], j[1], dataclasses.replace(scenario, **FILTER_CASES[j[2]]) if len(j) == 3 else scenario, dt)
-            for j in jobs]  # fmt: skip
-    out = {}
-    if workers <= 1:
-        done = ((k, run_one(t)) for k, t in enumerate(todo))
-    else:
-        pool = cf.ProcessPoolExecutor(max_workers=workers)
-        futures = {pool.submit(run_one, t): k for k, t in enumerate(todo)}
-        done = ((futures[f], f.result()) for f in cf.as_completed(futures))
-    try:
-        for k, (guidance, mass_key, res) in done:
-            case = f", filters {jobs[k][2]}" if len(jobs[k]) == 3 else ""
-            if isinstance(res, str):
-                raise RunDiverged(f"{guidance} (mass {mass_key}{case}): {res}")
-            out[jobs[k]] = res
-            if progress is not None:
-                sim = res.t[-1] - res.t[0]
-                progress(f"  {guidance:>10s}  mass {mass_key:>3s} m{case}: {sim:7.0f} s simulated in "
-                         f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)")  # fmt: skip
-    finally:
-        if workers > 1:
-            pool.shutdown()
-    return {job: out[job] for job in jobs}
+    specs = table_specs(scenario, dt, jobs)
+    keys = list(specs)
+
+    def line(i, _spec, res):
+        guidance, mass_key = keys[i][:2]
+        case = f", filters {keys[i][2]}" if len(keys[i]) == 3 else ""
+        if isinstance(res, SimulationDiverged):
+            raise RunDiverged(f"{guidance} (mass {mass_key}{case}): {divergence_message(res)}")
+        if progress is not None:
+            sim = res.t[-1] - res.t[0]
+            progress(f"  {guidance:>10s}  mass {mass_key:>3s} m{case}: {sim:7.0f} s simulated in "
+                     f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)")  # fmt: skip
+
+    runs = run_many(list(specs.values()), "processes", workers=workers, progress=line, on_diverged="return")
+    return dict(zip(keys, runs))
 
 
 def evaluation_end(res: RunResult) -> float:

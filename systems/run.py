@@ -282,6 +282,7 @@ class _Prepared:
     X0: dict
     guard: dict
     t_start: float
+    nav_params: dict | None
 
 
 def _law_name(law) -> str:
@@ -290,8 +291,11 @@ def _law_name(law) -> str:
     return str(getattr(law, "name", type(law).__name__))
 
 
-def _prepare(spec: RunSpec, path_cache: dict | None = None) -> _Prepared:
-    """Resolve the spec's defaults against its scenario, build the loop, the grid, the inputs, the start."""
+def _prepare(spec: RunSpec, path_cache: dict | None = None, inputs: bool = True) -> _Prepared:
+    """Resolve the spec's defaults against its scenario, build the loop, the grid, the start (and the inputs).
+
+    ``inputs=False`` leaves ``U`` to ``_draw_inputs`` (a batch draws them chunk by chunk: memory).
+    """
     t0 = time.perf_counter()
     sc = PAPER_SCENARIO if spec.scenario is None else spec.scenario
     law = sc.guidance if spec.law is None else spec.law
@@ -333,9 +337,6 @@ def _prepare(spec: RunSpec, path_cache: dict | None = None) -> _Prepared:
         if spec.vessel is not None:
             options["vessel"] = spec.vessel
         loop, built, guidance = build_loop(law, path, params, **options), True, _law_name(law)
-    U = input_signals(sc, T, seed, nav_params or None)
-    # A loop without a rate-gyro reader (the wave filter) has no input n_r.
-    U = {k: v for k, v in U.items() if k in loop.input_labels}
     place = {k: v for k, v in (spec.start or {}).items() if k in START_KEYS}
     if place:
         kw = {"s0": sc.s0_m, "y_e0": sc.y_e0_m, "u0": sc.u_cruise, "v0": sc.initial_sway(), **place}
@@ -345,8 +346,18 @@ def _prepare(spec: RunSpec, path_cache: dict | None = None) -> _Prepared:
     for k, v in (spec.start or {}).items():
         if k not in START_KEYS:
             X0[k] = float(v)
-    return _Prepared(spec, guidance, sc, step, seed, loop, built, params, T, U, X0,
-                     {"y_e": sc.ye_guard_m}, t0)  # fmt: skip
+    p = _Prepared(spec, guidance, sc, step, seed, loop, built, params, T, None, X0, {"y_e": sc.ye_guard_m}, t0,
+                  nav_params or None)  # fmt: skip
+    if inputs:
+        _draw_inputs(p)
+    return p
+
+
+def _draw_inputs(p: _Prepared) -> None:
+    """The prepared run's inputs on its grid (``input_signals``), those its loop has."""
+    U = input_signals(p.sc, p.T, p.seed, p.nav_params)
+    # A loop without a rate-gyro reader (the wave filter) has no input n_r.
+    p.U = {k: v for k, v in U.items() if k in p.loop.input_labels}
 
 
 def _note(exc: SimulationDiverged, p: _Prepared) -> SimulationDiverged:
@@ -506,7 +517,9 @@ def _run_batch(prepared: list[_Prepared], threads: int | None) -> list:
     from amsv_blocks.simulate import simulate_batch
 
     q = prepared[0]
-    t0 = min(p.t_start for p in prepared)
+    t0 = time.perf_counter()
+    for p in prepared:
+        _draw_inputs(p)
     res = simulate_batch(q.loop, q.T, U=[p.U for p in prepared], X0=[p.X0 for p in prepared],
                          params=[p.params or None for p in prepared], dt=q.step, divergence=q.guard,
                          threads=threads, keep=None if q.spec.keep is None else list(q.spec.keep),
@@ -514,6 +527,7 @@ def _run_batch(prepared: list[_Prepared], threads: int | None) -> list:
     wall = (time.perf_counter() - t0) / len(prepared)
     out = []
     for i, p in enumerate(prepared):
+        p.U = None  # the chunk's inputs are not kept
         if res.errors[i] is not None:
             out.append(_note(res.errors[i], p))
             continue
@@ -608,7 +622,7 @@ def run_many(
         alone = list(range(len(specs)))
         if batch and len(specs) > 1:
             cache: dict = {}
-            prepared = [None if s.obstacles is not None else _prepare(s, cache) for s in specs]
+            prepared = [None if s.obstacles is not None else _prepare(s, cache, inputs=False) for s in specs]
             groups, alone = _batch_groups(prepared)
             for members in groups:
                 for lo in range(0, len(members), chunk):

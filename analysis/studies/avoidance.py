@@ -41,7 +41,7 @@ from amsv_blocks.avoidance.obstacles import ObstacleSet
 from amsv_blocks.avoidance.clearance import path_clearance
 from amsv_blocks.avoidance.replan import LocalReplanner
 from amsv_blocks.avoidance.route import plan_on_map
-from amsv_blocks.systems.online import run_online
+from amsv_blocks.systems.run import run
 
 __all__ = [
     "ONE_OBSTACLE",
@@ -168,24 +168,14 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
     return out
 
 
-def _loop_inputs(guidance, poses, path, t_final, y_e0, quick):
-    """Loop builder, time grid, inputs and initial state for ``path`` (starting at ``poses[0]``)."""
-    from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.start import input_signals, scenario_initial_state
+def _spec(guidance, poses, path, t_final, y_e0):
+    """The run of ``guidance`` on ``path`` (starting at ``poses[0]``): the paper's scenario, shortened."""
+    from amsv_blocks.systems.run import RunSpec
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=tuple(tuple(float(v) for v in p) for p in poses),
-                             y_e0_m=y_e0, t_final_s=float(t_final), steady_start_s=0.5 * float(t_final),
-                             )
-    params = sc.block_params(guidance)
-
-    def build(p):
-        return build_loop(guidance, p, params)
-
-    T = np.arange(int(round(sc.t_final() / sc.dt_s)) + 1) * sc.dt_s
-    U = input_signals(sc, T, sc.seed)
-    X0 = scenario_initial_state(build(path), sc)
-    return build, T, U, X0, sc
+                             y_e0_m=y_e0, t_final_s=float(t_final), steady_start_s=0.5 * float(t_final))
+    return RunSpec(guidance, sc, path=path)
 
 
 def _resettle(t, ye, t_switch, band):
@@ -220,19 +210,18 @@ def avoidance_scenario(quick: bool = False, replanner: LocalReplanner | None = N
     t_final = 300.0 if quick else 450.0
     out = {"reference": ref, "obstacles": obs, "laws": {}}
     for g in GUIDANCE_LAWS:
-        build, T, U, X0, sc = _loop_inputs(g, ((0, 0, 0, 0), (3000, 0, 0, 0)), ref, t_final, FIG10_YE0_M, quick)
-        run = run_online(build, ref, obs, T, U, X0, speed=sc.u_cruise, sensor_range=FIG10_SENSOR_RANGE_M,
-                         replanner=replanner, divergence={"y_e": sc.ye_guard_m})
-        ev = [e for e in run.events if e["result"] is not None]
+        spec = _spec(g, ((0, 0, 0, 0), (3000, 0, 0, 0)), ref, t_final, FIG10_YE0_M)
+        online = run(spec.replace(obstacles=obs, online={"sensor_range": FIG10_SENSOR_RANGE_M, "replanner": replanner}))
+        ev = [e for e in online.events if e["result"] is not None]
         t_sw = ev[0]["t"] if ev else math.nan
-        ye = run["y_e"]
-        after = run.t >= t_sw
+        ye = online["y_e"]
+        after = online.t >= t_sw
         out["laws"][g] = {
-            "run": run,
+            "run": online,
             "t_switch_s": t_sw,
-            "min_clearance_m": float(obs.clearance(run["x"], run["y"]).min()),
+            "min_clearance_m": float(obs.clearance(online["x"], online["y"]).min()),
             "ye_after_switch_max_m": float(np.abs(ye[after]).max()) if ev else math.nan,
-            "resettle_time_s": _resettle(run.t, ye, t_sw, RESETTLE_BAND_M) if ev else math.nan,
+            "resettle_time_s": _resettle(online.t, ye, t_sw, RESETTLE_BAND_M) if ev else math.nan,
             "gamma_p_jump_rad": float(ev[0]["gamma_p_jump"]) if ev else math.nan,
             "replan_ms": float(ev[0]["result"].timings_ms["replan"]) if ev else math.nan,
         }
@@ -262,22 +251,17 @@ def map_runs(quick: bool = False, guidance: str = "ft-eso-los") -> dict:
         plan_ms = (time.perf_counter() - t0) * 1e3
         _, c = path_clearance(path, sc_map.map, step=1.0)
         t_final = 300.0 if quick else math.floor((path.length - 150.0) / 3.0)
-        build, T, U, X0, sc = _loop_inputs(guidance, sc_map.poses, path, t_final, FIG10_YE0_M, quick)
-        from amsv_blocks.simulate import simulate
-
-        loop = build(path)
-        resp = simulate(loop, T, U=U, X0=X0, divergence={"y_e": sc.ye_guard_m})
-        x = np.asarray(resp.outputs["x"])
-        y = np.asarray(resp.outputs["y"])
+        res = run(_spec(guidance, sc_map.poses, path, t_final, FIG10_YE0_M))
+        x, y = res["x"], res["y"]
         out[name] = {
             "scenario": sc_map,
             "path": path,
             "windows": results,
-            "t": np.asarray(resp.time),
+            "t": res.t,
             "x": x,
             "y": y,
-            "psi": np.asarray(resp.outputs["psi"]),
-            "y_e": np.asarray(resp.outputs["y_e"]),
+            "psi": res["psi"],
+            "y_e": res["y_e"],
             "min_clearance_m": float(c.min()),
             "track_min_clearance_m": float(sc_map.map.clearance(x, y).min()),
             "path_length_m": float(path.length),

@@ -1,10 +1,11 @@
 """The fair comparison's runs and their scores: batched simulation, the tracking row, the capture row.
 
 Every run of one law in one regime and of one kind (``.fair_protocol``:
-tracking or capture) shares one loop and one compiled kernel: the cases (a
-sea, the gains, a start offset) run together in
-``amsv_blocks.simulate.simulate_batch`` over threads (``run_batch``), bit
-for bit the run ``systems.run.run_scenario`` gives each alone (tested).
+tracking or capture) shares one loop structure: the cases (a sea, the
+gains, a start offset) are ``RunSpec``s (``case_specs``) that
+``systems.run.run_many`` runs together in one compiled kernel over threads
+(``run_batch``), bit for bit the run ``systems.run.run`` gives each alone
+(tested).
 
 * ``tracking_row``: on the tracking window (after the warm-up), ``y_e``
   RMS and max, the yaw moment's RMS and wear (``metrics.actuator_metrics``),
@@ -30,7 +31,7 @@ from amsv_blocks.actuator import SUPPLY_TAU_R_MAX, SUPPLY_TAU_U_MAX
 from amsv_blocks.analysis import tuning
 from . import fair_protocol as fp
 
-__all__ = ["KEEP", "TRACKING_METRICS", "CAPTURE_METRICS", "run_batch", "tracking_row", "capture_row",
+__all__ = ["KEEP", "TRACKING_METRICS", "CAPTURE_METRICS", "case_specs", "run_batch", "tracking_row", "capture_row",
            "score_run", "CHUNK"]
 
 #: Signals a batch keeps (the rest live in per-thread scratch).
@@ -46,18 +47,9 @@ _TRACK_NAN = TRACKING_METRICS + ("cost_ye_rms_m", "cost_effort", "cost_rate_r", 
                                  "tau_u_at_limit_frac", "work_J")
 
 
-def _loop(law: str, sc, path, params: Mapping):
-    from amsv_blocks.systems.loops import build_loop
-
-    block_params = {**sc.block_params(law), **params}
-    if not sc.loop_options().get("navigation"):
-        block_params = {k: v for k, v in block_params.items() if not k.startswith("nav_")}
-    return build_loop(law, path, block_params, **sc.loop_options()), block_params
-
-
-def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | None = None,
-              t_final: float | None = None, threads: int | None = None, heading: str | None = None) -> list:
-    """Run cases of one law, regime and kind together; each case's signals or its divergence.
+def case_specs(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | None = None,
+               t_final: float | None = None, heading: str | None = None) -> list:
+    """The ``RunSpec`` of each case of one law, regime and kind.
 
     Parameters
     ----------
@@ -74,10 +66,38 @@ def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | 
         RK4 step (s); default the scenario's.
     t_final : float, optional
         Shorter runs (s; tests); default the kind's.
-    threads : int, optional
-        ``simulate_batch``'s threads (default the machine's cores).
     heading : {"paper", "actuator"}, optional
         Another heading loop than the regime's.
+
+    Returns
+    -------
+    list of RunSpec
+        On the regime's path, keeping ``KEEP``.
+    """
+    from amsv_blocks.systems.run import RunSpec
+
+    path = fp.regime_path(regime)
+    out = []
+    for seed, params, off in cases:
+        sc = fp.run_scenario_of(regime, kind, off if kind == "capture" else None, heading)
+        out.append(RunSpec(law, sc, overrides={k: float(v) for k, v in params.items()}, path=path, seed=int(seed),
+                           step=dt, t_final=sc.t_final_s if t_final is None else float(t_final), keep=KEEP))
+    return out
+
+
+def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | None = None,
+              t_final: float | None = None, threads: int | None = None, heading: str | None = None) -> list:
+    """``run_many`` of the ``case_specs``: each case's signals or its divergence.
+
+    The cases share one loop structure, so they run together in
+    ``simulate_batch`` (``CHUNK`` at a time) over ``threads``.
+
+    Parameters
+    ----------
+    law, regime, kind, cases, dt, t_final, heading
+        As ``case_specs``.
+    threads : int, optional
+        ``simulate_batch``'s threads (default the machine's cores).
 
     Returns
     -------
@@ -85,35 +105,16 @@ def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | 
         Per case: ``t`` and the ``KEEP`` signals, or the divergence
         (its note names the law, regime, seed and parameters).
     """
-    from amsv_blocks.simulate import simulate_batch
-    from amsv_blocks.systems.start import initial_state, input_signals
+    from amsv_blocks.systems.run import run_many
 
-    path = fp.regime_path(regime)
+    specs = case_specs(law, regime, kind, cases, dt=dt, t_final=t_final, heading=heading)
     out = []
-    for lo in range(0, len(cases), CHUNK):
-        chunk = list(cases[lo:lo + CHUNK])
-        scs = [fp.run_scenario_of(regime, kind, off if kind == "capture" else None, heading) for _s, _p, off in chunk]
-        sc = scs[0]
-        step = sc.dt_s if dt is None else float(dt)
-        t_end = sc.t_final_s if t_final is None else float(t_final)
-        n = int(round(t_end / step))
-        T = np.arange(n + 1) * step
-        loop, base = _loop(law, sc, path, chunk[0][1])
-        U = [{k: v for k, v in input_signals(sc, T, int(seed)).items() if k in loop.input_labels}
-             for seed, _p, _o in chunk]  # fmt: skip
-        X0 = [initial_state(loop, path, s0=c.s0_m, y_e0=c.y_e0_m, u0=c.u_cruise, v0=c.initial_sway()) for c in scs]
-        params = [{**base, **{k: float(v) for k, v in p.items()}} for _s, p, _o in chunk]
-        res = simulate_batch(loop, T, U=U, X0=X0, params=params, dt=step, divergence={"y_e": sc.ye_guard_m},
-                             threads=threads, keep=list(KEEP))
-        for i, (seed, p, off) in enumerate(chunk):
-            if res.errors[i] is not None:
-                err = res.errors[i]
-                err.add_note(f"law {law!r}, regime {regime!r}, {kind} run, seed {seed}, offset {off}, params {dict(p)}")
-                out.append(err)
-            else:
-                sig = {"t": res.time}
-                sig.update({k: np.asarray(res.outputs[k][i]) for k in KEEP})
-                out.append(sig)
+    for (seed, p, off), res in zip(cases, run_many(specs, threads=threads, chunk=CHUNK, on_diverged="return")):
+        if isinstance(res, Exception):
+            res.add_note(f"law {law!r}, regime {regime!r}, {kind} run, seed {seed}, offset {off}, params {dict(p)}")
+            out.append(res)
+        else:
+            out.append({"t": res.t, **{k: res[k] for k in KEEP}})
     return out
 
 

@@ -167,14 +167,14 @@ def run_case(law: str, level: str, fault: str, seed: int, gains: dict, t_final: 
     -------
     dict
     """
-    from amsv_blocks.systems.run import SimulationDiverged, run_scenario
+    from amsv_blocks.systems.run import RunSpec, SimulationDiverged, run
 
     sc, path = _regime()
     f = fault_schedule(fault)
     sc = dataclasses.replace(sc, navigation=True, position=level, faults=(f,) if f else ())
     try:
-        r = run_scenario(law, sc, t_final=t_final, seed=int(seed), params={k: float(v) for k, v in gains.items()},
-                         path=path)
+        r = run(RunSpec(law, sc, t_final=t_final, seed=int(seed), overrides={k: float(v) for k, v in gains.items()},
+                        path=path))
     except SimulationDiverged as exc:
         return {"diverged": str(exc), "t_div": exc.time}
     out = {"t": r.t, "y_e": r["y_e"], "tau_r": r["tau_r"]}

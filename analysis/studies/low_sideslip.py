@@ -47,7 +47,6 @@ Writes ``low_sideslip.json`` (the ``data`` below), ``low_sideslip.md`` and
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import dataclasses
 import math
 import os
@@ -65,9 +64,11 @@ from amsv_blocks.systems.batch import (
     fmt,
     loop_metrics,
     ranking,
-    run_one,
+    divergence_message,
+    job_spec,
     wear_markdown,
 )
+from amsv_blocks.systems.run import run_many
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 __all__ = [
@@ -264,30 +265,29 @@ def run_variants(scenarios: dict, workers: int | None = None, verbose: bool = Tr
     order = sorted(scenarios, key=lambda k: -scenarios[k][1].t_final())
     jobs = [(g, "1", scenarios[k][1], None) for k in order for g in GUIDANCES]
     keys = [(k, g) for k in order for g in GUIDANCES]
-    workers = workers or min(2, os.cpu_count() or 1, len(jobs))
     results = {k: {} for k in scenarios}
     timings = {}
-    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        for (k, g), (_g, _m, res) in zip(keys, pool.map(run_one, jobs)):
-            if isinstance(res, str):
-                results[k][g] = {"diverged": res}
-                if verbose:
-                    print(f"  {k} {g}: diverged: {res}", flush=True)
-                continue
-            m = loop_metrics(res)
-            beta = sideslip_stats(res.t, res["beta"], beta_from_s(res.scenario))
-            beta.update(untracked_sideslip(res, g, m["steady_window_s"]))
-            step = max(1, int(round(1.0 / res.dt)))  # 1 s is plenty for the figure
-            results[k][g] = {
-                "metrics": {key: m[key] for key, _ in TABLE12_KEYS},
-                "actuators": m["actuators"],
-                "beta": beta,
-                "trace": (res.t[::step], res["y_e"][::step]),
-            }
-            timings[f"{k} {g}"] = {"sim_s": float(res.t[-1]), "wall_s": res.wall_s, "rtf": res.rtf}
+    runs = run_many([job_spec(j) for j in jobs], "processes", workers=workers, on_diverged="return")
+    for (k, g), res in zip(keys, map(divergence_message, runs)):
+        if isinstance(res, str):
+            results[k][g] = {"diverged": res}
             if verbose:
-                print(f"  {k:>18s} {g:>10s}: {res.t[-1]:6.0f} s simulated in {res.wall_s:5.1f} s wall; "
-                      f"max|beta| {beta['max_abs_deg']:.2f} deg, y_e max {m['ye_max_m']:.3g} m", flush=True)  # fmt: skip
+                print(f"  {k} {g}: diverged: {res}", flush=True)
+            continue
+        m = loop_metrics(res)
+        beta = sideslip_stats(res.t, res["beta"], beta_from_s(res.scenario))
+        beta.update(untracked_sideslip(res, g, m["steady_window_s"]))
+        step = max(1, int(round(1.0 / res.dt)))  # 1 s is plenty for the figure
+        results[k][g] = {
+            "metrics": {key: m[key] for key, _ in TABLE12_KEYS},
+            "actuators": m["actuators"],
+            "beta": beta,
+            "trace": (res.t[::step], res["y_e"][::step]),
+        }
+        timings[f"{k} {g}"] = {"sim_s": float(res.t[-1]), "wall_s": res.wall_s, "rtf": res.rtf}
+        if verbose:
+            print(f"  {k:>18s} {g:>10s}: {res.t[-1]:6.0f} s simulated in {res.wall_s:5.1f} s wall; "
+                  f"max|beta| {beta['max_abs_deg']:.2f} deg, y_e max {m['ye_max_m']:.3g} m", flush=True)  # fmt: skip
     return results, timings
 
 

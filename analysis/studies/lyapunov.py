@@ -48,14 +48,15 @@ def run_lyapunov(out_dir, quick=False, runs=None):
     import matplotlib.pyplot as plt
 
     from amsv_blocks.systems.loops import GUIDANCE_LAWS
-    from amsv_blocks.systems.run import run_scenario
+    from amsv_blocks.systems.run import RunSpec, run_many
     from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sc = quick_scenario(300.0) if quick else PAPER_SCENARIO
     if runs is None:
-        runs = {g: run_scenario(g, sc) for g in (GUIDANCE_LAWS[:1] if quick else GUIDANCE_LAWS)}
+        laws = GUIDANCE_LAWS[:1] if quick else GUIDANCE_LAWS
+        runs = dict(zip(laws, run_many([RunSpec(g, sc) for g in laws])))
     data, sigs = {}, {}
     for g, res in runs.items():
         gains = run_gains(res)

@@ -15,7 +15,7 @@ aggregated the same way.
 
 The metrics are those of the tables, computed by the same function
 (``amsv_blocks.systems.batch.loop_metrics``, same windows); the runs go through
-the same worker (``amsv_blocks.systems.batch.run_one``).
+the same runner (``amsv_blocks.systems.run.run_many`` of ``systems.batch.job_spec``).
 
 Writes ``monte_carlo.json`` (the ``data`` below), ``monte_carlo.md`` and
 ``monte_carlo_seeds.png`` (y_e RMS and settling time per law, one dot per
@@ -35,7 +35,6 @@ whole path (12 runs, about 3 minutes on 2 cores).
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import dataclasses
 import numbers
 import os
@@ -53,9 +52,11 @@ from amsv_blocks.systems.batch import (
     fmt,
     metrics_row,
     ranking,
-    run_one,
+    divergence_message,
+    job_spec,
     summary_stats,
 )
+from amsv_blocks.systems.run import run_many
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
@@ -210,26 +211,25 @@ def run_seeds(scenarios: dict, workers: int | None = None, verbose: bool = True)
     """
     jobs = [(g, "1", sc, None) for s, sc in scenarios.items() for g in GUIDANCES]
     keys = [(s, g) for s in scenarios for g in GUIDANCES]
-    workers = workers or min(2, os.cpu_count() or 1, len(jobs))
     per_seed = {s: {} for s in scenarios}
     timings, diverged = {}, {}
     wanted = METRICS + (BETA_METRIC,)
-    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        for (s, g), (_g, _m, res) in zip(keys, pool.map(run_one, jobs)):
-            name = f"{g} seed {s}"
-            if isinstance(res, str):
-                per_seed[s][g] = None
-                diverged[name] = res
-                if verbose:
-                    print(f"  {name}: diverged: {res}", flush=True)
-                continue
-            per_seed[s][g] = m = metrics_row(res, wanted)
-            timings[name] = {"sim_s": float(res.t[-1]), "wall_s": res.wall_s, "rtf": res.rtf}
+    runs = run_many([job_spec(j) for j in jobs], "processes", workers=workers, on_diverged="return")
+    for (s, g), res in zip(keys, map(divergence_message, runs)):
+        name = f"{g} seed {s}"
+        if isinstance(res, str):
+            per_seed[s][g] = None
+            diverged[name] = res
             if verbose:
-                ts = m["settling_time_s"]
-                print(f"  {g:>10s}  seed {s:>3d}: {res.t[-1]:6.0f} s simulated in {res.wall_s:5.1f} s wall "
-                      f"({res.rtf:4.0f}x); y_e RMS {m['ye_rms_m']:.4g} m, "
-                      f"settling {fmt(ts)}{'' if ts is None else ' s'}", flush=True)  # fmt: skip
+                print(f"  {name}: diverged: {res}", flush=True)
+            continue
+        per_seed[s][g] = m = metrics_row(res, wanted)
+        timings[name] = {"sim_s": float(res.t[-1]), "wall_s": res.wall_s, "rtf": res.rtf}
+        if verbose:
+            ts = m["settling_time_s"]
+            print(f"  {g:>10s}  seed {s:>3d}: {res.t[-1]:6.0f} s simulated in {res.wall_s:5.1f} s wall "
+                  f"({res.rtf:4.0f}x); y_e RMS {m['ye_rms_m']:.4g} m, "
+                  f"settling {fmt(ts)}{'' if ts is None else ' s'}", flush=True)  # fmt: skip
     return per_seed, timings, diverged
 
 
