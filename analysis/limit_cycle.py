@@ -85,7 +85,9 @@ def limit_cycle(loop, path, s: float, U: float, t_final: float = 600.0, dt: floa
     from amsv_blocks.simulate import simulate
 
     op = operating_point(loop, path, s, U, smoothing=0.0)
-    T = np.arange(0.0, t_final + 0.5 * dt, dt)
+    from amsv_blocks.systems.run import time_grid
+
+    T = time_grid(t_final, dt)
     Uin = np.repeat(op["u"][:, None], T.size, axis=1)
     resp = simulate(loop, T, Uin, op["x"])
     late = T > 0.5 * t_final
@@ -125,7 +127,9 @@ def simulated_ye_std(sys, op: Mapping, t_final: float, seed: int = 3, dt: float 
     from amsv_blocks.simulate import simulate
     from amsv_blocks.waves import white_noise
 
-    T = np.arange(0.0, t_final + 0.5 * dt, dt)
+    from amsv_blocks.systems.run import time_grid
+
+    T = time_grid(t_final, dt)
     U = np.zeros((sys.ninputs, T.size))
     U[sys.input_labels.index("u_ref")] = op["u"][sys.input_labels.index("u_ref")]
     w = white_noise(T, 6, seed)

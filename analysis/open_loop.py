@@ -69,7 +69,9 @@ def run_open_loop(t_final=600.0, dt=0.1, u_cruise=2.5, seed=0, wave_params=None)
         The response of ``open_loop_system``.
     """
     sys = open_loop_system(wave_params)
-    T = np.arange(0.0, t_final + 0.5 * dt, dt)
+    from amsv_blocks.systems.run import time_grid
+
+    T = time_grid(t_final, dt)
     U = np.vstack([np.full((1, T.size), DEFAULT_PARAMS["d11"] * u_cruise), np.zeros((1, T.size)), white_noise(T, 6, seed)])
     X0 = np.zeros(sys.nstates)
     X0[sys.state_labels.index("vessel_u")] = u_cruise
