@@ -155,7 +155,17 @@ def job_spec(job: tuple) -> RunSpec:
 
 
 def divergence_message(res):
-    """A divergence as its message with its notes (a string); a run as it is."""
+    """A divergence as its message with its notes (a string); a run as it is.
+
+    Parameters
+    ----------
+    res : RunResult or SimulationDiverged
+        One result of ``run_many(..., on_diverged="return")``.
+
+    Returns
+    -------
+    RunResult or str
+    """
     if isinstance(res, SimulationDiverged):
         return f"{res} [{'; '.join(getattr(res, '__notes__', []))}]"
     return res
@@ -228,7 +238,7 @@ def run_all(
         Processes (default 2).
     jobs : iterable of tuple, optional
         ``(guidance, mass_key)`` pairs, or triples with a key of
-        ``FILTER_CASES`` (the scenario with those filters on).
+        ``FILTER_CASES`` (as ``table_specs``).
     progress : callable, optional
         Called with one line per finished run (wall time, real-time factor).
 

@@ -94,10 +94,22 @@ def run_batch(law: str, regime: str, kind: str, cases: Sequence, *, dt: float | 
 
     Parameters
     ----------
-    law, regime, kind, cases, dt, t_final, heading
+    law : str
+        A law of ``fair_protocol.LAWS``.
+    regime : str
+        The regime.
+    kind : {"tracking", "capture"}
+        The run.
+    cases : sequence of (seed, params, offset_m)
         As ``case_specs``.
+    dt : float, optional
+        RK4 step (s); default the scenario's.
+    t_final : float, optional
+        Shorter runs (s); default the kind's.
     threads : int, optional
         ``simulate_batch``'s threads (default the machine's cores).
+    heading : {"paper", "actuator"}, optional
+        Another heading loop than the regime's.
 
     Returns
     -------
