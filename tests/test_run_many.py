@@ -160,3 +160,18 @@ def test_map_keeps_the_order_and_names_bad_arguments(executor):
     assert sorted(i for i, _r in map_unordered(_square, [3, 4], executor=executor)) == [0, 1]
     with pytest.raises(ValueError, match=r"workers must be a positive integer, got 0"):
         map_ordered(_square, [1], executor=executor, workers=0)
+
+
+def test_a_spec_with_obstacles_runs_online_and_far_obstacles_change_nothing():
+    """``run`` dispatches to ``run_online``; with no obstacle in sensor range the segmented run is the plain run."""
+    from amsv_blocks.avoidance.obstacles import ObstacleSet
+    from amsv_blocks.systems.online import OnlineResult
+
+    sc = quick_scenario(T_RUN)
+    spec = RunSpec("alos", sc, seed=2)
+    far = ObstacleSet.circles([(1.0e5, 1.0e5, 10.0)])
+    online = run(spec.replace(obstacles=far, online={"sensor_range": 50.0, "check_every_s": 4.0}))
+    plain = run(spec)
+    assert isinstance(online, OnlineResult) and online.events == []
+    np.testing.assert_allclose(online["y_e"], plain["y_e"], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(online.t, plain.t)
