@@ -283,6 +283,8 @@ class _Prepared:
     guard: dict
     t_start: float
     nav_params: dict | None
+    options: dict | None  # build_loop's keywords (None: a loop given by the caller)
+    path: object
 
 
 def _law_name(law) -> str:
@@ -324,7 +326,7 @@ def _prepare(spec: RunSpec, path_cache: dict | None = None, inputs: bool = True)
                 path = path_cache[key] = sc.path()
     T = time_grid(t_end, step)
     if isinstance(law, ct.InputOutputSystem):
-        loop, built, params = law, False, dict(overrides)
+        loop, built, params, options = law, False, dict(overrides), None
         nav_params = {k: v for k, v in dict(sc.params).items() if k.startswith("nav_")}
         guidance = str(loop.name)
     else:
@@ -347,7 +349,7 @@ def _prepare(spec: RunSpec, path_cache: dict | None = None, inputs: bool = True)
         if k not in START_KEYS:
             X0[k] = float(v)
     p = _Prepared(spec, guidance, sc, step, seed, loop, built, params, T, None, X0, {"y_e": sc.ye_guard_m}, t0,
-                  nav_params or None)  # fmt: skip
+                  nav_params or None, options, path)  # fmt: skip
     if inputs:
         _draw_inputs(p)
     return p
@@ -425,17 +427,13 @@ def _run_online(spec: RunSpec):
     if isinstance(spec.law, ct.InputOutputSystem):
         raise ValueError("run: a spec with obstacles needs a law (the loop is rebuilt on each spliced path)")
     p = _prepare(spec)
-    options = p.sc.loop_options()
-    if spec.vessel is not None:
-        options["vessel"] = spec.vessel
-    law, params = (p.sc.guidance if spec.law is None else spec.law), p.params
+    law = p.sc.guidance if spec.law is None else spec.law
 
     def build(path):
-        return build_loop(law, path, params, **options)
+        return build_loop(law, path, p.params, **p.options)
 
-    path = spec.path if spec.path is not None else p.sc.path()
     try:
-        return run_online(build, path, spec.obstacles, p.T, p.U, p.X0, speed=p.sc.u_cruise,
+        return run_online(build, p.path, spec.obstacles, p.T, p.U, p.X0, speed=p.sc.u_cruise,
                           divergence=p.guard, **dict(spec.online or {}))  # fmt: skip
     except SimulationDiverged as exc:
         raise _note(exc, p) from None
