@@ -122,7 +122,8 @@ def heading_run(law: str, heading: str, seed: int, gains: Mapping | None, scenar
     import dataclasses
 
     from amsv_blocks.simulate import SimulationDiverged
-    from amsv_blocks.systems.run import RunSpec, run
+    from amsv_blocks.systems.run import run
+    from amsv_blocks.systems.spec import RunSpec
 
     sc = dataclasses.replace(scenario, heading=heading)
     try:

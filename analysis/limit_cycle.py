@@ -85,7 +85,7 @@ def limit_cycle(loop, path, s: float, U: float, t_final: float = 600.0, dt: floa
     from amsv_blocks.simulate import simulate
 
     op = operating_point(loop, path, s, U, smoothing=0.0)
-    from amsv_blocks.systems.run import time_grid
+    from amsv_blocks.systems.spec import time_grid
 
     T = time_grid(t_final, dt)
     Uin = np.repeat(op["u"][:, None], T.size, axis=1)
@@ -127,7 +127,7 @@ def simulated_ye_std(sys, op: Mapping, t_final: float, seed: int = 3, dt: float 
     from amsv_blocks.simulate import simulate
     from amsv_blocks.waves import white_noise
 
-    from amsv_blocks.systems.run import time_grid
+    from amsv_blocks.systems.spec import time_grid
 
     T = time_grid(t_final, dt)
     U = np.zeros((sys.ninputs, T.size))

@@ -172,7 +172,7 @@ def step_convergence(kind: str, size: float, t_final: float = 20.0, dt: float = 
         ``kind`` not ``"surge"`` or ``"heading"``.
     """
     from amsv_blocks.simulate import simulate
-    from amsv_blocks.systems.run import time_grid
+    from amsv_blocks.systems.spec import time_grid
 
     if kind not in ("surge", "heading"):
         raise ValueError(f"kind must be 'surge' or 'heading', got {kind!r}")
@@ -237,7 +237,8 @@ def eso_transient(scenario=None, error_deg: float = 2.0, t_final: float = 5.0, d
         ``mu2`` and ``|beta'|``, and the gains and ``E0`` used.
     """
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import RunSpec, run
+    from amsv_blocks.systems.run import run
+    from amsv_blocks.systems.spec import RunSpec
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = PAPER_SCENARIO if scenario is None else scenario

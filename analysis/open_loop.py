@@ -69,7 +69,7 @@ def run_open_loop(t_final=600.0, dt=0.1, u_cruise=2.5, seed=0, wave_params=None)
         The response of ``open_loop_system``.
     """
     sys = open_loop_system(wave_params)
-    from amsv_blocks.systems.run import time_grid
+    from amsv_blocks.systems.spec import time_grid
 
     T = time_grid(t_final, dt)
     U = np.vstack([np.full((1, T.size), DEFAULT_PARAMS["d11"] * u_cruise), np.zeros((1, T.size)), white_noise(T, 6, seed)])

@@ -22,7 +22,9 @@ import numpy as np
 from amsv_blocks.app.scenario_schema import ScenarioFile, ScenarioFileError
 from amsv_blocks.simulate import SimulationDiverged
 
-from amsv_blocks.systems.run import RunSpec, run
+from amsv_blocks.systems.run import run
+
+from amsv_blocks.systems.spec import RunSpec
 
 __all__ = ["PlannedRoute", "plan_route", "actuator_limits", "case_spec", "run_case", "CaseCheck", "check_case",
            "route_end_time", "MEMORY_COPIES", "METRIC_SIGNALS"]

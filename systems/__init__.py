@@ -11,7 +11,8 @@ Installed as ``amsv_blocks.systems``::
 """
 
 from .loops import GUIDANCE_LAWS, VESSEL_MODELS, build_loop
-from .run import RunResult, RunSpec, run, run_many, run_scenario, time_grid
+from .run import RunResult, run, run_many, run_scenario
+from .spec import RunSpec, time_grid
 from .start import initial_state, scenario_initial_state
 from .scenario import PAPER_SCENARIO, Scenario, quick_scenario
 

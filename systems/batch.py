@@ -29,7 +29,8 @@ import numpy as np
 from amsv_blocks import metrics
 
 from .loops import library_param_keys
-from .run import RunResult, RunSpec, SimulationDiverged, run_many
+from .run import RunResult, SimulationDiverged, run_many
+from .spec import RunSpec
 from .scenario import Scenario
 
 __all__ = [

@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from amsv_blocks.simulate import SimulationDiverged, simulate
 from amsv_blocks.systems import build_loop, quick_scenario
 from amsv_blocks.systems.executor import map_ordered, map_unordered
-from amsv_blocks.systems.run import RunSpec, run, run_many, time_grid
+from amsv_blocks.systems.run import run, run_many
+from amsv_blocks.systems.spec import RunSpec, time_grid
 from amsv_blocks.systems.start import input_signals, scenario_initial_state
 
 T_RUN = 20.0

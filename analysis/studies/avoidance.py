@@ -170,7 +170,7 @@ def measure_replanning(n_runs: int = 50, n_grid_runs: int = 10, speed: float = 3
 
 def _spec(guidance, poses, path, t_final, y_e0):
     """The run of ``guidance`` on ``path`` (starting at ``poses[0]``): the paper's scenario, shortened."""
-    from amsv_blocks.systems.run import RunSpec
+    from amsv_blocks.systems.spec import RunSpec
     from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
     sc = dataclasses.replace(PAPER_SCENARIO, poses=tuple(tuple(float(v) for v in p) for p in poses),

@@ -74,7 +74,7 @@ def case_specs(law: str, regime: str, kind: str, cases: Sequence, *, dt: float |
     list of RunSpec
         On the regime's path, keeping ``KEEP``.
     """
-    from amsv_blocks.systems.run import RunSpec
+    from amsv_blocks.systems.spec import RunSpec
 
     path = fp.regime_path(regime)
     out = []

@@ -167,7 +167,8 @@ def run_case(law: str, level: str, fault: str, seed: int, gains: dict, t_final: 
     -------
     dict
     """
-    from amsv_blocks.systems.run import RunSpec, SimulationDiverged, run
+    from amsv_blocks.systems.run import SimulationDiverged, run
+    from amsv_blocks.systems.spec import RunSpec
 
     sc, path = _regime()
     f = fault_schedule(fault)

@@ -48,7 +48,8 @@ def run_lyapunov(out_dir, quick=False, runs=None):
     import matplotlib.pyplot as plt
 
     from amsv_blocks.systems.loops import GUIDANCE_LAWS
-    from amsv_blocks.systems.run import RunSpec, run_many
+    from amsv_blocks.systems.run import run_many
+    from amsv_blocks.systems.spec import RunSpec
     from amsv_blocks.systems.scenario import PAPER_SCENARIO, quick_scenario
 
     out = pathlib.Path(out_dir)

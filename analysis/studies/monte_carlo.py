@@ -37,7 +37,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import numbers
-import os
 import pathlib
 import time
 

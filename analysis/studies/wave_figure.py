@@ -133,7 +133,7 @@ def vessel_at_rest_rms(t_final=2400.0, dt=0.1, seed=0):
     """
     wave_params = {f"drift_{k}_{ax}": 0.0 for k in ("mean", "sigma") for ax in AXES}
     sys = open_loop_system(wave_params)
-    from amsv_blocks.systems.run import time_grid
+    from amsv_blocks.systems.spec import time_grid
 
     T = time_grid(t_final, dt)
     U = np.vstack([np.zeros((2, T.size)), white_noise(T, 6, seed)])
@@ -193,7 +193,7 @@ def make_wave_figure(out_dir, t_final=1200.0, seed=0, quick=False):
     var_y = K_w**2 / (4.0 * lam * omega0)  # filter output variance, unit-intensity noise
 
     dt = 0.1
-    from amsv_blocks.systems.run import time_grid
+    from amsv_blocks.systems.spec import time_grid
 
     T = time_grid(t_final, dt)
     res = simulate(wave_block(), T, white_noise(T, 6, seed), 0.0)
