@@ -56,7 +56,8 @@ def _finish(fig, ax, xlabel: str, ylabel: str, which: str = "major"):
 @functools.lru_cache(maxsize=None)
 def _run(law: str = "ft-eso-los", t_final: float = 300.0, seed: int = 1, dt: float | None = None, **changes):
     """One run of the quick scenario (cached within the process: several figures share it)."""
-    from amsv_blocks.systems import RunSpec, quick_scenario, run
+    from amsv_blocks.systems import RunSpec, quick_scenario
+    from amsv_blocks.systems.run import run
 
     sc = quick_scenario(t_final_s=t_final, seed=seed, **changes)
     return run(RunSpec(law, sc, step=dt, backend="numba"))
@@ -406,7 +407,8 @@ def navigation():
 def simulation():
     """The two backends on the same loop: the same signals, bit for bit."""
     plt = _plt()
-    from amsv_blocks.systems import RunSpec, quick_scenario, run
+    from amsv_blocks.systems import RunSpec, quick_scenario
+    from amsv_blocks.systems.run import run
 
     spec = RunSpec("ft-eso-los", quick_scenario(t_final_s=30.0))
     fast = run(spec.replace(backend="numba"))
