@@ -172,8 +172,13 @@ def divergence_message(res):
     return res
 
 
+def _executor(workers: int | None) -> str:
+    """One worker: in this process; more: a process pool."""
+    return "serial" if workers == 1 else "processes"
+
+
 def run_jobs(jobs: Iterable[tuple], workers: int | None = None) -> list:
-    """``run_many`` on the ``job_spec`` of each job (processes), a divergence as its message.
+    """``run_many`` of each job's ``job_spec`` (processes; one worker: here), a divergence as its message.
 
     Parameters
     ----------
@@ -187,8 +192,8 @@ def run_jobs(jobs: Iterable[tuple], workers: int | None = None) -> list:
     list
         ``RunResult`` or the divergence message, per job.
     """
-    return [divergence_message(r) for r in run_many([job_spec(j) for j in jobs], "processes", workers=workers,
-                                          on_diverged="return")]  # fmt: skip
+    runs = run_many([job_spec(j) for j in jobs], _executor(workers), workers=workers, on_diverged="return")
+    return [divergence_message(r) for r in runs]
 
 
 def table_specs(scenario: Scenario, dt: float | None = None, jobs: Iterable[tuple] | None = None) -> dict:
@@ -227,7 +232,7 @@ def run_all(
     scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs: Iterable[tuple] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict:  # fmt: skip
-    """``run_many`` of the ``table_specs`` (processes): ``{job: RunResult}``, a divergence raised.
+    """``run_many`` of the ``table_specs`` (processes; in this process with one worker): ``{job: RunResult}``.
 
     Parameters
     ----------
@@ -236,7 +241,7 @@ def run_all(
     dt : float, optional
         RK4 step (default the scenario's).
     workers : int, optional
-        Processes (default 2).
+        Processes (default 2; 1: in this process).
     jobs : iterable of tuple, optional
         ``(guidance, mass_key)`` pairs, or triples with a key of
         ``FILTER_CASES`` (as ``table_specs``).
@@ -268,7 +273,7 @@ def run_all(
             progress(f"  {guidance:>10s}  mass {mass_key:>3s} m{case}: {sim:7.0f} s simulated in "
                      f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)")  # fmt: skip
 
-    runs = run_many(list(specs.values()), "processes", workers=workers, progress=line, on_diverged="return")
+    runs = run_many(list(specs.values()), _executor(workers), workers=workers, progress=line, on_diverged="return")
     return dict(zip(keys, runs))
 
 
