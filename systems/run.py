@@ -297,18 +297,29 @@ def _same_params(a: list, b: list) -> bool:
     return True
 
 
+def _structure(loop):
+    """What the compiled kernel of a loop is made from: its blocks' specs, its wiring, its signals.
+
+    None when a block is not a factory block (no kernel: the run goes alone,
+    ``simulate`` falls back or reports). Two loops with the same structure
+    run on one kernel.
+    """
+    subs = list(loop.syslist)
+    if any(getattr(sub, "spec", None) is None for sub in subs):
+        return None
+    maps = tuple((m.shape, m.tobytes()) for m in (loop.connect_map, loop.input_map, loop.output_map))
+    return (tuple((sub.name, id(sub.spec)) for sub in subs), maps, tuple(loop.state_labels),
+            tuple(loop.input_labels), tuple(loop.output_labels))  # fmt: skip
+
+
 def _batch_groups(prepared: list[_Prepared]) -> tuple[list[list[int]], list[int]]:
     """Indices of the specs that run together (one kernel, same data, same grid) and the rest."""
-    from amsv_blocks._compiled import compiled_loop
-    from amsv_blocks.simulate import _not_compilable, resolve_params
+    from amsv_blocks.simulate import resolve_params
 
     groups: dict = {}
     for i, p in enumerate(prepared):
-        if p is None or p.spec.backend == "python" or _not_compilable(p.loop) is not None:
-            continue
-        try:
-            key = compiled_loop(p.loop).key
-        except Exception:  # a block numba cannot type: run alone (simulate reports or falls back)
+        key = None if (p is None or p.spec.backend == "python") else _structure(p.loop)
+        if key is None:
             continue
         ref = p.loop if not p.built else None
         spec = p.spec
@@ -459,7 +470,12 @@ def run_many(
                     if len(part) == 1:
                         alone.append(part[0])
                         continue
-                    for i, res in zip(part, _run_batch([prepared[i] for i in part], threads)):
+                    try:
+                        results = _run_batch([prepared[i] for i in part], threads)
+                    except Exception:  # e.g. a block numba cannot type: each alone (simulate falls back or reports)
+                        alone.extend(part)
+                        continue
+                    for i, res in zip(part, results):
                         done(i, res)
             alone.sort()
         for k, res in map_unordered(_caught, [specs[i] for i in alone], executor=executor, workers=workers,

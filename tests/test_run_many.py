@@ -176,3 +176,19 @@ def test_a_spec_with_obstacles_runs_online_and_far_obstacles_change_nothing():
     assert isinstance(online, OnlineResult) and online.events == []
     np.testing.assert_allclose(online["y_e"], plain["y_e"], rtol=0, atol=1e-9)
     np.testing.assert_array_equal(online.t, plain.t)
+
+
+def test_specs_whose_parameters_change_the_loop_structure_are_not_batched_together():
+    """A thruster lag adds actuator states: the lagged and the static loops run on their own kernels."""
+    import amsv_blocks.systems.run as runner
+
+    sc = quick_scenario(T_RUN)
+    lag = {"T_r_act": 1.0, "T_u_act": 1.0}
+    specs = [RunSpec("alos", sc, seed=1), RunSpec("alos", sc, seed=2, overrides=lag),
+             RunSpec("alos", sc, seed=3), RunSpec("alos", sc, seed=4, overrides=lag)]
+    prepared = [runner._prepare(s, {}, inputs=False) for s in specs]
+    groups, alone = runner._batch_groups(prepared)
+    assert sorted(map(sorted, groups)) == [[0, 2], [1, 3]] and alone == []
+    for a, b in zip(run_many(specs), [run(s) for s in specs]):
+        np.testing.assert_array_equal(a["y_e"], b["y_e"])
+    assert "actuator_tau_r" in run_many(specs[1:2])[0].signals
