@@ -1,24 +1,23 @@
-"""Many runs: the paper's table runs and the workers and pools that run them.
+"""Many runs: the paper's table runs and the run specs and wrappers that run them.
 
 What the studies share: the table runs (``RUNS``, ``MASS_CASES``, the
-wave-filter runs ``FILTER_RUNS`` with their ``FILTER_CASES``), a picklable
-worker (``run_one``) that runs one loop over a scenario and returns a
-divergence as its message, the pools that run many of them (``run_jobs``,
-``run_all``) and the block parameters a run used (``scenario_gains``,
-``run_gains``). The metrics of a run are ``amsv_blocks.systems.metrics``'s;
-the Tables 1-3 built from the runs, ``amsv_blocks.systems.tables``'s. No
-file is written here.
+wave-filter runs ``FILTER_RUNS`` with their ``FILTER_CASES``), the
+``RunSpec`` of a table run (``job_spec``, ``table_specs``), two wrappers of
+``systems.run.run_many`` that run them (``run_jobs``: a divergence as its
+message; ``run_all``: the table runs by job, a divergence raised) and the
+block parameters a run used (``scenario_gains``, ``run_gains``). The metrics
+of a run are ``amsv_blocks.systems.metrics``'s; the Tables 1-3 built from the
+runs, ``amsv_blocks.systems.tables``'s. No file is written here.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
-import os
 from collections.abc import Callable, Iterable
 
 from .loops import library_param_keys
-from .run import RunResult, SimulationDiverged, run_scenario
+from .run import RunResult, SimulationDiverged, run_many
+from .spec import RunSpec
 from .scenario import Scenario
 
 __all__ = [
@@ -27,8 +26,10 @@ __all__ = [
     "FILTER_CASES",
     "FILTER_RUNS",
     "RunDiverged",
-    "run_one",
+    "job_spec",
+    "divergence_message",
     "run_jobs",
+    "table_specs",
     "run_all",
     "scenario_gains",
     "run_gains",
@@ -55,38 +56,52 @@ class RunDiverged(RuntimeError):
     """A batch run diverged (the worker's ``SimulationDiverged``, as text)."""
 
 
-def run_one(job: tuple) -> tuple:
-    """Worker: one run; a divergence comes back as its message (picklable).
+def job_spec(job: tuple) -> RunSpec:
+    """The ``RunSpec`` of a table job ``(guidance, mass_key, scenario, dt)``.
 
     Parameters
     ----------
     job : tuple
-        ``(guidance, mass_key, scenario, dt)``: the law, a key of
-        ``MASS_CASES``, the ``Scenario`` (filters included) and
-        the RK4 step (``None`` = the scenario's).
+        The law, a key of ``MASS_CASES``, the ``Scenario`` (filters
+        included) and the RK4 step (``None`` = the scenario's).
 
     Returns
     -------
-    tuple
-        ``(guidance, mass_key, RunResult or str)``; a string is the message
-        of a diverged run.
+    RunSpec
     """
     guidance, mass_key, scenario, dt = job
-    try:
-        res = run_scenario(guidance, scenario, mass_scale=MASS_CASES[mass_key], dt=dt)
-    except SimulationDiverged as exc:
-        notes = "; ".join(getattr(exc, "__notes__", []))
-        return guidance, mass_key, f"{exc} [{notes}]"
-    return guidance, mass_key, res
+    return RunSpec(guidance, scenario, mass_scale=MASS_CASES[mass_key], step=dt)
+
+
+def divergence_message(res):
+    """A divergence as its message with its notes (a string); a run as it is.
+
+    Parameters
+    ----------
+    res : RunResult or SimulationDiverged
+        One result of ``run_many(..., on_diverged="return")``.
+
+    Returns
+    -------
+    RunResult or str
+    """
+    if isinstance(res, SimulationDiverged):
+        return f"{res} [{'; '.join(getattr(res, '__notes__', []))}]"
+    return res
+
+
+def _executor(workers: int | None) -> str:
+    """One worker: in this process; more: a process pool."""
+    return "serial" if workers == 1 else "processes"
 
 
 def run_jobs(jobs: Iterable[tuple], workers: int | None = None) -> list:
-    """Run ``run_one`` jobs in a process pool; results in the jobs' order.
+    """``run_many`` of each job's ``job_spec`` (processes; one worker: here), a divergence as its message.
 
     Parameters
     ----------
     jobs : iterable of tuple
-        ``run_one`` jobs.
+        ``(guidance, mass_key, scenario, dt)``.
     workers : int, optional
         Processes (default 2, at most the cores).
 
@@ -95,16 +110,47 @@ def run_jobs(jobs: Iterable[tuple], workers: int | None = None) -> list:
     list
         ``RunResult`` or the divergence message, per job.
     """
-    workers = workers or min(2, os.cpu_count() or 1)
-    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        return [res for _g, _m, res in pool.map(run_one, list(jobs))]
+    runs = run_many([job_spec(j) for j in jobs], _executor(workers), workers=workers, on_diverged="return")
+    return [divergence_message(r) for r in runs]
+
+
+def table_specs(scenario: Scenario, dt: float | None = None, jobs: Iterable[tuple] | None = None) -> dict:
+    """The ``RunSpec`` of each ``(guidance, mass_key[, filter_case])`` job (default ``RUNS``) on one scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario of every run.
+    dt : float, optional
+        RK4 step (default the scenario's).
+    jobs : iterable of tuple, optional
+        ``(guidance, mass_key)`` pairs, or triples with a key of
+        ``FILTER_CASES`` (the scenario with those filters on).
+
+    Returns
+    -------
+    dict
+        ``{job: RunSpec}`` in the jobs' order.
+
+    Raises
+    ------
+    ValueError
+        An unknown filter case.
+    """
+    out = {}
+    for j in (tuple(j) for j in (RUNS if jobs is None else jobs)):
+        if len(j) == 3 and j[2] not in FILTER_CASES:
+            raise ValueError(f"run_all: unknown filter case {j[2]!r} in job {j}; cases: {list(FILTER_CASES)}")
+        sc = dataclasses.replace(scenario, **FILTER_CASES[j[2]]) if len(j) == 3 else scenario
+        out[j] = job_spec((j[0], j[1], sc, dt))
+    return out
 
 
 def run_all(
     scenario: Scenario, dt: float | None = None, workers: int | None = None, jobs: Iterable[tuple] | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict:  # fmt: skip
-    """Run ``(guidance, mass_key[, filter_case])`` jobs (default ``RUNS``) on one scenario, in parallel.
+    """``run_many`` of the ``table_specs`` (processes; in this process with one worker): ``{job: RunResult}``.
 
     Parameters
     ----------
@@ -113,10 +159,10 @@ def run_all(
     dt : float, optional
         RK4 step (default the scenario's).
     workers : int, optional
-        Processes (default 2).
+        Processes (default 2; 1: in this process).
     jobs : iterable of tuple, optional
         ``(guidance, mass_key)`` pairs, or triples with a key of
-        ``FILTER_CASES`` (the scenario with those filters on).
+        ``FILTER_CASES`` (as ``table_specs``).
     progress : callable, optional
         Called with one line per finished run (wall time, real-time factor).
 
@@ -132,34 +178,21 @@ def run_all(
     ValueError
         An unknown filter case.
     """
-    jobs = [tuple(j) for j in (RUNS if jobs is None else jobs)]
-    for j in jobs:
-        if len(j) == 3 and j[2] not in FILTER_CASES:
-            raise ValueError(f"run_all: unknown filter case {j[2]!r} in job {j}; cases: {list(FILTER_CASES)}")
-    workers = workers or min(2, os.cpu_count() or 1, len(jobs))
-    todo = [(j[0], j[1], dataclasses.replace(scenario, **FILTER_CASES[j[2]]) if len(j) == 3 else scenario, dt)
-            for j in jobs]  # fmt: skip
-    out = {}
-    if workers <= 1:
-        done = ((k, run_one(t)) for k, t in enumerate(todo))
-    else:
-        pool = cf.ProcessPoolExecutor(max_workers=workers)
-        futures = {pool.submit(run_one, t): k for k, t in enumerate(todo)}
-        done = ((futures[f], f.result()) for f in cf.as_completed(futures))
-    try:
-        for k, (guidance, mass_key, res) in done:
-            case = f", filters {jobs[k][2]}" if len(jobs[k]) == 3 else ""
-            if isinstance(res, str):
-                raise RunDiverged(f"{guidance} (mass {mass_key}{case}): {res}")
-            out[jobs[k]] = res
-            if progress is not None:
-                sim = res.t[-1] - res.t[0]
-                progress(f"  {guidance:>10s}  mass {mass_key:>3s} m{case}: {sim:7.0f} s simulated in "
-                         f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)")  # fmt: skip
-    finally:
-        if workers > 1:
-            pool.shutdown()
-    return {job: out[job] for job in jobs}
+    specs = table_specs(scenario, dt, jobs)
+    keys = list(specs)
+
+    def line(i, _spec, res):
+        guidance, mass_key = keys[i][:2]
+        case = f", filters {keys[i][2]}" if len(keys[i]) == 3 else ""
+        if isinstance(res, SimulationDiverged):
+            raise RunDiverged(f"{guidance} (mass {mass_key}{case}): {divergence_message(res)}")
+        if progress is not None:
+            sim = res.t[-1] - res.t[0]
+            progress(f"  {guidance:>10s}  mass {mass_key:>3s} m{case}: {sim:7.0f} s simulated in "
+                     f"{res.wall_s:6.1f} s wall, real-time factor {res.rtf:6.0f}x (dt = {res.dt} s)")  # fmt: skip
+
+    runs = run_many(list(specs.values()), _executor(workers), workers=workers, progress=line, on_diverged="return")
+    return dict(zip(keys, runs))
 
 
 def scenario_gains(scenario: Scenario) -> dict:
