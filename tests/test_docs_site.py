@@ -166,7 +166,7 @@ def test_api_pages_cover_every_public_module():
     for module in modules:  # every one of them imports (the pages document real modules)
         importlib.import_module(module)
     placed = {m: hook.area_of(m) for m in modules if m != "amsv_blocks"}
-    assert placed["amsv_blocks.vessel"] == "blocks" and placed["amsv_blocks.app.case"] == "systems"
+    assert placed["amsv_blocks.vessel"] == "blocks" and placed["amsv_blocks.app.case"] == "files"
     assert placed["amsv_blocks.analysis.studies.monte_carlo"] == "studies"
     assert placed["amsv_blocks.app.results"] == "files" and placed["amsv_blocks.app.cli"] == "cli"
 

@@ -20,7 +20,7 @@ import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SOURCES = {"amsv_blocks": ROOT / "amsv_blocks", "amsv_blocks.systems": ROOT / "systems",
-           "amsv_blocks.analysis": ROOT / "analysis"}
+           "amsv_blocks.analysis": ROOT / "analysis", "amsv_blocks.app": ROOT / "app"}
 NAV_TITLE = "API reference"
 
 #: Area page stem -> (title, test on a dotted module name, one-line description).
@@ -32,15 +32,15 @@ AREAS = [
     ("systems", "Systems", "The closed loops, the scenario, the runner, campaigns and online replanning."),
     ("analysis", "Analysis", "Trim, linearisation, loop opening, stability, Lyapunov and frequency functions."),
     ("studies", "Studies", "The studies behind `amsv report`: they compute through the functions above and write files."),
-    ("files", "Scenario files and results", "TOML scenario files and the results folder."),
+    ("files", "Scenario files and results", "TOML scenario files, a file's case and campaigns, the results folder."),
     ("pictures", "Pictures", "Figures and animations of runs."),
     ("cli", "Command line", "The `amsv` command."),
     ("other", "Other", "Modules not yet placed in an area."),
 ]
 _TOP = {
     "simulation": {"simulate", "metrics", "utils", "checks"},
-    "files": {"scenario_file", "scenario_schema", "scenario_toml", "results"},
-    "pictures": {"plotting", "animation"},
+    "files": {"scenario_file", "scenario_schema", "scenario_toml", "results", "case", "campaign"},
+    "pictures": {"plotting", "animation", "docs_figures"},
     "cli": {"cli"},
 }
 _PACKAGES = {"planning": "amsv_blocks.planning", "avoidance": "amsv_blocks.avoidance",
@@ -55,6 +55,8 @@ def area_of(module: str) -> str:
         if module == package or module.startswith(package + "."):
             return stem
     parts = module.split(".")
+    if len(parts) == 3 and parts[1] == "app":  # the application floor: by the job of each module
+        parts = [parts[0], parts[2]]
     if len(parts) == 2:
         for stem, names in _TOP.items():
             if parts[1] in names:

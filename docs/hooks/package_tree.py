@@ -15,7 +15,7 @@ import pathlib
 import shutil
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-MAPPED = {"systems": "systems", "analysis": "analysis"}  # package name -> folder
+MAPPED = {"systems": "systems", "analysis": "analysis", "app": "app"}  # package name -> folder
 
 
 def stage_package(root: pathlib.Path = ROOT) -> pathlib.Path:
