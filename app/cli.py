@@ -7,6 +7,7 @@
     amsv validate FILE
     amsv report [--quick] --out DIR [--stage NAME ...]
     amsv campaign FILE --seeds 1 2 3 | 1-20 --out DIR [--scheduler ADDRESS]
+    amsv campaign --faults --out DIR [--seeds 2001-2004] [--quick]
 
 ``run`` plans the route (``plan_route``:
 Algorithm 1, then around the obstacles), simulates the case
@@ -411,11 +412,33 @@ def campaign_run(law: str, regime: str, seed: int, gains, scenario_hash: str | N
     return row
 
 
+def _cmd_faults_campaign(args) -> int:
+    """``amsv campaign --faults``: every law x position sensing x fault on held-out seas (``docs/faults.md``)."""
+    from amsv_blocks.analysis.studies import faults as study
+
+    if args.file is not None:
+        raise ValueError(f"campaign --faults runs the fault campaign's own cases; drop the file {args.file!r}")
+    out = pathlib.Path(args.out)
+    _check_out_dir(out)
+    seeds = parse_seeds(args.seeds) if args.seeds else None
+    res = study.make_faults(out, args.quick, seeds=seeds, progress=None if args.quiet else
+                            (lambda line: print(line, file=sys.stderr, flush=True)))
+    print(res["markdown"])
+    print(f"wrote {out / 'faults.md'} ({', '.join(f'{k} {v:.0f} s' for k, v in res['timings'].items())})")
+    return EXIT_OK
+
+
 def _cmd_campaign(args) -> int:
     from amsv_blocks import __version__
     from amsv_blocks.app.scenario_file import check_case, load_scenario, scenario_hash, scenario_to_toml
     from amsv_blocks.app import campaign
 
+    if args.faults:
+        return _cmd_faults_campaign(args)
+    if args.file is None:
+        raise ValueError("campaign: give a scenario file (or --faults for the fault campaign)")
+    if not args.seeds:
+        raise ValueError("--seeds: give at least one seed")
     sf = load_scenario(args.file)
     seeds = parse_seeds(args.seeds)
     out = pathlib.Path(args.out)
@@ -513,9 +536,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("campaign", parents=[common], help="Monte Carlo over noise seeds: one row of metrics per seed",
                        description="Run the file's case once per seed and write the tidy table campaign.parquet.")
-    p.add_argument("file", help="scenario file (TOML)")
-    p.add_argument("--seeds", nargs="+", required=True, help="seeds: integers and ranges a-b, e.g. 1 2 10-20")
+    p.add_argument("file", nargs="?", default=None, help="scenario file (TOML); none with --faults")
+    p.add_argument("--seeds", nargs="+", default=None,
+                   help="seeds: integers and ranges a-b, e.g. 1 2 10-20 (with --faults: held-out seas, "
+                   "default 2001-2004)")
     p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--faults", action="store_true", help="the fault and sensing campaign instead of a file's case: "
+                   "every law x ideal / GNSS / RTK position x each fault (docs/faults.md)")
+    p.add_argument("--quick", action="store_true", help="with --faults: one sea, short tracking runs")
     p.add_argument("--scheduler", default=None,
                    help="address of a running Dask scheduler (default: a local cluster of 2 worker processes)")
     p.add_argument("--in-process", action="store_true", help="run the seeds one after the other in this process "

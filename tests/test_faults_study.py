@@ -27,12 +27,37 @@ def _rows():
     return rows
 
 
+def _track():
+    rows = [{"law": "alos", "level": lv, "seed": s, "ye_rms_m": v, "ye_max_m": 2 * v, "tau_r_rate_mean_Nmps": 1.0,
+             "lost": False} for lv, s, v in (("ideal", 1, 2.0), ("ideal", 2, 4.0), ("gnss", 1, 3.0), ("gnss", 2, 5.0))]
+    rows.append({"law": "alos", "level": "gnss", "seed": 3, "ye_rms_m": math.nan, "ye_max_m": math.nan,
+                 "tau_r_rate_mean_Nmps": math.nan, "lost": True})
+    return rows
+
+
 def test_summary_shares_and_intervals():
-    s = study.summarise(_rows())
-    mean, half, n = s["tracking"]["alos"]["gnss"]
-    assert (mean, n) == (3.5, 2) and half > 0
+    from scipy import stats
+
+    s = study.summarise(_rows(), _track())
+    ideal, gnss = s["tracking"]["alos"]["ideal"], s["tracking"]["alos"]["gnss"]
+    # Student's t interval of the two seas: 3 +- t(0.975, 1) * sqrt(2) / sqrt(2)
+    assert ideal["ye_rms_m"] == pytest.approx((3.0, stats.t.ppf(0.975, 1)))
+    assert (gnss["ye_rms_m"][0], gnss["n"], gnss["lost"]) == (4.0, 3, 1)  # the lost run counted, not averaged
     c = s["faults"]["gnss_outage"]["alos"]["gnss"]
     assert c["survived_frac"] == 0.5 and c["n"] == 2
-    assert c["ye_max_after_m"][0] == 7.5 and c["recovery_s"] == (10.0, math.nan)
+    assert c["ye_max_after_m"][0] == 7.5 and c["recovery_s"][0] == 10.0 and math.isnan(c["recovery_s"][1])
     md = study._markdown(s, (1, 2), "fair_gains.json")
-    assert "| alos | gnss | 1/2 |" in md and "## gnss_outage" in md and "| alos | - | 3.50 ±" in md
+    assert "| alos | gnss | 1/2 |" in md and "## gnss_outage" in md
+    assert "| alos | 3.00 ± 12.71 | 4.00 ± 12.71 (1/3 lost) | - |" in md
+
+
+def test_a_level_runs_only_its_faults():
+    with pytest.raises(ValueError, match="gnss_outage"):
+        study.run_batch("alos", "ideal", [("gnss_outage", 2001)], {})
+    with pytest.raises(ValueError, match="level"):
+        study.case_scenario("dgps")
+    with pytest.raises(ValueError, match="fault"):
+        study.fault_schedule("rudder_jam")
+    sc = study.case_scenario("rtk", "thruster_lost")
+    assert sc.position == "rtk" and sc.navigation and sc.faults[0].kind == "thruster_lost"
+    assert (sc.s0_m, sc.y_e0_m, sc.t_final()) == (0.0, study.Y0_M, study.T_FINAL)

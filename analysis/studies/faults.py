@@ -1,36 +1,48 @@
 """Faults and sensing: every law x position sensing level x fault, on held-out seas (beyond the paper).
 
-``python -m amsv_blocks.analysis.studies.faults --out results/faults [--quick] [--seeds 2001 2002]``
+``amsv campaign --faults --out results/faults [--seeds 2001-2004] [--quick]``, or
+``python -m amsv_blocks.analysis.studies.faults --out results/faults [--quick] [--seeds 2001 2002]``;
+the report's stage ``faults``.
 
 The fair comparison's feasible regime (``analysis.studies.fair_protocol``:
 2.25 m/s, 300 m turns after a 1.5 km straight lead-in, the supply vessel's
-thrusters, H1/3 = 3.8 m), each law with its stored tuned gains
+thrusters, H1/3 = 3.8 m), each realisable law with its stored tuned gains
 (``amsv_blocks/data/fair_gains.json``, read as it is when the study runs),
-the heading through the navigation filter, and the position
+the heading through the navigation filter (compass and rate gyro), and the
+position
 
 * ``ideal``: the true position;
 * ``gnss``: the standard receiver of ``amsv_blocks.gnss`` (1.5 m white +
   1.0 m wander, 1 Hz, 0.2 s) through the position filter;
 * ``rtk``: the RTK receiver (2 cm, 10 Hz, 0.1 s) through the filter.
 
-Each run lasts ``T_FINAL`` s from a 30 m offset (captured on the
-straight). The faults (``FAULTS``, ``amsv_blocks.faults``) start on
-the straight at ``T_STRAIGHT`` s, once the ship is on the path, or,
-for the thrusters, where the first 300 m turn begins. The GNSS faults are
-not run with the ideal position. Per run (``amsv_blocks.faults.fault_metrics``):
-survived or lost (``|y_e|`` past ``LOST_M`` after the fault starts, or
-the 300 m guard), the largest ``|y_e|`` during and after the window, the
-recovery time to the steady band (the same law, level and sea without the
-fault: 1.25 times its largest ``|y_e|`` after ``T_STRAIGHT``, at least
-1 m) and the yaw moment's RMS and mean rate (fractions of 7.8e6 N m).
+Fault runs last ``T_FINAL`` s from ``Y0_M`` off the path at its start. The
+faults (``FAULTS``, ``amsv_blocks.faults``) start on the straight at
+``T_STRAIGHT`` s or, for the thrusters, where the first 300 m turn begins.
+The GNSS faults are not run with the ideal position. Per run
+(``amsv_blocks.faults.fault_metrics``): survived or lost (``|y_e|`` past
+``LOST_M`` after the fault starts, or the 300 m guard), the largest
+``|y_e|`` during and after the window, the recovery time to the steady band
+(the same law, level and sea without the fault: 1.25 times its largest
+``|y_e|`` after ``T_STRAIGHT``, at least 1 m) and the yaw moment's mean
+rate (thruster wear, a fraction of 7.8e6 N m per second).
 
-The fault-free runs give the tracking table: ``y_e`` RMS over
-``[T_STRAIGHT, T_FINAL]`` (the straight and the first turn) with each
-sensing level, mean and 95 % interval over the seas.
+The tracking table is the fair comparison's (``fair_scoring.tracking_row``
+on its tracking runs, the whole path after the warm-up) with the ``ideal``
+column the fair comparison's own runs (true position and heading) and the
+``gnss`` and ``rtk`` columns the same runs with the receiver, the position
+filter and the navigation filter; mean and 95 % interval over the seas
+(``analysis.stats.summarize``).
 
-Writes ``faults.csv``, ``faults.md``, ``faults.json`` and a figure per fault
-``faults_<kind>.png``. ``make_faults`` returns ``{"files", "data",
-"markdown", "timings"}`` (the stage contract of ``analysis.studies.reproduce``).
+Every run of one law and one level is one loop (the blocks of every fault
+of the level, idle where a case has no fault) run in
+``amsv_blocks.simulate.simulate_batch``: eight loop structures (four laws,
+with and without the receiver) and the fair comparison's four.
+
+Writes ``faults.csv``, ``tracking.csv``, ``faults.md``, ``faults.json``, a
+figure per fault ``faults_<fault>.png`` and ``faults_tracking.png``.
+``make_faults`` returns ``{"files", "data", "markdown", "timings"}`` (the
+stage contract of ``analysis.studies.reproduce``).
 """
 
 from __future__ import annotations
@@ -46,24 +58,34 @@ from collections.abc import Sequence
 import numpy as np
 
 from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
+from amsv_blocks.analysis import stats
 from amsv_blocks.faults import fault_metrics, make_fault
+from . import fair_protocol as fp
 
-__all__ = ["LAWS", "LEVELS", "FAULTS", "T_FINAL", "T_STRAIGHT", "LOST_M", "fault_schedule", "law_gains", "run_case",
-           "run_cases", "summarise", "make_faults", "main"]
+__all__ = ["LAWS", "LEVELS", "FAULTS", "T_FINAL", "T_STRAIGHT", "LOST_M", "Y0_M", "SEEDS", "QUICK_SEEDS",
+           "QUICK_TRACK_T_S", "fault_schedule", "law_gains", "turn_entry_time", "case_scenario", "run_batch",
+           "run_case", "run_cases", "tracking_rows", "summarise", "make_faults", "main"]
 
-#: The realisable laws of the fair comparison.
-LAWS = ("ft-eso-los", "eso-los", "alos", "ilos")
+#: The realisable laws of the fair comparison (every law but the oracle).
+LAWS = tuple(law for law in fp.LAWS if law != fp.ORACLE)
 #: Position sensing levels (``Scenario.position``).
 LEVELS = ("ideal", "gnss", "rtk")
-#: Each run's length (s): the straight, the first turn and 300 s after the longest window.
+#: Each fault run's length (s): the straight, the first turn and 300 s after the longest window.
 T_FINAL = 1300.0
-#: Start of the faults on the straight (s), and of the tracking window.
+#: Start of the faults on the straight (s), and of the fault runs' scored window.
 T_STRAIGHT = 400.0
 #: The path is lost where |y_e| passes this after a fault starts (m).
 LOST_M = 25.0
-#: Held-out seas (the fair comparison's first ones).
-SEEDS = (2001, 2002, 2003, 2004)
-QUICK_SEEDS = (2001,)
+#: The fault runs' start: this far off the path at its start (m; the fair comparison's tracking start).
+Y0_M = fp.TRACK_Y0_M
+#: Held-out seas of the campaign: the fair comparison's first ones (the stage's budget, ``docs/faults.md``).
+SEEDS = fp.HELDOUT_SEEDS[:4]
+#: The quick report's sea.
+QUICK_SEEDS = fp.HELDOUT_SEEDS[:1]
+#: The quick report's tracking runs (s).
+QUICK_TRACK_T_S = 900.0
+#: Signals a batch keeps.
+KEEP = ("y_e", "tau_r", "tau_u", "psi", "gamma_p", "kappa_p", "u", "r")
 
 #: Fault name -> (kind, on the turn?, duration s, magnitudes).
 FAULTS = {
@@ -75,12 +97,6 @@ FAULTS = {
     "thruster_stuck": ("thruster_stuck", True, 60.0, {"arm_m": 30.0}),
     "current_step": ("current_step", False, 300.0, {"speed_mps": 0.5, "dir_deg": 90.0}),
 }
-
-
-def _regime():
-    from . import fair_protocol as fp
-
-    return fp.regime_scenario("feasible"), fp.regime_path("feasible")
 
 
 def law_gains(entry: dict, law: str) -> dict:
@@ -98,8 +114,6 @@ def law_gains(entry: dict, law: str) -> dict:
     dict
         Block-parameter overrides.
     """
-    from . import fair_protocol as fp
-
     if "gains" in entry and entry["gains"]:
         return {k: float(v) for k, v in entry["gains"].items()}
     return fp.block_gains(law, "feasible", entry["z"])
@@ -119,9 +133,8 @@ def turn_entry_time(path=None, speed: float | None = None) -> float:
     -------
     float
     """
-    sc, p = _regime()
-    path = p if path is None else path
-    speed = sc.u_cruise if speed is None else speed
+    path = fp.regime_path("feasible") if path is None else path
+    speed = fp.regime_scenario("feasible").u_cruise if speed is None else speed
     s = np.linspace(0.0, path.length, 20001)
     kappa = np.asarray(path.evaluate(s)[3])
     return float(round(s[np.flatnonzero(np.abs(kappa) > 1e-5)[0]] / speed))
@@ -141,12 +154,146 @@ def fault_schedule(name: str):
     """
     if name == "none":
         return None
+    if name not in FAULTS:
+        raise ValueError(f"fault must be 'none' or one of {sorted(FAULTS)}, got {name!r}")
     kind, on_turn, duration, values = FAULTS[name]
     return make_fault(kind, turn_entry_time() if on_turn else T_STRAIGHT, duration, **values)
 
 
+def _level_faults(level: str) -> tuple:
+    """The study faults a level runs (no GNSS fault without a receiver)."""
+    return tuple(f for f in FAULTS if level != "ideal" or not FAULTS[f][0].startswith("gnss"))
+
+
+def case_scenario(level: str, fault: str = "none", kind: str = "fault"):
+    """The scenario of one run: the feasible regime, the sensing level, the fault.
+
+    Parameters
+    ----------
+    level : {"ideal", "gnss", "rtk"}
+        Position sensing.
+    fault : str
+        A key of ``FAULTS`` or ``"none"``.
+    kind : {"fault", "tracking"}
+        A fault run (``T_FINAL`` s from ``Y0_M`` off the path's start) or the
+        fair comparison's tracking run (``fair_protocol.run_scenario_of``).
+
+    Returns
+    -------
+    Scenario
+        With ``navigation = True``.
+
+    Raises
+    ------
+    ValueError
+        An unknown level, fault or kind.
+    """
+    if level not in LEVELS:
+        raise ValueError(f"level must be one of {LEVELS}, got {level!r}")
+    f = fault_schedule(fault)
+    if kind == "fault":
+        sc = dataclasses.replace(fp.regime_scenario("feasible"), s0_m=0.0, y_e0_m=Y0_M, t_final_s=T_FINAL)
+    elif kind == "tracking":
+        sc = fp.run_scenario_of("feasible", "tracking")
+    else:
+        raise ValueError(f"kind must be 'fault' or 'tracking', got {kind!r}")
+    return dataclasses.replace(sc, navigation=True, position=level, faults=(f,) if f else ())
+
+
+def _structure(level: str, kind: str):
+    """The scenario whose loop carries the blocks of every fault the level runs."""
+    from amsv_blocks.faults import needs
+
+    sc = case_scenario(level, "none", kind)
+    chosen, covered = [], set()
+    for name in _level_faults(level):  # one fault of each loop part (a run holds one thruster fault)
+        f = fault_schedule(name)
+        if not needs([f]) <= covered:
+            chosen.append(f)
+            covered |= needs([f])
+    return dataclasses.replace(sc, faults=tuple(chosen))
+
+
+def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str = "fault",
+              t_final: float | None = None, threads: int | None = None) -> list:
+    """Run cases of one law and level in one loop; each case's signals or its divergence.
+
+    Parameters
+    ----------
+    law : str
+        A law of ``LAWS``.
+    level : str
+        A level of ``LEVELS``.
+    cases : sequence of (fault, seed)
+        The fault (a key of ``FAULTS`` the level runs, or ``"none"``) and the sea.
+    gains : dict
+        The law's tuned gains (block-parameter overrides).
+    kind : {"fault", "tracking"}
+        The run (``case_scenario``).
+    t_final : float, optional
+        Shorter runs (s); default the kind's length.
+    threads : int, optional
+        ``simulate_batch``'s threads (default the machine's cores).
+
+    Returns
+    -------
+    list of dict or SimulationDiverged
+        Per case ``t`` and the ``KEEP`` signals (``beta_hat`` too where the
+        law has it), or the divergence, with a note naming the case.
+    """
+    from amsv_blocks.simulate import simulate_batch
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import initial_state, input_signals, sensing_params, sensor_inputs
+
+    path = fp.regime_path("feasible")
+    for fault, _seed in cases:
+        if fault != "none" and fault not in _level_faults(level):
+            raise ValueError(f"run_batch: level {level!r} does not run fault {fault!r}")
+    struct = _structure(level, kind)
+    sensing = struct.sensing_options()
+    base = {**struct.block_params(law), **sensing_params(struct)}
+    loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
+    keep = list(KEEP) + [k for k in ("beta_hat", "y_e_nav", "pos_std") if k in loop.output_labels]
+    step = struct.dt_s
+    T = np.arange(int(round((struct.t_final() if t_final is None else float(t_final)) / step)) + 1) * step
+    out = []
+    for lo in range(0, len(cases), _chunk()):
+        chunk = list(cases[lo:lo + _chunk()])
+        U, params = [], []
+        for fault, seed in chunk:
+            f = fault_schedule(fault)
+            sc = dataclasses.replace(struct, faults=(f,) if f else ())
+            p = {**base, **sensing_params(sc), **gains}
+            nav = {k: v for k, v in p.items() if k.startswith("nav_")}
+            u = input_signals(dataclasses.replace(sc, faults=()), T, int(seed), nav or None)
+            u.update(sensor_inputs(sc, T, int(seed), sensing))
+            U.append({k: v for k, v in u.items() if k in loop.input_labels})
+            params.append(p)
+        X0 = initial_state(loop, path, s0=struct.s0_m, y_e0=struct.y_e0_m, u0=struct.u_cruise,
+                           v0=struct.initial_sway())
+        res = simulate_batch(loop, T, U=U, X0=X0, params=params, dt=step, divergence={"y_e": struct.ye_guard_m},
+                             threads=threads, keep=keep)
+        for i, (fault, seed) in enumerate(chunk):
+            if res.errors[i] is not None:
+                err = res.errors[i]
+                err.add_note(f"law {law!r}, position {level!r}, fault {fault!r}, seed {seed}")
+                out.append(err)
+            else:
+                sig = {"t": res.time}
+                sig.update({k: np.asarray(res.outputs[k][i]) for k in keep})
+                out.append(sig)
+    return out
+
+
+def _chunk() -> int:
+    """Cases per ``simulate_batch`` call (the fair comparison's ``CHUNK``: memory)."""
+    from .fair_scoring import CHUNK
+
+    return CHUNK
+
+
 def run_case(law: str, level: str, fault: str, seed: int, gains: dict, t_final: float = T_FINAL) -> dict:
-    """One run: ``{"t", "y_e", "tau_r", ...}`` arrays, or ``{"diverged": message}``.
+    """One fault run: ``{"t", "y_e", "tau_r", ...}`` arrays, or ``{"diverged": message, "t_div": time}``.
 
     Parameters
     ----------
@@ -167,26 +314,15 @@ def run_case(law: str, level: str, fault: str, seed: int, gains: dict, t_final: 
     -------
     dict
     """
-    from amsv_blocks.systems.run import SimulationDiverged, run_scenario
-
-    sc, path = _regime()
-    f = fault_schedule(fault)
-    sc = dataclasses.replace(sc, navigation=True, position=level, faults=(f,) if f else ())
-    try:
-        r = run_scenario(law, sc, t_final=t_final, seed=int(seed), params={k: float(v) for k, v in gains.items()},
-                         path=path)
-    except SimulationDiverged as exc:
-        return {"diverged": str(exc), "t_div": exc.time}
-    out = {"t": r.t, "y_e": r["y_e"], "tau_r": r["tau_r"]}
-    for name in ("pos_std", "gnss_ok", "x_hat", "y_hat", "x", "y"):
-        if name in r.signals:
-            out[name] = r[name]
-    return out
+    (sig,) = run_batch(law, level, [(fault, seed)], gains, t_final=t_final, threads=1)
+    if isinstance(sig, Exception):
+        return {"diverged": str(sig), "t_div": getattr(sig, "time", math.nan)}
+    return sig
 
 
 def _row(law, level, fault, seed, run, base):
     row = {"law": law, "level": level, "fault": fault, "seed": int(seed)}
-    if "diverged" in run:
+    if isinstance(run, Exception) or "diverged" in run:
         row.update(survived=False, ye_max_during_m=math.nan, ye_max_after_m=math.nan, recovery_s=math.nan,
                    diverged=True)
         return row
@@ -198,7 +334,7 @@ def _row(law, level, fault, seed, run, base):
     f = fault_schedule(fault)
     if f is None:
         return row
-    if base is None or "diverged" in base:
+    if base is None or isinstance(base, Exception) or "diverged" in base:
         band = LOST_M
     else:
         band = max(1.0, 1.25 * float(np.max(np.abs(base["y_e"][base["t"] >= T_STRAIGHT]))))
@@ -207,8 +343,13 @@ def _row(law, level, fault, seed, run, base):
     return row
 
 
+def _gains_all(gains_path=None) -> dict:
+    g = fp.load_gains(gains_path) if gains_path else fp.load_gains()
+    return g["regimes"]["feasible"]
+
+
 def run_cases(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, faults: Sequence[str] = tuple(FAULTS),
-              seeds: Sequence[int] = SEEDS, gains_path=None, t_final: float = T_FINAL, keep_runs: bool = False,
+              seeds: Sequence[int] = SEEDS, gains_path=None, t_final: float = T_FINAL, threads: int | None = None,
               progress=None):
     """Every law x level x (no fault, each fault) x seed; one metrics row per run.
 
@@ -220,74 +361,113 @@ def run_cases(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, faults
         The gains file (default the fair comparison's).
     t_final : float
         Length of each run (s).
-    keep_runs : bool
-        Also return the runs' signals, keyed ``(law, level, fault, seed)``.
+    threads : int, optional
+        ``simulate_batch``'s threads.
     progress : callable, optional
-        Called with a line per run.
+        Called with a line per batch.
 
     Returns
     -------
-    rows : list of dict
-    runs : dict
-        Empty unless ``keep_runs``.
+    list of dict
     """
-    from . import fair_protocol as fp
-
-    gains_all = fp.load_gains(gains_path) if gains_path else fp.load_gains()
-    rows, runs = [], {}
+    gains_all = _gains_all(gains_path)
+    rows = []
     for law in laws:
-        gains = law_gains(gains_all["regimes"]["feasible"][law], law)
+        gains = law_gains(gains_all[law], law)
         for level in levels:
-            for seed in seeds:
-                base = run_case(law, level, "none", seed, gains, t_final)
-                rows.append(_row(law, level, "none", seed, base, None))
-                if keep_runs:
-                    runs[(law, level, "none", seed)] = base
-                for fault in faults:
-                    if level == "ideal" and FAULTS[fault][0].startswith("gnss"):
-                        continue
-                    t0 = time.perf_counter()
-                    run = run_case(law, level, fault, seed, gains, t_final)
-                    rows.append(_row(law, level, fault, seed, run, base))
-                    if keep_runs:
-                        runs[(law, level, fault, seed)] = run
-                    if progress:
-                        r = rows[-1]
-                        progress(f"{law:10s} {level:5s} {fault:15s} {seed} survived={r['survived']} "
-                                 f"max_after={r.get('ye_max_after_m', math.nan):.2f} ({time.perf_counter() - t0:.1f} s)")
-    return rows, runs
+            t0 = time.perf_counter()
+            names = ["none"] + [f for f in faults if f in _level_faults(level)]
+            cases = [(f, s) for s in seeds for f in names]
+            runs = dict(zip(cases, run_batch(law, level, cases, gains, t_final=t_final, threads=threads)))
+            for (fault, seed), run in runs.items():
+                rows.append(_row(law, level, fault, seed, run, runs[("none", seed)]))
+            if progress:
+                lost = sum(1 for r in rows[-len(cases):] if r["fault"] != "none" and not r["survived"])
+                progress(f"{law:10s} {level:5s} {len(cases)} runs, {lost} lost ({time.perf_counter() - t0:.1f} s)")
+    return rows
+
+
+def tracking_rows(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, seeds: Sequence[int] = SEEDS,
+                  gains_path=None, t_final: float | None = None, threads: int | None = None, progress=None):
+    """The fair comparison's tracking runs with each position sensing level; one ``tracking_row`` per run.
+
+    Parameters
+    ----------
+    laws, levels, seeds : sequence
+        The grid; ``ideal`` is the fair comparison's own run (true position
+        and heading), ``gnss`` / ``rtk`` add the receiver, the position filter
+        and the navigation filter.
+    gains_path : path, optional
+        The gains file.
+    t_final : float, optional
+        Shorter runs (s); default the fair comparison's.
+    threads : int, optional
+        ``simulate_batch``'s threads.
+    progress : callable, optional
+        Called with a line per batch.
+
+    Returns
+    -------
+    list of dict
+        ``fair_scoring.tracking_row`` with ``law``, ``level``, ``seed``.
+    """
+    from . import fair_scoring as fs
+
+    gains_all = _gains_all(gains_path)
+    rows = []
+    for law in laws:
+        gains = law_gains(gains_all[law], law)
+        for level in levels:
+            t0 = time.perf_counter()
+            if level == "ideal":
+                sigs = fs.run_batch(law, "feasible", "tracking", [(s, gains, None) for s in seeds], t_final=t_final,
+                                    threads=threads)
+            else:
+                sigs = run_batch(law, level, [("none", s) for s in seeds], gains, kind="tracking", t_final=t_final,
+                                 threads=threads)
+            for seed, sig in zip(seeds, sigs):
+                rows.append({"law": law, "level": level, "seed": int(seed), **fs.tracking_row(sig)})
+            if progress:
+                progress(f"{law:10s} {level:5s} tracking {len(seeds)} runs ({time.perf_counter() - t0:.1f} s)")
+    return rows
 
 
 def _ci(values):
+    """``(mean, 95 % half-width)`` of the finite values (half-width NaN for fewer than two)."""
     v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
     if v.size == 0:
         return math.nan, math.nan
-    if v.size == 1:
-        return float(v[0]), math.nan
-    from scipy import stats
-
-    half = stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size)
-    return float(v.mean()), float(half)
+    s = stats.summarize(v)
+    return s["mean"], (s["ci95_half"] if v.size > 1 else math.nan)
 
 
-def summarise(rows: Sequence[dict]) -> dict:
-    """Per law, level and fault: the share survived, mean max ``|y_e|`` during / after, recovery; the tracking RMS.
+def summarise(rows: Sequence[dict], track: Sequence[dict] = ()) -> dict:
+    """Per law, level and fault: the share survived, max ``|y_e|`` during / after, recovery; the tracking table.
 
     Parameters
     ----------
     rows : sequence of dict
         ``run_cases`` rows.
+    track : sequence of dict
+        ``tracking_rows`` rows.
 
     Returns
     -------
     dict
-        ``{"tracking": {law: {level: (mean, ci95)}}, "faults": {fault: {law: {level: {...}}}}}``.
+        ``{"tracking": {law: {level: {"ye_rms_m": (mean, ci95_half), "n", "lost"}}},
+        "faults": {fault: {law: {level: {...}}}}}``.
     """
     out = {"tracking": {}, "faults": {}}
-    for r in rows:
-        if r["fault"] == "none":
-            out["tracking"].setdefault(r["law"], {}).setdefault(r["level"], []).append(r.get("ye_rms_m", math.nan))
-    out["tracking"] = {law: {lv: _ci(v) + (len(v),) for lv, v in d.items()} for law, d in out["tracking"].items()}
+    groups = {}
+    for r in track:
+        groups.setdefault((r["law"], r["level"]), []).append(r)
+    for (law, level), rs in groups.items():
+        out["tracking"].setdefault(law, {})[level] = {
+            "ye_rms_m": _ci([x["ye_rms_m"] for x in rs if not x["lost"]]),
+            "ye_max_m": _ci([x["ye_max_m"] for x in rs if not x["lost"]]),
+            "tau_r_rate_mean_Nmps": _ci([x["tau_r_rate_mean_Nmps"] for x in rs if not x["lost"]]),
+            "n": len(rs), "lost": int(sum(bool(x["lost"]) for x in rs)),
+        }  # fmt: skip
     groups = {}
     for r in rows:
         if r["fault"] != "none":
@@ -314,20 +494,35 @@ def _fmt(mc, digits=2):
     return f"{m:.{digits}f}" + (f" ± {c:.{digits}f}" if np.isfinite(c) else "")
 
 
-def _markdown(summary: dict, seeds, gains_note: str) -> str:
+def _track_cell(c) -> str:
+    if c is None:
+        return "-"
+    lost = f" ({c['lost']}/{c['n']} lost)" if c["lost"] else ""
+    return _fmt(c["ye_rms_m"]) + lost
+
+
+def _markdown(summary: dict, seeds, gains_note: str, track_t: float | None = None) -> str:
     lines = ["# Faults and sensing", "",
-             f"Feasible regime, tuned gains ({gains_note}), held-out seas {list(seeds)}, runs of {T_FINAL:.0f} s; "
-             f"mean ± 95 % interval over the seas. Lost: |y_e| > {LOST_M:.0f} m after the fault starts.", "",
-             f"## Tracking: y_e RMS over [{T_STRAIGHT:.0f}, {T_FINAL:.0f}] s (m), no fault", "",
-             "| law | " + " | ".join(LEVELS) + " |", "|---|" + "---|" * len(LEVELS)]
-    for law, d in summary["tracking"].items():
-        lines.append(f"| {law} | " + " | ".join(_fmt(d.get(lv, (math.nan, math.nan))) for lv in LEVELS) + " |")
+             f"Feasible regime, tuned gains ({gains_note}), held-out seas {list(seeds)}; "
+             f"mean ± 95 % interval over the seas.", ""]
+    if summary["tracking"]:
+        span = f"{fp.TRACK_WARMUP_S:.0f} s to the run's end" + (f" ({track_t:.0f} s)" if track_t else "")
+        lines += [f"## Tracking: the fair comparison's y_e RMS (m), {span}, with each position", "",
+                  "ideal: the fair comparison's run (true position and heading); gnss, rtk: the receiver through "
+                  "the position filter, the heading through the navigation filter. A lost run is left out of "
+                  "the mean and counted.", "",
+                  "| law | " + " | ".join(LEVELS) + " |", "|---|" + "---|" * len(LEVELS)]
+        for law, d in summary["tracking"].items():
+            lines.append(f"| {law} | " + " | ".join(_track_cell(d.get(lv)) for lv in LEVELS) + " |")
     for fault, d in summary["faults"].items():
         kind, on_turn, duration, values = FAULTS[fault]
         where = "turn entry" if on_turn else f"t = {T_STRAIGHT:.0f} s on the straight"
         mags = ", ".join(f"{k} = {v:g}" for k, v in values.items())
         lines += ["", f"## {fault}: {duration:.0f} s at the {where}" + (f" ({mags})" if mags else ""), "",
-                  "| law | level | survived | max |y_e| during (m) | max |y_e| after (m) | recovery (s) | mean abs dtau_r/dt (1/s of 7.8e6) |",
+                  f"Runs of {T_FINAL:.0f} s from {Y0_M:g} m off the path's start. Lost: |y_e| > {LOST_M:.0f} m "
+                  "after the fault starts.", "",
+                  "| law | level | survived | max |y_e| during (m) | max |y_e| after (m) | recovery (s) | "
+                  "mean abs dtau_r/dt (1/s of 7.8e6) |",
                   "|---|---|---|---|---|---|---|"]
         for law, byl in d.items():
             for level in LEVELS:
@@ -337,8 +532,9 @@ def _markdown(summary: dict, seeds, gains_note: str) -> str:
                 rec = _fmt(c["recovery_s"], 0)
                 if c["recovered_frac"] < 1.0 and c["survived_frac"] > 0:
                     rec += f" ({c['recovered_frac'] * 100:.0f} % settle)"
-                lines.append(f"| {law} | {level} | {c['survived_frac'] * c['n']:.0f}/{c['n']} | {_fmt(c['ye_max_during_m'])} | "
-                             f"{_fmt(c['ye_max_after_m'])} | {rec} | {_fmt(c['tau_r_rate_frac_per_s'], 3)} |")
+                lines.append(f"| {law} | {level} | {c['survived_frac'] * c['n']:.0f}/{c['n']} | "
+                             f"{_fmt(c['ye_max_during_m'])} | {_fmt(c['ye_max_after_m'])} | {rec} | "
+                             f"{_fmt(c['tau_r_rate_frac_per_s'], 3)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -349,10 +545,10 @@ def _figures(out: pathlib.Path, summary: dict) -> list:
     import matplotlib.pyplot as plt
 
     files = []
+    width = 0.8 / len(LEVELS)
     for fault, d in summary["faults"].items():
         laws = list(d)
         fig, ax = plt.subplots(figsize=(7, 3.5))
-        width = 0.8 / len(LEVELS)
         for j, level in enumerate(LEVELS):
             vals = [d[law].get(level, {}).get("ye_max_after_m", (math.nan,))[0] for law in laws]
             during = [d[law].get(level, {}).get("ye_max_during_m", (math.nan,))[0] for law in laws]
@@ -361,15 +557,38 @@ def _figures(out: pathlib.Path, summary: dict) -> list:
             for xi, law in zip(x, laws):
                 c = d[law].get(level)
                 if c is not None and c["survived_frac"] < 1.0:
-                    ax.text(xi, 1.0, f"{c['survived_frac'] * 100:.0f}%", ha="center", va="bottom", fontsize=7, rotation=90)
+                    ax.text(xi, 1.0, f"{c['survived_frac'] * 100:.0f}%", ha="center", va="bottom", fontsize=7,
+                            rotation=90)
         ax.axhline(LOST_M, color="k", lw=0.8, ls="--")
         ax.set_xticks(np.arange(len(laws)), laws)
         ax.set_ylabel("largest |y_e| from the fault on (m)")
         ax.set_yscale("log")
-        ax.set_title(f"{fault} (dashed: lost; labels: share survived when not all)")
+        ax.set_title(f"{fault} (dashed: lost; labels: share survived when not all)", fontsize=9)
         ax.legend(fontsize=8)
         fig.tight_layout()
         path = out / f"faults_{fault}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+    if summary["tracking"]:
+        laws = list(summary["tracking"])
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        for j, level in enumerate(LEVELS):
+            cells = [summary["tracking"][law].get(level) for law in laws]
+            m = [c["ye_rms_m"][0] if c else math.nan for c in cells]
+            h = [c["ye_rms_m"][1] if c else math.nan for c in cells]
+            x = np.arange(len(laws)) + (j - (len(LEVELS) - 1) / 2) * width
+            ax.bar(x, m, width, yerr=np.nan_to_num(h), capsize=2, label=level)
+            for xi, c in zip(x, cells):
+                if c and c["lost"]:
+                    ax.text(xi, 0.05, f"{c['lost']}/{c['n']} lost", ha="center", va="bottom", fontsize=7,
+                            rotation=90)
+        ax.set_xticks(np.arange(len(laws)), laws)
+        ax.set_ylabel("tracking y_e RMS (m)")
+        ax.set_title("the fair comparison's tracking runs with each position (95 % intervals)", fontsize=9)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = out / "faults_tracking.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
         files.append(path)
@@ -377,21 +596,26 @@ def _figures(out: pathlib.Path, summary: dict) -> list:
 
 
 def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = None, laws: Sequence[str] = LAWS,
-                faults: Sequence[str] = tuple(FAULTS), progress=None) -> dict:
-    """Run the study and write its files.
+                faults: Sequence[str] = tuple(FAULTS), tracking: bool = True, threads: int | None = None,
+                progress=None) -> dict:
+    """Run the campaign and write its files.
 
     Parameters
     ----------
     out_dir : path
         Output folder (created).
     quick : bool
-        One sea (``QUICK_SEEDS``).
+        One sea (``QUICK_SEEDS``) and tracking runs of ``QUICK_TRACK_T_S``.
     seeds : sequence of int, optional
         The seas (default ``SEEDS``, or ``QUICK_SEEDS`` with ``quick``).
     laws, faults : sequence of str
         Subsets of ``LAWS``, ``FAULTS``.
+    tracking : bool
+        Also the tracking table.
+    threads : int, optional
+        ``simulate_batch``'s threads (default the machine's cores).
     progress : callable, optional
-        Called with a line per run.
+        Called with a line per batch.
 
     Returns
     -------
@@ -400,30 +624,40 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
     """
     import pandas as pd
 
-    from . import fair_protocol as fp
-
+    bad = sorted(set(laws) - set(LAWS)) + sorted(set(faults) - set(FAULTS))
+    if bad:
+        raise ValueError(f"unknown law(s) or fault(s) {bad}; laws are {list(LAWS)}, faults {list(FAULTS)}")
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    seeds = tuple(seeds) if seeds else (QUICK_SEEDS if quick else SEEDS)
+    seeds = tuple(int(s) for s in seeds) if seeds else (QUICK_SEEDS if quick else SEEDS)
+    track_t = QUICK_TRACK_T_S if quick else None
+    timings = {}
     t0 = time.perf_counter()
-    rows, _runs = run_cases(laws, LEVELS, faults, seeds, progress=progress)
-    wall = time.perf_counter() - t0
-    summary = summarise(rows)
-    md = _markdown(summary, seeds, f"{fp.GAINS_FILE.name}")
+    rows = run_cases(laws, LEVELS, faults, seeds, threads=threads, progress=progress)
+    timings["fault_runs_s"] = time.perf_counter() - t0
+    track = []
+    if tracking:
+        t0 = time.perf_counter()
+        track = tracking_rows(laws, LEVELS, seeds, t_final=track_t, threads=threads, progress=progress)
+        timings["tracking_runs_s"] = time.perf_counter() - t0
+    summary = summarise(rows, track)
+    md = _markdown(summary, seeds, fp.GAINS_FILE.name, track_t)
     files = []
-    csv = out / "faults.csv"
-    pd.DataFrame(rows).to_csv(csv, index=False)
-    files.append(csv)
+    for name, table in (("faults.csv", rows), ("tracking.csv", track)):
+        if table:
+            pd.DataFrame(table).to_csv(out / name, index=False)
+            files.append(out / name)
     (out / "faults.md").write_text(md)
     files.append(out / "faults.md")
-    (out / "faults.json").write_text(json.dumps({"rows": rows, "summary": summary}, indent=1, default=float))
+    (out / "faults.json").write_text(json.dumps({"seeds": list(seeds), "rows": rows, "tracking_rows": track,
+                                                 "summary": summary}, indent=1, default=float))
     files.append(out / "faults.json")
     files += _figures(out, summary)
-    return {"files": [str(f) for f in files], "data": summary, "markdown": md, "timings": {"runs_s": wall}}
+    return {"files": [str(f) for f in files], "data": summary, "markdown": md, "timings": timings}
 
 
 def main(argv=None) -> None:
-    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...]``.
+    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...] [--no-tracking]``.
 
     Parameters
     ----------
@@ -436,9 +670,13 @@ def main(argv=None) -> None:
     ap.add_argument("--seeds", type=int, nargs="*")
     ap.add_argument("--laws", nargs="*", default=list(LAWS))
     ap.add_argument("--faults", nargs="*", default=list(FAULTS))
+    ap.add_argument("--no-tracking", action="store_true")
+    ap.add_argument("--threads", type=int, default=None)
     a = ap.parse_args(argv)
-    res = make_faults(a.out, a.quick, seeds=a.seeds, laws=a.laws, faults=a.faults, progress=lambda s: print(s, flush=True))
+    res = make_faults(a.out, a.quick, seeds=a.seeds, laws=a.laws, faults=a.faults, tracking=not a.no_tracking,
+                      threads=a.threads, progress=lambda s: print(s, flush=True))
     print(res["markdown"])
+    print({k: round(v, 1) for k, v in res["timings"].items()})
 
 
 if __name__ == "__main__":

@@ -47,6 +47,7 @@ STAGES = [
     ("avoidance", "Obstacle avoidance (Figures 10 and 11)", "amsv_blocks.analysis.studies.avoidance", "make_avoidance"),
     ("analysis", "Linearisation, stability, Lyapunov and frequency checks", "amsv_blocks.analysis.studies.stability_report", "make_analysis"),
     ("fair_comparison", "Fair comparison of the guidance laws: one protocol, held-out seas, paper and feasible regimes", "amsv_blocks.analysis.studies.fair_comparison", "make_fair_comparison"),
+    ("faults", "Faults and sensing: every law x ideal / GNSS / RTK position x each fault, held-out seas", "amsv_blocks.analysis.studies.faults", "make_faults"),
 ]
 
 
