@@ -202,59 +202,77 @@ def pf_update(t, x, u, pf_sigma_m, pf_rate_hz, pf_q_u, pf_q_v, pf_gate, pf_tau_m
     -------
     tuple of float
     """
-    P = np.empty((4, 4))
-    k = 4
-    for i in range(4):
-        for j in range(i, 4):
-            P[i, j] = x[k]
-            P[j, i] = x[k]
-            k += 1
-    xh = np.empty(4)
-    for i in range(4):
-        xh[i] = x[i]
-    A = _A(u[4])
-    dx = A @ xh
-    dP = A @ P + P @ A.T
-    dP[2, 2] += pf_q_u
-    dP[3, 3] += pf_q_v
+    # Scalar arithmetic throughout: the compiled backend runs block functions
+    # without numba's allocator, so no array is made here.
+    xh0, xh1, xh2, xh3 = x[0], x[1], x[2], x[3]
+    p00, p01, p02, p03, p11, p12, p13, p22, p23, p33 = x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13]
+    c = math.cos(u[4])
+    s = math.sin(u[4])
+    # x' = A x, P' = A P + P A^T + G Q G^T with A = [[0, 0, c, -s], [0, 0, s, c], 0, 0] (_A)
+    dx0 = c * xh2 - s * xh3
+    dx1 = s * xh2 + c * xh3
+    dx2 = 0.0
+    dx3 = 0.0
+    # (A P) rows 0 and 1 (rows 2 and 3 are zero)
+    a00, a01, a02, a03 = c * p02 - s * p03, c * p12 - s * p13, c * p22 - s * p23, c * p23 - s * p33
+    a10, a11, a12, a13 = s * p02 + c * p03, s * p12 + c * p13, s * p22 + c * p23, s * p23 + c * p33
+    d00, d01, d02, d03 = 2.0 * a00, a01 + a10, a02, a03
+    d11, d12, d13 = 2.0 * a11, a12, a13
+    d22, d23, d33 = pf_q_u, 0.0, pf_q_v
     if u[3] > 0.5:
-        H = _H(u[2], u[4])
+        # H = [[1, 0, -a c, a s], [0, 1, -a s, -a c]] (_H)
+        age = u[2]
+        h02, h03, h12, h13 = -age * c, age * s, -age * s, -age * c
         rc = pf_sigma_m * pf_sigma_m / pf_rate_hz
-        PHt = P @ H.T
-        S = H @ PHt
-        e = np.empty(2)
-        e[0] = u[0] - (H[0] @ xh)
-        e[1] = u[1] - (H[1] @ xh)
+        # P H^T (4 x 2)
+        q00 = p00 + p02 * h02 + p03 * h03
+        q10 = p01 + p12 * h02 + p13 * h03
+        q20 = p02 + p22 * h02 + p23 * h03
+        q30 = p03 + p23 * h02 + p33 * h03
+        q01 = p01 + p02 * h12 + p03 * h13
+        q11 = p11 + p12 * h12 + p13 * h13
+        q21 = p12 + p22 * h12 + p23 * h13
+        q31 = p13 + p23 * h12 + p33 * h13
+        # S = H P H^T (2 x 2, symmetric)
+        s00 = q00 + h02 * q20 + h03 * q30
+        s01 = q01 + h02 * q21 + h03 * q31
+        s11 = q11 + h12 * q21 + h13 * q31
+        e0 = u[0] - (xh0 + h02 * xh2 + h03 * xh3)
+        e1 = u[1] - (xh1 + h12 * xh2 + h13 * xh3)
         use = 1.0
         if pf_gate > 0.0:
             lim = pf_gate * pf_gate
             r = pf_sigma_m * pf_sigma_m
-            if e[0] * e[0] > lim * (S[0, 0] + r) or e[1] * e[1] > lim * (S[1, 1] + r):
+            if e0 * e0 > lim * (s00 + r) or e1 * e1 > lim * (s11 + r):
                 use = 0.0
         # W = (pf_tau_min_s S + R_c)^-1: R_c^-1 while S << R_c / pf_tau_min_s (Kalman-Bucy),
         # S^-1 / pf_tau_min_s for a large P (a correction no faster than pf_tau_min_s).
-        a00 = pf_tau_min_s * S[0, 0] + rc
-        a01 = pf_tau_min_s * S[0, 1]
-        a11 = pf_tau_min_s * S[1, 1] + rc
-        det = a00 * a11 - a01 * a01
-        W = np.empty((2, 2))
-        W[0, 0] = a11 / det
-        W[1, 1] = a00 / det
-        W[0, 1] = -a01 / det
-        W[1, 0] = -a01 / det
-        K = PHt @ W
-        dx = dx + use * (K @ e)
-        dP = dP - use * (K @ PHt.T)
-    out = np.empty(14)
-    for i in range(4):
-        out[i] = dx[i]
-    k = 4
-    for i in range(4):
-        for j in range(i, 4):
-            out[k] = dP[i, j]
-            k += 1
-    return (out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8], out[9],
-            out[10], out[11], out[12], out[13])
+        b00 = pf_tau_min_s * s00 + rc
+        b01 = pf_tau_min_s * s01
+        b11 = pf_tau_min_s * s11 + rc
+        det = b00 * b11 - b01 * b01
+        w00, w01, w11 = b11 / det, -b01 / det, b00 / det
+        # K = P H^T W (4 x 2)
+        k00, k01 = q00 * w00 + q01 * w01, q00 * w01 + q01 * w11
+        k10, k11 = q10 * w00 + q11 * w01, q10 * w01 + q11 * w11
+        k20, k21 = q20 * w00 + q21 * w01, q20 * w01 + q21 * w11
+        k30, k31 = q30 * w00 + q31 * w01, q30 * w01 + q31 * w11
+        dx0 = dx0 + use * (k00 * e0 + k01 * e1)
+        dx1 = dx1 + use * (k10 * e0 + k11 * e1)
+        dx2 = dx2 + use * (k20 * e0 + k21 * e1)
+        dx3 = dx3 + use * (k30 * e0 + k31 * e1)
+        # P' -= K (P H^T)^T
+        d00 = d00 - use * (k00 * q00 + k01 * q01)
+        d01 = d01 - use * (k00 * q10 + k01 * q11)
+        d02 = d02 - use * (k00 * q20 + k01 * q21)
+        d03 = d03 - use * (k00 * q30 + k01 * q31)
+        d11 = d11 - use * (k10 * q10 + k11 * q11)
+        d12 = d12 - use * (k10 * q20 + k11 * q21)
+        d13 = d13 - use * (k10 * q30 + k11 * q31)
+        d22 = d22 - use * (k20 * q20 + k21 * q21)
+        d23 = d23 - use * (k20 * q30 + k21 * q31)
+        d33 = d33 - use * (k30 * q30 + k31 * q31)
+    return (dx0, dx1, dx2, dx3, d00, d01, d02, d03, d11, d12, d13, d22, d23, d33)
 
 
 def pf_output(t, x, u):

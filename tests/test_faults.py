@@ -184,3 +184,32 @@ arm_m = 22
         parse_scenario(text.replace('"rtk"', '"dgps"'))
     with pytest.raises(ScenarioFileError, match="duration"):
         parse_scenario(text.replace("duration = 30\n", ""))
+
+
+@pytest.mark.parametrize("module, factory", [
+    ("gnss", "gnss_block"), ("position_filter", "position_filter_block"), ("compass", "compass_block"),
+    ("gyro", "gyro_block"), ("faults", "thruster_fault_block"), ("current_fault", "current_fault_block"),
+    ("track_error", "track_error_block"),
+])
+def test_sensor_and_fault_blocks_compile_without_the_allocator(module, factory):
+    # The compiled backend runs block functions with numba's allocator off
+    # (_nrt=False): an array made inside one fails the whole loop's compile
+    # and the run falls back to Python, 100x slower.
+    import importlib
+
+    numba = pytest.importorskip("numba")
+    from amsv_blocks._factory import param_keys, prepared_params
+
+    blk = getattr(importlib.import_module(f"amsv_blocks.{module}"), factory)()
+    spec = blk.spec
+    rng = np.random.default_rng(3)
+    x = 1.0 + rng.random(len(spec.states))
+    u = 0.5 + rng.random(len(spec.inputs))
+    for fn in (spec.output, spec.update):
+        if fn is None:
+            continue
+        full = prepared_params(spec, dict(blk.params))
+        args = [float(full[k]) for k in param_keys(fn)]
+        got = numba.njit(fn, _nrt=False)(0.0, x, u, *args)
+        np.testing.assert_allclose(np.asarray(got, float), np.asarray(fn(0.0, x, u, *args), float), rtol=1e-12,
+                                   atol=1e-15, err_msg=f"{module}.{fn.__name__}")
