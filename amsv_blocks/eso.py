@@ -35,7 +35,8 @@ import math
 from ._factory import BlockSpec, Block, compilable, make_block
 from .utils import check_in_interval, check_positive, sig_s, wrap_s
 
-__all__ = ["DEFAULT_PARAMS", "SPEC", "eso_block", "eso_update", "eso_output", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "NOISE_BETA_TOL", "eso_block", "eso_update", "eso_output", "validate_params",
+           "noise_limited_gains"]
 
 DEFAULT_PARAMS = {
     "lambda1": 20.0,  # ESO gain on sig^rho1(y_e - z1) in z1' (1/s * m^(1-rho1))
@@ -43,6 +44,9 @@ DEFAULT_PARAMS = {
     "rho1": 0.9,  # ESO exponent, 0.5 < rho1 < 1 (-)
     "eps_eso": 0.0,  # smoothing width of sig^rho1 (m); 0 = exact (simulation)
 }
+
+#: The sideslip error a measured position's error may cause through the observer (rad): 3 deg.
+NOISE_BETA_TOL = math.radians(3.0)
 
 def validate_params(p: dict) -> dict:
     """Check the ESO gains in place; raise ``ValueError`` naming a bad one.
@@ -127,6 +131,54 @@ SPEC = BlockSpec(
     validate=validate_params,
     smoothing={"eps_eso": 0.05},  # m: y_e - z1 is smooth beyond a few cm
 )
+
+
+def noise_limited_gains(lambda1: float, lambda2: float, sigma_m: float,
+                        beta_tol: float = NOISE_BETA_TOL) -> tuple[float, float]:
+    """The observer's gains slowed so that a measured ``y_e``'s error moves ``beta_hat`` by at most ``beta_tol``.
+
+    Linearised (``rho1 -> 1``), an error ``n`` on the measured ``y_e``
+    reaches the sideslip estimate through::
+
+        z2 / n = lambda2 s / (s^2 + lambda1 s + U lambda2),
+
+    whose gain between the polynomial's roots is ``lambda2 / lambda1`` rad
+    per metre (below them ``s / U``: the observer differentiates the
+    position). A GNSS position through the position filter carries a
+    metre-level error across that band, so ``sigma_m`` of it becomes
+    ``(lambda2 / lambda1) sigma_m`` of sideslip error. Scaling
+    ``lambda1 -> lambda1 / k``, ``lambda2 -> lambda2 / k^2`` divides the
+    roots and that gain by ``k`` and keeps the polynomial's damping; ``k =
+    max(1, (lambda2 / lambda1) sigma_m / beta_tol)``.
+
+    Parameters
+    ----------
+    lambda1, lambda2 : float
+        The gains of (14).
+    sigma_m : float
+        Standard deviation of the measured position's error per axis (m), ``>= 0``.
+    beta_tol : float
+        The sideslip error allowed (rad), ``> 0``.
+
+    Returns
+    -------
+    tuple of float
+        ``(lambda1, lambda2)``, unchanged when ``k = 1`` (an ideal or a
+        centimetre-level position).
+
+    Raises
+    ------
+    ValueError
+        A gain or ``beta_tol`` not positive, ``sigma_m`` negative (named).
+    """
+    lambda1 = check_positive("lambda1", lambda1)
+    lambda2 = check_positive("lambda2", lambda2)
+    sigma_m = check_positive("sigma_m", sigma_m, allow_zero=True)
+    beta_tol = check_positive("beta_tol", beta_tol)
+    k = max(1.0, lambda2 / lambda1 * sigma_m / beta_tol)
+    if k == 1.0:
+        return lambda1, lambda2
+    return lambda1 / k, lambda2 / (k * k)
 
 
 def eso_block(params: dict | None = None, name: str = "eso") -> Block:

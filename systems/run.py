@@ -35,7 +35,7 @@ from .loops import build_loop
 from .scenario import PAPER_SCENARIO, Scenario
 
 __all__ = ["RunResult", "run_scenario", "initial_state", "scenario_initial_state", "input_signals", "sensor_inputs",
-           "sensing_params", "SimulationDiverged"]
+           "sensing_params", "sensed_observer_gains", "SimulationDiverged"]
 
 
 @dataclasses.dataclass
@@ -176,6 +176,36 @@ def sensing_params(scenario: Scenario) -> dict:
             out["cur_speed"] = f["speed_mps"]
             out["cur_dir"] = math.radians(f["dir_deg"])
     return out
+
+
+def sensed_observer_gains(loop) -> dict:
+    """The sideslip observer's gains limited to the measured position's error, for a loop with a receiver.
+
+    With the position filter in the loop the ESO reads the estimate's
+    ``y_e``; its gains are slowed (``amsv_blocks.eso.noise_limited_gains``)
+    so that the receiver's error per axis (white and wander, ``hypot``)
+    moves ``beta_hat`` by at most ``eso.NOISE_BETA_TOL``. The standard
+    receiver slows ESO-LOS's tuned observer 322 times (``docs/faults.md``);
+    RTK 4 times; a loop without a receiver or an ESO is left alone.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        A loop of ``build_loop``.
+
+    Returns
+    -------
+    dict
+        ``{"lambda1": ..., "lambda2": ...}`` to build the loop with, or ``{}``.
+    """
+    from amsv_blocks.eso import noise_limited_gains
+
+    subs = {sub.name: sub for sub in loop.syslist}
+    if "eso" not in subs or "gnss" not in subs:
+        return {}
+    eso, rx = subs["eso"].params, subs["gnss"].params
+    gains = noise_limited_gains(eso["lambda1"], eso["lambda2"], math.hypot(rx["gnss_sigma_m"], rx["gnss_gm_sigma_m"]))
+    return {} if gains == (eso["lambda1"], eso["lambda2"]) else {"lambda1": gains[0], "lambda2": gains[1]}
 
 
 def sensor_inputs(scenario: Scenario, T: np.ndarray, seed: int, sensing: dict | None = None) -> dict:
@@ -538,6 +568,10 @@ def run_scenario(
         options["vessel"] = vessel
     path = sc.path() if path is None else path
     loop = build_loop(guidance, path, block_params, **options)
+    limited = sensed_observer_gains(loop)
+    if limited:  # the ESO slowed to the receiver's error
+        block_params.update(limited)
+        loop = build_loop(guidance, path, block_params, **options)
     T = _time_grid(t_end, step)
     U = input_signals(sc, T, seed, nav_params or None)
     # A loop without a rate-gyro reader (the wave filter) has no input n_r.

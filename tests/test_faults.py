@@ -213,3 +213,50 @@ def test_sensor_and_fault_blocks_compile_without_the_allocator(module, factory):
         got = numba.njit(fn, _nrt=False)(0.0, x, u, *args)
         np.testing.assert_allclose(np.asarray(got, float), np.asarray(fn(0.0, x, u, *args), float), rtol=1e-12,
                                    atol=1e-15, err_msg=f"{module}.{fn.__name__}")
+
+
+def test_observer_limited_to_the_position_error():
+    from scipy import signal
+
+    from amsv_blocks.eso import NOISE_BETA_TOL, noise_limited_gains
+
+    l1, l2, speed = 20.0, 187.42, 2.25
+    sigma = math.hypot(1.5, 1.0)  # the standard receiver, white and wander
+    m1, m2 = noise_limited_gains(l1, l2, sigma)
+    # the linearised transfer y_e error -> beta_hat, lambda2 s / (s^2 + lambda1 s + U lambda2):
+    # between its roots its gain is lambda2 / lambda1, now sigma of position error gives beta_tol
+    w_mid = math.sqrt(speed * m2)
+    _, h = signal.freqs([m2, 0.0], [1.0, m1, speed * m2], worN=[w_mid])
+    assert abs(h[0]) == pytest.approx(m2 / m1, rel=1e-12)
+    assert m2 / m1 * sigma == pytest.approx(NOISE_BETA_TOL, rel=1e-12)
+    # the polynomial's damping is kept, its roots slowed by the same factor
+    assert m1 / (2 * math.sqrt(speed * m2)) == pytest.approx(l1 / (2 * math.sqrt(speed * l2)), rel=1e-12)
+    assert l1 / m1 == pytest.approx(322.0, rel=0.01)
+    # a centimetre position or an observer already slow enough is left alone
+    assert noise_limited_gains(20.0, 0.4444, sigma) == (20.0, 0.4444)
+    assert noise_limited_gains(l1, l2, 0.0) == (l1, l2)
+    with pytest.raises(ValueError, match="sigma_m"):
+        noise_limited_gains(l1, l2, -1.0)
+    with pytest.raises(ValueError, match="lambda2"):
+        noise_limited_gains(l1, 0.0, sigma)
+
+
+def test_a_loop_with_a_receiver_slows_its_observer():
+    from amsv_blocks.analysis.studies import fair_protocol as fp
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.run import sensed_observer_gains, sensing_params
+
+    path = fp.regime_path("feasible")
+    gains = {"lambda2": 187.42}
+    got = {}
+    for level in ("ideal", "gnss", "rtk"):
+        sc = dataclasses.replace(fp.regime_scenario("feasible"), position=level, navigation=True)
+        loop = build_loop("eso-los", path, {**sc.block_params("eso-los"), **sensing_params(sc), **gains},
+                          **sc.loop_options())
+        got[level] = sensed_observer_gains(loop)
+    assert got["ideal"] == {}  # the true position: the tuned observer, unchanged
+    assert got["gnss"]["lambda1"] == pytest.approx(20.0 / 322.0, rel=0.01)
+    assert got["rtk"]["lambda1"] == pytest.approx(20.0 / 4.0, rel=0.01)
+    alos = build_loop("alos", path, sensing_params(dataclasses.replace(fp.regime_scenario("feasible"), position="gnss")),
+                      **dataclasses.replace(fp.regime_scenario("feasible"), position="gnss").loop_options())
+    assert sensed_observer_gains(alos) == {}

@@ -243,17 +243,24 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
     """
     from amsv_blocks.simulate import simulate_batch
     from amsv_blocks.systems.loops import build_loop
-    from amsv_blocks.systems.run import initial_state, input_signals, sensing_params, sensor_inputs
+    from amsv_blocks.systems.run import (initial_state, input_signals, sensed_observer_gains, sensing_params,
+                                         sensor_inputs)
 
     path = fp.regime_path("feasible")
     for fault, _seed in cases:
         if fault != "none" and fault not in _level_faults(level):
             raise ValueError(f"run_batch: level {level!r} does not run fault {fault!r}")
     struct = _structure(level, kind)
+    # The receiver's, the filter's and the gyro's keys shape the drawn errors too: into the scenario.
+    drawn = {k: v for k, v in gains.items() if k.startswith(("gnss_", "pf_", "gyro_"))}
+    if drawn:
+        struct = struct.with_params(**drawn)
     sensing = struct.sensing_options()
     base = {**struct.block_params(law), **sensing_params(struct)}
     loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
-    keep = list(KEEP) + [k for k in ("beta_hat", "y_e_nav", "pos_std") if k in loop.output_labels]
+    gains = {**gains, **sensed_observer_gains(loop)}  # the ESO slowed to the receiver's error (as run_scenario)
+    loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
+    keep = list(KEEP) + [k for k in ("beta_hat", "beta", "y_e_nav", "pos_std") if k in loop.output_labels]
     step = struct.dt_s
     T = np.arange(int(round((struct.t_final() if t_final is None else float(t_final)) / step)) + 1) * step
     out = []
