@@ -539,7 +539,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", nargs="?", default=None, help="scenario file (TOML); none with --faults")
     p.add_argument("--seeds", nargs="+", default=None,
                    help="seeds: integers and ranges a-b, e.g. 1 2 10-20 (with --faults: held-out seas, "
-                   "default 2001-2004)")
+                   "default 2001-2002)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--faults", action="store_true", help="the fault and sensing campaign instead of a file's case: "
                    "every law x ideal / GNSS / RTK position x each fault (docs/faults.md)")

@@ -28,16 +28,15 @@ The GNSS faults are not run with the ideal position. Per run
 rate (thruster wear, a fraction of 7.8e6 N m per second).
 
 The tracking table is the fair comparison's (``fair_scoring.tracking_row``
-on its tracking runs, the whole path after the warm-up) with the ``ideal``
-column the fair comparison's own runs (true position and heading) and the
-``gnss`` and ``rtk`` columns the same runs with the receiver, the position
-filter and the navigation filter; mean and 95 % interval over the seas
-(``analysis.stats.summarize``).
+on its tracking runs: 0.5 m off, the whole path after the 300 s warm-up)
+with each position level, the heading through the navigation filter in all
+three (the fair comparison's own table reads the true heading); mean and
+95 % interval over the seas (``analysis.stats.summarize``).
 
 Every run of one law and one level is one loop (the blocks of every fault
 of the level, idle where a case has no fault) run in
 ``amsv_blocks.simulate.simulate_batch``: eight loop structures (four laws,
-with and without the receiver) and the fair comparison's four.
+with and without the receiver).
 
 Writes ``faults.csv``, ``tracking.csv``, ``faults.md``, ``faults.json``, a
 figure per fault ``faults_<fault>.png`` and ``faults_tracking.png``.
@@ -64,7 +63,7 @@ from . import fair_protocol as fp
 
 __all__ = ["LAWS", "LEVELS", "FAULTS", "T_FINAL", "T_STRAIGHT", "LOST_M", "Y0_M", "SEEDS", "QUICK_SEEDS",
            "QUICK_TRACK_T_S", "fault_schedule", "law_gains", "turn_entry_time", "case_scenario", "run_batch",
-           "run_case", "run_cases", "tracking_rows", "summarise", "make_faults", "main"]
+           "run_case", "run_cases", "tracking_rows", "observer_sweep", "summarise", "make_faults", "main"]
 
 #: The realisable laws of the fair comparison (every law but the oracle).
 LAWS = tuple(law for law in fp.LAWS if law != fp.ORACLE)
@@ -79,7 +78,7 @@ LOST_M = 25.0
 #: The fault runs' start: this far off the path at its start (m; the fair comparison's tracking start).
 Y0_M = fp.TRACK_Y0_M
 #: Held-out seas of the campaign: the fair comparison's first ones (the stage's budget, ``docs/faults.md``).
-SEEDS = fp.HELDOUT_SEEDS[:4]
+SEEDS = fp.HELDOUT_SEEDS[:2]
 #: The quick report's sea.
 QUICK_SEEDS = fp.HELDOUT_SEEDS[:1]
 #: The quick report's tracking runs (s).
@@ -215,7 +214,7 @@ def _structure(level: str, kind: str):
 
 
 def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str = "fault",
-              t_final: float | None = None, threads: int | None = None) -> list:
+              t_final: float | None = None, threads: int | None = None, limit_observer: bool = True) -> list:
     """Run cases of one law and level in one loop; each case's signals or its divergence.
 
     Parameters
@@ -234,6 +233,9 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
         Shorter runs (s); default the kind's length.
     threads : int, optional
         ``simulate_batch``'s threads (default the machine's cores).
+    limit_observer : bool
+        Slow the ESO to the receiver's error as ``run_scenario`` does
+        (``systems.run.sensed_observer_gains``); ``False``: the gains as given.
 
     Returns
     -------
@@ -258,8 +260,9 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
     sensing = struct.sensing_options()
     base = {**struct.block_params(law), **sensing_params(struct)}
     loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
-    gains = {**gains, **sensed_observer_gains(loop)}  # the ESO slowed to the receiver's error (as run_scenario)
-    loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
+    if limit_observer and sensed_observer_gains(loop):  # the ESO slowed to the receiver's error (as run_scenario)
+        gains = {**gains, **sensed_observer_gains(loop)}
+        loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
     keep = list(KEEP) + [k for k in ("beta_hat", "beta", "y_e_nav", "pos_std") if k in loop.output_labels]
     step = struct.dt_s
     T = np.arange(int(round((struct.t_final() if t_final is None else float(t_final)) / step)) + 1) * step
@@ -401,9 +404,9 @@ def tracking_rows(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, se
     Parameters
     ----------
     laws, levels, seeds : sequence
-        The grid; ``ideal`` is the fair comparison's own run (true position
-        and heading), ``gnss`` / ``rtk`` add the receiver, the position filter
-        and the navigation filter.
+        The grid; every level with the heading through the navigation
+        filter, ``gnss`` / ``rtk`` with the receiver and the position filter
+        (the loops of the fault runs, idle fault blocks).
     gains_path : path, optional
         The gains file.
     t_final : float, optional
@@ -426,16 +429,59 @@ def tracking_rows(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, se
         gains = law_gains(gains_all[law], law)
         for level in levels:
             t0 = time.perf_counter()
-            if level == "ideal":
-                sigs = fs.run_batch(law, "feasible", "tracking", [(s, gains, None) for s in seeds], t_final=t_final,
-                                    threads=threads)
-            else:
-                sigs = run_batch(law, level, [("none", s) for s in seeds], gains, kind="tracking", t_final=t_final,
-                                 threads=threads)
+            sigs = run_batch(law, level, [("none", s) for s in seeds], gains, kind="tracking", t_final=t_final,
+                             threads=threads)
             for seed, sig in zip(seeds, sigs):
                 rows.append({"law": law, "level": level, "seed": int(seed), **fs.tracking_row(sig)})
             if progress:
                 progress(f"{law:10s} {level:5s} tracking {len(seeds)} runs ({time.perf_counter() - t0:.1f} s)")
+    return rows
+
+
+def observer_sweep(law: str, level: str, factors: Sequence[float], seeds: Sequence[int] = SEEDS,
+                   threads: int | None = None) -> list:
+    """The ESO law's fault-free runs with its observer slowed by each factor ``k`` (``lambda1 / k``, ``lambda2 / k^2``).
+
+    The rule of ``amsv_blocks.eso.noise_limited_gains`` off: the factors
+    as given. Per factor and sea: ``y_e`` RMS and max after ``T_STRAIGHT``
+    (m), the sideslip estimate's RMS error (deg), the position estimate's
+    cross-track RMS error (m), or the time the run was lost.
+
+    Parameters
+    ----------
+    law : {"ft-eso-los", "eso-los"}
+        A law with the ESO.
+    level : str
+        A level of ``LEVELS``.
+    factors : sequence of float
+        The slowing factors ``k >= 1``.
+    seeds : sequence of int
+        The seas.
+    threads : int, optional
+        ``simulate_batch``'s threads.
+
+    Returns
+    -------
+    list of dict
+        ``k``, ``lambda1``, ``lambda2``, ``seed`` and the figures above.
+    """
+    gains = law_gains(_gains_all()[law], law)
+    l1, l2 = gains.get("lambda1", 20.0), gains["lambda2"]
+    rows = []
+    for k in factors:
+        g = {**gains, "lambda1": l1 / float(k), "lambda2": l2 / float(k) ** 2}
+        sigs = run_batch(law, level, [("none", s) for s in seeds], g, threads=threads, limit_observer=False)
+        for seed, sig in zip(seeds, sigs):
+            row = {"k": float(k), "lambda1": g["lambda1"], "lambda2": g["lambda2"], "seed": int(seed)}
+            if isinstance(sig, Exception):
+                row["lost_at_s"] = float(getattr(sig, "time", math.nan))
+            else:
+                w = sig["t"] >= T_STRAIGHT
+                row.update(ye_rms_m=float(np.sqrt(np.mean(sig["y_e"][w] ** 2))), ye_max_m=float(np.abs(sig["y_e"][w]).max()),
+                           beta_err_rms_deg=float(np.degrees(np.sqrt(np.mean((sig["beta_hat"][w] - sig["beta"][w]) ** 2)))))
+                if "y_e_nav" in sig:
+                    row["nav_err_rms_m"] = float(np.sqrt(np.mean((sig["y_e_nav"][w] - sig["y_e"][w]) ** 2)))
+            rows.append(row)
     return rows
 
 
@@ -515,9 +561,8 @@ def _markdown(summary: dict, seeds, gains_note: str, track_t: float | None = Non
     if summary["tracking"]:
         span = f"{fp.TRACK_WARMUP_S:.0f} s to the run's end" + (f" ({track_t:.0f} s)" if track_t else "")
         lines += [f"## Tracking: the fair comparison's y_e RMS (m), {span}, with each position", "",
-                  "ideal: the fair comparison's run (true position and heading); gnss, rtk: the receiver through "
-                  "the position filter, the heading through the navigation filter. A lost run is left out of "
-                  "the mean and counted.", "",
+                  "The heading through the navigation filter at every level; gnss, rtk: the receiver through "
+                  "the position filter. A lost run is left out of the mean and counted.", "",
                   "| law | " + " | ".join(LEVELS) + " |", "|---|" + "---|" * len(LEVELS)]
         for law, d in summary["tracking"].items():
             lines.append(f"| {law} | " + " | ".join(_track_cell(d.get(lv)) for lv in LEVELS) + " |")
@@ -679,7 +724,14 @@ def main(argv=None) -> None:
     ap.add_argument("--faults", nargs="*", default=list(FAULTS))
     ap.add_argument("--no-tracking", action="store_true")
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--observer-sweep", nargs=3, metavar=("LAW", "LEVEL", "K,K,..."),
+                    help="only the ESO slowed by each factor: fault-free runs, one line per factor and sea")
     a = ap.parse_args(argv)
+    if a.observer_sweep:
+        law, level, ks = a.observer_sweep
+        for row in observer_sweep(law, level, [float(k) for k in ks.split(",")], a.seeds or SEEDS, a.threads):
+            print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
+        return
     res = make_faults(a.out, a.quick, seeds=a.seeds, laws=a.laws, faults=a.faults, tracking=not a.no_tracking,
                       threads=a.threads, progress=lambda s: print(s, flush=True))
     print(res["markdown"])
