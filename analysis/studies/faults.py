@@ -648,8 +648,8 @@ def _figures(out: pathlib.Path, summary: dict) -> list:
 
 
 def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = None, laws: Sequence[str] = LAWS,
-                faults: Sequence[str] = tuple(FAULTS), tracking: bool = True, threads: int | None = None,
-                progress=None) -> dict:
+                faults: Sequence[str] = tuple(FAULTS), levels: Sequence[str] = LEVELS, tracking: bool = True,
+                threads: int | None = None, progress=None) -> dict:
     """Run the campaign and write its files.
 
     Parameters
@@ -660,8 +660,8 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
         One sea (``QUICK_SEEDS``) and tracking runs of ``QUICK_TRACK_T_S``.
     seeds : sequence of int, optional
         The seas (default ``SEEDS``, or ``QUICK_SEEDS`` with ``quick``).
-    laws, faults : sequence of str
-        Subsets of ``LAWS``, ``FAULTS``.
+    laws, faults, levels : sequence of str
+        Subsets of ``LAWS``, ``FAULTS``, ``LEVELS``.
     tracking : bool
         Also the tracking table.
     threads : int, optional
@@ -676,21 +676,22 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
     """
     import pandas as pd
 
-    bad = sorted(set(laws) - set(LAWS)) + sorted(set(faults) - set(FAULTS))
+    bad = sorted(set(laws) - set(LAWS)) + sorted(set(faults) - set(FAULTS)) + sorted(set(levels) - set(LEVELS))
     if bad:
-        raise ValueError(f"unknown law(s) or fault(s) {bad}; laws are {list(LAWS)}, faults {list(FAULTS)}")
+        raise ValueError(f"unknown law(s), fault(s) or level(s) {bad}; laws are {list(LAWS)}, faults "
+                         f"{list(FAULTS)}, levels {list(LEVELS)}")
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     seeds = tuple(int(s) for s in seeds) if seeds else (QUICK_SEEDS if quick else SEEDS)
     track_t = QUICK_TRACK_T_S if quick else None
     timings = {}
     t0 = time.perf_counter()
-    rows = run_cases(laws, LEVELS, faults, seeds, threads=threads, progress=progress)
+    rows = run_cases(laws, levels, faults, seeds, threads=threads, progress=progress)
     timings["fault_runs_s"] = time.perf_counter() - t0
     track = []
     if tracking:
         t0 = time.perf_counter()
-        track = tracking_rows(laws, LEVELS, seeds, t_final=track_t, threads=threads, progress=progress)
+        track = tracking_rows(laws, levels, seeds, t_final=track_t, threads=threads, progress=progress)
         timings["tracking_runs_s"] = time.perf_counter() - t0
     summary = summarise(rows, track)
     md = _markdown(summary, seeds, fp.GAINS_FILE.name, track_t)
@@ -709,7 +710,7 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
 
 
 def main(argv=None) -> None:
-    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...] [--no-tracking]``.
+    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...] [--levels ...] [--no-tracking]``.
 
     Parameters
     ----------
@@ -722,6 +723,7 @@ def main(argv=None) -> None:
     ap.add_argument("--seeds", type=int, nargs="*")
     ap.add_argument("--laws", nargs="*", default=list(LAWS))
     ap.add_argument("--faults", nargs="*", default=list(FAULTS))
+    ap.add_argument("--levels", nargs="*", default=list(LEVELS))
     ap.add_argument("--no-tracking", action="store_true")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--observer-sweep", nargs=3, metavar=("LAW", "LEVEL", "K,K,..."),
@@ -732,7 +734,8 @@ def main(argv=None) -> None:
         for row in observer_sweep(law, level, [float(k) for k in ks.split(",")], a.seeds or SEEDS, a.threads):
             print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
         return
-    res = make_faults(a.out, a.quick, seeds=a.seeds, laws=a.laws, faults=a.faults, tracking=not a.no_tracking,
+    res = make_faults(a.out, a.quick, seeds=a.seeds, laws=a.laws, faults=a.faults, levels=a.levels,
+                      tracking=not a.no_tracking,
                       threads=a.threads, progress=lambda s: print(s, flush=True))
     print(res["markdown"])
     print({k: round(v, 1) for k, v in res["timings"].items()})
