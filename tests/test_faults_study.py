@@ -61,3 +61,24 @@ def test_a_level_runs_only_its_faults():
     sc = study.case_scenario("rtk", "thruster_lost")
     assert sc.position == "rtk" and sc.navigation and sc.faults[0].kind == "thruster_lost"
     assert (sc.s0_m, sc.y_e0_m, sc.t_final()) == (0.0, study.Y0_M, study.T_FINAL)
+
+
+@pytest.mark.slow
+def test_a_batch_is_the_runs_run_scenario_gives():
+    # One loop for every fault of a level: a case with the fault is the run of
+    # its own scenario, and a case without it the same loop with idle inputs.
+    import numpy as np
+
+    from amsv_blocks.analysis.studies import fair_protocol as fp
+    from amsv_blocks.systems.run import run_scenario
+
+    gains = study.law_gains(fp.load_gains()["regimes"]["feasible"]["alos"], "alos")
+    t_end = 700.0  # through the thruster fault's start at the turn entry
+    batch = study.run_batch("alos", "gnss", [("thruster_lost", 2001), ("none", 2001)], gains, t_final=t_end)
+    alone = run_scenario("alos", study.case_scenario("gnss", "thruster_lost"), t_final=t_end, seed=2001, params=gains,
+                         path=fp.regime_path("feasible"))
+    for name in ("y_e", "tau_r"):
+        np.testing.assert_allclose(batch[0][name], alone[name], rtol=0, atol=1e-9 * np.abs(alone[name]).max())
+    late = batch[0]["t"] > 680.0
+    assert np.abs(batch[0]["tau_r"][late]).max() <= 1.5e5 * 22.0 * (1 + 1e-9)  # the 30 m thruster's moment gone
+    assert np.abs(batch[1]["tau_r"][late] - batch[0]["tau_r"][late]).max() > 1e4  # the idle case is not the fault's
