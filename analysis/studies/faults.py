@@ -597,20 +597,21 @@ def _figures(out: pathlib.Path, summary: dict) -> list:
     import matplotlib.pyplot as plt
 
     files = []
-    width = 0.8 / len(LEVELS)
     for fault, d in summary["faults"].items():
         laws = list(d)
+        levels = [lv for lv in LEVELS if any(lv in d[law] for law in laws)]
+        width = 0.8 / len(levels)
         fig, ax = plt.subplots(figsize=(7, 3.5))
-        for j, level in enumerate(LEVELS):
+        for j, level in enumerate(levels):
             vals = [d[law].get(level, {}).get("ye_max_after_m", (math.nan,))[0] for law in laws]
             during = [d[law].get(level, {}).get("ye_max_during_m", (math.nan,))[0] for law in laws]
-            x = np.arange(len(laws)) + (j - (len(LEVELS) - 1) / 2) * width
+            x = np.arange(len(laws)) + (j - (len(levels) - 1) / 2) * width
             ax.bar(x, np.fmax(vals, during), width, label=level)
             for xi, law in zip(x, laws):
                 c = d[law].get(level)
                 if c is not None and c["survived_frac"] < 1.0:
-                    ax.text(xi, 1.0, f"{c['survived_frac'] * 100:.0f}%", ha="center", va="bottom", fontsize=7,
-                            rotation=90)
+                    ax.text(xi, 0.02, f"{c['survived_frac'] * 100:.0f}%", ha="center", va="bottom", fontsize=7,
+                            rotation=90, transform=ax.get_xaxis_transform())
         ax.axhline(LOST_M, color="k", lw=0.8, ls="--")
         ax.set_xticks(np.arange(len(laws)), laws)
         ax.set_ylabel("largest |y_e| from the fault on (m)")
@@ -624,18 +625,21 @@ def _figures(out: pathlib.Path, summary: dict) -> list:
         files.append(path)
     if summary["tracking"]:
         laws = list(summary["tracking"])
+        levels = [lv for lv in LEVELS if any(lv in summary["tracking"][law] for law in laws)]
+        width = 0.8 / len(levels)
         fig, ax = plt.subplots(figsize=(7, 3.5))
-        for j, level in enumerate(LEVELS):
+        for j, level in enumerate(levels):
             cells = [summary["tracking"][law].get(level) for law in laws]
             m = [c["ye_rms_m"][0] if c else math.nan for c in cells]
             h = [c["ye_rms_m"][1] if c else math.nan for c in cells]
-            x = np.arange(len(laws)) + (j - (len(LEVELS) - 1) / 2) * width
+            x = np.arange(len(laws)) + (j - (len(levels) - 1) / 2) * width
             ax.bar(x, m, width, yerr=np.nan_to_num(h), capsize=2, label=level)
             for xi, c in zip(x, cells):
                 if c and c["lost"]:
-                    ax.text(xi, 0.05, f"{c['lost']}/{c['n']} lost", ha="center", va="bottom", fontsize=7,
-                            rotation=90)
+                    ax.text(xi, 0.02, f"{c['lost']}/{c['n']} lost", ha="center", va="bottom", fontsize=7,
+                            rotation=90, transform=ax.get_xaxis_transform())
         ax.set_xticks(np.arange(len(laws)), laws)
+        ax.set_ylim(bottom=0.0)
         ax.set_ylabel("tracking y_e RMS (m)")
         ax.set_title("the fair comparison's tracking runs with each position (95 % intervals)", fontsize=9)
         ax.legend(fontsize=8)
