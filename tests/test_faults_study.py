@@ -82,3 +82,31 @@ def test_a_batch_is_the_runs_run_scenario_gives():
     late = batch[0]["t"] > 680.0
     assert np.abs(batch[0]["tau_r"][late]).max() <= 1.5e5 * 22.0 * (1 + 1e-9)  # the 30 m thruster's moment gone
     assert np.abs(batch[1]["tau_r"][late] - batch[0]["tau_r"][late]).max() > 1e4  # the idle case is not the fault's
+
+
+def test_make_faults_writes_its_tables_and_figures(tmp_path, monkeypatch):
+    import json
+
+    calls = {}
+
+    def fake_cases(laws, levels, faults, seeds, **kw):
+        calls["cases"] = (tuple(laws), tuple(levels), tuple(faults), tuple(seeds))
+        return _rows()
+
+    def fake_track(laws, levels, seeds, **kw):
+        calls["track_t"] = kw["t_final"]
+        return _track()
+
+    monkeypatch.setattr(study, "run_cases", fake_cases)
+    monkeypatch.setattr(study, "tracking_rows", fake_track)
+    res = study.make_faults(tmp_path, quick=True, laws=["alos"], levels=["gnss"])
+    assert calls["cases"] == (("alos",), ("gnss",), tuple(study.FAULTS), study.QUICK_SEEDS)
+    assert calls["track_t"] == study.QUICK_TRACK_T_S
+    names = {p.rsplit("/", 1)[-1] for p in res["files"]}
+    assert names == {"faults.csv", "tracking.csv", "faults.md", "faults.json", "faults_gnss_outage.png",
+                     "faults_tracking.png"}
+    stored = json.loads((tmp_path / "faults.json").read_text())
+    assert stored["seeds"] == list(study.QUICK_SEEDS) and len(stored["rows"]) == 4
+    assert (tmp_path / "faults.md").read_text() == res["markdown"]
+    with pytest.raises(ValueError, match="dgps"):
+        study.make_faults(tmp_path, levels=["dgps"])
