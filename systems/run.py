@@ -41,7 +41,7 @@ from .executor import EXECUTORS, map_unordered
 from .loops import build_loop
 from .scenario import PAPER_SCENARIO, Scenario
 from .spec import START_KEYS, RunSpec, time_grid
-from .start import input_signals, scenario_initial_state, initial_state, sensing_params
+from .start import input_signals, scenario_initial_state, initial_state, sensed_observer_gains, sensing_params
 
 __all__ = ["RunResult", "run", "run_many", "run_scenario", "SimulationDiverged"]
 
@@ -170,6 +170,10 @@ def _prepare(spec: RunSpec, path_cache: dict | None = None, inputs: bool = True)
         if spec.vessel is not None:
             options["vessel"] = spec.vessel
         loop, built, guidance = build_loop(law, path, params, **options), True, _law_name(law)
+        limited = sensed_observer_gains(loop)
+        if limited:  # the ESO slowed to the receiver's error (docs/faults.md)
+            params.update(limited)
+            loop = build_loop(law, path, params, **options)
     place = {k: v for k, v in (spec.start or {}).items() if k in START_KEYS}
     if place:
         kw = {"s0": sc.s0_m, "y_e0": sc.y_e0_m, "u0": sc.u_cruise, "v0": sc.initial_sway(), **place}
