@@ -62,11 +62,14 @@ import dataclasses
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
+from .guidance import DAMPING, LOOKAHEAD, Capture, GuidanceBlock, GuidanceLaw
 from .actuator import aw_clamp_gate
 from .linear_los import capture_lookahead, check_capture
 from .utils import check_positive, wrap_s
 
 __all__ = [
+    "ALOS",
+    "alos_gains",
     "DEFAULT_PARAMS",
     "SPEC",
     "SPEC_AW",
@@ -241,3 +244,51 @@ def alos_block(params: dict | None = None, name: str = "alos", anti_windup: bool
         A non-positive look-ahead or gain, or an unknown key.
     """
     return make_block(SPEC_AW if anti_windup else SPEC, params, name)
+
+
+def alos_gains(z, speed: float, length: float) -> dict:
+    """ALOS's gains at a point of its dimensionless gain space.
+
+    ``Delta_alos = delta L`` and, linearised about the path, the crab
+    estimate's damping ratio ``zeta``: ``gamma_alos = 1 / (4 zeta^2
+    Delta^2)`` (the update carries ``U``: MSS's ``gamma_h = gamma U``).
+
+    Parameters
+    ----------
+    z : Mapping
+        ``delta`` (-) and ``zeta`` (-).
+    speed : float
+        Cruise speed (m/s), unused (the update carries ``U``).
+    length : float
+        Ship length ``L`` (m).
+
+    Returns
+    -------
+    dict
+        ``Delta_alos`` (m), ``gamma_alos`` (rad/m^2).
+    """
+    delta = float(z["delta"]) * length
+    return {"Delta_alos": delta, "gamma_alos": 1.0 / (4.0 * float(z["zeta"]) ** 2 * delta**2)}
+
+
+#: The paper's baseline: adaptive LOS (Fossen, Pettersen & Galeazzi 2015), anti-windup on; its crab estimate is the loop's
+#: ``beta_hat``. The anti-windup reads the commanded yaw moment and its saturation (not the lagged
+#: applied moment: the lag's tracking error is no saturation).
+ALOS = GuidanceLaw(
+    name="alos",
+    blocks={"alos": GuidanceBlock(alos_block, DEFAULT_PARAMS, {"anti_windup": True})},
+    connections=(
+        ("alos.y_e", "reference.y_e"),
+        ("alos.gamma_p", "reference.gamma_p"),
+        ("alos.U", "vessel.U"),
+        ("alos.tau_r_c", "heading.tau_r"),
+        ("alos.tau_r", "actuator.tau_r_sat"),
+    ),
+    psi_los="alos.psi_los",
+    beta_hat="alos.beta_hat",
+    gains=(LOOKAHEAD, DAMPING),
+    block_gains=alos_gains,
+    capture=Capture("Delta_alos", "Delta_far_alos", "k_alos"),
+    kind="baseline",
+    doc="adaptive LOS (Fossen, Pettersen & Galeazzi 2015), anti-windup on",
+)

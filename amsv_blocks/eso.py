@@ -35,7 +35,8 @@ import math
 from ._factory import BlockSpec, Block, compilable, make_block
 from .utils import check_in_interval, check_positive, sig_s, wrap_s
 
-__all__ = ["DEFAULT_PARAMS", "SPEC", "eso_block", "eso_update", "eso_output", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "ESO_CONNECTIONS", "eso_block", "eso_lambda2", "eso_update", "eso_output",
+           "validate_params"]
 
 DEFAULT_PARAMS = {
     "lambda1": 20.0,  # ESO gain on sig^rho1(y_e - z1) in z1' (1/s * m^(1-rho1))
@@ -169,3 +170,38 @@ def eso_block(params: dict | None = None, name: str = "eso") -> Block:
         or an unknown key; the message names the parameter.
     """
     return make_block(SPEC, params, name)
+
+
+#: The ESO's own inputs in a loop, ``(destination, source)``: shared by the laws that use it
+#: (``amsv_blocks.los.FT_ESO_LOS``, ``amsv_blocks.linear_los.ESO_LOS``).
+ESO_CONNECTIONS = (
+    ("eso.y_e", "reference.y_e"),
+    ("eso.x_e", "reference.x_e"),
+    ("eso.U", "vessel.U"),
+    ("eso.psi", "vessel.psi"),
+    ("eso.gamma_p", "reference.gamma_p"),
+    ("eso.gamma_p_dot", "reference.gamma_p_dot"),
+)
+
+
+def eso_lambda2(zeta: float, speed: float) -> float:
+    """The ESO gain ``lambda2`` of a damping ratio: ``lambda1^2 / (4 zeta^2 U)``, ``lambda1`` the default.
+
+    Linearised about the path the ESO (14) has the polynomial
+    ``s^2 + lambda1 s + U lambda2``; its damping ratio is
+    ``zeta = lambda1 / (2 sqrt(U lambda2))`` (the fair protocol's
+    dimensionless ``zeta``).
+
+    Parameters
+    ----------
+    zeta : float
+        Damping ratio (-).
+    speed : float
+        Cruise speed ``U`` (m/s).
+
+    Returns
+    -------
+    float
+        ``lambda2`` (rad/s per m^rho1).
+    """
+    return float(DEFAULT_PARAMS["lambda1"]) ** 2 / (4.0 * zeta**2 * speed)

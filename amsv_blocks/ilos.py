@@ -65,11 +65,14 @@ import dataclasses
 import math
 
 from ._factory import Block, BlockSpec, compilable, make_block
+from .guidance import DAMPING, LOOKAHEAD, Capture, GuidanceBlock, GuidanceLaw
 from .actuator import aw_clamp_gate
 from .linear_los import capture_lookahead, check_capture
 from .utils import check_positive, wrap_s
 
 __all__ = [
+    "ILOS",
+    "ilos_gains",
     "DEFAULT_PARAMS",
     "SPEC",
     "SPEC_AW",
@@ -249,3 +252,49 @@ def ilos_block(params: dict | None = None, name: str = "ilos", anti_windup: bool
         A non-positive look-ahead or gain, or an unknown key.
     """
     return make_block(SPEC_AW if anti_windup else SPEC, params, name)
+
+
+def ilos_gains(z, speed: float, length: float) -> dict:
+    """ILOS's gains at a point of its dimensionless gain space.
+
+    ``Delta_ilos = delta L`` and, linearised about the path, the integral's
+    damping ratio ``zeta``: ``sigma_ilos = U / (4 zeta^2)``.
+
+    Parameters
+    ----------
+    z : Mapping
+        ``delta`` (-) and ``zeta`` (-).
+    speed : float
+        Cruise speed ``U`` (m/s).
+    length : float
+        Ship length ``L`` (m).
+
+    Returns
+    -------
+    dict
+        ``Delta_ilos`` (m), ``sigma_ilos`` (m/s).
+    """
+    return {"Delta_ilos": float(z["delta"]) * length, "sigma_ilos": speed / (4.0 * float(z["zeta"]) ** 2)}
+
+
+#: The paper's baseline: integral LOS (Borhaug, Pavlov & Pettersen 2008), anti-windup on; its crab estimate is the loop's
+#: ``beta_hat``. The anti-windup reads the commanded yaw moment and its saturation (not the lagged
+#: applied moment: the lag's tracking error is no saturation).
+ILOS = GuidanceLaw(
+    name="ilos",
+    blocks={"ilos": GuidanceBlock(ilos_block, DEFAULT_PARAMS, {"anti_windup": True})},
+    connections=(
+        ("ilos.y_e", "reference.y_e"),
+        ("ilos.gamma_p", "reference.gamma_p"),
+        ("ilos.U", "vessel.U"),
+        ("ilos.tau_r_c", "heading.tau_r"),
+        ("ilos.tau_r", "actuator.tau_r_sat"),
+    ),
+    psi_los="ilos.psi_los",
+    beta_hat="ilos.beta_hat",
+    gains=(LOOKAHEAD, DAMPING),
+    block_gains=ilos_gains,
+    capture=Capture("Delta_ilos", "Delta_far_ilos", "k_ilos"),
+    kind="baseline",
+    doc="integral LOS (Borhaug, Pavlov & Pettersen 2008), anti-windup on",
+)

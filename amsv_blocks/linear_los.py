@@ -45,11 +45,13 @@ from __future__ import annotations
 
 import math
 
+from . import eso
 from ._factory import Block, BlockSpec, compilable, make_block
+from .guidance import DAMPING, LOOKAHEAD, Capture, GuidanceBlock, GuidanceLaw
 from .utils import check_positive, wrap_s
 
-__all__ = ["DEFAULT_PARAMS", "SPEC", "capture_lookahead", "check_capture", "linear_los_block", "linear_los_output",
-           "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "ESO_LOS", "LOS_TRUE_BETA", "capture_lookahead", "check_capture", "eso_los_gains",
+           "linear_los_block", "linear_los_output", "los_true_beta_gains", "validate_params"]
 
 DEFAULT_PARAMS = {
     "Delta_lin": 381.0,  # linear LOS look-ahead distance on the path (m)
@@ -191,3 +193,88 @@ def linear_los_block(params: dict | None = None, name: str = "linear_los") -> Bl
         A non-positive look-ahead or an unknown key; the message names it.
     """
     return make_block(SPEC, params, name)
+
+
+def eso_los_gains(z, speed: float, length: float) -> dict:
+    """The ESO-LOS loop's gains at a point of its dimensionless gain space.
+
+    ``Delta_lin = delta L`` and the ESO's ``lambda2`` of the damping ratio
+    ``zeta`` (``amsv_blocks.eso.eso_lambda2``).
+
+    Parameters
+    ----------
+    z : Mapping
+        ``delta`` (-) and ``zeta`` (-).
+    speed : float
+        Cruise speed (m/s).
+    length : float
+        Ship length ``L`` (m).
+
+    Returns
+    -------
+    dict
+        ``Delta_lin`` (m), ``lambda2``.
+    """
+    return {"Delta_lin": float(z["delta"]) * length, "lambda2": eso.eso_lambda2(float(z["zeta"]), speed)}
+
+
+def los_true_beta_gains(z, speed: float, length: float) -> dict:
+    """The oracle's look-ahead at a point of its gain space: ``Delta_lin = delta L``.
+
+    Parameters
+    ----------
+    z : Mapping
+        ``delta`` (-).
+    speed : float
+        Cruise speed (m/s), unused.
+    length : float
+        Ship length ``L`` (m).
+
+    Returns
+    -------
+    dict
+        ``Delta_lin`` (m).
+    """
+    return {"Delta_lin": float(z["delta"]) * length}
+
+
+_LINEAR_LOS = GuidanceBlock(linear_los_block, DEFAULT_PARAMS)
+_CAPTURE = Capture("Delta_lin", "Delta_far_lin", "k_lin")
+
+#: The ablation: the paper's ESO (14) feeding this plain linear LOS law.
+ESO_LOS = GuidanceLaw(
+    name="eso-los",
+    blocks={"eso": GuidanceBlock(eso.eso_block, eso.DEFAULT_PARAMS), "linear_los": _LINEAR_LOS},
+    connections=eso.ESO_CONNECTIONS + (
+        ("linear_los.y_e", "reference.y_e"),
+        ("linear_los.gamma_p", "reference.gamma_p"),
+        ("linear_los.beta_hat", "eso.beta_hat"),
+    ),
+    psi_los="linear_los.psi_los",
+    beta_hat="eso.beta_hat",
+    outputs=(("ye_hat", "eso.ye_hat"),),
+    gains=(LOOKAHEAD, DAMPING),
+    block_gains=eso_los_gains,
+    capture=_CAPTURE,
+    kind="ablation",
+    doc="the ESO (14) feeding a plain linear LOS law: what the finite-time law (34) adds",
+)
+
+#: The oracle: the linear LOS fed the ship's true sideslip, which is then the loop's ``beta_hat``
+#: everywhere. Not realisable: the bound of what a sideslip estimate gives this law.
+LOS_TRUE_BETA = GuidanceLaw(
+    name="los-true-beta",
+    blocks={"linear_los": _LINEAR_LOS},
+    connections=(
+        ("linear_los.y_e", "reference.y_e"),
+        ("linear_los.gamma_p", "reference.gamma_p"),
+        ("linear_los.beta_hat", "vessel.beta"),
+    ),
+    psi_los="linear_los.psi_los",
+    beta_hat="vessel.beta",
+    gains=(LOOKAHEAD,),
+    block_gains=los_true_beta_gains,
+    capture=_CAPTURE,
+    kind="oracle",
+    doc="linear LOS fed the true sideslip: an oracle, not realisable",
+)

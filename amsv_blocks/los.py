@@ -27,10 +27,13 @@ from __future__ import annotations
 
 import math
 
+from . import eso
 from ._factory import Block, BlockSpec, compilable, make_block
+from .guidance import DAMPING, LOOKAHEAD, GuidanceBlock, GuidanceLaw
 from .utils import check_in_interval, check_positive, sig_s, wrap_s
 
-__all__ = ["DEFAULT_PARAMS", "SPEC", "los_block", "los_heading", "los_output", "validate_params"]
+__all__ = ["DEFAULT_PARAMS", "SPEC", "FT_ESO_LOS", "ft_eso_los_gains", "los_block", "los_heading", "los_output",
+           "validate_params"]
 
 DEFAULT_PARAMS = {
     "Delta": 381.0,  # look-ahead distance, 5 ship lengths (m)
@@ -147,3 +150,48 @@ def los_block(params: dict | None = None, name: str = "los") -> Block:
         ``eps_los``, or an unknown key.
     """
     return make_block(SPEC, params, name)
+
+
+def ft_eso_los_gains(z, speed: float, length: float) -> dict:
+    """The FT-ESO-LOS loop's gains at a point of its dimensionless gain space.
+
+    ``Delta = delta L`` (the equivalent linear look-ahead at a 1 m
+    cross-track error: ``Delta_eq(y) = Delta |y|^(1 - rho2)`` is ``Delta``
+    there) and the ESO's ``lambda2`` of the damping ratio ``zeta``
+    (``amsv_blocks.eso.eso_lambda2``).
+
+    Parameters
+    ----------
+    z : Mapping
+        ``delta`` (-) and ``zeta`` (-).
+    speed : float
+        Cruise speed (m/s).
+    length : float
+        Ship length ``L`` (m).
+
+    Returns
+    -------
+    dict
+        ``Delta`` (m^(1 - rho2)), ``lambda2``.
+    """
+    return {"Delta": float(z["delta"]) * length, "lambda2": eso.eso_lambda2(float(z["zeta"]), speed)}
+
+
+#: The paper's law: the finite-time ESO (14) feeding the finite-time LOS law (34).
+FT_ESO_LOS = GuidanceLaw(
+    name="ft-eso-los",
+    blocks={"eso": GuidanceBlock(eso.eso_block, eso.DEFAULT_PARAMS),
+            "los": GuidanceBlock(los_block, DEFAULT_PARAMS)},
+    connections=eso.ESO_CONNECTIONS + (
+        ("los.y_e", "reference.y_e"),
+        ("los.gamma_p", "reference.gamma_p"),
+        ("los.beta_hat", "eso.beta_hat"),
+    ),
+    psi_los="los.psi_los",
+    beta_hat="eso.beta_hat",
+    outputs=(("ye_hat", "eso.ye_hat"),),
+    gains=(LOOKAHEAD, DAMPING),
+    block_gains=ft_eso_los_gains,
+    kind="paper",
+    doc="finite-time ESO (14) + finite-time LOS (34): the paper's law",
+)

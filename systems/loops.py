@@ -82,12 +82,10 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 
+from amsv_blocks.guidance import GuidanceBlock, guidance_law
+
 from .vessel_contract import VESSEL_INPUTS, VESSEL_MODELS, VESSEL_OUTPUTS, _loop_vessel, check_vessel
 from .wiring import (
-    _FACTORY_OPTIONS,
-    _GUIDANCE_CONNECTIONS,
-    _GUIDANCE_OUTPUTS,
-    _GUIDANCE_SOURCES,
     _NAV_SIGNALS,
     _POSITION_CONNECTIONS,
     _POSITION_SIGNALS,
@@ -96,7 +94,6 @@ from .wiring import (
     COMMON_BLOCKS,
     COMMON_OUTPUTS,
     EXTERNAL_INPUTS,
-    GUIDANCE_BLOCKS,
     FAULT_INPUTS,
     FAULT_OUTPUTS,
     GNSS_INPUTS,
@@ -109,7 +106,6 @@ from .wiring import (
     SENSOR_OUTPUTS,
     SENSOR_INPUTS,
     WAVE_FILTER_BLOCKS,
-    _check_guidance,
     _common_connections,
     _loop_blocks,
     library_param_keys,
@@ -124,7 +120,6 @@ __all__ = [
     "WAVE_FILTER_BLOCKS",
     "COMMON_OUTPUTS",
     "COMMON_BLOCKS",
-    "GUIDANCE_BLOCKS",
     "HEADING_BLOCKS",
     "HEADING_OPTIONS",
     "build_loop",
@@ -227,7 +222,7 @@ def heading_option(heading: str | None, actuator_limits: bool) -> str:
     return heading
 
 
-def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vessel=None, **filters) -> dict[str, dict]:
+def _dispatch(guidance, params: dict | None, navigation: bool = False, vessel=None, **filters) -> dict[str, dict]:
     """Split ``params`` into per-block overrides by the blocks' known keys."""
     # None means "the block's default", as in Scenario.params.
     params = {k: v for k, v in (params or {}).items() if v is not None}
@@ -237,7 +232,7 @@ def _dispatch(guidance: str, params: dict | None, navigation: bool = False, vess
     unknown = sorted(set(params) - every)
     if unknown:
         raise ValueError(
-            f"{guidance} loop: unknown parameter(s) {unknown}; no block of the loop has them. "
+            f"{guidance_law(guidance).name} loop: unknown parameter(s) {unknown}; no block of the loop has them. "
             f"The loop's keys are {sorted(every)}"
         )
     return per_block
@@ -286,7 +281,7 @@ def _check_shared_values(syslist) -> None:
 
 
 def build_loop(
-    guidance: str,
+    guidance,
     path,
     params: dict | None = None,
     *,
@@ -307,9 +302,14 @@ def build_loop(
 
     Parameters
     ----------
-    guidance : str
-        The guidance law, one of ``GUIDANCE_LAWS`` (``"ft-eso-los"``,
-        ``"alos"``, ``"ilos"``, ``"eso-los"``, ``"los-true-beta"``);
+    guidance : str or GuidanceLaw
+        The guidance law: a registered name
+        (``amsv_blocks.guidance.guidance_laws()``: the shipped
+        ``GUIDANCE_LAWS`` ``"ft-eso-los"``, ``"alos"``, ``"ilos"``,
+        ``"eso-los"``, ``"los-true-beta"``, and any ``register_law`` added)
+        or a ``GuidanceLaw`` record (checked by ``check_guidance``; its
+        blocks, connections, ``psi_los`` and ``beta_hat`` sources and extra
+        outputs make the law's part of the loop, ``docs/own_law.md``);
         everything else (ship, sea, path, controllers, thrusters) is the same
         in every loop.
     path : ReferencePath
@@ -426,28 +426,29 @@ def build_loop(
         loop without them. Adds the outputs ``thruster_fault``,
         ``tau_r_avail``, ``current_on``. Default off.
     name : str, optional
-        System name (default ``"loop_<guidance>"``).
+        System name (default ``"loop_<law name>"``).
 
     Returns
     -------
     control.InterconnectedSystem
         Inputs ``u_ref, u_ref_dot, w[0..5]`` (then ``n_psi, n_r`` with
         ``navigation`` or ``sensor_noise``); outputs ``COMMON_OUTPUTS``
-        plus ``psi_los``, ``beta_hat`` (and ``ye_hat`` for the ESO loops;
-        and the filters' outputs above).
+        plus ``psi_los``, ``beta_hat`` and the law's extra outputs
+        (``ye_hat`` for the ESO loops; and the filters' outputs above).
         State names are ``<block>_<state>``, e.g. ``vessel_x``, ``eso_z2``
         (``actuator_tau_u``, ``actuator_tau_r`` with a thruster lag).
 
     Raises
     ------
     ValueError
-        Unknown guidance law or parameter key (the message lists the loop's
-        keys), a bad value (from the block's validator, naming it), a vessel
+        Unknown guidance law (the message lists the registered ones), a bad
+        law record (``check_guidance``, naming the field), an unknown
+        parameter key (the message lists the loop's keys), a bad value (from the block's validator, naming it), a vessel
         that breaks the signal contract (naming the missing signal), a key
         two blocks hold with different values, or ``navigation`` together
         with ``wave_filter``.
     """
-    _check_guidance(guidance)
+    law = guidance_law(guidance)
     _check_options(navigation, wave_filter, track_filter)
     if params is not None and not isinstance(params, Mapping):
         raise ValueError(f"build_loop: params must be a mapping of block-parameter overrides (key -> value), "
@@ -459,31 +460,33 @@ def build_loop(
     filters = {"wave_filter": wave_filter, "track_filter": track_filter, "sensors": sensors,
                "position_filter": position_filter, "faults": faults,
                "heading": heading_option(heading, bool(actuator_limits))}
-    per_block = _dispatch(guidance, params, navigation, vessel, **filters)
+    per_block = _dispatch(law, params, navigation, vessel, **filters)
     per_block["actuator"] = actuator_params(per_block["actuator"], bool(actuator_limits))
     syslist = []
-    for block, (module, factory) in _loop_blocks(guidance, navigation, **filters).items():
+    for block, spec in _loop_blocks(law, navigation, **filters).items():
         if block == "vessel":
             syslist.append(_loop_vessel(vessel, per_block[block]))
             continue
-        make = getattr(importlib.import_module(module), factory)
+        if isinstance(spec, GuidanceBlock):  # the law's own
+            syslist.append(spec.factory(params=per_block[block] or None, name=block, **spec.options))
+            continue
+        make = getattr(importlib.import_module(spec[0]), spec[1])
         if block == "reference":
             syslist.append(make(path, params=per_block[block] or None, name=block))
         elif block == "psi_filter" and rate_feedforward:
             syslist.append(make(params=per_block[block] or None, name=block, rate_feedforward=True))
         else:
-            syslist.append(make(params=per_block[block] or None, name=block, **_FACTORY_OPTIONS.get(block, {})))
+            syslist.append(make(params=per_block[block] or None, name=block))
     _check_shared_values(syslist)
 
-    src = _GUIDANCE_SOURCES[guidance]
-    pairs = _GUIDANCE_CONNECTIONS[guidance] + _common_connections(src["beta_hat"], src["psi_los"])
+    pairs = list(law.connections) + _common_connections(law.beta_hat, law.psi_los)
     if rate_feedforward:
         pairs.append(("psi_filter.psi_rate_ff", "reference.gamma_p_dot"))
     extra_outputs = []
     if track_filter:
         # The guidance reads the low-frequency cross-track error; the filter
         # reads the heading the other blocks read (rewired below with them).
-        guidance_blocks = set(GUIDANCE_BLOCKS[guidance])
+        guidance_blocks = set(law.blocks)
         pairs = [(d, "track_wave_filter.ye_lf" if s == "reference.y_e" and d.split(".")[0] in guidance_blocks else s)
                  for d, s in pairs]  # fmt: skip
         pairs += [(f"track_wave_filter.{n}", f"reference.{n}") for n in ("y_e", "x_e", "gamma_p", "gamma_p_dot")]
@@ -496,7 +499,7 @@ def build_loop(
     if wave_filter:
         pairs = [(d, _WAVE_FILTER_SIGNALS.get(s, s)) for d, s in pairs]
         pairs += [("wave_filter.psi_m", "vessel.psi"), ("wave_filter.tau_r", "actuator.tau_r"),
-                  ("wave_filter.U", "vessel.U"), ("wave_filter.beta_hat", src["beta_hat"])]  # fmt: skip
+                  ("wave_filter.U", "vessel.U"), ("wave_filter.beta_hat", law.beta_hat)]  # fmt: skip
         if sensor_noise:
             # the compass noise reaches the filter; it reads no rate gyro
             external.append(("n_psi", ["wave_filter.psi_m"]))
@@ -517,8 +520,12 @@ def build_loop(
         extra_outputs += more
     connections = [[dest, source] for dest, source in pairs]
     common = [(n, output_map.get(n, source)) for n, source in COMMON_OUTPUTS]
-    outputs = common + [("psi_los", src["psi_los"]), ("beta_hat", src["beta_hat"])]
-    outputs = outputs + _GUIDANCE_OUTPUTS[guidance] + extra_outputs
+    outputs = common + [("psi_los", law.psi_los), ("beta_hat", law.beta_hat)]
+    outputs = outputs + [tuple(o) for o in law.outputs] + extra_outputs
+    taken = sorted({n for n, _s in outputs if [m for m, _s2 in outputs].count(n) > 1})
+    if taken:
+        raise ValueError(f"guidance law {law.name!r}: output name(s) {taken} are outputs of the loop already; "
+                         f"rename them in the law's outputs")
     # A user's vessel may have outputs beyond the contract: declared unused.
     vessel_sys = next(s for s in syslist if s.name == "vessel")
     spare = [f"vessel.{o}" for o in vessel_sys.output_labels if o not in VESSEL_OUTPUTS]
@@ -538,7 +545,7 @@ def build_loop(
             outputs=[name_ for name_, _source in outputs],
             check_unused=True,
             ignore_outputs=spare or None,
-            name=name or f"loop_{guidance}",
+            name=name or f"loop_{law.name}",
         )
 
 

@@ -438,10 +438,13 @@ class Scenario:
                      "track_filter"):  # fmt: skip
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"Scenario.{name} must be True or False, got {getattr(self, name)!r}")
-        from .loops import GUIDANCE_LAWS, HEADING_OPTIONS, VESSEL_MODELS, library_param_keys
+        from amsv_blocks.guidance import guidance_laws
 
-        if self.guidance not in GUIDANCE_LAWS:
-            raise ValueError(f"Scenario.guidance must be one of {GUIDANCE_LAWS}, got {self.guidance!r}")
+        from .loops import HEADING_OPTIONS, VESSEL_MODELS, library_param_keys
+
+        if self.guidance not in guidance_laws():
+            raise ValueError(f"Scenario.guidance must be one of {guidance_laws()} (a registered law), "
+                             f"got {self.guidance!r}")
         if self.navigation and self.wave_filter:
             raise ValueError(
                 "Scenario: navigation and wave_filter are both heading observers; choose one "
@@ -598,7 +601,9 @@ class Scenario:
             Unknown guidance law, or an override no loop of this scenario
             has (a coupling ``m23`` with the diagonal ``vessel_model``).
         """
-        from .loops import GUIDANCE_LAWS, HEADING_OPTIONS, loop_param_keys
+        from amsv_blocks.guidance import guidance_laws
+
+        from .loops import HEADING_OPTIONS, loop_param_keys
 
         guidance = self.guidance if guidance is None else guidance
         own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter,
@@ -611,7 +616,7 @@ class Scenario:
         every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True, "sensors": True,
                  "position_filter": True, "faults": True}
         reachable = set().union(*(set().union(*loop_param_keys(g, True, heading=h, **every).values())
-                                  for g in GUIDANCE_LAWS for h in HEADING_OPTIONS))  # fmt: skip
+                                  for g in guidance_laws() for h in HEADING_OPTIONS))  # fmt: skip
         stray = sorted(set(dict(self.params)) - reachable)
         if stray:
             raise ValueError(

@@ -5,24 +5,26 @@ The tables below are the one description of a loop's structure that
 ``control.interconnect``:
 
 * the block registry, ``block name -> (module, factory)``:
-  ``COMMON_BLOCKS`` (every loop), ``GUIDANCE_BLOCKS`` (per guidance
-  law of ``GUIDANCE_LAWS``), the optional ``NAV_BLOCK`` and
+  ``COMMON_BLOCKS`` (every loop), the optional ``NAV_BLOCK`` and
   ``WAVE_FILTER_BLOCKS``; the block ``vessel`` is the one the loop is
-  given (``amsv_blocks.systems.vessel_contract``);
-* the connections, ``(destination, source)`` pairs: the guidance blocks'
-  own inputs per law, then those of the shared blocks
-  (``_common_connections``), with each law's ``psi_los`` and ``beta_hat``
+  given (``amsv_blocks.systems.vessel_contract``); the guidance law's
+  blocks are its record's (``amsv_blocks.guidance.GuidanceLaw``: a
+  registered name of ``guidance_laws()`` or a record);
+* the connections, ``(destination, source)`` pairs: the law's own (its
+  record's ``connections``), then those of the shared blocks
+  (``_common_connections``), with the law's ``psi_los`` and ``beta_hat``
   source;
 * the loop's external inputs (``EXTERNAL_INPUTS``, plus
   ``SENSOR_INPUTS`` with sensor noise or the navigation filter) and
-  outputs (``COMMON_OUTPUTS``, plus ``psi_los``, ``beta_hat`` and a
-  law's extra outputs), ``(name, signal)`` pairs from which both the
+  outputs (``COMMON_OUTPUTS``, plus ``psi_los``, ``beta_hat`` and the
+  law's extra ``outputs``), ``(name, signal)`` pairs from which both the
   ``interconnect`` lists and the signal names are built;
 * the signal maps the options rewire with: what the navigation filter and
   the heading wave filter give in place of the vessel's ``psi`` and ``r``.
 
 Which block owns a parameter key is read from the registered blocks'
-``DEFAULT_PARAMS`` only (``loop_param_keys``, ``library_param_keys``).
+``DEFAULT_PARAMS`` (a law's blocks: their record's ``defaults``) only
+(``loop_param_keys``, ``library_param_keys``).
 """
 
 from __future__ import annotations
@@ -31,12 +33,13 @@ import functools
 import importlib
 import importlib.util
 
+from amsv_blocks.guidance import SHIPPED_LAWS, GuidanceBlock, guidance_law, guidance_laws
+
 from .vessel_contract import VESSEL_MODELS, _vessel_model
 
 __all__ = [
     "GUIDANCE_LAWS",
     "COMMON_BLOCKS",
-    "GUIDANCE_BLOCKS",
     "NAV_BLOCK",
     "WAVE_FILTER_BLOCKS",
     "HEADING_BLOCKS",
@@ -54,7 +57,9 @@ __all__ = [
     "library_param_keys",
 ]
 
-GUIDANCE_LAWS = ("ft-eso-los", "alos", "ilos", "eso-los", "los-true-beta")
+#: The shipped guidance laws (``amsv_blocks.guidance.SHIPPED_LAWS``); a user's registered law is
+#: one of ``amsv_blocks.guidance.guidance_laws()``.
+GUIDANCE_LAWS = tuple(SHIPPED_LAWS)
 
 #: Block name -> (module, factory) for the blocks every loop shares.
 COMMON_BLOCKS = {
@@ -77,82 +82,6 @@ HEADING_BLOCKS = {
     "actuator": ("amsv_blocks.heading_lag", "heading_lag_block"),
 }
 HEADING_OPTIONS = tuple(HEADING_BLOCKS)
-
-#: Guidance law -> its blocks, in the same (module, factory) form.
-GUIDANCE_BLOCKS = {
-    "ft-eso-los": {
-        "eso": ("amsv_blocks.eso", "eso_block"),
-        "los": ("amsv_blocks.los", "los_block"),
-    },
-    "alos": {"alos": ("amsv_blocks.alos", "alos_block")},
-    "ilos": {"ilos": ("amsv_blocks.ilos", "ilos_block")},
-    "eso-los": {
-        "eso": ("amsv_blocks.eso", "eso_block"),
-        "linear_los": ("amsv_blocks.linear_los", "linear_los_block"),
-    },
-    "los-true-beta": {"linear_los": ("amsv_blocks.linear_los", "linear_los_block")},
-}
-
-#: Extra factory options per block of a loop: the baselines' integrators get
-#: the anti-windup inputs (commanded and applied yaw moment).
-_FACTORY_OPTIONS = {"alos": {"anti_windup": True}, "ilos": {"anti_windup": True}}
-
-#: Where each guidance law's ``psi_los`` and ``beta_hat`` come from.
-_GUIDANCE_SOURCES = {
-    "ft-eso-los": {"psi_los": "los.psi_los", "beta_hat": "eso.beta_hat"},
-    "alos": {"psi_los": "alos.psi_los", "beta_hat": "alos.beta_hat"},
-    "ilos": {"psi_los": "ilos.psi_los", "beta_hat": "ilos.beta_hat"},
-    "eso-los": {"psi_los": "linear_los.psi_los", "beta_hat": "eso.beta_hat"},
-    # the oracle: the true sideslip is the loop's beta_hat everywhere
-    "los-true-beta": {"psi_los": "linear_los.psi_los", "beta_hat": "vessel.beta"},
-}
-
-#: The ESO's own inputs, shared by the two laws that use it.
-_ESO_CONNECTIONS = [
-    ("eso.y_e", "reference.y_e"),
-    ("eso.x_e", "reference.x_e"),
-    ("eso.U", "vessel.U"),
-    ("eso.psi", "vessel.psi"),
-    ("eso.gamma_p", "reference.gamma_p"),
-    ("eso.gamma_p_dot", "reference.gamma_p_dot"),
-]
-
-#: The guidance blocks' own inputs (destination, source).
-_GUIDANCE_CONNECTIONS = {
-    "ft-eso-los": _ESO_CONNECTIONS
-    + [
-        ("los.y_e", "reference.y_e"),
-        ("los.gamma_p", "reference.gamma_p"),
-        ("los.beta_hat", "eso.beta_hat"),
-    ],
-    # the anti-windup reads the commanded yaw moment and its saturation (not the
-    # lagged applied moment: the lag's tracking error is no saturation)
-    "alos": [
-        ("alos.y_e", "reference.y_e"),
-        ("alos.gamma_p", "reference.gamma_p"),
-        ("alos.U", "vessel.U"),
-        ("alos.tau_r_c", "heading.tau_r"),
-        ("alos.tau_r", "actuator.tau_r_sat"),
-    ],
-    "ilos": [
-        ("ilos.y_e", "reference.y_e"),
-        ("ilos.gamma_p", "reference.gamma_p"),
-        ("ilos.U", "vessel.U"),
-        ("ilos.tau_r_c", "heading.tau_r"),
-        ("ilos.tau_r", "actuator.tau_r_sat"),
-    ],
-    "eso-los": _ESO_CONNECTIONS
-    + [
-        ("linear_los.y_e", "reference.y_e"),
-        ("linear_los.gamma_p", "reference.gamma_p"),
-        ("linear_los.beta_hat", "eso.beta_hat"),
-    ],
-    "los-true-beta": [
-        ("linear_los.y_e", "reference.y_e"),
-        ("linear_los.gamma_p", "reference.gamma_p"),
-        ("linear_los.beta_hat", "vessel.beta"),
-    ],
-}
 
 _N_NOISE = 6
 
@@ -291,16 +220,6 @@ COMMON_OUTPUTS = [
     ("tau_w[2]", "waves.tau_w[2]"),
 ]
 
-#: Extra outputs of a guidance law beyond ``psi_los`` / ``beta_hat``.
-_GUIDANCE_OUTPUTS = {
-    "ft-eso-los": [("ye_hat", "eso.ye_hat")],
-    "alos": [],
-    "ilos": [],
-    "eso-los": [("ye_hat", "eso.ye_hat")],
-    "los-true-beta": [],
-}
-
-
 def _common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, str]]:
     """(destination, source) pairs of the blocks every loop shares."""
     return [
@@ -344,12 +263,6 @@ def _common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, 
     ]
 
 
-def _check_guidance(guidance: str) -> str:
-    if guidance not in GUIDANCE_LAWS:
-        raise ValueError(f"guidance must be one of {GUIDANCE_LAWS}, got {guidance!r}")
-    return guidance
-
-
 def _module_keys(module: str) -> dict:
     """``DEFAULT_PARAMS`` of a block module (the one place of its defaults)."""
     return dict(importlib.import_module(module).DEFAULT_PARAMS)
@@ -365,30 +278,34 @@ def _vessel_keys(vessel) -> dict:
 def library_param_keys() -> dict:
     """Every block-parameter key a loop of the library can have, with its default.
 
-    Read from the blocks' ``DEFAULT_PARAMS`` (every guidance law, the shared
-    blocks, the navigation and wave filters and every installed vessel
-    model); a key shared by several blocks has one default.
+    Read from the blocks' ``DEFAULT_PARAMS`` (every registered guidance
+    law's blocks, a user's too, the shared blocks, the navigation and wave
+    filters and every installed vessel model); a key shared by several
+    blocks has one default.
 
     Returns
     -------
     dict
         ``key -> default value``.
     """
-    return dict(_library_keys())
+    laws = tuple((name, id(guidance_law(name))) for name in guidance_laws())
+    return dict(_library_keys(laws))
 
 
-@functools.lru_cache(maxsize=1)
-def _library_keys() -> tuple:
-    # Cached: every Scenario checks its overrides against these keys.
+@functools.lru_cache(maxsize=8)
+def _library_keys(laws: tuple) -> tuple:
+    # Cached per registry state: every Scenario checks its overrides against these keys.
     modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
     modules += [m for m, _f in HEADING_BLOCKS.values()]
     modules += [m for m, _f in WAVE_FILTER_BLOCKS.values()]
     modules += [m for m, _f in {**SENSOR_BLOCKS, **POSITION_BLOCKS, **FAULT_BLOCKS}.values()]
-    modules += [m for blocks in GUIDANCE_BLOCKS.values() for m, _f in blocks.values()]
-    modules += [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
+    vessels = [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
+    defaults = [_module_keys(m) for m in modules]
+    defaults += [block.defaults for name, _id in laws for block in guidance_law(name).blocks.values()]
+    defaults += [_module_keys(m) for m in vessels]
     keys = {}
-    for module in modules:
-        for key, value in _module_keys(module).items():
+    for block_defaults in defaults:
+        for key, value in block_defaults.items():
             keys.setdefault(key, value)
     return tuple(keys.items())
 
@@ -399,19 +316,24 @@ def _check_heading(heading: str) -> str:
     return heading
 
 
-def _loop_blocks(guidance: str, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False,
+def _loop_blocks(law, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False,
                  sensors: bool = False, position_filter: bool = False, faults: bool = False,
                  heading: str = "paper") -> dict:
-    """Block name -> (module, factory) of one loop, guidance blocks first."""
-    blocks = {**GUIDANCE_BLOCKS[guidance], **COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
-    blocks["heading"] = HEADING_BLOCKS[_check_heading(heading)]
-    blocks.update(_sensor_blocks(sensors, position_filter))
-    blocks.update(FAULT_BLOCKS if faults else {})
+    """Block name -> (module, factory), or the law's ``GuidanceBlock``, of one loop; the law's blocks first."""
+    blocks = {**guidance_law(law).blocks}
+    shared = {**COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
+    shared["heading"] = HEADING_BLOCKS[_check_heading(heading)]
+    shared.update(_sensor_blocks(sensors, position_filter))
+    shared.update(FAULT_BLOCKS if faults else {})
     if wave_filter:
-        blocks["wave_filter"] = WAVE_FILTER_BLOCKS["wave_filter"]
+        shared["wave_filter"] = WAVE_FILTER_BLOCKS["wave_filter"]
     if track_filter:
-        blocks["track_wave_filter"] = WAVE_FILTER_BLOCKS["track_wave_filter"]
-    return blocks
+        shared["track_wave_filter"] = WAVE_FILTER_BLOCKS["track_wave_filter"]
+    clash = sorted(set(blocks) & set(shared))
+    if clash:
+        raise ValueError(f"guidance law {guidance_law(law).name!r}: block name(s) {clash} are blocks of the loop "
+                         f"({sorted(shared)}); rename them in the law")
+    return {**blocks, **shared}
 
 
 def _sensor_blocks(sensors: bool, position_filter: bool) -> dict:
@@ -420,15 +342,16 @@ def _sensor_blocks(sensors: bool, position_filter: bool) -> dict:
 
 
 def loop_param_keys(
-    guidance: str, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False,
+    guidance, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False,
     sensors: bool = False, position_filter: bool = False, faults: bool = False, heading: str = "paper",
 ) -> dict[str, set]:
     """Block name -> the parameter keys that block of the loop has.
 
     Parameters
     ----------
-    guidance : str
-        The law, one of ``GUIDANCE_LAWS``.
+    guidance : str or GuidanceLaw
+        The law: a name of ``amsv_blocks.guidance.guidance_laws()`` or a
+        record.
     navigation : bool
         With the navigation filter ``nav``.
     vessel : str or control.NonlinearIOSystem, optional
@@ -448,16 +371,22 @@ def loop_param_keys(
     Returns
     -------
     dict
-        ``block name -> set of keys``, read from the blocks' ``DEFAULT_PARAMS``.
+        ``block name -> set of keys``, read from the blocks' ``DEFAULT_PARAMS``
+        (the law's blocks: their record's ``defaults``).
 
     Raises
     ------
     ValueError
-        Unknown guidance law, heading controller or vessel model.
+        Unknown guidance law, heading controller or vessel model, or a
+        law's block named as a block of the loop.
     """
     keys = {}
-    blocks = _loop_blocks(_check_guidance(guidance), navigation, wave_filter, track_filter, sensors, position_filter,
-                          faults, heading)
-    for name, (module, _factory) in blocks.items():
-        keys[name] = set(_vessel_keys(vessel)) if name == "vessel" else set(_module_keys(module))
+    blocks = _loop_blocks(guidance, navigation, wave_filter, track_filter, sensors, position_filter, faults, heading)
+    for name, spec in blocks.items():
+        if name == "vessel":
+            keys[name] = set(_vessel_keys(vessel))
+        elif isinstance(spec, GuidanceBlock):
+            keys[name] = set(spec.defaults)
+        else:
+            keys[name] = set(_module_keys(spec[0]))
     return keys

@@ -95,11 +95,14 @@ def _block_defaults() -> dict[str, dict]:
     """Block name -> its module's ``DEFAULT_PARAMS``, for every block the loops can contain."""
     from amsv_blocks.systems import wiring
 
+    from amsv_blocks.guidance import guidance_law
+
     registry = dict(wiring.COMMON_BLOCKS)
-    for blocks in wiring.GUIDANCE_BLOCKS.values():
-        registry.update(blocks)
     registry.update({"nav": wiring.NAV_BLOCK} if isinstance(wiring.NAV_BLOCK, tuple) else {})
-    return {name: importlib.import_module(module).DEFAULT_PARAMS for name, (module, _) in registry.items()}
+    out = {name: importlib.import_module(module).DEFAULT_PARAMS for name, (module, _) in registry.items()}
+    for law in wiring.GUIDANCE_LAWS:
+        out.update({name: block.defaults for name, block in guidance_law(law).blocks.items()})
+    return out
 
 
 def test_block_default_gains_are_the_code_s():

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from amsv_blocks.simulate import SimulationDiverged, simulate
-from amsv_blocks.systems.loops import COMMON_BLOCKS, EXTERNAL_INPUTS, GUIDANCE_BLOCKS, GUIDANCE_LAWS, build_loop
+from amsv_blocks.guidance import guidance_law
+from amsv_blocks.systems.loops import COMMON_BLOCKS, EXTERNAL_INPUTS, GUIDANCE_LAWS, build_loop
 from amsv_blocks.systems.run import input_signals, run_scenario, scenario_initial_state
 from amsv_blocks.systems.scenario import PAPER_SCENARIO
 
@@ -37,7 +38,7 @@ def _connections(loop):
 
 
 def _rename_guidance(pairs, guidance):
-    names = set(GUIDANCE_BLOCKS[guidance])
+    names = set(guidance_law(guidance).blocks)
     def ren(sig):
         block, lab = sig.split(".", 1)
         return f"GUIDANCE.{lab}" if block in names else sig
@@ -68,7 +69,7 @@ def test_interface_and_blocks(loops, guidance):
     for name in ("x", "y", "psi", "y_e", "x_e", "beta", "beta_hat", "psi_los", "psi_d", "tau_u", "tau_r",
                  "tau1_hat", "tau3_hat", "tau_w[0]", "tau_w[2]"):  # fmt: skip
         assert name in loop.output_labels, name
-    assert {s.name for s in loop.syslist} == set(COMMON_BLOCKS) | set(GUIDANCE_BLOCKS[guidance])
+    assert {s.name for s in loop.syslist} == set(COMMON_BLOCKS) | set(guidance_law(guidance).blocks)
     # interconnect pushes the union of the blocks' parameters to every block:
     # a key shared by several blocks must carry one value, or one would be
     # silently overridden at simulation time.
@@ -478,7 +479,7 @@ def test_wave_filter_replaces_the_heading_and_rate_readings(guidance):
     pairs = _connections(loop)
     assert ("wave_filter.tau_r", "actuator.tau_r") in pairs
     guidance_y_e = {d for d, s in pairs if s == "track_wave_filter.ye_lf"}
-    assert guidance_y_e == {f"{b}.y_e" for b in GUIDANCE_BLOCKS[guidance]}
+    assert guidance_y_e == {f"{b}.y_e" for b in guidance_law(guidance).blocks}
     assert ("track_wave_filter.y_e", "reference.y_e") in pairs
     assert {"psi_hat", "r_hat", "psi_w_hat", "b_hat", "ye_lf", "ye_w_hat", "crab_hat"} <= set(loop.output_labels)
     n_external = np.asarray(loop.input_map).sum(axis=1)
