@@ -77,6 +77,7 @@ nav:
       - Command line: cli.md
       - Scenario files: scenario_files.md
       - Your own ship: own_ship.md
+      - Your own guidance law: own_law.md
   - The reproduction:
       - Equations: equations.md
       - Waves: waves.md

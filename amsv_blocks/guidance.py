@@ -88,8 +88,8 @@ LOOP_SIGNALS = {
     "actuator": ("tau_u", "tau_r", "tau_r_sat"),
 }
 
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
-_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])?$")
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\[[0-9]+\])?")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -257,7 +257,7 @@ def _check_blocks(law) -> dict:
     made = {}
     for bname, gb in law.blocks.items():
         where = f"blocks[{bname!r}]"
-        if not isinstance(bname, str) or not _IDENT.match(bname) or "[" in bname:
+        if not isinstance(bname, str) or not _IDENT.fullmatch(bname) or "[" in bname:
             _fail(name, "blocks", f"has a bad block name {bname!r} (a Python identifier)")
         if bname in LOOP_SIGNALS:
             _fail(name, where, f"takes the name of a shared block of the loop ({sorted(LOOP_SIGNALS)})")
@@ -335,7 +335,7 @@ def _check_wiring(law, made: dict) -> None:
         field = f"outputs[{i}]"
         if not (isinstance(pair, (tuple, list)) and len(pair) == 2 and isinstance(pair[0], str)):
             _fail(name, field, f"must be a (name, source) pair, got {pair!r}")
-        if not _IDENT.match(pair[0]) or pair[0] in ("psi_los", "beta_hat") or pair[0] in names:
+        if not _IDENT.fullmatch(pair[0]) or pair[0] in ("psi_los", "beta_hat") or pair[0] in names:
             _fail(name, field, f"has a bad or repeated output name {pair[0]!r}")
         names.add(pair[0])
         if _signal(name, field, pair[1])[0] not in made:
@@ -355,7 +355,7 @@ def _check_gains(law) -> None:
         field = f"gains[{i}]"
         if not isinstance(g, Gain):
             _fail(name, field, f"must be a Gain, got {type(g).__name__}")
-        if not isinstance(g.name, str) or not _IDENT.match(g.name) or g.name in seen:
+        if not isinstance(g.name, str) or not _IDENT.fullmatch(g.name) or g.name in seen:
             _fail(name, f"{field}.name", f"must be a new identifier, got {g.name!r}")
         seen.add(g.name)
         lo, hi, x0 = (_number(name, f"{field}.{f}", getattr(g, f)) for f in ("low", "high", "nominal"))
@@ -402,7 +402,7 @@ def check_guidance(law) -> None:
     """
     if not isinstance(law, GuidanceLaw):
         raise ValueError(f"a guidance law must be a GuidanceLaw record, got {type(law).__name__}")
-    if not isinstance(law.name, str) or not _NAME.match(law.name):
+    if not isinstance(law.name, str) or not _NAME.fullmatch(law.name):
         raise ValueError(f"GuidanceLaw name must be letters, digits, '_' or '-' (no '+'), got {law.name!r}")
     name = law.name
     if law.kind not in KINDS:

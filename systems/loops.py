@@ -20,6 +20,10 @@ Each builder composes the same plant and controllers with
   - ``los-true-beta``: the same linear LOS fed the ship's true sideslip
     ``vessel.beta`` (which is then the ``beta_hat`` of the whole loop): an
     oracle, **not realisable**, the bound of what a sideslip estimate gives;
+  - a user's law: any ``GuidanceLaw`` record (``amsv_blocks.guidance``,
+    ``docs/own_law.md``). Each shipped law is such a record, declared
+    beside its blocks; its blocks, connections, ``psi_los`` and
+    ``beta_hat`` sources and extra outputs are all the builder reads of it;
 
 * ``psi_filter`` -- second-order command filter giving ``psi_d`` and its two
   derivatives for (50);

@@ -10,6 +10,10 @@ grid's 50 runs share one compiled kernel). The file records per regime the
 protocol its gains were tuned under: a regime tuned under an earlier
 protocol is carried, marked, until it is tuned again.
 
+One law in one call (``score_law``): a user's law (a ``GuidanceLaw``
+record or a registered name), tuned by the same procedure and scored on the
+same held-out seas, beside the shipped laws at their stored gains.
+
 Held-out runs (``run_heldout``): every tuned law, each regime, the
 held-out seeds: one tracking run each and, under the limits, one capture
 run per start offset; the linear laws' capture variants
@@ -34,7 +38,7 @@ from . import fair_protocol as fp
 from . import fair_scoring as fs
 
 __all__ = ["PROTOCOL_VERSION", "DEFAULT_BUDGET", "GRID_SIZE", "TRAIN_T_S", "protocol", "train_terms",
-           "tune_regimes", "merge_gains", "heldout_cases", "run_heldout"]
+           "tune_regimes", "merge_gains", "heldout_cases", "run_heldout", "score_law", "SCORE_METRICS"]
 
 #: Version of the protocol below (1: Nelder-Mead from a fixed start on the whole run, absolute boxes;
 #: 2: this one on 1800 s training runs, whose laws then lost the path on later turns of held-out seas).
@@ -148,7 +152,7 @@ def tune_regimes(budget: int = DEFAULT_BUDGET, train_seeds: Sequence[int] = fp.T
     train_seeds : sequence of int
         Training seeds.
     regimes, laws : sequence of str
-        What to tune.
+        What to tune (laws by name: ``fair_protocol.LAWS`` or a user's registered ones).
     t_final : float, optional
         Training runs' length (s; tests use a few seconds).
     grid_size : int
@@ -173,9 +177,9 @@ def tune_regimes(budget: int = DEFAULT_BUDGET, train_seeds: Sequence[int] = fp.T
                 laws_out[law] = {"available": False, "reason": reason}
                 continue
             t0 = time.perf_counter()
-            space = fp.GAIN_SPACES[law]
+            space = fp.gain_space(law)
             res = tuning.tune_global(None, space, train_seeds, fp.FAIR_COST, budget, grid_size=grid_size,
-                                     nominal={n: fp.NOMINAL[n] for n in space.names},
+                                     nominal=dict(zip(space.names, space.start)),
                                      terms_fn=functools.partial(train_terms, law, regime, t_final=t_final,
                                                                 threads=threads))
             laws_out[law] = {
@@ -239,7 +243,7 @@ def merge_gains(old: Mapping, new: Mapping) -> dict:
 
 
 def heldout_cases(gains: Mapping, seeds: Sequence[int] = fp.HELDOUT_SEEDS, regimes: Sequence[str] = fp.REGIMES,
-                  capture_variants: bool = True) -> list[dict]:
+                  capture_variants: bool = True, laws: Sequence[str] = fp.LAWS) -> list[dict]:
     """The held-out runs: per regime, tuned variant and seed, the tracking run and the capture runs.
 
     Parameters
@@ -252,6 +256,8 @@ def heldout_cases(gains: Mapping, seeds: Sequence[int] = fp.HELDOUT_SEEDS, regim
         Regimes.
     capture_variants : bool
         Also the ``<law>+capture`` variants (in the regimes with limits).
+    laws : sequence of str
+        The laws, in the table's order (those tuned in ``gains``).
 
     Returns
     -------
@@ -262,7 +268,7 @@ def heldout_cases(gains: Mapping, seeds: Sequence[int] = fp.HELDOUT_SEEDS, regim
     for regime in regimes:
         limits = fp.has_limits(regime)
         entries = gains["regimes"].get(regime, {})
-        tuned = [law for law in fp.LAWS if entries.get(law, {}).get("available")]
+        tuned = [law for law in laws if entries.get(law, {}).get("available")]
         names = fp.variants(tuned) if (capture_variants and limits) else tuned
         for variant in names:
             law, params = fp.variant_params(variant, entries[variant.partition("+")[0]]["gains"])
@@ -322,3 +328,136 @@ def run_heldout(cases: Sequence[Mapping], *, t_final: float | None = None, threa
         if log is not None:
             log(f"{regime} {variant} {kind}: {len(idx)} runs, {wall * len(idx):.0f} s")
     return pd.DataFrame(rows)
+
+
+#: The held-out metrics ``score_law`` summarises: tracking, then capture.
+SCORE_METRICS = {"tracking": ("ye_rms_m", "ye_max_m", "cost", "tau_r_at_limit_frac"),
+                 "capture": ("settling_time_s", "overshoot_pct")}
+
+
+def _score_summary(df) -> dict:
+    """Per variant: tracking means over the seeds, capture means per offset, lost runs."""
+    import numpy as np
+
+    out: dict = {}
+    for variant, rows in df.groupby("variant", sort=False):
+        entry = {"law": str(rows["law"].iloc[0])}
+        for kind, metrics_ in SCORE_METRICS.items():
+            sub = rows[rows["kind"] == kind]
+            if not len(sub):
+                continue
+            lost = sub["lost"].astype(bool)
+            ok = sub[~lost]
+            if kind == "tracking":
+                entry[kind] = {"n": int(len(sub)), "lost": int(lost.sum())} | {
+                    m: float(np.mean(ok[m])) if len(ok) else float("nan") for m in metrics_}
+            else:
+                entry[kind] = {}
+                for off, at in sub.groupby("offset_m", sort=True):
+                    good = at[~at["lost"].astype(bool)]
+                    entry[kind][float(off)] = {"n": int(len(at)), "lost": int(at["lost"].astype(bool).sum())} | {
+                        m: float(np.nanmean(good[m])) if len(good) and np.isfinite(good[m]).any() else float("nan")
+                        for m in metrics_}
+        out[str(variant)] = entry
+    return out
+
+
+def _score_markdown(summary: Mapping, regime: str, n_seeds: int) -> str:
+    lines = [f"Held-out tracking, regime {regime!r}, {n_seeds} seed(s) (means over the runs not lost):", "",
+             "| variant | RMS y_e (m) | max y_e (m) | cost | time at limit | lost |", "|---|---|---|---|---|---|"]
+    for variant, e in summary.items():
+        t = e.get("tracking")
+        if t:
+            lines.append(f"| {variant} | {t['ye_rms_m']:.3g} | {t['ye_max_m']:.3g} | {t['cost']:.4g} | "
+                         f"{100 * t['tau_r_at_limit_frac']:.2g} % | {t['lost']}/{t['n']} |")
+    return "\n".join(lines) + "\n"
+
+
+def score_law(law, regime: str = "feasible", *, against: Sequence[str] = (), budget: int = DEFAULT_BUDGET,
+              grid_size: int = GRID_SIZE, train_seeds: Sequence[int] = fp.TRAIN_SEEDS,
+              heldout_seeds: Sequence[int] = fp.HELDOUT_SEEDS, capture: bool = True, t_final: float | None = None,
+              gains_path=fp.GAINS_FILE, threads: int | None = None, log=None) -> dict:
+    """Tune one law by the fair protocol and score it on the held-out seas, in one call.
+
+    The same procedure as the shipped laws' (``tune_regimes``: the law's
+    record's dimensionless gain space, the log grid, then Nelder-Mead, on
+    the training seeds), then the held-out runs (``heldout_cases``,
+    ``run_heldout``: tracking, and under the limits the capture runs from
+    every offset, with the ``<law>+capture`` variant when the record has a
+    capture option). The laws of ``against`` are scored on the same seas and
+    run length at their stored tuned gains (``fair_protocol.GAINS_FILE``),
+    not re-tuned. A record not yet registered is registered (the runs look
+    the law up by name).
+
+    Parameters
+    ----------
+    law : str or GuidanceLaw
+        The law: a ``GuidanceLaw`` record or a registered name.
+    regime : str
+        A regime of ``fair_protocol.REGIMES``.
+    against : sequence of str
+        Shipped laws to score beside it at their stored gains (e.g. ``fair_protocol.LAWS``).
+    budget, grid_size : int
+        Evaluations of the tuning, the grid's points among them (the protocol's by default).
+    train_seeds, heldout_seeds : sequence of int
+        The seas (the protocol's by default; disjoint).
+    capture : bool
+        Also the capture runs (the regimes with limits only).
+    t_final : float, optional
+        Shorter runs (s; a quick look, tests): training and tracking runs
+        this long, capture runs at most this long. Default the protocol's.
+    gains_path : str or Path
+        The stored gains of ``against``.
+    threads : int, optional
+        Batch threads.
+    log : callable, optional
+        ``log(str)`` progress lines.
+
+    Returns
+    -------
+    dict
+        ``law`` (its name), ``regime``, ``tuned`` (the gains entry, as in
+        the gains file: ``dimensionless``, ``gains``, ``train_cost``...),
+        ``runs`` (the held-out table, ``run_heldout``), ``summary``
+        (variant -> tracking means and lost runs, capture per offset) and
+        ``table`` (the tracking summary in Markdown).
+
+    Raises
+    ------
+    ValueError
+        A bad record (``check_guidance``), an unknown law or regime, a law
+        with no tunable gains, a law of ``against`` without stored gains
+        for the regime, or overlapping seeds.
+    """
+    from amsv_blocks.guidance import GuidanceLaw, guidance_law, guidance_laws, register_law
+
+    if isinstance(law, GuidanceLaw):
+        if law.name not in guidance_laws() or guidance_law(law.name) is not law:
+            register_law(law)
+        name = law.name
+    else:
+        name = guidance_law(law).name
+    reason = fp.law_available(name)
+    if reason:
+        raise ValueError(f"score_law: {reason}")
+    fp.regime_scenario(regime)  # an unknown regime: the protocol's error
+    if not tuning.seeds_disjoint(train_seeds, heldout_seeds):
+        raise ValueError(f"held-out seeds {list(heldout_seeds)} overlap the training seeds {list(train_seeds)}")
+    stored = {}
+    if against:
+        entries = fp.load_gains(gains_path)["regimes"].get(regime, {})
+        for other in against:
+            if not entries.get(other, {}).get("available"):
+                raise ValueError(f"score_law: no stored gains for {other!r} in regime {regime!r} ({gains_path})")
+            stored[other] = entries[other]
+    tuned = tune_regimes(budget, train_seeds, regimes=(regime,), laws=(name,), t_final=t_final, grid_size=grid_size,
+                         threads=threads, log=log)
+    entry = tuned["regimes"][regime][name]
+    gains = {"regimes": {regime: {**stored, name: entry}}}
+    cases = heldout_cases(gains, heldout_seeds, (regime,), capture_variants=capture, laws=(*against, name))
+    if not capture:
+        cases = [c for c in cases if c["kind"] == "tracking"]
+    runs = run_heldout(cases, t_final=t_final, threads=threads, log=log)
+    summary = _score_summary(runs)
+    return {"law": name, "regime": regime, "tuned": entry, "runs": runs, "summary": summary,
+            "table": _score_markdown(summary, regime, len(heldout_seeds))}

@@ -5,12 +5,16 @@ its definitions and nothing that runs; ``.fair_scoring`` runs and scores,
 ``.fair_campaign`` tunes and writes the gains file, ``.fair_comparison``
 is the report stage.
 
-Laws (``LAWS``): ``ft-eso-los`` (the paper's), ``alos``, ``ilos`` (its
-baselines), the ablation ``eso-los`` (the ESO feeding a plain linear LOS) and
-the oracle ``los-true-beta`` (a linear LOS fed the *true* sideslip: an upper
-bound, not realisable). Each linear law (all but ``ft-eso-los``) is also
-scored with its capture option (``capture_params``), as the variant
-``<law>+capture``.
+Laws (``LAWS``): the shipped laws of the registry
+(``amsv_blocks.guidance``), ordered by their ``kind``: ``ft-eso-los`` (the
+paper's), the ablation ``eso-los`` (the ESO feeding a plain linear LOS),
+``alos``, ``ilos`` (the paper's baselines) and the oracle ``los-true-beta``
+(a linear LOS fed the *true* sideslip: an upper bound, not realisable)
+last. Each law with a capture option in its record (``LINEAR_LAWS``: all
+but ``ft-eso-los``) is also scored with it (``capture_params``), as the
+variant ``<law>+capture``. Every function below also takes a user's law
+(a registered name or a ``GuidanceLaw`` record, ``docs/own_law.md``):
+its gains, boxes and scaling are its record's.
 
 Regimes (``REGIMES``): ``paper`` (the paper's path, 3 m/s, no limits, the
 paper's heading loop), ``feasible`` (the thrusters' limits on, 2.25 m/s, 300 m
@@ -30,10 +34,10 @@ capture
     actuator limits only): settling time, overshoot and whether the path
     was lost (left the ``CORRIDOR_M`` corridor or broke constraint (10)).
 
-Gain spaces (``GAIN_SPACES``): every law's free parameters in the
-dimensionless form its theory scales, each box the same range
-``[0.1, 10]`` around the same centre 1 (``block_gains`` maps them to the
-blocks' parameters):
+Gain spaces (``GAIN_SPACES``, ``gain_space``): every law's free parameters
+in the dimensionless form its theory scales (its record's ``gains``), each
+box the same range ``[0.1, 10]`` around the same centre 1 (``block_gains``
+maps them to the blocks' parameters with the record's ``block_gains``):
 
 * ``delta``: the look-ahead over the ship length ``L = 76.2 m``; for the
   finite-time law (34), whose ``Delta`` is in m^0.45, the equivalent linear
@@ -66,23 +70,26 @@ import numpy as np
 
 from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
 from amsv_blocks.analysis import tuning
+from amsv_blocks.guidance import DAMPING, LOOKAHEAD, SHIPPED_LAWS, guidance_law, guidance_laws
 from amsv_blocks.systems.batch import FILTER_CASES
 
 __all__ = [
     "LAWS", "ORACLE", "LINEAR_LAWS", "REGIMES", "FILTERS", "TRAIN_SEEDS", "HELDOUT_SEEDS", "QUICK_SEEDS",
-    "FEASIBLE", "FeasibleChoice", "SHIP_LENGTH_M", "FAIR_COST", "GAIN_SPACES", "BOX", "NOMINAL",
+    "FEASIBLE", "FeasibleChoice", "SHIP_LENGTH_M", "FAIR_COST", "GAIN_SPACES", "BOX", "NOMINAL", "gain_space",
     "TRACK_Y0_M", "TRACK_WARMUP_S", "CAPTURE_OFFSETS_M", "CAPTURE_T_S", "CAPTURE_BAND_MIN_M", "CORRIDOR_M",
     "STRAIGHT_KAPPA", "CAPTURE_FAR_M", "GAINS_FILE", "regime_path", "regime_scenario", "run_scenario_of",
     "has_limits", "law_available", "actuator_model", "heading_of", "block_gains", "capture_params", "variant_params",
     "variants", "load_gains", "write_gains",
 ]
 
-#: Every law compared; the oracle last.
-LAWS = ("ft-eso-los", "eso-los", "alos", "ilos", "los-true-beta")
+#: The order of the laws' kinds in the comparison: the paper's law, the ablations, the baselines, a user's, the oracle.
+_KIND_ORDER = ("paper", "ablation", "baseline", "user", "oracle")
+#: Every law compared: the shipped laws of the registry, by kind (the oracle last).
+LAWS = tuple(sorted(SHIPPED_LAWS, key=lambda law: _KIND_ORDER.index(guidance_law(law).kind)))
 #: Fed the true sideslip: an upper bound, not a realisable law.
-ORACLE = "los-true-beta"
-#: The laws with a constant look-ahead (and so the capture option); their look-ahead key.
-LINEAR_LAWS = {"eso-los": "lin", "alos": "alos", "ilos": "ilos", "los-true-beta": "lin"}
+ORACLE = next(law for law in LAWS if guidance_law(law).kind == "oracle")
+#: The laws with a constant look-ahead and so the capture option: law -> its record's ``Capture`` keys.
+LINEAR_LAWS = {law: guidance_law(law).capture for law in LAWS if guidance_law(law).capture is not None}
 REGIMES = ("paper", "feasible", "feasible-filtered")
 #: Loop options of the filtered regime: the tables' heading + cross-track case (the filters' own defaults).
 FILTERS = dict(FILTER_CASES["heading+track"])
@@ -136,15 +143,38 @@ FEASIBLE = FeasibleChoice()
 #: The cost of every law (analysis.tuning.CostSpec), on the tracking window.
 FAIR_COST = tuning.CostSpec(w=1.0, tau_r_scale=SUPPLY_TAU_R_MAX, w_rate=1.0, w_sat=10.0, t_start=TRACK_WARMUP_S)
 
-#: Every dimensionless parameter's box and the value a flat (unidentified) one is held at.
-BOX = (0.1, 10.0)
-NOMINAL = {"delta": 1.0, "zeta": 1.0 / math.sqrt(2.0)}
-GAIN_SPACES = {
-    law: tuning.GainSpace(names, tuple(BOX[0] for _ in names), tuple(BOX[1] for _ in names),
-                          tuple(NOMINAL[n] for n in names))
-    for law, names in {"ft-eso-los": ("delta", "zeta"), "eso-los": ("delta", "zeta"), "alos": ("delta", "zeta"),
-                       "ilos": ("delta", "zeta"), "los-true-beta": ("delta",)}.items()
-}  # fmt: skip
+#: The shipped laws' dimensionless box (``amsv_blocks.guidance.LOOKAHEAD``, ``DAMPING``) and the value a
+#: flat (unidentified) parameter is held at.
+BOX = (LOOKAHEAD.low, LOOKAHEAD.high)
+NOMINAL = {g.name: g.nominal for g in (LOOKAHEAD, DAMPING)}
+
+
+def gain_space(law) -> tuning.GainSpace:
+    """A law's dimensionless gain space: its record's gains, boxes and nominal values.
+
+    Parameters
+    ----------
+    law : str or GuidanceLaw
+        A registered law's name or a record.
+
+    Returns
+    -------
+    analysis.tuning.GainSpace
+
+    Raises
+    ------
+    ValueError
+        An unknown law, or one with no tunable gains.
+    """
+    rec = guidance_law(law)
+    if not rec.gains:
+        raise ValueError(f"law {rec.name!r} has no tunable gains (its record's gains are empty)")
+    return tuning.GainSpace(tuple(g.name for g in rec.gains), tuple(float(g.low) for g in rec.gains),
+                            tuple(float(g.high) for g in rec.gains), tuple(float(g.nominal) for g in rec.gains))
+
+
+#: Every compared law's gain space.
+GAIN_SPACES = {law: gain_space(law) for law in LAWS}
 
 #: The stored tuned gains.
 GAINS_FILE = pathlib.Path(__file__).resolve().parents[2] / "amsv_blocks" / "data" / "fair_gains.json"
@@ -288,23 +318,25 @@ def run_scenario_of(regime: str, kind: str = "tracking", offset_m: float | None 
     raise ValueError(f"kind must be 'tracking' or 'capture', got {kind!r}")
 
 
-def law_available(law: str) -> str:
-    """Why a law cannot run in this build ("" when it can).
+def law_available(law) -> str:
+    """Why a law cannot be tuned and scored in this build ("" when it can).
 
     Parameters
     ----------
-    law : str
-        A law of ``LAWS``.
+    law : str or GuidanceLaw
+        A law's name (``LAWS``, or a user's registered one) or a record.
 
     Returns
     -------
     str
-        Empty, or the reason.
+        Empty, or the reason: not registered, a bad record, no tunable gains.
     """
-    from amsv_blocks.systems.loops import GUIDANCE_LAWS
-
-    if law not in GUIDANCE_LAWS:
-        return f"no loop {law!r} in systems.loops (laws: {', '.join(GUIDANCE_LAWS)})"
+    try:
+        rec = guidance_law(law)
+    except ValueError as exc:
+        return f"no guidance law {law!r} ({exc}; laws: {', '.join(guidance_laws())})"
+    if not rec.gains:
+        return f"law {rec.name!r} has no tunable gains"
     return ""
 
 
@@ -339,13 +371,16 @@ def heading_of(regime: str) -> str:
 # ----------------------------------------------------------------------------------------------
 
 
-def block_gains(law: str, regime: str, z: Mapping[str, float]) -> dict:
+def block_gains(law, regime: str, z: Mapping[str, float]) -> dict:
     """The blocks' parameters of a point of the law's dimensionless gain space.
+
+    The law's record's ``block_gains(z, U, SHIP_LENGTH_M)`` at the regime's
+    cruise speed ``U``.
 
     Parameters
     ----------
-    law : str
-        A law of ``LAWS``.
+    law : str or GuidanceLaw
+        A law of ``LAWS``, a user's registered one, or a record.
     regime : str
         The regime (its cruise speed ``U`` enters ``zeta``).
     z : Mapping
@@ -361,30 +396,16 @@ def block_gains(law: str, regime: str, z: Mapping[str, float]) -> dict:
     ValueError
         A missing or non-positive parameter, or an unknown law.
     """
-    if law not in GAIN_SPACES:
-        raise ValueError(f"law must be one of {LAWS}, got {law!r}")
-    names = GAIN_SPACES[law].names
+    try:
+        rec = guidance_law(law)
+    except ValueError:
+        raise ValueError(f"law must be one of {guidance_laws()} or a GuidanceLaw record, got {law!r}") from None
+    names = gain_space(rec).names
     for n in names:
         if n not in z or not (math.isfinite(float(z[n])) and float(z[n]) > 0.0):
-            raise ValueError(f"block_gains: {law!r} needs a positive {n!r}, got {z.get(n)!r}")
+            raise ValueError(f"block_gains: {rec.name!r} needs a positive {n!r}, got {z.get(n)!r}")
     u = float(regime_scenario(regime).u_cruise)
-    delta = float(z["delta"]) * SHIP_LENGTH_M
-    zeta = float(z.get("zeta", 1.0))
-    if law == "ft-eso-los":
-        return {"Delta": delta, "lambda2": _lambda1() ** 2 / (4.0 * zeta**2 * u)}
-    if law == "eso-los":
-        return {"Delta_lin": delta, "lambda2": _lambda1() ** 2 / (4.0 * zeta**2 * u)}
-    if law == "alos":
-        return {"Delta_alos": delta, "gamma_alos": 1.0 / (4.0 * zeta**2 * delta**2)}
-    if law == "ilos":
-        return {"Delta_ilos": delta, "sigma_ilos": u / (4.0 * zeta**2)}
-    return {"Delta_lin": delta}
-
-
-def _lambda1() -> float:
-    from amsv_blocks.eso import DEFAULT_PARAMS
-
-    return float(DEFAULT_PARAMS["lambda1"])
+    return dict(rec.block_gains({n: float(z[n]) for n in names}, u, SHIP_LENGTH_M))
 
 
 def capture_params(law: str, gains: Mapping[str, float]) -> dict:
@@ -393,30 +414,32 @@ def capture_params(law: str, gains: Mapping[str, float]) -> dict:
     ``Delta(y_e) = (Delta - Delta_far) exp(-k y_e^2) + Delta_far`` with the
     tuned ``Delta`` on the path, ``Delta_far = max(381 m, Delta)`` (the
     paper's look-ahead, whose approach angle is 4.5 deg at 30 m and 15 deg at
-    100 m) and ``k = 1 / Delta^2`` (the change over one look-ahead).
+    100 m) and ``k = 1 / Delta^2`` (the change over one look-ahead); the
+    keys are the law's record's ``capture``.
 
     Parameters
     ----------
-    law : str
-        A law of ``LINEAR_LAWS``.
+    law : str or GuidanceLaw
+        A law with the option (``LINEAR_LAWS``, or a user's whose record has a ``capture``).
     gains : Mapping
         Its block gains (the look-ahead key).
 
     Returns
     -------
     dict
-        ``Delta_far_<x>``, ``k_<x>``.
+        The far look-ahead and width keys, e.g. ``Delta_far_lin``, ``k_lin``.
 
     Raises
     ------
     ValueError
         A law without the option.
     """
-    if law not in LINEAR_LAWS:
-        raise ValueError(f"the capture option is for the linear laws {tuple(LINEAR_LAWS)}, got {law!r}")
-    x = LINEAR_LAWS[law]
-    delta = float(gains[f"Delta_{x}"])
-    return {f"Delta_far_{x}": max(CAPTURE_FAR_M, delta), f"k_{x}": 1.0 / delta**2}
+    rec = guidance_law(law)
+    if rec.capture is None:
+        raise ValueError(f"the capture option is for the laws with one in their record ({tuple(LINEAR_LAWS)} "
+                         f"shipped), got {rec.name!r}")
+    delta = float(gains[rec.capture.lookahead])
+    return {rec.capture.far: max(CAPTURE_FAR_M, delta), rec.capture.width: 1.0 / delta**2}
 
 
 def variants(laws=LAWS) -> list[str]:
@@ -431,7 +454,7 @@ def variants(laws=LAWS) -> list[str]:
     -------
     list of str
     """
-    return [v for law in laws for v in ((law, f"{law}+capture") if law in LINEAR_LAWS else (law,))]
+    return [v for law in laws for v in ((law, f"{law}+capture") if guidance_law(law).capture else (law,))]
 
 
 def variant_params(variant: str, gains: Mapping[str, float]) -> tuple[str, dict]:

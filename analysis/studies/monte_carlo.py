@@ -3,7 +3,8 @@
 ``python -m amsv_blocks.analysis.studies.monte_carlo --out results/ [--quick] [--seeds 1 2 3 4]``
 
 The paper (and ``analysis.studies.tables``) reports Tables 1-2 from one sea. This
-study reruns the three loops ``"ft-eso-los", "alos", "ilos"`` of
+study reruns the paper's three loops ``"ft-eso-los", "alos", "ilos"`` (``GUIDANCES``: the
+registered laws of kind ``paper`` and ``baseline``) of
 ``systems.scenario.PAPER_SCENARIO`` with the white-noise seed changed
 (``dataclasses.replace(PAPER_SCENARIO, seed=k)``; everything else, the path,
 the initial state, the gains and the windows, stays), two runs at a time in
@@ -45,6 +46,7 @@ import time
 import numpy as np
 
 from amsv_blocks.analysis.studies.report_io import write_stage_files
+from amsv_blocks.guidance import laws_of_kind
 from amsv_blocks.systems.batch import (
     GUIDANCE_LABEL,
     PAPER_TABLES,
@@ -60,6 +62,7 @@ from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenari
 
 __all__ = [
     "GUIDANCES",
+    "PAPER_LAW",
     "METRICS",
     "BETA_METRIC",
     "WEAR_METRICS",
@@ -76,8 +79,10 @@ __all__ = [
     "main",
 ]
 
-#: The three loops, in the tables' order.
-GUIDANCES = ("ft-eso-los", "alos", "ilos")
+#: The paper's three loops (its law and its baselines, ``amsv_blocks.guidance.laws_of_kind``), in the tables' order.
+GUIDANCES = laws_of_kind("paper", "baseline")
+#: The paper's law, the one with the sideslip estimate ``BETA_METRIC`` reports.
+PAPER_LAW = laws_of_kind("paper")[0]
 #: The Table 1-2 metrics (keys of ``systems.batch.loop_metrics``); lower is better for each.
 METRICS = tuple(k for k, _label in TABLE12_KEYS)
 #: The FT loop's sideslip-estimate convergence time (s), aggregated but not ranked.
@@ -172,7 +177,7 @@ def aggregate(per_seed: dict) -> dict:
 
     data = {"seeds": seeds}
     for g in laws:
-        keys = metrics_here + ([BETA_METRIC] if g == "ft-eso-los" and BETA_METRIC in present else []) + wear_here
+        keys = metrics_here + ([BETA_METRIC] if g == PAPER_LAW and BETA_METRIC in present else []) + wear_here
         data[g] = {m: summary_stats([value(s, g, m) for s in seeds]) for m in keys}
     rankings = {m: {s: ranking({g: value(s, g, m) for g in laws}) for s in seeds} for m in metrics_here}
     data["rankings"] = rankings
@@ -272,7 +277,7 @@ def monte_carlo_markdown(data: dict, scenario: Scenario) -> str:
         if g not in data:
             continue
         for m, st in data[g].items():
-            paper = PAPER_TABLES["guidance"][g].get(m, 0.2 if m == BETA_METRIC and g == "ft-eso-los" else None)
+            paper = PAPER_TABLES["guidance"][g].get(m, 0.2 if m == BETA_METRIC and g == PAPER_LAW else None)
             per = ", ".join("not settled" if v is None else fmt(v) for v in st["values"])
             lines.append(
                 f"| {GUIDANCE_LABEL[g]} | {_LABELS[m]} | {_cell(st['mean'])} | {_cell(st['std'], 2)} | "

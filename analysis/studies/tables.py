@@ -18,8 +18,9 @@ cross-track filters (``docs/wave_filter.md``), beside runs 1-3 as "off".
 Two runs at a time in separate processes; each prints its wall time and
 real-time factor. Writes ``tables.md`` (our values beside the paper's),
 ``tables.json`` (keys ``guidance -> {settling_time_s, overshoot_pct,
-ye_max_m, ye_rms_m, xe_max_m, xe_rms_m}`` for ``"ft-eso-los", "alos",
-"ilos"`` and ``mass -> {"5/6", "1", "7/6"} -> {cte_max_m, cte_rms_m}``; a
+ye_max_m, ye_rms_m, xe_max_m, xe_rms_m}`` for the paper's loops
+``PAPER_LAWS``, ``"ft-eso-los", "alos", "ilos"``, and
+``mass -> {"5/6", "1", "7/6"} -> {cte_max_m, cte_rms_m}``; a
 settling time that does not exist inside the transient window is ``null``;
 ``actuators -> {guidance -> law, mass -> key} -> wear metrics`` of
 ``systems.batch.wear_metrics`` over the steady-state window;
@@ -53,6 +54,7 @@ import time
 import numpy as np
 
 from amsv_blocks import metrics
+from amsv_blocks.guidance import laws_of_kind
 from amsv_blocks.systems.batch import (
     FILTER_RUNS,
     GUIDANCE_LABEL,
@@ -72,6 +74,9 @@ from amsv_blocks.systems.batch import (
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario, quick_scenario
 
 __all__ = [
+    "PAPER_LAWS",
+    "TABLE_LAWS",
+    "PAPER_LAW",
     "tables_markdown",
     "make_figures",
     "lookahead_sensitivity",
@@ -80,6 +85,13 @@ __all__ = [
     "make_tables",
     "main",
 ]
+
+#: The paper's three loops, its law first (``amsv_blocks.guidance.laws_of_kind``): the runs' and figures' order.
+PAPER_LAWS = laws_of_kind("paper", "baseline")
+#: The same in the paper's tables' column order: the baselines, then its law.
+TABLE_LAWS = laws_of_kind("baseline") + laws_of_kind("paper")
+#: The paper's law (Table 3's mass runs, the wear table's ratings, Figures 5, 6 and 9).
+PAPER_LAW = laws_of_kind("paper")[0]
 
 def _print(line: str) -> None:
     print(line, flush=True)
@@ -103,7 +115,7 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
         The tables as Markdown.
     """
     sc = scenario
-    win = tables["details"]["ft-eso-los"]["steady_window_s"]
+    win = tables["details"][PAPER_LAW]["steady_window_s"]
     lines = [
         f"Scenario: cruise {sc.u_cruise} m/s, initial y_e = {sc.y_e0_m} m, H1/3 = {sc.hs_m} m, seed {sc.seed}, "
         f"dt = {sc.dt_s} s; FT-LOS Delta = {sc.param_value('Delta')}, ALOS/ILOS Delta = "
@@ -113,15 +125,15 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
         "",
         "**Table 1** (transient) and **Table 2** (steady state): ours / paper",
         "",
-        "| quantity | " + " | ".join(f"{GUIDANCE_LABEL[g]} ours | paper" for g in ("alos", "ilos", "ft-eso-los")) + " |",
+        "| quantity | " + " | ".join(f"{GUIDANCE_LABEL[g]} ours | paper" for g in TABLE_LAWS) + " |",
         "|---|" + "---|---|" * 3,
     ]
     for key, label in TABLE12_KEYS:
         cells = []
-        for g in ("alos", "ilos", "ft-eso-los"):
+        for g in TABLE_LAWS:
             cells += [fmt(tables["guidance"][g][key]), fmt(PAPER_TABLES["guidance"][g][key])]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    tiny = [GUIDANCE_LABEL[g] for g in ("alos", "ilos", "ft-eso-los")
+    tiny = [GUIDANCE_LABEL[g] for g in TABLE_LAWS
             if tables["guidance"][g]["xe_max_m"] < 1e-3]  # fmt: skip
     if tiny:
         lines += ["", f"x_e of {', '.join(tiny)} stays below 1 mm: at that size it is the fixed step's chatter "
@@ -130,7 +142,7 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
         "",
         "Time for beta_hat to come within 0.1 deg of the true sideslip: "
         + ", ".join(f"{GUIDANCE_LABEL[g]} {fmt(tables['details'][g]['beta_within_0p1deg_s'])} s"
-                    for g in ("ft-eso-los", "alos", "ilos"))
+                    for g in PAPER_LAWS)
         + " (paper, FT-ESO: 0.2 s).",
         "",
         "**Table 3** (FT-ESO-LOS, plant mass changed, controllers nominal): cross-track error",
@@ -147,10 +159,10 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
         wear = tables["actuators"]
         lines += ["", "**Thruster wear** over the steady-state window (`systems.batch.wear_metrics`; applied "
                       "`tau_r`, `tau_u`; time at the limit against "
-                      f"{fmt(wear['guidance']['ft-eso-los']['tau_r_max_Nm'], 3)} N m / "
-                      f"{fmt(wear['guidance']['ft-eso-los']['tau_u_max_N'], 3)} N, the supply vessel's ratings "
+                      f"{fmt(wear['guidance'][PAPER_LAW]['tau_r_max_Nm'], 3)} N m / "
+                      f"{fmt(wear['guidance'][PAPER_LAW]['tau_u_max_N'], 3)} N, the supply vessel's ratings "
                       "unless the scenario's limits are on; shares in %):", ""]  # fmt: skip
-        rows = {GUIDANCE_LABEL[g]: wear["guidance"][g] for g in ("alos", "ilos", "ft-eso-los")}
+        rows = {GUIDANCE_LABEL[g]: wear["guidance"][g] for g in TABLE_LAWS}
         rows.update({f"FT-ESO-LOS, plant mass {key} m": wear["mass"][key] for key in MASS_CASES if key != "1"})
         lines.append(wear_markdown(rows, "run").rstrip("\n"))
     if "filters" in tables:
@@ -160,7 +172,7 @@ def tables_markdown(tables: dict, scenario: Scenario, timings: dict | None = Non
                   "| law | filters | y_e max (m) | y_e RMS (m) | settling (s) | "
                   + " | ".join(label.replace("(share)", "(%)") for k, label, _ in WEAR_KEYS if k.startswith("tau_r"))
                   + " |", "|---|---|---|---|---|" + "---|" * sum(k.startswith("tau_r") for k, _l, _s in WEAR_KEYS)]
-        for g in ("ft-eso-los", "alos", "ilos"):
+        for g in PAPER_LAWS:
             for case, by_law in tables["filters"].items():
                 m = by_law.get(g)
                 if m is None:
@@ -198,7 +210,7 @@ def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
 
     out_dir = pathlib.Path(out_dir)
     files = []
-    ft = runs[("ft-eso-los", "1")]
+    ft = runs[(PAPER_LAW, "1")]
     t = ft.t
 
     def save(fig, name):
@@ -247,7 +259,7 @@ def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
     px, py, _, _ = path.evaluate(s)
     fig, ax = plt.subplots(figsize=(9, 6))
     ax.plot(px, py, "k", lw=1.5, label="planned path")
-    for g, style in (("ft-eso-los", "-"), ("alos", "--"), ("ilos", ":")):
+    for g, style in zip(PAPER_LAWS, ("-", "--", ":")):
         r = runs[(g, "1")]
         ax.plot(r["x"], r["y"], style, lw=1.0, label=GUIDANCE_LABEL[g])
     for x, y, *_ in ft.scenario.poses:
@@ -261,7 +273,7 @@ def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
 
     # Figure 8: x_e and y_e.
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for g in ("alos", "ilos", "ft-eso-los"):
+    for g in TABLE_LAWS:
         r = runs[(g, "1")]
         axes[0].plot(r.t, r["x_e"], lw=0.7, label=GUIDANCE_LABEL[g])
         axes[1].plot(r.t, r["y_e"], lw=0.7, label=GUIDANCE_LABEL[g])
@@ -275,7 +287,7 @@ def make_figures(runs: dict, out_dir: pathlib.Path) -> list[str]:
     # Figure 9: mass variation.
     fig, ax = plt.subplots(figsize=(9, 4))
     for key in MASS_CASES:
-        r = runs[("ft-eso-los", key)]
+        r = runs[(PAPER_LAW, key)]
         ax.plot(r.t, r["y_e"], lw=0.7, label=f"plant mass {'m' if key == '1' else key + ' m'}")
     ax.set_ylabel("y_e (m)")
     ax.set_xlabel("t (s)")
@@ -328,7 +340,7 @@ def lookahead_sensitivity(deltas=SENSITIVITY_DELTAS, scenario: Scenario = PAPER_
         est = (abs(base.y_e0_m) ** a - band**a) * d / (a * base.u_cruise)
         t_final = float(min(3000, max(300, 10 * math.ceil(2.5 * est / 10))))
         cases.append((d, est, dataclasses.replace(base.with_params(Delta=float(d)), t_final_s=t_final, steady_start_s=t_final)))
-    results = run_jobs([("ft-eso-los", "1", sc, None) for _d, _e, sc in cases], workers)
+    results = run_jobs([(PAPER_LAW, "1", sc, None) for _d, _e, sc in cases], workers)
     rows = []
     for (d, est, _sc), res in zip(cases, results):
         if isinstance(res, str):
@@ -376,7 +388,8 @@ def baseline_straight(scenario: Scenario = PAPER_SCENARIO, t_final_s: float = 15
                              t_final_s=t_final_s, steady_start_s=t_final_s)  # fmt: skip
     band = metrics.settling_band(sc.y_e0_m, sc.settle_fraction)
     rows = []
-    for g, res in zip(("alos", "ilos"), run_jobs([("alos", "1", sc, None), ("ilos", "1", sc, None)], workers)):
+    baselines = laws_of_kind("baseline")
+    for g, res in zip(baselines, run_jobs([(g, "1", sc, None) for g in baselines], workers)):
         if isinstance(res, str):
             rows.append({"guidance": g, "settling_time_s": None, "overshoot_pct": None, "diverged": res})
             continue
