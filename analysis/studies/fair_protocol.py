@@ -436,8 +436,8 @@ def capture_params(law: str, gains: Mapping[str, float]) -> dict:
     """
     rec = guidance_law(law)
     if rec.capture is None:
-        raise ValueError(f"the capture option is for the laws with one in their record ({tuple(LINEAR_LAWS)} "
-                         f"shipped), got {rec.name!r}")
+        raise ValueError(f"the capture option is for the linear laws {tuple(LINEAR_LAWS)} and the laws whose "
+                         f"record has a capture, got {rec.name!r}")
     delta = float(gains[rec.capture.lookahead])
     return {rec.capture.far: max(CAPTURE_FAR_M, delta), rec.capture.width: 1.0 / delta**2}
 
