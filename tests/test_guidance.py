@@ -116,7 +116,7 @@ def test_unknown_law_lists_the_registered_ones():
         guidance_law("nope")
     from amsv_blocks.systems import quick_scenario
 
-    with pytest.raises(ValueError, match="Scenario.guidance must be one of"):
+    with pytest.raises(ValueError, match="Scenario.guidance = .nope.: must be one of .ft-eso-los."):
         quick_scenario(guidance="nope")
 
 
