@@ -375,9 +375,8 @@ SCENARIO_FIELDS: tuple[Field, ...] = (
     _f("noise_dt_s", 0.1, "sample time of the white-noise inputs, a whole multiple of `dt_s`", "s", low=0.0,
        open_low=True),
     # --- guidance -----------------------------------------------------------------------
-    Field("guidance", "choice", "ft-eso-los", "the guidance law (`run_scenario` uses it when none is named; "
-          "a law of `amsv_blocks.guidance.guidance_laws()`: the shipped ones and any registered)",
-          choices=guidance_laws, table="guidance", key="law"),
+    Field("guidance", "choice", "ft-eso-los", "the guidance law (`run_scenario` uses it when none is named)",
+          choices=guidance_laws, table="guidance", key="law"),  # the registry's: the shipped laws and any registered
     _b("rate_feedforward", False, "feed the path's tangent rate into the heading command filter", table="guidance",
        key="rate_feedforward"),
     Field("heading", "choice", None, "the heading controller (`build_loop(heading=...)`)",
