@@ -379,3 +379,18 @@ def test_user_law_through_the_fair_protocol(registered):
     assert list(runs["variant"]) == ["test-crab"] and list(runs["kind"]) == ["tracking"]
     assert out["summary"]["test-crab"]["tracking"]["n"] == 1
     assert "| test-crab |" in out["table"]
+
+
+def test_user_law_runs_through_run_many(registered):
+    """run_many takes the record or its name: one batch on the compiled kernel, as two runs alone."""
+    from amsv_blocks.systems import RunSpec, quick_scenario, run_many
+
+    sc = quick_scenario(t_final_s=30.0, guidance="test-crab")
+    gains = {"Delta_cr": 60.0, "T_cr": 150.0}
+    specs = [RunSpec(law=CRAB, scenario=sc, overrides=gains, seed=3),
+             RunSpec(law="test-crab", scenario=sc, overrides=gains, seed=4)]
+    batched = run_many(specs)
+    alone = [run_many([s], batch=False)[0] for s in specs]
+    for a, b in zip(batched, alone):
+        np.testing.assert_array_equal(a.signals["y_e"], b.signals["y_e"])
+    assert not np.array_equal(batched[0].signals["y_e"], batched[1].signals["y_e"])  # two seas
