@@ -431,7 +431,9 @@ class Scenario:
             Unknown guidance law, or an override no loop of this scenario
             has (a coupling ``m23`` with the diagonal ``vessel_model``).
         """
-        from .loops import GUIDANCE_LAWS, HEADING_OPTIONS, loop_param_keys
+        from amsv_blocks.guidance import guidance_laws
+
+        from .loops import HEADING_OPTIONS, loop_param_keys
 
         guidance = self.guidance if guidance is None else guidance
         own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter,
@@ -444,7 +446,7 @@ class Scenario:
         every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True, "sensors": True,
                  "position_filter": True, "faults": True}
         reachable = set().union(*(set().union(*loop_param_keys(g, True, heading=h, **every).values())
-                                  for g in GUIDANCE_LAWS for h in HEADING_OPTIONS))  # fmt: skip
+                                  for g in guidance_laws() for h in HEADING_OPTIONS))  # fmt: skip
         stray = sorted(set(dict(self.params)) - reachable)
         if stray:
             raise ValueError(

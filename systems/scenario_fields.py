@@ -28,9 +28,11 @@ import math
 import numbers
 from typing import Any
 
+from amsv_blocks.guidance import guidance_laws
 from amsv_blocks.planning import PAPER_POSES
+
 from .vessel_contract import VESSEL_MODELS
-from .wiring import GUIDANCE_LAWS, HEADING_OPTIONS
+from .wiring import HEADING_OPTIONS
 
 __all__ = ["Field", "SCENARIO_FIELDS", "FIELDS_BY_NAME", "file_fields", "scenario_dataclass", "attributes_doc",
            "markdown_table", "HS_MAX_M", "SENSING_LEVELS"]
@@ -374,7 +376,7 @@ SCENARIO_FIELDS: tuple[Field, ...] = (
        open_low=True),
     # --- guidance -----------------------------------------------------------------------
     Field("guidance", "choice", "ft-eso-los", "the guidance law (`run_scenario` uses it when none is named)",
-          choices=lambda: tuple(GUIDANCE_LAWS), table="guidance", key="law"),
+          choices=guidance_laws, table="guidance", key="law"),  # the registry's: the shipped laws and any registered
     _b("rate_feedforward", False, "feed the path's tangent rate into the heading command filter", table="guidance",
        key="rate_feedforward"),
     Field("heading", "choice", None, "the heading controller (`build_loop(heading=...)`)",
