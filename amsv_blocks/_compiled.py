@@ -137,7 +137,23 @@ def _fingerprint(functions) -> str:
             h.update(Path(path).read_bytes())
         except OSError:
             h.update(b"?")
+    # the functions' own code too: a function without a source file (exec'd, a notebook cell) must not
+    # share a key with another one of the same loop shape
+    for fn in sorted(seen, key=lambda f: (f.__module__ or "", f.__qualname__)):
+        h.update(f"{fn.__module__}.{fn.__qualname__}".encode())
+        _hash_code(h, fn.__code__)
     return h.hexdigest()
+
+
+def _hash_code(h, code) -> None:
+    """Feed ``code``'s bytecode, names and constants (nested code objects too) to the hash ``h``."""
+    h.update(code.co_code)
+    h.update(repr(code.co_names).encode())
+    for c in code.co_consts:
+        if isinstance(c, types.CodeType):
+            _hash_code(h, c)
+        else:
+            h.update(repr(c).encode())
 
 
 # ---------------------------------------------------------------------------

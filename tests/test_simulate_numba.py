@@ -524,3 +524,17 @@ def test_hand_fused_reference_kernel_gives_the_same_trajectory():
     np.testing.assert_array_equal(Yh.T, r.outputs)
     np.testing.assert_array_equal(Xh.T, r.states)
     assert abs(r.outputs["y_e"][-1]) < abs(r.outputs["y_e"][0])  # the 30 m start is being captured
+
+
+def test_kernel_key_sees_code_without_a_source_file():
+    """Two functions exec'd from strings (no source file) with one name and different bodies get different
+    fingerprints; the same body gets the same one (the key stays stable across processes)."""
+    from amsv_blocks._compiled import _fingerprint
+
+    def make(body):
+        ns = {}
+        exec(f"def f(x):\n    return {body}\n", ns)  # noqa: S102
+        return ns["f"]
+
+    assert _fingerprint([make("x + 1.0")]) != _fingerprint([make("x + 2.0")])
+    assert _fingerprint([make("x * 3.0")]) == _fingerprint([make("x * 3.0")])
