@@ -526,9 +526,9 @@ class CompiledLoop:
     """
 
     def __init__(self, sys):
-        from ._evaluator import LoopEvaluator, _subsystems
+        from ._evaluator import LoopEvaluator, leaf_subsystems
 
-        subs = _subsystems(sys)
+        subs = leaf_subsystems(sys)
         for sub in subs:
             if getattr(sub, "spec", None) is None:
                 raise NotCompilable(f"numba backend: block {sub.name!r} is not a factory block")

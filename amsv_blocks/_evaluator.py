@@ -24,7 +24,7 @@ from ._factory import prepared_params
 __all__ = ["LoopEvaluator", "resolve_params", "system_param_keys"]
 
 
-def _subsystems(sys):
+def leaf_subsystems(sys):
     """The blocks of ``sys`` (itself when it is a single block)."""
     return list(sys.syslist) if isinstance(sys, ct.InterconnectedSystem) else [sys]
 
@@ -80,7 +80,7 @@ def system_param_keys(sys) -> list[str]:
         Sorted keys.
     """
     keys = set(sys.params)
-    for sub in _subsystems(sys):
+    for sub in leaf_subsystems(sys):
         keys |= set(sub.params)
         spec = getattr(sub, "spec", None)
         if spec is not None:
@@ -122,7 +122,7 @@ def resolve_params(sys, params: Mapping | None = None) -> list[dict]:
         if unknown:
             raise ValueError(f"simulate: unknown parameter(s) {unknown}; the system's keys are {known}")
     out = []
-    for sub in _subsystems(sys):
+    for sub in leaf_subsystems(sys):
         over = {} if sub is sys else dict(sys.params)
         over.update(params)
         if getattr(sub, "spec", None) is not None:
@@ -155,7 +155,7 @@ class LoopEvaluator:
 
     def __init__(self, sys, params: Mapping | None = None):
         self.sys = sys
-        self.subs = _subsystems(sys)
+        self.subs = leaf_subsystems(sys)
         self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
         nsub = len(self.subs)
         self._fns = [_block_functions(s) for s in self.subs]
@@ -342,7 +342,7 @@ class LoopEvaluator:
         return self._outputs(S, u), self._derivative(t, x, S)
 
 
-def _as_state_vector(sys, X0):
+def as_state_vector(sys, X0):
     if isinstance(X0, Mapping):
         x = np.zeros(sys.nstates)
         for key, val in X0.items():
@@ -360,7 +360,7 @@ def _as_state_vector(sys, X0):
     return x
 
 
-def _as_input_array(sys, U, n):
+def as_input_array(sys, U, n):
     m = sys.ninputs
     if isinstance(U, Mapping):
         arr = np.zeros((m, n))

@@ -43,9 +43,9 @@ import numpy as np
 
 from ._evaluator import (
     LoopEvaluator,
-    _as_input_array,
-    _as_state_vector,
-    _subsystems,
+    as_input_array,
+    as_state_vector,
+    leaf_subsystems,
     resolve_params,
     system_param_keys,
 )
@@ -116,7 +116,7 @@ def _time_grid(T, dt):
 
 
 def _checked_inputs(sys, U, n):
-    Uarr = _as_input_array(sys, 0.0 if U is None else U, n)
+    Uarr = as_input_array(sys, 0.0 if U is None else U, n)
     if not np.all(np.isfinite(Uarr)):
         bad = int(np.argwhere(~np.isfinite(Uarr))[0][0])
         raise ValueError(f"simulate: input {sys.input_labels[bad]!r} has non-finite values")
@@ -138,7 +138,7 @@ def _guards(sys, divergence):
 
 def _not_compilable(sys):
     """Name of the first block the numba backend cannot take, or None."""
-    for sub in _subsystems(sys):
+    for sub in leaf_subsystems(sys):
         if getattr(sub, "spec", None) is None:
             return f"block {sub.name!r} ({type(sub).__name__}) is not a factory block"
     return None
@@ -408,7 +408,7 @@ def simulate(
     T, hs, nsub = _time_grid(T, dt)
     n = T.size
     Uarr = _checked_inputs(sys, U, n)
-    x = _as_state_vector(sys, 0.0 if X0 is None else X0)
+    x = as_state_vector(sys, 0.0 if X0 is None else X0)
     guards = _guards(sys, divergence)
     chosen = _choose_backend(sys, backend, steps=(n - 1) * nsub)
     bar = _progress_bar(progress, n - 1, sys.name)
@@ -594,7 +594,7 @@ def simulate_batch(
     for c in range(n_cases):
         try:
             Uall[c] = _checked_inputs(sys, Us[c], n)
-            X0all[c] = _as_state_vector(sys, 0.0 if Xs[c] is None else Xs[c])
+            X0all[c] = as_state_vector(sys, 0.0 if Xs[c] is None else Xs[c])
             resolved.append(resolve_params(sys, Ps[c]))
         except ValueError as exc:
             raise ValueError(f"simulate_batch: case {c}: {exc}") from None

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .stability import _grid, eso_A0
+from .stability import parameter_grid, eso_A0
 
 __all__ = ["common_lyapunov_check", "cqlf_exists", "max_mu1_ratio", "cqlf_kappa_threshold", "find_common_lyapunov"]
 
@@ -47,8 +47,8 @@ def common_lyapunov_check(E0, lambda1, lambda2, rho1, mu1_range, mu2_range, n: i
     """
     E0 = np.asarray(E0, dtype=float)
     worst, arg = -math.inf, (None, None)
-    for m1 in _grid(float(mu1_range[0]), float(mu1_range[1]), n, log=True):
-        for m2 in _grid(float(mu2_range[0]), float(mu2_range[1]), n):
+    for m1 in parameter_grid(float(mu1_range[0]), float(mu1_range[1]), n, log=True):
+        for m2 in parameter_grid(float(mu2_range[0]), float(mu2_range[1]), n):
             A0 = eso_A0(lambda1, lambda2, rho1, m1, m2)
             w = float(np.linalg.eigvalsh(A0.T @ E0 + E0 @ A0).max())
             if w > worst:

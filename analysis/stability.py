@@ -135,7 +135,7 @@ def mu_range(rho1, e1_abs, speed, n_ang):
     }
 
 
-def _grid(lo, hi, n, log=False):
+def parameter_grid(lo, hi, n, log=False):
     if lo == hi:
         return np.array([lo])
     return np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
@@ -159,8 +159,8 @@ def a0_hurwitz_check(lambda1, lambda2, rho1, mu1_range, mu2_range, n=41):
         ``hurwitz`` (bool), ``max_real_eig`` (worst over the box), the
         ``mu1``/``mu2`` where it occurs, and ``min_damping``.
     """
-    mu1s = _grid(float(mu1_range[0]), float(mu1_range[1]), n, log=True)
-    mu2s = _grid(float(mu2_range[0]), float(mu2_range[1]), n)
+    mu1s = parameter_grid(float(mu1_range[0]), float(mu1_range[1]), n, log=True)
+    mu2s = parameter_grid(float(mu2_range[0]), float(mu2_range[1]), n)
     worst, arg, zmin = -math.inf, (None, None), math.inf
     for m1 in mu1s:
         for m2 in mu2s:

@@ -184,11 +184,11 @@ def check_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, available
         The first problem found, naming the file, the key and the value.
     """
     from amsv_blocks.metrics import MIN_WINDOW_S
-    from amsv_blocks.app.scenario_schema import _Where
+    from amsv_blocks.app.scenario_schema import FileLocation
 
     from amsv_blocks.systems.loops import build_loop
 
-    where = _Where(sf.source)
+    where = FileLocation(sf.source)
     sc = sf.scenario
     try:
         loop = build_loop(sf.guidance, sf.global_path(), sf.loop_params(), **sc.loop_options())

@@ -205,7 +205,7 @@ def _cmd_plan(args) -> int:
 
     sf = load_scenario(args.file)
     out = pathlib.Path(args.out)
-    results._check_target(out)  # refuse a bad --out before planning
+    results.check_target(out)  # refuse a bad --out before planning
     route = plan_route(sf)
     with results.run_folder(out) as stage:
         files = _write_plan(sf, route, stage.path)
@@ -236,7 +236,7 @@ def _cmd_run(args) -> int:
     if args.seed is not None:
         sf = dataclasses.replace(sf, scenario=dataclasses.replace(sf.scenario, seed=args.seed))
     out = pathlib.Path(args.out)
-    results._check_target(out)  # refuse a bad --out before any work
+    results.check_target(out)  # refuse a bad --out before any work
     chk = check_case(sf)  # everything validate checks, before anything is written
     route = chk.route
     digest = scenario_hash(sf)
@@ -269,7 +269,7 @@ def _cmd_run(args) -> int:
             metrics["path_length_m"] = float(route.path.length)
             metrics["real_time_factor"] = float(res.t[-1] / wall) if wall > 0 else None
             end = route_end_time(res, route.path)
-            files += results._write_run_files(res, folder, metrics, args.format).values()
+            files += results.write_run_files(res, folder, metrics, args.format).values()
             bar.update(1)
 
             bar.set_postfix_str("figures")

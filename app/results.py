@@ -372,7 +372,7 @@ def _foreign(folder: pathlib.Path) -> list[str]:
                   if f.is_dir() or not (f.name in RUN_FILES or f.name in listed))
 
 
-def _check_target(out: pathlib.Path) -> None:
+def check_target(out: pathlib.Path) -> None:
     for parent in out.parents:
         if parent.exists() and not parent.is_dir():
             raise RunFolderError(f"{out}: {parent} is a file, not a folder")
@@ -503,7 +503,7 @@ def run_folder(out):
         ``out`` is a file, lies under a file, or holds files that are not a run's.
     """
     out = pathlib.Path(out)
-    _check_target(out)
+    check_target(out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError):
@@ -519,7 +519,7 @@ def run_folder(out):
         yield stage
         if stage.manifest is None:
             stage.finish("ok")
-        _check_target(out)
+        check_target(out)
         if not out.exists():
             os.rename(tmp, out)
         elif _exchange(tmp, out):
@@ -534,7 +534,7 @@ def run_folder(out):
         raise
 
 
-def _write_run_files(result, folder: pathlib.Path, metrics, fmt: str) -> dict:
+def write_run_files(result, folder: pathlib.Path, metrics, fmt: str) -> dict:
     if fmt not in ("parquet", "csv"):
         raise ValueError(f"fmt must be 'parquet' or 'csv', got {fmt!r}")
     desc = run_description(result) if not isinstance(result, RunData) else dict(result.description)
@@ -585,7 +585,7 @@ def write_run(result, out_dir, *, metrics: Mapping | None = None, fmt: str = "pa
         raise ValueError(f"fmt must be 'parquet' or 'csv', got {fmt!r}")
     out = pathlib.Path(out_dir)
     with run_folder(out) as stage:
-        files = _write_run_files(result, stage.path, metrics, fmt)
+        files = write_run_files(result, stage.path, metrics, fmt)
         stage.finish("ok", scenario_hash=scenario_hash)
     return {k: out / v.name for k, v in {**files, "manifest": stage.manifest}.items()}
 

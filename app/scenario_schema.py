@@ -5,7 +5,7 @@ the scenario's own fields come from the one field table
 ``amsv_blocks.systems.scenario_fields.SCENARIO_FIELDS`` (their ``table`` and
 ``key``); the keys of the file alone (the top level's free text, bare
 waypoints and the planner's options, the receiver's figures, the obstacles,
-the replanner's options) are added here. ``_check_value`` checks a value
+the replanner's options) are added here. ``check_value`` checks a value
 against its ``Field`` and raises a ``ScenarioFileError`` naming the file,
 the key and the value; ``doc_rows`` gives the rows of the docs table
 (``docs/scenario_files.md``, ``markdown_table``). ``ScenarioFile`` is the
@@ -93,7 +93,7 @@ _FILE_ONLY: dict[str, tuple[tuple[Field, ...], tuple[Field, ...]]] = {
 
 #: The tables of the file in order.
 TABLES = ("", "route", "ship", "sea", "guidance", "run", "sensors", "faults", "avoidance", "obstacles")
-#: The tables of plain keys (checked by ``_check_table``; ``[guidance]`` also takes block parameters).
+#: The tables of plain keys (checked by ``check_table``; ``[guidance]`` also takes block parameters).
 PLAIN_TABLES = ("route", "ship", "sea", "run", "sensors")
 #: ``[route]`` keys that are ``plan_path`` options, and ``[sensors]`` keys that are receiver parameters.
 PLANNER_KEYS = tuple(f.key for f in _FILE_ONLY["route"][1])
@@ -111,7 +111,7 @@ def _schema() -> dict[str, dict[str, Field]]:
 
 #: Table -> key -> ``Field``. ``guidance`` also takes any block parameter of its loop;
 #: ``faults`` and ``obstacles`` are arrays of tables; ``avoidance`` is filled from the
-#: replanner's ``DEFAULT_PARAMS`` (``_avoidance_keys``).
+#: replanner's ``DEFAULT_PARAMS`` (``avoidance_keys``).
 SCHEMA: dict[str, dict[str, Field]] = _schema()
 
 
@@ -174,12 +174,12 @@ def docs_table() -> str:
     return markdown_table(doc_rows())
 
 
-def check_fault_tables(where: _Where, value: Any) -> tuple:
+def check_fault_tables(where: FileLocation, value: Any) -> tuple:
     """The ``[[faults]]`` array: each ``kind``, ``start``, ``duration`` (s) and the kind's magnitude keys.
 
     Parameters
     ----------
-    where : _Where
+    where : FileLocation
         The file, for messages.
     value : Any
         The parsed array.
@@ -215,7 +215,7 @@ def _builtin_maps() -> tuple[str, ...]:
     return tuple(sorted(BUILTIN_MAPS))
 
 
-def _avoidance_keys() -> dict[str, Field]:
+def avoidance_keys() -> dict[str, Field]:
     """The ``[avoidance]`` keys: the replanner's parameters, radians shown in degrees."""
     from amsv_blocks.avoidance.replan import DEFAULT_PARAMS
 
@@ -230,7 +230,7 @@ def _avoidance_keys() -> dict[str, Field]:
     return keys
 
 
-class _Where:
+class FileLocation:
     """The place of a value in the file, for messages: ``route.toml: [run] dt``."""
 
     def __init__(self, source: str):
@@ -249,7 +249,7 @@ def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _check_value(where: _Where, name: str, v: Any, spec: Field) -> Any:
+def check_value(where: FileLocation, name: str, v: Any, spec: Field) -> Any:
     """Type- and range-check one value against its ``Field``; return it in its Python form (file units)."""
     why = spec.problem(v)
     if why is not None:
@@ -258,35 +258,35 @@ def _check_value(where: _Where, name: str, v: Any, spec: Field) -> Any:
         return float(v)
     if spec.kind in ("points", "poses"):
         row = dataclasses.replace(spec, kind="row")
-        return [_check_value(where, f"{name}[{i}]", r, row) for i, r in enumerate(v)]
+        return [check_value(where, f"{name}[{i}]", r, row) for i, r in enumerate(v)]
     if spec.kind == "row":
         return [float(c) for c in v]
     return v
 
 
-def _check_table(where: _Where, table: str, values: Mapping, keys: Mapping[str, Field]) -> dict:
+def check_table(where: FileLocation, table: str, values: Mapping, keys: Mapping[str, Field]) -> dict:
     out = {}
     for key, value in values.items():
         spec = keys.get(key)
         if spec is None:
             valid = ", ".join(keys) or "none"
             raise where.error(f"[{table}] {key}", value, f"unknown key; [{table}] keys are {valid}")
-        out[key] = _check_value(where, f"[{table}] {key}", value, spec)
+        out[key] = check_value(where, f"[{table}] {key}", value, spec)
     return out
 
 
-def _check_guidance(where: _Where, values: Mapping) -> tuple[str, dict]:
+def check_guidance_name(where: FileLocation, values: Mapping) -> tuple[str, dict]:
     """``law``, ``rate_feedforward``, ``heading`` and the block gains of that law's loop (either heading loop's)."""
     from amsv_blocks.systems.loops import HEADING_OPTIONS, loop_param_keys
 
     fixed = SCHEMA["guidance"]
-    law = _check_value(where, "[guidance] law", values.get("law", fixed["law"].default), fixed["law"])
+    law = check_value(where, "[guidance] law", values.get("law", fixed["law"].default), fixed["law"])
     known = set().union(*(set().union(*loop_param_keys(law, True, heading=h).values()) for h in HEADING_OPTIONS))
     gains = {}
     for key, value in values.items():
         if key in fixed:
             if key != "law":
-                gains[key] = _check_value(where, f"[guidance] {key}", value, fixed[key])
+                gains[key] = check_value(where, f"[guidance] {key}", value, fixed[key])
             continue
         if key in _SET_ELSEWHERE:
             raise where.error(f"[guidance] {key}", value, f"is set by {_SET_ELSEWHERE[key]}, not in [guidance]")
@@ -305,7 +305,7 @@ def _check_guidance(where: _Where, values: Mapping) -> tuple[str, dict]:
 _SET_ELSEWHERE = {f.block_key: file_key(f.name) for f in SCENARIO_FIELDS if f.block_key}
 
 
-def _check_obstacle(where: _Where, i: int, ob: Mapping) -> dict:
+def check_obstacle(where: FileLocation, i: int, ob: Mapping) -> dict:
     name = f"[[obstacles]] #{i + 1}"
     shapes = [k for k in ("circle", "polygon", "map", "image") if k in ob]
     if len(shapes) != 1:
@@ -317,7 +317,7 @@ def _check_obstacle(where: _Where, i: int, ob: Mapping) -> dict:
         if spec is None:
             raise where.error(f"{name} {key}", value,
                               f"unknown key; obstacle keys are {', '.join(SCHEMA['obstacles'])}")
-        out[key] = _check_value(where, f"{name} {key}", value, spec)
+        out[key] = check_value(where, f"{name} {key}", value, spec)
     kind = shapes[0]
     extra = {"resolution", "origin"} & set(out)
     if kind != "image" and extra:

@@ -27,13 +27,13 @@ from amsv_blocks.app.scenario_schema import (
     SCHEMA,
     ScenarioFile,
     ScenarioFileError,
-    _avoidance_keys,
-    _check_guidance,
-    _check_obstacle,
-    _check_table,
+    avoidance_keys,
+    check_guidance_name,
+    check_obstacle,
+    check_table,
     check_fault_tables,
-    _check_value,
-    _Where,
+    check_value,
+    FileLocation,
     file_key,
 )
 from amsv_blocks.systems.scenario_fields import FIELDS_BY_NAME, file_fields
@@ -91,7 +91,7 @@ def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str 
     ScenarioFileError
         A bad table, key or value; the message names the file, the key and the value.
     """
-    where = _Where(source)
+    where = FileLocation(source)
     if isinstance(data, str):
         try:
             doc = tomllib.loads(data)
@@ -106,7 +106,7 @@ def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str 
     top = {}
     for key, value in doc.items():
         if key in SCHEMA[""]:
-            top[key] = _check_value(where, key, value, SCHEMA[""][key])
+            top[key] = check_value(where, key, value, SCHEMA[""][key])
         elif key not in SCHEMA:
             raise where.error(key, value if not isinstance(value, dict) else "{...}",
                               f"unknown table or key; tables are {', '.join(tables)}, keys name, description")
@@ -120,11 +120,11 @@ def parse_scenario(data: str | Mapping, source: str = "<string>", base_dir: str 
 
     section = {}
     for table in PLAIN_TABLES:
-        section[table] = _check_table(where, table, doc.get(table, {}), SCHEMA[table])
-    section["avoidance"] = _check_table(where, "avoidance", doc.get("avoidance", {}), _avoidance_keys())
+        section[table] = check_table(where, table, doc.get(table, {}), SCHEMA[table])
+    section["avoidance"] = check_table(where, "avoidance", doc.get("avoidance", {}), avoidance_keys())
     section["faults"] = check_fault_tables(where, doc.get("faults", []))
-    guidance, gains = _check_guidance(where, doc.get("guidance", {}))
-    obstacles = tuple(_check_obstacle(where, i, ob) for i, ob in enumerate(doc.get("obstacles", [])))
+    guidance, gains = check_guidance_name(where, doc.get("guidance", {}))
+    obstacles = tuple(check_obstacle(where, i, ob) for i, ob in enumerate(doc.get("obstacles", [])))
     if len(obstacles) > 1 and any("map" in o or "image" in o for o in obstacles):
         raise where.error("obstacles", "[...]", "a map or image cannot be combined with other obstacles")
 
@@ -194,7 +194,7 @@ def _assemble(where, top, section, guidance, gains, obstacles, source, base_dir)
     )
 
 
-def _make_scenario(where: _Where, fields: dict, gains: dict):
+def _make_scenario(where: FileLocation, fields: dict, gains: dict):
     """The Scenario of the paper with the file's fields and gains (``params``) replaced."""
     import re
 

@@ -89,13 +89,13 @@ import numpy as np
 from amsv_blocks.guidance import GuidanceBlock, guidance_law
 from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
 
-from .vessel_contract import VESSEL_INPUTS, VESSEL_MODELS, VESSEL_OUTPUTS, _loop_vessel, check_vessel
+from .vessel_contract import VESSEL_INPUTS, VESSEL_MODELS, VESSEL_OUTPUTS, loop_vessel, check_vessel
 from .wiring import (
-    _NAV_SIGNALS,
-    _POSITION_CONNECTIONS,
-    _POSITION_SIGNALS,
-    _SENSOR_CONNECTIONS,
-    _WAVE_FILTER_SIGNALS,
+    NAV_SIGNALS,
+    POSITION_CONNECTIONS,
+    POSITION_SIGNALS,
+    SENSOR_CONNECTIONS,
+    WAVE_FILTER_SIGNALS,
     COMMON_BLOCKS,
     COMMON_OUTPUTS,
     EXTERNAL_INPUTS,
@@ -111,8 +111,8 @@ from .wiring import (
     SENSOR_OUTPUTS,
     SENSOR_INPUTS,
     WAVE_FILTER_BLOCKS,
-    _common_connections,
-    _loop_blocks,
+    common_connections,
+    loop_blocks,
     library_param_keys,
     loop_param_keys,
 )
@@ -176,14 +176,14 @@ def _sensor_wiring(pairs, external, position_filter: bool):
         whose source changes (``x_e``, ``y_e``: the true errors).
     """
     raw = {("nav.psi_m", "vessel.psi"), ("nav.r_m", "vessel.r")}
-    pairs = [pair for pair in pairs if pair not in raw] + list(_SENSOR_CONNECTIONS)
+    pairs = [pair for pair in pairs if pair not in raw] + list(SENSOR_CONNECTIONS)
     moved = {"n_psi": ["compass.n_psi"], "n_r": ["gyro.n_r"]}
     external = [(n, moved.get(n, dests)) for n, dests in external]
     external += [(n, [dest]) for n, dest in SENSOR_BLOCK_INPUTS]
     extra = list(SENSOR_OUTPUTS)
     output_map = {}
     if position_filter:
-        pairs = [(d, _POSITION_SIGNALS.get(s, s)) for d, s in pairs] + list(_POSITION_CONNECTIONS)
+        pairs = [(d, POSITION_SIGNALS.get(s, s)) for d, s in pairs] + list(POSITION_CONNECTIONS)
         external += [(n, [dest]) for n, dest in GNSS_INPUTS]
         extra += POSITION_OUTPUTS + [("x_e_nav", "reference.x_e"), ("y_e_nav", "reference.y_e")]
         output_map = {"x_e": "track_error.x_e", "y_e": "track_error.y_e"}
@@ -476,9 +476,9 @@ def build_loop(
     per_block = _dispatch(law, params, navigation, vessel, **filters)
     per_block["actuator"] = actuator_params(per_block["actuator"], bool(actuator_limits))
     syslist = []
-    for block, spec in _loop_blocks(law, navigation, **filters).items():
+    for block, spec in loop_blocks(law, navigation, **filters).items():
         if block == "vessel":
-            syslist.append(_loop_vessel(vessel, per_block[block]))
+            syslist.append(loop_vessel(vessel, per_block[block]))
             continue
         if isinstance(spec, GuidanceBlock):  # the law's own
             syslist.append(spec.factory(params=per_block[block] or None, name=block, **spec.options))
@@ -492,7 +492,7 @@ def build_loop(
             syslist.append(make(params=per_block[block] or None, name=block))
     _check_shared_values(syslist)
 
-    pairs = list(law.connections) + _common_connections(law.beta_hat, law.psi_los)
+    pairs = list(law.connections) + common_connections(law.beta_hat, law.psi_los)
     if rate_feedforward:
         pairs.append(("psi_filter.psi_rate_ff", "reference.gamma_p_dot"))
     extra_outputs = []
@@ -510,7 +510,7 @@ def build_loop(
         # Who measures psi and r: every block reading the vessel's psi or r.
         readers = {meas: [d for d, s in pairs if s == meas] for _n, meas in SENSOR_INPUTS}
     if wave_filter:
-        pairs = [(d, _WAVE_FILTER_SIGNALS.get(s, s)) for d, s in pairs]
+        pairs = [(d, WAVE_FILTER_SIGNALS.get(s, s)) for d, s in pairs]
         pairs += [("wave_filter.psi_m", "vessel.psi"), ("wave_filter.tau_r", "actuator.tau_r"),
                   ("wave_filter.U", "vessel.U"), ("wave_filter.beta_hat", law.beta_hat)]  # fmt: skip
         if sensor_noise:
@@ -518,9 +518,9 @@ def build_loop(
             external.append(("n_psi", ["wave_filter.psi_m"]))
         extra_outputs += [(n, f"wave_filter.{n}") for n in ("psi_hat", "r_hat", "psi_w_hat", "b_hat")]
     elif navigation:
-        pairs = [(d, _NAV_SIGNALS[s][1] if s in _NAV_SIGNALS else s) for d, s in pairs]
-        pairs += [(nav_in, meas) for meas, (nav_in, _out) in _NAV_SIGNALS.items()]
-        external += [(n, [_NAV_SIGNALS[meas][0]]) for n, meas in SENSOR_INPUTS]
+        pairs = [(d, NAV_SIGNALS[s][1] if s in NAV_SIGNALS else s) for d, s in pairs]
+        pairs += [(nav_in, meas) for meas, (nav_in, _out) in NAV_SIGNALS.items()]
+        external += [(n, [NAV_SIGNALS[meas][0]]) for n, meas in SENSOR_INPUTS]
         extra_outputs += [("psi_hat", "nav.psi_hat"), ("r_hat", "nav.r_hat")]
     elif sensor_noise:
         external += [(n, readers[meas]) for n, meas in SENSOR_INPUTS]

@@ -31,7 +31,7 @@ VESSEL_INPUTS = ("tau_u", "tau_r", "tau_d[0]", "tau_d[1]", "tau_d[2]")
 VESSEL_OUTPUTS = ("x", "y", "psi", "u", "v", "r", "U", "beta")
 
 
-def _vessel_model(model: str) -> tuple[str, str]:
+def contract_vessel_model(model: str) -> tuple[str, str]:
     if model not in VESSEL_MODELS:
         raise ValueError(f"vessel model must be one of {tuple(VESSEL_MODELS)} or a block, got {model!r}")
     module, factory = VESSEL_MODELS[model]
@@ -76,10 +76,10 @@ def check_vessel(vessel) -> None:
         )
 
 
-def _loop_vessel(vessel, overrides: dict):
+def loop_vessel(vessel, overrides: dict):
     """The loop's vessel, named ``vessel``, with its parameter overrides."""
     if vessel is None or isinstance(vessel, str):
-        module, factory = _vessel_model(vessel or "supply")
+        module, factory = contract_vessel_model(vessel or "supply")
         return getattr(importlib.import_module(module), factory)(params=overrides or None, name="vessel")
     check_vessel(vessel)
     own = vessel.copy(name="vessel")

@@ -12,7 +12,7 @@ The tables below are the one description of a loop's structure that
   registered name of ``guidance_laws()`` or a record);
 * the connections, ``(destination, source)`` pairs: the law's own (its
   record's ``connections``), then those of the shared blocks
-  (``_common_connections``), with the law's ``psi_los`` and ``beta_hat``
+  (``common_connections``), with the law's ``psi_los`` and ``beta_hat``
   source;
 * the loop's external inputs (``EXTERNAL_INPUTS``, plus
   ``SENSOR_INPUTS`` with sensor noise or the navigation filter) and
@@ -35,7 +35,7 @@ import importlib.util
 
 from amsv_blocks.guidance import SHIPPED_LAWS, GuidanceBlock, guidance_law, guidance_laws
 
-from .vessel_contract import VESSEL_MODELS, _vessel_model
+from .vessel_contract import VESSEL_MODELS, contract_vessel_model
 
 __all__ = [
     "GUIDANCE_LAWS",
@@ -101,7 +101,7 @@ NAV_BLOCK = {"nav": ("amsv_blocks.navigation", "nav_filter_block")}
 SENSOR_INPUTS = [("n_psi", "vessel.psi"), ("n_r", "vessel.r")]
 
 #: Measured vessel signal -> the navigation filter's input and output.
-_NAV_SIGNALS = {"vessel.psi": ("nav.psi_m", "nav.psi_hat"), "vessel.r": ("nav.r_m", "nav.r_hat")}
+NAV_SIGNALS = {"vessel.psi": ("nav.psi_m", "nav.psi_hat"), "vessel.r": ("nav.r_m", "nav.r_hat")}
 
 #: The sensor blocks of ``sensors=True`` (compass and rate gyro feeding ``nav``).
 SENSOR_BLOCKS = {
@@ -140,17 +140,17 @@ GNSS_INPUTS = [("t_fix", "gnss.t_fix"), ("n_x", "gnss.n_x"), ("n_y", "gnss.n_y")
 #: Vessel signal -> what its readers read with the position filter. The speed
 #: ``U`` stays the vessel's (a speed log): read through the filter's 5 s lag
 #: the surge controller and the FGO ring (surge 0.4-3.4 m/s every 50 s).
-_POSITION_SIGNALS = {"vessel.x": "pf.x_hat", "vessel.y": "pf.y_hat"}
+POSITION_SIGNALS = {"vessel.x": "pf.x_hat", "vessel.y": "pf.y_hat"}
 
 #: The sensor and position blocks' own connections (destination, source).
-_SENSOR_CONNECTIONS = [
+SENSOR_CONNECTIONS = [
     ("compass.psi", "vessel.psi"),
     ("compass.r", "vessel.r"),
     ("gyro.r", "vessel.r"),
     ("nav.psi_m", "compass.psi_m"),
     ("nav.r_m", "gyro.r_m"),
 ]
-_POSITION_CONNECTIONS = [
+POSITION_CONNECTIONS = [
     ("gnss.x", "vessel.x"),
     ("gnss.y", "vessel.y"),
     ("gnss.psi", "vessel.psi"),
@@ -183,7 +183,7 @@ WAVE_FILTER_BLOCKS = {
 }
 
 #: Vessel signal -> what its readers read with the heading wave filter.
-_WAVE_FILTER_SIGNALS = {"vessel.psi": "wave_filter.psi_hat", "vessel.r": "wave_filter.r_hat"}
+WAVE_FILTER_SIGNALS = {"vessel.psi": "wave_filter.psi_hat", "vessel.r": "wave_filter.r_hat"}
 
 #: Outputs of every loop: (name, source). ``outlist`` and the output names
 #: are both built from this one list (``beta_hat``/``psi_los`` added per law).
@@ -220,7 +220,7 @@ COMMON_OUTPUTS = [
     ("tau_w[2]", "waves.tau_w[2]"),
 ]
 
-def _common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, str]]:
+def common_connections(beta_hat_src: str, psi_los_src: str) -> list[tuple[str, str]]:
     """(destination, source) pairs of the blocks every loop shares."""
     return [
         # reference: vessel pose and speed, the sideslip estimate for (35)
@@ -271,7 +271,7 @@ def _module_keys(module: str) -> dict:
 def _vessel_keys(vessel) -> dict:
     """Parameter keys (with their values) of the loop's vessel: a model name or a block."""
     if vessel is None or isinstance(vessel, str):
-        return _module_keys(_vessel_model(vessel or "supply")[0])
+        return _module_keys(contract_vessel_model(vessel or "supply")[0])
     return dict(getattr(vessel, "params", None) or {})
 
 
@@ -316,7 +316,7 @@ def _check_heading(heading: str) -> str:
     return heading
 
 
-def _loop_blocks(law, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False,
+def loop_blocks(law, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False,
                  sensors: bool = False, position_filter: bool = False, faults: bool = False,
                  heading: str = "paper") -> dict:
     """Block name -> (module, factory), or the law's ``GuidanceBlock``, of one loop; the law's blocks first."""
@@ -381,7 +381,7 @@ def loop_param_keys(
         law's block named as a block of the loop.
     """
     keys = {}
-    blocks = _loop_blocks(guidance, navigation, wave_filter, track_filter, sensors, position_filter, faults, heading)
+    blocks = loop_blocks(guidance, navigation, wave_filter, track_filter, sensors, position_filter, faults, heading)
     for name, spec in blocks.items():
         if name == "vessel":
             keys[name] = set(_vessel_keys(vessel))

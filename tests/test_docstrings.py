@@ -45,7 +45,7 @@ def public_modules() -> list[str]:
 
     names = []
     roots = [("amsv_blocks", amsv_blocks.__path__)]
-    for sub in ("systems", "analysis"):
+    for sub in ("systems", "analysis", "app"):
         roots.append((f"amsv_blocks.{sub}", importlib.import_module(f"amsv_blocks.{sub}").__path__))
     for prefix, path in roots:
         names.append(prefix)

@@ -344,7 +344,7 @@ def test_the_docs_key_table_is_the_field_table():
 def test_shipped_files_hold_only_keys_of_the_table_within_their_ranges():
     import tomllib
 
-    from amsv_blocks.app.scenario_schema import SCHEMA, _avoidance_keys
+    from amsv_blocks.app.scenario_schema import SCHEMA, avoidance_keys
     from amsv_blocks.systems.loops import library_param_keys
     from amsv_blocks.systems.scenario_fields import FIELDS_BY_NAME
 
@@ -355,7 +355,7 @@ def test_shipped_files_hold_only_keys_of_the_table_within_their_ranges():
             if not isinstance(values, dict):  # top-level free text, arrays of tables
                 assert table in SCHEMA[""] or table in ("obstacles", "faults"), (name, table)
                 continue
-            keys = _avoidance_keys() if table == "avoidance" else SCHEMA[table]
+            keys = avoidance_keys() if table == "avoidance" else SCHEMA[table]
             for key, value in values.items():
                 if table == "guidance" and key not in keys:
                     assert key in gains, (name, key)

@@ -511,15 +511,15 @@ def test_hand_fused_reference_kernel_gives_the_same_trajectory():
     from amsv_blocks.systems.loops import build_loop
     from amsv_blocks.systems.start import input_signals, scenario_initial_state
     from amsv_blocks.systems.scenario import PAPER_SCENARIO as sc
-    from amsv_blocks.simulate import _as_input_array, _as_state_vector
+    from amsv_blocks.simulate import as_input_array, as_state_vector
     from benchmarks.hand_fused import hand_fused
 
     loop = build_loop("ft-eso-los", sc.path(), sc.block_params("ft-eso-los"), **sc.loop_options())
     Ts = np.arange(0.0, 30.0 + 0.5 * sc.dt_s, sc.dt_s)
-    Us = _as_input_array(loop, input_signals(sc, Ts, sc.seed), Ts.size)
+    Us = as_input_array(loop, input_signals(sc, Ts, sc.seed), Ts.size)
     X0p = scenario_initial_state(loop, sc)
     r = simulate(loop, Ts, Us, X0p, backend="numba")
-    Xh, Yh, stop = hand_fused(loop, Ts, Us, _as_state_vector(loop, X0p))
+    Xh, Yh, stop = hand_fused(loop, Ts, Us, as_state_vector(loop, X0p))
     assert stop == -1
     np.testing.assert_array_equal(Yh.T, r.outputs)
     np.testing.assert_array_equal(Xh.T, r.states)

@@ -240,6 +240,13 @@ def compare_tables(coarse: dict, fine: dict) -> list[dict]:
     return rows
 
 
+def _score_job(job: tuple) -> dict:
+    """``fair_scoring.score_run(*job)``: one fair-comparison run (a module-level worker: it pickles)."""
+    from .fair_scoring import score_run
+
+    return score_run(*job)
+
+
 def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int | None = None,
               gains_path=None) -> dict:
     """The fair comparison's held-out rows at one step, with the stored tuned gains.
@@ -263,17 +270,15 @@ def fair_rows(step: float, quick: bool = False, seeds=FAIR_SEEDS, workers: int |
         ``"<law> <regime> seed <s>" -> fair_scoring.score_run`` row, for
         every available law and regime of the gains file.
     """
-    import concurrent.futures as cf
+    from amsv_blocks.systems.executor import map_ordered
 
     from . import fair_protocol as fp
-    from .fair_scoring import score_run
 
     gains = fp.load_gains(fp.GAINS_FILE if gains_path is None else gains_path)
     jobs = [(law, regime, int(seed), entry["gains"], 150.0 if quick else None, step)
             for regime in fp.REGIMES for law, entry in gains["regimes"].get(regime, {}).items()
             if entry.get("available") for seed in seeds]  # fmt: skip
-    with cf.ProcessPoolExecutor(max_workers=workers or 2) as pool:
-        rows = list(pool.map(score_run, *zip(*jobs)))
+    rows = map_ordered(_score_job, jobs, executor="processes", workers=workers or 2)
     return {f"{law} {regime} seed {seed}": row for (law, regime, seed, *_r), row in zip(jobs, rows)}
 
 
