@@ -313,8 +313,12 @@ def run_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, seed: int |
         The case.
     route : PlannedRoute, optional
         From ``plan_route`` (planned here if not given).
-    seed, vessel, params
-        As ``case_spec``.
+    seed : int, optional
+        Noise seed instead of the file's (as ``case_spec``).
+    vessel : control.InputOutputSystem, optional
+        A ship of your own (as ``case_spec``).
+    params : dict, optional
+        Further block-parameter overrides (as ``case_spec``).
     progress : bool
         Show a progress bar over the simulated time (``simulate``'s own:
         the same run, bit for bit).
