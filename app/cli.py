@@ -36,11 +36,13 @@ No traceback unless ``--debug``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import functools
 import importlib
 import json
 import math
+import os
 import pathlib
 import signal
 import sys
@@ -51,7 +53,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["main", "build_parser", "parse_seeds", "path_summary", "campaign_run", "EXIT_CODES", "RunFailed"]
+__all__ = ["main", "entry", "build_parser", "parse_seeds", "path_summary", "campaign_run", "EXIT_CODES", "RunFailed"]
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -162,6 +164,52 @@ def _one_line(text) -> str:
     return " ".join(str(text).split())
 
 
+class _Phases:
+    """Wall and CPU time of a command's phases, for its manifest (``phases``) and ``--timings``.
+
+    ``startup`` is what the process spent before the command began (the
+    interpreter, the command line's own imports); each ``with phases("name")``
+    block adds its wall time (``time.perf_counter``) and the process's CPU
+    time (``time.process_time``, every thread) to ``name``.
+    """
+
+    def __init__(self):
+        self.times: dict[str, dict[str, float]] = {}
+        self._t0, self._c0 = time.perf_counter(), time.process_time()
+        started = _process_age_s()
+        if started is not None:
+            self.times["startup"] = {"wall_s": started, "cpu_s": self._c0}
+
+    @contextlib.contextmanager
+    def __call__(self, name: str):
+        w, c = time.perf_counter(), time.process_time()
+        try:
+            yield
+        finally:
+            row = self.times.setdefault(name, {"wall_s": 0.0, "cpu_s": 0.0})
+            row["wall_s"] += time.perf_counter() - w
+            row["cpu_s"] += time.process_time() - c
+
+    def record(self) -> dict:
+        """The phases and the whole command so far (``total``), in seconds."""
+        total_wall = time.perf_counter() - self._t0 + self.times.get("startup", {}).get("wall_s", 0.0)
+        rows = {k: dict(v) for k, v in self.times.items()}
+        rows["total"] = {"wall_s": total_wall, "cpu_s": time.process_time()}
+        return rows
+
+
+def _process_age_s() -> float | None:
+    """Wall seconds since this process started (Linux ``/proc``; ``None`` elsewhere)."""
+    try:
+        with open("/proc/self/stat") as f:
+            start_ticks = float(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as f:
+            uptime = float(f.read().split()[0])
+        return max(uptime - start_ticks / os.sysconf("SC_CLK_TCK"), 0.0)
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+
+
 def _cmd_validate(args) -> int:
     from amsv_blocks.app.scenario_file import check_case, load_scenario
 
@@ -177,12 +225,13 @@ def _cmd_validate(args) -> int:
 def _write_plan(sf, route, out: pathlib.Path) -> list[pathlib.Path]:
     import matplotlib.pyplot as plt
 
-    from amsv_blocks.app.plotting import plot_obstacles
+    from amsv_blocks.app.plotting import fixed_margins, plot_obstacles
 
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "path.json"]
     files[0].write_text(json.dumps(path_summary(route), indent=1) + "\n")
-    fig, ax = plt.subplots(figsize=(10, 6.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=(10, 6.2))
+    fixed_margins(fig)
     plot_obstacles(ax, route.field, route.d_safe)
     if route.path is not route.global_path:
         _, gx, gy, _, _ = route.global_path.sample(2.0)
@@ -215,47 +264,56 @@ def _cmd_plan(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    import matplotlib.pyplot as plt
-    from tqdm.auto import tqdm
+    phases = _Phases()
+    with phases("imports"):
+        import matplotlib.pyplot as plt
+        from tqdm.auto import tqdm
 
-    from amsv_blocks.app import results
-    from amsv_blocks.app.plotting import plot_time_series, plot_track
-    from amsv_blocks.app.scenario_file import (
-        actuator_limits,
-        check_case,
-        dump_scenario,
-        load_scenario,
-        run_case,
-        scenario_hash,
-    )
-    from amsv_blocks.simulate import SimulationDiverged
-    from amsv_blocks.app.case import route_end_time
+        from amsv_blocks.app import results
+        from amsv_blocks.app.plotting import plot_time_series, plot_track
+        from amsv_blocks.app.scenario_file import (
+            actuator_limits,
+            check_case,
+            dump_scenario,
+            load_scenario,
+            run_case,
+            scenario_hash,
+        )
+        from amsv_blocks.simulate import SimulationDiverged
+        from amsv_blocks.app.case import route_end_time
 
-    sf = load_scenario(args.file)
-    if args.seed is not None:
-        sf = dataclasses.replace(sf, scenario=dataclasses.replace(sf.scenario, seed=args.seed))
-    out = pathlib.Path(args.out)
-    results._check_target(out)  # refuse a bad --out before any work
-    chk = check_case(sf)  # everything validate checks, before anything is written
-    route = chk.route
-    digest = scenario_hash(sf)
+    with phases("plan"):
+        sf = load_scenario(args.file)
+        if args.seed is not None:
+            sf = dataclasses.replace(sf, scenario=dataclasses.replace(sf.scenario, seed=args.seed))
+        out = pathlib.Path(args.out)
+        results._check_target(out)  # refuse a bad --out before any work
+        chk = check_case(sf)  # everything validate checks, before anything is written
+        route = chk.route
+        digest = scenario_hash(sf)
     stages = ["plan", "simulate", "results", "figures"] + (["animation"] if args.animate else [])
     bar = tqdm(total=len(stages), desc="amsv run", unit="stage", disable=args.quiet)
     info = {"command": "run", "source": sf.source, "seed": int(sf.scenario.seed), "guidance": sf.guidance}
+
+    def finish(status, reason=""):
+        stage.finish(status, reason, scenario_hash=digest, extra={**info, "phases": phases.record()})
+
     with results.run_folder(out) as stage:
         folder = stage.path
-        files = _write_plan(sf, route, folder)
-        files.append(dump_scenario(sf, folder / "scenario.toml"))
+        with phases("plan files"):
+            files = _write_plan(sf, route, folder)
+            files.append(dump_scenario(sf, folder / "scenario.toml"))
         bar.update(1)
 
         bar.set_postfix_str(f"simulating {sf.guidance}")
         t0 = time.perf_counter()
         try:
-            res = run_case(sf, route, progress=not args.quiet)
+            with phases("simulate"):
+                res = run_case(sf, route, progress=not args.quiet)
         except SimulationDiverged as exc:
             bar.close()
             reason = _one_line(f"{exc} {' '.join(getattr(exc, '__notes__', []))}")
-            stage.finish("diverged", reason, scenario_hash=digest, extra=info)
+            finish("diverged", reason)
             status, failure = "diverged", f"the run diverged: {reason}"
         else:
             status, failure = "ok", None
@@ -264,46 +322,50 @@ def _cmd_run(args) -> int:
             bar.update(1)
 
             bar.set_postfix_str("metrics, results")
-            limits = actuator_limits(sf)
-            metrics = results.run_metrics(res, field=route.field, steady_start_s=chk.steady_start_s, **limits)
-            metrics["path_length_m"] = float(route.path.length)
-            metrics["real_time_factor"] = float(res.t[-1] / wall) if wall > 0 else None
-            end = route_end_time(res, route.path)
-            files += results._write_run_files(res, folder, metrics, args.format).values()
+            with phases("metrics"):
+                limits = actuator_limits(sf)
+                metrics = results.run_metrics(res, field=route.field, steady_start_s=chk.steady_start_s, **limits)
+                metrics["path_length_m"] = float(route.path.length)
+                metrics["real_time_factor"] = float(res.t[-1] / wall) if wall > 0 else None
+                end = route_end_time(res, route.path)
+            with phases("write"):
+                files += results._write_run_files(res, folder, metrics, args.format).values()
             bar.update(1)
 
             bar.set_postfix_str("figures")
-            waypoints = [p[:2] for p in sf.scenario.poses]
-            fig = plot_track(res, route.path, route.field, global_path=route.global_path, d_safe=route.d_safe,
-                             waypoints=waypoints, title=_title(sf))
-            files.append(folder / "track.png")
-            fig.savefig(files[-1], dpi=130)
-            plt.close(fig)
-            fig = plot_time_series(res, title=_title(sf), **limits)
-            files.append(folder / "timeseries.png")
-            fig.savefig(files[-1], dpi=110)
-            plt.close(fig)
+            with phases("figures"):
+                waypoints = [p[:2] for p in sf.scenario.poses]
+                fig = plot_track(res, route.path, route.field, global_path=route.global_path, d_safe=route.d_safe,
+                                 waypoints=waypoints, title=_title(sf))
+                files.append(folder / "track.png")
+                fig.savefig(files[-1], dpi=130)
+                plt.close(fig)
+                fig = plot_time_series(res, title=_title(sf), **limits)
+                files.append(folder / "timeseries.png")
+                fig.savefig(files[-1], dpi=110)
+                plt.close(fig)
             bar.update(1)
 
             if args.animate:
-                from amsv_blocks.app.animation import animate_run, save_animation
+                with phases("animation"):
+                    from amsv_blocks.app.animation import animate_run, save_animation
 
-                bar.set_postfix_str("animation")
-                frames = args.frames if (args.frames or args.stride) else 150
-                anim = animate_run(res, route.path, route.field, d_safe=route.d_safe, frames=frames,
-                                   stride=args.stride, fps=args.fps, title=_title(sf))
-                files.append(save_animation(anim, folder / ("animation.mp4" if args.mp4 else "animation.gif"),
-                                            progress=not args.quiet))
+                    bar.set_postfix_str("animation")
+                    frames = args.frames if (args.frames or args.stride) else 150
+                    anim = animate_run(res, route.path, route.field, d_safe=route.d_safe, frames=frames,
+                                       stride=args.stride, fps=args.fps, title=_title(sf))
+                    files.append(save_animation(anim, folder / ("animation.mp4" if args.mp4 else "animation.gif"),
+                                                progress=not args.quiet))
                 bar.update(1)
             bar.close()
             if end is not None:
                 reason = (f"the ship reached the route's end at t = {end:.1f} s of {res.t[-1]:.0f} s (the path "
                           f"parameter stops there; x_e max {metrics['xe_max_m']:.0f} m): the metrics are not "
                           "those of path following; shorten [run] duration")
-                stage.finish("invalid", reason, scenario_hash=digest, extra=info)
+                finish("invalid", reason)
                 status, failure = "invalid", f"the run is invalid: {reason}"
             else:
-                stage.finish("ok", scenario_hash=digest, extra=info)
+                finish("ok")
     names = sorted({pathlib.Path(f).name for f in files} | {results.MANIFEST_FILE})
     if failure is not None:
         print(f"wrote {len(names)} files to {out}/ (status {status}): " + ", ".join(names))
@@ -314,7 +376,18 @@ def _cmd_run(args) -> int:
           f"settling {'not settled' if settle is None else f'{settle:.1f} s'}, steady |y_e| max "
           f"{metrics['ye_max_m']:.2f} m / RMS {metrics['ye_rms_m']:.2f} m{clear}")
     print(f"wrote {len(names)} files to {out}/: " + ", ".join(names))
+    if args.timings:
+        print(_phase_table(phases.record()))
     return EXIT_OK
+
+
+def _phase_table(rows: dict) -> str:
+    """The phases of a command as lines of text: wall and CPU seconds, and each phase's share of the wall time."""
+    total = rows.get("total", {}).get("wall_s") or float("nan")
+    lines = [f"{'phase':<12} {'wall s':>8} {'cpu s':>8} {'share':>6}"]
+    for name, row in rows.items():
+        lines.append(f"{name:<12} {row['wall_s']:8.2f} {row['cpu_s']:8.2f} {row['wall_s'] / total:6.1%}")
+    return "\n".join(lines)
 
 
 def _check_out_dir(out: pathlib.Path) -> None:
@@ -491,6 +564,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="noise seed instead of the file's [sea] seed")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="time-series table format")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--timings", action="store_true",
+                   help="print the wall and CPU time of each phase (always recorded in manifest.json)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("plan", parents=[common], help="plan the route (and around obstacles); write path.json and path.png",
@@ -549,8 +624,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         SIGTERM); 3 an internal error (a bug: ``--debug`` shows its traceback).
     """
     args = build_parser().parse_args(argv)
-    from amsv_blocks.simulate import SimulationDiverged
-
     debug = bool(getattr(args, "debug", False))
     cmd = f"amsv {args.command}"
     previous = _terminate_as_interrupt()
@@ -561,9 +634,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     except RunFailed as exc:
         _report(cmd, str(exc), debug)
-        return EXIT_FAILED
-    except SimulationDiverged as exc:
-        _report(cmd, f"the run diverged: {exc}", debug)
         return EXIT_FAILED
     except MemoryError:
         _report(cmd, "error: out of memory: shorten [run] duration or enlarge [run] dt", debug)
@@ -578,12 +648,57 @@ def main(argv: Sequence[str] | None = None) -> int:
         _report(cmd, f"error: {text}", debug)
         return EXIT_USAGE
     except Exception as exc:  # a bug: one line, the traceback with --debug
+        if _diverged(exc):
+            _report(cmd, f"the run diverged: {exc}", debug)
+            return EXIT_FAILED
         _report(cmd, f"internal error: {type(exc).__name__}: {exc} (amsv --debug {args.command} ... shows the "
                 "traceback)", debug)
         return EXIT_INTERNAL
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+#: The commands whose process ends without the interpreter's teardown (``entry``).
+FAST_EXIT_COMMANDS = ("run", "plan", "validate")
+
+
+def entry() -> None:
+    """The ``amsv`` console script: ``main`` and its exit status.
+
+    After ``run``, ``plan`` or ``validate`` has written and flushed
+    everything, the process leaves with ``os._exit`` when no other thread or
+    child process is left: the interpreter's teardown (unloading the
+    python-control, scipy, matplotlib and numba modules, freeing the run's
+    arrays) took about 1.1 s of CPU after an ``amsv run`` of the paper's
+    scenario, 15 % of the command's CPU time, and does nothing a finished
+    command needs. Other commands (``report``, ``campaign``: pools, clusters)
+    and a process with threads or children still running exit as usual.
+    """
+    argv = sys.argv[1:]
+    code = main(argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    if command in FAST_EXIT_COMMANDS and _nothing_running():
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
+    sys.exit(code)
+
+
+def _nothing_running() -> bool:
+    """No thread but the main one and daemons, and no child process, is alive."""
+    others = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon]
+    mp = sys.modules.get("multiprocessing")
+    return not others and not (mp is not None and mp.active_children())
+
+
+def _diverged(exc: BaseException) -> bool:
+    """Whether ``exc`` is a ``SimulationDiverged`` (the simulator is not imported for a command that never ran it)."""
+    sim = sys.modules.get("amsv_blocks.simulate")
+    return sim is not None and isinstance(exc, sim.SimulationDiverged)
 
 
 def _report(cmd: str, text: str, debug: bool) -> None:
@@ -607,4 +722,4 @@ def _terminate_as_interrupt():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

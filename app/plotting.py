@@ -34,6 +34,7 @@ __all__ = [
     "plot_obstacles",
     "plot_track",
     "plot_time_series",
+    "fixed_margins",
 ]
 
 SHIP_LENGTH_M = 76.2  # supply vessel length (m), MSS supply.m
@@ -43,6 +44,36 @@ SHIP_BEAM_M = 18.8  # outline beam (m), length-beam ratio ~4 (pictures only)
 _HULL = np.array([
     [0.5, 0.0], [0.32, 0.5], [-0.5, 0.5], [-0.5, -0.5], [0.32, -0.5],
 ])  # fmt: skip
+
+
+def fixed_margins(fig, *, left: float = 0.85, right: float = 0.2, bottom: float = 0.6, top: float = 0.45,
+                  hspace: float | None = None):
+    """Place a figure's axes with margins fixed in inches (instead of a layout engine).
+
+    matplotlib's constrained layout measures every tick label and legend
+    before each draw: it was about a third of the CPU time of saving the
+    run's figures (0.66 against 0.43 s for the time series of an 80,307-sample
+    run, ``benchmarks/bench_run.py``). Margins fixed in inches keep the labels
+    inside at every figure height these plots use.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (its layout engine is switched off).
+    left, right, bottom, top : float
+        Margins (inches).
+    hspace : float, optional
+        Vertical space between stacked axes (fraction of an axes' height).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
+    """
+    w, h = fig.get_size_inches()
+    fig.set_layout_engine("none")
+    fig.subplots_adjust(left=left / w, right=1.0 - right / w, bottom=bottom / h, top=1.0 - top / h, hspace=hspace)
+    return fig
 
 
 def hull_polygon(x: float, y: float, psi: float, length: float = SHIP_LENGTH_M,
@@ -172,7 +203,8 @@ def plot_track(result, path=None, field=None, *, global_path=None, d_safe: float
         span_x = np.ptp(np.concatenate(xs)) + 300.0
         span_y = np.ptp(np.concatenate(ys)) + 300.0
         height = float(np.clip(10.0 * span_y / span_x + 1.2, 4.0, 9.0))
-        fig, ax = plt.subplots(figsize=(10, height), layout="constrained")
+        fig, ax = plt.subplots(figsize=(10, height))
+        fixed_margins(fig, top=0.45 if title else 0.2)
     else:
         fig = ax.figure
     plot_obstacles(ax, field, d_safe)
@@ -243,7 +275,8 @@ def plot_time_series(result, *, tau_u_max: float = math.inf, tau_r_max: float = 
     import matplotlib.pyplot as plt
 
     t = np.asarray(result.t)
-    fig, axs = plt.subplots(4, 1, figsize=(10, 8.5), sharex=True, layout="constrained")
+    fig, axs = plt.subplots(4, 1, figsize=(10, 8.5), sharex=True)
+    fixed_margins(fig, top=0.5 if title else 0.2, hspace=0.12)
     axs[0].plot(t, result["y_e"], color="tab:red", lw=1, label="cross-track y_e")
     axs[0].plot(t, result["x_e"], color="tab:blue", lw=1, label="along-track x_e")
     axs[0].set_ylabel("error (m)")

@@ -68,6 +68,7 @@ from amsv_blocks import metrics as _m
 
 __all__ = [
     "RunData",
+    "run_columns",
     "run_frame",
     "run_metrics",
     "run_description",
@@ -145,6 +146,27 @@ def _parquet_available() -> bool:
     return True
 
 
+def run_columns(result) -> dict[str, np.ndarray]:
+    """A run's time series as columns: ``t`` then every signal by name (sorted), float64.
+
+    Parameters
+    ----------
+    result : RunResult or RunData
+        Anything with ``t`` and a ``signals`` mapping.
+
+    Returns
+    -------
+    dict of str to ndarray
+        One array per column, one entry per sample (the run's own arrays where they are float64 already).
+    """
+    cols = {"t": np.asarray(result.t, dtype=float)}
+    for name in sorted(result.signals):
+        if name == "t":
+            raise ValueError("a signal may not be called 't' (the time column)")
+        cols[name] = np.asarray(result.signals[name], dtype=float)
+    return cols
+
+
 def run_frame(result) -> Any:
     """A run's time series as a ``pandas.DataFrame``: column ``t`` then every signal by name.
 
@@ -156,16 +178,11 @@ def run_frame(result) -> Any:
     Returns
     -------
     pandas.DataFrame
-        One row per sample.
+        One row per sample (the columns of ``run_columns``).
     """
     import pandas as pd
 
-    cols = {"t": np.asarray(result.t, dtype=float)}
-    for name in sorted(result.signals):
-        if name == "t":
-            raise ValueError("a signal may not be called 't' (the time column)")
-        cols[name] = np.asarray(result.signals[name], dtype=float)
-    return pd.DataFrame(cols)
+    return pd.DataFrame(run_columns(result))
 
 
 def run_description(result) -> dict:
@@ -692,7 +709,8 @@ def _write_run_files(result, folder: pathlib.Path, metrics, fmt: str) -> dict:
     desc = run_description(result) if not isinstance(result, RunData) else dict(result.description)
     if metrics is None:
         metrics = result.metrics if isinstance(result, RunData) else run_metrics(result)
-    ts = write_table(run_frame(result), folder / TIMESERIES_FILE, fmt=fmt, metadata=desc)
+    # the columns go to pyarrow as they are: no DataFrame (pandas' import and a copy of every column) on the way
+    ts = write_table(run_columns(result), folder / TIMESERIES_FILE, fmt=fmt, metadata=desc)
     mpath = folder / METRICS_FILE
     _atomic_write_text(mpath, json.dumps(_clean({"metrics": dict(metrics), "run": desc}), indent=2,
                                          default=_json_default) + "\n")
@@ -777,12 +795,12 @@ def read_run(out_dir) -> RunData:
 
 
 def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None = None) -> pathlib.Path:
-    """Write a table (``pandas.DataFrame``) as Parquet, or CSV (see the module docstring).
+    """Write a table (``pandas.DataFrame``, or columns by name) as Parquet, or CSV (see the module docstring).
 
     Parameters
     ----------
-    frame : pandas.DataFrame
-        The table.
+    frame : pandas.DataFrame or Mapping of str to array_like
+        The table: a frame, or its columns in order (``run_columns``), all of one length.
     path : str or os.PathLike
         File name; the suffix ``.parquet`` or ``.csv`` is set from the format.
     fmt : {"parquet", "csv"}
@@ -803,7 +821,11 @@ def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None =
         import pyarrow.parquet as pq
 
         p = p.with_suffix(".parquet")
-        table = pa.Table.from_pandas(frame, preserve_index=False)
+        if isinstance(frame, Mapping):
+            table = pa.Table.from_arrays([_arrow_column(pa, v) for v in frame.values()],
+                                         names=[str(k) for k in frame])
+        else:
+            table = pa.Table.from_pandas(frame, preserve_index=False)
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"amsv": meta.encode()})
         # no dictionary pages: float signals seldom repeat, and trying costs 7x the write (0.28 s against
         # 0.04 s of CPU for an 80,307 x 58 run table) for a larger file (45 MB against 36 MB)
@@ -814,10 +836,29 @@ def write_table(frame, path, *, fmt: str = "parquet", metadata: Mapping | None =
     p = p.with_suffix(".csv")
     if metadata:
         _atomic_write_text(p.with_suffix(".json"), meta + "\n")
+    if isinstance(frame, Mapping):
+        import pandas as pd
+
+        frame = pd.DataFrame(dict(frame))
     tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
     frame.to_csv(tmp, index=False, float_format=None)
     os.replace(tmp, p)
     return p
+
+
+def _arrow_column(pa, values):
+    """One column as a pyarrow array; float64 columns from their buffer.
+
+    ``pyarrow.array`` of a numpy array imports pandas to check whether it is
+    a pandas object (0.6 s of CPU, the largest part of writing a run), so a
+    1-D float64 column is handed over as its buffer (contiguous, copied
+    only if it was a strided view): the same values, NaN kept as a value.
+    """
+    v = np.asarray(values)
+    if v.ndim == 1 and v.dtype == np.float64:
+        v = np.ascontiguousarray(v)
+        return pa.Array.from_buffers(pa.float64(), len(v), [None, pa.py_buffer(v)])
+    return pa.array(v)
 
 
 def read_table(path, *, with_metadata: bool = False):

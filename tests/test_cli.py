@@ -43,7 +43,7 @@ def small(tmp_path):
 
 def test_run_writes_everything(small, tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["run", str(small), "--out", str(out), "--animate", "--frames", "6", "--quiet"]) == 0
+    assert main(["run", str(small), "--out", str(out), "--animate", "--frames", "6", "--quiet", "--timings"]) == 0
     names = {p.name for p in out.iterdir()}
     assert names == {"track.png", "timeseries.png", "timeseries.parquet", "metrics.json", "path.json", "path.png",
                      "scenario.toml", "animation.gif", "manifest.json"}
@@ -66,7 +66,16 @@ def test_run_writes_everything(small, tmp_path, capsys):
     assert len(path["avoidance"]) == 1
     # the written scenario is the case, every default spelt out
     assert load_scenario(out / "scenario.toml") == load_scenario(small)
-    assert "least clearance" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "least clearance" in printed
+    # the manifest times each phase; the phases lie within the command's wall time
+    phases = manifest["phases"]
+    assert {"imports", "plan", "plan files", "simulate", "metrics", "write", "figures", "animation",
+            "total"} <= set(phases)
+    inside = sum(v["wall_s"] for k, v in phases.items() if k not in ("startup", "total"))
+    assert 0.0 < phases["simulate"]["wall_s"] <= inside <= phases["total"]["wall_s"]
+    assert all(v["cpu_s"] >= 0.0 for v in phases.values())
+    assert "simulate" in printed and "share" in printed  # --timings prints the table
 
 
 def test_plan_and_validate(small, tmp_path, capsys):

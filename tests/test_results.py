@@ -39,6 +39,31 @@ def test_run_reads_back_equal(short_run, tmp_path, fmt):
     np.testing.assert_array_equal(again["tau_r"], short_run["tau_r"])
 
 
+def test_writing_a_run_does_not_import_pandas_and_keeps_every_bit(tmp_path):
+    """A run's columns go to pyarrow from their buffers: pandas is not imported (it was most of a write)."""
+    pytest.importorskip("pyarrow")
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from amsv_blocks.app import results\n"
+        "rec = np.random.default_rng(7).normal(size=(1001, 3))\n"
+        "rec[5, 1] = np.nan\n"
+        "t = np.arange(1001) * 0.05\n"
+        "run = results.RunData(t, {'y_e': rec[:, 1], 'tau_r': rec[:, 2]}, {}, {'seed': 7})\n"  # strided columns
+        f"results.write_run(run, {str(tmp_path / 'run')!r}, metrics={{'ye_rms_m': 1.0}})\n"
+        "assert 'pandas' not in sys.modules, 'writing a run imported pandas'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+    back = results.read_run(tmp_path / "run")
+    rec = np.random.default_rng(7).normal(size=(1001, 3))
+    rec[5, 1] = np.nan
+    np.testing.assert_array_equal(back["y_e"], rec[:, 1])  # NaN where it was, every other value bit for bit
+    np.testing.assert_array_equal(back["tau_r"], rec[:, 2])
+    np.testing.assert_array_equal(back.t, np.arange(1001) * 0.05)
+
+
 def test_frame_has_time_then_signals(short_run):
     frame = results.run_frame(short_run)
     assert list(frame.columns)[0] == "t" and "tau_w[0]" in frame.columns

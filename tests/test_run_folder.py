@@ -74,7 +74,7 @@ def test_an_interrupted_write_leaves_the_old_run_and_is_cleaned_later(tmp_path, 
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(results, "run_frame", boom)
+    monkeypatch.setattr(results, "run_columns", boom)
     with pytest.raises(KeyboardInterrupt):
         results.write_run(_run(2), out)
     monkeypatch.undo()
