@@ -25,6 +25,7 @@ import argparse
 import importlib
 import inspect
 import json
+import os
 import pathlib
 import sys
 import time
@@ -78,6 +79,22 @@ def _normalise(res):
     return files, data, markdown, timings
 
 
+def _cpu_s() -> float:
+    """CPU seconds of this process (every thread) and of its finished child processes."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def _kernels() -> int:
+    """Compiled loop structures in the kernel cache (one generated module each)."""
+    from amsv_blocks._compiled import cache_dir
+
+    try:
+        return sum(1 for _ in cache_dir().glob("amsv_kernel_*.py"))
+    except OSError:
+        return 0
+
+
 def reproduce(out_dir="results", quick=False, stages=None, progress=True):
     """Run the stages and write ``report.md`` and ``report.json``.
 
@@ -109,19 +126,21 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
     report = {"quick": bool(quick), "timings": {}, "files": []}
     sections = []
     bar = tqdm(chosen, desc="reproduce", unit="stage", disable=not progress, file=sys.stderr)
-    t_all = time.perf_counter()
+    t_all, c_all = time.perf_counter(), _cpu_s()
     for key, title, module, func in bar:
         bar.set_postfix_str(key)
+        t0, c0, k0 = time.perf_counter(), _cpu_s(), _kernels()
         fn = getattr(importlib.import_module(module), func)
-        t0 = time.perf_counter()
         kwargs = {"quick": quick} if "quick" in inspect.signature(fn).parameters else {}
         files, data, markdown, timings = _normalise(fn(out, **kwargs))
         wall = time.perf_counter() - t0
         report[key] = jsonable(data)
-        report["timings"][key] = {"wall_s": wall, **jsonable(timings)}
+        report["timings"][key] = {"wall_s": wall, "cpu_s": _cpu_s() - c0, "kernels_compiled": _kernels() - k0,
+                                  **jsonable(timings)}
         report["files"].extend(files)
         sections.append(f"## {title}\n\n{markdown.strip()}\n\n*Stage wall time: {wall:.1f} s.*\n")
     report["timings"]["total_wall_s"] = time.perf_counter() - t_all
+    report["timings"]["total_cpu_s"] = _cpu_s() - c_all
 
     lines = [
         "# amsv-blocks: reproduction of Han & Sun, Electronics 2025, 14(5), 896",
@@ -129,10 +148,11 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
         f"Mode: {'quick (shortened runs)' if quick else 'full'}. "
         f"Total wall time: {report['timings']['total_wall_s']:.1f} s.",
         "",
-        "| stage | wall time (s) |",
-        "|---|---|",
+        "| stage | wall time (s) | CPU time (s) | loop structures compiled |",
+        "|---|---|---|---|",
     ]
-    lines += [f"| {k} | {v['wall_s']:.1f} |" for k, v in report["timings"].items() if isinstance(v, dict)]
+    lines += [f"| {k} | {v['wall_s']:.1f} | {v['cpu_s']:.1f} | {v['kernels_compiled']} |"
+              for k, v in report["timings"].items() if isinstance(v, dict)]
     lines.append("")
     md_path, js_path = out / "report.md", out / "report.json"
     report["files"] += [str(md_path), str(js_path)]
