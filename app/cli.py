@@ -5,7 +5,7 @@
     amsv run FILE --out DIR [--animate] [--frames N | --stride K] [--format parquet|csv] [--seed S]
     amsv plan FILE --out DIR
     amsv validate FILE
-    amsv report [--quick] --out DIR [--stage NAME ...]
+    amsv report [--quick] --out DIR [--stage NAME ...] [--jobs N]
     amsv campaign FILE --seeds 1 2 3 | 1-20 --out DIR [--scheduler ADDRESS]
 
 ``run`` plans the route (``plan_route``:
@@ -413,6 +413,8 @@ def _cmd_report(args) -> int:
     argv = ["--out", args.out] + (["--quick"] if args.quick else [])
     for stage in args.stages or ():
         argv += ["--stage", stage]
+    if args.jobs is not None:
+        argv += ["--jobs", str(args.jobs)]
     module.main(argv)
     return EXIT_OK
 
@@ -584,6 +586,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="shortened runs (about a minute)")
     p.add_argument("--stage", action="append", dest="stages", help="only this stage (repeatable)")
+    p.add_argument("--jobs", type=_positive_int, default=None,
+                   help="stages run at once, each in a worker process (default: the machine's cores, at most 2)")
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("campaign", parents=[common], help="Monte Carlo over noise seeds: one row of metrics per seed",

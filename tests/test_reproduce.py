@@ -47,3 +47,28 @@ def test_one_short_stage_writes_its_files_and_the_report(tmp_path):
 def test_unknown_stage_rejected(tmp_path):
     with pytest.raises(ValueError, match="unknown stage"):
         reproduce(tmp_path, quick=True, stages=["nope"], progress=False)
+
+
+def _numbers(data, out):
+    """A stage's numbers without its timings (``*_ms``, wall times) and with its paths relative to ``out``."""
+    if isinstance(data, dict):
+        return {k: _numbers(v, out) for k, v in data.items()
+                if not (k.endswith("_ms") or "wall" in k or "time_s" in k or "timing" in k)}
+    if isinstance(data, list):
+        return [_numbers(v, out) for v in data]
+    return data.replace(str(out), "OUT") if isinstance(data, str) else data
+
+
+def test_stages_on_workers_give_the_same_report(tmp_path):
+    """Stages run at once on worker processes: the same numbers, sections and files as one after the other."""
+    keys = ["planning", "waves"]
+    one = reproduce(tmp_path / "one", quick=True, stages=keys, progress=False, jobs=1)
+    two = reproduce(tmp_path / "two", quick=True, stages=keys, progress=False, jobs=2)
+    for key in keys:
+        assert _numbers(two[key], tmp_path / "two") == _numbers(one[key], tmp_path / "one")
+        assert two["timings"][key]["cpu_s"] > 0  # the worker's own CPU time
+    assert sorted(pathlib.Path(f).name for f in two["files"]) == sorted(pathlib.Path(f).name for f in one["files"])
+    strip = lambda text: [ln for ln in text.splitlines() if "wall time" not in ln.lower() and not ln.startswith("| ")]
+    assert strip((tmp_path / "two" / "report.md").read_text()) == strip((tmp_path / "one" / "report.md").read_text())
+    with pytest.raises(ValueError, match="jobs must be an integer >= 1"):
+        reproduce(tmp_path, quick=True, stages=keys, progress=False, jobs=0)

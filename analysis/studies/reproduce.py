@@ -34,7 +34,7 @@ import numpy as np
 
 from .report_io import jsonable
 
-__all__ = ["STAGES", "reproduce", "main"]
+__all__ = ["STAGES", "LONG_STAGES", "DEFAULT_JOBS", "reproduce", "main"]
 
 #: (report key, title, module, function) in the order they run.
 STAGES = [
@@ -49,6 +49,14 @@ STAGES = [
     ("analysis", "Linearisation, stability, Lyapunov and frequency checks", "amsv_blocks.analysis.studies.stability_report", "make_analysis"),
     ("fair_comparison", "Fair comparison of the guidance laws: one protocol, held-out seas, paper and feasible regimes", "amsv_blocks.analysis.studies.fair_comparison", "make_fair_comparison"),
 ]
+
+
+#: Stages run at once by default: the machine's cores, at most two (the fair comparison's
+#: batches use every core on their own, so more workers only share the same cores).
+DEFAULT_JOBS = max(1, min(2, os.cpu_count() or 1))
+
+#: Stages that start first when stages run at once (``reproduce(jobs=...)``): the longest.
+LONG_STAGES = ("fair_comparison",)
 
 
 def _flatten(data, prefix=""):
@@ -95,7 +103,54 @@ def _kernels() -> int:
         return 0
 
 
-def reproduce(out_dir="results", quick=False, stages=None, progress=True):
+def _run_stage(key: str, module: str, func: str, out_dir: str, quick: bool) -> dict:
+    """Run one stage; its files, numbers (JSON-ready), section text and timings.
+
+    Module-level so a worker process runs it; the numbers come back
+    JSON-ready (``jsonable``), as ``report.json`` stores them.
+    """
+    t0, c0, k0 = time.perf_counter(), _cpu_s(), _kernels()
+    fn = getattr(importlib.import_module(module), func)
+    kwargs = {"quick": quick} if "quick" in inspect.signature(fn).parameters else {}
+    files, data, markdown, timings = _normalise(fn(pathlib.Path(out_dir), **kwargs))
+    wall = time.perf_counter() - t0
+    return {"key": key, "files": files, "data": jsonable(data), "markdown": markdown,
+            "timings": {"wall_s": wall, "cpu_s": _cpu_s() - c0, "kernels_compiled": _kernels() - k0,
+                        **jsonable(timings)}}
+
+
+def _stage_results(chosen, out, quick, jobs, bar):
+    """Each chosen stage's ``_run_stage`` result by key: in this process, or on ``jobs`` worker processes.
+
+    With workers the longest stage (the fair comparison's campaign) starts
+    first and the others fill the remaining workers in report order; a
+    stage's CPU time is then its worker's, and its count of compiled loop
+    structures includes those its concurrent stages compiled.
+    """
+    done = {}
+    if jobs <= 1 or len(chosen) <= 1:
+        for key, _title, module, func in chosen:
+            bar.set_postfix_str(key)
+            done[key] = _run_stage(key, module, func, str(out), quick)
+            bar.update(1)
+        return done
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    order = sorted(chosen, key=lambda s: s[0] not in LONG_STAGES)  # stable: the long ones first
+    # a new interpreter per worker (no fork of this process's threads and compiled state)
+    with cf.ProcessPoolExecutor(max_workers=min(jobs, len(chosen)), mp_context=mp.get_context("spawn")) as pool:
+        futures = {pool.submit(_run_stage, key, module, func, str(out), quick): key
+                   for key, _title, module, func in order}
+        for fut in cf.as_completed(futures):
+            key = futures[fut]
+            done[key] = fut.result()
+            bar.set_postfix_str(f"{key} done")
+            bar.update(1)
+    return done
+
+
+def reproduce(out_dir="results", quick=False, stages=None, progress=True, jobs=1):
     """Run the stages and write ``report.md`` and ``report.json``.
 
     Parameters
@@ -108,6 +163,11 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
         Report keys of the stages to run (default: all of ``STAGES``).
     progress : bool
         Show a progress bar on standard error.
+    jobs : int
+        Stages run at once, each in its own worker process (1: one after the
+        other in this process). The stages are independent (each writes its
+        own files), so the report is the same either way; only the stage
+        times differ.
 
     Returns
     -------
@@ -116,6 +176,8 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
     """
     from tqdm import tqdm
 
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     chosen = [s for s in STAGES if stages is None or s[0] in stages]
@@ -123,30 +185,30 @@ def reproduce(out_dir="results", quick=False, stages=None, progress=True):
         unknown = sorted(set(stages) - {s[0] for s in STAGES})
         if unknown:
             raise ValueError(f"unknown stage(s) {unknown}; stages are {[s[0] for s in STAGES]}")
-    report = {"quick": bool(quick), "timings": {}, "files": []}
+    report = {"quick": bool(quick), "jobs": int(jobs), "timings": {}, "files": []}
     sections = []
-    bar = tqdm(chosen, desc="reproduce", unit="stage", disable=not progress, file=sys.stderr)
-    t_all, c_all = time.perf_counter(), _cpu_s()
-    for key, title, module, func in bar:
-        bar.set_postfix_str(key)
-        t0, c0, k0 = time.perf_counter(), _cpu_s(), _kernels()
-        fn = getattr(importlib.import_module(module), func)
-        kwargs = {"quick": quick} if "quick" in inspect.signature(fn).parameters else {}
-        files, data, markdown, timings = _normalise(fn(out, **kwargs))
-        wall = time.perf_counter() - t0
-        report[key] = jsonable(data)
-        report["timings"][key] = {"wall_s": wall, "cpu_s": _cpu_s() - c0, "kernels_compiled": _kernels() - k0,
-                                  **jsonable(timings)}
-        report["files"].extend(files)
-        sections.append(f"## {title}\n\n{markdown.strip()}\n\n*Stage wall time: {wall:.1f} s.*\n")
+    bar = tqdm(total=len(chosen), desc="reproduce", unit="stage", disable=not progress, file=sys.stderr)
+    t_all, c_all, k_all = time.perf_counter(), _cpu_s(), _kernels()
+    done = _stage_results(chosen, out, quick, jobs, bar)
+    bar.close()
+    for key, title, _module, _func in chosen:  # the report's order, however the stages ran
+        res = done[key]
+        wall = res["timings"]["wall_s"]
+        report[key] = res["data"]
+        report["timings"][key] = res["timings"]
+        report["files"].extend(res["files"])
+        sections.append(f"## {title}\n\n{res['markdown'].strip()}\n\n*Stage wall time: {wall:.1f} s.*\n")
     report["timings"]["total_wall_s"] = time.perf_counter() - t_all
     report["timings"]["total_cpu_s"] = _cpu_s() - c_all
+    report["timings"]["total_kernels_compiled"] = _kernels() - k_all
 
     lines = [
         "# amsv-blocks: reproduction of Han & Sun, Electronics 2025, 14(5), 896",
         "",
         f"Mode: {'quick (shortened runs)' if quick else 'full'}. "
-        f"Total wall time: {report['timings']['total_wall_s']:.1f} s.",
+        f"Total wall time: {report['timings']['total_wall_s']:.1f} s "
+        f"({report['timings']['total_cpu_s']:.1f} s of CPU, {jobs} stage(s) at once, "
+        f"{report['timings']['total_kernels_compiled']} loop structure(s) compiled).",
         "",
         "| stage | wall time (s) | CPU time (s) | loop structures compiled |",
         "|---|---|---|---|",
@@ -173,8 +235,13 @@ def main(argv=None):
     ap.add_argument("--out", default="results", help="output folder (default: results/)")
     ap.add_argument("--quick", action="store_true", help="shortened runs, as in CI")
     ap.add_argument("--stage", action="append", dest="stages", help="run only this stage (repeatable)")
+    ap.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
+                    help="stages run at once, each in a worker process (default %(default)s: the machine's cores, "
+                    "at most 2; 1 runs them one after the other)")
     args = ap.parse_args(argv)
-    rep = reproduce(args.out, quick=args.quick, stages=args.stages)
+    if args.jobs < 1:
+        ap.error(f"--jobs must be >= 1, got {args.jobs}")
+    rep = reproduce(args.out, quick=args.quick, stages=args.stages, jobs=args.jobs)
     print(f"wrote {len(rep['files'])} files to {args.out}/ in {rep['timings']['total_wall_s']:.1f} s; see report.md")
 
 
