@@ -55,8 +55,9 @@ STAGES = [
 #: batches use every core on their own, so more workers only share the same cores).
 DEFAULT_JOBS = max(1, min(2, os.cpu_count() or 1))
 
-#: Stages that start first when stages run at once (``reproduce(jobs=...)``): the longest.
-LONG_STAGES = ("fair_comparison",)
+#: Stages that start first when stages run at once (``reproduce(jobs=...)``), longest first (CPU
+#: seconds from an empty kernel cache: 437, 219, 86, 79; every other stage under 20).
+LONG_STAGES = ("fair_comparison", "tables", "analysis", "navigation")
 
 
 def _flatten(data, prefix=""):
@@ -122,8 +123,8 @@ def _run_stage(key: str, module: str, func: str, out_dir: str, quick: bool) -> d
 def _stage_results(chosen, out, quick, jobs, bar):
     """Each chosen stage's ``_run_stage`` result by key: in this process, or on ``jobs`` worker processes.
 
-    With workers the longest stage (the fair comparison's campaign) starts
-    first and the others fill the remaining workers in report order; a
+    With workers the long stages (``LONG_STAGES``) start first, longest
+    first, and the others follow in report order as workers come free; a
     stage's CPU time is then its worker's, and its count of compiled loop
     structures includes those its concurrent stages compiled.
     """
@@ -137,7 +138,8 @@ def _stage_results(chosen, out, quick, jobs, bar):
     import concurrent.futures as cf
     import multiprocessing as mp
 
-    order = sorted(chosen, key=lambda s: s[0] not in LONG_STAGES)  # stable: the long ones first
+    rank = {k: i for i, k in enumerate(LONG_STAGES)}
+    order = sorted(chosen, key=lambda s: rank.get(s[0], len(rank)))  # stable: the long ones first
     # a new interpreter per worker (no fork of this process's threads and compiled state)
     with cf.ProcessPoolExecutor(max_workers=min(jobs, len(chosen)), mp_context=mp.get_context("spawn")) as pool:
         futures = {pool.submit(_run_stage, key, module, func, str(out), quick): key
