@@ -587,7 +587,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="shortened runs (about a minute)")
     p.add_argument("--stage", action="append", dest="stages", help="only this stage (repeatable)")
     p.add_argument("--jobs", type=_positive_int, default=None,
-                   help="stages run at once, each in a worker process (default: the machine's cores, at most 2)")
+                   help="stages run at once, each in a worker process (default 1: one after the other)")
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("campaign", parents=[common], help="Monte Carlo over noise seeds: one row of metrics per seed",

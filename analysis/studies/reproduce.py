@@ -51,9 +51,11 @@ STAGES = [
 ]
 
 
-#: Stages run at once by default: the machine's cores, at most two (the fair comparison's
-#: batches use every core on their own, so more workers only share the same cores).
-DEFAULT_JOBS = max(1, min(2, os.cpu_count() or 1))
+#: Stages run at once by default: one. Two workers on the shared 2-core machine (no idle core)
+#: made the quick report slower, 181 s of wall time and 104 s of CPU against 152 s and 74 s (each
+#: worker imports the libraries and loads the kernels it runs again); use ``--jobs 2`` where two
+#: cores are idle.
+DEFAULT_JOBS = 1
 
 #: Stages that start first when stages run at once (``reproduce(jobs=...)``), longest first (CPU
 #: seconds from an empty kernel cache: 437, 219, 86, 79; every other stage under 20).
@@ -238,8 +240,8 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="shortened runs, as in CI")
     ap.add_argument("--stage", action="append", dest="stages", help="run only this stage (repeatable)")
     ap.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
-                    help="stages run at once, each in a worker process (default %(default)s: the machine's cores, "
-                    "at most 2; 1 runs them one after the other)")
+                    help="stages run at once, each in a worker process (default %(default)s: one after the other in "
+                    "this process)")
     args = ap.parse_args(argv)
     if args.jobs < 1:
         ap.error(f"--jobs must be >= 1, got {args.jobs}")
