@@ -19,6 +19,13 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE") or ("ci" if os.enviro
 # the default suite keeps one representative of each, so every module is still checked
 # there on a short run. Each costs 5-50 s, most of it compiling a loop structure of its own.
 SLOW_TESTS = (
+    # the whole-protocol and every-executor runs of the runner and the plug-ins (the default suite keeps the
+    # serial run_many tests, a user's law through build_loop and run_scenario, and the own-law page)
+    "tests/test_guidance.py::test_user_law_through_the_fair_protocol",
+    "tests/test_guidance.py::test_user_law_runs_through_run_many",
+    "tests/test_run_many.py::test_same_seed_same_result_whatever_the_executor[processes]",
+    "tests/test_run_many.py::test_specs_whose_parameters_change_the_loop_structure_are_not_batched_together",
+    "tests/test_run_many.py::test_batched_runs_are_the_runs_alone",
     "tests/test_faults.py::test_loop_under_an_outage_dead_reckons_and_logs_it",
     "tests/test_faults.py::test_loop_with_a_lost_thruster_stays_inside_the_remaining_moment",
     "tests/test_loops.py::test_make_tables_quick_writes_the_contracted_json",
