@@ -26,6 +26,8 @@ SLOW_TESTS = (
     "tests/test_run_many.py::test_same_seed_same_result_whatever_the_executor[processes]",
     "tests/test_run_many.py::test_specs_whose_parameters_change_the_loop_structure_are_not_batched_together",
     "tests/test_run_many.py::test_batched_runs_are_the_runs_alone",
+    "tests/test_run_many.py::test_a_built_loop_runs_with_its_overrides_as_simulate_params",
+    "tests/test_reproduce.py::test_stages_on_workers_give_the_same_report",
     "tests/test_faults.py::test_loop_under_an_outage_dead_reckons_and_logs_it",
     "tests/test_faults.py::test_loop_with_a_lost_thruster_stays_inside_the_remaining_moment",
     "tests/test_loops.py::test_make_tables_quick_writes_the_contracted_json",
