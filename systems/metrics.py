@@ -360,19 +360,24 @@ def run_metrics(res, *, path=None, field=None, steady_start_s: float | None = No
     Raises
     ------
     ValueError
-        A steady-state window shorter than ``min_window_s`` (it names
+        A steady-state window, from ``steady_start`` to the run's end (the
+        rule ``amsv validate`` applies), shorter than ``min_window_s``, or one
+        with fewer than 4 samples before the path's end (it names
         ``steady_start`` and the window's end).
     """
     t = np.asarray(res.t, dtype=float)
     t_ss, t_end = metrics_window(res, path, steady_start_s)
     if steady_start_s is not None and float(steady_start_s) > t_end:
         t_ss = float(steady_start_s)  # report the window asked for, refused below
-    span = t_end - t_ss
-    if not span >= float(min_window_s):
+    # The refusal is validate's rule (the run's own end, ``app.case.check_case``): the path point may reach
+    # the end margin a few samples before the run ends, which shortens the window measured, not the run.
+    run_end = float(t[-1])
+    span = run_end - t_ss
+    if not span >= float(min_window_s) or np.count_nonzero((t >= t_ss) & (t <= t_end)) < 4:
         raise ValueError(
-            f"the steady-state metrics window [steady_start = {t_ss:g} s, end {t_end:g} s] spans "
-            f"{max(span, 0.0):g} s, fewer than {float(min_window_s):g} s: start it earlier ([run] steady_start) "
-            f"or run longer ([run] duration)")
+            f"the steady-state metrics window [steady_start = {t_ss:g} s, end {min(t_end, run_end):g} s] spans "
+            f"{max(min(t_end, run_end) - t_ss, 0.0):g} s, fewer than {float(min_window_s):g} s: start it earlier "
+            f"([run] steady_start) or run longer ([run] duration)")
     m = loop_metrics(res, path, t_ss)
     out = {k: (None if m[k] is None else float(m[k])) for k, _label in TABLE12_KEYS}
     out["ye_max_all_m"] = float(np.max(np.abs(np.asarray(res["y_e"]))))
