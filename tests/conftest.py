@@ -28,6 +28,10 @@ SLOW_TESTS = (
     "tests/test_run_many.py::test_batched_runs_are_the_runs_alone",
     "tests/test_run_many.py::test_a_built_loop_runs_with_its_overrides_as_simulate_params",
     "tests/test_reproduce.py::test_stages_on_workers_give_the_same_report",
+    # the quick low-sideslip study (its stage runs in the quick report too) and the own-law page
+    "tests/test_low_sideslip.py::test_quick_mode_writes_its_files",
+    "tests/test_low_sideslip.py::test_quick_mode_calm_variant_under_the_bound",
+    "tests/test_own_law.py::test_own_law_page_runs",
     "tests/test_faults.py::test_loop_under_an_outage_dead_reckons_and_logs_it",
     "tests/test_faults.py::test_loop_with_a_lost_thruster_stays_inside_the_remaining_moment",
     "tests/test_loops.py::test_make_tables_quick_writes_the_contracted_json",
