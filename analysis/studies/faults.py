@@ -245,6 +245,7 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
     """
     from amsv_blocks.simulate import simulate_batch
     from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.spec import time_grid
     from amsv_blocks.systems.start import (initial_state, input_signals, sensed_observer_gains, sensing_params,
                                          sensor_inputs)
 
@@ -265,7 +266,7 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
         loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
     keep = list(KEEP) + [k for k in ("beta_hat", "beta", "y_e_nav", "pos_std") if k in loop.output_labels]
     step = struct.dt_s
-    T = np.arange(int(round((struct.t_final() if t_final is None else float(t_final)) / step)) + 1) * step
+    T = time_grid(struct.t_final() if t_final is None else float(t_final), step)
     out = []
     for lo in range(0, len(cases), _chunk()):
         chunk = list(cases[lo:lo + _chunk()])
