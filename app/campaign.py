@@ -54,7 +54,6 @@ import functools
 import io
 import json
 import math
-import os
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from amsv_blocks.systems.scenario_fields import SCENARIO_FIELDS, Field, file_fields, markdown_table
+from amsv_blocks.systems.scenario_fields import SCENARIO_FIELDS, Field, markdown_table
 
 __all__ = ["SCHEMA", "ScenarioFileError", "ScenarioFile", "doc_rows", "docs_table", "file_key"]
 
