@@ -261,8 +261,9 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
     sensing = struct.sensing_options()
     base = {**struct.block_params(law), **sensing_params(struct)}
     loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
-    if limit_observer and sensed_observer_gains(loop):  # the ESO slowed to the receiver's error (as run_scenario)
-        gains = {**gains, **sensed_observer_gains(loop)}
+    limited = sensed_observer_gains(loop) if limit_observer else {}
+    if limited:  # the ESO slowed to the receiver's error (as the runner does)
+        gains = {**gains, **limited}
         loop = build_loop(law, path, {**base, **gains}, **struct.loop_options())
     keep = list(KEEP) + [k for k in ("beta_hat", "beta", "y_e_nav", "pos_std") if k in loop.output_labels]
     step = struct.dt_s
