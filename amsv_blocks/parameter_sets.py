@@ -24,6 +24,18 @@ here; pass one to ``build_loop`` (``params``) or to
     5 rad/s heading loop; behind the thrusters' 1 s lag no heading loop that
     rides the waves follows it (``docs/actuators.md``). ``build_loop`` puts
     them under the ``params`` given, so a key given wins.
+``tuned_params(law, speed)`` / ``limits_params(law, speed)``
+    The guidance gains the fair comparison tuned for each shipped law with
+    the thrusters' limits on (``amsv_blocks/data/fair_gains.json``, regime
+    ``feasible``: 2.25 m/s, 300 m turns, H1/3 = 3.8 m; ``python -m
+    amsv_blocks.analysis.studies.fair_comparison --tune`` writes it). The
+    file keeps each law's point of its dimensionless gain space (look-ahead
+    over the ship length, damping ratio); the law's record turns it into
+    block gains at the scenario's cruise speed. ``limits_params`` is
+    ``ACTUATOR_PARAMS`` with the law's tuned gains over it: the defaults
+    of every limits-on loop. Without them ALOS and ILOS at their block
+    defaults drift 24-25 m RMS off the shipped ``feasible`` scenario's path;
+    with them every shipped law keeps 1.8-2.1 m (``docs/fair_comparison.md``).
 
 Both are read-only mappings of block keys. ``Scenario.with_params(**PAPER_SECTION6)``
 gives every law the keys its loop has; ``build_loop`` refuses a key its loop
@@ -33,9 +45,16 @@ The sea of Section 6 (H_1/3 = 3.8 m) is the scenario's ``hs_m``.
 
 from __future__ import annotations
 
+import functools
+import json
+import math
+import pathlib
 from types import MappingProxyType
 
-__all__ = ["PAPER_SECTION6", "ACTUATOR_PARAMS"]
+from .guidance import guidance_law
+
+__all__ = ["PAPER_SECTION6", "ACTUATOR_PARAMS", "TUNED_GAINS_FILE", "TUNED_REGIME", "TUNED_SPEED_MPS",
+           "tuned_params", "limits_params"]
 
 #: The paper's Section 6 gains, literally (EQUATIONS.md "Simulation parameters"): block key -> value.
 PAPER_SECTION6 = MappingProxyType({
@@ -49,3 +68,75 @@ PAPER_SECTION6 = MappingProxyType({
 
 #: The limits-on loop's overrides (``heading="actuator"``): the finite-time look-ahead (m^rho2).
 ACTUATOR_PARAMS = MappingProxyType({"Delta": 381.0 * 30.0**0.45 / 30.0})
+
+#: The fair comparison's stored tuning (``analysis.studies.fair_protocol.GAINS_FILE``).
+TUNED_GAINS_FILE = pathlib.Path(__file__).resolve().parent / "data" / "fair_gains.json"
+#: The regime whose tuned gains are the limits-on defaults, and its cruise speed (m/s).
+TUNED_REGIME = "feasible"
+TUNED_SPEED_MPS = 2.25
+#: The ship length the dimensionless gains are scaled by (m): the supply vessel's.
+_LENGTH_M = 76.2
+
+
+@functools.lru_cache(maxsize=1)
+def _tuned_points() -> dict:
+    """Law name -> its tuned dimensionless point, from ``TUNED_GAINS_FILE`` (empty without the file)."""
+    try:
+        data = json.loads(TUNED_GAINS_FILE.read_text())
+    except FileNotFoundError:
+        return {}
+    entries = data.get("regimes", {}).get(TUNED_REGIME, {})
+    return {law: dict(e["dimensionless"]) for law, e in entries.items()
+            if e.get("available") and e.get("heading") == "actuator" and e.get("dimensionless")}
+
+
+def tuned_params(law, speed: float | None = None) -> dict:
+    """The block gains the fair comparison tuned for ``law`` with the limits on, at cruise speed ``speed``.
+
+    Parameters
+    ----------
+    law : str or GuidanceLaw
+        A registered law or a record. A law the stored tuning does not
+        hold (a user's, or one whose record's gain names differ from the
+        stored point's) gets none.
+    speed : float, optional
+        Cruise speed (m/s) the gains are set for (``GuidanceLaw.block_gains``:
+        ILOS's integral and the ESO scale with it); default
+        ``TUNED_SPEED_MPS``, the speed they were tuned at.
+
+    Returns
+    -------
+    dict
+        Block key -> value, e.g. ``{"Delta_alos": 15.6, "gamma_alos": 2.1e-5}``.
+
+    Raises
+    ------
+    ValueError
+        An unknown law, or a speed that is not a positive finite number.
+    """
+    rec = guidance_law(law)
+    u = TUNED_SPEED_MPS if speed is None else speed
+    if isinstance(u, bool) or not isinstance(u, (int, float)) or not (math.isfinite(u) and u > 0.0):
+        raise ValueError(f"tuned_params: speed must be a positive finite number (m/s), got {speed!r}")
+    z = _tuned_points().get(rec.name)
+    if not z or rec.block_gains is None or {g.name for g in rec.gains} != set(z):
+        return {}
+    return dict(rec.block_gains(z, float(u), _LENGTH_M))
+
+
+def limits_params(law, speed: float | None = None) -> dict:
+    """The defaults of a limits-on loop (``heading="actuator"``): ``ACTUATOR_PARAMS`` and the law's tuned gains.
+
+    Parameters
+    ----------
+    law : str or GuidanceLaw
+        The loop's law.
+    speed : float, optional
+        Cruise speed (m/s), see ``tuned_params``.
+
+    Returns
+    -------
+    dict
+        Block key -> value; the tuned gains win over ``ACTUATOR_PARAMS``.
+    """
+    return {**ACTUATOR_PARAMS, **tuned_params(law, speed)}

@@ -87,7 +87,7 @@ import control as ct
 import numpy as np
 
 from amsv_blocks.guidance import GuidanceBlock, guidance_law
-from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
+from amsv_blocks.parameter_sets import limits_params
 
 from .vessel_contract import VESSEL_INPUTS, VESSEL_MODELS, VESSEL_OUTPUTS, loop_vessel, check_vessel
 from .wiring import (
@@ -301,6 +301,7 @@ def build_loop(
     sensors: bool = False,
     position_filter: bool = False,
     faults: bool = False,
+    speed: float | None = None,
     name: str | None = None,
 ):
     """Build one closed path-following loop.
@@ -327,7 +328,9 @@ def build_loop(
         block's default. Nothing given: the blocks' ``DEFAULT_PARAMS``, the
         values the documentation runs (``run_scenario``'s loop on the same
         path); with the thrusters' heading loop (``heading="actuator"``)
-        ``amsv_blocks.parameter_sets.ACTUATOR_PARAMS`` under ``params``.
+        ``amsv_blocks.parameter_sets.limits_params(guidance, speed)`` under
+        ``params``: ``ACTUATOR_PARAMS`` and the law's gains tuned by the fair
+        comparison with the limits on.
         The paper's literal Section 6 gains are ``PAPER_SECTION6`` there.
     vessel : str or control.InputOutputSystem, optional
         The ship. A model name of ``VESSEL_MODELS`` (default
@@ -434,6 +437,11 @@ def build_loop(
         input ``cur_on``). With the inputs 0 the numbers are those of the
         loop without them. Adds the outputs ``thruster_fault``,
         ``tau_r_avail``, ``current_on``. Default off.
+    speed : float, optional
+        Cruise speed (m/s) the limits-on defaults' tuned gains are set for
+        (``parameter_sets.tuned_params``); default the 2.25 m/s they were
+        tuned at. Only the thrusters' heading loop reads it; ``u_ref`` is
+        still the loop's input.
     name : str, optional
         System name (default ``"loop_<law name>"``).
 
@@ -472,7 +480,7 @@ def build_loop(
     if filters["heading"] == "actuator":
         # The limits-on loop's defaults, under the params given.
         keys = set().union(*loop_param_keys(law, navigation, vessel=vessel, **filters).values())
-        params = {**{k: v for k, v in ACTUATOR_PARAMS.items() if k in keys}, **(params or {})}
+        params = {**{k: v for k, v in limits_params(law, speed).items() if k in keys}, **(params or {})}
     per_block = _dispatch(law, params, navigation, vessel, **filters)
     per_block["actuator"] = actuator_params(per_block["actuator"], bool(actuator_limits))
     syslist = []

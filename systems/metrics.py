@@ -222,7 +222,9 @@ def wear_metrics(res, t_start: float | None = None, t_end: float | None = None) 
     ValueError
         A window of fewer than 4 samples.
     """
-    t_ss, t_e = metrics_window(res)
+    # The default window only when one is missing: it replans the scenario's path, which is not the path an
+    # avoided route or a file's own [route] options gave the run.
+    t_ss, t_e = metrics_window(res) if t_start is None or t_end is None else (t_start, t_end)
     t_e = t_e if t_end is None else float(t_end)
     t_ss = min(t_ss, t_e) if t_start is None else float(t_start)
     present = [sig for sig in ("tau_u", "tau_r") if sig in res.signals]

@@ -161,7 +161,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
+from amsv_blocks.parameter_sets import limits_params
 
 from .scenario_fields import FIELDS_BY_NAME, SCENARIO_FIELDS, scenario_dataclass
 
@@ -389,19 +389,27 @@ class Scenario:
             value = known[key]
         return self.drift_scale * value if key in _DRIFT_KEYS else value
 
-    def overrides(self) -> dict:
-        """The block-parameter overrides the loops get: ``params``, over ``ACTUATOR_PARAMS`` with the thrusters' loop.
+    def overrides(self, guidance: str | None = None) -> dict:
+        """The block-parameter overrides the loops get: ``params``, over the limits-on defaults with the thrusters' loop.
 
         With the thrusters' heading loop (``heading_option`` ``"actuator"``)
-        the limits-on set ``amsv_blocks.parameter_sets.ACTUATOR_PARAMS``
-        comes first and ``params`` over it, as ``build_loop`` does it.
+        the limits-on set ``amsv_blocks.parameter_sets.limits_params(law,
+        u_cruise)`` (``ACTUATOR_PARAMS`` and the law's tuned gains at this
+        cruise speed) comes first and ``params`` over it, as ``build_loop``
+        does it.
+
+        Parameters
+        ----------
+        guidance : str, optional
+            The law (default ``guidance``).
 
         Returns
         -------
         dict
             ``key -> value``.
         """
-        base = dict(ACTUATOR_PARAMS) if self.heading_option() == "actuator" else {}
+        law = guidance or self.guidance
+        base = limits_params(law, self.u_cruise) if self.heading_option() == "actuator" else {}
         return {**base, **dict(self.params)}
 
     def block_params(self, guidance: str | None = None) -> dict:
@@ -453,7 +461,7 @@ class Scenario:
                 f"Scenario.params: {stray} belong to no block of this scenario's loops "
                 f"(vessel_model {self.vessel_model!r}); their keys are {sorted(reachable)}"
             )
-        params = {k: v for k, v in self.overrides().items() if k in keys}
+        params = {k: v for k, v in self.overrides(guidance).items() if k in keys}
         # hs always; the other field keys when they differ from the default (the plant's own)
         for field, key in _FIELD_KEYS:
             value = getattr(self, field)

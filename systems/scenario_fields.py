@@ -420,7 +420,8 @@ SCENARIO_FIELDS: tuple[Field, ...] = (
     # --- block-parameter overrides ---------------------------------------------------------
     Field("params", "params", (), "block-parameter overrides (`Delta = 20`, `k4 = 3`), each checked by its "
           "block's validator; a `Scenario` stores them sorted, `((key, value), ...)`", table="guidance",
-          default_doc="none: the blocks' `DEFAULT_PARAMS` (`ACTUATOR_PARAMS` under the thrusters' heading loop)"),
+          default_doc="none: the blocks' `DEFAULT_PARAMS` (under the thrusters' heading loop "
+                      "`limits_params(law, speed)`: the law's tuned gains and `ACTUATOR_PARAMS`)"),
 )
 
 #: ``name -> Field`` of the Scenario fields.

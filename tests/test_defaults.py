@@ -63,14 +63,14 @@ def test_build_loop_with_nothing_else_is_run_scenario_s_loop(monkeypatch, law):
 
 @pytest.mark.parametrize("law", ["ft-eso-los", "alos"])
 def test_the_limits_on_loop_gets_actuator_params_in_both(monkeypatch, law):
-    from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
+    from amsv_blocks.parameter_sets import limits_params
 
     sc = dataclasses.replace(quick_scenario(1.0), actuator_limits=True, u_cruise=2.25)
     _res, theirs = _spied_run(monkeypatch, law, sc)
     mine = build_loop(law, sc.path(), actuator_limits=True)
     _same_loop(mine, theirs)
     if law == "ft-eso-los":
-        assert mine.params["Delta"] == ACTUATOR_PARAMS["Delta"]
+        assert mine.params["Delta"] == limits_params(law)["Delta"]
         # a Delta given wins over the set
         assert build_loop(law, sc.path(), {"Delta": 20.0}, actuator_limits=True).params["Delta"] == 20.0
     else:
@@ -87,3 +87,60 @@ def test_paper_section6_builds_the_paper_s_literal_loop():
     # the same set given to a scenario reaches every law's loop by the keys it has
     sc = quick_scenario(1.0).with_params(**PAPER_SECTION6)
     assert build_loop("alos", path, sc.block_params("alos")).params["k4"] == PAPER_SECTION6["k4"]
+
+
+@pytest.mark.parametrize("law", ["ft-eso-los", "eso-los", "alos", "ilos", "los-true-beta"])
+def test_the_limits_on_defaults_are_the_fair_comparisons_tuned_gains(law):
+    """The limits-on loop's guidance gains are those the fair comparison stored (its ``gains``, computed by the
+    tuner), rebuilt from the stored dimensionless point by the law's record at the regime's speed."""
+    import json
+
+    from amsv_blocks.analysis.studies import fair_protocol as fp
+    from amsv_blocks.parameter_sets import TUNED_GAINS_FILE, TUNED_REGIME, TUNED_SPEED_MPS, tuned_params
+
+    assert TUNED_GAINS_FILE == fp.GAINS_FILE.resolve() and fp.regime_scenario(TUNED_REGIME).u_cruise == TUNED_SPEED_MPS
+    stored = json.loads(TUNED_GAINS_FILE.read_text())["regimes"][TUNED_REGIME][law]["gains"]
+    got = tuned_params(law)
+    assert set(got) == set(stored)
+    for key, value in stored.items():
+        assert got[key] == pytest.approx(value, rel=1e-12)
+    loop = build_loop(law, quick_scenario(1.0).path(), actuator_limits=True)
+    for key, value in stored.items():
+        assert loop.params[key] == pytest.approx(value, rel=1e-12)
+    # without the limits the blocks' own defaults stay
+    free = build_loop(law, quick_scenario(1.0).path())
+    assert any(free.params[key] != pytest.approx(value) for key, value in stored.items())
+
+
+def test_tuned_gains_follow_the_cruise_speed_and_skip_a_law_the_tuning_lacks():
+    from amsv_blocks import ilos
+    from amsv_blocks.guidance import GuidanceLaw
+    from amsv_blocks.parameter_sets import tuned_params
+
+    # ILOS's integral gain is U / (4 zeta^2): twice the speed, twice the gain; the look-ahead stays
+    slow, fast = tuned_params("ilos", 1.5), tuned_params("ilos", 3.0)
+    assert fast["sigma_ilos"] == pytest.approx(2.0 * slow["sigma_ilos"]) and fast["Delta_ilos"] == slow["Delta_ilos"]
+    assert tuned_params(dataclasses.replace(ilos.ILOS, name="my-ilos")) == {}  # not in the stored tuning
+    assert isinstance(ilos.ILOS, GuidanceLaw)
+    for bad in (0.0, -1.0, float("nan"), True, "2"):
+        with pytest.raises(ValueError, match="speed"):
+            tuned_params("ilos", bad)
+
+
+@pytest.mark.parametrize("law", ["alos", "ilos"])
+def test_the_shipped_feasible_scenario_keeps_the_path_with_the_defaults(law):
+    """The realistic configuration as shipped (limits on, 2.25 m/s, H1/3 = 3.8 m, the file's 0.05 s step):
+    at their block defaults ALOS and ILOS drifted 24-25 m RMS off the path; with the tuned defaults every law
+    keeps within the fair comparison's 1.8-2.1 m (its held-out RMS, ``docs/fair_comparison.md``)."""
+    from importlib.resources import files
+
+    from amsv_blocks.app.case import plan_route, run_case
+    from amsv_blocks.app.scenario_file import load_scenario
+    from amsv_blocks.systems.metrics import run_metrics
+
+    sf = load_scenario(files("amsv_blocks") / "data" / "scenarios" / "feasible.toml")
+    sf = dataclasses.replace(sf, scenario=dataclasses.replace(sf.scenario, guidance=law))
+    route = plan_route(sf)
+    res = run_case(sf, route)
+    m = run_metrics(res, path=route.path, steady_start_s=sf.scenario.steady_start_s)
+    assert m["ye_rms_m"] < 2.5 and m["ye_max_m"] < 8.0

@@ -13,7 +13,7 @@ from amsv_blocks.heading_lag import DEFAULT_PARAMS, heading_lag_block, pd_gains
 from amsv_blocks.simulate import BackendFallbackWarning
 from amsv_blocks.systems.loops import GUIDANCE_LAWS, build_loop
 from amsv_blocks.systems.run import run_scenario
-from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
+from amsv_blocks.parameter_sets import limits_params
 from amsv_blocks.systems.scenario import PAPER_SCENARIO, Scenario
 
 M33, D33 = DEFAULT_PARAMS["m33_nom"], DEFAULT_PARAMS["d33_nom"]
@@ -116,7 +116,8 @@ def test_the_heading_option_follows_the_limits_and_can_be_chosen(straight):
         Scenario(heading="lagged")
     # the scenario: the thrusters' heading loop takes the FT look-ahead it can follow
     sc = Scenario(actuator_limits=True)
-    assert sc.loop_options()["heading"] == "actuator" and sc.param_value("Delta") == ACTUATOR_PARAMS["Delta"]
+    assert sc.loop_options()["heading"] == "actuator"
+    assert sc.param_value("Delta") == limits_params("ft-eso-los", sc.u_cruise)["Delta"]
     assert PAPER_SCENARIO.param_value("Delta") == 15.0
     assert Scenario(actuator_limits=True, heading="paper").param_value("Delta") == 15.0
     assert Scenario(actuator_limits=True).with_params(Delta=20.0).param_value("Delta") == 20.0

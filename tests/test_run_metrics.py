@@ -161,3 +161,24 @@ def test_amsv_run_and_the_report_measure_the_same_run_alike(tmp_path, limits):
     assert again["tau_r_at_limit_frac"] == stored["tau_r_at_limit_frac"]
     assert again["ye_rms_m"] == pytest.approx(stored["ye_rms_m"], rel=1e-12)
     assert wear_metrics(res, *report["steady_window_s"]) == wear
+
+
+
+def test_wear_metrics_with_a_window_never_replans_the_scenario():
+    """A given window is used as it is: the scenario's own path (which a file's [route] options or an avoided
+    route need not give, and which may not plan at all) is not planned again."""
+
+    class NoPath:
+        def __init__(self, sc):
+            self._sc = sc
+
+        def __getattr__(self, name):
+            if name == "path":
+                raise AssertionError("wear_metrics planned the scenario's path although a window was given")
+            return getattr(self._sc, name)
+
+    t = np.linspace(0.0, 100.0, 1001)
+    res = _synthetic(t, np.zeros_like(t), quick_scenario())
+    want = wear_metrics(res, 10.0, 90.0)
+    res.scenario = NoPath(quick_scenario())
+    assert wear_metrics(res, 10.0, 90.0) == want

@@ -65,11 +65,13 @@ def test_paper_section6_is_the_paper_s_literal_set():
 
 
 def test_the_thrusters_loop_gets_actuator_params_under_the_given_ones():
-    from amsv_blocks.parameter_sets import ACTUATOR_PARAMS
+    from amsv_blocks.parameter_sets import ACTUATOR_PARAMS, limits_params
 
     limits = Scenario(actuator_limits=True)
-    assert limits.param_value("Delta") == ACTUATOR_PARAMS["Delta"] == pytest.approx(381 * 30**0.45 / 30)
-    assert limits.with_params(k4=3.0).param_value("Delta") == ACTUATOR_PARAMS["Delta"]  # any other override
+    tuned = limits_params("ft-eso-los", limits.u_cruise)["Delta"]
+    assert limits.param_value("Delta") == tuned != ACTUATOR_PARAMS["Delta"]  # the tuned look-ahead wins
+    assert ACTUATOR_PARAMS["Delta"] == pytest.approx(381 * 30**0.45 / 30)
+    assert limits.with_params(k4=3.0).param_value("Delta") == tuned  # any other override
     assert limits.with_params(Delta=20.0).param_value("Delta") == 20.0  # a given Delta wins
     assert dataclasses.replace(limits, heading="paper").param_value("Delta") == 15.0
 
