@@ -124,6 +124,10 @@ class CaseCheck:
         Samples of the run and signals (outputs and states) kept per sample.
     memory_bytes : float
         Estimated peak memory of the run (``MEMORY_COPIES`` times its signals).
+    warnings : tuple of str
+        What runs but should not be trusted without a look: with the
+        thrusters' limits, a route that turns tighter than the ship holds at
+        its speed (``turn_warning``).
     """
 
     route: PlannedRoute
@@ -132,6 +136,7 @@ class CaseCheck:
     n_samples: int
     n_signals: int
     memory_bytes: float
+    warnings: tuple = ()
 
 
 def _available_memory() -> float:
@@ -239,7 +244,45 @@ def check_case(sf: ScenarioFile, route: PlannedRoute | None = None, *, available
                           f"memory, and {_gb(avail)} are available: give at most {math.floor(fits):.0f} s (or "
                           f"a larger dt); keeping only the {len(METRIC_SIGNALS)} signals the metrics and figures "
                           f"read (keep = {list(METRIC_SIGNALS)}) would need {_gb(keep)}, which {fit_keep}")
-    return CaseCheck(route, t_final, steady, n_samples, n_signals, need)
+    warning = turn_warning(sf, route)
+    return CaseCheck(route, t_final, steady, n_samples, n_signals, need, () if warning is None else (warning,))
+
+
+def turn_warning(sf: ScenarioFile, route: PlannedRoute) -> str | None:
+    """A warning when the route turns tighter than the ship holds with its thrusters, else None.
+
+    With ``actuator_limits`` and the supply vessel, the route's sharpest
+    turn against ``steady_turn.route_kappa_max(speed, hs)``: the largest
+    steady turn within the thrusters less the sea's 2-sigma margin (the
+    bound a route gets when it sets no ``[route] kappa_max``). A file's own
+    ``kappa_max`` may ask for more; the loop then runs with the yaw moment
+    at its limit in the turns and may lose the path there.
+
+    Parameters
+    ----------
+    sf : ScenarioFile
+        The case.
+    route : PlannedRoute
+        Its planned route.
+
+    Returns
+    -------
+    str or None
+    """
+    sc = sf.scenario
+    if not sc.actuator_limits or sc.vessel_model not in ("supply", "supply-full") or sc.mass_scale != 1.0:
+        return None
+    from amsv_blocks.steady_turn import route_kappa_max
+
+    hold = route_kappa_max(sc.u_cruise, sc.hs_m)
+    kappa = float(route.path.max_abs_kappa())
+    if kappa <= hold * (1.0 + 1e-6):
+        return None
+    held = f"{1.0 / hold:.0f} m" if hold > 0.0 else "no turn at all"
+    return (f"{sf.source}: [route]: the route turns at a radius of {1.0 / kappa:.0f} m, tighter than the ship holds "
+            f"at [run] speed = {sc.u_cruise:g} m/s with its thrusters and the sea's margin at H1/3 = {sc.hs_m:g} m "
+            f"({held}, amsv_blocks.steady_turn.route_kappa_max): expect the yaw moment at its limit and the path "
+            "lost in the turns; slow down, or relax [route] kappa_max")
 
 
 def route_end_time(result, path) -> float | None:

@@ -216,6 +216,8 @@ def _cmd_validate(args) -> int:
 
     sf = load_scenario(args.file)
     chk = check_case(sf)
+    for warning in chk.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     obs = f", {len(sf.obstacles)} obstacle(s)" if sf.obstacles else ""
     print(f"{sf.source}: ok ({sf.guidance}, {len(sf.scenario.poses)} poses, path {chk.route.path.length:.0f} m{obs}; "
           f"{chk.t_final_s:.0f} s, steady window from {chk.steady_start_s:.0f} s; {chk.n_signals} signals x "
@@ -291,10 +293,13 @@ def _cmd_run(args) -> int:
         results.check_target(out)  # refuse a bad --out before any work
         chk = check_case(sf)  # everything validate checks, before anything is written
         route = chk.route
+        for warning in chk.warnings:
+            print(f"warning: {warning}", file=sys.stderr)
         digest = scenario_hash(sf)
     stages = ["plan", "simulate", "results", "figures"] + (["animation"] if args.animate else [])
     bar = tqdm(total=len(stages), desc="amsv run", unit="stage", disable=args.quiet)
-    info = {"command": "run", "source": sf.source, "seed": int(sf.scenario.seed), "guidance": sf.guidance}
+    info = {"command": "run", "source": sf.source, "seed": int(sf.scenario.seed), "guidance": sf.guidance,
+            "warnings": list(chk.warnings)}
 
     def finish(status, reason=""):
         stage.finish(status, reason, scenario_hash=digest, extra={**info, "phases": phases.record()})

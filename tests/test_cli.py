@@ -211,3 +211,21 @@ def test_docs_example_is_a_short_valid_route(capsys):
     assert "1 obstacle(s)" in capsys.readouterr().out
     sc = load_scenario(example).scenario
     assert sc.current_speed > 0 and len(sc.poses) == 3
+
+
+def test_a_route_tighter_than_the_thrusters_hold_is_warned_about(tmp_path, capsys):
+    """With the limits on, a file's own kappa_max may ask for turns the ship cannot hold at its speed: validate
+    (and run) still go ahead, but say so on stderr, with the radius steady_turn gives (458 m at 3 m/s)."""
+    from importlib.resources import files
+
+    from amsv_blocks.steady_turn import route_kappa_max
+
+    shipped = files("amsv_blocks") / "data" / "scenarios" / "feasible.toml"
+    assert main(["validate", str(shipped)]) == 0
+    assert "warning" not in capsys.readouterr().err  # 300 m turns at 2.25 m/s: held (281 m)
+    fast = tmp_path / "fast.toml"
+    fast.write_text(shipped.read_text().replace("speed = 2.25", "speed = 3.0"))
+    assert main(["validate", str(fast)]) == 0
+    err = capsys.readouterr().err
+    held = 1.0 / route_kappa_max(3.0, 3.8)
+    assert "warning" in err and "radius of 300 m" in err and f"({held:.0f} m" in err and 400.0 < held < 500.0
