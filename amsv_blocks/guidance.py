@@ -31,6 +31,16 @@ its name works wherever a law's name does (``build_loop``, ``Scenario``,
 ``run_scenario``, the fair protocol). ``build_loop`` also takes the record
 itself. ``docs/own_law.md`` walks through one.
 
+Laws of other packages and files reach every process without a call
+(``load_plugins``, run when the registry is first read): the entry points
+of the group ``PLUGIN_GROUP`` that installed packages declare (each names a
+``GuidanceLaw`` record, under the law's name), and the modules or ``.py``
+files listed in the environment variable ``LAW_MODULES_ENV`` (os.pathsep
+between them), imported to register their laws. ``load_law_module`` imports
+one now and adds it to that variable, so worker processes started after it
+(``run_many(executor="processes")``, a local Dask cluster) load it too;
+``amsv ... --law-module FILE`` calls it.
+
 The gains' standard dimensionless forms (``LOOKAHEAD``, ``DAMPING``) are
 those of the fair protocol: the look-ahead over the ship length and the
 damping ratio of the law's crab-angle estimate, each in ``[0.1, 10]``.
@@ -63,6 +73,10 @@ __all__ = [
     "guidance_laws",
     "guidance_law",
     "laws_of_kind",
+    "PLUGIN_GROUP",
+    "LAW_MODULES_ENV",
+    "load_plugins",
+    "load_law_module",
 ]
 
 #: What a law is: the paper's proposed law, one of its baselines, an ablation, an oracle (fed something no
@@ -496,13 +510,153 @@ def unregister_law(name: str) -> None:
     del _USER[name]
 
 
+#: Entry-point group of installed guidance-law plug-ins: ``name = "package.module:RECORD"``.
+PLUGIN_GROUP = "amsv_blocks.guidance_laws"
+#: Environment variable of modules (dotted names or ``.py`` paths, os.pathsep between them) that register laws.
+LAW_MODULES_ENV = "AMSV_BLOCKS_LAW_MODULES"
+_LOADED: set = set()  # entry points and modules loaded in this process ("ep:<name>", "mod:<spec>")
+
+
+def _import_law_module(spec: str):
+    """Import a dotted module name, or a ``.py`` file by its path, once per process."""
+    import importlib.util
+    import os
+    import sys
+
+    if spec.endswith(".py") or os.sep in spec or (os.altsep and os.altsep in spec):
+        path = os.path.abspath(spec)
+        if not os.path.isfile(path):
+            raise ValueError(f"law module {spec!r}: no such file ({path})")
+        name = "amsv_law_" + re.sub(r"\W", "_", os.path.splitext(os.path.basename(path))[0])
+        if name in sys.modules and getattr(sys.modules[name], "__file__", None) == path:
+            return sys.modules[name]
+        loader = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(loader)
+        sys.modules[name] = module  # before exec: dataclasses and pickling look the module up
+        try:
+            loader.loader.exec_module(module)
+        except BaseException:
+            del sys.modules[name]
+            raise
+        return module
+    try:
+        return importlib.import_module(spec)
+    except ModuleNotFoundError as exc:
+        raise ValueError(f"law module {spec!r} cannot be imported: {exc}") from None
+
+
+def load_plugins(modules: str | None = None) -> tuple[str, ...]:
+    """Register the laws that installed packages and ``LAW_MODULES_ENV`` bring (each once per process).
+
+    Run by ``guidance_laws`` and ``guidance_law``; call it again after
+    installing a package or setting the variable.
+
+    Parameters
+    ----------
+    modules : str, optional
+        A value for ``LAW_MODULES_ENV``, merged into this process's (a
+        worker of another machine's scheduler: ``systems.executor`` sends
+        the caller's).
+
+    Returns
+    -------
+    tuple of str
+        The names of the laws this call registered.
+
+    Raises
+    ------
+    ValueError
+        An entry point that cannot be loaded, is not a ``GuidanceLaw``, or
+        whose name is not its record's; a module that cannot be imported
+        (each message names it); a record ``register_law`` refuses.
+    """
+    import os
+    from importlib.metadata import entry_points
+
+    if modules:
+        known = [m for m in os.environ.get(LAW_MODULES_ENV, "").split(os.pathsep) if m]
+        extra = [m for m in modules.split(os.pathsep) if m and m not in known]
+        if extra:
+            os.environ[LAW_MODULES_ENV] = os.pathsep.join(known + extra)
+    before = set(_USER)
+    for ep in entry_points(group=PLUGIN_GROUP):
+        key = f"ep:{ep.name}={ep.value}"
+        if key in _LOADED:
+            continue
+        _LOADED.add(key)
+        try:
+            law = ep.load()
+        except Exception as exc:
+            raise ValueError(f"guidance plug-in {ep.name!r} ({ep.value}, entry point group {PLUGIN_GROUP!r}) "
+                             f"cannot be loaded: {exc}") from exc
+        if not isinstance(law, GuidanceLaw) or law.name != ep.name:
+            raise ValueError(f"guidance plug-in {ep.name!r} ({ep.value}) must name a GuidanceLaw called "
+                             f"{ep.name!r}, got {law!r}")
+        if _USER.get(law.name) is not law:
+            register_law(law)
+    for spec in filter(None, os.environ.get(LAW_MODULES_ENV, "").split(os.pathsep)):
+        key = f"mod:{os.path.abspath(spec) if spec.endswith('.py') else spec}"
+        if key not in _LOADED:
+            _LOADED.add(key)
+            _import_law_module(spec)
+    return tuple(name for name in _USER if name not in before)
+
+
+def load_law_module(spec: str) -> tuple[str, ...]:
+    """Import a module or ``.py`` file that registers guidance laws, here and in later worker processes.
+
+    Parameters
+    ----------
+    spec : str
+        A dotted module name (importable) or the path of a ``.py`` file;
+        importing it must call ``register_law`` for its laws.
+
+    Returns
+    -------
+    tuple of str
+        The names of the laws it registered.
+
+    Raises
+    ------
+    ValueError
+        A missing file or module, or a module that registers no law.
+    """
+    import os
+
+    if not isinstance(spec, str) or not spec.strip():
+        raise ValueError(f"load_law_module: give a module name or a .py file, got {spec!r}")
+    spec = os.path.abspath(spec) if spec.endswith(".py") else spec
+    before = set(_USER)
+    load_plugins()
+    module = _import_law_module(spec)
+    _LOADED.add(f"mod:{spec}")
+    # a module imported before registered its laws then: find them by the module of their blocks
+    added = tuple(n for n, law in _USER.items() if n not in before or _law_module_of(law) == module.__name__)
+    if not added:
+        raise ValueError(f"load_law_module: {spec!r} registered no guidance law (call register_law in it)")
+    known = [m for m in os.environ.get(LAW_MODULES_ENV, "").split(os.pathsep) if m]
+    if spec not in known:
+        os.environ[LAW_MODULES_ENV] = os.pathsep.join([*known, spec])
+    return added
+
+
+def _law_module_of(law) -> str | None:
+    """The module a law's first block factory comes from."""
+    for block in law.blocks.values():
+        return getattr(block.factory, "__module__", None)
+    return None
+
+
 def guidance_laws() -> tuple[str, ...]:
     """The registered laws' names: the shipped ones (``SHIPPED_LAWS``' order), then the user's.
+
+    The plug-ins are loaded first (``load_plugins``).
 
     Returns
     -------
     tuple of str
     """
+    load_plugins()
     return tuple(SHIPPED_LAWS) + tuple(_USER)
 
 
@@ -532,6 +686,8 @@ def guidance_law(law) -> GuidanceLaw:
     if isinstance(law, str):
         if law in SHIPPED_LAWS:
             return _shipped(law)
+        if law not in _USER:
+            load_plugins()
         if law in _USER:
             return _USER[law]
     raise ValueError(f"guidance must be one of {guidance_laws()} or a GuidanceLaw record "

@@ -578,6 +578,9 @@ def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show the traceback of an error")
+    common.add_argument("--law-module", action="append", default=[], metavar="FILE_OR_MODULE",
+                        help="a .py file or module that registers your guidance law(s) (register_law); repeatable. "
+                             "Installed plug-ins (entry points 'amsv_blocks.guidance_laws') load without it")
 
     p = sub.add_parser("run", parents=[common], help="plan, avoid, simulate; write metrics, figures, results",
                        description="Plan the route (around the obstacles), simulate the case and write "
@@ -665,6 +668,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     cmd = f"amsv {args.command}"
     previous = _terminate_as_interrupt()
     try:
+        for spec in getattr(args, "law_module", []):
+            _load_law_module(spec)
         return int(args.func(args) or EXIT_OK)
     except KeyboardInterrupt:
         _report(cmd, "interrupted", debug)
@@ -694,6 +699,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _load_law_module(spec: str) -> None:
+    """``--law-module``: register a user's laws; any failure of their code is bad input naming the module."""
+    from amsv_blocks.guidance import load_law_module
+
+    try:
+        load_law_module(spec)
+    except ValueError as exc:
+        raise ValueError(f"--law-module {spec}: {exc}") from exc
+    except Exception as exc:  # the user's code: its own error, named
+        raise ValueError(f"--law-module {spec}: importing it raised {type(exc).__name__}: {exc}") from exc
 
 
 #: The commands whose process ends without the interpreter's teardown (``entry``).

@@ -6,12 +6,17 @@ each call finishes; ``map_ordered`` returns the results in the items' order.
 (``amsv_blocks.app.campaign.run_campaign``) its tasks, the step check its
 scored runs. ``fn`` and the items must pickle for ``"processes"`` and
 ``"dask"`` (module-level functions and plain data: every block here is).
+Every worker first runs ``amsv_blocks.guidance.load_plugins`` with the
+caller's ``LAW_MODULES_ENV``, so a user's guidance law loaded by
+``load_law_module`` (or an installed plug-in) is known there.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
+
+from amsv_blocks.guidance import LAW_MODULES_ENV, load_plugins
 
 __all__ = ["EXECUTORS", "map_unordered", "map_ordered", "default_workers"]
 
@@ -85,7 +90,9 @@ def map_unordered(fn: Callable, items: Iterable, *, executor: str = "serial", wo
     if executor == "processes":
         import concurrent.futures as cf
 
-        with cf.ProcessPoolExecutor(max_workers=workers or default_workers(len(items))) as pool:
+        # every worker registers the user's guidance laws before it unpickles a task that names one
+        with cf.ProcessPoolExecutor(max_workers=workers or default_workers(len(items)), initializer=load_plugins,
+                                    initargs=(os.environ.get(LAW_MODULES_ENV, ""),)) as pool:
             futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
             try:
                 for fut in cf.as_completed(futures):
@@ -104,6 +111,7 @@ def map_unordered(fn: Callable, items: Iterable, *, executor: str = "serial", wo
     else:
         client = Client(scheduler)
     try:
+        client.run(load_plugins, os.environ.get(LAW_MODULES_ENV, ""))  # the user's guidance laws, on every worker
         futures = [client.submit(fn, item, pure=False) for item in items]
         index = {fut.key: i for i, fut in enumerate(futures)}
         for fut in as_completed(futures):
