@@ -700,12 +700,14 @@ class CompiledLoop:
                 bads[c] = (status, k, j, float(value))
             return c
 
-        if n_cases:
-            one(0)  # compiles (or loads) once, before the threads share it
+        first = 0
+        if n_cases and not run.signatures:
+            one(0)  # compiles (or loads) once, before the threads share it; a kernel run before needs not
+            first = 1
             if bar is not None:
                 bar.update(1)
         with ThreadPoolExecutor(max_workers=max(1, int(threads))) as pool:
-            for _c in pool.map(one, range(1, n_cases)):
+            for _c in pool.map(one, range(first, n_cases)):
                 if bar is not None:
                     bar.update(1)
         return X, Y, bads
