@@ -191,6 +191,13 @@ def test_older_gains_are_carried_and_marked():
     assert m["regimes"]["feasible"]["alos"]["gains"] == {"Delta_alos": 20.0}  # the new tuning wins
     assert m["regimes"]["paper"]["alos"]["carried"] is True and m["regimes"]["paper"]["alos"]["protocol_version"] == 1
     assert m["carried_protocol"] == old["protocol"]
+    # once every regime is re-tuned nothing is carried, and the old protocol's record goes
+    full = {"protocol": {"version": 2}, "regimes": {r: {"alos": {"available": True, "protocol_version": 2,
+                                                                 "gains": {"Delta_alos": 20.0}}}
+                                                    for r in ("paper", "feasible")}}
+    again = fcamp.merge_gains(m, full)
+    assert "carried_protocol" not in again and not any(
+        e.get("carried") for laws in again["regimes"].values() for e in laws.values())
 
 
 def test_stage_writes_the_contracted_keys(tiny_stage):

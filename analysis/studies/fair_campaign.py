@@ -237,7 +237,8 @@ def merge_gains(old: Mapping, new: Mapping) -> dict:
                     e["carried"] = True
                     carried_protocol = carried_protocol or old.get("protocol")
             out["regimes"].setdefault(regime, {})[law] = e
-    if carried_protocol is not None:
+    still = any(e.get("carried") for laws in out["regimes"].values() for e in laws.values())
+    if carried_protocol is not None and still:  # kept while an entry still carries it
         out["carried_protocol"] = carried_protocol
     return out
 
