@@ -101,6 +101,8 @@ from .wiring import (
     EXTERNAL_INPUTS,
     FAULT_INPUTS,
     FAULT_OUTPUTS,
+    GOVERNOR_CONNECTIONS,
+    GOVERNOR_OUTPUTS,
     GNSS_INPUTS,
     HEADING_BLOCKS,
     HEADING_OPTIONS,
@@ -197,6 +199,12 @@ def _fault_wiring(pairs, external):
     pairs += [("thruster_fault.tau_r_c", "heading.tau_r"), ("current_fault.psi", "vessel.psi")]
     pairs += [(f"current_fault.tau_w[{i}]", f"waves.tau_w[{i}]") for i in range(3)]
     return pairs, external + [(n, [dest]) for n, dest in FAULT_INPUTS], list(FAULT_OUTPUTS)
+
+
+def _governor_wiring(pairs, external):
+    """Put the speed governor between the loop's ``u_ref``, ``u_ref_dot`` and the surge controller."""
+    moved = {"u_ref": ["governor.u_ref_c"], "u_ref_dot": ["governor.u_ref_dot_c"]}
+    return pairs + list(GOVERNOR_CONNECTIONS), [(n, moved.get(n, d)) for n, d in external], list(GOVERNOR_OUTPUTS)
 
 
 def heading_option(heading: str | None, actuator_limits: bool) -> str:
@@ -301,6 +309,7 @@ def build_loop(
     sensors: bool = False,
     position_filter: bool = False,
     faults: bool = False,
+    speed_governor: bool = False,
     name: str | None = None,
 ):
     """Build one closed path-following loop.
@@ -434,6 +443,14 @@ def build_loop(
         input ``cur_on``). With the inputs 0 the numbers are those of the
         loop without them. Adds the outputs ``thruster_fault``,
         ``tau_r_avail``, ``current_on``. Default off.
+    speed_governor : bool
+        With ``faults``: the speed governor ``governor``
+        (``amsv_blocks.speed_governor``) between the loop's ``u_ref``,
+        ``u_ref_dot`` and the surge controller; while the thruster fault
+        block's ``tau_r_max`` is below the full limit it slows the
+        reference to ``gov_u_fault`` (``docs/faults.md``). Without a fault
+        the numbers are those of the loop without it. Adds the outputs
+        ``u_ref_gov``, ``governor_active``. Default off.
     name : str, optional
         System name (default ``"loop_<law name>"``).
 
@@ -466,8 +483,11 @@ def build_loop(
     sensors = sensors or position_filter
     if not isinstance(faults, bool):
         raise ValueError(f"build_loop: faults must be True or False, got {faults!r}")
+    if not isinstance(speed_governor, bool) or (speed_governor and not faults):
+        raise ValueError(f"build_loop: speed_governor must be True or False and needs faults=True (it reads the "
+                         f"thruster fault block's tau_r_max), got speed_governor={speed_governor!r}, faults={faults!r}")
     filters = {"wave_filter": wave_filter, "track_filter": track_filter, "sensors": sensors,
-               "position_filter": position_filter, "faults": faults,
+               "position_filter": position_filter, "faults": faults, "speed_governor": speed_governor,
                "heading": heading_option(heading, bool(actuator_limits))}
     if filters["heading"] == "actuator":
         # The limits-on loop's defaults, under the params given.
@@ -530,6 +550,9 @@ def build_loop(
         extra_outputs += more
     if faults:
         pairs, external, more = _fault_wiring(pairs, external)
+        extra_outputs += more
+    if speed_governor:
+        pairs, external, more = _governor_wiring(pairs, external)
         extra_outputs += more
     connections = [[dest, source] for dest, source in pairs]
     common = [(n, output_map.get(n, source)) for n, source in COMMON_OUTPUTS]

@@ -439,12 +439,13 @@ class Scenario:
         own = {"vessel": self.vessel_model, "wave_filter": self.wave_filter, "track_filter": self.track_filter,
                "heading": self.heading_option()}
         sensing = self.sensing_options()
+        own["speed_governor"] = bool(self.speed_governor and sensing["faults"])
         navigation = sensing.pop("navigation")
         keys = set().union(*loop_param_keys(guidance, navigation, **own, **sensing).values())
         # A key of no loop this scenario can build (e.g. m23 with the diagonal
         # vessel) would be dropped silently: refuse it instead.
         every = {"vessel": self.vessel_model, "wave_filter": True, "track_filter": True, "sensors": True,
-                 "position_filter": True, "faults": True}
+                 "position_filter": True, "faults": True, "speed_governor": True}
         reachable = set().union(*(set().union(*loop_param_keys(g, True, heading=h, **every).values())
                                   for g in guidance_laws() for h in HEADING_OPTIONS))  # fmt: skip
         stray = sorted(set(dict(self.params)) - reachable)
@@ -561,7 +562,8 @@ class Scenario:
         dict
             ``rate_feedforward``, ``vessel``, ``actuator_limits``,
             ``heading``, ``wave_filter``, ``track_filter`` and, with sensors,
-            ``navigation`` and ``sensor_noise``.
+            ``navigation`` and ``sensor_noise``; with the fault blocks
+            ``faults`` (and ``speed_governor`` when asked for).
         """
         opts = {
             "rate_feedforward": bool(self.rate_feedforward),
@@ -578,6 +580,8 @@ class Scenario:
             opts.update(sensing, sensor_noise=True)
         elif sensing["faults"]:
             opts["faults"] = True
+        if sensing["faults"] and self.speed_governor:
+            opts["speed_governor"] = True
         return opts
 
     def t_final(self) -> float:

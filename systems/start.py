@@ -26,7 +26,7 @@ from amsv_blocks.waves import white_noise
 from .scenario import PAPER_SCENARIO, Scenario
 
 __all__ = ["initial_state", "scenario_initial_state", "input_signals", "sensor_inputs", "sensing_params",
-           "sensed_observer_gains"]
+           "governed_speed", "sensed_observer_gains"]
 
 
 def input_signals(scenario: Scenario, T: np.ndarray, seed: int, nav_params: dict | None = None) -> dict:
@@ -78,7 +78,9 @@ def sensing_params(scenario: Scenario) -> dict:
     ``gnss_*`` overrides; the filter assumes the receiver's white error and
     rate (``pf_sigma_m``, ``pf_rate_hz``) unless the scenario sets them.
     With a thruster fault or a current step, the fault block's keys from
-    its magnitudes (``thr_arm_m``, ``cur_speed``...).
+    its magnitudes (``thr_arm_m``, ``cur_speed``...); with a thruster fault
+    and ``speed_governor``, the governor's ``gov_u_fault``
+    (``governed_speed``) unless ``params`` give it.
 
     Parameters
     ----------
@@ -106,10 +108,40 @@ def sensing_params(scenario: Scenario) -> dict:
         if f.kind in ("thruster_lost", "thruster_stuck"):
             out["thr_arm_m"] = f["arm_m"]
             out["thr_other_arm_m"] = next(a for a in TUNNEL_ARMS_M if a != f["arm_m"])
+            if scenario.speed_governor and "gov_u_fault" not in own:
+                out["gov_u_fault"] = governed_speed(scenario, f["arm_m"])
         elif f.kind == "current_step":
             out["cur_speed"] = f["speed_mps"]
             out["cur_dir"] = math.radians(f["dir_deg"])
     return out
+
+
+def governed_speed(scenario: Scenario, arm_lost: float) -> float:
+    """The speed governor's reduced speed of a scenario with the tunnel thruster at ``arm_lost`` failing (m/s).
+
+    ``amsv_blocks.speed_governor.fault_speed`` for the path's sharpest turn
+    (``peak_abs_kappa``), the other thruster's moment
+    (``faults.remaining_yaw_moment``, the worst case of a stuck one too),
+    the sea margin of the scenario's ``hs_m`` and at most ``u_cruise``; the
+    nominal vessel model.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its path, ``u_cruise`` and ``hs_m``.
+    arm_lost : float
+        Arm of the failing thruster (m), one of ``faults.TUNNEL_ARMS_M``.
+
+    Returns
+    -------
+    float
+        ``gov_u_fault`` (m/s).
+    """
+    from amsv_blocks.faults import remaining_yaw_moment
+    from amsv_blocks.speed_governor import U_FLOOR, fault_speed
+
+    return fault_speed(scenario.path().peak_abs_kappa(), remaining_yaw_moment(arm_lost), u_max=scenario.u_cruise,
+                       u_min=min(U_FLOOR, scenario.u_cruise), wave_params={"hs": scenario.hs_m})
 
 
 def sensed_observer_gains(loop) -> dict:

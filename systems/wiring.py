@@ -52,6 +52,9 @@ __all__ = [
     "GNSS_INPUTS",
     "FAULT_BLOCKS",
     "FAULT_INPUTS",
+    "GOVERNOR_BLOCK",
+    "GOVERNOR_CONNECTIONS",
+    "GOVERNOR_OUTPUTS",
     "COMMON_OUTPUTS",
     "loop_param_keys",
     "library_param_keys",
@@ -129,6 +132,18 @@ FAULT_INPUTS = [("thr_lost", "thruster_fault.thr_lost"), ("thr_stuck", "thruster
 #: Outputs of the fault blocks (name, source): their logs and the moment available.
 FAULT_OUTPUTS = [("thruster_fault", "thruster_fault.fault"), ("tau_r_avail", "thruster_fault.tau_r_max"),
                  ("current_on", "current_fault.on")]
+
+#: The speed governor of ``speed_governor=True`` (with the fault blocks): the surge reference slowed on a
+#: thruster fault (``amsv_blocks.speed_governor``).
+GOVERNOR_BLOCK = {"governor": ("amsv_blocks.speed_governor", "speed_governor_block")}
+
+#: Its connections (destination, source): it reads the moment left and feeds the surge controller,
+#: the loop's ``u_ref``, ``u_ref_dot`` go to it instead.
+GOVERNOR_CONNECTIONS = [("governor.tau_r_avail", "thruster_fault.tau_r_max"), ("surge.u_ref", "governor.u_ref"),
+                        ("surge.u_ref_dot", "governor.u_ref_dot")]
+
+#: Its outputs (name, source): the governed reference and its log.
+GOVERNOR_OUTPUTS = [("u_ref_gov", "governor.u_ref"), ("governor_active", "governor.active")]
 
 #: Inputs of the sensor blocks (name, destination), beyond ``n_psi``, ``n_r``:
 #: the gyro's bias drift and the compass's freeze flag (``amsv_blocks.faults``).
@@ -298,7 +313,7 @@ def _library_keys(laws: tuple) -> tuple:
     modules = [m for m, _f in COMMON_BLOCKS.values()] + [m for m, _f in NAV_BLOCK.values()]
     modules += [m for m, _f in HEADING_BLOCKS.values()]
     modules += [m for m, _f in WAVE_FILTER_BLOCKS.values()]
-    modules += [m for m, _f in {**SENSOR_BLOCKS, **POSITION_BLOCKS, **FAULT_BLOCKS}.values()]
+    modules += [m for m, _f in {**SENSOR_BLOCKS, **POSITION_BLOCKS, **FAULT_BLOCKS, **GOVERNOR_BLOCK}.values()]
     vessels = [m for m, _f in VESSEL_MODELS.values() if importlib.util.find_spec(m) is not None]
     defaults = [_module_keys(m) for m in modules]
     defaults += [block.defaults for name, _id in laws for block in guidance_law(name).blocks.values()]
@@ -318,13 +333,14 @@ def _check_heading(heading: str) -> str:
 
 def loop_blocks(law, navigation: bool = False, wave_filter: bool = False, track_filter: bool = False,
                  sensors: bool = False, position_filter: bool = False, faults: bool = False,
-                 heading: str = "paper") -> dict:
+                 heading: str = "paper", speed_governor: bool = False) -> dict:
     """Block name -> (module, factory), or the law's ``GuidanceBlock``, of one loop; the law's blocks first."""
     blocks = {**guidance_law(law).blocks}
     shared = {**COMMON_BLOCKS, **(NAV_BLOCK if navigation else {})}
     shared["heading"] = HEADING_BLOCKS[_check_heading(heading)]
     shared.update(_sensor_blocks(sensors, position_filter))
     shared.update(FAULT_BLOCKS if faults else {})
+    shared.update(GOVERNOR_BLOCK if faults and speed_governor else {})
     if wave_filter:
         shared["wave_filter"] = WAVE_FILTER_BLOCKS["wave_filter"]
     if track_filter:
@@ -344,6 +360,7 @@ def _sensor_blocks(sensors: bool, position_filter: bool) -> dict:
 def loop_param_keys(
     guidance, navigation: bool = False, *, vessel=None, wave_filter: bool = False, track_filter: bool = False,
     sensors: bool = False, position_filter: bool = False, faults: bool = False, heading: str = "paper",
+    speed_governor: bool = False,
 ) -> dict[str, set]:
     """Block name -> the parameter keys that block of the loop has.
 
@@ -367,6 +384,8 @@ def loop_param_keys(
         With the thruster and current fault blocks.
     heading : {"paper", "actuator"}
         The heading controller (``HEADING_BLOCKS``).
+    speed_governor : bool
+        With the speed governor (only with ``faults``).
 
     Returns
     -------
@@ -381,7 +400,8 @@ def loop_param_keys(
         law's block named as a block of the loop.
     """
     keys = {}
-    blocks = loop_blocks(guidance, navigation, wave_filter, track_filter, sensors, position_filter, faults, heading)
+    blocks = loop_blocks(guidance, navigation, wave_filter, track_filter, sensors, position_filter, faults, heading,
+                         speed_governor)
     for name, spec in blocks.items():
         if name == "vessel":
             keys[name] = set(_vessel_keys(vessel))

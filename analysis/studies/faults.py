@@ -214,7 +214,8 @@ def _structure(level: str, kind: str):
 
 
 def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str = "fault",
-              t_final: float | None = None, threads: int | None = None, limit_observer: bool = True) -> list:
+              t_final: float | None = None, threads: int | None = None, limit_observer: bool = True,
+              governor: bool = False) -> list:
     """Run cases of one law and level in one loop; each case's signals or its divergence.
 
     Parameters
@@ -236,6 +237,10 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
     limit_observer : bool
         Slow the ESO to the receiver's error as ``run_scenario`` does
         (``systems.start.sensed_observer_gains``); ``False``: the gains as given.
+    governor : bool
+        With the speed governor (``Scenario.speed_governor``,
+        ``amsv_blocks.speed_governor``): on a thruster fault the surge
+        reference slows to ``systems.start.governed_speed``.
 
     Returns
     -------
@@ -253,7 +258,7 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
     for fault, _seed in cases:
         if fault != "none" and fault not in _level_faults(level):
             raise ValueError(f"run_batch: level {level!r} does not run fault {fault!r}")
-    struct = _structure(level, kind)
+    struct = dataclasses.replace(_structure(level, kind), speed_governor=bool(governor))
     # The receiver's, the filter's and the gyro's keys shape the drawn errors too: into the scenario.
     drawn = {k: v for k, v in gains.items() if k.startswith(("gnss_", "pf_", "gyro_"))}
     if drawn:
@@ -362,7 +367,7 @@ def _gains_all(gains_path=None) -> dict:
 
 def run_cases(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, faults: Sequence[str] = tuple(FAULTS),
               seeds: Sequence[int] = SEEDS, gains_path=None, t_final: float = T_FINAL, threads: int | None = None,
-              progress=None):
+              progress=None, governor: bool = False):
     """Every law x level x (no fault, each fault) x seed; one metrics row per run.
 
     Parameters
@@ -377,6 +382,8 @@ def run_cases(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, faults
         ``simulate_batch``'s threads.
     progress : callable, optional
         Called with a line per batch.
+    governor : bool
+        With the speed governor (``run_batch``).
 
     Returns
     -------
@@ -390,7 +397,8 @@ def run_cases(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, faults
             t0 = time.perf_counter()
             names = ["none"] + [f for f in faults if f in _level_faults(level)]
             cases = [(f, s) for s in seeds for f in names]
-            runs = dict(zip(cases, run_batch(law, level, cases, gains, t_final=t_final, threads=threads)))
+            runs = dict(zip(cases, run_batch(law, level, cases, gains, t_final=t_final, threads=threads,
+                                             governor=governor)))
             for (fault, seed), run in runs.items():
                 rows.append(_row(law, level, fault, seed, run, runs[("none", seed)]))
             if progress:
@@ -556,10 +564,11 @@ def _track_cell(c) -> str:
     return _fmt(c["ye_rms_m"]) + lost
 
 
-def _markdown(summary: dict, seeds, gains_note: str, track_t: float | None = None) -> str:
+def _markdown(summary: dict, seeds, gains_note: str, track_t: float | None = None, governor: bool = False) -> str:
+    gov = " With the speed governor on thruster faults." if governor else ""
     lines = ["# Faults and sensing", "",
              f"Feasible regime, tuned gains ({gains_note}), held-out seas {list(seeds)}; "
-             f"mean ± 95 % interval over the seas.", ""]
+             f"mean ± 95 % interval over the seas.{gov}", ""]
     if summary["tracking"]:
         span = f"{fp.TRACK_WARMUP_S:.0f} s to the run's end" + (f" ({track_t:.0f} s)" if track_t else "")
         lines += [f"## Tracking: the fair comparison's y_e RMS (m), {span}, with each position", "",
@@ -655,7 +664,7 @@ def _figures(out: pathlib.Path, summary: dict) -> list:
 
 def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = None, laws: Sequence[str] = LAWS,
                 faults: Sequence[str] = tuple(FAULTS), levels: Sequence[str] = LEVELS, tracking: bool = True,
-                threads: int | None = None, progress=None) -> dict:
+                threads: int | None = None, progress=None, governor: bool = False) -> dict:
     """Run the campaign and write its files.
 
     Parameters
@@ -674,6 +683,8 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
         ``simulate_batch``'s threads (default the machine's cores).
     progress : callable, optional
         Called with a line per batch.
+    governor : bool
+        The fault runs with the speed governor (``run_batch``).
 
     Returns
     -------
@@ -692,7 +703,7 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
     track_t = QUICK_TRACK_T_S if quick else None
     timings = {}
     t0 = time.perf_counter()
-    rows = run_cases(laws, levels, faults, seeds, threads=threads, progress=progress)
+    rows = run_cases(laws, levels, faults, seeds, threads=threads, progress=progress, governor=governor)
     timings["fault_runs_s"] = time.perf_counter() - t0
     track = []
     if tracking:
@@ -700,7 +711,7 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
         track = tracking_rows(laws, levels, seeds, t_final=track_t, threads=threads, progress=progress)
         timings["tracking_runs_s"] = time.perf_counter() - t0
     summary = summarise(rows, track)
-    md = _markdown(summary, seeds, fp.GAINS_FILE.name, track_t)
+    md = _markdown(summary, seeds, fp.GAINS_FILE.name, track_t, governor)
     files = []
     for name, table in (("faults.csv", rows), ("tracking.csv", track)):
         if table:
@@ -716,7 +727,7 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
 
 
 def main(argv=None) -> None:
-    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...] [--levels ...] [--no-tracking]``.
+    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...] [--levels ...] [--no-tracking] [--governor]``.
 
     Parameters
     ----------
@@ -732,6 +743,8 @@ def main(argv=None) -> None:
     ap.add_argument("--levels", nargs="*", default=list(LEVELS))
     ap.add_argument("--no-tracking", action="store_true")
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--governor", action="store_true",
+                    help="the fault runs with the speed governor (slows the ship on a thruster fault)")
     ap.add_argument("--observer-sweep", nargs=3, metavar=("LAW", "LEVEL", "K,K,..."),
                     help="only the ESO slowed by each factor: fault-free runs, one line per factor and sea")
     a = ap.parse_args(argv)
@@ -741,8 +754,8 @@ def main(argv=None) -> None:
             print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
         return
     res = make_faults(a.out, a.quick, seeds=a.seeds, laws=a.laws, faults=a.faults, levels=a.levels,
-                      tracking=not a.no_tracking,
-                      threads=a.threads, progress=lambda s: print(s, flush=True))
+                      tracking=not a.no_tracking, threads=a.threads, progress=lambda s: print(s, flush=True),
+                      governor=a.governor)
     print(res["markdown"])
     print({k: round(v, 1) for k, v in res["timings"].items()})
 
