@@ -309,7 +309,7 @@ def build_loop(
     sensors: bool = False,
     position_filter: bool = False,
     faults: bool = False,
-    speed_governor: bool = False,
+    speed_governor: bool | None = None,
     name: str | None = None,
 ):
     """Build one closed path-following loop.
@@ -443,14 +443,16 @@ def build_loop(
         input ``cur_on``). With the inputs 0 the numbers are those of the
         loop without them. Adds the outputs ``thruster_fault``,
         ``tau_r_avail``, ``current_on``. Default off.
-    speed_governor : bool
+    speed_governor : bool, optional
         With ``faults``: the speed governor ``governor``
         (``amsv_blocks.speed_governor``) between the loop's ``u_ref``,
         ``u_ref_dot`` and the surge controller; while the thruster fault
         block's ``tau_r_max`` is below the full limit it slows the
         reference to ``gov_u_fault`` (``docs/faults.md``). Without a fault
         the numbers are those of the loop without it. Adds the outputs
-        ``u_ref_gov``, ``governor_active``. Default off.
+        ``u_ref_gov``, ``governor_active``. Default (None): on with
+        ``faults`` (measured to help every law, ``docs/faults.md``), off
+        without.
     name : str, optional
         System name (default ``"loop_<law name>"``).
 
@@ -483,6 +485,7 @@ def build_loop(
     sensors = sensors or position_filter
     if not isinstance(faults, bool):
         raise ValueError(f"build_loop: faults must be True or False, got {faults!r}")
+    speed_governor = faults if speed_governor is None else speed_governor
     if not isinstance(speed_governor, bool) or (speed_governor and not faults):
         raise ValueError(f"build_loop: speed_governor must be True or False and needs faults=True (it reads the "
                          f"thruster fault block's tau_r_max), got speed_governor={speed_governor!r}, faults={faults!r}")

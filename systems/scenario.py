@@ -563,7 +563,7 @@ class Scenario:
             ``rate_feedforward``, ``vessel``, ``actuator_limits``,
             ``heading``, ``wave_filter``, ``track_filter`` and, with sensors,
             ``navigation`` and ``sensor_noise``; with the fault blocks
-            ``faults`` (and ``speed_governor`` when asked for).
+            ``faults`` and ``speed_governor``.
         """
         opts = {
             "rate_feedforward": bool(self.rate_feedforward),
@@ -580,8 +580,8 @@ class Scenario:
             opts.update(sensing, sensor_noise=True)
         elif sensing["faults"]:
             opts["faults"] = True
-        if sensing["faults"] and self.speed_governor:
-            opts["speed_governor"] = True
+        if sensing["faults"]:
+            opts["speed_governor"] = bool(self.speed_governor)
         return opts
 
     def t_final(self) -> float:

@@ -382,7 +382,7 @@ SCENARIO_FIELDS: tuple[Field, ...] = (
     Field("heading", "choice", None, "the heading controller (`build_loop(heading=...)`)",
           choices=lambda: tuple(HEADING_OPTIONS), optional=True, table="guidance", key="heading",
           none="by the thrusters: the lag-aware one with `actuator_limits`, the paper's (49)-(50) without"),
-    _b("speed_governor", False, "with a thruster fault: slow the surge reference to the speed at which the "
+    _b("speed_governor", True, "with a thruster fault: slow the surge reference to the speed at which the "
        "sharpest turn is held with the moment left (`amsv_blocks.speed_governor`); only in loops with the fault "
        "blocks", table="guidance", key="speed_governor"),
     # --- run: initial state, step, length ------------------------------------------------

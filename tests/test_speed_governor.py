@@ -243,6 +243,20 @@ def test_the_option_needs_the_fault_blocks():
         build_loop("alos", fp.regime_path("feasible"), faults=True, speed_governor=1)
 
 
+def test_on_by_default_with_the_fault_blocks_only():
+    from amsv_blocks.analysis.studies import fair_protocol as fp
+    from amsv_blocks.systems.loops import build_loop
+    from amsv_blocks.systems.scenario import Scenario
+
+    path = fp.regime_path("feasible")
+    assert "u_ref_gov" in build_loop("alos", path, faults=True).output_labels
+    assert "u_ref_gov" not in build_loop("alos", path, faults=True, speed_governor=False).output_labels
+    assert "u_ref_gov" not in build_loop("alos", path).output_labels
+    assert Scenario().speed_governor and "speed_governor" not in Scenario().loop_options()
+    off = dataclasses.replace(_scenario(start=100.0), speed_governor=False)
+    assert off.loop_options()["speed_governor"] is False and _scenario(start=100.0).loop_options()["speed_governor"]
+
+
 def test_the_scenario_s_reduced_speed_from_its_path_and_thruster():
     from amsv_blocks.systems.start import governed_speed, sensing_params
 

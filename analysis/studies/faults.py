@@ -215,7 +215,7 @@ def _structure(level: str, kind: str):
 
 def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str = "fault",
               t_final: float | None = None, threads: int | None = None, limit_observer: bool = True,
-              governor: bool = False) -> list:
+              governor: bool = True) -> list:
     """Run cases of one law and level in one loop; each case's signals or its divergence.
 
     Parameters
@@ -238,9 +238,10 @@ def run_batch(law: str, level: str, cases: Sequence, gains: dict, *, kind: str =
         Slow the ESO to the receiver's error as ``run_scenario`` does
         (``systems.start.sensed_observer_gains``); ``False``: the gains as given.
     governor : bool
-        With the speed governor (``Scenario.speed_governor``,
+        With the speed governor (``Scenario.speed_governor``, on by default,
         ``amsv_blocks.speed_governor``): on a thruster fault the surge
-        reference slows to ``systems.start.governed_speed``.
+        reference slows to ``systems.start.governed_speed``. False: the
+        cruise speed through the fault.
 
     Returns
     -------
@@ -367,7 +368,7 @@ def _gains_all(gains_path=None) -> dict:
 
 def run_cases(laws: Sequence[str] = LAWS, levels: Sequence[str] = LEVELS, faults: Sequence[str] = tuple(FAULTS),
               seeds: Sequence[int] = SEEDS, gains_path=None, t_final: float = T_FINAL, threads: int | None = None,
-              progress=None, governor: bool = False):
+              progress=None, governor: bool = True):
     """Every law x level x (no fault, each fault) x seed; one metrics row per run.
 
     Parameters
@@ -564,8 +565,8 @@ def _track_cell(c) -> str:
     return _fmt(c["ye_rms_m"]) + lost
 
 
-def _markdown(summary: dict, seeds, gains_note: str, track_t: float | None = None, governor: bool = False) -> str:
-    gov = " With the speed governor on thruster faults." if governor else ""
+def _markdown(summary: dict, seeds, gains_note: str, track_t: float | None = None, governor: bool = True) -> str:
+    gov = "" if governor else " Without the speed governor: the cruise speed through the thruster faults."
     lines = ["# Faults and sensing", "",
              f"Feasible regime, tuned gains ({gains_note}), held-out seas {list(seeds)}; "
              f"mean ± 95 % interval over the seas.{gov}", ""]
@@ -664,7 +665,7 @@ def _figures(out: pathlib.Path, summary: dict) -> list:
 
 def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = None, laws: Sequence[str] = LAWS,
                 faults: Sequence[str] = tuple(FAULTS), levels: Sequence[str] = LEVELS, tracking: bool = True,
-                threads: int | None = None, progress=None, governor: bool = False) -> dict:
+                threads: int | None = None, progress=None, governor: bool = True) -> dict:
     """Run the campaign and write its files.
 
     Parameters
@@ -727,7 +728,7 @@ def make_faults(out_dir, quick: bool = False, *, seeds: Sequence[int] | None = N
 
 
 def main(argv=None) -> None:
-    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...] [--levels ...] [--no-tracking] [--governor]``.
+    """Command line: ``--out DIR [--quick] [--seeds ...] [--laws ...] [--faults ...] [--levels ...] [--no-tracking] [--no-governor]``.
 
     Parameters
     ----------
@@ -743,8 +744,8 @@ def main(argv=None) -> None:
     ap.add_argument("--levels", nargs="*", default=list(LEVELS))
     ap.add_argument("--no-tracking", action="store_true")
     ap.add_argument("--threads", type=int, default=None)
-    ap.add_argument("--governor", action="store_true",
-                    help="the fault runs with the speed governor (slows the ship on a thruster fault)")
+    ap.add_argument("--no-governor", action="store_true",
+                    help="the fault runs without the speed governor (the cruise speed through a thruster fault)")
     ap.add_argument("--observer-sweep", nargs=3, metavar=("LAW", "LEVEL", "K,K,..."),
                     help="only the ESO slowed by each factor: fault-free runs, one line per factor and sea")
     a = ap.parse_args(argv)
@@ -755,7 +756,7 @@ def main(argv=None) -> None:
         return
     res = make_faults(a.out, a.quick, seeds=a.seeds, laws=a.laws, faults=a.faults, levels=a.levels,
                       tracking=not a.no_tracking, threads=a.threads, progress=lambda s: print(s, flush=True),
-                      governor=a.governor)
+                      governor=not a.no_governor)
     print(res["markdown"])
     print({k: round(v, 1) for k, v in res["timings"].items()})
 
