@@ -55,7 +55,7 @@ from scipy.optimize import brentq
 
 from ._factory import Block, BlockSpec, compilable, make_block
 from .actuator import SUPPLY_TAU_R_MAX
-from .steady_turn import DEFAULT_N_SIGMA, VesselModel, sea_load
+from .steady_turn import DEFAULT_N_SIGMA, VesselModel, sea_load, steady_turn_diagonal
 from .utils import check_finite, check_positive
 
 __all__ = [
@@ -128,16 +128,18 @@ def turn_moment(u, kappa, params: Mapping | None = None) -> np.ndarray:
     ValueError
         A non-positive or non-finite speed, a non-finite curvature.
     """
-    u, kappa = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(kappa, dtype=float))
+    u = np.asarray(u, dtype=float)
     if not (np.all(np.isfinite(u)) and np.all(u > 0)):
         raise ValueError(f"turn_moment: u must be positive and finite, got {u!r}")
-    if not np.all(np.isfinite(kappa)):
-        raise ValueError(f"turn_moment: kappa must be finite, got {kappa!r}")
-    m11, m22, d22, d33 = _diagonal(params)
-    a2 = (m11 * kappa * u / d22) ** 2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        U = np.where(a2 < 1.0, u / np.sqrt(np.where(a2 < 1.0, 1.0 - a2, 1.0)), np.nan)
-    return U * kappa * (d33 + (m11 - m22) * m11 * u * u / d22)
+    u, kappa = np.broadcast_arrays(u, np.asarray(kappa, dtype=float))
+    m11, _m22, d22, _d33 = _diagonal(params)
+    with np.errstate(invalid="ignore"):
+        a2 = (m11 * kappa * u / d22) ** 2
+    ok = a2 < 1.0
+    # the speed over ground of that surge speed, then the steady turn's own closed form (a non-finite
+    # kappa is refused there)
+    U = np.where(ok, u / np.sqrt(np.where(ok, 1.0 - a2, 1.0)), u)
+    return np.where(ok, steady_turn_diagonal(U, kappa, params)["tau_r"], np.nan)
 
 
 def fault_speed(
