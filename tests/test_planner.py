@@ -51,7 +51,8 @@ def assert_g2(path, ds=0.05):
     # 1 % slack for maxima between samples. A jump at a joint breaks these.
     kmax = np.max(np.abs(ka))
     assert np.max(np.abs(np.diff(th))) <= 1.01 * kmax * h + 1e-12
-    dk = path.dkappa(s)
+    # max|kappa'| over each interval, not at its ends: a steep spiral (no sharpness bound) can peak between
+    dk = path.dkappa(np.linspace(s[0], s[-1], 16 * (len(s) - 1) + 1))
     assert np.max(np.abs(np.diff(ka))) <= 1.01 * np.max(np.abs(dk)) * h + 1e-14
 
 
