@@ -515,6 +515,17 @@ PLUGIN_GROUP = "amsv_blocks.guidance_laws"
 #: Environment variable of modules (dotted names or ``.py`` paths, os.pathsep between them) that register laws.
 LAW_MODULES_ENV = "AMSV_BLOCKS_LAW_MODULES"
 _LOADED: set = set()  # entry points and modules loaded in this process ("ep:<name>", "mod:<spec>")
+# whether this process has scanned the entry points, and the LAW_MODULES_ENV value it last loaded: the
+# registry is read often (every Scenario checks its law's name), a scan of the installed packages is not cheap
+_SEEN: dict = {"scanned": False, "env": None}
+
+
+def _autoload() -> None:
+    """``load_plugins`` unless this process has scanned already and the variable has not changed since."""
+    import os
+
+    if not _SEEN["scanned"] or os.environ.get(LAW_MODULES_ENV, "") != _SEEN["env"]:
+        load_plugins()
 
 
 def _import_law_module(spec: str):
@@ -548,8 +559,8 @@ def _import_law_module(spec: str):
 def load_plugins(modules: str | None = None) -> tuple[str, ...]:
     """Register the laws that installed packages and ``LAW_MODULES_ENV`` bring (each once per process).
 
-    Run by ``guidance_laws`` and ``guidance_law``; call it again after
-    installing a package or setting the variable.
+    ``guidance_laws`` and ``guidance_law`` run it the first time and when
+    the variable changes; call it after installing a package.
 
     Parameters
     ----------
@@ -579,6 +590,8 @@ def load_plugins(modules: str | None = None) -> tuple[str, ...]:
         if extra:
             os.environ[LAW_MODULES_ENV] = os.pathsep.join(known + extra)
     before = set(_USER)
+    _SEEN["scanned"] = True
+    _SEEN["env"] = os.environ.get(LAW_MODULES_ENV, "")
     for ep in entry_points(group=PLUGIN_GROUP):
         key = f"ep:{ep.name}={ep.value}"
         if key in _LOADED:
@@ -650,13 +663,14 @@ def _law_module_of(law) -> str | None:
 def guidance_laws() -> tuple[str, ...]:
     """The registered laws' names: the shipped ones (``SHIPPED_LAWS``' order), then the user's.
 
-    The plug-ins are loaded first (``load_plugins``).
+    The plug-ins are loaded first (``load_plugins``, once per process and
+    again when ``LAW_MODULES_ENV`` changes).
 
     Returns
     -------
     tuple of str
     """
-    load_plugins()
+    _autoload()
     return tuple(SHIPPED_LAWS) + tuple(_USER)
 
 
@@ -687,7 +701,7 @@ def guidance_law(law) -> GuidanceLaw:
         if law in SHIPPED_LAWS:
             return _shipped(law)
         if law not in _USER:
-            load_plugins()
+            _autoload()
         if law in _USER:
             return _USER[law]
     raise ValueError(f"guidance must be one of {guidance_laws()} or a GuidanceLaw record "

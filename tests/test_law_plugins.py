@@ -91,6 +91,7 @@ def test_an_installed_entry_point_is_registered_on_first_use(law_file, monkeypat
         return [point] if selection.get("group") == guidance.PLUGIN_GROUP else real(**selection)
 
     monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
+    monkeypatch.setitem(guidance._SEEN, "scanned", False)  # as in a new process
     try:
         assert "crab-los" in guidance.guidance_laws()
         assert guidance.guidance_law("crab-los").blocks["crab_los"].defaults["Delta_fx"] == 76.2
@@ -99,8 +100,9 @@ def test_an_installed_entry_point_is_registered_on_first_use(law_file, monkeypat
                                               group=guidance.PLUGIN_GROUP)
         monkeypatch.setattr(importlib.metadata, "entry_points",
                             lambda **sel: [wrong] if sel.get("group") == guidance.PLUGIN_GROUP else real(**sel))
+        assert "other-name" not in guidance.guidance_laws()  # scanned once per process: not seen yet
         with pytest.raises(ValueError, match="must name a GuidanceLaw called 'other-name'"):
-            guidance.load_plugins()
+            guidance.load_plugins()  # an explicit scan sees it
     finally:
         sys.modules.pop("crab_plugin", None)
 
