@@ -26,9 +26,13 @@ def law_file(tmp_path, monkeypatch):
     source = code_blocks(PAGE.read_text())[0] + "\nfrom amsv_blocks.guidance import register_law\n\nregister_law(CRAB_LOS)\n"
     path = tmp_path / "my_law.py"
     path.write_text(source)
-    monkeypatch.delenv(guidance.LAW_MODULES_ENV, raising=False)
-    loaded = set(guidance._LOADED)
+    # setenv records the variable's state for the teardown (delenv of an unset variable records nothing, and
+    # the command line sets it directly)
+    monkeypatch.setenv(guidance.LAW_MODULES_ENV, "")
+    loaded, seen = set(guidance._LOADED), dict(guidance._SEEN)
     yield path
+    os.environ.pop(guidance.LAW_MODULES_ENV, None)
+    guidance._SEEN.update(seen)
     if "crab-los" in guidance._USER:
         guidance.unregister_law("crab-los")
     guidance._LOADED.clear()
@@ -69,7 +73,7 @@ def test_bad_law_modules_are_named(law_file, tmp_path, capsys):
         assert main(["validate", "--law-module", spec, str(case)]) == 2
         err = capsys.readouterr().err
         assert f"--law-module {spec}" in err and words in err
-    assert guidance.LAW_MODULES_ENV not in os.environ  # nothing that failed is handed on
+    assert os.environ[guidance.LAW_MODULES_ENV] == ""  # nothing that failed is handed on
 
 
 def test_the_environment_variable_loads_laws_in_a_new_process(law_file, monkeypatch):
