@@ -72,7 +72,7 @@ SLOW_TESTS = (
     "tests/test_monte_carlo.py::test_quick_writes_its_files",
     "tests/test_linear_los.py::test_capture_option_compiles_and_matches_python",
     # long runs whose module keeps shorter ones in the default suite (each 6-19 s from an empty cache)
-    "tests/test_defaults.py::test_the_shipped_feasible_scenario_keeps_the_path_with_the_defaults[ilos]",
+    "tests/test_defaults.py::test_the_shipped_feasible_scenario_keeps_the_path_with_the_defaults[",
     "tests/test_navigation.py::test_noise_free_sensors_raw_equal_default_and_filter_follows",
     "tests/test_loops.py::test_full_matrix_vessel_in_the_loops",
     "tests/test_actuator.py::test_tsm_with_the_supply_lag_limit_cycles_but_stays_bounded",
