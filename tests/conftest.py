@@ -78,6 +78,10 @@ SLOW_TESTS = (
     "tests/test_actuator.py::test_tsm_with_the_supply_lag_limit_cycles_but_stays_bounded",
     "tests/test_actuator.py::test_with_the_supply_lag_the_loop_stays_bounded",
     "tests/test_campaign.py::test_resume_after_a_kill",
+    "tests/test_monte_carlo.py::test_per_seed_values_equal_the_tables_for_that_seed",
+    "tests/test_run_many.py::test_same_seed_same_result_whatever_the_executor[serial]",
+    "tests/test_initial_state.py::test_no_loop_diverges_from_large_starts[paper-ft-eso-los-navigation]",
+    "tests/test_position_filter.py::test_block_error_within_its_covariance_and_below_the_raw_fix[",
     # the fair comparison's tuning on a tiny budget (35 s) and everything built on it
     "tests/test_fair_comparison.py::test_tuning_is_deterministic_and_reports_its_stages",
     "tests/test_fair_comparison.py::test_command_line_tune_writes_the_same_file",
