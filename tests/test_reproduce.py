@@ -8,32 +8,41 @@ import pytest
 from amsv_blocks.analysis.studies.reproduce import STAGES, reproduce
 
 
-@pytest.fixture(scope="module")
-def quick_report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report")
-    return out, reproduce(out, quick=True, progress=False)
+#: The quick report's two campaigns (7 and 10 loop structures to compile, 280 s and 150 s of the quick
+#: report's 530 s): the slow suite checks them by their own quick tests (``test_faults_study``,
+#: ``test_fair_comparison``) and the whole quick report runs with ``-m report``.
+CAMPAIGNS = ("fair_comparison", "faults")
 
 
-@pytest.mark.slow
-def test_quick_report_writes_every_listed_file(quick_report):
-    out, rep = quick_report
+def _stages(whole: bool) -> list:
+    return [key for key, *_ in STAGES if whole or key not in CAMPAIGNS]
+
+
+def _check_report(out, rep, stages) -> None:
     assert rep["files"], "the report lists no files"
     for f in rep["files"]:
         p = pathlib.Path(f)
         assert p.is_file() and p.stat().st_size > 0, f
-    assert (out / "report.md").is_file() and (out / "report.json").is_file()
+    data = json.loads((out / "report.json").read_text())
+    md = (out / "report.md").read_text()
+    for key, title, *_ in STAGES:
+        if key in stages:
+            assert key in data and key in data["timings"] and data["timings"][key]["wall_s"] > 0, key
+            assert f"## {title}" in md, title
 
 
 @pytest.mark.slow
-def test_report_json_has_every_stage_and_timing(quick_report):
-    out, _ = quick_report
-    data = json.loads((out / "report.json").read_text())
-    for key, *_ in STAGES:
-        assert key in data and key in data["timings"]
-        assert data["timings"][key]["wall_s"] > 0
-    md = (out / "report.md").read_text()
-    for _, title, *_ in STAGES:
-        assert f"## {title}" in md
+def test_quick_report_writes_every_listed_file_and_stage(tmp_path):
+    stages = _stages(whole=False)
+    rep = reproduce(tmp_path, quick=True, stages=stages, progress=False)
+    _check_report(tmp_path, rep, stages)
+
+
+@pytest.mark.report
+def test_the_whole_quick_report(tmp_path):
+    stages = _stages(whole=True)
+    rep = reproduce(tmp_path, quick=True, progress=False)
+    _check_report(tmp_path, rep, stages)
 
 
 def test_one_short_stage_writes_its_files_and_the_report(tmp_path):
