@@ -52,6 +52,7 @@ import pathlib
 from types import MappingProxyType
 
 from .guidance import guidance_law
+from .vessel import SUPPLY_VESSEL
 
 __all__ = ["PAPER_SECTION6", "ACTUATOR_PARAMS", "TUNED_GAINS_FILE", "TUNED_REGIME", "TUNED_SPEED_MPS",
            "tuned_params", "limits_params"]
@@ -75,7 +76,7 @@ TUNED_GAINS_FILE = pathlib.Path(__file__).resolve().parent / "data" / "fair_gain
 TUNED_REGIME = "feasible"
 TUNED_SPEED_MPS = 2.25
 #: The ship length the dimensionless gains are scaled by (m): the supply vessel's.
-_LENGTH_M = 76.2
+_LENGTH_M = float(SUPPLY_VESSEL["L"])
 
 
 @functools.lru_cache(maxsize=1)

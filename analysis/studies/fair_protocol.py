@@ -72,6 +72,7 @@ from amsv_blocks.actuator import SUPPLY_TAU_R_MAX
 from amsv_blocks.analysis import tuning
 from amsv_blocks.guidance import DAMPING, LOOKAHEAD, SHIPPED_LAWS, guidance_law, guidance_laws
 from amsv_blocks.systems.batch import FILTER_CASES
+from amsv_blocks.vessel import SUPPLY_VESSEL
 
 __all__ = [
     "LAWS", "ORACLE", "LINEAR_LAWS", "REGIMES", "FILTERS", "TRAIN_SEEDS", "HELDOUT_SEEDS", "QUICK_SEEDS",
@@ -100,7 +101,7 @@ HELDOUT_SEEDS = tuple(range(2001, 2017))
 #: The quick report's held-out seeds.
 QUICK_SEEDS = (2001, 2002, 2003)
 #: The supply vessel's length (m): the unit of the dimensionless look-ahead.
-SHIP_LENGTH_M = 76.2
+SHIP_LENGTH_M = float(SUPPLY_VESSEL["L"])
 
 #: Tracking runs: start offset (m) and warm-up before the scored window (s).
 TRACK_Y0_M = 0.5
