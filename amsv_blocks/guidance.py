@@ -585,10 +585,7 @@ def load_plugins(modules: str | None = None) -> tuple[str, ...]:
     from importlib.metadata import entry_points
 
     if modules:
-        known = [m for m in os.environ.get(LAW_MODULES_ENV, "").split(os.pathsep) if m]
-        extra = [m for m in modules.split(os.pathsep) if m and m not in known]
-        if extra:
-            os.environ[LAW_MODULES_ENV] = os.pathsep.join(known + extra)
+        _add_law_modules(modules.split(os.pathsep))
     before = set(_USER)
     _SEEN["scanned"] = True
     _SEEN["env"] = os.environ.get(LAW_MODULES_ENV, "")
@@ -647,10 +644,18 @@ def load_law_module(spec: str) -> tuple[str, ...]:
     added = tuple(n for n, law in _USER.items() if n not in before or _law_module_of(law) == module.__name__)
     if not added:
         raise ValueError(f"load_law_module: {spec!r} registered no guidance law (call register_law in it)")
-    known = [m for m in os.environ.get(LAW_MODULES_ENV, "").split(os.pathsep) if m]
-    if spec not in known:
-        os.environ[LAW_MODULES_ENV] = os.pathsep.join([*known, spec])
+    _add_law_modules([spec])
     return added
+
+
+def _add_law_modules(specs) -> None:
+    """Append the specs ``LAW_MODULES_ENV`` does not hold yet, in order."""
+    import os
+
+    known = [m for m in os.environ.get(LAW_MODULES_ENV, "").split(os.pathsep) if m]
+    extra = [m for m in specs if m and m not in known]
+    if extra:
+        os.environ[LAW_MODULES_ENV] = os.pathsep.join(known + extra)
 
 
 def _law_module_of(law) -> str | None:
